@@ -1,0 +1,35 @@
+cmake_minimum_required(VERSION 3.22)
+project(teleop VERSION 0.1.0 LANGUAGES CXX)
+
+option(TELEOP_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(TELEOP_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+# Everything we need comes from Debian packages; nothing is downloaded.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+# Found here already so the distributed runtime (idl/, transport) can build on it.
+find_package(CycloneDDS QUIET)
+
+add_library(teleop_warnings INTERFACE)
+target_compile_options(teleop_warnings INTERFACE -Wall -Wextra -Wpedantic)
+
+add_subdirectory(common)
+add_subdirectory(tools)
+
+if(TELEOP_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(TELEOP_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,71 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <initializer_list>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <stdexcept>
+#include <string>
+
+namespace teleop::config {
+
+/// A configuration mistake. what() names the JSON path and the expected form, e.g.
+/// "controller.fls.sets_per_input: expected an integer >= 2, got 1". Programs exit 2.
+class ConfigError : public std::runtime_error {
+ public:
+  ConfigError(const std::string& path, const std::string& message)
+      : std::runtime_error(path.empty() ? message : path + ": " + message), path_(path) {}
+  const std::string& path() const noexcept { return path_; }
+
+ private:
+  std::string path_;
+};
+
+/// Value constraints the reader checks, each with the phrase used in the error.
+enum class Check { kAny, kPositive, kNonNegative, kUnit /* [0, 1] */, kUnitOpen /* [0, 1) */ };
+
+/// Strict, path-aware reading of one JSON object: every key must be read (or the object's
+/// done() reports the unknown ones), every value has the expected type and range.
+class JsonObject {
+ public:
+  JsonObject(const nlohmann::json& j, std::string path);
+
+  bool has(const char* key) const;
+  JsonObject object(const char* key) const;
+  double number(const char* key, Check c = Check::kAny) const;
+  double number_or(const char* key, double fallback, Check c = Check::kAny) const;
+  long integer(const char* key, long min_value) const;
+  long integer_or(const char* key, long fallback, long min_value) const;
+  /// A string from `allowed` (listed in the error).
+  std::string choice(const char* key, std::initializer_list<const char*> allowed) const;
+  std::string choice_or(const char* key, const char* fallback,
+                        std::initializer_list<const char*> allowed) const;
+  std::string string(const char* key) const;
+  /// An array of numbers, of length `size` (any length ≥ 1 when size < 0).
+  Eigen::VectorXd vector(const char* key, int size, Check c = Check::kAny) const;
+  const nlohmann::json& raw(const char* key) const;
+  /// Array elements as objects (for lists of terms).
+  size_t array_size(const char* key) const;
+  JsonObject element(const char* key, size_t i) const;
+
+  /// Throws for keys that were never read: unknown keys are errors.
+  void done() const;
+  std::string path(const char* key) const;
+
+ private:
+  const nlohmann::json& get(const char* key) const;
+  const nlohmann::json& j_;
+  std::string path_;
+  mutable std::set<std::string> read_;
+};
+
+std::string describe_json(const nlohmann::json& v);
+void check_value(double v, Check c, const std::string& path);
+
+/// Applies one `--set path=value` override to j. Paths are dotted keys with array indices
+/// as numbers (delay.forward.terms.0.amplitude). The value is JSON; a bare word such as
+/// pd_d is taken as a string; a value starting with '@' is the JSON content of that file.
+/// Missing objects along the path are created (the schema check then rejects unknown keys).
+void apply_override(nlohmann::json& j, const std::string& assignment);
+
+}  // namespace teleop::config

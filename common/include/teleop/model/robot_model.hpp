@@ -1,0 +1,59 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+
+namespace teleop::model {
+
+using Vector = Eigen::VectorXd;
+using Matrix = Eigen::MatrixXd;
+using Vector2 = Eigen::Vector2d;
+using Jacobian = Eigen::Matrix<double, 2, Eigen::Dynamic>;
+
+/// A serial arm in the vertical plane: M(q) q̈ + C(q,q̇) q̇ + G(q) = τ (control.md §1–2).
+///
+/// Two ways to use it:
+///  * the tick API, `update(q, q̇)` then the const queries: allocation-free, shares the
+///    trigonometry between gravity, kinematics and forward dynamics of one state. It
+///    keeps a cache, so one instance belongs to one endpoint (not shared across threads);
+///  * the analysis API (mass_matrix, coriolis_matrix, …): allocates, for tests and tools.
+///
+/// Units: rad, rad/s, N·m, m, N. q = 0 points the arm straight up (+y); positive joint
+/// angles turn the arm towards +x (clockwise seen from +z).
+class RobotModel {
+ public:
+  virtual ~RobotModel() = default;
+
+  virtual int dof() const noexcept = 0;
+  virtual std::string name() const = 0;
+  /// A fresh instance with the same parameters and its own cache.
+  virtual std::unique_ptr<RobotModel> clone() const = 0;
+
+  // ---- tick API (noexcept, no allocation; vectors sized dof()) ----
+  /// Sets the state every query below refers to.
+  virtual void update(const Vector& q, const Vector& qd) noexcept = 0;
+  /// G(q) = ∂U/∂q at the updated q.
+  virtual void gravity(Vector& g) const noexcept = 0;
+  /// End-effector position and velocity (m, m/s) at the updated state.
+  virtual Vector2 ee_position() const noexcept = 0;
+  virtual Vector2 ee_velocity() const noexcept = 0;
+  /// tau = J(q)ᵀ f for a Cartesian force f (N) at the end effector.
+  virtual void jacobian_transpose_times(const Vector2& f, Vector& tau) const noexcept = 0;
+  /// q̈ = M⁻¹ (τ − C q̇ − G) at the updated state.
+  virtual void forward_dynamics(const Vector& tau, Vector& qdd) noexcept = 0;
+
+  // ---- analysis API (allocates; for tests, checks and tools) ----
+  virtual Matrix mass_matrix(const Vector& q) const = 0;
+  /// The C(q,q̇) with Ṁ − 2C skew-symmetric (control.md §2).
+  virtual Matrix coriolis_matrix(const Vector& q, const Vector& qd) const = 0;
+  virtual double potential_energy(const Vector& q) const = 0;
+
+  Vector gravity_at(const Vector& q);
+  Vector2 forward_kinematics(const Vector& q);
+  Jacobian jacobian(const Vector& q);
+  Vector forward_dynamics_at(const Vector& q, const Vector& qd, const Vector& tau);
+  double kinetic_energy(const Vector& q, const Vector& qd) const;
+};
+
+}  // namespace teleop::model

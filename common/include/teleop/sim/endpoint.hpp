@@ -1,0 +1,90 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+
+#include "teleop/control/controller.hpp"
+#include "teleop/env/environment.hpp"
+#include "teleop/env/force_sensor.hpp"
+#include "teleop/env/operator_model.hpp"
+#include "teleop/model/robot_model.hpp"
+
+namespace teleop::sim {
+
+using Vector = Eigen::VectorXd;
+using control::Role;
+
+/// What a side sends once per tick (the state sample of system.md, without the wire).
+struct StateSample {
+  long seq = 0;      // sender's tick index
+  double t = 0.0;    // sender's tick time (s)
+  Vector q, qd;      // rad, rad/s
+  double force = 0;  // follower: measured contact force F̂_e; leader: rendered force (N)
+  void resize(int dof) {
+    q = Vector::Zero(dof);
+    qd = Vector::Zero(dof);
+  }
+};
+
+/// What the physical side of an endpoint is made of: the leader's device is driven by
+/// the operator model, the follower's robot touches an environment through a sensor.
+struct PlantParts {
+  std::unique_ptr<model::RobotModel> robot;
+  std::unique_ptr<env::ImpedanceOperator> op;  // leader only
+  std::unique_ptr<env::Environment> environment;  // follower only
+  std::unique_ptr<env::ForceSensor> sensor;       // follower only
+};
+
+/// One endpoint = plant + controller + the port to the remote side (control.md §6).
+/// The batch simulator and the distributed programs run this same step code:
+///   measure(t_k) → control(remote sample) → integrate(t_k, h).
+/// Everything is sized at construction; the three steps do not allocate.
+class Endpoint {
+ public:
+  Endpoint(Role role, PlantParts parts, std::unique_ptr<control::Controller> controller,
+           const Vector& q0, double period, int substeps);
+
+  /// Step 1: sample the local state at t (and, at the follower, the force sensor).
+  void measure(long k, double t, StateSample& out) noexcept;
+  /// Steps 2–3: the held torque from the remote sample as received.
+  /// delay_rate_true: ḋ of the remote data's channel if known (NaN otherwise);
+  /// delay_rate_estimated: the estimate from measured delays.
+  void control(const StateSample& remote, double delay_rate_true,
+               double delay_rate_estimated) noexcept;
+  /// Step 5: integrate the plant over [t, t + h] with `substeps` RK4 sub-steps; the held
+  /// part is constant, the local part and the interaction re-evaluated at each stage.
+  void integrate(double t) noexcept;
+
+  Role role() const noexcept { return role_; }
+  int dof() const noexcept { return n_; }
+  const Vector& q() const noexcept { return q_; }
+  const Vector& qd() const noexcept { return qd_; }
+  /// Torque applied at the tick state: held + local part (N·m).
+  const Vector& tau() const noexcept { return tau_tick_; }
+  const control::ControlOutputs& outputs() const noexcept { return out_; }
+  /// Follower: the true contact force F_e and the sensor's reading at the last measure().
+  double true_force() const noexcept { return fe_true_; }
+  double measured_force() const noexcept { return fe_meas_; }
+  model::RobotModel& robot() noexcept { return *parts_.robot; }
+  const env::Environment* environment() const noexcept { return parts_.environment.get(); }
+  const control::Controller& controller() const noexcept { return *controller_; }
+
+ private:
+  void acceleration(double t, const Vector& q, const Vector& qd, Vector& qdd) noexcept;
+
+  Role role_;
+  PlantParts parts_;
+  std::unique_ptr<control::Controller> controller_;
+  int n_;
+  double h_;
+  int substeps_;
+  Vector q_, qd_;
+  control::ControlOutputs out_;
+  control::ControlInputs in_;
+  Vector jt_force_, tau_tick_, g_, tau_, tau_ext_;
+  // RK4 workspace
+  Vector k1q_, k1v_, k2q_, k2v_, k3q_, k3v_, k4q_, k4v_, qs_, vs_;
+  double fe_true_ = 0.0, fe_meas_ = 0.0, rendered_force_ = 0.0;
+};
+
+}  // namespace teleop::sim

@@ -1,0 +1,57 @@
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <optional>
+#include <string>
+
+#include "teleop/config/scenario.hpp"
+#include "teleop/sim/metrics.hpp"
+#include "teleop/sim/trajectory_log.hpp"
+
+namespace teleop::sim {
+
+struct SimulationResult {
+  control::ControllerType controller;
+  Metrics metrics;
+  ChannelStability forward, backward;
+  double wall_time_s = 0.0;  // the tick loop only: no config, no file output
+  long ticks = 0;            // K; rows 0..K were computed
+  bool interrupted = false;  // stopped early by the stop flag (rows 0..ticks are valid)
+  std::optional<TrajectoryLog> log;
+};
+
+/// Fixed-capacity store of one side's sent samples, indexed by sequence number: the
+/// in-memory delay line of the batch simulator (the channel process plays this role in
+/// a distributed run). Capacity comes from the profile's upper bound.
+class DelayLine {
+ public:
+  DelayLine(int dof, double max_delay, double period);
+  StateSample& slot(long seq) noexcept { return ring_[static_cast<size_t>(seq % cap_)]; }
+  /// The sample with index max(0, floor((t_k − d(t_k))/h + 1e-9)), control.md §6 step 2.
+  /// fresh: this index is due (t − d ≥ its send time) and newer than any before, i.e. a
+  /// sample "arrived" at this tick; only those feed the delay estimator.
+  const StateSample& received(long k, double t, double d, double h, bool& fresh) noexcept;
+
+ private:
+  long cap_;
+  std::vector<StateSample> ring_;
+  long newest_ = -1;
+};
+
+/// The batch simulator of control.md §6: two endpoints, two delay lines, one thread.
+/// Deterministic: the same scenario gives the same numbers.
+class Simulation {
+ public:
+  Simulation(const config::Scenario& s, control::ControllerType type);
+  /// keep_log: store every row (the CSV); progress(k, K) is called every 5 % of the run;
+  /// a set *stop ends the run after the current tick (Ctrl-C keeps what was computed).
+  SimulationResult run(bool keep_log, const std::function<void(long, long)>& progress = nullptr,
+                       const std::atomic<bool>* stop = nullptr);
+
+ private:
+  const config::Scenario& s_;
+  control::ControllerType type_;
+};
+
+}  // namespace teleop::sim

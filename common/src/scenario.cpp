@@ -1,0 +1,262 @@
+#include "teleop/config/scenario.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "teleop/env/operator_model.hpp"
+#include "teleop/model/planar_chain.hpp"
+
+namespace teleop::config {
+
+using nlohmann::json;
+
+long Scenario::ticks() const { return std::lround(duration / control_period); }
+
+namespace {
+
+RobotSpec parse_robot(const JsonObject& o, double gravity) {
+  RobotSpec r;
+  r.model = o.choice("model", {"planar2", "planar"});
+  const int n = r.model == "planar2" ? 2 : -1;
+  r.params.m = o.vector("m", n, Check::kPositive);
+  const int len = static_cast<int>(r.params.m.size());
+  r.params.l = o.vector("l", len, Check::kPositive);
+  r.params.I = o.vector("I", len, Check::kNonNegative);
+  r.params.gravity = gravity;
+  o.done();
+  return r;
+}
+
+SideSpec parse_side(const JsonObject& o, double gravity) {
+  SideSpec s;
+  s.robot = parse_robot(o.object("robot"), gravity);
+  s.q0 = o.vector("q0", s.robot.dof());
+  o.done();
+  return s;
+}
+
+control::FlsParams parse_fls(const JsonObject& o) {
+  control::FlsParams f;
+  f.sets_per_input = static_cast<int>(o.integer_or("sets_per_input", f.sets_per_input, 2));
+  auto range = [&](const char* key, double& lo, double& hi) {
+    if (!o.has(key)) return;
+    const Vector r = o.vector(key, 2);
+    if (!(r[1] > r[0]))
+      throw ConfigError(o.path(key), "expected [lo, hi] with hi > lo, got [" +
+                                         std::to_string(r[0]) + ", " + std::to_string(r[1]) + "]");
+    lo = r[0];
+    hi = r[1];
+  };
+  range("velocity_range", f.velocity_lo, f.velocity_hi);
+  range("position_range", f.position_lo, f.position_hi);
+  if (o.has("gamma")) {
+    const Vector g = o.vector("gamma", 2, Check::kNonNegative);
+    f.gamma1 = g[0];
+    f.gamma2 = g[1];
+  }
+  f.lambda = o.number_or("lambda", f.lambda, Check::kNonNegative);
+  f.leakage = o.number_or("leakage", f.leakage, Check::kNonNegative);
+  f.law = o.choice_or("law", "tracking", {"tracking", "lyapunov"}) == "tracking"
+              ? control::AdaptationLaw::kTracking
+              : control::AdaptationLaw::kLyapunov;
+  o.done();
+  return f;
+}
+
+control::ControllerParams parse_controller(const JsonObject& o) {
+  control::ControllerParams c;
+  c.type = *control::parse_controller_type(
+      o.choice("type", {"p_d", "pd_d", "pd_d_gamma", "pd_d_e", "afpd_d"}));
+  c.kd = o.number("kd", Check::kNonNegative);
+  c.kb = o.number("kb", Check::kPositive);
+  c.B = o.number("B", Check::kNonNegative);
+  if (o.has("eta")) {
+    const JsonObject e = o.object("eta");
+    if (e.choice("mode", {"constant", "estimated"}) == "constant") {
+      c.eta_mode = control::EtaMode::kConstant;
+      c.eta_value = e.number("value", Check::kPositive);
+    } else {
+      c.eta_mode = control::EtaMode::kEstimated;
+      c.eta_mu = e.number("mu", Check::kUnitOpen);
+      c.eta_cutoff_hz = e.number("cutoff_hz", Check::kPositive);
+    }
+    e.done();
+  }
+  const std::string ft = o.choice_or("force_terms", "auto", {"auto", "on", "off"});
+  c.force_terms = ft == "auto" ? control::ForceTerms::kAuto
+                  : ft == "on" ? control::ForceTerms::kOn
+                               : control::ForceTerms::kOff;
+  c.force_feedback_gain =
+      o.number_or("force_feedback_gain", c.force_feedback_gain, Check::kNonNegative);
+  if (o.has("fls")) c.fls = parse_fls(o.object("fls"));
+  o.done();
+  return c;
+}
+
+OperatorSpec parse_operator(const JsonObject& o, int dof, const std::string& base_dir) {
+  OperatorSpec op;
+  o.choice("type", {"impedance"});
+  op.K = o.number("K", Check::kNonNegative);
+  op.B = o.number("B", Check::kNonNegative);
+  const JsonObject r = o.object("reference");
+  op.reference.type = r.choice("type", {"sine", "replay"});
+  if (op.reference.type == "sine") {
+    op.reference.offset = r.vector("offset", dof);
+    op.reference.amplitude = r.vector("amplitude", dof);
+    op.reference.omega = r.number("omega", Check::kNonNegative);
+  } else {
+    const std::filesystem::path f(r.string("file"));
+    op.reference.file = f.is_absolute() ? f.string() : (std::filesystem::path(base_dir) / f).string();
+    try {
+      env::ReplayReference::from_csv(op.reference.file, dof);  // validated once, here
+    } catch (const std::exception& e) {
+      throw ConfigError(r.path("file"), std::string("expected a CSV of t, q_ref_1..q_ref_") +
+                                            std::to_string(dof) + ": " + e.what());
+    }
+  }
+  r.done();
+  o.done();
+  return op;
+}
+
+EnvironmentSpec parse_environment(const JsonObject& o) {
+  EnvironmentSpec e;
+  e.type = o.choice("type", {"wall", "none"});
+  if (e.type == "wall") {
+    e.wall.axis = static_cast<int>(o.integer("axis", 0));
+    if (e.wall.axis > 1) throw ConfigError(o.path("axis"), "expected 0 (x) or 1 (y) for a planar arm");
+    e.wall.position = o.number("position");
+    e.wall.K = o.number("K", Check::kNonNegative);
+    e.wall.B = o.number("B", Check::kNonNegative);
+  }
+  o.done();
+  return e;
+}
+
+DelaySpec parse_delay(const JsonObject& o) {
+  DelaySpec d;
+  d.type = o.choice("type", {"constant", "sines"});
+  if (d.type == "constant") {
+    d.value = o.number("value", Check::kNonNegative);
+  } else {
+    d.mean = o.number("mean", Check::kNonNegative);
+    const size_t n = o.array_size("terms");
+    double amplitude_sum = 0.0;
+    for (size_t i = 0; i < n; ++i) {
+      const JsonObject t = o.element("terms", i);
+      delay::SineTerm term;
+      term.amplitude = t.number("amplitude");
+      term.omega = t.number("omega");
+      term.phase = t.number_or("phase", 0.0);
+      t.done();
+      amplitude_sum += std::fabs(term.amplitude);
+      d.terms.push_back(term);
+    }
+    if (d.mean - amplitude_sum < 0.0)
+      throw ConfigError(o.path("mean"), "expected mean >= sum of |amplitude| (a delay is never "
+                                        "negative), got mean " + std::to_string(d.mean) +
+                                        " and sum " + std::to_string(amplitude_sum));
+  }
+  o.done();
+  return d;
+}
+
+}  // namespace
+
+Scenario parse_scenario(const json& j, const std::string& base_dir) {
+  const JsonObject top(j, "");
+  Scenario s;
+  s.json = j;
+  s.name = top.has("name") ? top.string("name") : std::string("scenario");
+  s.duration = top.number("duration", Check::kPositive);
+  s.control_period = top.number("control_period", Check::kPositive);
+  if (s.control_period > s.duration)
+    throw ConfigError("control_period", "expected a period no longer than duration");
+  s.physics_substeps = static_cast<int>(top.integer_or("physics_substeps", 5, 1));
+  s.gravity = top.number_or("gravity", 9.81, Check::kNonNegative);
+  s.leader = parse_side(top.object("leader"), s.gravity);
+  s.follower = parse_side(top.object("follower"), s.gravity);
+  if (s.leader.robot.dof() != s.follower.robot.dof())
+    throw ConfigError("follower.robot.m", "expected the same number of joints as the leader (" +
+                                              std::to_string(s.leader.robot.dof()) + ")");
+  s.controller = parse_controller(top.object("controller"));
+  s.op = parse_operator(top.object("operator"), s.dof(), base_dir);
+  s.environment = parse_environment(top.object("environment"));
+  if (top.has("force_sensor")) {
+    const JsonObject f = top.object("force_sensor");
+    s.force_sensor.gain_error = f.number("gain_error");
+    s.force_sensor.offset = f.number("offset");
+    s.force_sensor.noise_std = f.number("noise_std", Check::kNonNegative);
+    s.force_sensor.seed = static_cast<std::uint64_t>(f.integer_or("seed", 1, 0));
+    f.done();
+  }
+  const JsonObject d = top.object("delay");
+  s.forward = parse_delay(d.object("forward"));
+  s.backward = parse_delay(d.object("backward"));
+  d.done();
+  if (top.has("stability")) {
+    const JsonObject st = top.object("stability");
+    s.stability_mu = st.number("mu", Check::kUnitOpen);
+    st.done();
+  }
+  top.done();
+  return s;
+}
+
+Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(path, "cannot open the scenario file");
+  json j;
+  try {
+    j = json::parse(in, nullptr, true, /*ignore_comments=*/true);
+  } catch (const json::parse_error& e) {
+    throw ConfigError(path, std::string("not valid JSON: ") + e.what());
+  }
+  for (const std::string& o : overrides) apply_override(j, o);
+  const std::string base = std::filesystem::path(path).parent_path().string();
+  Scenario s = parse_scenario(j, base.empty() ? "." : base);
+  s.source = path;
+  return s;
+}
+
+std::unique_ptr<model::RobotModel> make_robot(const RobotSpec& spec) {
+  if (spec.model == "planar2") return std::make_unique<model::Planar2>(spec.params);
+  return std::make_unique<model::PlanarChain>(spec.params);
+}
+
+std::unique_ptr<delay::DelayProfile> make_delay(const DelaySpec& spec) {
+  if (spec.type == "constant") return std::make_unique<delay::ConstantDelay>(spec.value);
+  return std::make_unique<delay::SinesDelay>(spec.mean, spec.terms);
+}
+
+std::unique_ptr<sim::Endpoint> make_endpoint(const Scenario& s, control::Role role,
+                                             control::ControllerType type) {
+  const bool leader = role == control::Role::kLeader;
+  const SideSpec& side = leader ? s.leader : s.follower;
+  sim::PlantParts parts;
+  parts.robot = make_robot(side.robot);
+  if (leader) {
+    std::unique_ptr<env::Reference> ref;
+    const ReferenceSpec& r = s.op.reference;
+    if (r.type == "sine")
+      ref = std::make_unique<env::SineReference>(r.offset, r.amplitude, r.omega);
+    else
+      ref = env::ReplayReference::from_csv(r.file, s.dof());
+    parts.op = std::make_unique<env::ImpedanceOperator>(env::ImpedanceParams{s.op.K, s.op.B},
+                                                        std::move(ref));
+  } else {
+    if (s.environment.type == "wall")
+      parts.environment = std::make_unique<env::Wall>(s.environment.wall);
+    else
+      parts.environment = std::make_unique<env::FreeSpace>();
+    parts.sensor = std::make_unique<env::ForceSensor>(s.force_sensor);
+  }
+  control::ControllerParams cp = s.controller;
+  cp.type = type;
+  auto ctrl = control::make_controller(role, side.robot.dof(), cp);
+  return std::make_unique<sim::Endpoint>(role, std::move(parts), std::move(ctrl), side.q0,
+                                         s.control_period, s.physics_substeps);
+}
+
+}  // namespace teleop::config

@@ -1,0 +1,133 @@
+#include "teleop/sim/simulation.hpp"
+
+#include <chrono>
+#include <cmath>
+
+namespace teleop::sim {
+
+DelayLine::DelayLine(int dof, double max_delay, double period)
+    : cap_(static_cast<long>(std::ceil(max_delay / period)) + 2),
+      ring_(static_cast<size_t>(cap_)) {
+  for (StateSample& s : ring_) s.resize(dof);
+}
+
+const StateSample& DelayLine::received(long k, double t, double d, double h,
+                                       bool& fresh) noexcept {
+  long j = static_cast<long>(std::floor((t - d) / h + 1e-9));
+  const bool due = j >= 0;
+  if (j < 0) j = 0;                        // before the first arrival: sample 0 (system.md)
+  if (j > k) j = k;                        // a negative delay cannot see the future
+  if (j < k - cap_ + 1) j = k - cap_ + 1;  // beyond the profile's bound: oldest kept
+  fresh = due && j > newest_;
+  if (fresh) newest_ = j;
+  return slot(j);
+}
+
+Simulation::Simulation(const config::Scenario& s, control::ControllerType type)
+    : s_(s), type_(type) {}
+
+SimulationResult Simulation::run(bool keep_log, const std::function<void(long, long)>& progress,
+                                 const std::atomic<bool>* stop) {
+  using control::Role;
+  const int n = s_.dof();
+  const double h = s_.control_period;
+  const long K = s_.ticks();
+  auto leader = config::make_endpoint(s_, Role::kLeader, type_);
+  auto follower = config::make_endpoint(s_, Role::kFollower, type_);
+  auto fwd = config::make_delay(s_.forward);
+  auto bwd = config::make_delay(s_.backward);
+  DelayLine to_follower(n, fwd->upper_bound(), h), to_leader(n, bwd->upper_bound(), h);
+  // The leader's kinematics applied to its state as received by the follower: the leader
+  // side of the energy comparison (control.md §7).
+  auto leader_kin = config::make_robot(s_.leader.robot);
+  const env::Environment& wall = *follower->environment();
+
+  SimulationResult r;
+  r.controller = type_;
+  r.ticks = K;
+  const double bound = theorem1_bound(type_, s_.controller, s_.stability_mu);
+  r.forward = check_channel(*fwd, bound, s_.stability_mu, K, h);
+  r.backward = check_channel(*bwd, bound, s_.stability_mu, K, h);
+  if (keep_log) {
+    r.log.emplace(n);
+    r.log->reserve(static_cast<size_t>(K + 1));
+  }
+  const Columns cols(n);
+  MetricsAccumulator metrics(MetricsAccumulator::settle_tick(s_.duration, h));
+  EnergyIntegrator e_follower, e_leader;
+  control::DelayRateEstimator est_l(s_.controller.eta_cutoff_hz),
+      est_f(s_.controller.eta_cutoff_hz);
+  const long progress_every = std::max(1L, K / 20);
+
+  const auto start = std::chrono::steady_clock::now();
+  for (long k = 0; k <= K; ++k) {
+    const double t = static_cast<double>(k) * h;
+    // 1. measure and send.
+    leader->measure(k, t, to_follower.slot(k));
+    follower->measure(k, t, to_leader.slot(k));
+    // 2. receive: zero-order hold of the sample sent at or before t − d(t).
+    const double d_f = fwd->delay(t), d_b = bwd->delay(t);
+    bool new_f = false, new_l = false;
+    const StateSample& at_follower = to_follower.received(k, t, d_f, h, new_f);
+    const StateSample& at_leader = to_leader.received(k, t, d_b, h, new_l);
+    // 3. held torques. The estimator sees the measured delay t_k − t_send of each sample
+    // when it arrives.
+    if (new_f) est_f.update(t, t - at_follower.t);
+    if (new_l) est_l.update(t, t - at_leader.t);
+    leader->control(at_leader, bwd->rate(t), est_l.value());
+    follower->control(at_follower, fwd->rate(t), est_f.value());
+
+    // 4. energies, metrics and the row.
+    model::RobotModel& frob = follower->robot();
+    frob.update(follower->q(), follower->qd());
+    double p, pd;
+    wall.penetration(frob.ee_position(), frob.ee_velocity(), p, pd);
+    const double power_f = pd * follower->true_force();
+    leader_kin->update(at_follower.q, at_follower.qd);
+    const model::Vector2 xl = leader_kin->ee_position(), vl = leader_kin->ee_velocity();
+    wall.penetration(xl, vl, p, pd);
+    const double power_l = pd * wall.force(xl, vl);
+    metrics.add(k, (leader->q() - follower->q()).norm(), (at_follower.q - follower->q()).norm(),
+                e_follower.value(), e_leader.value(), follower->true_force());
+    if (keep_log) {
+      double* row = r.log->append();
+      row[cols.t] = t;
+      for (int i = 0; i < n; ++i) {
+        row[cols.ql + i] = leader->q()[i];
+        row[cols.dql + i] = leader->qd()[i];
+        row[cols.qf + i] = follower->q()[i];
+        row[cols.dqf + i] = follower->qd()[i];
+        row[cols.ql_rx + i] = at_follower.q[i];
+        row[cols.qf_rx + i] = at_leader.q[i];
+        row[cols.taul + i] = leader->tau()[i];
+        row[cols.tauf + i] = follower->tau()[i];
+        row[cols.xil + i] = leader->outputs().xi[i];
+        row[cols.xif + i] = follower->outputs().xi[i];
+      }
+      row[cols.fe] = follower->true_force();
+      row[cols.fe_meas] = follower->measured_force();
+      row[cols.d_fwd] = d_f;
+      row[cols.d_bwd] = d_b;
+      row[cols.e_follower] = e_follower.value();
+      row[cols.e_leader] = e_leader.value();
+    }
+    e_follower.add(power_f, h);
+    e_leader.add(power_l, h);
+    if (k == K) break;
+    if (stop && stop->load(std::memory_order_relaxed)) {
+      r.interrupted = true;
+      r.ticks = k;
+      break;
+    }
+    // 5. integrate both plants over [t_k, t_k + h].
+    leader->integrate(t);
+    follower->integrate(t);
+    if (progress && k % progress_every == 0) progress(k, K);
+  }
+  r.wall_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  r.metrics = metrics.result();
+  return r;
+}
+
+}  // namespace teleop::sim

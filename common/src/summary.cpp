@@ -1,0 +1,57 @@
+#include "teleop/io/summary.hpp"
+
+#include <fstream>
+#include <stdexcept>
+
+namespace teleop::io {
+
+using nlohmann::json;
+
+json metrics_json(const sim::Metrics& m) {
+  return {{"rms_tracking_error", m.rms_tracking_error},
+          {"rms_delayed_tracking_error", m.rms_delayed_tracking_error},
+          {"max_abs_energy_error", m.max_abs_energy_error},
+          {"final_energy_error", m.final_energy_error},
+          {"rms_energy_error", m.rms_energy_error},
+          {"final_follower_energy", m.final_follower_energy},
+          {"final_leader_energy", m.final_leader_energy},
+          {"max_contact_force", m.max_contact_force}};
+}
+
+json stability_json(const sim::ChannelStability& c) {
+  json j = {{"bound", c.bound}, {"d_max", c.d_max}, {"ddot_max", c.ddot_max},
+            {"satisfied", c.satisfied}};
+  if (!c.satisfied) j["reason"] = c.reason;
+  return j;
+}
+
+json summary_json(const config::Scenario& s, const std::vector<sim::SimulationResult>& results) {
+  json controllers = json::object(), stability = json::object();
+  bool interrupted = false;
+  double duration = s.duration;
+  for (const sim::SimulationResult& r : results) {
+    const std::string name = control::controller_type_name(r.controller);
+    json m = metrics_json(r.metrics);
+    m["wall_time_s"] = r.wall_time_s;
+    if (r.interrupted) {
+      m["interrupted_at"] = static_cast<double>(r.ticks) * s.control_period;
+      interrupted = true;
+    }
+    controllers[name] = m;
+    stability[name] = {{"forward", stability_json(r.forward)},
+                       {"backward", stability_json(r.backward)}};
+  }
+  json j = {{"scenario", s.name}, {"duration", duration}, {"controllers", controllers},
+            {"stability", stability}};
+  if (interrupted) j["interrupted"] = true;
+  return j;
+}
+
+void write_json(const std::string& path, const json& j) {
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error(path + ": cannot open for writing");
+  out << j.dump(1) << '\n';
+  if (!out) throw std::runtime_error(path + ": write failed");
+}
+
+}  // namespace teleop::io

@@ -1,0 +1,2 @@
+add_executable(teleop teleop_main.cpp sim_command.cpp check_command.cpp report_command.cpp)
+target_link_libraries(teleop PRIVATE teleop::core CLI11::CLI11 Threads::Threads teleop_warnings)

@@ -1,0 +1,72 @@
+#include <cstdio>
+#include <iostream>
+
+#include "commands.hpp"
+#include "teleop/config/scenario.hpp"
+#include "teleop/sim/metrics.hpp"
+
+namespace teleop::tools {
+namespace {
+
+struct CheckOptions {
+  std::string config;
+  std::string controller;
+  std::vector<std::string> sets;
+};
+
+int run_check(const CheckOptions& o) {
+  config::Scenario s;
+  std::vector<control::ControllerType> types;
+  try {
+    s = config::load_scenario(o.config, o.sets);
+    if (o.controller.empty()) {
+      types = {s.controller.type};
+    } else if (o.controller == "all") {
+      types = control::all_controller_types();
+    } else {
+      auto t = control::parse_controller_type(o.controller);
+      if (!t)
+        throw config::ConfigError("--controller", "expected all, p_d, pd_d, pd_d_gamma, "
+                                                  "pd_d_e or afpd_d; got '" + o.controller + "'");
+      types = {*t};
+    }
+  } catch (const config::ConfigError& e) {
+    std::cerr << "teleop check: " << o.config << ": " << e.what() << "\n";
+    return kExitUsage;
+  }
+  const auto fwd = config::make_delay(s.forward);
+  const auto bwd = config::make_delay(s.backward);
+  const double mu = s.stability_mu;
+  std::printf("scenario %s: Theorem 1 (paper eq. 18), mu = %g, sampled at the %ld ticks\n",
+              s.name.c_str(), mu, s.ticks() + 1);
+  std::printf("  forward  (leader -> follower): %s\n", fwd->describe().c_str());
+  std::printf("  backward (follower -> leader): %s\n", bwd->describe().c_str());
+  bool all_ok = true;
+  for (control::ControllerType t : types) {
+    const double bound = sim::theorem1_bound(t, s.controller, mu);
+    for (int dir = 0; dir < 2; ++dir) {
+      const auto c = sim::check_channel(dir == 0 ? *fwd : *bwd, bound, mu, s.ticks(),
+                                        s.control_period);
+      std::printf("%-11s %-8s bound %.4f s  d_max %.4f s  max|d'| %.4f  %s%s\n",
+                  control::controller_type_name(t), dir == 0 ? "forward" : "backward", c.bound,
+                  c.d_max, c.ddot_max, c.satisfied ? "holds" : "FAILS: ", c.reason.c_str());
+      all_ok = all_ok && c.satisfied;
+    }
+  }
+  std::printf("%s\n", all_ok ? "all conditions hold"
+                             : "some condition fails: stability is not guaranteed by Theorem 1");
+  return all_ok ? 0 : 1;
+}
+
+}  // namespace
+
+Action add_check_command(CLI::App& app) {
+  auto o = std::make_shared<CheckOptions>();
+  app.add_option("config", o->config, "scenario JSON")->required();
+  app.add_option("--controller", o->controller,
+                 "controller type to check, or all (default: the config's)");
+  app.add_option("--set", o->sets, "override a config field: path=value")->type_name("K=V");
+  return [o] { return run_check(*o); };
+}
+
+}  // namespace teleop::tools

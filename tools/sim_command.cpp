@@ -1,0 +1,159 @@
+#include <algorithm>
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "commands.hpp"
+#include "teleop/config/scenario.hpp"
+#include "teleop/io/summary.hpp"
+#include "teleop/sim/simulation.hpp"
+
+namespace teleop::tools {
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int) { g_stop.store(true); }
+
+struct SimOptions {
+  std::string config;
+  std::string controllers;
+  double duration = 0.0;
+  std::vector<std::string> sets;
+  std::string out;
+  int jobs = 0;
+  bool quiet = false;
+};
+
+std::vector<control::ControllerType> parse_list(const std::string& spec,
+                                                control::ControllerType fallback) {
+  if (spec.empty()) return {fallback};
+  if (spec == "all") return control::all_controller_types();
+  std::vector<control::ControllerType> out;
+  std::stringstream ss(spec);
+  std::string name;
+  while (std::getline(ss, name, ',')) {
+    auto t = control::parse_controller_type(name);
+    if (!t)
+      throw config::ConfigError("--controller", "expected all or a comma-separated list of "
+                                                "p_d, pd_d, pd_d_gamma, pd_d_e, afpd_d; got '" +
+                                                    name + "'");
+    if (std::find(out.begin(), out.end(), *t) == out.end()) out.push_back(*t);
+  }
+  return out;
+}
+
+void print_table(const std::vector<sim::SimulationResult>& results) {
+  std::printf("%-11s %10s %10s %10s %10s %10s %10s %10s %9s %9s\n", "controller", "rms_track",
+              "rms_dtrack", "max|eE|", "final_eE", "rms_eE", "E_follower", "E_leader", "max_Fe",
+              "wall_ms");
+  for (const auto& r : results) {
+    const auto& m = r.metrics;
+    std::printf("%-11s %10.5f %10.5f %10.6f %10.6f %10.6f %10.6f %10.6f %9.4f %9.2f\n",
+                control::controller_type_name(r.controller), m.rms_tracking_error,
+                m.rms_delayed_tracking_error, m.max_abs_energy_error, m.final_energy_error,
+                m.rms_energy_error, m.final_follower_energy, m.final_leader_energy,
+                m.max_contact_force, 1e3 * r.wall_time_s);
+  }
+  std::printf("units: rad (tracking), J (energies), N (force); wall_ms = tick loop only\n");
+}
+
+int run_sim(const SimOptions& o) {
+  std::vector<std::string> sets = o.sets;
+  if (o.duration > 0) sets.push_back("duration=" + std::to_string(o.duration));
+  config::Scenario s;
+  std::vector<control::ControllerType> types;
+  try {
+    s = config::load_scenario(o.config, sets);
+    types = parse_list(o.controllers, s.controller.type);
+  } catch (const config::ConfigError& e) {
+    std::cerr << "teleop sim: " << o.config << ": " << e.what() << "\n";
+    return kExitUsage;
+  }
+  const std::string out = o.out.empty() ? "out/" + s.name : o.out;
+  try {
+    std::filesystem::create_directories(out);
+  } catch (const std::exception& e) {
+    std::cerr << "teleop sim: --out " << out << ": " << e.what() << "\n";
+    return kExitUsage;
+  }
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+
+  const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
+  const size_t jobs = std::min<size_t>(types.size(), o.jobs > 0 ? static_cast<size_t>(o.jobs) : hw);
+  std::vector<sim::SimulationResult> results(types.size());
+  std::mutex print_mutex;
+  std::atomic<size_t> next{0};
+  auto worker = [&] {
+    for (size_t i; (i = next.fetch_add(1)) < types.size();) {
+      const char* name = control::controller_type_name(types[i]);
+      sim::Simulation sim(s, types[i]);
+      auto progress = [&](long k, long K) {
+        if (o.quiet || k == 0) return;
+        std::lock_guard<std::mutex> lock(print_mutex);
+        std::fprintf(stderr, "  %-11s %5.1f / %.1f s simulated\n", name, k * s.control_period,
+                     K * s.control_period);
+      };
+      std::function<void(long, long)> cb;
+      if (types.size() == 1) cb = progress;
+      results[i] = sim.run(true, cb, &g_stop);
+      if (!o.quiet) {
+        std::lock_guard<std::mutex> lock(print_mutex);
+        std::fprintf(stderr, "  %-11s done in %.1f ms%s\n", name, 1e3 * results[i].wall_time_s,
+                     results[i].interrupted ? " (interrupted)" : "");
+      }
+    }
+  };
+  if (!o.quiet)
+    std::fprintf(stderr, "teleop sim: %s, %.1f s, %zu controller(s) on %zu thread(s)\n",
+                 s.name.c_str(), s.duration, types.size(), jobs);
+  std::vector<std::thread> pool;
+  for (size_t j = 1; j < jobs; ++j) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+
+  try {
+    for (const auto& r : results)
+      r.log->write_csv(out + "/" + control::controller_type_name(r.controller) + ".csv");
+    io::write_json(out + "/summary.json", io::summary_json(s, results));
+    io::write_json(out + "/scenario.json", s.json);
+  } catch (const std::exception& e) {
+    std::cerr << "teleop sim: " << e.what() << "\n";
+    return 1;
+  }
+  print_table(results);
+  std::printf("wrote %s/summary.json and %zu CSV file(s)\n", out.c_str(), results.size());
+  if (g_stop.load()) {
+    std::fprintf(stderr, "teleop sim: interrupted; partial results written\n");
+    return 130;
+  }
+  return 0;
+}
+
+}  // namespace
+
+Action add_sim_command(CLI::App& app) {
+  auto o = std::make_shared<SimOptions>();
+  app.add_option("config", o->config, "scenario JSON, e.g. config/paper.json")->required();
+  app.add_option("--controller", o->controllers,
+                 "all, or a comma-separated list of p_d,pd_d,pd_d_gamma,pd_d_e,afpd_d "
+                 "(default: the config's controller.type)");
+  app.add_option("--duration", o->duration, "simulated time in s (overrides the config)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--set", o->sets,
+                 "override a config field: path=value, JSON value syntax, e.g. "
+                 "--set controller.kd=4 --set delay.forward=@profile.json")
+      ->type_name("K=V");
+  app.add_option("--out", o->out, "output directory (default: out/<scenario name>)");
+  app.add_option("--jobs", o->jobs, "parallel runs (default: one per core)")
+      ->check(CLI::PositiveNumber);
+  app.add_flag("--quiet", o->quiet, "no progress output");
+  return [o] { return run_sim(*o); };
+}
+
+}  // namespace teleop::tools

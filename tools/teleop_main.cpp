@@ -1,0 +1,36 @@
+// `teleop`: the user's entry to the framework (system.md, "Processes").
+#include <iostream>
+#include <map>
+
+#include "commands.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "teleop - bilateral teleoperation under time-varying delay.\n"
+      "Batch simulation, stability checks and reports for the scenario configs in config/."};
+  app.require_subcommand(1);
+  std::map<CLI::App*, teleop::tools::Action> actions;
+  auto add = [&](const char* name, const char* help, auto adder) {
+    CLI::App* sub = app.add_subcommand(name, help);
+    actions[sub] = adder(*sub);
+  };
+  add("sim", "run a scenario in-process (deterministic batch simulator)",
+      teleop::tools::add_sim_command);
+  add("check", "check Theorem 1 (paper eq. 18) and the delay profiles of a scenario",
+      teleop::tools::add_check_command);
+  add("report", "draw the paper's figures (PNG) from a run directory",
+      teleop::tools::add_report_command);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return teleop::tools::kExitUsage;
+  }
+  for (auto& [sub, action] : actions)
+    if (sub->parsed()) return action();
+  return teleop::tools::kExitUsage;
+}
