@@ -7,6 +7,7 @@ add_library(teleop_core
   src/fuzzy_system.cpp
   src/controller.cpp
   src/endpoint.cpp
+  src/plant_stepper.cpp
   src/json_reader.cpp
   src/scenario.cpp
   src/metrics.cpp

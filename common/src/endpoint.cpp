@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include "plant_stepper.hpp"
+
 namespace teleop::sim {
 
 Endpoint::Endpoint(Role role, PlantParts parts, std::unique_ptr<control::Controller> controller,
@@ -20,9 +22,9 @@ Endpoint::Endpoint(Role role, PlantParts parts, std::unique_ptr<control::Control
   q_ = q0;
   qd_ = Vector::Zero(n_);
   out_.resize(n_);
-  for (Vector* v : {&jt_force_, &tau_tick_, &g_, &tau_, &tau_ext_, &k1q_, &k1v_, &k2q_, &k2v_,
-                    &k3q_, &k3v_, &k4q_, &k4v_, &qs_, &vs_})
-    *v = Vector::Zero(n_);
+  for (Vector* v : {&jt_force_, &tau_tick_, &g_}) *v = Vector::Zero(n_);
+  stepper_ = detail::make_plant_stepper(*parts_.robot, parts_.op.get(),
+                                        parts_.environment.get(), h_, substeps_);
   in_.q = &q_;
   in_.qd = &qd_;
   in_.jt_measured_force = &jt_force_;
@@ -67,42 +69,21 @@ void Endpoint::control(const StateSample& remote, double delay_rate_true,
   tau_tick_ = out_.tau_held - out_.kv * qd_ - out_.kp * q_ + g_;
 }
 
-void Endpoint::acceleration(double t, const Vector& q, const Vector& qd, Vector& qdd) noexcept {
-  model::RobotModel& robot = *parts_.robot;
-  robot.update(q, qd);
-  robot.gravity(g_);
-  tau_ = out_.tau_held - out_.kv * qd - out_.kp * q + g_;
-  if (role_ == Role::kLeader) {
-    parts_.op->torque(t, q, qd, tau_ext_);  // τ_h
-  } else {
-    const double fe = parts_.environment->force(robot.ee_position(), robot.ee_velocity());
-    robot.jacobian_transpose_times(-fe * parts_.environment->direction(), tau_ext_);  // −J_fᵀF_e
-  }
-  tau_ += tau_ext_;
-  robot.forward_dynamics(tau_, qdd);
+void Endpoint::integrate(double t) noexcept {
+  stepper_->integrate(t, out_.tau_held.data(), out_.kv, out_.kp, q_.data(), qd_.data());
 }
 
-void Endpoint::integrate(double t) noexcept {
-  const double dt = h_ / substeps_;
-  for (int s = 0; s < substeps_; ++s) {
-    const double ts = t + s * dt;
-    k1q_ = qd_;
-    acceleration(ts, q_, qd_, k1v_);
-    qs_ = q_ + (0.5 * dt) * k1q_;
-    vs_ = qd_ + (0.5 * dt) * k1v_;
-    k2q_ = vs_;
-    acceleration(ts + 0.5 * dt, qs_, vs_, k2v_);
-    qs_ = q_ + (0.5 * dt) * k2q_;
-    vs_ = qd_ + (0.5 * dt) * k2v_;
-    k3q_ = vs_;
-    acceleration(ts + 0.5 * dt, qs_, vs_, k3v_);
-    qs_ = q_ + dt * k3q_;
-    vs_ = qd_ + dt * k3v_;
-    k4q_ = vs_;
-    acceleration(ts + dt, qs_, vs_, k4v_);
-    q_ += (dt / 6.0) * (k1q_ + 2.0 * k2q_ + 2.0 * k3q_ + k4q_);
-    qd_ += (dt / 6.0) * (k1v_ + 2.0 * k2v_ + 2.0 * k3v_ + k4v_);
+void Endpoint::integrate_pair(Endpoint& a, Endpoint& b, double t) noexcept {
+  const detail::PlantStepper::Inputs ia{a.out_.tau_held.data(), a.out_.kv, a.out_.kp,
+                                        a.q_.data(), a.qd_.data()};
+  const detail::PlantStepper::Inputs ib{b.out_.tau_held.data(), b.out_.kv, b.out_.kp,
+                                        b.q_.data(), b.qd_.data()};
+  if (!a.stepper_->integrate_pair(*b.stepper_, t, ia, ib)) {
+    a.integrate(t);
+    b.integrate(t);
   }
 }
+
+Endpoint::~Endpoint() = default;
 
 }  // namespace teleop::sim

@@ -14,29 +14,33 @@ FuzzyInput::FuzzyInput(int sets, double lo, double hi) : n_(sets), lo_(lo), hi_(
   if (sets < 2) throw std::invalid_argument("an FLS input needs at least 2 sets");
   if (!(hi > lo)) throw std::invalid_argument("an FLS input range needs hi > lo");
   sigma_ = (hi - lo) / (sets - 1);
+  inv_sigma_ = 1.0 / sigma_;
+}
+
+double FuzzyInput::memberships(double x, double* mu) const noexcept {
+  const double xc = std::clamp(x, lo_, hi_);
+  const double u = (xc - lo_) * inv_sigma_;  // in [0, N−1]
+  const int i0 = std::min(static_cast<int>(u + 0.5), n_ - 1);
+  const double d = u - i0;  // in [−0.5, 0.5]
+  mu[i0] = std::exp(-d * d);
+  double up = std::exp(2.0 * d - 1.0);  // μ_{i0+1}/μ_{i0}
+  double dn = std::exp(-2.0 * d - 1.0);  // μ_{i0−1}/μ_{i0}
+  double sum = mu[i0];
+  for (int i = i0 + 1; i < n_; ++i) {
+    mu[i] = mu[i - 1] * up;
+    up *= kExpMinus2;
+    sum += mu[i];
+  }
+  for (int i = i0 - 1; i >= 0; --i) {
+    mu[i] = mu[i + 1] * dn;
+    dn *= kExpMinus2;
+    sum += mu[i];
+  }
+  return sum;
 }
 
 void FuzzyInput::normalized(double x, double* mu) const noexcept {
-  const double xc = std::clamp(x, lo_, hi_);
-  const double u = (xc - lo_) / sigma_;  // in [0, N−1]
-  const int i0 = std::clamp(static_cast<int>(std::lround(u)), 0, n_ - 1);
-  const double d = u - i0;  // in [−0.5, 0.5]
-  mu[i0] = std::exp(-d * d);
-  const double up0 = std::exp(2.0 * d - 1.0);  // μ_{i0+1}/μ_{i0}
-  double sum = mu[i0];
-  double ratio = up0;
-  for (int i = i0 + 1; i < n_; ++i) {
-    mu[i] = mu[i - 1] * ratio;
-    ratio *= kExpMinus2;
-    sum += mu[i];
-  }
-  ratio = kExpMinus2 / up0;  // μ_{i0−1}/μ_{i0} = exp(−2d − 1)
-  for (int i = i0 - 1; i >= 0; --i) {
-    mu[i] = mu[i + 1] * ratio;
-    ratio *= kExpMinus2;
-    sum += mu[i];
-  }
-  const double inv = 1.0 / sum;
+  const double inv = 1.0 / memberships(x, mu);
   for (int i = 0; i < n_; ++i) mu[i] *= inv;
 }
 
@@ -61,8 +65,10 @@ FuzzyCompensator::FuzzyCompensator(int dof, const FlsParams& p)
 
 double FuzzyCompensator::apply(double* theta, double velocity, double position,
                                double gain_e) noexcept {
-  vel_.normalized(velocity, mv_.data());
-  pos_.normalized(position, mq_.data());
+  // ξ_r = μ_v,i μ_q,j / (Σμ_v Σμ_q): one division for the output and the update.
+  const double inv = 1.0 / (vel_.memberships(velocity, mv_.data()) *
+                            pos_.memberships(position, mq_.data()));
+  const double g = gain_e * inv;
   double out = 0.0;
   for (int i = 0; i < n_; ++i) {
     double* row = theta + static_cast<size_t>(i) * n_;
@@ -70,10 +76,10 @@ double FuzzyCompensator::apply(double* theta, double velocity, double position,
     for (int j = 0; j < n_; ++j) acc += row[j] * mq_[static_cast<size_t>(j)];
     out += mv_[static_cast<size_t>(i)] * acc;
     // Θ_r ← Θ_r + h (Γ ξ_r e − σ Θ_r), after the output has used the old Θ.
-    const double gi = gain_e * mv_[static_cast<size_t>(i)];
+    const double gi = g * mv_[static_cast<size_t>(i)];
     for (int j = 0; j < n_; ++j) row[j] = decay_ * row[j] + gi * mq_[static_cast<size_t>(j)];
   }
-  return out;
+  return out * inv;
 }
 
 void FuzzyCompensator::step(const Vector& qd_remote, const Vector& q_remote,

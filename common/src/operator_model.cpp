@@ -56,7 +56,8 @@ std::unique_ptr<ReplayReference> ReplayReference::from_csv(const std::string& pa
   return std::make_unique<ReplayReference>(std::move(times), std::move(values));
 }
 
-void ReplayReference::eval(double t, Vector& q_ref) noexcept {
+void ReplayReference::eval(double t, double* out) noexcept {
+  Eigen::Map<Vector> q_ref(out, dof());
   const size_t n = times_.size();
   if (n == 1 || t <= times_.front()) {
     q_ref = values_.front();

@@ -14,55 +14,13 @@ Planar2::Planar2(const PlanarParams& p) : p_(p) {
   c_ = p.I[1] + m2 * l2 * l2;
   g1_ = (m1 + m2) * p.gravity * l1;
   g2_ = m2 * p.gravity * l2;
+  l1_ = l1;
+  det0_ = a_ * c_ - c_ * c_;
+  b2_ = b_ * b_;
+  l2_ = l2;
 }
 
 std::unique_ptr<RobotModel> Planar2::clone() const { return std::make_unique<Planar2>(p_); }
-
-void Planar2::update(const Vector& q, const Vector& qd) noexcept {
-  t1_.eval(q[0], s1_, c1_);
-  t12_.eval(q[0] + q[1], s12_, c12_);
-  // q2 = (q1 + q2) − q1 by the difference formulas: no third sin/cos.
-  s2_ = s12_ * c1_ - c12_ * s1_;
-  c2_ = c12_ * c1_ + s12_ * s1_;
-  qd1_ = qd[0];
-  qd2_ = qd[1];
-}
-
-void Planar2::gravity(Vector& g) const noexcept {
-  g[0] = -g1_ * s1_ - g2_ * s12_;
-  g[1] = -g2_ * s12_;
-}
-
-Vector2 Planar2::ee_position() const noexcept {
-  const double l1 = p_.l[0], l2 = p_.l[1];
-  return {l1 * s1_ + l2 * s12_, l1 * c1_ + l2 * c12_};
-}
-
-Vector2 Planar2::ee_velocity() const noexcept {
-  const double l1 = p_.l[0], l2 = p_.l[1];
-  const double w12 = qd1_ + qd2_;
-  return {l1 * c1_ * qd1_ + l2 * c12_ * w12, -l1 * s1_ * qd1_ - l2 * s12_ * w12};
-}
-
-void Planar2::jacobian_transpose_times(const Vector2& f, Vector& tau) const noexcept {
-  const double l1 = p_.l[0], l2 = p_.l[1];
-  // J = [ l1 c1 + l2 c12    l2 c12 ]
-  //     [ −l1 s1 − l2 s12  −l2 s12 ]     (control.md §2)
-  tau[0] = (l1 * c1_ + l2 * c12_) * f[0] - (l1 * s1_ + l2 * s12_) * f[1];
-  tau[1] = l2 * c12_ * f[0] - l2 * s12_ * f[1];
-}
-
-void Planar2::forward_dynamics(const Vector& tau, Vector& qdd) noexcept {
-  const double bs = b_ * s2_;
-  // C q̇ (control.md §2, fixed row 2) and G.
-  const double h0 = -bs * (2.0 * qd1_ * qd2_ + qd2_ * qd2_) + (-g1_ * s1_ - g2_ * s12_);
-  const double h1 = bs * qd1_ * qd1_ + (-g2_ * s12_);
-  const double m11 = a_ + 2.0 * b_ * c2_, m12 = c_ + b_ * c2_, m22 = c_;
-  const double r0 = tau[0] - h0, r1 = tau[1] - h1;
-  const double det = m11 * m22 - m12 * m12;
-  qdd[0] = (m22 * r0 - m12 * r1) / det;
-  qdd[1] = (m11 * r1 - m12 * r0) / det;
-}
 
 Matrix Planar2::mass_matrix(const Vector& q) const {
   const double c2 = std::cos(q[1]);

@@ -16,7 +16,7 @@ std::unique_ptr<RobotModel> PlanarChain::clone() const {
   return std::make_unique<PlanarChain>(p_);
 }
 
-void PlanarChain::update(const Vector& q, const Vector& qd) noexcept {
+void PlanarChain::update_raw(const double* q, const double* qd) noexcept {
   double theta = 0.0, w = 0.0;
   Vector2 o(0.0, 0.0);
   for (int i = 0; i < n_; ++i) {
@@ -29,10 +29,10 @@ void PlanarChain::update(const Vector& q, const Vector& qd) noexcept {
     o += p_.l[i] * Vector2(k.s, k.c);
     k.e = o;
   }
-  qd_ = qd;
+  for (int i = 0; i < n_; ++i) qd_[i] = qd[i];
 }
 
-void PlanarChain::gravity(Vector& g) const noexcept {
+void PlanarChain::gravity_raw(double* g) const noexcept {
   // G_i = ∂U/∂q_i = −g Σ_{k≥i} m_k (x_k − o_i,x): turning joint i moves every point
   // beyond it by (y − o_y, −(x − o_x)) per radian.
   double mass = 0.0, mx = 0.0;
@@ -55,11 +55,11 @@ Vector2 PlanarChain::ee_velocity() const noexcept {
   return v;
 }
 
-void PlanarChain::jacobian_transpose_times(const Vector2& f, Vector& tau) const noexcept {
+void PlanarChain::jt_raw(double fx, double fy, double* tau) const noexcept {
   const Vector2 p = links_.back().e;
   for (int i = 0; i < n_; ++i) {
     const Vector2& o = links_[static_cast<size_t>(i)].o;
-    tau[i] = (p[1] - o[1]) * f[0] - (p[0] - o[0]) * f[1];
+    tau[i] = (p[1] - o[1]) * fx - (p[0] - o[0]) * fy;
   }
 }
 
@@ -81,7 +81,7 @@ inline V3 mul(const M3& a, const V3& x) {
 inline double dot(const V3& a, const V3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 }  // namespace
 
-void PlanarChain::forward_dynamics(const Vector& tau, Vector& qdd) noexcept {
+void PlanarChain::forward_dynamics_raw(const double* tau, double* qdd) noexcept {
   // Articulated body algorithm in base-frame coordinates (Featherstone, RBDA ch. 7).
   // Joint i turns about −z (positive q is clockwise) through o_i: S_i = (−1, −o_y, o_x).
   V3 v{0.0, 0.0, 0.0};

@@ -120,8 +120,7 @@ SimulationResult Simulation::run(bool keep_log, const std::function<void(long, l
       break;
     }
     // 5. integrate both plants over [t_k, t_k + h].
-    leader->integrate(t);
-    follower->integrate(t);
+    Endpoint::integrate_pair(*leader, *follower, t);
     if (progress && k % progress_every == 0) progress(k, K);
   }
   r.wall_time_s =

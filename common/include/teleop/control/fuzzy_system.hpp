@@ -14,18 +14,21 @@ class FuzzyInput {
  public:
   FuzzyInput(int sets, double lo, double hi);
   int sets() const noexcept { return n_; }
-  /// Memberships normalised to sum 1, written to mu[0..N).
+  /// Memberships μ_i written to mu[0..N); returns their sum.
   ///
-  /// With u = (x − lo)/σ, μ_{i+1}/μ_i = exp(2(u − i) − 1): starting at the nearest centre
-  /// i0 = round(u), two exp() calls and N products give all N memberships, each within a
-  /// few ulp of the direct formula (the FLS was the second hot spot of a tick).
+  /// With u = (x − lo)/σ, μ_{i+1}/μ_i = exp(2(u − i) − 1): from the nearest centre
+  /// i0 = round(u), three independent exp() calls and N products give all N memberships,
+  /// each within a few ulp of the direct formula (the FLS was the second hot spot of a
+  /// tick), and no value underflows before its true value does.
+  double memberships(double x, double* mu) const noexcept;
+  /// Memberships normalised to sum 1.
   void normalized(double x, double* mu) const noexcept;
   /// The direct formula, one exp() per set (reference for tests).
   void memberships_direct(double x, double* mu) const noexcept;
 
  private:
   int n_;
-  double lo_, hi_, sigma_;
+  double lo_, hi_, sigma_, inv_sigma_;
 };
 
 enum class AdaptationLaw { kTracking, kLyapunov };

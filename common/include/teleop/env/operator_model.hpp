@@ -15,7 +15,8 @@ using Vector = Eigen::VectorXd;
 class Reference {
  public:
   virtual ~Reference() = default;
-  virtual void eval(double t, Vector& q_ref) noexcept = 0;
+  /// Writes q_ref(t) to q_ref[0..dof).
+  virtual void eval(double t, double* q_ref) noexcept = 0;
   virtual int dof() const noexcept = 0;
   virtual std::unique_ptr<Reference> clone() const = 0;
 };
@@ -25,10 +26,10 @@ class SineReference final : public Reference {
  public:
   SineReference(Vector offset, Vector amplitude, double omega)
       : offset_(std::move(offset)), amplitude_(std::move(amplitude)), omega_(omega) {}
-  void eval(double t, Vector& q_ref) noexcept override {
+  void eval(double t, double* q_ref) noexcept override {
     double s, c;
     trig_.eval(omega_ * t, s, c);
-    q_ref = offset_ + amplitude_ * s;
+    for (Eigen::Index i = 0; i < offset_.size(); ++i) q_ref[i] = offset_[i] + amplitude_[i] * s;
   }
   int dof() const noexcept override { return static_cast<int>(offset_.size()); }
   std::unique_ptr<Reference> clone() const override {
@@ -49,7 +50,7 @@ class ReplayReference final : public Reference {
   ReplayReference(std::vector<double> times, std::vector<Vector> values);
   /// Reads a CSV with a header line; throws std::runtime_error naming file and line.
   static std::unique_ptr<ReplayReference> from_csv(const std::string& path, int dof);
-  void eval(double t, Vector& q_ref) noexcept override;
+  void eval(double t, double* q_ref) noexcept override;
   int dof() const noexcept override { return static_cast<int>(values_.front().size()); }
   std::unique_ptr<Reference> clone() const override {
     return std::make_unique<ReplayReference>(times_, values_);
@@ -75,8 +76,14 @@ class ImpedanceOperator {
   ImpedanceOperator(const ImpedanceOperator& o)
       : p_(o.p_), ref_(o.ref_->clone()), q_ref_(o.q_ref_) {}
   void torque(double t, const Vector& q, const Vector& qd, Vector& tau) noexcept {
-    ref_->eval(t, q_ref_);
-    tau = p_.K * (q_ref_ - q) - p_.B * qd;
+    tau.setZero();
+    add_torque(t, q.data(), qd.data(), tau.data());
+  }
+  /// tau[i] += τ_h,i for joint arrays of dof().
+  void add_torque(double t, const double* q, const double* qd, double* tau) noexcept {
+    ref_->eval(t, q_ref_.data());
+    for (Eigen::Index i = 0; i < q_ref_.size(); ++i)
+      tau[i] += p_.K * (q_ref_[i] - q[i]) - p_.B * qd[i];
   }
   const Vector& last_reference() const noexcept { return q_ref_; }
 

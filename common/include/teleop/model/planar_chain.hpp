@@ -24,12 +24,24 @@ class PlanarChain final : public RobotModel {
   std::string name() const override { return "planar"; }
   std::unique_ptr<RobotModel> clone() const override;
 
-  void update(const Vector& q, const Vector& qd) noexcept override;
-  void gravity(Vector& g) const noexcept override;
+  void update(const Vector& q, const Vector& qd) noexcept override {
+    update_raw(q.data(), qd.data());
+  }
+  void gravity(Vector& g) const noexcept override { gravity_raw(g.data()); }
   Vector2 ee_position() const noexcept override;
   Vector2 ee_velocity() const noexcept override;
-  void jacobian_transpose_times(const Vector2& f, Vector& tau) const noexcept override;
-  void forward_dynamics(const Vector& tau, Vector& qdd) noexcept override;
+  void jacobian_transpose_times(const Vector2& f, Vector& tau) const noexcept override {
+    jt_raw(f[0], f[1], tau.data());
+  }
+  void forward_dynamics(const Vector& tau, Vector& qdd) noexcept override {
+    forward_dynamics_raw(tau.data(), qdd.data());
+  }
+
+  // The tick operations on raw arrays of n (see Planar2).
+  void update_raw(const double* q, const double* qd) noexcept;
+  void gravity_raw(double* g) const noexcept;
+  void jt_raw(double fx, double fy, double* tau) const noexcept;
+  void forward_dynamics_raw(const double* tau, double* qdd) noexcept;
 
   Matrix mass_matrix(const Vector& q) const override;
   Matrix coriolis_matrix(const Vector& q, const Vector& qd) const override;

@@ -8,12 +8,14 @@ namespace teleop::model {
 ///
 /// Keeps sin/cos of a base angle b computed by libm and evaluates a = b + δ with the
 /// addition theorem, sin δ and cos δ from their Taylor series. For |δ| ≤ kMaxStep the
-/// truncation error is below 1e-18, so the result equals libm's to a few ulp; a larger
-/// step re-bases with libm. It removes almost all libm calls from the integrator, which
-/// is where the batch simulator spent most of its time (docs/results.md).
+/// truncation error is below 3e-18 (δ⁷/7! and δ⁸/8!), so the result equals libm's to a
+/// few ulp; a larger step re-bases with libm. An arm moving at 1 rad/s re-bases about
+/// every 10 ms, so almost all libm calls leave the integrator, where they were most of
+/// the batch simulator's time; the short polynomials keep the dependency chain of an
+/// RK4 stage short (docs/results.md).
 class AngleTrig {
  public:
-  static constexpr double kMaxStep = 0.1;  // rad; δ¹¹/11! < 3e-19
+  static constexpr double kMaxStep = 0.01;  // rad; δ⁷/7! < 2e-18
 
   void eval(double a, double& s, double& c) noexcept {
     const double d = a - base_;
@@ -25,10 +27,11 @@ class AngleTrig {
       c = cb_;
       return;
     }
+    // Horner form with constant coefficients: multiplications only (a division by 6.0
+    // is not turned into a multiplication without -ffast-math).
     const double d2 = d * d;
-    const double sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))));
-    const double cd =
-        1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0 * (1.0 - d2 / 90.0))));
+    const double sd = d * (1.0 + d2 * (-1.0 / 6 + d2 * (1.0 / 120)));
+    const double cd = 1.0 + d2 * (-0.5 + d2 * (1.0 / 24 + d2 * (-1.0 / 720)));
     s = sb_ * cd + cb_ * sd;
     c = cb_ * cd - sb_ * sd;
   }

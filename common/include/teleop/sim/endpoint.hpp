@@ -10,6 +10,9 @@
 #include "teleop/model/robot_model.hpp"
 
 namespace teleop::sim {
+namespace detail {
+class PlantStepper;
+}
 
 using Vector = Eigen::VectorXd;
 using control::Role;
@@ -43,6 +46,9 @@ class Endpoint {
  public:
   Endpoint(Role role, PlantParts parts, std::unique_ptr<control::Controller> controller,
            const Vector& q0, double period, int substeps);
+  ~Endpoint();
+  Endpoint(const Endpoint&) = delete;
+  Endpoint& operator=(const Endpoint&) = delete;
 
   /// Step 1: sample the local state at t (and, at the follower, the force sensor).
   void measure(long k, double t, StateSample& out) noexcept;
@@ -54,6 +60,9 @@ class Endpoint {
   /// Step 5: integrate the plant over [t, t + h] with `substeps` RK4 sub-steps; the held
   /// part is constant, the local part and the interaction re-evaluated at each stage.
   void integrate(double t) noexcept;
+  /// a.integrate(t) and b.integrate(t) with the same numbers, interleaved when both plants
+  /// are of one model type (the batch simulator: about 1.7× faster on this machine).
+  static void integrate_pair(Endpoint& a, Endpoint& b, double t) noexcept;
 
   Role role() const noexcept { return role_; }
   int dof() const noexcept { return n_; }
@@ -70,7 +79,6 @@ class Endpoint {
   const control::Controller& controller() const noexcept { return *controller_; }
 
  private:
-  void acceleration(double t, const Vector& q, const Vector& qd, Vector& qdd) noexcept;
 
   Role role_;
   PlantParts parts_;
@@ -81,9 +89,8 @@ class Endpoint {
   Vector q_, qd_;
   control::ControlOutputs out_;
   control::ControlInputs in_;
-  Vector jt_force_, tau_tick_, g_, tau_, tau_ext_;
-  // RK4 workspace
-  Vector k1q_, k1v_, k2q_, k2v_, k3q_, k3v_, k4q_, k4v_, qs_, vs_;
+  Vector jt_force_, tau_tick_, g_;
+  std::unique_ptr<detail::PlantStepper> stepper_;  // RK4 over the plant, per model type
   double fe_true_ = 0.0, fe_meas_ = 0.0, rendered_force_ = 0.0;
 };
 

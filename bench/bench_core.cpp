@@ -1,0 +1,138 @@
+// Benchmarks of the core (issue "Core control library"): one tick of each controller,
+// one FLS step, the whole paper scenario per controller, and scaling with DOF and with
+// the number of FLS sets. Results and the command line are in docs/results.md.
+#include <benchmark/benchmark.h>
+
+#include <string>
+
+#include "teleop/config/scenario.hpp"
+#include "teleop/control/fuzzy_system.hpp"
+#include "teleop/sim/simulation.hpp"
+
+namespace {
+
+using namespace teleop;
+
+std::string paper_path() { return std::string(TELEOP_SOURCE_DIR) + "/config/paper.json"; }
+
+std::string array_of(int n, double v) {
+  std::string s = "[";
+  for (int i = 0; i < n; ++i) s += (i ? "," : "") + std::to_string(v);
+  return s + "]";
+}
+
+/// The paper scenario, or an n-link planar chain version of it (same total reach).
+config::Scenario scenario(int dof, int sets = 5) {
+  std::vector<std::string> o{"controller.fls.sets_per_input=" + std::to_string(sets)};
+  if (dof > 0) {
+    for (const char* side : {"leader", "follower"}) {
+      const std::string p = side;
+      o.push_back(p + ".robot.model=planar");
+      o.push_back(p + ".robot.m=" + array_of(dof, 0.3 / dof));
+      o.push_back(p + ".robot.l=" + array_of(dof, 0.6 / dof));
+      o.push_back(p + ".robot.I=" + array_of(dof, 0.02 / dof));
+      o.push_back(p + ".q0=" + array_of(dof, 0.2));
+    }
+    o.push_back("operator.reference.offset=" + array_of(dof, 0.2));
+    o.push_back("operator.reference.amplitude=" + array_of(dof, 0.1));
+    o.push_back("environment.position=0.3");
+  }
+  return config::load_scenario(paper_path(), o);
+}
+
+/// One control tick of both endpoints: measure, delay line, control, integrate.
+void run_ticks(benchmark::State& state, const config::Scenario& s, control::ControllerType t) {
+  auto leader = config::make_endpoint(s, control::Role::kLeader, t);
+  auto follower = config::make_endpoint(s, control::Role::kFollower, t);
+  auto fwd = config::make_delay(s.forward);
+  sim::DelayLine to_f(s.dof(), fwd->upper_bound(), s.control_period);
+  sim::DelayLine to_l(s.dof(), fwd->upper_bound(), s.control_period);
+  const double h = s.control_period;
+  long k = 0;
+  for (auto _ : state) {
+    const double t_k = static_cast<double>(k) * h;
+    leader->measure(k, t_k, to_f.slot(k));
+    follower->measure(k, t_k, to_l.slot(k));
+    bool fresh;
+    const double d = fwd->delay(t_k);
+    const auto& at_f = to_f.received(k, t_k, d, h, fresh);
+    const auto& at_l = to_l.received(k, t_k, d, h, fresh);
+    leader->control(at_l, fwd->rate(t_k), 0.0);
+    follower->control(at_f, fwd->rate(t_k), 0.0);
+    sim::Endpoint::integrate_pair(*leader, *follower, t_k);
+    benchmark::DoNotOptimize(follower->q().data());
+    if (++k == 30000) {  // stay inside the scenario's 30 s
+      state.PauseTiming();
+      leader = config::make_endpoint(s, control::Role::kLeader, t);
+      follower = config::make_endpoint(s, control::Role::kFollower, t);
+      k = 0;
+      state.ResumeTiming();
+    }
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+
+void BM_Tick(benchmark::State& state) {
+  const auto t = control::all_controller_types()[static_cast<size_t>(state.range(0))];
+  state.SetLabel(control::controller_type_name(t));
+  run_ticks(state, scenario(0), t);
+}
+BENCHMARK(BM_Tick)->DenseRange(0, 4);
+
+void BM_TickDof(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  state.SetLabel("afpd_d, planar n=" + std::to_string(n));
+  run_ticks(state, scenario(n), control::ControllerType::kAfpdD);
+}
+BENCHMARK(BM_TickDof)->Arg(2)->Arg(4)->Arg(7)->Arg(16);
+
+void BM_TickFlsSets(benchmark::State& state) {
+  const int sets = static_cast<int>(state.range(0));
+  state.SetLabel("afpd_d, planar2, " + std::to_string(sets * sets) + " rules per FLS");
+  run_ticks(state, scenario(0, sets), control::ControllerType::kAfpdD);
+}
+BENCHMARK(BM_TickFlsSets)->Arg(3)->Arg(5)->Arg(7)->Arg(9);
+
+/// One FLS step of one side (2 joints × 2 systems): output and Θ update.
+void BM_FlsStep(benchmark::State& state) {
+  control::FlsParams p;
+  p.sets_per_input = static_cast<int>(state.range(0));
+  control::FuzzyCompensator fls(2, p);
+  Eigen::VectorXd qd(2), q(2), qd_r(2), q_r(2), e(2), out(2);
+  qd << 0.3, -0.2;
+  q << 0.4, 1.2;
+  qd_r << 0.25, -0.1;
+  q_r << 0.5, 1.1;
+  e << 0.01, -0.02;
+  for (auto _ : state) {
+    qd[0] += 1e-9;  // keep the inputs moving
+    fls.step(qd_r, q_r, qd, q, e, 1e-3, out);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetLabel(std::to_string(p.sets_per_input) + " sets per input");
+}
+BENCHMARK(BM_FlsStep)->Arg(3)->Arg(5)->Arg(7)->Arg(9);
+
+/// The whole 30 s paper scenario (30 001 ticks), as `teleop sim` runs it; arg 1 keeps
+/// the per-tick log in memory as `teleop sim` does (no file output in either case).
+void BM_PaperScenario(benchmark::State& state) {
+  const auto t = control::all_controller_types()[static_cast<size_t>(state.range(0))];
+  const bool log = state.range(1) != 0;
+  const config::Scenario s = scenario(0);
+  for (auto _ : state) {
+    sim::Simulation simulation(s, t);
+    auto r = simulation.run(log);
+    benchmark::DoNotOptimize(r.metrics.rms_tracking_error);
+  }
+  state.SetLabel(std::string(control::controller_type_name(t)) + (log ? ", with log" : ""));
+  state.counters["realtime_factor"] = benchmark::Counter(
+      s.duration * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_PaperScenario)
+    ->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1}})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(1.0);
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,117 @@
+// The control tick must not allocate (conventions.md, "Real-time code"): count calls to
+// the global operator new around measure → control → integrate of both endpoints, for
+// every controller type, with DOF 2 (planar2) and 5 (planar chain).
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "teleop/config/scenario.hpp"
+#include "teleop/sim/simulation.hpp"
+
+namespace {
+std::atomic<long> g_allocations{0};
+std::atomic<bool> g_counting{false};
+}  // namespace
+
+// GCC 12 flags free() on memory from a replaced operator new; both sides are ours here.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+
+void* operator new(std::size_t n) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+namespace {
+
+using namespace teleop;
+
+struct Case {
+  control::ControllerType type;
+  int dof;
+};
+
+class NoAllocation : public ::testing::TestWithParam<Case> {};
+
+config::Scenario scenario_for(int dof) {
+  std::vector<std::string> sets;
+  if (dof != 2) {
+    auto arr = [&](double v) {
+      std::string s = "[";
+      for (int i = 0; i < dof; ++i) s += (i ? "," : "") + std::to_string(v);
+      return s + "]";
+    };
+    for (const char* side : {"leader", "follower"}) {
+      const std::string p = side;
+      sets.push_back(p + ".robot.model=planar");
+      sets.push_back(p + ".robot.m=" + arr(0.2));
+      sets.push_back(p + ".robot.l=" + arr(0.15));
+      sets.push_back(p + ".robot.I=" + arr(0.01));
+      sets.push_back(p + ".q0=" + arr(0.1));
+    }
+    sets.push_back("operator.reference.offset=" + arr(0.1));
+    sets.push_back("operator.reference.amplitude=" + arr(0.2));
+  }
+  return config::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/config/paper.json", sets);
+}
+
+TEST_P(NoAllocation, TickAllocatesNothing) {
+  const Case c = GetParam();
+  const config::Scenario s = scenario_for(c.dof);
+  auto leader = config::make_endpoint(s, control::Role::kLeader, c.type);
+  auto follower = config::make_endpoint(s, control::Role::kFollower, c.type);
+  auto fwd = config::make_delay(s.forward);
+  sim::DelayLine line_f(c.dof, fwd->upper_bound(), s.control_period);
+  sim::DelayLine line_l(c.dof, fwd->upper_bound(), s.control_period);
+  control::DelayRateEstimator est(1.0);
+  const double h = s.control_period;
+
+  auto tick = [&](long k) {
+    const double t = static_cast<double>(k) * h;
+    leader->measure(k, t, line_f.slot(k));
+    follower->measure(k, t, line_l.slot(k));
+    bool fresh = false;
+    const sim::StateSample& at_f = line_f.received(k, t, fwd->delay(t), h, fresh);
+    if (fresh) est.update(t, t - at_f.t);
+    const sim::StateSample& at_l = line_l.received(k, t, fwd->delay(t), h, fresh);
+    leader->control(at_l, fwd->rate(t), est.value());
+    follower->control(at_f, fwd->rate(t), est.value());
+    leader->integrate(t);
+    follower->integrate(t);
+  };
+  for (long k = 0; k < 10; ++k) tick(k);  // warm-up, outside the count
+  g_allocations = 0;
+  g_counting = true;
+  for (long k = 10; k < 3000; ++k) tick(k);  // 3 s: past the first arrivals at ~1.3 s
+  g_counting = false;
+  EXPECT_EQ(g_allocations.load(), 0) << control::controller_type_name(c.type) << " dof " << c.dof;
+  // The counter itself works (so the zero above means something).
+  g_allocations = 0;
+  g_counting = true;
+  auto* probe = new std::vector<double>(16);
+  g_counting = false;
+  delete probe;
+  EXPECT_GE(g_allocations.load(), 1);
+}
+
+std::vector<Case> cases() {
+  std::vector<Case> v;
+  for (auto t : control::all_controller_types())
+    for (int dof : {2, 5}) v.push_back({t, dof});
+  return v;
+}
+
+INSTANTIATE_TEST_SUITE_P(AllControllers, NoAllocation, ::testing::ValuesIn(cases()),
+                         [](const auto& info) {
+                           return std::string(control::controller_type_name(info.param.type)) +
+                                  "_dof" + std::to_string(info.param.dof);
+                         });
+
+}  // namespace

@@ -1,0 +1,128 @@
+// The `teleop` command line as users and other tools rely on it: sim's output files and
+// their schema, check's exit codes, --help everywhere.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int code;
+  std::string output;
+};
+
+Result run(const std::string& args) {
+  const std::string cmd = std::string(TELEOP_BIN_DIR) + "/teleop " + args + " 2>&1";
+  Result r{-1, {}};
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
+  const int status = pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+const std::string kPaper = std::string(TELEOP_SOURCE_DIR) + "/config/paper.json";
+
+class TempDir {
+ public:
+  TempDir() {
+    char tmpl[] = "/tmp/teleop_cli_XXXXXX";
+    path_ = mkdtemp(tmpl);
+  }
+  ~TempDir() { fs::remove_all(path_); }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+TEST(TeleopCli, HelpOnEveryCommand) {
+  for (const char* sub : {"", "sim ", "check ", "report "}) {
+    const Result r = run(std::string(sub) + "--help");
+    EXPECT_EQ(r.code, 0) << sub << r.output;
+    EXPECT_NE(r.output.find("Usage"), std::string::npos) << sub << r.output;
+  }
+  EXPECT_EQ(run("").code, 2);             // a subcommand is required
+  EXPECT_EQ(run("frobnicate").code, 2);   // unknown subcommand
+}
+
+TEST(TeleopCli, SimWritesSummaryAndCsvInTheDocumentedSchema) {
+  TempDir dir;
+  const Result r = run("sim " + kPaper + " --duration 0.5 --controller pd_d,afpd_d --quiet --out " +
+                       dir.path());
+  ASSERT_EQ(r.code, 0) << r.output;
+  std::ifstream in(dir.path() + "/summary.json");
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["scenario"], "paper");
+  EXPECT_DOUBLE_EQ(j["duration"].get<double>(), 0.5);
+  ASSERT_EQ(j["controllers"].size(), 2u);
+  for (const char* c : {"pd_d", "afpd_d"}) {
+    const auto& m = j["controllers"][c];
+    for (const char* k : {"rms_tracking_error", "rms_delayed_tracking_error",
+                          "max_abs_energy_error", "final_energy_error", "rms_energy_error",
+                          "final_follower_energy", "final_leader_energy", "max_contact_force",
+                          "wall_time_s"})
+      EXPECT_TRUE(m.contains(k) && m[k].is_number()) << c << " " << k;
+    for (const char* dir_name : {"forward", "backward"})
+      for (const char* k : {"bound", "d_max", "ddot_max", "satisfied"})
+        EXPECT_TRUE(j["stability"][c][dir_name].contains(k)) << c << " " << dir_name << " " << k;
+    std::ifstream csv(dir.path() + "/" + c + ".csv");
+    std::string header;
+    std::getline(csv, header);
+    EXPECT_EQ(header,
+              "t,ql_1,ql_2,dql_1,dql_2,qf_1,qf_2,dqf_1,dqf_2,ql_rx_1,ql_rx_2,qf_rx_1,qf_rx_2,"
+              "taul_1,taul_2,tauf_1,tauf_2,fe,fe_meas,d_fwd,d_bwd,e_follower,e_leader,xil_1,"
+              "xil_2,xif_1,xif_2");
+    size_t rows = 0;
+    for (std::string line; std::getline(csv, line);) ++rows;
+    EXPECT_EQ(rows, 501u);  // ticks 0..K with K = 0.5 s / 1 ms
+  }
+}
+
+TEST(TeleopCli, CheckFailsOnThePapersOwnDelayAndSaysWhy) {
+  const Result r = run("check " + kPaper);
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("1.5510"), std::string::npos) << r.output;  // afpd_d bound
+  EXPECT_NE(r.output.find("mu"), std::string::npos) << r.output;      // max |d'| 0.7 > 0.5
+}
+
+TEST(TeleopCli, CheckPassesWhenEveryConditionHolds) {
+  // Smaller, slower delay variation: d_max = 1.0 + 0.1 = 1.1 s < 1.551 s, max|d'| = 0.2.
+  const Result r = run("check " + kPaper +
+                       " --set delay.forward.terms.0.amplitude=0.1 --set "
+                       "delay.forward.terms.1.amplitude=0 --set "
+                       "delay.backward.terms.0.amplitude=0.1 --set "
+                       "delay.backward.terms.1.amplitude=0");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("all conditions hold"), std::string::npos) << r.output;
+  // d_max = 1.16 s is below every controller's bound (the smallest, P+d's, is 1.2 s).
+  EXPECT_EQ(run("check " + kPaper + " --controller all --set delay.forward.mean=1.15 --set "
+                "delay.forward.terms.0.amplitude=0.01 --set delay.forward.terms.1.amplitude=0 "
+                "--set delay.backward.mean=1.15 --set delay.backward.terms.0.amplitude=0.01 "
+                "--set delay.backward.terms.1.amplitude=0")
+                .code,
+            0);
+  // A delay above the P+d bound (1.2 s) fails for p_d only.
+  const Result p = run("check " + kPaper + " --controller p_d --set delay.forward.mean=1.3 --set "
+                       "delay.forward.terms.0.amplitude=0 --set delay.forward.terms.1.amplitude=0");
+  EXPECT_EQ(p.code, 1) << p.output;
+  EXPECT_NE(p.output.find("d_max"), std::string::npos) << p.output;
+}
+
+TEST(TeleopCli, CheckRejectsBadInputWithExitTwo) {
+  EXPECT_EQ(run("check " + kPaper + " --controller nope").code, 2);
+  EXPECT_EQ(run("check /nonexistent.json").code, 2);
+}
+
+}  // namespace
