@@ -21,3 +21,4 @@ target_include_directories(teleop_core PUBLIC
 # Public headers use Eigen and nlohmann::json types.
 target_link_libraries(teleop_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE teleop_warnings)
+include(${CMAKE_CURRENT_SOURCE_DIR}/transport.cmake)

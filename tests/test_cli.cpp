@@ -1,7 +1,6 @@
 // The `teleop` command line as users and other tools rely on it: sim's output files and
 // their schema, check's exit codes, --help everywhere.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -10,46 +9,22 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "test_support.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int code;
-  std::string output;
-};
+using teleop::testing::CommandResult;
+using teleop::testing::TempDir;
 
-Result run(const std::string& args) {
-  const std::string cmd = std::string(TELEOP_BIN_DIR) + "/teleop " + args + " 2>&1";
-  Result r{-1, {}};
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
-  const int status = pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+CommandResult run(const std::string& args) { return teleop::testing::run_teleop(args); }
 
 const std::string kPaper = std::string(TELEOP_SOURCE_DIR) + "/config/paper.json";
 
-class TempDir {
- public:
-  TempDir() {
-    char tmpl[] = "/tmp/teleop_cli_XXXXXX";
-    path_ = mkdtemp(tmpl);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  const std::string& path() const { return path_; }
-
- private:
-  std::string path_;
-};
-
 TEST(TeleopCli, HelpOnEveryCommand) {
   for (const char* sub : {"", "sim ", "check ", "report "}) {
-    const Result r = run(std::string(sub) + "--help");
+    const CommandResult r = run(std::string(sub) + "--help");
     EXPECT_EQ(r.code, 0) << sub << r.output;
     EXPECT_NE(r.output.find("Usage"), std::string::npos) << sub << r.output;
   }
@@ -59,10 +34,10 @@ TEST(TeleopCli, HelpOnEveryCommand) {
 
 TEST(TeleopCli, SimWritesSummaryAndCsvInTheDocumentedSchema) {
   TempDir dir;
-  const Result r = run("sim " + kPaper + " --duration 0.5 --controller pd_d,afpd_d --quiet --out " +
-                       dir.path());
+  const CommandResult r = run("sim " + kPaper + " --duration 0.5 --controller pd_d,afpd_d --quiet --out " +
+                       dir.path().string());
   ASSERT_EQ(r.code, 0) << r.output;
-  std::ifstream in(dir.path() + "/summary.json");
+  std::ifstream in(dir.path().string() + "/summary.json");
   const auto j = nlohmann::json::parse(in);
   EXPECT_EQ(j["scenario"], "paper");
   EXPECT_DOUBLE_EQ(j["duration"].get<double>(), 0.5);
@@ -77,7 +52,7 @@ TEST(TeleopCli, SimWritesSummaryAndCsvInTheDocumentedSchema) {
     for (const char* dir_name : {"forward", "backward"})
       for (const char* k : {"bound", "d_max", "ddot_max", "satisfied"})
         EXPECT_TRUE(j["stability"][c][dir_name].contains(k)) << c << " " << dir_name << " " << k;
-    std::ifstream csv(dir.path() + "/" + c + ".csv");
+    std::ifstream csv(dir.path().string() + "/" + c + ".csv");
     std::string header;
     std::getline(csv, header);
     EXPECT_EQ(header,
@@ -91,7 +66,7 @@ TEST(TeleopCli, SimWritesSummaryAndCsvInTheDocumentedSchema) {
 }
 
 TEST(TeleopCli, CheckFailsOnThePapersOwnDelayAndSaysWhy) {
-  const Result r = run("check " + kPaper);
+  const CommandResult r = run("check " + kPaper);
   EXPECT_EQ(r.code, 1) << r.output;
   EXPECT_NE(r.output.find("1.5510"), std::string::npos) << r.output;  // afpd_d bound
   EXPECT_NE(r.output.find("mu"), std::string::npos) << r.output;      // max |d'| 0.7 > 0.5
@@ -99,7 +74,7 @@ TEST(TeleopCli, CheckFailsOnThePapersOwnDelayAndSaysWhy) {
 
 TEST(TeleopCli, CheckPassesWhenEveryConditionHolds) {
   // Smaller, slower delay variation: d_max = 1.0 + 0.1 = 1.1 s < 1.551 s, max|d'| = 0.2.
-  const Result r = run("check " + kPaper +
+  const CommandResult r = run("check " + kPaper +
                        " --set delay.forward.terms.0.amplitude=0.1 --set "
                        "delay.forward.terms.1.amplitude=0 --set "
                        "delay.backward.terms.0.amplitude=0.1 --set "
@@ -114,7 +89,7 @@ TEST(TeleopCli, CheckPassesWhenEveryConditionHolds) {
                 .code,
             0);
   // A delay above the P+d bound (1.2 s) fails for p_d only.
-  const Result p = run("check " + kPaper + " --controller p_d --set delay.forward.mean=1.3 --set "
+  const CommandResult p = run("check " + kPaper + " --controller p_d --set delay.forward.mean=1.3 --set "
                        "delay.forward.terms.0.amplitude=0 --set delay.forward.terms.1.amplitude=0");
   EXPECT_EQ(p.code, 1) << p.output;
   EXPECT_NE(p.output.find("d_max"), std::string::npos) << p.output;

@@ -10,34 +10,16 @@
 #include <fstream>
 #include <string>
 
+#include "test_support.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
 
-// For /bin/sh: the binary and source directories may contain spaces.
-std::string sh_quote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
+using teleop::testing::CommandResult;
+using teleop::testing::shell_quote;
 
-struct Outcome {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
-};
-
-Outcome run(const std::string& args) {
-  const std::string cmd = sh_quote(std::string(TELEOP_BIN_DIR) + "/teleop") + " " + args + " 2>&1";
-  Outcome r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
-  const int status = pclose(p);
-  if (status != -1 && WIFEXITED(status)) r.exit_code = WEXITSTATUS(status);
-  return r;
-}
+CommandResult run(const std::string& args) { return teleop::testing::run_teleop(args); }
 
 bool gnuplot_on_path() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
 
@@ -57,19 +39,19 @@ class teleop_report : public ::testing::Test {
     std::error_code ec;
     fs::remove_all(dir_, ec);
   }
-  std::string dir_arg() const { return sh_quote(dir_.string()); }
+  std::string dir_arg() const { return shell_quote(dir_.string()); }
 
   fs::path dir_;
 };
 
 TEST_F(teleop_report, DrawsThreePngsFromASimRun) {
   if (!gnuplot_on_path()) GTEST_SKIP() << "gnuplot is not on PATH (install gnuplot-nox)";
-  const Outcome sim = run("sim " + sh_quote(std::string(TELEOP_SOURCE_DIR) + "/config/paper.json") +
+  const CommandResult sim = run("sim " + shell_quote(std::string(TELEOP_SOURCE_DIR) + "/config/paper.json") +
                           " --duration 2 --controller pd_d,afpd_d --quiet --out " + dir_arg());
-  ASSERT_EQ(sim.exit_code, 0) << sim.output;
+  ASSERT_EQ(sim.code, 0) << sim.output;
 
-  const Outcome rep = run("report " + dir_arg());
-  ASSERT_EQ(rep.exit_code, 0) << rep.output;
+  const CommandResult rep = run("report " + dir_arg());
+  ASSERT_EQ(rep.code, 0) << rep.output;
   EXPECT_TRUE(fs::is_regular_file(dir_ / "report.gp")) << "the script is kept for users";
   for (const char* name : {"fig4_joints.png", "fig5_tracking_error.png", "fig6_energy.png"}) {
     SCOPED_TRACE(name);
@@ -87,29 +69,29 @@ TEST_F(teleop_report, DrawsThreePngsFromASimRun) {
 }
 
 TEST_F(teleop_report, EmptyDirectoryIsUsageErrorNamingSummary) {
-  const Outcome rep = run("report " + dir_arg());
-  EXPECT_EQ(rep.exit_code, 2) << rep.output;
+  const CommandResult rep = run("report " + dir_arg());
+  EXPECT_EQ(rep.code, 2) << rep.output;
   EXPECT_NE(rep.output.find("summary.json"), std::string::npos) << rep.output;
 }
 
 TEST_F(teleop_report, MissingDirectoryIsUsageError) {
-  const Outcome rep = run("report " + sh_quote((dir_ / "nowhere").string()));
-  EXPECT_EQ(rep.exit_code, 2) << rep.output;
+  const CommandResult rep = run("report " + shell_quote((dir_ / "nowhere").string()));
+  EXPECT_EQ(rep.code, 2) << rep.output;
   EXPECT_NE(rep.output.find("nowhere"), std::string::npos) << rep.output;
 }
 
 TEST_F(teleop_report, ControllerWithoutCsvIsUsageErrorNamingIt) {
   write_file(dir_ / "summary.json", R"({"scenario": "t", "controllers": {"pd_d": {}}})");
-  const Outcome rep = run("report " + dir_arg());
-  EXPECT_EQ(rep.exit_code, 2) << rep.output;
+  const CommandResult rep = run("report " + dir_arg());
+  EXPECT_EQ(rep.code, 2) << rep.output;
   EXPECT_NE(rep.output.find("pd_d.csv"), std::string::npos) << rep.output;
 }
 
 TEST_F(teleop_report, CsvWithoutExpectedColumnsIsUsageErrorNamingIt) {
   write_file(dir_ / "summary.json", R"({"scenario": "t", "controllers": {"afpd_d": {}}})");
   write_file(dir_ / "afpd_d.csv", "t,ql_1,ql_2,qf_1\n0,1,2,3\n");
-  const Outcome rep = run("report " + dir_arg());
-  EXPECT_EQ(rep.exit_code, 2) << rep.output;
+  const CommandResult rep = run("report " + dir_arg());
+  EXPECT_EQ(rep.code, 2) << rep.output;
   EXPECT_NE(rep.output.find("afpd_d.csv"), std::string::npos) << rep.output;
   EXPECT_NE(rep.output.find("qf_2"), std::string::npos) << rep.output;
   EXPECT_NE(rep.output.find("e_leader"), std::string::npos) << rep.output;
@@ -119,9 +101,9 @@ TEST_F(teleop_report, MissingGnuplotExits1AndSaysWhatToInstall) {
   write_file(dir_ / "summary.json", R"({"scenario": "t", "controllers": {"pd_d": {}}})");
   write_file(dir_ / "pd_d.csv",
              "t,ql_1,qf_1,e_follower,e_leader\n0,0.1,0.2,0,0\n0.001,0.1,0.2,0,0\n");
-  const Outcome rep =
-      run("report " + dir_arg() + " --gnuplot " + sh_quote((dir_ / "no-such-gnuplot").string()));
-  EXPECT_EQ(rep.exit_code, 1) << rep.output;
+  const CommandResult rep =
+      run("report " + dir_arg() + " --gnuplot " + shell_quote((dir_ / "no-such-gnuplot").string()));
+  EXPECT_EQ(rep.code, 1) << rep.output;
   EXPECT_NE(rep.output.find("gnuplot-nox"), std::string::npos) << rep.output;
   EXPECT_TRUE(fs::is_regular_file(dir_ / "report.gp")) << "the script is written regardless";
 }

@@ -31,7 +31,7 @@ int run_check(const CheckOptions& o) {
       types = {*t};
     }
   } catch (const config::ConfigError& e) {
-    std::cerr << "teleop check: " << o.config << ": " << e.what() << "\n";
+    std::cerr << "teleop check: " << e.what() << "\n";
     return kExitUsage;
   }
   const auto fwd = config::make_delay(s.forward);

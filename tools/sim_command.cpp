@@ -64,14 +64,18 @@ void print_table(const std::vector<sim::SimulationResult>& results) {
 
 int run_sim(const SimOptions& o) {
   std::vector<std::string> sets = o.sets;
-  if (o.duration > 0) sets.push_back("duration=" + std::to_string(o.duration));
+  if (o.duration > 0) {
+    char buf[48];
+    std::snprintf(buf, sizeof buf, "duration=%.17g", o.duration);
+    sets.emplace_back(buf);
+  }
   config::Scenario s;
   std::vector<control::ControllerType> types;
   try {
     s = config::load_scenario(o.config, sets);
     types = parse_list(o.controllers, s.controller.type);
   } catch (const config::ConfigError& e) {
-    std::cerr << "teleop sim: " << o.config << ": " << e.what() << "\n";
+    std::cerr << "teleop sim: " << e.what() << "\n";
     return kExitUsage;
   }
   const std::string out = o.out.empty() ? "out/" + s.name : o.out;

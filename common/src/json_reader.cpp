@@ -87,18 +87,20 @@ double JsonObject::number_or(const char* key, double fallback, Check c) const {
   return has(key) ? number(key, c) : fallback;
 }
 
-long JsonObject::integer(const char* key, long min_value) const {
+long JsonObject::integer(const char* key, long min_value, long max_value) const {
   const json& v = get(key);
+  // Compare as double first: a value beyond long's range must not reach the cast.
   const bool integral = v.is_number_integer() ||
                         (v.is_number_float() && std::floor(v.get<double>()) == v.get<double>());
-  if (!integral || v.get<double>() < static_cast<double>(min_value))
-    throw ConfigError(path(key), "expected an integer >= " + std::to_string(min_value) +
-                                     ", got " + describe_json(v));
-  return static_cast<long>(v.get<double>());
+  const double x = v.is_number() ? v.get<double>() : 0.0;
+  if (!integral || x < static_cast<double>(min_value) || x > static_cast<double>(max_value))
+    throw ConfigError(path(key), "expected an integer in [" + std::to_string(min_value) + ", " +
+                                     std::to_string(max_value) + "], got " + describe_json(v));
+  return v.is_number_integer() ? v.get<long>() : static_cast<long>(x);
 }
 
-long JsonObject::integer_or(const char* key, long fallback, long min_value) const {
-  return has(key) ? integer(key, min_value) : fallback;
+long JsonObject::integer_or(const char* key, long fallback, long min_value, long max_value) const {
+  return has(key) ? integer(key, min_value, max_value) : fallback;
 }
 
 std::string JsonObject::string(const char* key) const {
@@ -171,12 +173,14 @@ void apply_override(json& j, const std::string& assignment) {
     if (!in) throw ConfigError("--set " + key, "cannot read the file " + text.substr(1));
     try {
       value = json::parse(in, nullptr, true, /*ignore_comments=*/true);
-    } catch (const json::parse_error& e) {
+    } catch (const json::exception& e) {  // parse_error, out_of_range (1e999)
       throw ConfigError("--set " + key, text.substr(1) + " is not valid JSON: " + e.what());
     }
   } else {
     try {
       value = json::parse(text);
+    } catch (const json::out_of_range&) {
+      throw ConfigError("--set " + key, "the number " + text + " is out of range");
     } catch (const json::parse_error&) {
       static const std::regex bare("[A-Za-z_][A-Za-z0-9_.\\-]*");
       if (!std::regex_match(text, bare))

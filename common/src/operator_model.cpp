@@ -1,5 +1,6 @@
 #include "teleop/env/operator_model.hpp"
 
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -23,11 +24,18 @@ std::unique_ptr<ReplayReference> ReplayReference::from_csv(const std::string& pa
   std::vector<Vector> values;
   int line_no = 0;
   double last_t = 0.0;
+  bool first = true;
   while (std::getline(in, line)) {
     ++line_no;
-    if (line.empty() || line[0] == '#') continue;
-    if (line_no == 1 && line.find_first_of("abcdefghijklmnopqrstuvwxyz") != std::string::npos)
-      continue;  // header
+    if (line.empty() || line[0] == '#' || line == "\r") continue;
+    if (first) {
+      first = false;
+      // The first line is a header (t,q_ref_1,…) unless its first cell is a number.
+      const std::string cell0 = line.substr(0, line.find(','));
+      char* end = nullptr;
+      std::strtod(cell0.c_str(), &end);
+      if (end == cell0.c_str()) continue;
+    }
     std::stringstream ss(line);
     std::string cell;
     std::vector<double> row;

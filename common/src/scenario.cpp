@@ -3,6 +3,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 #include "teleop/env/operator_model.hpp"
 #include "teleop/model/planar_chain.hpp"
@@ -38,7 +39,7 @@ SideSpec parse_side(const JsonObject& o, double gravity) {
 
 control::FlsParams parse_fls(const JsonObject& o) {
   control::FlsParams f;
-  f.sets_per_input = static_cast<int>(o.integer_or("sets_per_input", f.sets_per_input, 2));
+  f.sets_per_input = static_cast<int>(o.integer_or("sets_per_input", f.sets_per_input, 2, 1000));
   auto range = [&](const char* key, double& lo, double& hi) {
     if (!o.has(key)) return;
     const Vector r = o.vector(key, 2);
@@ -124,8 +125,7 @@ EnvironmentSpec parse_environment(const JsonObject& o) {
   EnvironmentSpec e;
   e.type = o.choice("type", {"wall", "none"});
   if (e.type == "wall") {
-    e.wall.axis = static_cast<int>(o.integer("axis", 0));
-    if (e.wall.axis > 1) throw ConfigError(o.path("axis"), "expected 0 (x) or 1 (y) for a planar arm");
+    e.wall.axis = static_cast<int>(o.integer("axis", 0, 1));  // 0 = x, 1 = y of the plane
     e.wall.position = o.number("position");
     e.wall.K = o.number("K", Check::kNonNegative);
     e.wall.B = o.number("B", Check::kNonNegative);
@@ -173,7 +173,7 @@ Scenario parse_scenario(const json& j, const std::string& base_dir) {
   s.control_period = top.number("control_period", Check::kPositive);
   if (s.control_period > s.duration)
     throw ConfigError("control_period", "expected a period no longer than duration");
-  s.physics_substeps = static_cast<int>(top.integer_or("physics_substeps", 5, 1));
+  s.physics_substeps = static_cast<int>(top.integer_or("physics_substeps", 5, 1, 10000));
   s.gravity = top.number_or("gravity", 9.81, Check::kNonNegative);
   s.leader = parse_side(top.object("leader"), s.gravity);
   s.follower = parse_side(top.object("follower"), s.gravity);
@@ -188,7 +188,7 @@ Scenario parse_scenario(const json& j, const std::string& base_dir) {
     s.force_sensor.gain_error = f.number("gain_error");
     s.force_sensor.offset = f.number("offset");
     s.force_sensor.noise_std = f.number("noise_std", Check::kNonNegative);
-    s.force_sensor.seed = static_cast<std::uint64_t>(f.integer_or("seed", 1, 0));
+    s.force_sensor.seed = static_cast<std::uint64_t>(f.integer_or("seed", 1, 0, std::numeric_limits<long>::max()));
     f.done();
   }
   const JsonObject d = top.object("delay");
@@ -210,14 +210,18 @@ Scenario load_scenario(const std::string& path, const std::vector<std::string>& 
   json j;
   try {
     j = json::parse(in, nullptr, true, /*ignore_comments=*/true);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, out_of_range (1e999)
     throw ConfigError(path, std::string("not valid JSON: ") + e.what());
   }
-  for (const std::string& o : overrides) apply_override(j, o);
-  const std::string base = std::filesystem::path(path).parent_path().string();
-  Scenario s = parse_scenario(j, base.empty() ? "." : base);
-  s.source = path;
-  return s;
+  try {
+    for (const std::string& o : overrides) apply_override(j, o);
+    const std::string base = std::filesystem::path(path).parent_path().string();
+    Scenario s = parse_scenario(j, base.empty() ? "." : base);
+    s.source = path;
+    return s;
+  } catch (const ConfigError& e) {
+    throw e.in_file(path);
+  }
 }
 
 std::unique_ptr<model::RobotModel> make_robot(const RobotSpec& spec) {

@@ -16,8 +16,15 @@ class ConfigError : public std::runtime_error {
   ConfigError(const std::string& path, const std::string& message)
       : std::runtime_error(path.empty() ? message : path + ": " + message), path_(path) {}
   const std::string& path() const noexcept { return path_; }
+  /// The same error with the file it came from in front of the message.
+  ConfigError in_file(const std::string& file) const {
+    return ConfigError(path_, file + ": " + what(), Prefixed{});
+  }
 
  private:
+  struct Prefixed {};
+  ConfigError(const std::string& path, const std::string& full, Prefixed)
+      : std::runtime_error(full), path_(path) {}
   std::string path_;
 };
 
@@ -34,8 +41,9 @@ class JsonObject {
   JsonObject object(const char* key) const;
   double number(const char* key, Check c = Check::kAny) const;
   double number_or(const char* key, double fallback, Check c = Check::kAny) const;
-  long integer(const char* key, long min_value) const;
-  long integer_or(const char* key, long fallback, long min_value) const;
+  /// An integer in [min_value, max_value] (the range is in the error).
+  long integer(const char* key, long min_value, long max_value) const;
+  long integer_or(const char* key, long fallback, long min_value, long max_value) const;
   /// A string from `allowed` (listed in the error).
   std::string choice(const char* key, std::initializer_list<const char*> allowed) const;
   std::string choice_or(const char* key, const char* fallback,

@@ -1,0 +1,35 @@
+#pragma once
+
+// The Cyclone DDS implementation of StateLink. Still no DDS header: the generated IDL
+// types and ddsc stay private to the teleop_transport library.
+
+#include <cstdint>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "teleop/transport/transport.hpp"
+
+namespace teleop::transport {
+
+/// DDS set-up failure (system.md: the programs exit with code 3 on it).
+class DdsError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct DdsOptions {
+  int domain_id = 0;            // a run's own domain id (tests: one per test process)
+  std::string state_out_topic;  // the own state, e.g. "teleop/leader/state"
+  std::string state_in_topic;   // the remote state, e.g. "teleop/follower/state/delayed"
+  std::uint32_t pair = 0;       // samples of other pairs are ignored
+  int history_depth = 8;        // KEEP_LAST depth of writer and reader (runtime.history_depth)
+};
+
+/// Creates a participant on opts.domain_id with a StateSample writer on state_out_topic
+/// and reader on state_in_topic. The network configuration is Cyclone's own: set
+/// CYCLONEDDS_URI (config/dds/loopback.xml for tests and local runs) before the first
+/// call. Throws DdsError if any entity cannot be created or the options are invalid.
+std::unique_ptr<StateLink> make_dds_state_link(const DdsOptions& opts);
+
+}  // namespace teleop::transport
