@@ -21,21 +21,23 @@ std::string array_of(int n, double v) {
   return s + "]";
 }
 
-/// The paper scenario, or an n-link planar chain version of it (same total reach).
+/// The paper scenario, or an n-link planar chain version of it: same total reach, each
+/// link 0.1 kg and 0.02 kg·m² (with smaller distal inertias the paper's gains make the
+/// 5-sub-step RK4 unstable for n ≥ 4, and a diverging run measures NaN arithmetic).
 config::Scenario scenario(int dof, int sets = 5) {
   std::vector<std::string> o{"controller.fls.sets_per_input=" + std::to_string(sets)};
   if (dof > 0) {
     for (const char* side : {"leader", "follower"}) {
       const std::string p = side;
       o.push_back(p + ".robot.model=planar");
-      o.push_back(p + ".robot.m=" + array_of(dof, 0.3 / dof));
+      o.push_back(p + ".robot.m=" + array_of(dof, 0.1));
       o.push_back(p + ".robot.l=" + array_of(dof, 0.6 / dof));
-      o.push_back(p + ".robot.I=" + array_of(dof, 0.02 / dof));
-      o.push_back(p + ".q0=" + array_of(dof, 0.2));
+      o.push_back(p + ".robot.I=" + array_of(dof, 0.02));
+      o.push_back(p + ".q0=" + array_of(dof, 0.1));
     }
-    o.push_back("operator.reference.offset=" + array_of(dof, 0.2));
-    o.push_back("operator.reference.amplitude=" + array_of(dof, 0.1));
-    o.push_back("environment.position=0.3");
+    o.push_back("operator.reference.offset=" + array_of(dof, 0.1));
+    o.push_back("operator.reference.amplitude=" + array_of(dof, 0.05));
+    o.push_back("environment.position=0.1");
   }
   return config::load_scenario(paper_path(), o);
 }

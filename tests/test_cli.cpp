@@ -95,6 +95,31 @@ TEST(TeleopCli, CheckPassesWhenEveryConditionHolds) {
   EXPECT_NE(p.output.find("d_max"), std::string::npos) << p.output;
 }
 
+TEST(TeleopCli, SimStopsAndSaysSoWhenTheIntegrationDiverges) {
+  // Four light links (distal inertia ~0.007 kg·m²) under the paper's damping k_d + B = 30:
+  // the 5-sub-step RK4 is unstable within a few ticks; with 50 sub-steps it is not.
+  std::string sets;
+  for (const char* side : {"leader", "follower"}) {
+    const std::string p = std::string(" --set ") + side;
+    sets += p + ".robot.model=planar" + p + ".robot.m=[0.075,0.075,0.075,0.075]" + p +
+            ".robot.l=[0.15,0.15,0.15,0.15]" + p + ".robot.I=[0.005,0.005,0.005,0.005]" + p +
+            ".q0=[0.2,0.2,0.2,0.2]";
+  }
+  sets += " --set operator.reference.offset=[0.2,0.2,0.2,0.2] --set "
+          "operator.reference.amplitude=[0.1,0.1,0.1,0.1] --set environment.position=0.3";
+  TempDir dir;
+  const std::string base = "sim " + kPaper + " --controller pd_d --duration 0.5 --quiet --out " +
+                           dir.path().string() + sets;
+  const CommandResult bad = run(base);
+  EXPECT_EQ(bad.code, 1) << bad.output;
+  EXPECT_NE(bad.output.find("diverged"), std::string::npos) << bad.output;
+  std::ifstream in(dir.path() / "summary.json");
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_TRUE(j["controllers"]["pd_d"].contains("diverged_at")) << j.dump();
+  const CommandResult ok = run(base + " --set physics_substeps=50");
+  EXPECT_EQ(ok.code, 0) << ok.output;
+}
+
 TEST(TeleopCli, CheckRejectsBadInputWithExitTwo) {
   EXPECT_EQ(run("check " + kPaper + " --controller nope").code, 2);
   EXPECT_EQ(run("check /nonexistent.json").code, 2);

@@ -136,7 +136,18 @@ int run_sim(const SimOptions& o) {
     std::fprintf(stderr, "teleop sim: interrupted; partial results written\n");
     return 130;
   }
-  return 0;
+  int code = 0;
+  for (const auto& r : results)
+    if (r.diverged) {
+      std::fprintf(stderr,
+                   "teleop sim: %s diverged at t = %.3f s (a joint velocity above %.0f rad/s): "
+                   "the RK4 with physics_substeps = %d is unstable for these gains and "
+                   "inertias; raise physics_substeps or lower controller.kd / controller.B\n",
+                   control::controller_type_name(r.controller), r.ticks * s.control_period,
+                   sim::Simulation::kDivergedVelocity, s.physics_substeps);
+      code = 1;
+    }
+  return code;
 }
 
 }  // namespace

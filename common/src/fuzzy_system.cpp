@@ -20,7 +20,8 @@ FuzzyInput::FuzzyInput(int sets, double lo, double hi) : n_(sets), lo_(lo), hi_(
 double FuzzyInput::memberships(double x, double* mu) const noexcept {
   const double xc = std::clamp(x, lo_, hi_);
   const double u = (xc - lo_) * inv_sigma_;  // in [0, N−1]
-  const int i0 = std::min(static_cast<int>(u + 0.5), n_ - 1);
+  // NaN survives the clamp; it must not become an index (it propagates to μ instead).
+  const int i0 = u >= 0.0 ? std::min(static_cast<int>(u + 0.5), n_ - 1) : 0;
   const double d = u - i0;  // in [−0.5, 0.5]
   mu[i0] = std::exp(-d * d);
   double up = std::exp(2.0 * d - 1.0);  // μ_{i0+1}/μ_{i0}

@@ -114,6 +114,13 @@ SimulationResult Simulation::run(bool keep_log, const std::function<void(long, l
     e_follower.add(power_f, h);
     e_leader.add(power_l, h);
     if (k == K) break;
+    const double vmax = std::max(leader->qd().cwiseAbs().maxCoeff(),
+                                 follower->qd().cwiseAbs().maxCoeff());
+    if (!(vmax < Simulation::kDivergedVelocity)) {  // NaN compares false too
+      r.diverged = true;
+      r.ticks = k;
+      break;
+    }
     if (stop && stop->load(std::memory_order_relaxed)) {
       r.interrupted = true;
       r.ticks = k;

@@ -37,6 +37,7 @@ json summary_json(const config::Scenario& s, const std::vector<sim::SimulationRe
       m["interrupted_at"] = static_cast<double>(r.ticks) * s.control_period;
       interrupted = true;
     }
+    if (r.diverged) m["diverged_at"] = static_cast<double>(r.ticks) * s.control_period;
     controllers[name] = m;
     stability[name] = {{"forward", stability_json(r.forward)},
                        {"backward", stability_json(r.backward)}};

@@ -18,6 +18,9 @@ struct SimulationResult {
   double wall_time_s = 0.0;  // the tick loop only: no config, no file output
   long ticks = 0;            // K; rows 0..K were computed
   bool interrupted = false;  // stopped early by the stop flag (rows 0..ticks are valid)
+  /// The integration blew up (a joint velocity not finite or above kDivergedVelocity);
+  /// the run stopped there: rows 0..ticks are valid, the last one shows the blow-up.
+  bool diverged = false;
   std::optional<TrajectoryLog> log;
 };
 
@@ -43,6 +46,10 @@ class DelayLine {
 /// Deterministic: the same scenario gives the same numbers.
 class Simulation {
  public:
+  /// rad/s: far beyond any arm; reaching it means the 5-sub-step RK4 is unstable for the
+  /// gains and inertias (raise physics_substeps or lower kd/B).
+  static constexpr double kDivergedVelocity = 1e3;
+
   Simulation(const config::Scenario& s, control::ControllerType type);
   /// keep_log: store every row (the CSV); progress(k, K) is called every 5 % of the run;
   /// a set *stop ends the run after the current tick (Ctrl-C keeps what was computed).
