@@ -4,6 +4,7 @@ add_library(teleop_core
   src/planar_chain.cpp
   src/operator_model.cpp
   src/delay_profile.cpp
+  src/release_time.cpp
   src/fuzzy_system.cpp
   src/controller.cpp
   src/endpoint.cpp

@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 #include <memory>
 #include <optional>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,9 @@ const std::vector<ControllerType>& all_controller_types();
 const char* controller_type_name(ControllerType t);
 /// nullopt for an unknown name.
 std::optional<ControllerType> parse_controller_type(const std::string& name);
+inline std::ostream& operator<<(std::ostream& os, ControllerType t) {
+  return os << controller_type_name(t);
+}
 
 enum class EtaMode { kConstant, kEstimated };
 enum class ForceTerms { kAuto, kOn, kOff };
