@@ -10,5 +10,9 @@ if(TARGET teleop_transport)
     TELEOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   set_target_properties(dds_transport_test PROPERTIES
     RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-  gtest_discover_tests(dds_transport_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+  # ctest -j runs each test case as its own process; domain ids come from the pid, so two
+  # concurrent cases could land on one domain and see each other's endpoints (the
+  # no-peer timeout test would then fail). The lock keeps these cases one at a time.
+  gtest_discover_tests(dds_transport_test DISCOVERY_TIMEOUT 60
+    PROPERTIES TIMEOUT 120 RESOURCE_LOCK teleop_dds_domains)
 endif()
