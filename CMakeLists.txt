@@ -17,14 +17,17 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
-# Found here already so the distributed runtime (idl/, transport) can build on it.
-find_package(CycloneDDS QUIET)
+# The distributed runtime (idl/, transport, the three programs) is the product: required.
+find_package(CycloneDDS REQUIRED)
 
 add_library(teleop_warnings INTERFACE)
 target_compile_options(teleop_warnings INTERFACE -Wall -Wextra -Wpedantic)
 
 add_subdirectory(common)
 add_subdirectory(tools)
+add_subdirectory(leader)
+add_subdirectory(follower)
+add_subdirectory(channel)
 
 if(TELEOP_BUILD_TESTS)
   enable_testing()

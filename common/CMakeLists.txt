@@ -5,6 +5,9 @@ add_library(teleop_core
   src/operator_model.cpp
   src/delay_profile.cpp
   src/release_time.cpp
+  src/numeric_csv.cpp
+  src/trace_delay.cpp
+  src/ou_delay.cpp
   src/fuzzy_system.cpp
   src/controller.cpp
   src/endpoint.cpp
@@ -23,3 +26,4 @@ target_include_directories(teleop_core PUBLIC
 target_link_libraries(teleop_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE teleop_warnings)
 include(${CMAKE_CURRENT_SOURCE_DIR}/transport.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/runtime.cmake)

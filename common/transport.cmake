@@ -14,7 +14,7 @@ if(CycloneDDS_FOUND)
   add_library(teleop_idl_types OBJECT)
   target_link_libraries(teleop_idl_types PRIVATE teleop_idl CycloneDDS::ddsc)
 
-  add_library(teleop_transport src/transport/dds_state_link.cpp
+  add_library(teleop_transport src/transport/dds_state_link.cpp src/transport/bus_state_link.cpp
     $<TARGET_OBJECTS:teleop_idl_types>)
   add_library(teleop::transport ALIAS teleop_transport)
   # Public: only the DDS-free headers under common/include. Private: the RAII header

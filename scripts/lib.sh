@@ -13,6 +13,7 @@ TELEOP_PACKAGES=(
   libgtest-dev libbenchmark-dev
   cyclonedds-dev cyclonedds-tools
   gnuplot-nox
+  docker-compose  # tests/test_deploy.cpp validates deploy/docker-compose.yml with it
 )
 
 teleop_install() {

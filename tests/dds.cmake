@@ -16,3 +16,25 @@ if(TARGET teleop_transport)
   gtest_discover_tests(dds_transport_test DISCOVERY_TIMEOUT 60
     PROPERTIES TIMEOUT 120 RESOURCE_LOCK teleop_dds_domains)
 endif()
+
+# The runtime's integration tests (issue 3, "Tests"): the real programs over loopback DDS,
+# each test on a domain of its own. RUN_SERIAL: three 1 kHz processes need the two cores
+# to themselves, or timing-based assertions (measured delays, watchdog) would depend on
+# whatever else ctest runs at the same moment.
+add_executable(sample_injector ${CMAKE_CURRENT_SOURCE_DIR}/sample_injector.cpp)
+target_link_libraries(sample_injector PRIVATE teleop::transport CLI11::CLI11 teleop_warnings)
+set_target_properties(sample_injector PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+
+add_executable(runtime_integration_test ${CMAKE_CURRENT_SOURCE_DIR}/runtime_integration_test.cpp)
+target_link_libraries(runtime_integration_test PRIVATE teleop::core nlohmann_json::nlohmann_json
+  GTest::gtest GTest::gtest_main Threads::Threads teleop_warnings)
+target_compile_definitions(runtime_integration_test PRIVATE
+  TELEOP_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+  TELEOP_TEST_BIN_DIR="${CMAKE_BINARY_DIR}/tests"
+  TELEOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+set_target_properties(runtime_integration_test PROPERTIES
+  RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+add_dependencies(runtime_integration_test teleop teleop-leader teleop-follower teleop-channel
+  sample_injector)
+gtest_discover_tests(runtime_integration_test DISCOVERY_TIMEOUT 60
+  PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains)

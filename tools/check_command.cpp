@@ -3,6 +3,7 @@
 
 #include "commands.hpp"
 #include "teleop/config/scenario.hpp"
+#include "teleop/delay/piecewise_linear_delay.hpp"
 #include "teleop/sim/metrics.hpp"
 
 namespace teleop::tools {
@@ -41,6 +42,25 @@ int run_check(const CheckOptions& o) {
               s.name.c_str(), mu, s.ticks() + 1);
   std::printf("  forward  (leader -> follower): %s\n", fwd->describe().c_str());
   std::printf("  backward (follower -> leader): %s\n", bwd->describe().c_str());
+  // The channel's release rule needs |d'| < 1 (system.md, "The channel"); it does not
+  // depend on the controller. sup |d'| is exact for trace and ou (piecewise linear).
+  for (int dir = 0; dir < 2; ++dir) {
+    const delay::DelayProfile& d = dir == 0 ? *fwd : *bwd;
+    const auto c = sim::check_channel(d, 0.0, mu, s.ticks(), s.control_period);
+    const char* how = dynamic_cast<const delay::PiecewiseLinearDelay*>(&d)
+                          ? "exact, piecewise linear"
+                          : "sampled at the ticks";
+    if (c.rate_below_one)
+      std::printf(
+          "  %-8s |d'| < 1 holds (max |d'| %.4f, %s): the channel releases at "
+          "r - d(r) = a\n",
+          dir == 0 ? "forward" : "backward", c.ddot_sup, how);
+    else
+      std::printf(
+          "  %-8s |d'| < 1 does not hold (max |d'| %.4f, %s): the channel falls "
+          "back to FIFO release at a + d(a), in arrival order\n",
+          dir == 0 ? "forward" : "backward", c.ddot_sup, how);
+  }
   bool all_ok = true;
   for (control::ControllerType t : types) {
     const double bound = sim::theorem1_bound(t, s.controller, mu);

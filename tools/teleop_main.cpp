@@ -7,7 +7,8 @@
 int main(int argc, char** argv) {
   CLI::App app{
       "teleop - bilateral teleoperation under time-varying delay.\n"
-      "Batch simulation, stability checks and reports for the scenario configs in config/."};
+      "Batch simulation, distributed runs, stability checks and reports for the scenario "
+      "configs in config/."};
   app.require_subcommand(1);
   std::map<CLI::App*, teleop::tools::Action> actions;
   auto add = [&](const char* name, const char* help, auto adder) {
@@ -16,6 +17,10 @@ int main(int argc, char** argv) {
   };
   add("sim", "run a scenario in-process (deterministic batch simulator)",
       teleop::tools::add_sim_command);
+  add("run",
+      "run a scenario distributed: teleop-leader, teleop-follower and teleop-channel over "
+      "DDS on this machine, in real time",
+      teleop::tools::add_run_command);
   add("check", "check Theorem 1 (paper eq. 18) and the delay profiles of a scenario",
       teleop::tools::add_check_command);
   add("report", "draw the paper's figures (PNG) from a run directory",

@@ -69,6 +69,30 @@ void Endpoint::control(const StateSample& remote, double delay_rate_true,
   tau_tick_ = out_.tau_held - out_.kv * qd_ - out_.kp * q_ + g_;
 }
 
+void Endpoint::hold(double coupling, const Vector& q_hold) noexcept {
+  const control::ControllerParams& p = controller_->params();
+  const double kv_safe = p.kd + p.B;
+  const double kp_safe = role_ == Role::kFollower ? p.kb : 0.0;
+  if (coupling <= 0.0) {
+    out_.tau_held = kp_safe * q_hold;
+    out_.xi.setZero();
+    out_.kv = kv_safe;
+    out_.kp = kp_safe;
+    rendered_force_ = 0.0;
+  } else if (coupling < 1.0) {
+    const double c = coupling;
+    out_.tau_held = c * out_.tau_held + ((1.0 - c) * kp_safe) * q_hold;
+    out_.xi *= c;
+    out_.kv = c * out_.kv + (1.0 - c) * kv_safe;
+    out_.kp = c * out_.kp + (1.0 - c) * kp_safe;
+    rendered_force_ *= c;
+  }
+  model::RobotModel& robot = *parts_.robot;
+  robot.update(q_, qd_);
+  robot.gravity(g_);
+  tau_tick_ = out_.tau_held - out_.kv * qd_ - out_.kp * q_ + g_;
+}
+
 void Endpoint::integrate(double t) noexcept {
   stepper_->integrate(t, out_.tau_held.data(), out_.kv, out_.kp, q_.data(), qd_.data());
 }

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <sstream>
 
+#include "teleop/delay/piecewise_linear_delay.hpp"
+
 namespace teleop::sim {
 
 long MetricsAccumulator::settle_tick(double duration, double period) {
@@ -70,10 +72,21 @@ ChannelStability check_channel(const delay::DelayProfile& d, double bound, doubl
     c.d_max = std::max(c.d_max, d.delay(t));
     c.ddot_max = std::max(c.ddot_max, std::fabs(d.rate(t)));
   }
+  c.ddot_sup = c.ddot_max;
+  if (const auto* pl = dynamic_cast<const delay::PiecewiseLinearDelay*>(&d))
+    c.ddot_sup = std::max(c.ddot_max, pl->max_abs_rate(0.0, static_cast<double>(ticks) * period));
+  c.rate_below_one = c.ddot_sup < 1.0;
   std::ostringstream why;
   if (!(bound > 0.0)) why << "the bound " << bound << " s is not positive (gains too weak); ";
   if (!(c.d_max < bound)) why << "d_max " << c.d_max << " s >= bound " << bound << " s; ";
-  if (!(c.ddot_max <= mu)) why << "max |d'| " << c.ddot_max << " > mu " << mu << "; ";
+  if (!(c.ddot_max <= mu)) {
+    why << "max |d'| " << c.ddot_max << " > mu " << mu << "; ";
+  } else if (std::isinf(c.ddot_sup)) {
+    why << "d jumps (|d'| unbounded; a looped trace whose last delay is not its first) > mu " << mu
+        << "; ";
+  } else if (!(c.ddot_sup <= mu)) {
+    why << "max |d'| " << c.ddot_sup << " (between ticks) > mu " << mu << "; ";
+  }
   c.reason = why.str();
   if (!c.reason.empty()) c.reason.resize(c.reason.size() - 2);
   c.satisfied = c.reason.empty();

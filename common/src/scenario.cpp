@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <sstream>
 
 #include "teleop/env/operator_model.hpp"
 #include "teleop/model/planar_chain.hpp"
@@ -134,11 +135,69 @@ EnvironmentSpec parse_environment(const JsonObject& o) {
   return e;
 }
 
-DelaySpec parse_delay(const JsonObject& o) {
+LossSpec parse_loss(const JsonObject& o) {
+  LossSpec l;
+  l.model = o.choice("model", {"none", "bernoulli", "gilbert_elliott"});
+  if (l.model == "bernoulli") {
+    l.p = o.number("p", Check::kUnit);
+  } else if (l.model == "gilbert_elliott") {
+    l.p_good_to_bad = o.number("p_good_to_bad", Check::kUnit);
+    l.p_bad_to_good = o.number("p_bad_to_good", Check::kUnit);
+    l.loss_good = o.number_or("loss_good", 0.0, Check::kUnit);
+    l.loss_bad = o.number_or("loss_bad", 1.0, Check::kUnit);
+  }
+  o.done();
+  return l;
+}
+
+/// A trace profile's CSV, read and checked now so that a bad file is a configuration
+/// error at `file` (exit 2), never a failure mid-run.
+void parse_trace(const JsonObject& o, const std::string& base_dir, DelaySpec& d) {
+  const std::filesystem::path f(o.string("file"));
+  d.file = f.is_absolute() ? f.string() : (std::filesystem::path(base_dir) / f).string();
+  try {
+    d.trace = delay::read_trace_csv(d.file);
+  } catch (const std::exception& e) {
+    throw ConfigError(o.path("file"),
+                      std::string("expected a CSV of t, delay (s; >= 2 rows, t increasing, "
+                                  "delay >= 0): ") +
+                          e.what());
+  }
+  d.trace_end = o.choice_or("end", "hold", {"hold", "loop"}) == "loop" ? delay::TraceEnd::kLoop
+                                                                       : delay::TraceEnd::kHold;
+}
+
+/// An Ornstein–Uhlenbeck profile; its seed is the profile's `seed` (read by the caller).
+void parse_ou(const JsonObject& o, DelaySpec& d) {
+  delay::OuParams& p = d.ou;
+  p.mean = o.number("mean", Check::kNonNegative);
+  p.sigma = o.number("sigma", Check::kNonNegative);
+  p.tau = o.number("tau", Check::kPositive);
+  p.min = o.number_or("min", 0.0, Check::kNonNegative);
+  p.max = o.number("max", Check::kNonNegative);
+  p.dt = o.number_or("dt", 1e-3, Check::kPositive);
+  auto num = [](double v) {
+    std::ostringstream s;
+    s << v;
+    return s.str();
+  };
+  if (p.min > p.mean)
+    throw ConfigError(o.path("min"),
+                      "expected min <= mean, got min " + num(p.min) + " and mean " + num(p.mean));
+  if (p.max < p.mean)
+    throw ConfigError(o.path("max"),
+                      "expected max >= mean, got max " + num(p.max) + " and mean " + num(p.mean));
+}
+
+DelaySpec parse_delay(const JsonObject& o, const std::string& base_dir) {
   DelaySpec d;
-  d.type = o.choice("type", {"constant", "sines"});
+  d.type = o.choice("type", {"constant", "sines", "trace", "ou"});
   if (d.type == "constant") {
     d.value = o.number("value", Check::kNonNegative);
+  } else if (d.type == "trace") {
+    parse_trace(o, base_dir, d);
+  } else if (d.type == "ou") {
+    parse_ou(o, d);
   } else {
     d.mean = o.number("mean", Check::kNonNegative);
     const size_t n = o.array_size("terms");
@@ -158,8 +217,27 @@ DelaySpec parse_delay(const JsonObject& o) {
                                         "negative), got mean " + std::to_string(d.mean) +
                                         " and sum " + std::to_string(amplitude_sum));
   }
+  if (o.has("loss")) d.loss = parse_loss(o.object("loss"));
+  d.duplicate = o.number_or("duplicate", 0.0, Check::kUnit);
+  d.seed = static_cast<std::uint64_t>(
+      o.integer_or("seed", 1, 0, std::numeric_limits<long>::max()));
+  d.ou.seed = d.seed;
   o.done();
   return d;
+}
+
+RuntimeSpec parse_runtime(const JsonObject& o) {
+  RuntimeSpec r;
+  r.clock_sync = o.choice_or("clock_sync", "synchronized", {"synchronized", "none"}) ==
+                 "synchronized";
+  r.watchdog_timeout = o.number_or("watchdog_timeout", r.watchdog_timeout, Check::kPositive);
+  r.rearm_time = o.number_or("rearm_time", r.rearm_time, Check::kNonNegative);
+  r.rearm_ramp = o.number_or("rearm_ramp", r.rearm_ramp, Check::kNonNegative);
+  r.history_depth = static_cast<int>(o.integer_or("history_depth", r.history_depth, 1, 10000));
+  r.joint_limit = o.number_or("joint_limit", r.joint_limit, Check::kPositive);
+  r.velocity_limit = o.number_or("velocity_limit", r.velocity_limit, Check::kPositive);
+  o.done();
+  return r;
 }
 
 }  // namespace
@@ -192,14 +270,15 @@ Scenario parse_scenario(const json& j, const std::string& base_dir) {
     f.done();
   }
   const JsonObject d = top.object("delay");
-  s.forward = parse_delay(d.object("forward"));
-  s.backward = parse_delay(d.object("backward"));
+  s.forward = parse_delay(d.object("forward"), base_dir);
+  s.backward = parse_delay(d.object("backward"), base_dir);
   d.done();
   if (top.has("stability")) {
     const JsonObject st = top.object("stability");
     s.stability_mu = st.number("mu", Check::kUnitOpen);
     st.done();
   }
+  if (top.has("runtime")) s.runtime = parse_runtime(top.object("runtime"));
   top.done();
   return s;
 }
@@ -231,6 +310,9 @@ std::unique_ptr<model::RobotModel> make_robot(const RobotSpec& spec) {
 
 std::unique_ptr<delay::DelayProfile> make_delay(const DelaySpec& spec) {
   if (spec.type == "constant") return std::make_unique<delay::ConstantDelay>(spec.value);
+  if (spec.type == "trace")
+    return std::make_unique<delay::TraceDelay>(spec.trace, spec.trace_end, spec.file);
+  if (spec.type == "ou") return std::make_unique<delay::OuDelay>(spec.ou);
   return std::make_unique<delay::SinesDelay>(spec.mean, spec.terms);
 }
 

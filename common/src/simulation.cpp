@@ -1,5 +1,7 @@
 #include "teleop/sim/simulation.hpp"
 
+#include "teleop/sim/energy_monitor.hpp"
+
 #include <chrono>
 #include <cmath>
 
@@ -39,8 +41,7 @@ SimulationResult Simulation::run(bool keep_log, const std::function<void(long, l
   DelayLine to_follower(n, fwd->upper_bound(), h), to_leader(n, bwd->upper_bound(), h);
   // The leader's kinematics applied to its state as received by the follower: the leader
   // side of the energy comparison (control.md §7).
-  auto leader_kin = config::make_robot(s_.leader.robot);
-  const env::Environment& wall = *follower->environment();
+  EnergyMonitor energy(config::make_robot(s_.leader.robot), *follower->environment());
 
   SimulationResult r;
   r.controller = type_;
@@ -54,7 +55,6 @@ SimulationResult Simulation::run(bool keep_log, const std::function<void(long, l
   }
   const Columns cols(n);
   MetricsAccumulator metrics(MetricsAccumulator::settle_tick(s_.duration, h));
-  EnergyIntegrator e_follower, e_leader;
   control::DelayRateEstimator est_l(s_.controller.eta_cutoff_hz),
       est_f(s_.controller.eta_cutoff_hz);
   const long progress_every = std::max(1L, K / 20);
@@ -78,17 +78,10 @@ SimulationResult Simulation::run(bool keep_log, const std::function<void(long, l
     follower->control(at_follower, fwd->rate(t), est_f.value());
 
     // 4. energies, metrics and the row.
-    model::RobotModel& frob = follower->robot();
-    frob.update(follower->q(), follower->qd());
-    double p, pd;
-    wall.penetration(frob.ee_position(), frob.ee_velocity(), p, pd);
-    const double power_f = pd * follower->true_force();
-    leader_kin->update(at_follower.q, at_follower.qd);
-    const model::Vector2 xl = leader_kin->ee_position(), vl = leader_kin->ee_velocity();
-    wall.penetration(xl, vl, p, pd);
-    const double power_l = pd * wall.force(xl, vl);
+    energy.observe(follower->robot(), follower->q(), follower->qd(), follower->true_force(),
+                   at_follower.q, at_follower.qd);
     metrics.add(k, (leader->q() - follower->q()).norm(), (at_follower.q - follower->q()).norm(),
-                e_follower.value(), e_leader.value(), follower->true_force());
+                energy.e_follower(), energy.e_leader(), follower->true_force());
     if (keep_log) {
       double* row = r.log->append();
       row[cols.t] = t;
@@ -108,11 +101,10 @@ SimulationResult Simulation::run(bool keep_log, const std::function<void(long, l
       row[cols.fe_meas] = follower->measured_force();
       row[cols.d_fwd] = d_f;
       row[cols.d_bwd] = d_b;
-      row[cols.e_follower] = e_follower.value();
-      row[cols.e_leader] = e_leader.value();
+      row[cols.e_follower] = energy.e_follower();
+      row[cols.e_leader] = energy.e_leader();
     }
-    e_follower.add(power_f, h);
-    e_leader.add(power_l, h);
+    energy.advance(h);
     if (k == K) break;
     const double vmax = std::max(leader->qd().cwiseAbs().maxCoeff(),
                                  follower->qd().cwiseAbs().maxCoeff());

@@ -25,11 +25,11 @@ json stability_json(const sim::ChannelStability& c) {
   return j;
 }
 
-json summary_json(const config::Scenario& s, const std::vector<sim::SimulationResult>& results) {
+json summary_json(const config::Scenario& s, const std::vector<ControllerSummary>& runs) {
   json controllers = json::object(), stability = json::object();
   bool interrupted = false;
   double duration = s.duration;
-  for (const sim::SimulationResult& r : results) {
+  for (const ControllerSummary& r : runs) {
     const std::string name = control::controller_type_name(r.controller);
     json m = metrics_json(r.metrics);
     m["wall_time_s"] = r.wall_time_s;
@@ -46,6 +46,24 @@ json summary_json(const config::Scenario& s, const std::vector<sim::SimulationRe
             {"stability", stability}};
   if (interrupted) j["interrupted"] = true;
   return j;
+}
+
+json summary_json(const config::Scenario& s, const std::vector<sim::SimulationResult>& results) {
+  std::vector<ControllerSummary> runs;
+  runs.reserve(results.size());
+  for (const sim::SimulationResult& r : results) {
+    ControllerSummary c;
+    c.controller = r.controller;
+    c.metrics = r.metrics;
+    c.forward = r.forward;
+    c.backward = r.backward;
+    c.wall_time_s = r.wall_time_s;
+    c.ticks = r.ticks;
+    c.interrupted = r.interrupted;
+    c.diverged = r.diverged;
+    runs.push_back(c);
+  }
+  return summary_json(s, runs);
 }
 
 void write_json(const std::string& path, const json& j) {

@@ -1,10 +1,14 @@
-// Cyclone DDS implementation of teleop::transport::StateLink (system.md, "DDS
+// Cyclone DDS implementation of the teleop::transport interfaces (system.md, "DDS
 // configuration"). The only translation unit that sees the IDL-generated C types.
 
 #include "teleop/transport/dds_state_link.hpp"
 
+#include <time.h>
+
 #include <algorithm>
 #include <array>
+#include <cstring>
+#include <map>
 #include <thread>
 #include <vector>
 
@@ -22,31 +26,44 @@ constexpr std::uint32_t kSeqBound = 32;
 constexpr std::uint32_t kForceBound = 6;
 static_assert(kMaxJoints == static_cast<int>(kSeqBound));
 static_assert(kMaxForce == static_cast<int>(kForceBound));
+constexpr std::size_t kRoleChars = sizeof(teleop_idl_ProcessStatus{}.role);  // 16 + NUL
 
-// Samples taken per dds_take call. The reader holds at most history_depth samples per
+// Samples taken per dds_take call: the reader holds at most history_depth samples per
 // pair instance, so a few calls drain it; 16 keeps the preallocated buffers small.
 constexpr std::size_t kTakeBatch = 16;
-// Upper bound on dds_take calls per take_latest, so a flood of samples cannot keep the
-// control tick inside the drain loop for ever.
-constexpr int kMaxTakeRounds = 64;
 
-// QoS of the state topics, writer and reader alike:
+std::int64_t realtime_now_ns() noexcept {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+// QoS of the state topics, writers and readers alike:
 // - BEST_EFFORT: a state sample is superseded by the next tick's one (1 kHz); a
 //   retransmitted old state is worth less than the fresh one and retransmissions would
 //   add delay and jitter the controller does not model. Losses are the channel's to
 //   emulate and the endpoint's zero-order hold covers them.
 // - KEEP_LAST(history_depth) per pair instance: bounded memory, and a depth > 1 (default
-//   8) so that when the channel reorders (trace profiles may) or releases a burst
-//   between two ticks, the reader still holds several samples and take_latest can pick
-//   the highest seq instead of whichever arrived last.
+//   8) so that when the channel releases a burst between two deliveries nothing is
+//   overwritten before the listener took it.
 // - VOLATILE: a late joiner must not receive stale states from before it started.
-// A BEST_EFFORT reader also matches a RELIABLE writer, so the channel may choose either.
-// The stats and status topics will be RELIABLE + KEEP_LAST (low rate, each report
-// matters for the post-run summary); they get their own QoS when they are added.
 detail::Qos make_state_qos(int history_depth) {
   detail::Qos qos = detail::make_qos();
   dds_qset_reliability(qos.get(), DDS_RELIABILITY_BEST_EFFORT, DDS_MSECS(0));
   dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, history_depth);
+  dds_qset_durability(qos.get(), DDS_DURABILITY_VOLATILE);
+  return qos;
+}
+
+// QoS of teleop/status and teleop/channel/stats: RELIABLE (10 Hz, each report is small
+// and the watcher wants all of them), KEEP_LAST(4) per instance (role/pair, pair/direction)
+// so a slow reader sees the newest reports rather than blocking a writer — with KEEP_LAST a
+// reliable writer never blocks on a slow reader's acknowledgements beyond its history.
+// VOLATILE: a watcher that joins late starts with the next report.
+detail::Qos make_report_qos() {
+  detail::Qos qos = detail::make_qos();
+  dds_qset_reliability(qos.get(), DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+  dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, 4);
   dds_qset_durability(qos.get(), DDS_DURABILITY_VOLATILE);
   return qos;
 }
@@ -86,54 +103,33 @@ int copy_sequence(const dds_sequence_double& seq, double* dst, std::uint32_t bou
   return static_cast<int>(n);
 }
 
-class DdsStateLink final : public StateLink {
- public:
-  explicit DdsStateLink(const DdsOptions& o) : pair_(o.pair), rx_(kTakeBatch) {
-    if (o.state_out_topic.empty() || o.state_in_topic.empty()) {
-      throw DdsError("DDS: state_out_topic and state_in_topic must be non-empty");
-    }
-    if (o.history_depth < 1) {
-      throw DdsError("DDS: history_depth must be >= 1, got " + std::to_string(o.history_depth));
-    }
-    if (o.domain_id < 0) {
-      // Negative would wrap to DDS_DOMAIN_DEFAULT (UINT32_MAX) and silently pick the
-      // configured default domain. Too large ids are rejected by Cyclone's port mapping.
-      throw DdsError("DDS: domain_id must be >= 0, got " + std::to_string(o.domain_id));
-    }
-    // Cyclone reads CYCLONEDDS_URI itself when the domain is first created.
-    participant_ = Entity(check_entity(
-        dds_create_participant(static_cast<dds_domainid_t>(o.domain_id), nullptr, nullptr),
-        "participant (check CYCLONEDDS_URI and the domain id)"));
-    const detail::Qos qos = make_state_qos(o.history_depth);
-    topic_out_ =
-        Entity(check_entity(dds_create_topic(participant_.get(), &teleop_idl_StateSample_desc,
-                                             o.state_out_topic.c_str(), qos.get(), nullptr),
-                            ("topic " + o.state_out_topic).c_str()));
-    topic_in_ =
-        Entity(check_entity(dds_create_topic(participant_.get(), &teleop_idl_StateSample_desc,
-                                             o.state_in_topic.c_str(), qos.get(), nullptr),
-                            ("topic " + o.state_in_topic).c_str()));
-    writer_ = Entity(
-        check_entity(dds_create_writer(participant_.get(), topic_out_.get(), qos.get(), nullptr),
-                     ("writer on " + o.state_out_topic).c_str()));
-    reader_ = Entity(
-        check_entity(dds_create_reader(participant_.get(), topic_in_.get(), qos.get(), nullptr),
-                     ("reader on " + o.state_in_topic).c_str()));
-    for (std::size_t i = 0; i < kTakeBatch; ++i) {
-      RxSlot& s = rx_[i];
-      bind_sequence(s.sample.q, s.q.data(), kSeqBound);
-      bind_sequence(s.sample.qd, s.qd.data(), kSeqBound);
-      bind_sequence(s.sample.tau, s.tau.data(), kSeqBound);
-      bind_sequence(s.sample.force, s.force.data(), kForceBound);
-      rx_ptrs_[i] = &s.sample;
-    }
-  }
+void copy_out(const teleop_idl_StateSample& m, WireState& out) noexcept {
+  out.pair = m.pair;
+  out.role = m.role;
+  out.seq = m.seq;
+  out.t_send_ns = m.t_send_ns;
+  out.echo_seq = m.echo_seq;
+  out.echo_t_send_ns = m.echo_t_send_ns;
+  out.echo_hold_ns = m.echo_hold_ns;
+  out.mode = m.mode;
+  // q, qd and tau are sent with one length; a sender that disagrees is caught by the
+  // endpoint's DOF check on n_joints.
+  out.n_joints = copy_sequence(m.q, out.q.data(), kSeqBound);
+  const int n_qd = copy_sequence(m.qd, out.qd.data(), kSeqBound);
+  const int n_tau = copy_sequence(m.tau, out.tau.data(), kSeqBound);
+  if (n_qd != out.n_joints || n_tau != out.n_joints) out.n_joints = -1;  // inconsistent
+  out.n_force = copy_sequence(m.force, out.force.data(), kForceBound);
+}
 
-  // Members are destroyed in reverse order: reader, writer, topics, then the participant.
-  ~DdsStateLink() override = default;
+class DdsStateWriter final : public StateWriter {
+ public:
+  DdsStateWriter(dds_entity_t participant, dds_entity_t topic, const dds_qos_t* qos,
+                 const std::string& name)
+      : writer_(check_entity(dds_create_writer(participant, topic, qos, nullptr),
+                             ("writer on " + name).c_str())) {}
 
   void publish(const WireState& s) noexcept override {
-    // Built on the stack each call: no allocation, no state shared with take_latest.
+    // Built on the stack each call: no allocation, no shared state.
     teleop_idl_StateSample m{};
     m.pair = s.pair;
     m.role = s.role;
@@ -152,78 +148,296 @@ class DdsStateLink final : public StateLink {
     (void)dds_write(writer_.get(), &m);
   }
 
-  bool take_latest(WireState& out) noexcept override {
-    bool found = false;
-    // dds_take into our preallocated slots (not loans): the slots keep their buffers
-    // across calls, so a steady-state take allocates nothing. The newest valid sample of
-    // our pair is copied out immediately because the next batch overwrites the slots.
-    for (int round = 0; round < kMaxTakeRounds; ++round) {
-      const dds_return_t n = dds_take(reader_.get(), rx_ptrs_.data(), infos_.data(), kTakeBatch,
-                                      static_cast<std::uint32_t>(kTakeBatch));
-      if (n <= 0) break;
-      for (dds_return_t i = 0; i < n; ++i) {
-        const RxSlot& slot = rx_[static_cast<std::size_t>(i)];
-        // Invalid samples only carry a dispose/unregister notification and the key.
-        if (!infos_[static_cast<std::size_t>(i)].valid_data) continue;
-        if (slot.sample.pair != pair_) continue;
-        if (found && slot.sample.seq <= out.seq) continue;
-        copy_out(slot.sample, out);
-        found = true;
-      }
-      if (static_cast<std::size_t>(n) < kTakeBatch) break;  // reader drained
-    }
-    return found;
+  int matched() const override {
+    dds_publication_matched_status_t st{};
+    if (dds_get_publication_matched_status(writer_.get(), &st) != DDS_RETCODE_OK) return 0;
+    return static_cast<int>(st.current_count);
   }
 
-  bool wait_matched(std::chrono::milliseconds timeout) override {
-    // Polling at 10 ms is plenty for a set-up step, and simpler than a waitset with two
-    // status conditions.
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
+ private:
+  Entity writer_;
+};
+
+// A reader that hands every valid sample to a handler on Cyclone's delivery thread (a
+// data-available listener). Taking the samples as they arrive is what lets the receiver
+// know the arrival time of each one (Cyclone 0.10 has no reception timestamp in
+// dds_sample_info_t), and what lets the endpoint's tick take the newest sample from a
+// lock-free mailbox instead of calling into DDS.
+template <class Derived>
+class ListenerReader : public Subscription {
+ public:
+  int matched() const override {
+    dds_subscription_matched_status_t st{};
+    if (dds_get_subscription_matched_status(reader_.get(), &st) != DDS_RETCODE_OK) return 0;
+    return static_cast<int>(st.current_count);
+  }
+  // Deleting the reader first: Cyclone waits for a listener call in progress to return, so
+  // the handler is never called on a destroyed object.
+  ~ListenerReader() override { reader_.reset(); }
+
+ protected:
+  void create(dds_entity_t participant, dds_entity_t topic, const dds_qos_t* qos,
+              const std::string& name) {
+    std::unique_ptr<dds_listener_t, void (*)(dds_listener_t*)> l(dds_create_listener(this),
+                                                                 dds_delete_listener);
+    if (!l) throw DdsError("DDS: cannot allocate a listener");
+    dds_lset_data_available(l.get(), &ListenerReader::on_data);
+    reader_ = Entity(check_entity(dds_create_reader(participant, topic, qos, l.get()),
+                                  ("reader on " + name).c_str()));
+  }
+  dds_entity_t reader() const noexcept { return reader_.get(); }
+
+ private:
+  static void on_data(dds_entity_t rd, void* arg) {
+    static_cast<Derived*>(arg)->drain(rd);
+  }
+  Entity reader_;
+};
+
+class DdsStateReader final : public ListenerReader<DdsStateReader> {
+ public:
+  DdsStateReader(dds_entity_t participant, dds_entity_t topic, const dds_qos_t* qos,
+                 const std::string& name, StateHandler h)
+      : handler_(std::move(h)), rx_(kTakeBatch) {
+    for (std::size_t i = 0; i < kTakeBatch; ++i) {
+      RxSlot& s = rx_[i];
+      bind_sequence(s.sample.q, s.q.data(), kSeqBound);
+      bind_sequence(s.sample.qd, s.qd.data(), kSeqBound);
+      bind_sequence(s.sample.tau, s.tau.data(), kSeqBound);
+      bind_sequence(s.sample.force, s.force.data(), kForceBound);
+      rx_ptrs_[i] = &s.sample;
+    }
+    create(participant, topic, qos, name);  // last: the listener may fire at once
+  }
+
+  // dds_take into our preallocated slots (not loans): the slots keep their buffers across
+  // calls, so a steady-state take allocates nothing. Listener calls for one reader are
+  // serialized by Cyclone, so the slots need no lock.
+  void drain(dds_entity_t rd) noexcept {
     for (;;) {
-      dds_publication_matched_status_t pub{};
-      dds_subscription_matched_status_t sub{};
-      if (dds_get_publication_matched_status(writer_.get(), &pub) == DDS_RETCODE_OK &&
-          dds_get_subscription_matched_status(reader_.get(), &sub) == DDS_RETCODE_OK &&
-          pub.current_count > 0 && sub.current_count > 0) {
-        return true;
+      const dds_return_t n = dds_take(rd, rx_ptrs_.data(), infos_.data(), kTakeBatch,
+                                      static_cast<std::uint32_t>(kTakeBatch));
+      if (n <= 0) return;
+      const std::int64_t now = realtime_now_ns();
+      for (dds_return_t i = 0; i < n; ++i) {
+        // Invalid samples only carry a dispose/unregister notification and the key.
+        if (!infos_[static_cast<std::size_t>(i)].valid_data) continue;
+        copy_out(rx_[static_cast<std::size_t>(i)].sample, ws_);
+        ws_.t_receive_ns = now;
+        handler_(ws_);
       }
-      if (std::chrono::steady_clock::now() >= deadline) return false;
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      if (static_cast<std::size_t>(n) < kTakeBatch) return;
     }
   }
 
  private:
-  static void copy_out(const teleop_idl_StateSample& m, WireState& out) noexcept {
-    out.pair = m.pair;
-    out.role = m.role;
-    out.seq = m.seq;
-    out.t_send_ns = m.t_send_ns;
-    out.echo_seq = m.echo_seq;
-    out.echo_t_send_ns = m.echo_t_send_ns;
-    out.echo_hold_ns = m.echo_hold_ns;
-    out.mode = m.mode;
-    // q, qd and tau are sent with one length; a sender that disagrees is caught by the
-    // endpoint's DOF check on n_joints.
-    out.n_joints = copy_sequence(m.q, out.q.data(), kSeqBound);
-    copy_sequence(m.qd, out.qd.data(), kSeqBound);
-    copy_sequence(m.tau, out.tau.data(), kSeqBound);
-    out.n_force = copy_sequence(m.force, out.force.data(), kForceBound);
-  }
-
-  std::uint32_t pair_;
-  // Declaration order = creation order; destruction deletes children before the parent.
-  Entity participant_;
-  Entity topic_out_, topic_in_;
-  Entity writer_, reader_;
+  StateHandler handler_;
   std::vector<RxSlot> rx_;  // sized once; the sequences point into its elements
   std::array<void*, kTakeBatch> rx_ptrs_{};
   std::array<dds_sample_info_t, kTakeBatch> infos_{};
+  WireState ws_;
+};
+
+// The low-rate report topics: plain structs without sequences, taken by value.
+template <class Msg, class Report, class Handler, void (*kConvert)(const Msg&, Report&)>
+class DdsReportReader final : public ListenerReader<DdsReportReader<Msg, Report, Handler, kConvert>> {
+ public:
+  DdsReportReader(dds_entity_t participant, dds_entity_t topic, const dds_qos_t* qos,
+                  const std::string& name, Handler h)
+      : handler_(std::move(h)) {
+    for (std::size_t i = 0; i < kTakeBatch; ++i) ptrs_[i] = &msgs_[i];
+    this->create(participant, topic, qos, name);
+  }
+  void drain(dds_entity_t rd) noexcept {
+    for (;;) {
+      const dds_return_t n =
+          dds_take(rd, ptrs_.data(), infos_.data(), kTakeBatch, static_cast<std::uint32_t>(kTakeBatch));
+      if (n <= 0) return;
+      for (dds_return_t i = 0; i < n; ++i) {
+        if (!infos_[static_cast<std::size_t>(i)].valid_data) continue;
+        Report r;
+        kConvert(msgs_[static_cast<std::size_t>(i)], r);
+        handler_(r);
+      }
+      if (static_cast<std::size_t>(n) < kTakeBatch) return;
+    }
+  }
+
+ private:
+  Handler handler_;
+  std::array<Msg, kTakeBatch> msgs_{};
+  std::array<void*, kTakeBatch> ptrs_{};
+  std::array<dds_sample_info_t, kTakeBatch> infos_{};
+};
+
+void status_from_msg(const teleop_idl_ProcessStatus& m, StatusReport& r) {
+  r.role.assign(m.role, strnlen(m.role, kRoleChars));
+  r.pair = m.pair;
+  r.mode = m.mode;
+  r.run_time_s = m.run_time_s;
+  r.coupling = m.coupling;
+  r.measured_delay_s = m.measured_delay_s;
+  r.tracking_error = m.tracking_error;
+  r.ticks = m.ticks;
+  r.overruns = m.overruns;
+  r.rejected = m.rejected;
+  r.samples_received = m.samples_received;
+  r.safe_hold_entries = m.safe_hold_entries;
+}
+
+void stats_from_msg(const teleop_idl_ChannelStats& m, ChannelStatsReport& r) {
+  r.pair = m.pair;
+  r.direction = m.direction;
+  r.received = m.received;
+  r.forwarded = m.forwarded;
+  r.dropped = m.dropped;
+  r.duplicated = m.duplicated;
+  r.queue_depth = m.queue_depth;
+  r.applied_delay_s = m.applied_delay_s;
+  r.release_error_p50_us = m.release_error_p50_us;
+  r.release_error_p99_us = m.release_error_p99_us;
+  r.release_error_max_us = m.release_error_max_us;
+}
+
+using StatusReader =
+    DdsReportReader<teleop_idl_ProcessStatus, StatusReport, StatusHandler, &status_from_msg>;
+using StatsReader =
+    DdsReportReader<teleop_idl_ChannelStats, ChannelStatsReport, StatsHandler, &stats_from_msg>;
+
+class DdsStatusWriter final : public StatusWriter {
+ public:
+  DdsStatusWriter(dds_entity_t participant, dds_entity_t topic, const dds_qos_t* qos)
+      : writer_(check_entity(dds_create_writer(participant, topic, qos, nullptr),
+                             "writer on teleop/status")) {}
+  void publish(const StatusReport& r) override {
+    teleop_idl_ProcessStatus m{};
+    std::strncpy(m.role, r.role.c_str(), kRoleChars - 1);
+    m.pair = r.pair;
+    m.mode = r.mode;
+    m.run_time_s = r.run_time_s;
+    m.coupling = r.coupling;
+    m.measured_delay_s = r.measured_delay_s;
+    m.tracking_error = r.tracking_error;
+    m.ticks = r.ticks;
+    m.overruns = r.overruns;
+    m.rejected = r.rejected;
+    m.samples_received = r.samples_received;
+    m.safe_hold_entries = r.safe_hold_entries;
+    (void)dds_write(writer_.get(), &m);
+  }
+
+ private:
+  Entity writer_;
+};
+
+class DdsStatsWriter final : public StatsWriter {
+ public:
+  DdsStatsWriter(dds_entity_t participant, dds_entity_t topic, const dds_qos_t* qos)
+      : writer_(check_entity(dds_create_writer(participant, topic, qos, nullptr),
+                             "writer on teleop/channel/stats")) {}
+  void publish(const ChannelStatsReport& r) override {
+    teleop_idl_ChannelStats m{};
+    m.pair = r.pair;
+    m.direction = r.direction;
+    m.received = r.received;
+    m.forwarded = r.forwarded;
+    m.dropped = r.dropped;
+    m.duplicated = r.duplicated;
+    m.queue_depth = r.queue_depth;
+    m.applied_delay_s = r.applied_delay_s;
+    m.release_error_p50_us = r.release_error_p50_us;
+    m.release_error_p99_us = r.release_error_p99_us;
+    m.release_error_max_us = r.release_error_max_us;
+    (void)dds_write(writer_.get(), &m);
+  }
+
+ private:
+  Entity writer_;
+};
+
+class DdsBus final : public Bus {
+ public:
+  explicit DdsBus(const BusOptions& o)
+      : state_qos_(make_state_qos(check_depth(o.history_depth))), report_qos_(make_report_qos()) {
+    if (o.domain_id < 0) {
+      // Negative would wrap to DDS_DOMAIN_DEFAULT (UINT32_MAX) and silently pick the
+      // configured default domain. Too large ids are rejected by Cyclone's port mapping.
+      throw DdsError("DDS: domain_id must be >= 0, got " + std::to_string(o.domain_id));
+    }
+    // Cyclone reads CYCLONEDDS_URI itself when the domain is first created.
+    participant_ = Entity(check_entity(
+        dds_create_participant(static_cast<dds_domainid_t>(o.domain_id), nullptr, nullptr),
+        "participant (check CYCLONEDDS_URI and the domain id)"));
+  }
+  // The participant's deletion deletes the topics and any entity still alive.
+  ~DdsBus() override = default;
+
+  std::unique_ptr<StateWriter> state_writer(const std::string& name) override {
+    return std::make_unique<DdsStateWriter>(participant_.get(), topic(name, &teleop_idl_StateSample_desc, state_qos_.get()),
+                                            state_qos_.get(), name);
+  }
+  std::unique_ptr<Subscription> state_reader(const std::string& name, StateHandler h) override {
+    if (!h) throw DdsError("DDS: state_reader on " + name + " needs a handler");
+    return std::make_unique<DdsStateReader>(
+        participant_.get(), topic(name, &teleop_idl_StateSample_desc, state_qos_.get()),
+        state_qos_.get(), name, std::move(h));
+  }
+  std::unique_ptr<StatusWriter> status_writer() override {
+    return std::make_unique<DdsStatusWriter>(participant_.get(), status_topic(), report_qos_.get());
+  }
+  std::unique_ptr<Subscription> status_reader(StatusHandler h) override {
+    if (!h) throw DdsError("DDS: status_reader needs a handler");
+    return std::make_unique<StatusReader>(participant_.get(), status_topic(), report_qos_.get(),
+                                          kStatusTopic, std::move(h));
+  }
+  std::unique_ptr<StatsWriter> stats_writer() override {
+    return std::make_unique<DdsStatsWriter>(participant_.get(), stats_topic(), report_qos_.get());
+  }
+  std::unique_ptr<Subscription> stats_reader(StatsHandler h) override {
+    if (!h) throw DdsError("DDS: stats_reader needs a handler");
+    return std::make_unique<StatsReader>(participant_.get(), stats_topic(), report_qos_.get(),
+                                         kChannelStatsTopic, std::move(h));
+  }
+
+ private:
+  static int check_depth(int d) {
+    if (d < 1) throw DdsError("DDS: history_depth must be >= 1, got " + std::to_string(d));
+    return d;
+  }
+  dds_entity_t status_topic() {
+    return topic(kStatusTopic, &teleop_idl_ProcessStatus_desc, report_qos_.get());
+  }
+  dds_entity_t stats_topic() {
+    return topic(kChannelStatsTopic, &teleop_idl_ChannelStats_desc, report_qos_.get());
+  }
+  // One topic entity per name, created on first use; owned by the participant.
+  dds_entity_t topic(const std::string& name, const dds_topic_descriptor_t* desc,
+                     const dds_qos_t* qos) {
+    if (name.empty()) throw DdsError("DDS: empty topic name");
+    const auto it = topics_.find(name);
+    if (it != topics_.end()) return it->second;
+    const dds_entity_t t = check_entity(
+        dds_create_topic(participant_.get(), desc, name.c_str(), qos, nullptr),
+        ("topic " + name).c_str());
+    topics_.emplace(name, t);
+    return t;
+  }
+
+  detail::Qos state_qos_, report_qos_;
+  Entity participant_;
+  std::map<std::string, dds_entity_t> topics_;
 };
 
 }  // namespace
 
-std::unique_ptr<StateLink> make_dds_state_link(const DdsOptions& opts) {
-  return std::make_unique<DdsStateLink>(opts);
+std::unique_ptr<Bus> make_dds_bus(const BusOptions& opts) { return std::make_unique<DdsBus>(opts); }
+
+std::unique_ptr<StateLink> make_dds_state_link(const DdsOptions& o) {
+  if (o.state_out_topic.empty() || o.state_in_topic.empty()) {
+    throw DdsError("DDS: state_out_topic and state_in_topic must be non-empty");
+  }
+  std::shared_ptr<Bus> bus = make_dds_bus(BusOptions{o.domain_id, o.history_depth});
+  return make_state_link(std::move(bus), o.state_out_topic, o.state_in_topic, o.pair);
 }
 
 }  // namespace teleop::transport

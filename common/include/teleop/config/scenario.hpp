@@ -1,6 +1,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -9,6 +10,8 @@
 #include "teleop/config/json_reader.hpp"
 #include "teleop/control/controller.hpp"
 #include "teleop/delay/delay_profile.hpp"
+#include "teleop/delay/ou_delay.hpp"
+#include "teleop/delay/trace_delay.hpp"
 #include "teleop/env/environment.hpp"
 #include "teleop/env/force_sensor.hpp"
 #include "teleop/model/planar2.hpp"
@@ -46,11 +49,41 @@ struct EnvironmentSpec {
   env::WallParams wall;
 };
 
+/// Packet loss of one channel direction (system.md, "Configuration additions"). Only the
+/// channel process applies it; the batch simulator has no loss.
+struct LossSpec {
+  std::string model = "none";  // "none" | "bernoulli" | "gilbert_elliott"
+  double p = 0.0;              // bernoulli: loss probability per sample
+  // gilbert_elliott: two-state Markov chain stepped once per sample.
+  double p_good_to_bad = 0.0, p_bad_to_good = 1.0, loss_good = 0.0, loss_bad = 1.0;
+};
+
+/// One direction's delay profile (system.md, "The channel"; docs/config.md "delay").
 struct DelaySpec {
-  std::string type;  // "constant" | "sines"
-  double value = 0.0;
-  double mean = 0.0;
-  std::vector<delay::SineTerm> terms;
+  std::string type;  // "constant" | "sines" | "trace" | "ou"
+  double value = 0.0;                  // constant: s
+  double mean = 0.0;                   // sines: s
+  std::vector<delay::SineTerm> terms;  // sines
+  std::string file;                    // trace: the CSV, resolved against the config's folder
+  delay::TraceRows trace;              // trace: its rows, read and checked at load
+  delay::TraceEnd trace_end = delay::TraceEnd::kHold;  // trace: "end": "hold" | "loop"
+  delay::OuParams ou;                  // ou (its seed is `seed` below)
+  LossSpec loss;
+  double duplicate = 0.0;   // probability that a forwarded sample is sent twice
+  std::uint64_t seed = 1;   // of the loss and duplication draws, and of the ou path
+};
+
+/// The distributed runtime's settings (system.md, "Configuration additions").
+struct RuntimeSpec {
+  bool clock_sync = true;         // "synchronized" (one-way t_rx − t_send) | "none" (RTT/2)
+  double watchdog_timeout = 0.2;  // s without an accepted sample → safe-hold
+  double rearm_time = 0.5;        // s of flowing samples before the coupling returns
+  double rearm_ramp = 1.0;        // s over which the coupling is ramped back in
+  int history_depth = 8;          // KEEP_LAST depth of the state topics
+  // Sanity limits a received sample must respect (rad, rad/s, per joint): a remote state
+  // beyond them is rejected as "joint_limits" and never reaches the controller.
+  double joint_limit = 6.283185307179586;  // |q_i| ≤ 2π
+  double velocity_limit = 100.0;           // |q̇_i| ≤ 100 rad/s
 };
 
 /// A whole scenario (control.md §8, system.md "Configuration"). Immutable once loaded.
@@ -67,6 +100,7 @@ struct Scenario {
   env::ForceSensorParams force_sensor;
   DelaySpec forward, backward;
   double stability_mu = 0.5;
+  RuntimeSpec runtime;
   std::string source;  // file it was read from
   nlohmann::json json;  // the document after overrides
 

@@ -12,9 +12,22 @@ namespace teleop::io {
 nlohmann::json metrics_json(const sim::Metrics& m);
 nlohmann::json stability_json(const sim::ChannelStability& c);
 
+/// One controller's entry of summary.json, however its metrics were obtained: from the
+/// batch simulator (a SimulationResult) or from the logs of a distributed run.
+struct ControllerSummary {
+  control::ControllerType controller = control::ControllerType::kPdD;
+  sim::Metrics metrics;
+  sim::ChannelStability forward, backward;
+  double wall_time_s = 0.0;  // s
+  long ticks = 0;            // the last tick with a row (rows 0..ticks)
+  bool interrupted = false;  // stopped before the scenario's end: "interrupted_at"
+  bool diverged = false;     // the plant blew up: "diverged_at"
+};
+
 /// The summary.json of `teleop sim` (and of `teleop run`):
 /// {"scenario", "duration", "controllers": {NAME: {metrics…, "wall_time_s"}},
 ///  "stability": {NAME: {"forward"|"backward": {"bound","d_max","ddot_max","satisfied"}}}}
+nlohmann::json summary_json(const config::Scenario& s, const std::vector<ControllerSummary>& runs);
 nlohmann::json summary_json(const config::Scenario& s,
                             const std::vector<sim::SimulationResult>& results);
 

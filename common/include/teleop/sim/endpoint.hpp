@@ -57,6 +57,14 @@ class Endpoint {
   /// delay_rate_estimated: the estimate from measured delays.
   void control(const StateSample& remote, double delay_rate_true,
                double delay_rate_estimated) noexcept;
+  /// Safe-hold and re-arm (system.md, "Endpoint behaviour under faults"), after control()
+  /// or instead of it: the torque becomes coupling·(controller's) + (1 − coupling)·(safe
+  /// hold's), blended in tau_held, kv and kp (τ is linear in them, so τ itself blends).
+  /// Safe hold: follower τ = k_b (q_hold − q) − (k_d + B) q̇ + G(q), holding q_hold with
+  /// gravity compensation and damping; leader τ = −(k_d + B) q̇ + G(q), no coupling force
+  /// and no rendered force. coupling ≤ 0: the controller's last output is ignored (call
+  /// this without control() in safe-hold, so the controller's adaptation stays frozen).
+  void hold(double coupling, const Vector& q_hold) noexcept;
   /// Step 5: integrate the plant over [t, t + h] with `substeps` RK4 sub-steps; the held
   /// part is constant, the local part and the interaction re-evaluated at each stage.
   void integrate(double t) noexcept;
@@ -71,6 +79,8 @@ class Endpoint {
   /// Torque applied at the tick state: held + local part (N·m).
   const Vector& tau() const noexcept { return tau_tick_; }
   const control::ControlOutputs& outputs() const noexcept { return out_; }
+  /// Leader: the force rendered at the last control()/hold() (N), sent to the follower.
+  double rendered_force() const noexcept { return rendered_force_; }
   /// Follower: the true contact force F_e and the sensor's reading at the last measure().
   double true_force() const noexcept { return fe_true_; }
   double measured_force() const noexcept { return fe_meas_; }

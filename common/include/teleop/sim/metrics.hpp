@@ -54,7 +54,14 @@ struct ChannelStability {
   double bound = 0.0;     // s: the delay bound of eq. 18 (eq. 19 for pd_d_gamma)
   double d_max = 0.0;     // s: max d over the ticks
   double ddot_max = 0.0;  // max |ḋ| over the ticks
-  bool satisfied = false; // d_max < bound and ddot_max ≤ μ < 1
+  /// sup |ḋ| over [0, K h] in continuous time: exact for piecewise-linear profiles
+  /// (trace, ou), whose steep segments may lie between ticks; ddot_max for the others.
+  double ddot_sup = 0.0;
+  /// ddot_sup < 1: the channel's release rule r − d(r) = a has one solution per arrival
+  /// and keeps arrival order. Otherwise the channel falls back to FIFO release at a + d(a)
+  /// (system.md, "The channel"; delay/release_time.hpp).
+  bool rate_below_one = true;
+  bool satisfied = false; // d_max < bound and max(ddot_max, ddot_sup) ≤ μ < 1
   std::string reason;     // why not, empty when satisfied
 };
 

@@ -26,6 +26,15 @@ struct DdsOptions {
   int history_depth = 8;        // KEEP_LAST depth of writer and reader (runtime.history_depth)
 };
 
+struct BusOptions {
+  int domain_id = 0;
+  int history_depth = 8;  // KEEP_LAST depth of the state topics (runtime.history_depth)
+};
+
+/// A participant on opts.domain_id. The network configuration is Cyclone's own: set
+/// CYCLONEDDS_URI before the first call. Throws DdsError.
+std::unique_ptr<Bus> make_dds_bus(const BusOptions& opts);
+
 /// Creates a participant on opts.domain_id with a StateSample writer on state_out_topic
 /// and reader on state_in_topic. The network configuration is Cyclone's own: set
 /// CYCLONEDDS_URI (config/dds/loopback.xml for tests and local runs) before the first

@@ -8,6 +8,9 @@
 #include <array>
 #include <chrono>
 #include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
 
 namespace teleop::transport {
 
@@ -41,6 +44,93 @@ struct WireState {
   std::array<double, kMaxJoints> qd{};    // rad/s
   std::array<double, kMaxJoints> tau{};   // N·m
   std::array<double, kMaxForce> force{};  // N
+  /// Not on the wire: the receiver's CLOCK_REALTIME when the sample was delivered to its
+  /// reader (filled by the transport on reception; 0 for an own sample).
+  std::int64_t t_receive_ns = 0;
+};
+
+/// Topic names of system.md, "Processes".
+inline constexpr const char* kLeaderStateTopic = "teleop/leader/state";
+inline constexpr const char* kFollowerStateTopic = "teleop/follower/state";
+inline constexpr const char* kLeaderDelayedTopic = "teleop/leader/state/delayed";
+inline constexpr const char* kFollowerDelayedTopic = "teleop/follower/state/delayed";
+inline constexpr const char* kStatusTopic = "teleop/status";
+inline constexpr const char* kChannelStatsTopic = "teleop/channel/stats";
+
+/// teleop_idl::ProcessStatus: what every process reports at 10 Hz on teleop/status.
+struct StatusReport {
+  std::string role;              // "leader", "follower", "channel" (at most 15 chars)
+  std::uint32_t pair = 0;
+  std::uint8_t mode = 0;         // WireMode
+  double run_time_s = 0.0;       // t = now − t0 of the sender
+  double coupling = 0.0;         // 0 in safe-hold, ramping to 1 on re-arm, 1 engaged
+  double measured_delay_s = 0.0; // newest measured one-way delay of the remote data (s)
+  double tracking_error = 0.0;   // follower: ‖q_l^d − q_f‖; leader: ‖q_l − q_f^d‖ (rad)
+  std::uint64_t ticks = 0, overruns = 0, rejected = 0, samples_received = 0,
+                safe_hold_entries = 0;
+};
+
+/// teleop_idl::ChannelStats: what teleop-channel did, per pair and direction.
+struct ChannelStatsReport {
+  std::uint32_t pair = 0;
+  std::uint8_t direction = 0;  // 0 forward (leader → follower), 1 backward
+  std::uint64_t received = 0, forwarded = 0, dropped = 0, duplicated = 0;
+  std::uint32_t queue_depth = 0;
+  double applied_delay_s = 0.0;
+  double release_error_p50_us = 0.0, release_error_p99_us = 0.0, release_error_max_us = 0.0;
+};
+
+/// Writes state samples of any pair on one topic (best effort, KEEP_LAST history_depth).
+class StateWriter {
+ public:
+  virtual ~StateWriter() = default;
+  /// Never blocks, never throws, allocates nothing: may run in a tick or a release thread.
+  virtual void publish(const WireState& s) noexcept = 0;
+  /// Matched remote readers now.
+  virtual int matched() const = 0;
+};
+
+/// Called on the transport's receive thread for every valid sample, of every pair, with
+/// WireState::t_receive_ns set. Must be quick and must not block for long: it delays
+/// every other sample of the participant.
+using StateHandler = std::function<void(const WireState&)>;
+using StatusHandler = std::function<void(const StatusReport&)>;
+using StatsHandler = std::function<void(const ChannelStatsReport&)>;
+
+/// A reader that delivers through its handler; destroying it stops the calls (after the
+/// one in progress, if any, returns).
+class Subscription {
+ public:
+  virtual ~Subscription() = default;
+  /// Matched remote writers now.
+  virtual int matched() const = 0;
+};
+
+/// Low-rate reliable writers (status at 10 Hz, channel stats at 10 Hz).
+class StatusWriter {
+ public:
+  virtual ~StatusWriter() = default;
+  virtual void publish(const StatusReport& s) = 0;
+};
+class StatsWriter {
+ public:
+  virtual ~StatsWriter() = default;
+  virtual void publish(const ChannelStatsReport& s) = 0;
+};
+
+/// One DDS participant on one domain and the factory of its readers and writers
+/// (make_dds_bus() in dds_state_link.hpp). Set-up calls throw on failure; the entities
+/// they return must not outlive the bus.
+class Bus {
+ public:
+  virtual ~Bus() = default;
+  virtual std::unique_ptr<StateWriter> state_writer(const std::string& topic) = 0;
+  virtual std::unique_ptr<Subscription> state_reader(const std::string& topic,
+                                                     StateHandler on_sample) = 0;
+  virtual std::unique_ptr<StatusWriter> status_writer() = 0;                   // kStatusTopic
+  virtual std::unique_ptr<Subscription> status_reader(StatusHandler h) = 0;    // kStatusTopic
+  virtual std::unique_ptr<StatsWriter> stats_writer() = 0;              // kChannelStatsTopic
+  virtual std::unique_ptr<Subscription> stats_reader(StatsHandler h) = 0;  // kChannelStatsTopic
 };
 
 /// One side's state link: publishes the own state, takes the remote one.
@@ -60,7 +150,8 @@ class StateLink {
   virtual void publish(const WireState& s) noexcept = 0;
 
   /// The newest (highest seq) remote sample of this link's pair received since the last
-  /// call; false if none arrived. Older samples received meanwhile are discarded.
+  /// call, with t_receive_ns; false if none arrived. Older samples received meanwhile are
+  /// discarded (`received` counts every sample of the pair delivered since the start).
   /// Validation (role, DOF, finite values, seq newer than the last accepted) is the
   /// endpoint's job, not the link's.
   virtual bool take_latest(WireState& out) noexcept = 0;
@@ -68,6 +159,24 @@ class StateLink {
   /// Wait until the writer and the reader have each matched at least one remote
   /// endpoint, or until timeout. Set-up time only: this does block.
   virtual bool wait_matched(std::chrono::milliseconds timeout) = 0;
+
+  /// The oldest sample of this link's pair not yet taken, with t_receive_ns; false when
+  /// none is waiting. The endpoint validates each one (take_latest would let one bad
+  /// sample with a high seq hide the good ones).
+  virtual bool take_next(WireState& out) noexcept = 0;
+
+  /// Samples of this link's pair delivered by the transport since it was created.
+  virtual std::uint64_t received() const noexcept = 0;
+  /// Samples of other pairs seen (and ignored) on the same topic.
+  virtual std::uint64_t other_pair() const noexcept = 0;
+  /// Samples lost because the mailbox between the transport and the tick was full.
+  virtual std::uint64_t overflowed() const noexcept = 0;
 };
+
+/// The endpoint's StateLink over any Bus: a writer on out_topic, and a reader on in_topic
+/// whose handler puts this pair's samples into a lock-free mailbox that take_latest()
+/// drains. The link keeps the bus alive.
+std::unique_ptr<StateLink> make_state_link(std::shared_ptr<Bus> bus, const std::string& out_topic,
+                                           const std::string& in_topic, std::uint32_t pair);
 
 }  // namespace teleop::transport

@@ -1,0 +1,38 @@
+#pragma once
+
+// The leader's and the follower's real-time loop (system.md, "Time" and "Endpoint
+// behaviour under faults"; issue 3, "Endpoints"): the batch simulator's step code
+// (sim::Endpoint) at period h on absolute CLOCK_MONOTONIC deadlines, with the remote state
+// arriving over a StateLink instead of an in-memory delay line.
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "teleop/config/scenario.hpp"
+#include "teleop/transport/transport.hpp"
+
+namespace teleop::runtime {
+
+struct EndpointRunOptions {
+  control::Role role = control::Role::kLeader;
+  std::uint32_t pair = 0;
+  std::int64_t start_at_ns = 0;  // CLOCK_REALTIME epoch ns of t = 0; 0 = when matched
+  double duration = 0.0;         // s of run time: ticks k = 0..round(duration / h)
+  std::string out_dir;           // <role>.csv and <role>.json go here
+  double match_timeout = 10.0;   // s to wait for the channel's endpoints
+  bool quiet = false;
+  int rt_priority = 80;          // SCHED_FIFO priority of the loop thread, 0 = none
+};
+
+/// Runs one endpoint until the duration is over or *stop is set; writes the CSV (every
+/// tick, by a writer thread) and the JSON summary. Returns the process exit code:
+/// 0 done or stopped by a signal, 1 failed (plant diverged, log I/O), 3 no DDS peer.
+int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
+                 const std::shared_ptr<transport::Bus>& bus, const std::atomic<bool>& stop);
+
+/// The whole program: teleop-leader / teleop-follower's main.
+int endpoint_main(int argc, char** argv, control::Role role);
+
+}  // namespace teleop::runtime

@@ -1,0 +1,74 @@
+#pragma once
+
+// What teleop-leader, teleop-follower and teleop-channel share: the command line of
+// issue 3 ("Programs' command lines"), clocks, the stop signal and the exit codes.
+//   teleop-<role> --config FILE [--set K=V]... --domain N [--pair ID]
+//                 [--start-at EPOCH_NS] [--duration S] --out DIR
+
+#include <atomic>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "teleop/config/scenario.hpp"
+
+namespace teleop::runtime {
+
+/// Exit codes of the programs (system.md, "Endpoint behaviour under faults").
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailure = 1;  // the run failed (I/O error, diverged plant)
+inline constexpr int kExitUsage = 2;    // bad command line or configuration
+inline constexpr int kExitDds = 3;      // DDS set-up failure or no peer within the timeout
+
+struct ProgramOptions {
+  std::string config;
+  std::vector<std::string> overrides;  // --set K=V, in order
+  int domain = -1;                     // required
+  std::vector<std::uint32_t> pairs{0};  // --pair (the channel accepts several)
+  std::vector<std::string> pair_sets;  // channel: --pair-set ID:K=V, one pair's override
+  std::int64_t start_at_ns = 0;        // CLOCK_REALTIME epoch ns; 0 = start when matched
+  double duration = -1.0;              // s; < 0 = the scenario's duration
+  std::string out;                     // required
+  double match_timeout = 10.0;         // s to wait for DDS peers before exit 3
+  int rt_priority = 80;                // SCHED_FIFO priority of the loop thread; 0 = none
+  bool quiet = false;
+};
+
+/// Registers the common options on app. multi_pair: --pair may repeat (the channel).
+void add_program_options(CLI::App& app, ProgramOptions& o, bool multi_pair);
+
+/// Loads the scenario with the overrides and checks the option values; prints
+/// "<program>: <reason>" and returns false on bad input (the caller exits kExitUsage).
+bool load_program_scenario(const char* program, ProgramOptions& o, config::Scenario& s);
+
+/// The channel's per-pair scenarios: for each of o.pairs, the scenario with o.overrides
+/// and then that pair's --pair-set overrides. Prints the reason and returns false on bad
+/// input (an ID not among the pairs, a malformed entry, a config error).
+bool load_pair_scenarios(const char* program, const ProgramOptions& o,
+                         std::vector<config::Scenario>& out);
+
+/// Real-time habits for the calling thread (the 1 kHz loop, the channel's release thread):
+/// 1 ns timer slack, and SCHED_FIFO at `priority` (1..99; 0 = keep the normal policy).
+/// Call it from that thread after the helper threads were started, so they keep the
+/// normal policy. Also locks the process's memory (mlockall) so no page fault stalls the
+/// loop. Failures (no permission) are reported once on stderr and the run goes on.
+void enter_realtime(const char* program, int priority, bool quiet);
+
+/// SIGINT and SIGTERM set the returned flag (and nothing else: async-signal-safe).
+const std::atomic<bool>& install_stop_signals();
+
+std::int64_t monotonic_ns() noexcept;
+std::int64_t realtime_ns() noexcept;
+/// clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME) until t (retried on EINTR unless stop).
+void sleep_until_monotonic(std::int64_t t_ns, const std::atomic<bool>* stop = nullptr) noexcept;
+/// The monotonic time that corresponds to the CLOCK_REALTIME epoch time start_at_ns.
+std::int64_t monotonic_from_realtime(std::int64_t realtime_ns_value) noexcept;
+
+/// Points CYCLONEDDS_URI at nothing new: checks it is set and says which file is used
+/// (programs refuse to run on Cyclone's default configuration, which would use the
+/// machine's external interface). Returns false with a message if unset.
+bool check_dds_environment(const char* program);
+
+}  // namespace teleop::runtime

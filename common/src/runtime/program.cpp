@@ -1,0 +1,192 @@
+#include "teleop/runtime/program.hpp"
+
+#include <sched.h>
+#include <sys/mman.h>
+#include <sys/prctl.h>
+
+#include <cerrno>
+#include <csignal>
+#include <cstring>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <filesystem>
+#include <iostream>
+
+namespace teleop::runtime {
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+extern "C" void on_stop_signal(int) { g_stop.store(true); }
+
+std::int64_t clock_ns(clockid_t c) noexcept {
+  timespec ts{};
+  clock_gettime(c, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+}  // namespace
+
+void add_program_options(CLI::App& app, ProgramOptions& o, bool multi_pair) {
+  app.add_option("--config", o.config, "scenario JSON, e.g. config/paper.json")->required();
+  app.add_option("--set", o.overrides,
+                 "override a config value, K=V (repeatable), e.g. --set runtime.clock_sync=none "
+                 "--set delay.forward=@config/profiles/lte.json");
+  app.add_option("--domain", o.domain, "DDS domain id of the run (0..230)")
+      ->required()
+      ->check(CLI::Range(0, 230));
+  if (multi_pair) {
+    app.add_option("--pair", o.pairs,
+                   "teleoperation pair id to relay (repeatable; default 0)")
+        ->check(CLI::Range(0u, 1'000'000u));
+    app.add_option("--pair-set", o.pair_sets,
+                   "ID:K=V, an override for one pair only (repeatable), e.g. --pair-set "
+                   "1:delay.forward=@config/profiles/lte.json");
+  } else {
+    app.add_option("--pair", o.pairs[0], "teleoperation pair id (default 0)")
+        ->check(CLI::Range(0u, 1'000'000u));
+  }
+  app.add_option("--start-at", o.start_at_ns,
+                 "CLOCK_REALTIME epoch ns of t = 0, shared by the three programs (needs "
+                 "synchronized clocks across machines); default: start when the DDS peers "
+                 "are matched")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--duration", o.duration, "run time in s (default: the scenario's duration)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--out", o.out, "output directory for <role>.csv and <role>.json")->required();
+  app.add_option("--match-timeout", o.match_timeout,
+                 "s to wait for the DDS peers before giving up with exit code 3 (default 10)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--rt-priority", o.rt_priority,
+                 "SCHED_FIFO priority of the real-time thread, 1..99, 0 = normal scheduling "
+                 "(default 80; needs root or CAP_SYS_NICE, else a warning and normal scheduling)")
+      ->check(CLI::Range(0, 99));
+  app.add_flag("--quiet", o.quiet, "no progress output on stderr");
+}
+
+bool load_program_scenario(const char* program, ProgramOptions& o, config::Scenario& s) {
+  try {
+    s = config::load_scenario(o.config, o.overrides);
+  } catch (const config::ConfigError& e) {
+    std::cerr << program << ": " << e.what() << "\n";
+    return false;
+  }
+  if (o.duration < 0) o.duration = s.duration;
+  std::error_code ec;
+  std::filesystem::create_directories(o.out, ec);
+  if (ec) {
+    std::cerr << program << ": --out " << o.out << ": " << ec.message() << "\n";
+    return false;
+  }
+  return true;
+}
+
+bool load_pair_scenarios(const char* program, const ProgramOptions& o,
+                         std::vector<config::Scenario>& out) {
+  std::vector<std::vector<std::string>> per(o.pairs.size(), o.overrides);
+  for (const std::string& e : o.pair_sets) {
+    const size_t colon = e.find(':');
+    std::uint32_t id = 0;
+    bool ok = colon != std::string::npos && colon > 0;
+    if (ok) {
+      try {
+        size_t used = 0;
+        const unsigned long v = std::stoul(e.substr(0, colon), &used);
+        ok = used == colon && v <= 1'000'000ul;
+        id = static_cast<std::uint32_t>(v);
+      } catch (const std::exception&) {
+        ok = false;
+      }
+    }
+    if (!ok) {
+      std::cerr << program << ": --pair-set " << e << ": expected ID:K=V, e.g. 1:delay.forward.value=0.05\n";
+      return false;
+    }
+    size_t idx = o.pairs.size();
+    for (size_t i = 0; i < o.pairs.size(); ++i)
+      if (o.pairs[i] == id) idx = i;
+    if (idx == o.pairs.size()) {
+      std::cerr << program << ": --pair-set " << e << ": pair " << id
+                << " is not relayed (add --pair " << id << ")\n";
+      return false;
+    }
+    per[idx].push_back(e.substr(colon + 1));
+  }
+  out.clear();
+  for (size_t i = 0; i < o.pairs.size(); ++i) {
+    try {
+      out.push_back(config::load_scenario(o.config, per[i]));
+    } catch (const config::ConfigError& err) {
+      std::cerr << program << ": pair " << o.pairs[i] << ": " << err.what() << "\n";
+      return false;
+    }
+  }
+  return true;
+}
+
+void enter_realtime(const char* program, int priority, bool quiet) {
+  (void)prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
+  if (priority <= 0) return;
+  if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0 && !quiet)
+    std::cerr << program << ": warning: mlockall: " << std::strerror(errno)
+              << " (page faults may delay the loop)\n";
+  sched_param sp{};
+  sp.sched_priority = priority;
+  if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0)
+    std::cerr << program << ": warning: SCHED_FIFO " << priority << ": " << std::strerror(errno)
+              << "; running with normal scheduling (expect more period jitter)\n";
+}
+
+const std::atomic<bool>& install_stop_signals() {
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = 0;  // no SA_RESTART: a blocking wait returns EINTR and sees the flag
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  return g_stop;
+}
+
+std::int64_t monotonic_ns() noexcept { return clock_ns(CLOCK_MONOTONIC); }
+std::int64_t realtime_ns() noexcept { return clock_ns(CLOCK_REALTIME); }
+
+void sleep_until_monotonic(std::int64_t t_ns, const std::atomic<bool>* stop) noexcept {
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(t_ns / 1'000'000'000);
+  ts.tv_nsec = static_cast<long>(t_ns % 1'000'000'000);
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+    if (stop && stop->load(std::memory_order_relaxed)) return;
+  }
+}
+
+std::int64_t monotonic_from_realtime(std::int64_t realtime_ns_value) noexcept {
+  // Read the two clocks back to back, taking the pair with the smallest gap between two
+  // monotonic reads around the realtime read: the offset is good to well below 1 µs.
+  std::int64_t best_gap = INT64_MAX, offset = 0;
+  for (int i = 0; i < 5; ++i) {
+    const std::int64_t m0 = monotonic_ns();
+    const std::int64_t r = realtime_ns();
+    const std::int64_t m1 = monotonic_ns();
+    if (m1 - m0 < best_gap) {
+      best_gap = m1 - m0;
+      offset = r - (m0 + (m1 - m0) / 2);
+    }
+  }
+  return realtime_ns_value - offset;
+}
+
+bool check_dds_environment(const char* program) {
+  const char* uri = std::getenv("CYCLONEDDS_URI");
+  if (uri == nullptr || *uri == '\0') {
+    std::cerr << program
+              << ": CYCLONEDDS_URI is not set; refusing to run on Cyclone DDS's default "
+                 "configuration (it uses the machine's external interface). Set it, e.g. "
+                 "export CYCLONEDDS_URI=file://$PWD/config/dds/loopback.xml (one machine) or "
+                 "a copy of config/dds/lan.xml (separate machines)\n";
+    return false;
+  }
+  return true;
+}
+
+}  // namespace teleop::runtime

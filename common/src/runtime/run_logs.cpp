@@ -1,0 +1,460 @@
+#include "teleop/runtime/run_logs.hpp"
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <iterator>
+#include <set>
+#include <sstream>
+#include <tuple>
+
+#include "teleop/delay/delay_profile.hpp"
+
+namespace teleop::runtime {
+namespace {
+
+using nlohmann::json;
+
+std::string trim(const std::string& s) {
+  const size_t b = s.find_first_not_of(" \t\r");
+  if (b == std::string::npos) return {};
+  const size_t e = s.find_last_not_of(" \t\r");
+  return s.substr(b, e - b + 1);
+}
+
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> out;
+  size_t start = 0;
+  for (;;) {
+    const size_t comma = line.find(',', start);
+    out.push_back(
+        trim(line.substr(start, comma == std::string::npos ? std::string::npos : comma - start)));
+    if (comma == std::string::npos) return out;
+    start = comma + 1;
+  }
+}
+
+// One field of a data line; false if it is not entirely a number.
+bool parse_number(const char* b, const char* e, double& v) {
+  while (b < e && (*b == ' ' || *b == '\t')) ++b;
+  while (e > b && (e[-1] == ' ' || e[-1] == '\t' || e[-1] == '\r')) --e;
+  if (b < e && *b == '+') ++b;  // from_chars takes no leading '+'
+  if (b == e) return false;
+  const auto r = std::from_chars(b, e, v);
+  return r.ec == std::errc() && r.ptr == e;
+}
+
+// Parses a data line into out (appending columns values); false if malformed.
+bool parse_row(const std::string& line, size_t columns, std::vector<double>& out) {
+  const size_t mark = out.size();
+  const char* p = line.data();
+  const char* end = p + line.size();
+  for (size_t c = 0; c < columns; ++c) {
+    const char* comma = p;
+    while (comma < end && *comma != ',') ++comma;
+    if (c + 1 < columns && comma == end) break;   // too few fields
+    if (c + 1 == columns && comma != end) break;  // too many fields
+    double v = 0.0;
+    if (!parse_number(p, comma, v)) break;
+    out.push_back(v);
+    p = comma + 1;
+  }
+  if (out.size() - mark == columns) return true;
+  out.resize(mark);
+  return false;
+}
+
+std::string joined(const std::vector<std::string>& v) {
+  std::string s;
+  for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
+  return s;
+}
+
+// Column indices of one side's log, resolved from its header.
+struct SideColumns {
+  int t = -1, mode = -1;
+  std::vector<int> groups[5];  // per joint, in the order of the group stems
+  std::vector<int> scalars;    // in the order of the scalar names
+};
+
+int count_joints(const CsvTable& tab, const std::string& stem) {
+  int n = 0;
+  while (tab.column(stem + "_" + std::to_string(n + 1)) >= 0) ++n;
+  return n;
+}
+
+SideColumns resolve(const CsvTable& tab, const char* role, int dof,
+                    const std::vector<std::string>& stems,
+                    const std::vector<std::string>& scalars) {
+  const int n = count_joints(tab, stems.front());
+  if (n != dof)
+    throw RunLogError(tab.path + ": the " + role + " log has " + std::to_string(n) + " joint(s) (" +
+                      stems.front() + "_1..), the scenario has " + std::to_string(dof));
+  SideColumns sc;
+  std::vector<std::string> missing;
+  auto need = [&](const std::string& name) {
+    const int c = tab.column(name);
+    if (c < 0) missing.push_back(name);
+    return c;
+  };
+  sc.t = need("t");
+  for (size_t g = 0; g < stems.size(); ++g)
+    for (int i = 1; i <= dof; ++i) sc.groups[g].push_back(need(stems[g] + "_" + std::to_string(i)));
+  for (const auto& s : scalars) sc.scalars.push_back(need(s));
+  sc.mode = tab.column("mode");
+  if (!missing.empty())
+    throw RunLogError(tab.path + ": the " + role + " log's header lacks column(s) " +
+                      joined(missing));
+  return sc;
+}
+
+void count_mode(std::array<long, 4>& counts, int col, const double* r) {
+  if (col < 0) return;
+  const double v = r[col];
+  if (v >= 0 && v <= 3 && v == std::floor(v)) ++counts[static_cast<size_t>(v)];
+}
+
+// The tick k = t / h of every row: t must sit on a tick (to 1e-9 s, allowing for the
+// 10-digit logs) and increase.
+std::vector<long> row_ticks(const CsvTable& tab, int t_col, double h) {
+  std::vector<long> ks(tab.rows());
+  for (size_t r = 0; r < tab.rows(); ++r) {
+    const double t = tab.row(r)[t_col];
+    const double k = std::round(t / h);
+    std::ostringstream why;
+    why.precision(10);
+    if (!(std::fabs(t - k * h) <= 1e-9 * std::max(1.0, std::fabs(t))) || k < 0) {
+      why << tab.path << ": line " << r + 2 << ": t = " << t << " s is not a tick k h of the "
+          << "control period h = " << h << " s";
+      throw RunLogError(why.str());
+    }
+    ks[r] = static_cast<long>(k);
+    if (r > 0 && ks[r] <= ks[r - 1]) {
+      why << tab.path << ": line " << r + 2 << ": t = " << t << " s does not increase (the "
+          << "line before is at t = " << tab.row(r - 1)[t_col] << " s)";
+      throw RunLogError(why.str());
+    }
+  }
+  return ks;
+}
+
+std::string describe_pointer(const std::string& key) { return "\"" + key + "\""; }
+
+// Copies src[key] to dst[key] when present, else warns.
+void copy_key(const json& src, json& dst, const std::string& key, const std::string& where,
+              std::vector<std::string>& warnings) {
+  if (src.is_object() && src.contains(key)) {
+    dst[key] = src[key];
+  } else {
+    warnings.push_back(where + ": no key " + describe_pointer(key) + "; left out of the summary");
+  }
+}
+
+// Reads a JSON file; null (and a warning) if it is missing or not valid JSON.
+json read_json_file(const std::string& path, std::vector<std::string>& warnings) {
+  std::ifstream in(path);
+  if (!in) {
+    warnings.push_back(path + ": missing; its counters are left out of the summary");
+    return nullptr;
+  }
+  try {
+    json j = json::parse(in);
+    if (!j.is_object()) {
+      warnings.push_back(path + ": not a JSON object; left out of the summary");
+      return nullptr;
+    }
+    return j;
+  } catch (const json::exception& e) {
+    warnings.push_back(path + ": not valid JSON (" + e.what() + "); left out of the summary");
+    return nullptr;
+  }
+}
+
+json endpoint_runtime(const json& src, const std::string& path,
+                      std::vector<std::string>& warnings) {
+  json out = json::object();
+  if (src.is_null()) return out;
+  if (src.contains("period_jitter_us") && src["period_jitter_us"].is_object()) {
+    json jitter = json::object();
+    for (const char* k : {"p50", "p99", "p999", "max"})
+      copy_key(src["period_jitter_us"], jitter, k, path + " period_jitter_us", warnings);
+    out["period_jitter_us"] = jitter;
+  } else {
+    warnings.push_back(path + ": no object \"period_jitter_us\"; left out of the summary");
+  }
+  for (const char* k : {"overruns", "rejected", "safe_hold_entries", "samples_received"})
+    copy_key(src, out, k, path, warnings);
+  return out;
+}
+
+json direction_runtime(const json& src, const std::string& where,
+                       std::vector<std::string>& warnings) {
+  json out = json::object();
+  for (const char* k : {"received", "forwarded", "dropped", "duplicated"})
+    copy_key(src, out, k, where, warnings);
+  if (src.contains("release_error_us") && src["release_error_us"].is_object()) {
+    json err = json::object();
+    for (const char* k : {"p50", "p99", "max"})
+      copy_key(src["release_error_us"], err, k, where + " release_error_us", warnings);
+    out["release_error_us"] = err;
+  } else {
+    warnings.push_back(where + ": no object \"release_error_us\"; left out of the summary");
+  }
+  return out;
+}
+
+}  // namespace
+
+int CsvTable::column(const std::string& name) const {
+  for (size_t i = 0; i < header.size(); ++i)
+    if (header[i] == name) return static_cast<int>(i);
+  return -1;
+}
+
+CsvTable read_csv_table(const std::string& path) {
+  CsvTable tab;
+  tab.path = path;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw RunLogError(path + ": missing or unreadable");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) throw RunLogError(path + ": read failed");
+
+  size_t pos = 0, line_no = 0;
+  auto next_line = [&](std::string& line, bool& complete) {
+    if (pos >= text.size()) return false;
+    const size_t nl = text.find('\n', pos);
+    complete = nl != std::string::npos;
+    line = text.substr(pos, complete ? nl - pos : std::string::npos);
+    pos = complete ? nl + 1 : text.size();
+    ++line_no;
+    return true;
+  };
+  std::string line;
+  bool complete = false;
+  if (!next_line(line, complete) || !complete)
+    throw RunLogError(path + ": empty or no complete header line");
+  if (line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);
+  tab.header = split(line);
+  std::set<std::string> seen;
+  for (const auto& name : tab.header) {
+    if (name.empty()) throw RunLogError(path + ": line 1: empty column name in the header");
+    if (!seen.insert(name).second)
+      throw RunLogError(path + ": line 1: column '" + name + "' appears twice");
+    if (name.find_first_not_of("0123456789.+-eE") == std::string::npos)
+      throw RunLogError(path + ": line 1: '" + name +
+                        "' is a number, not a column name "
+                        "(the header line is missing)");
+  }
+  tab.values.reserve(text.size() / 8);
+  while (next_line(line, complete)) {
+    if (trim(line).empty()) continue;
+    const bool last = pos >= text.size();
+    // Rows always end with '\n': an unterminated last line was cut short, even if what is
+    // left of it parses.
+    if (last && !complete) {
+      tab.dropped_partial_line = true;
+      break;
+    }
+    if (!parse_row(line, tab.columns(), tab.values)) {
+      if (last) {
+        tab.dropped_partial_line = true;
+        break;
+      }
+      throw RunLogError(path + ": line " + std::to_string(line_no) + ": expected " +
+                        std::to_string(tab.columns()) + " numbers separated by commas");
+    }
+  }
+  return tab;
+}
+
+MergedLogs merge_run_logs(const std::string& leader_csv, const std::string& follower_csv, int dof,
+                          double period, double duration) {
+  if (dof <= 0) throw RunLogError("merge_run_logs: dof must be positive");
+  const CsvTable lt = read_csv_table(leader_csv);
+  const CsvTable ft = read_csv_table(follower_csv);
+  // Group and scalar order below is what the loops index.
+  const SideColumns lc =
+      resolve(lt, "leader", dof, {"ql", "dql", "qf_rx", "taul", "xil"}, {"d_bwd"});
+  const SideColumns fc = resolve(ft, "follower", dof, {"qf", "dqf", "ql_rx", "tauf", "xif"},
+                                 {"fe", "fe_meas", "d_fwd", "e_follower", "e_leader"});
+
+  MergedLogs m(dof);
+  m.leader_rows = lt.rows();
+  m.follower_rows = ft.rows();
+  for (const CsvTable* tab : {&lt, &ft})
+    if (tab->dropped_partial_line)
+      m.warnings.push_back(tab->path +
+                           ": dropped an incomplete last line (the writer stopped "
+                           "mid-row)");
+  if (lt.rows() == 0) throw RunLogError(leader_csv + ": no data rows");
+  if (ft.rows() == 0) throw RunLogError(follower_csv + ": no data rows");
+
+  // Rows are joined on the tick k = t / h: normally both files hold ticks 0..K, row k being
+  // tick k; a side that started late (after --start-at), stopped early or lost rows just
+  // contributes fewer ticks, and only the ticks both sides logged are merged.
+  const std::vector<long> kl = row_ticks(lt, lc.t, period), kf = row_ticks(ft, fc.t, period);
+  const long K = std::lround(duration / period);  // ticks 0..K as Scenario::ticks()
+  const long lo = std::max(kl.front(), kf.front());
+  const long hi = std::min({kl.back(), kf.back(), K});
+  if (lo > hi) {
+    std::ostringstream why;
+    why << leader_csv << " (ticks " << kl.front() << ".." << kl.back() << ") and " << follower_csv
+        << " (ticks " << kf.front() << ".." << kf.back() << ") have no tick in common within "
+        << "0.." << K;
+    throw RunLogError(why.str());
+  }
+  auto side_name = [&](bool leader) { return leader ? leader_csv : follower_csv; };
+  if (kl.front() != kf.front()) {
+    const bool leader_late = kl.front() > kf.front();
+    std::ostringstream why;
+    why << side_name(leader_late) << " starts at tick " << lo << ", " << side_name(!leader_late)
+        << " at tick " << std::min(kl.front(), kf.front()) << ": merged from tick " << lo;
+    m.warnings.push_back(why.str());
+  }
+  if (kl.back() != kf.back() && std::min(kl.back(), kf.back()) < K) {
+    const bool leader_short = kl.back() < kf.back();
+    std::ostringstream why;
+    why << side_name(leader_short) << " ends at tick " << hi << " ("
+        << (leader_short ? lt : ft).rows() << " rows), " << side_name(!leader_short) << " at tick "
+        << std::max(kl.back(), kf.back()) << " (" << (leader_short ? ft : lt).rows()
+        << " rows): using the common ticks up to " << hi;
+    m.warnings.push_back(why.str());
+  }
+  if (std::max(kl.back(), kf.back()) > K) {
+    std::ostringstream why;
+    why << "the logs go on to tick " << std::max(kl.back(), kf.back()) << ", beyond the " << K + 1
+        << " ticks of " << duration << " s: using ticks up to " << K;
+    m.warnings.push_back(why.str());
+  }
+
+  const sim::Columns& cols = m.log.columns();
+  m.log.reserve(static_cast<size_t>(hi - lo + 1));
+  sim::MetricsAccumulator acc(sim::MetricsAccumulator::settle_tick(duration, period));
+  Eigen::VectorXd ql(dof), qf(dof), ql_rx(dof);
+  long missing_l = 0, missing_f = 0, first_missing_l = -1, first_missing_f = -1;
+  size_t i = 0, j = 0;
+  while (i < kl.size() && kl[i] < lo) ++i;
+  while (j < kf.size() && kf[j] < lo) ++j;
+  while (i < kl.size() && j < kf.size() && kl[i] <= hi && kf[j] <= hi) {
+    if (kl[i] < kf[j]) {
+      if (missing_f++ == 0) first_missing_f = kl[i];
+      ++i;
+      continue;
+    }
+    if (kf[j] < kl[i]) {
+      if (missing_l++ == 0) first_missing_l = kf[j];
+      ++j;
+      continue;
+    }
+    const long k = kl[i];
+    const double* L = lt.row(i++);
+    const double* F = ft.row(j++);
+    double* row = m.log.append();
+    row[cols.t] = L[lc.t];
+    for (int c = 0; c < dof; ++c) {
+      const size_t g = static_cast<size_t>(c);
+      row[cols.ql + c] = ql[c] = L[lc.groups[0][g]];
+      row[cols.dql + c] = L[lc.groups[1][g]];
+      row[cols.qf_rx + c] = L[lc.groups[2][g]];
+      row[cols.taul + c] = L[lc.groups[3][g]];
+      row[cols.xil + c] = L[lc.groups[4][g]];
+      row[cols.qf + c] = qf[c] = F[fc.groups[0][g]];
+      row[cols.dqf + c] = F[fc.groups[1][g]];
+      row[cols.ql_rx + c] = ql_rx[c] = F[fc.groups[2][g]];
+      row[cols.tauf + c] = F[fc.groups[3][g]];
+      row[cols.xif + c] = F[fc.groups[4][g]];
+    }
+    row[cols.d_bwd] = L[lc.scalars[0]];
+    row[cols.fe] = F[fc.scalars[0]];
+    row[cols.fe_meas] = F[fc.scalars[1]];
+    row[cols.d_fwd] = F[fc.scalars[2]];
+    row[cols.e_follower] = F[fc.scalars[3]];
+    row[cols.e_leader] = F[fc.scalars[4]];
+    // The same expressions as sim::Simulation::run, on the logged numbers.
+    acc.add(k, (ql - qf).norm(), (ql_rx - qf).norm(), row[cols.e_follower], row[cols.e_leader],
+            row[cols.fe]);
+    count_mode(m.leader_modes, lc.mode, L);
+    count_mode(m.follower_modes, fc.mode, F);
+  }
+  // Whatever is left up to hi on one side has no partner on the other.
+  for (; i < kl.size() && kl[i] <= hi; ++i)
+    if (missing_f++ == 0) first_missing_f = kl[i];
+  for (; j < kf.size() && kf[j] <= hi; ++j)
+    if (missing_l++ == 0) first_missing_l = kf[j];
+  for (const auto& [leader, count, first] : {std::tuple{true, missing_l, first_missing_l},
+                                             std::tuple{false, missing_f, first_missing_f}}) {
+    if (count == 0) continue;
+    std::ostringstream why;
+    why << side_name(leader) << " has no row for " << count << " tick(s) that "
+        << side_name(!leader) << " logged (the first: tick " << first
+        << "): those ticks are left out";
+    m.warnings.push_back(why.str());
+  }
+  m.first_tick = lo;
+  m.last_tick = m.log.rows() > 0 ? std::lround(m.log.row(m.log.rows() - 1)[cols.t] / period) : lo;
+  m.metrics = acc.result();
+  return m;
+}
+
+json runtime_summary_json(const std::string& leader_json, const std::string& follower_json,
+                          const std::string& channel_json, std::vector<std::string>& warnings,
+                          long channel_pair) {
+  json rt = json::object();
+  rt["leader"] = endpoint_runtime(read_json_file(leader_json, warnings), leader_json, warnings);
+  rt["follower"] =
+      endpoint_runtime(read_json_file(follower_json, warnings), follower_json, warnings);
+  json ch = read_json_file(channel_json, warnings);
+  std::string where = channel_json;
+  if (!ch.is_null() && channel_pair >= 0) {
+    const std::string key = std::to_string(channel_pair);
+    if (ch.contains("per_pair") && ch["per_pair"].is_object() && ch["per_pair"].contains(key) &&
+        ch["per_pair"][key].is_object()) {
+      ch = json(ch["per_pair"][key]);
+      where += " per_pair." + key;
+    } else {
+      warnings.push_back(channel_json + ": no object \"per_pair\": {\"" + key +
+                         "\": ...}; using the totals over all pairs");
+    }
+  }
+  json channel = json::object();
+  if (!ch.is_null()) {
+    for (const char* dir : {"forward", "backward"}) {
+      if (ch.contains(dir) && ch[dir].is_object())
+        channel[dir] = direction_runtime(ch[dir], where + " " + dir, warnings);
+      else
+        warnings.push_back(where + ": no object \"" + std::string(dir) +
+                           "\"; left out of the summary");
+    }
+  }
+  rt["channel"] = channel;
+  return rt;
+}
+
+io::ControllerSummary run_controller_summary(const config::Scenario& s,
+                                             control::ControllerType type, const MergedLogs& merged,
+                                             double wall_time_s) {
+  io::ControllerSummary c;
+  c.controller = type;
+  c.metrics = merged.metrics;
+  const long K = s.ticks();
+  const double h = s.control_period;
+  // Theorem 1 per channel exactly as sim::Simulation::run: over the scenario's K ticks.
+  const double bound = sim::theorem1_bound(type, s.controller, s.stability_mu);
+  c.forward = sim::check_channel(*config::make_delay(s.forward), bound, s.stability_mu, K, h);
+  c.backward = sim::check_channel(*config::make_delay(s.backward), bound, s.stability_mu, K, h);
+  c.wall_time_s = wall_time_s;
+  c.ticks = merged.last_tick;
+  c.interrupted = c.ticks < K;
+  return c;
+}
+
+json run_summary_json(const config::Scenario& s, const io::ControllerSummary& c,
+                      const json& runtime) {
+  json j = io::summary_json(s, std::vector<io::ControllerSummary>{c});
+  j["runtime"] = runtime;
+  return j;
+}
+
+}  // namespace teleop::runtime

@@ -1,0 +1,6 @@
+// teleop-follower: thin main over teleop::runtime (system.md, "Processes").
+#include "teleop/runtime/endpoint_runner.hpp"
+
+int main(int argc, char** argv) {
+  return teleop::runtime::endpoint_main(argc, argv, teleop::control::Role::kFollower);
+}

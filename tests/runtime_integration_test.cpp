@@ -1,0 +1,418 @@
+// The distributed runtime end to end (issue 3, "Tests"): the real teleop-leader,
+// teleop-follower and teleop-channel processes over loopback DDS, each test on a domain of
+// its own, asserting on what the programs wrote.
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "process_support.hpp"
+#include "test_support.hpp"
+
+namespace {
+
+using nlohmann::json;
+using teleop::testing::Process;
+using teleop::testing::read_file;
+using teleop::testing::realtime_now_ns;
+using teleop::testing::TempDir;
+
+const std::string kSource = TELEOP_SOURCE_DIR;
+const std::string kBin = TELEOP_BIN_DIR;
+const std::string kPaper = kSource + "/config/paper.json";
+const std::string kConst100 = R"({"type":"constant","value":0.1})";
+
+class LoopbackEnv : public ::testing::Environment {
+ public:
+  void SetUp() override {
+    const std::string uri = "file://" + kSource + "/config/dds/loopback.xml";
+    ASSERT_EQ(setenv("CYCLONEDDS_URI", uri.c_str(), 1), 0);
+  }
+};
+const auto* const kEnv = ::testing::AddGlobalTestEnvironment(new LoopbackEnv);
+
+// Columns of a CSV by name.
+struct Csv {
+  std::vector<std::string> names;
+  std::vector<std::vector<double>> rows;
+  int col(const std::string& n) const {
+    for (size_t i = 0; i < names.size(); ++i)
+      if (names[i] == n) return static_cast<int>(i);
+    ADD_FAILURE() << "no column " << n;
+    return 0;
+  }
+  double at(size_t row, const std::string& n) const { return rows[row][static_cast<size_t>(col(n))]; }
+};
+
+Csv read_csv(const std::string& path) {
+  Csv c;
+  std::istringstream in(read_file(path));
+  std::string line;
+  if (!std::getline(in, line)) return c;
+  std::stringstream h(line);
+  for (std::string f; std::getline(h, f, ',');) c.names.push_back(f);
+  while (std::getline(in, line)) {
+    std::vector<double> r;
+    std::stringstream ls(line);
+    for (std::string f; std::getline(ls, f, ',');) r.push_back(std::strtod(f.c_str(), nullptr));
+    c.rows.push_back(r);
+  }
+  return c;
+}
+
+json read_json(const std::string& path) {
+  const std::string s = read_file(path);
+  if (s.empty()) {
+    ADD_FAILURE() << path << " missing or empty";
+    return json::object();
+  }
+  return json::parse(s);
+}
+
+// One distributed run: the three programs on a domain of its own, with one --start-at.
+class RuntimeTest : public ::testing::Test {
+ protected:
+  // ctest runs each case as its own process, one at a time (RUN_SERIAL): the pid gives a
+  // domain no other case of this binary uses at the same moment. 20..99: the transport
+  // unit test uses 100..199.
+  int domain = 20 + static_cast<int>(getpid() % 80);
+  TempDir tmp;
+  std::string out = tmp.path().string();
+  std::int64_t start_at = 0;
+
+  std::vector<std::string> common(const std::string& outdir, double duration,
+                                  const std::vector<std::string>& sets) {
+    std::vector<std::string> a{"--config", kPaper, "--domain", std::to_string(domain),
+                               "--start-at", std::to_string(start_at), "--duration",
+                               std::to_string(duration), "--out", outdir, "--quiet"};
+    for (const std::string& s : sets) {
+      a.push_back("--set");
+      a.push_back(s);
+    }
+    return a;
+  }
+  Process start(const std::string& program, const std::string& outdir, double duration,
+                const std::vector<std::string>& sets, const std::vector<std::string>& extra = {},
+                const std::string& log_name = "") {
+    std::vector<std::string> argv{kBin + "/" + program};
+    for (const std::string& s : common(outdir, duration, sets)) argv.push_back(s);
+    for (const std::string& s : extra) argv.push_back(s);
+    std::filesystem::create_directories(outdir);
+    return Process(argv, outdir + "/" + (log_name.empty() ? program : log_name) + ".log");
+  }
+  // Starts leader, follower and channel for `duration` s, waits for the three.
+  void run_three(double duration, const std::vector<std::string>& sets, const std::string& dir) {
+    start_at = realtime_now_ns() + 1'500'000'000;
+    Process c = start("teleop-channel", dir, duration, sets);
+    Process l = start("teleop-leader", dir, duration, sets);
+    Process f = start("teleop-follower", dir, duration, sets);
+    const double wait = duration + 20.0;
+    EXPECT_EQ(l.wait(wait), 0) << l.log();
+    EXPECT_EQ(f.wait(wait), 0) << f.log();
+    EXPECT_EQ(c.wait(wait), 0) << c.log();
+  }
+};
+
+double one_way_p(const json& side, const char* which, const char* p) {
+  return side["measured_delay_s"][which][p].get<double>();
+}
+
+TEST_F(RuntimeTest, ConstantDelayIsMeasuredOneWayAndByRoundTrip) {
+  const std::vector<std::string> sets{"delay.forward=" + kConst100, "delay.backward=" + kConst100};
+  run_three(3.0, sets, out + "/sync");
+  const json f = read_json(out + "/sync/follower.json");
+  ASSERT_GT(f["measured_delay_s"]["one_way"]["count"].get<double>(), 2000);
+  EXPECT_NEAR(one_way_p(f, "one_way", "p99"), 0.1, 0.001);
+  EXPECT_NEAR(one_way_p(f, "one_way", "p1"), 0.1, 0.001);
+  EXPECT_EQ(f["safe_hold_entries"], 0);
+
+  std::vector<std::string> none = sets;
+  none.push_back("runtime.clock_sync=none");
+  run_three(3.0, none, out + "/none");
+  for (const char* side : {"follower", "leader"}) {
+    const json j = read_json(out + "/none/" + side + ".json");
+    EXPECT_EQ(j["clock_sync"], "none");
+    ASSERT_GT(j["measured_delay_s"]["round_trip_half"]["count"].get<double>(), 2000) << side;
+    EXPECT_NEAR(one_way_p(j, "round_trip_half", "p99"), 0.1, 0.002) << side;
+    EXPECT_NEAR(one_way_p(j, "round_trip_half", "p1"), 0.1, 0.002) << side;
+  }
+}
+
+// The distributed run agrees with the batch simulator (issue 3: rms tracking errors within
+// 3 %, max |energy error| within 15 %), through `teleop run`.
+class Equivalence : public RuntimeTest, public ::testing::WithParamInterface<const char*> {};
+
+TEST_P(Equivalence, DistributedRunMatchesTeleopSim) {
+  const std::string c = GetParam();
+  const auto sim = teleop::testing::run_teleop("sim " + kPaper + " --controller " + c +
+                                               " --duration 8 --quiet --out " + out + "/sim");
+  ASSERT_EQ(sim.code, 0) << sim.output;
+  const auto run = teleop::testing::run_teleop("run " + kPaper + " --controller " + c +
+                                               " --duration 8 --domain " + std::to_string(domain) +
+                                               " --out " + out + "/run");
+  ASSERT_EQ(run.code, 0) << run.output;
+  const json a = read_json(out + "/sim/summary.json")["controllers"][c];
+  const json b = read_json(out + "/run/summary.json")["controllers"][c];
+  for (const char* m : {"rms_tracking_error", "rms_delayed_tracking_error"}) {
+    const double x = a[m].get<double>(), y = b[m].get<double>();
+    EXPECT_NEAR(y, x, 0.03 * x) << m;
+  }
+  const double e = a["max_abs_energy_error"].get<double>();
+  EXPECT_NEAR(b["max_abs_energy_error"].get<double>(), e, 0.15 * e);
+  const json rt = read_json(out + "/run/summary.json")["runtime"];
+  EXPECT_EQ(rt["leader"]["safe_hold_entries"], 0);
+  EXPECT_EQ(rt["follower"]["safe_hold_entries"], 0);
+  // teleop report works on the output of teleop run.
+  const auto rep = teleop::testing::run_teleop("report " + out + "/run");
+  EXPECT_EQ(rep.code, 0) << rep.output;
+}
+
+INSTANTIATE_TEST_SUITE_P(PaperScenario, Equivalence, ::testing::Values("afpd_d", "pd_d"));
+
+// Channel killed at 2 s: safe-hold within watchdog_timeout + 50 ms, the follower comes to
+// rest; channel restarted: both re-engage, and torques change no faster than the ramp.
+TEST_F(RuntimeTest, ChannelLossSafeHoldAndRampedRearm) {
+  const std::vector<std::string> sets{"delay.forward=" + kConst100, "delay.backward=" + kConst100};
+  const double duration = 8.0;
+  start_at = realtime_now_ns() + 1'500'000'000;
+  Process c = start("teleop-channel", out + "/c1", duration, sets);
+  Process l = start("teleop-leader", out, duration, sets);
+  Process f = start("teleop-follower", out, duration, sets);
+  auto sleep_until_run_time = [&](double t) {
+    const std::int64_t target = start_at + static_cast<std::int64_t>(t * 1e9);
+    const std::int64_t now = realtime_now_ns();
+    if (target > now) std::this_thread::sleep_for(std::chrono::nanoseconds(target - now));
+  };
+  sleep_until_run_time(2.0);
+  c.signal(SIGKILL);
+  const double t_kill = static_cast<double>(realtime_now_ns() - start_at) * 1e-9;
+  c.wait(5.0);
+  sleep_until_run_time(4.0);
+  Process c2 = start("teleop-channel", out + "/c2", duration, sets);
+  EXPECT_EQ(l.wait(duration + 20), 0) << l.log();
+  EXPECT_EQ(f.wait(duration + 20), 0) << f.log();
+  EXPECT_EQ(c2.wait(duration + 20), 0) << c2.log();
+
+  for (const char* side : {"leader", "follower"}) {
+    SCOPED_TRACE(side);
+    const Csv log = read_csv(out + "/" + side + ".csv");
+    ASSERT_GT(log.rows.size(), 7000u);
+    const std::string tau = std::string(side) == "leader" ? "taul_" : "tauf_";
+    size_t enter = 0, rearm_start = 0, rearm_end = 0;
+    for (size_t k = 1; k < log.rows.size(); ++k) {
+      const double m = log.at(k, "mode"), m0 = log.at(k - 1, "mode");
+      if (m == 2 && m0 != 2 && enter == 0) enter = k;
+      if (m0 == 2 && m == 1 && rearm_start == 0) rearm_start = k;
+      if (rearm_start && !rearm_end && log.at(k, "coupling") >= 1.0) rearm_end = k;
+    }
+    ASSERT_GT(enter, 0u) << "never entered safe-hold";
+    const double t_enter = log.at(enter, "t");
+    EXPECT_GT(t_enter, t_kill);
+    EXPECT_LE(t_enter, t_kill + 0.2 + 0.05);
+    ASSERT_GT(rearm_start, enter) << "never re-engaged";
+    ASSERT_GT(rearm_end, rearm_start) << "coupling never back to 1";
+    // The ramp: coupling rises over rearm_ramp = 1 s.
+    EXPECT_NEAR(log.at(rearm_end, "t") - log.at(rearm_start, "t"), 1.0, 0.01);
+    // Torque steps during the re-arm stay within the steady engaged operation's (0.5–2 s)
+    // steps plus the ramp's own share; without the ramp the step would be the full
+    // difference between the safe-hold and the coupled torque.
+    auto max_step = [&](size_t a, size_t b) {
+      double m = 0.0;
+      for (size_t k = a + 1; k <= b; ++k)
+        for (int i = 1; i <= 2; ++i)
+          m = std::max(m, std::fabs(log.at(k, tau + std::to_string(i)) -
+                                    log.at(k - 1, tau + std::to_string(i))));
+      return m;
+    };
+    const double steady = max_step(500, 2000);
+    const double rearm = max_step(rearm_start - 1, rearm_end);
+    EXPECT_LE(rearm, 2.0 * steady + 0.05) << "steady " << steady;
+    if (std::string(side) == "follower") {
+      // At rest before the channel returns (it was held for about 2 s).
+      const size_t before = rearm_start - 600;  // rearm_time 0.5 s: samples flow again
+      for (int i = 1; i <= 2; ++i)
+        EXPECT_LT(std::fabs(log.at(before, "dqf_" + std::to_string(i))), 0.01);
+    }
+    const json j = read_json(out + "/" + side + ".json");
+    EXPECT_EQ(j["safe_hold_entries"], 1);
+    EXPECT_EQ(j["mode_at_end"], "engaged");
+  }
+}
+
+TEST_F(RuntimeTest, InjectedBadSamplesAreRejectedAndCounted) {
+  const std::vector<std::string> sets{"delay.forward=" + kConst100, "delay.backward=" + kConst100};
+  const double duration = 4.0;
+  start_at = realtime_now_ns() + 1'500'000'000;
+  Process c = start("teleop-channel", out, duration, sets);
+  Process l = start("teleop-leader", out, duration, sets);
+  Process f = start("teleop-follower", out, duration, sets);
+  const int count = 50;
+  const auto inj = teleop::testing::run_command(
+      teleop::testing::shell_quote(std::string(TELEOP_TEST_BIN_DIR) + "/sample_injector") +
+      " --domain " + std::to_string(domain) + " --dof 2 --count " + std::to_string(count) +
+      " --delay-start 2.0");
+  EXPECT_EQ(inj.code, 0) << inj.output;
+  EXPECT_EQ(l.wait(duration + 20), 0) << l.log();
+  EXPECT_EQ(f.wait(duration + 20), 0) << f.log();
+  EXPECT_EQ(c.wait(duration + 20), 0) << c.log();
+  for (const char* side : {"leader", "follower"}) {
+    SCOPED_TRACE(side);
+    const json j = read_json(out + "/" + std::string(side) + ".json");
+    const json& r = j["rejected"];
+    // Best effort over loopback: essentially nothing is lost, but allow a few.
+    for (const char* reason : {"non_finite", "dof", "pair", "joint_limits", "role", "old_seq"}) {
+      EXPECT_GE(r[reason].get<int>(), count - 3) << reason;
+      EXPECT_LE(r[reason].get<int>(), count) << reason;
+    }
+    EXPECT_EQ(j["safe_hold_entries"], 0);
+    // No injected value (3.33 rad, 10 rad) ever reached the controller.
+    const Csv log = read_csv(out + "/" + side + ".csv");
+    const std::string rx = std::string(side) == "leader" ? "qf_rx_" : "ql_rx_";
+    for (size_t k = 0; k < log.rows.size(); ++k)
+      for (int i = 1; i <= 2; ++i) {
+        const double v = log.at(k, rx + std::to_string(i));
+        ASSERT_TRUE(std::isfinite(v));
+        ASSERT_GT(std::fabs(v - 3.33), 1e-9) << "row " << k;
+        ASSERT_LT(std::fabs(v), 5.0) << "row " << k;
+      }
+  }
+  // The metrics are those of a clean run: compare the follower's delayed tracking with the
+  // batch simulator's rows over the same 4 s.
+  const Csv fl = read_csv(out + "/follower.csv");
+  const auto sim = teleop::testing::run_teleop("sim " + kPaper + " --controller afpd_d --duration 4 --quiet --out " + out + "/sim --set 'delay.forward=" + kConst100 + "' --set 'delay.backward=" + kConst100 + "'");
+  ASSERT_EQ(sim.code, 0) << sim.output;
+  const Csv ref = read_csv(out + "/sim/afpd_d.csv");
+  ASSERT_EQ(fl.rows.size(), ref.rows.size());
+  double worst = 0.0;
+  for (size_t k = 0; k < fl.rows.size(); ++k)
+    worst = std::max(worst, std::fabs(fl.at(k, "qf_1") - ref.at(k, "qf_1")));
+  EXPECT_LT(worst, 0.02) << "the follower's trajectory departs from the batch run's";
+}
+
+TEST_F(RuntimeTest, SigtermKeepsEveryLogRowAndWritesTheSummary) {
+  const std::vector<std::string> sets{"delay.forward=" + kConst100, "delay.backward=" + kConst100};
+  start_at = realtime_now_ns() + 1'500'000'000;
+  Process c = start("teleop-channel", out, 30.0, sets);
+  Process l = start("teleop-leader", out, 30.0, sets);
+  Process f = start("teleop-follower", out, 30.0, sets);
+  const std::int64_t stop_at = start_at + 2'500'000'000;
+  std::this_thread::sleep_for(std::chrono::nanoseconds(stop_at - realtime_now_ns()));
+  for (Process* p : {&l, &f, &c}) p->signal(SIGTERM);
+  EXPECT_EQ(l.wait(10), 0) << l.log();
+  EXPECT_EQ(f.wait(10), 0) << f.log();
+  EXPECT_EQ(c.wait(10), 0) << c.log();
+  for (const char* side : {"leader", "follower"}) {
+    SCOPED_TRACE(side);
+    const json j = read_json(out + "/" + std::string(side) + ".json");
+    EXPECT_TRUE(j["interrupted"].get<bool>());
+    const Csv log = read_csv(out + "/" + side + ".csv");
+    ASSERT_EQ(static_cast<long>(log.rows.size()), j["ticks"].get<long>());
+    // Rows 0..K consecutive, the last one at the stop (2.5 s, give or take the signal).
+    for (size_t k = 0; k < log.rows.size(); ++k)
+      ASSERT_NEAR(log.at(k, "t"), 0.001 * static_cast<double>(k), 1e-9) << "row " << k;
+    EXPECT_NEAR(log.at(log.rows.size() - 1, "t"), 2.5, 0.3);
+  }
+  EXPECT_TRUE(std::filesystem::exists(out + "/channel.json"));
+}
+
+TEST_F(RuntimeTest, TwoPairsThroughOneChannelEachWithItsOwnDelay) {
+  const std::string c60 = R"({"type":"constant","value":0.06})";
+  const std::string c150 = R"({"type":"constant","value":0.15})";
+  const double duration = 3.0;
+  start_at = realtime_now_ns() + 1'500'000'000;
+  const std::vector<std::string> none;
+  Process ch = start("teleop-channel", out, duration, none,
+                     {"--pair", "0", "--pair", "1", "--pair-set", "0:delay.forward=" + c60,
+                      "--pair-set", "0:delay.backward=" + c60, "--pair-set",
+                      "1:delay.forward=" + c150, "--pair-set", "1:delay.backward=" + c150});
+  std::vector<Process> ps;
+  for (int p = 0; p < 2; ++p)
+    for (const char* prog : {"teleop-leader", "teleop-follower"})
+      ps.push_back(start(prog, out + "/pair" + std::to_string(p), duration, none,
+                         {"--pair", std::to_string(p)}));
+  for (Process& p : ps) EXPECT_EQ(p.wait(duration + 20), 0) << p.log();
+  EXPECT_EQ(ch.wait(duration + 20), 0) << ch.log();
+  const double expect[2] = {0.06, 0.15};
+  for (int p = 0; p < 2; ++p)
+    for (const char* side : {"leader", "follower"}) {
+      SCOPED_TRACE(std::to_string(p) + side);
+      const json j = read_json(out + "/pair" + std::to_string(p) + "/" + side + ".json");
+      EXPECT_NEAR(one_way_p(j, "one_way", "p50"), expect[p], 0.001);
+      EXPECT_EQ(j["safe_hold_entries"], 0);
+      EXPECT_GT(j["rejected"]["pair"].get<int>(), 0) << "the other pair's samples were seen";
+      EXPECT_EQ(j["rejected"]["total"], 0);
+    }
+}
+
+TEST_F(RuntimeTest, LossyChannelStaysFiniteAndEngaged) {
+  const std::string bern =
+      R"({"type":"constant","value":0.05,"loss":{"model":"bernoulli","p":0.2},"seed":3})";
+  const std::string ge =
+      R"({"type":"constant","value":0.05,"loss":{"model":"gilbert_elliott","p_good_to_bad":0.02,"p_bad_to_good":0.2,"loss_good":0.0,"loss_bad":1.0},"duplicate":0.05,"seed":4})";
+  for (const auto& [name, profile] : {std::pair{"bernoulli", bern}, std::pair{"ge", ge}}) {
+    SCOPED_TRACE(name);
+    const std::string dir = out + "/" + name;
+    run_three(3.0, {"delay.forward=" + profile, "delay.backward=" + profile}, dir);
+    for (const char* side : {"leader", "follower"}) {
+      const json j = read_json(dir + "/" + side + ".json");
+      EXPECT_EQ(j["safe_hold_entries"], 0) << side;
+      EXPECT_EQ(j["mode_at_end"], "engaged") << side;
+      const Csv log = read_csv(dir + "/" + side + ".csv");
+      ASSERT_GT(log.rows.size(), 2900u);
+      for (const auto& row : log.rows)
+        for (double v : row) ASSERT_TRUE(std::isfinite(v)) << side;
+    }
+    const json ch = read_json(dir + "/channel.json");
+    for (const char* d : {"forward", "backward"}) {
+      const double rx = ch[d]["received"].get<double>(), dropped = ch[d]["dropped"].get<double>();
+      ASSERT_GT(rx, 2500) << d;
+      // Bernoulli 0.2; Gilbert–Elliott stationary loss 0.02 / 0.22 ≈ 0.09.
+      const double expect = std::string(name) == "bernoulli" ? 0.2 : 0.02 / 0.22;
+      EXPECT_NEAR(dropped / rx, expect, 0.05) << d;
+    }
+  }
+}
+
+TEST_F(RuntimeTest, BadCommandLinesExit2AndMissingPeersExit3) {
+  using teleop::testing::run_command;
+  using teleop::testing::shell_quote;
+  for (const char* prog : {"teleop-leader", "teleop-follower", "teleop-channel"}) {
+    SCOPED_TRACE(prog);
+    const std::string p = shell_quote(kBin + "/" + prog);
+    const std::string cfg = " --config " + shell_quote(kPaper);
+    const std::string base = cfg + " --domain " + std::to_string(domain) + " --out " + out;
+    auto r = run_command(p + " --help");
+    EXPECT_EQ(r.code, 0);
+    EXPECT_NE(r.output.find("--domain"), std::string::npos);
+    r = run_command(p + cfg + " --out " + out);
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.output.find("--domain"), std::string::npos) << r.output;
+    r = run_command(p + base + " --set controller.kb=-1");
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.output.find("controller.kb"), std::string::npos) << r.output;
+    r = run_command(p + base + " --set runtime.watchdog_timeout=0");
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.output.find("runtime.watchdog_timeout"), std::string::npos) << r.output;
+    r = run_command(p + base + " --set runtime.nonsense=1");
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.output.find("unknown key"), std::string::npos) << r.output;
+    r = run_command(p + " --config /nonexistent.json --domain 1 --out " + out);
+    EXPECT_EQ(r.code, 2);
+    r = run_command("env -u CYCLONEDDS_URI " + p + base);
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.output.find("CYCLONEDDS_URI"), std::string::npos) << r.output;
+    // Nobody else on this domain: exit 3 after the timeout, with the reason.
+    r = run_command(p + base + " --match-timeout 1");
+    EXPECT_EQ(r.code, 3) << r.output;
+    EXPECT_NE(r.output.find("no DDS peer"), std::string::npos) << r.output;
+  }
+}
+
+}  // namespace
