@@ -1,23 +1,65 @@
 #pragma once
-// Counts calls to the global operator new while g_counting is set: the allocation-free
-// checks of the tick and the relay path. Replaces the global operator new/delete, so
-// include it in exactly one source file of a test binary.
+// Counts heap allocations while g_counting is set: the allocation-free checks of the tick
+// and the relay path. It interposes glibc's malloc family (Eigen allocates with malloc,
+// not operator new) and replaces the global operator new/delete on top of it, so include
+// it in exactly one source file of a test binary.
 
 #include <atomic>
+#include <cstddef>
+#include <cerrno>
 #include <cstdlib>
 #include <new>
 
 namespace teleop::testing {
 inline std::atomic<long> g_allocations{0};
 inline std::atomic<bool> g_counting{false};
+inline void count_allocation() noexcept {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
+}
 }  // namespace teleop::testing
+
+// glibc's own entry points, which the interposed functions forward to.
+// They are declared noexcept like glibc's own (__THROW).
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* __libc_memalign(std::size_t, std::size_t);
+
+void* malloc(std::size_t n) noexcept {
+  teleop::testing::count_allocation();
+  return __libc_malloc(n);
+}
+void* calloc(std::size_t n, std::size_t size) noexcept {
+  teleop::testing::count_allocation();
+  return __libc_calloc(n, size);
+}
+void* realloc(void* p, std::size_t n) noexcept {
+  teleop::testing::count_allocation();
+  return __libc_realloc(p, n);
+}
+int posix_memalign(void** out, std::size_t align, std::size_t n) noexcept {
+  teleop::testing::count_allocation();
+  void* p = __libc_memalign(align, n);
+  if (p == nullptr) return ENOMEM;
+  *out = p;
+  return 0;
+}
+void* aligned_alloc(std::size_t align, std::size_t n) noexcept {
+  teleop::testing::count_allocation();
+  return __libc_memalign(align, n);
+}
+void* memalign(std::size_t align, std::size_t n) noexcept {
+  teleop::testing::count_allocation();
+  return __libc_memalign(align, n);
+}
+}
 
 // GCC 12 flags free() on memory from a replaced operator new; both sides are ours here.
 #pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 
+// operator new goes through the counted malloc above: one count per allocation.
 void* operator new(std::size_t n) {
-  if (teleop::testing::g_counting.load(std::memory_order_relaxed))
-    teleop::testing::g_allocations.fetch_add(1);
   if (void* p = std::malloc(n ? n : 1)) return p;
   throw std::bad_alloc();
 }
