@@ -38,3 +38,17 @@ add_dependencies(runtime_integration_test teleop teleop-leader teleop-follower t
   sample_injector)
 gtest_discover_tests(runtime_integration_test DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains)
+
+# Three hosts on one machine (issue 4, item 3; docs/deploy.md): deploy/netns/run.sh puts the
+# three programs in network namespaces of their own, joined by a bridge, and runs the paper
+# scenario with constant 50 ms delays once with runtime.clock_sync synchronized and once with
+# none. It needs root and `ip netns`; without them it exits 77, which ctest reports as
+# skipped. Domain 64: the namespaces' network is isolated, the lock and RUN_SERIAL are for
+# the two cores, as for the loopback runtime tests. The script's own deadlines (about 50 s
+# per case at worst) stay inside the TIMEOUT, so it always gets to tear its network down.
+add_test(NAME runtime_netns_three_hosts
+  COMMAND ${PROJECT_SOURCE_DIR}/deploy/netns/run.sh --bin-dir ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+    --config ${PROJECT_SOURCE_DIR}/config/paper.json --domain 64 --duration 4 --delay 0.05)
+set_tests_properties(runtime_netns_three_hosts PROPERTIES
+  SKIP_RETURN_CODE 77 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains TIMEOUT 240
+  LABELS "dds;netns")
