@@ -50,5 +50,4 @@ add_test(NAME runtime_netns_three_hosts
   COMMAND ${PROJECT_SOURCE_DIR}/deploy/netns/run.sh --bin-dir ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
     --config ${PROJECT_SOURCE_DIR}/config/paper.json --domain 64 --duration 4 --delay 0.05)
 set_tests_properties(runtime_netns_three_hosts PROPERTIES
-  SKIP_RETURN_CODE 77 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains TIMEOUT 240
-  LABELS "dds;netns")
+  SKIP_RETURN_CODE 77 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains TIMEOUT 240)
