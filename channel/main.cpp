@@ -50,12 +50,17 @@ constexpr std::int64_t kOverrunNs = 1'000'000;
 // What the three kinds of threads share.
 struct Relay {
   std::mutex mu;
+  // Taken before mu is released by whoever popped an entry, held while publishing it:
+  // entries go out in the order they were popped even though two threads publish (the
+  // release thread, and the receive thread for samples already due on arrival).
+  std::mutex publish_mu;
   std::condition_variable cv;
   std::unique_ptr<runtime::ChannelCore> core;  // guarded by mu
   bool stop = false;                           // guarded by mu
   std::uint64_t overruns = 0;                  // guarded by mu
   std::int64_t t0_mono_ns = 0;                 // immutable once the threads run
   int rt_priority = 0;                         // of the release thread (--rt-priority)
+  std::int64_t spin_ns = 0;                    // --spin-us: busy-wait the last part
   bool quiet = false;
 };
 
@@ -80,15 +85,27 @@ void release_loop(Relay& relay, transport::StateWriter& forward, transport::Stat
       continue;
     }
     const std::int64_t deadline = relay.t0_mono_ns + next_ns;
-    if (runtime::monotonic_ns() < deadline) {
+    const std::int64_t now = runtime::monotonic_ns();
+    if (now < deadline - relay.spin_ns) {
       // Woken early by an earlier sample, by stop or spuriously: re-evaluate.
-      relay.cv.wait_until(lock, steady_at(deadline));
+      relay.cv.wait_until(lock, steady_at(deadline - relay.spin_ns));
+      continue;
+    }
+    if (now < deadline) {
+      // --spin-us: the last stretch busy-waiting, unlocked so samples keep arriving; then
+      // re-evaluate (an earlier release may have come in meanwhile).
+      lock.unlock();
+      while (runtime::monotonic_ns() < deadline) {
+      }
+      lock.lock();
       continue;
     }
     if (!relay.core->pop_due(runtime::monotonic_ns() - relay.t0_mono_ns, rel)) continue;
+    std::unique_lock<std::mutex> publishing(relay.publish_mu);
     lock.unlock();  // the receive thread must not wait for DDS writes
     const std::int64_t published = runtime::monotonic_ns();
     (rel.direction == Direction::kForward ? forward : backward).publish(rel.sample);
+    publishing.unlock();
     lock.lock();
     const std::int64_t error = published - (relay.t0_mono_ns + rel.release_ns);
     relay.core->record_release_error(rel, error);
@@ -152,6 +169,7 @@ int run(runtime::ProgramOptions& o, const config::Scenario& sc) {
   const std::int64_t t0_real = o.start_at_ns > 0 ? o.start_at_ns : runtime::realtime_ns();
   relay.t0_mono_ns = runtime::monotonic_from_realtime(t0_real);
   relay.rt_priority = o.rt_priority;
+  relay.spin_ns = std::int64_t{o.spin_us} * 1000;
   relay.quiet = o.quiet;
   try {
     if (o.pair_sets.empty()) {
@@ -189,15 +207,31 @@ int run(runtime::ProgramOptions& o, const config::Scenario& sc) {
                                 std::ref(*bwd_writer))};
 
   // The receive path: runs on Cyclone's thread, a lock and a heap push, no allocation.
-  auto make_handler = [&relay](Direction d) {
-    return [&relay, d](const transport::WireState& s) {
+  //
+  // A sample whose release time has already come when it arrives (zero or tiny delays)
+  // is published right here instead of waking the release thread: one thread wake-up
+  // less on the path, as in a real network. Everything else is the release thread's.
+  auto make_handler = [&relay, &fwd_writer, &bwd_writer](Direction d) {
+    return [&relay, &fwd_writer, &bwd_writer, d](const transport::WireState& s) {
       const std::int64_t arrival = s.t_receive_ns != 0 ? s.t_receive_ns : runtime::realtime_ns();
-      bool wake;
-      {
-        std::lock_guard<std::mutex> lock(relay.mu);
-        wake = relay.core->offer(d, s, arrival).earlier_head;
+      thread_local runtime::Released rel;  // one per receive thread, reused
+      std::unique_lock<std::mutex> lock(relay.mu);
+      const bool wake = relay.core->offer(d, s, arrival).earlier_head;
+      while (relay.core->pop_due(runtime::monotonic_ns() - relay.t0_mono_ns, rel)) {
+        std::unique_lock<std::mutex> publishing(relay.publish_mu);
+        lock.unlock();
+        const std::int64_t published = runtime::monotonic_ns();
+        (rel.direction == Direction::kForward ? *fwd_writer : *bwd_writer).publish(rel.sample);
+        publishing.unlock();
+        lock.lock();
+        const std::int64_t error = published - (relay.t0_mono_ns + rel.release_ns);
+        relay.core->record_release_error(rel, error);
+        if (error > kOverrunNs) ++relay.overruns;
       }
-      if (wake) relay.cv.notify_one();
+      std::int64_t head = 0;
+      const bool notify = wake && relay.core->next_release(head);  // nothing left: no wake-up
+      lock.unlock();
+      if (notify) relay.cv.notify_one();
     };
   };
   std::unique_ptr<transport::Subscription> leader_in, follower_in;

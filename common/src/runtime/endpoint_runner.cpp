@@ -223,11 +223,18 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
   long k = k0;
   const bool know_rate = o.start_at_ns > 0;  // the channel's profile shares our t origin
   const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::int64_t spin_ns = std::int64_t{o.spin_us} * 1000;
 
   enter_realtime(program.c_str(), o.rt_priority, o.quiet);  // after the helper threads started
   for (; k <= K; ++k) {
     const std::int64_t deadline = mono_t0 + k * h_ns;
-    sleep_until_monotonic(deadline);
+    if (spin_ns > 0) {
+      sleep_until_monotonic(deadline - spin_ns);
+      while (monotonic_ns() < deadline) {
+      }
+    } else {
+      sleep_until_monotonic(deadline);
+    }
     const std::int64_t wake = monotonic_ns();
     const double late_us = static_cast<double>(wake - deadline) * 1e-3;
     wake_late.add(late_us);
@@ -482,6 +489,7 @@ int endpoint_main(int argc, char** argv, control::Role role) {
   o.match_timeout = po.match_timeout;
   o.quiet = po.quiet;
   o.rt_priority = po.rt_priority;
+  o.spin_us = po.spin_us;
   try {
     return run_endpoint(s, o, bus, stop);
   } catch (const std::exception& e) {

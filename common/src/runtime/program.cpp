@@ -62,6 +62,11 @@ void add_program_options(CLI::App& app, ProgramOptions& o, bool multi_pair) {
                  "SCHED_FIFO priority of the real-time thread, 1..99, 0 = normal scheduling "
                  "(default 80; needs root or CAP_SYS_NICE, else a warning and normal scheduling)")
       ->check(CLI::Range(0, 99));
+  app.add_option("--spin-us", o.spin_us,
+                 "wake this many µs before each deadline (tick or release) and busy-wait the "
+                 "rest (0 = sleep to the deadline, the default): trades CPU for jitter on "
+                 "machines whose timer wake-up latency is high")
+      ->check(CLI::Range(0, 900));
   app.add_flag("--quiet", o.quiet, "no progress output on stderr");
 }
 

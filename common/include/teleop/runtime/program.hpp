@@ -33,6 +33,7 @@ struct ProgramOptions {
   std::string out;                     // required
   double match_timeout = 10.0;         // s to wait for DDS peers before exit 3
   int rt_priority = 80;                // SCHED_FIFO priority of the loop thread; 0 = none
+  int spin_us = 0;                     // endpoints: sleep to deadline − spin, then busy-wait
   bool quiet = false;
 };
 
