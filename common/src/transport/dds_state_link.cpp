@@ -171,11 +171,14 @@ class ListenerReader : public Subscription {
     if (dds_get_subscription_matched_status(reader_.get(), &st) != DDS_RETCODE_OK) return 0;
     return static_cast<int>(st.current_count);
   }
-  // Deleting the reader first: Cyclone waits for a listener call in progress to return, so
-  // the handler is never called on a destroyed object.
   ~ListenerReader() override { reader_.reset(); }
 
  protected:
+  // Every derived class calls this first in its own destructor: deleting the reader makes
+  // Cyclone wait for a listener call in progress and stop calling, and that must happen
+  // while the derived object's members (the handler, the receive slots) are still alive.
+  // In the base destructor it would be too late: they are destroyed before it runs.
+  void delete_reader() noexcept { reader_.reset(); }
   void create(dds_entity_t participant, dds_entity_t topic, const dds_qos_t* qos,
               const std::string& name) {
     std::unique_ptr<dds_listener_t, void (*)(dds_listener_t*)> l(dds_create_listener(this),
@@ -209,6 +212,7 @@ class DdsStateReader final : public ListenerReader<DdsStateReader> {
     }
     create(participant, topic, qos, name);  // last: the listener may fire at once
   }
+  ~DdsStateReader() override { delete_reader(); }
 
   // dds_take into our preallocated slots (not loans): the slots keep their buffers across
   // calls, so a steady-state take allocates nothing. Listener calls for one reader are
@@ -248,6 +252,7 @@ class DdsReportReader final : public ListenerReader<DdsReportReader<Msg, Report,
     for (std::size_t i = 0; i < kTakeBatch; ++i) ptrs_[i] = &msgs_[i];
     this->create(participant, topic, qos, name);
   }
+  ~DdsReportReader() override { this->delete_reader(); }
   void drain(dds_entity_t rd) noexcept {
     for (;;) {
       const dds_return_t n =
