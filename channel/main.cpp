@@ -72,7 +72,13 @@ std::chrono::steady_clock::time_point steady_at(std::int64_t monotonic_ns) {
 
 // The release thread: sleeps until the earliest release (absolute deadline, re-armed when
 // an earlier one arrives), publishes the sample unchanged and records how late it was.
-void release_loop(Relay& relay, transport::StateWriter& forward, transport::StateWriter& backward) {
+// writers[pair_index * 2 + direction]: one per pair and direction, in the pair's partition.
+using Writers = std::vector<std::unique_ptr<transport::StateWriter>>;
+transport::StateWriter& writer_of(const Writers& w, const runtime::Released& r) {
+  return *w[r.pair_index * runtime::kDirections + runtime::index_of(r.direction)];
+}
+
+void release_loop(Relay& relay, const Writers& writers) {
   // The default 50 µs timer slack would be added to every release error; SCHED_FIFO keeps
   // the other processes' work from delaying a release.
   runtime::enter_realtime(kProgram, relay.rt_priority, relay.quiet);
@@ -104,7 +110,7 @@ void release_loop(Relay& relay, transport::StateWriter& forward, transport::Stat
     std::unique_lock<std::mutex> publishing(relay.publish_mu);
     lock.unlock();  // the receive thread must not wait for DDS writes
     const std::int64_t published = runtime::monotonic_ns();
-    (rel.direction == Direction::kForward ? forward : backward).publish(rel.sample);
+    writer_of(writers, rel).publish(rel.sample);
     publishing.unlock();
     lock.lock();
     const std::int64_t error = published - (relay.t0_mono_ns + rel.release_ns);
@@ -150,13 +156,16 @@ int run(runtime::ProgramOptions& o, const config::Scenario& sc) {
 
   // DDS entities: the writers first, so the endpoints can match them while we set up.
   std::unique_ptr<transport::Bus> bus;
-  std::unique_ptr<transport::StateWriter> fwd_writer, bwd_writer;
+  Writers writers;  // [pair index * 2 + direction], each in its pair's partition
   std::unique_ptr<transport::StatsWriter> stats_writer;
   std::unique_ptr<transport::StatusWriter> status_writer;
   try {
     bus = transport::make_dds_bus(transport::BusOptions{o.domain, sc.runtime.history_depth});
-    fwd_writer = bus->state_writer(transport::kLeaderDelayedTopic);
-    bwd_writer = bus->state_writer(transport::kFollowerDelayedTopic);
+    for (const std::uint32_t pair : o.pairs) {
+      const std::string part = transport::pair_partition(pair);
+      writers.push_back(bus->state_writer(transport::kLeaderDelayedTopic, part));    // forward
+      writers.push_back(bus->state_writer(transport::kFollowerDelayedTopic, part));  // backward
+    }
     stats_writer = bus->stats_writer();
     status_writer = bus->status_writer();
   } catch (const transport::DdsError& e) {
@@ -203,16 +212,15 @@ int run(runtime::ProgramOptions& o, const config::Scenario& sc) {
       if (thread.joinable()) thread.join();
     }
     ~ReleaseThread() { stop(); }
-  } releaser{relay, std::thread(release_loop, std::ref(relay), std::ref(*fwd_writer),
-                                std::ref(*bwd_writer))};
+  } releaser{relay, std::thread(release_loop, std::ref(relay), std::cref(writers))};
 
   // The receive path: runs on Cyclone's thread, a lock and a heap push, no allocation.
   //
   // A sample whose release time has already come when it arrives (zero or tiny delays)
   // is published right here instead of waking the release thread: one thread wake-up
   // less on the path, as in a real network. Everything else is the release thread's.
-  auto make_handler = [&relay, &fwd_writer, &bwd_writer](Direction d) {
-    return [&relay, &fwd_writer, &bwd_writer, d](const transport::WireState& s) {
+  auto make_handler = [&relay, &writers](Direction d) {
+    return [&relay, &writers, d](const transport::WireState& s) {
       const std::int64_t arrival = s.t_receive_ns != 0 ? s.t_receive_ns : runtime::realtime_ns();
       thread_local runtime::Released rel;  // one per receive thread, reused
       std::unique_lock<std::mutex> lock(relay.mu);
@@ -221,7 +229,7 @@ int run(runtime::ProgramOptions& o, const config::Scenario& sc) {
         std::unique_lock<std::mutex> publishing(relay.publish_mu);
         lock.unlock();
         const std::int64_t published = runtime::monotonic_ns();
-        (rel.direction == Direction::kForward ? *fwd_writer : *bwd_writer).publish(rel.sample);
+        writer_of(writers, rel).publish(rel.sample);
         publishing.unlock();
         lock.lock();
         const std::int64_t error = published - (relay.t0_mono_ns + rel.release_ns);
@@ -234,14 +242,19 @@ int run(runtime::ProgramOptions& o, const config::Scenario& sc) {
       if (notify) relay.cv.notify_one();
     };
   };
-  std::unique_ptr<transport::Subscription> leader_in, follower_in;
+  // One reader per pair and direction, in the pair's partition.
+  std::vector<std::unique_ptr<transport::Subscription>> leader_in, follower_in;
   try {
-    leader_in = bus->state_reader(transport::kLeaderStateTopic, make_handler(Direction::kForward));
-    follower_in =
-        bus->state_reader(transport::kFollowerStateTopic, make_handler(Direction::kBackward));
+    for (const std::uint32_t pair : o.pairs) {
+      const std::string part = transport::pair_partition(pair);
+      leader_in.push_back(
+          bus->state_reader(transport::kLeaderStateTopic, part, make_handler(Direction::kForward)));
+      follower_in.push_back(bus->state_reader(transport::kFollowerStateTopic, part,
+                                              make_handler(Direction::kBackward)));
+    }
   } catch (const transport::DdsError& e) {
-    leader_in.reset();
-    follower_in.reset();
+    leader_in.clear();
+    follower_in.clear();
     releaser.stop();
     std::cerr << kProgram << ": " << e.what() << "\n";
     return runtime::kExitDds;
@@ -277,7 +290,11 @@ int run(runtime::ProgramOptions& o, const config::Scenario& sc) {
       break;
     }
     if (!matched) {
-      const bool l = leader_in->matched() > 0, f = follower_in->matched() > 0;
+      // Some leader and some follower (of any relayed pair) matched.
+      auto any = [](const std::vector<std::unique_ptr<transport::Subscription>>& v) {
+        return std::any_of(v.begin(), v.end(), [](const auto& r) { return r->matched() > 0; });
+      };
+      const bool l = any(leader_in), f = any(follower_in);
       if (l && f) {
         matched = true;
         // Without --start-at the endpoints start when they are matched, i.e. about now.
@@ -363,8 +380,8 @@ int run(runtime::ProgramOptions& o, const config::Scenario& sc) {
 
   // Stop: no new samples, then no new releases.
   const std::int64_t stopped = runtime::monotonic_ns();
-  leader_in.reset();
-  follower_in.reset();
+  leader_in.clear();
+  follower_in.clear();
   releaser.stop();
   if (exit_code != runtime::kExitOk) return exit_code;
 

@@ -171,12 +171,17 @@ TEST(DdsTransport, FullCapacitySequencesRoundTrip) {
 
 TEST(DdsTransport, IgnoresSamplesOfAnotherPair) {
   const int domain = fresh_domain();
-  auto leader_other = make_dds_state_link(leader_opts(domain, 2));  // pair 2
+  // Each pair has its own DDS partition, so another pair's link never reaches this one;
+  // what is left to filter is a sender that puts a wrong pair id into pair 1's
+  // partition: a raw writer in that partition, publishing pair-2 samples.
+  auto bus = teleop::transport::make_dds_bus({domain, 8});
+  auto leader_other = bus->state_writer("teleop/leader/state", teleop::transport::pair_partition(1));
   auto leader_mine = make_dds_state_link(leader_opts(domain, 1));   // pair 1
   auto follower = make_dds_state_link(follower_opts(domain, 1));
   ASSERT_TRUE(follower->wait_matched(5s));
-  ASSERT_TRUE(leader_other->wait_matched(5s));
   ASSERT_TRUE(leader_mine->wait_matched(5s));
+  for (int i = 0; i < 500 && leader_other->matched() == 0; ++i) std::this_thread::sleep_for(10ms);
+  ASSERT_GT(leader_other->matched(), 0);
 
   // Pair 2 floods with higher seq numbers, then pair 1 sends one lower one. The
   // follower of pair 1 must only ever return pair 1's sample, although the pair-2 ones

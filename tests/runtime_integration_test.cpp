@@ -346,8 +346,10 @@ TEST_F(RuntimeTest, TwoPairsThroughOneChannelEachWithItsOwnDelay) {
       const json j = read_json(out + "/pair" + std::to_string(p) + "/" + side + ".json");
       EXPECT_NEAR(one_way_p(j, "one_way", "p50"), expect[p], 0.001);
       EXPECT_EQ(j["safe_hold_entries"], 0);
-      EXPECT_GT(j["rejected"]["pair"].get<int>(), 0) << "the other pair's samples were seen";
+      // One DDS partition per pair: the other pair's samples never reach this endpoint.
+      EXPECT_EQ(j["rejected"]["pair"].get<int>(), 0);
       EXPECT_EQ(j["rejected"]["total"], 0);
+      EXPECT_GT(j["samples_received"].get<int>(), 2500);
     }
 }
 

@@ -34,8 +34,9 @@ int main(int argc, char** argv) {
   try {
     auto bus = make_dds_bus({domain, 8});
     // To the follower (as if from the leader) and to the leader (as if from the follower).
-    auto to_follower = bus->state_writer(kLeaderDelayedTopic);
-    auto to_leader = bus->state_writer(kFollowerDelayedTopic);
+    // In the pair's partition, where the endpoints read (the wrong-pair samples too).
+    auto to_follower = bus->state_writer(kLeaderDelayedTopic, pair_partition(pair));
+    auto to_leader = bus->state_writer(kFollowerDelayedTopic, pair_partition(pair));
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
     while (to_follower->matched() == 0 || to_leader->matched() == 0) {
       if (std::chrono::steady_clock::now() > deadline) {

@@ -67,10 +67,13 @@ class MemoryBus final : public transport::Bus {
     void publish(const transport::ChannelStatsReport&) override {}
   };
 
-  std::unique_ptr<transport::StateWriter> state_writer(const std::string& topic) override {
+  // One pair only here: the partition is ignored.
+  std::unique_ptr<transport::StateWriter> state_writer(const std::string& topic,
+                                                       const std::string&) override {
     return std::make_unique<Writer>(get(topic), get(topic + "/delayed"));
   }
   std::unique_ptr<transport::Subscription> state_reader(const std::string& topic,
+                                                        const std::string&,
                                                         transport::StateHandler h) override {
     Topic& t = get(topic);
     {

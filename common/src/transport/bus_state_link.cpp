@@ -20,8 +20,10 @@ class BusStateLink final : public StateLink {
   BusStateLink(std::shared_ptr<Bus> bus, const std::string& out_topic,
                const std::string& in_topic, std::uint32_t pair)
       : bus_(std::move(bus)), pair_(pair), mailbox_(kMailbox) {
-    writer_ = bus_->state_writer(out_topic);
-    reader_ = bus_->state_reader(in_topic, [this](const WireState& s) { on_sample(s); });
+    const std::string partition = pair_partition(pair);
+    writer_ = bus_->state_writer(out_topic, partition);
+    reader_ = bus_->state_reader(in_topic, partition,
+                                 [this](const WireState& s) { on_sample(s); });
   }
   ~BusStateLink() override {
     reader_.reset();  // no handler call after this

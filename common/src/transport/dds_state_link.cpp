@@ -377,15 +377,19 @@ class DdsBus final : public Bus {
   // The participant's deletion deletes the topics and any entity still alive.
   ~DdsBus() override = default;
 
-  std::unique_ptr<StateWriter> state_writer(const std::string& name) override {
-    return std::make_unique<DdsStateWriter>(participant_.get(), topic(name, &teleop_idl_StateSample_desc, state_qos_.get()),
-                                            state_qos_.get(), name);
+  std::unique_ptr<StateWriter> state_writer(const std::string& name,
+                                            const std::string& partition) override {
+    return std::make_unique<DdsStateWriter>(
+        group(publishers_, partition, true),
+        topic(name, &teleop_idl_StateSample_desc, state_qos_.get()), state_qos_.get(), name);
   }
-  std::unique_ptr<Subscription> state_reader(const std::string& name, StateHandler h) override {
+  std::unique_ptr<Subscription> state_reader(const std::string& name, const std::string& partition,
+                                             StateHandler h) override {
     if (!h) throw DdsError("DDS: state_reader on " + name + " needs a handler");
     return std::make_unique<DdsStateReader>(
-        participant_.get(), topic(name, &teleop_idl_StateSample_desc, state_qos_.get()),
-        state_qos_.get(), name, std::move(h));
+        group(subscribers_, partition, false),
+        topic(name, &teleop_idl_StateSample_desc, state_qos_.get()), state_qos_.get(), name,
+        std::move(h));
   }
   std::unique_ptr<StatusWriter> status_writer() override {
     return std::make_unique<DdsStatusWriter>(participant_.get(), status_topic(), report_qos_.get());
@@ -415,6 +419,22 @@ class DdsBus final : public Bus {
   dds_entity_t stats_topic() {
     return topic(kChannelStatsTopic, &teleop_idl_ChannelStats_desc, report_qos_.get());
   }
+  // The publisher or subscriber of a partition ("" = the participant itself, i.e. the
+  // default partition), created on first use; owned by the participant.
+  dds_entity_t group(std::map<std::string, dds_entity_t>& cache, const std::string& partition,
+                     bool publisher) {
+    if (partition.empty()) return participant_.get();
+    const auto it = cache.find(partition);
+    if (it != cache.end()) return it->second;
+    detail::Qos qos = detail::make_qos();
+    dds_qset_partition1(qos.get(), partition.c_str());
+    const dds_entity_t e = check_entity(
+        publisher ? dds_create_publisher(participant_.get(), qos.get(), nullptr)
+                  : dds_create_subscriber(participant_.get(), qos.get(), nullptr),
+        ((publisher ? "publisher for partition " : "subscriber for partition ") + partition).c_str());
+    cache.emplace(partition, e);
+    return e;
+  }
   // One topic entity per name, created on first use; owned by the participant.
   dds_entity_t topic(const std::string& name, const dds_topic_descriptor_t* desc,
                      const dds_qos_t* qos) {
@@ -430,7 +450,7 @@ class DdsBus final : public Bus {
 
   detail::Qos state_qos_, report_qos_;
   Entity participant_;
-  std::map<std::string, dds_entity_t> topics_;
+  std::map<std::string, dds_entity_t> topics_, publishers_, subscribers_;
 };
 
 }  // namespace

@@ -57,6 +57,13 @@ inline constexpr const char* kFollowerDelayedTopic = "teleop/follower/state/dela
 inline constexpr const char* kStatusTopic = "teleop/status";
 inline constexpr const char* kChannelStatsTopic = "teleop/channel/stats";
 
+/// The DDS partition of one pair's state topics: "teleop-pair-<pair>". With one partition
+/// per pair the traffic grows linearly with the number of pairs sharing a domain (with one
+/// partition for all, every endpoint would receive every pair's samples: N² deliveries).
+inline std::string pair_partition(std::uint32_t pair) {
+  return "teleop-pair-" + std::to_string(pair);
+}
+
 /// teleop_idl::ProcessStatus: what every process reports at 10 Hz on teleop/status.
 struct StatusReport {
   std::string role;              // "leader", "follower", "channel" (at most 15 chars)
@@ -124,8 +131,13 @@ class StatsWriter {
 class Bus {
  public:
   virtual ~Bus() = default;
-  virtual std::unique_ptr<StateWriter> state_writer(const std::string& topic) = 0;
+  /// partition: the DDS partition of the writer/reader ("" = the default partition).
+  /// Writers and readers match only within one partition: each pair uses its own
+  /// (pair_partition), so an endpoint never receives the other pairs' samples.
+  virtual std::unique_ptr<StateWriter> state_writer(const std::string& topic,
+                                                    const std::string& partition) = 0;
   virtual std::unique_ptr<Subscription> state_reader(const std::string& topic,
+                                                     const std::string& partition,
                                                      StateHandler on_sample) = 0;
   virtual std::unique_ptr<StatusWriter> status_writer() = 0;                   // kStatusTopic
   virtual std::unique_ptr<Subscription> status_reader(StatusHandler h) = 0;    // kStatusTopic
@@ -173,7 +185,7 @@ class StateLink {
   virtual std::uint64_t overflowed() const noexcept = 0;
 };
 
-/// The endpoint's StateLink over any Bus: a writer on out_topic, and a reader on in_topic
+/// The endpoint's StateLink over any Bus, in the pair's partition: a writer on out_topic, and a reader on in_topic
 /// whose handler puts this pair's samples into a lock-free mailbox that take_latest()
 /// drains. The link keeps the bus alive.
 std::unique_ptr<StateLink> make_state_link(std::shared_ptr<Bus> bus, const std::string& out_topic,
