@@ -78,6 +78,23 @@ transport::StateWriter& writer_of(const Writers& w, const runtime::Released& r) 
   return *w[r.pair_index * runtime::kDirections + runtime::index_of(r.direction)];
 }
 
+// Publishes an entry just popped under `lock` (relay.mu): the publish mutex is taken
+// before mu is dropped, so entries go out in popping order whichever thread popped them,
+// and the receive threads never wait for a DDS write; then the release error is recorded
+// under mu again.
+void publish_popped(Relay& relay, std::unique_lock<std::mutex>& lock, const Writers& writers,
+                    const runtime::Released& rel) {
+  std::unique_lock<std::mutex> publishing(relay.publish_mu);
+  lock.unlock();
+  const std::int64_t published = runtime::monotonic_ns();
+  writer_of(writers, rel).publish(rel.sample);
+  publishing.unlock();
+  lock.lock();
+  const std::int64_t error = published - (relay.t0_mono_ns + rel.release_ns);
+  relay.core->record_release_error(rel, error);
+  if (error > kOverrunNs) ++relay.overruns;
+}
+
 void release_loop(Relay& relay, const Writers& writers) {
   // The default 50 µs timer slack would be added to every release error; SCHED_FIFO keeps
   // the other processes' work from delaying a release.
@@ -107,15 +124,7 @@ void release_loop(Relay& relay, const Writers& writers) {
       continue;
     }
     if (!relay.core->pop_due(runtime::monotonic_ns() - relay.t0_mono_ns, rel)) continue;
-    std::unique_lock<std::mutex> publishing(relay.publish_mu);
-    lock.unlock();  // the receive thread must not wait for DDS writes
-    const std::int64_t published = runtime::monotonic_ns();
-    writer_of(writers, rel).publish(rel.sample);
-    publishing.unlock();
-    lock.lock();
-    const std::int64_t error = published - (relay.t0_mono_ns + rel.release_ns);
-    relay.core->record_release_error(rel, error);
-    if (error > kOverrunNs) ++relay.overruns;
+    publish_popped(relay, lock, writers, rel);
   }
 }
 
@@ -226,15 +235,7 @@ int run(runtime::ProgramOptions& o, const config::Scenario& sc) {
       std::unique_lock<std::mutex> lock(relay.mu);
       const bool wake = relay.core->offer(d, s, arrival).earlier_head;
       while (relay.core->pop_due(runtime::monotonic_ns() - relay.t0_mono_ns, rel)) {
-        std::unique_lock<std::mutex> publishing(relay.publish_mu);
-        lock.unlock();
-        const std::int64_t published = runtime::monotonic_ns();
-        writer_of(writers, rel).publish(rel.sample);
-        publishing.unlock();
-        lock.lock();
-        const std::int64_t error = published - (relay.t0_mono_ns + rel.release_ns);
-        relay.core->record_release_error(rel, error);
-        if (error > kOverrunNs) ++relay.overruns;
+        publish_popped(relay, lock, writers, rel);
       }
       std::int64_t head = 0;
       const bool notify = wake && relay.core->next_release(head);  // nothing left: no wake-up
