@@ -6,15 +6,16 @@
 #   cd deploy && docker-compose build && docker-compose up
 #
 # Settings (environment variables of the `docker-compose` command, all optional):
-#   TELEOP_CONFIG    scenario inside the containers   (default /work/config/paper.json,
-#                    i.e. config/paper.json of this repository, mounted read-only)
+#   TELEOP_CONFIG    scenario inside the containers   (default config/paper.json, relative to the
+#                    containers' working folder: this repository's config/, mounted
+#                    read-only)
 #   TELEOP_DOMAIN    DDS domain id                    (default 7)
 #   TELEOP_DURATION  run time in s                    (default: the scenario's)
 #   TELEOP_START_AT  CLOCK_REALTIME epoch ns of t = 0, the same for the three programs
 #                    (the containers share the host's clock); default: each program
 #                    starts when its DDS peers are matched
 #   TELEOP_ARGS      more options for all three, e.g.
-#                    "--set delay.forward=@/work/config/profiles/lte.json"
+#                    "--set delay.forward=@config/profiles/lte.json"
 #   TELEOP_OUT       host folder for the logs         (default ../out/docker)
 #   TELEOP_UID, TELEOP_GID  owner of the log files    (default 0:0, root)
 version: "3.8"
@@ -24,22 +25,23 @@ x-teleop: &teleop
   build:
     context: ..
     dockerfile: deploy/docker/Dockerfile
-  working_dir: /work
+  # The containers' working folder: config/ and out/ below are relative to it.
+  working_dir: /srv/teleop
   user: "${TELEOP_UID:-0}:${TELEOP_GID:-0}"
   init: true            # SIGTERM from `docker-compose stop` reaches the program
   stop_signal: SIGTERM  # the programs finish the tick, flush the logs, exit 0
   stop_grace_period: 10s
   environment:
     CYCLONEDDS_URI: file:///etc/teleop/cyclonedds.xml
-    TELEOP_CONFIG: "${TELEOP_CONFIG:-/work/config/paper.json}"
+    TELEOP_CONFIG: "${TELEOP_CONFIG:-config/paper.json}"
     TELEOP_DOMAIN: "${TELEOP_DOMAIN:-7}"
     TELEOP_DURATION: "${TELEOP_DURATION:-}"
     TELEOP_START_AT: "${TELEOP_START_AT:-}"
     TELEOP_ARGS: "${TELEOP_ARGS:-}"
   volumes:
-    - ../config:/work/config:ro
+    - ../config:/srv/teleop/config:ro
     - ./docker/cyclonedds.xml:/etc/teleop/cyclonedds.xml:ro
-    - "${TELEOP_OUT:-../out/docker}:/work/out"
+    - "${TELEOP_OUT:-../out/docker}:/srv/teleop/out"
 
 # teleop-<role> --config FILE [--set K=V]... --domain N [--pair ID] [--start-at EPOCH_NS]
 #               [--duration S] --out DIR       ($$ is a literal $ for the shell)
@@ -54,7 +56,7 @@ services:
         exec teleop-leader --config "$$TELEOP_CONFIG" --domain "$$TELEOP_DOMAIN" --pair 0
         $${TELEOP_START_AT:+--start-at "$$TELEOP_START_AT"}
         $${TELEOP_DURATION:+--duration "$$TELEOP_DURATION"}
-        --out /work/out $$TELEOP_ARGS
+        --out out $$TELEOP_ARGS
     networks:
       teleop:
         ipv4_address: 172.28.0.11
@@ -69,7 +71,7 @@ services:
         exec teleop-channel --config "$$TELEOP_CONFIG" --domain "$$TELEOP_DOMAIN" --pair 0
         $${TELEOP_START_AT:+--start-at "$$TELEOP_START_AT"}
         $${TELEOP_DURATION:+--duration "$$TELEOP_DURATION"}
-        --out /work/out $$TELEOP_ARGS
+        --out out $$TELEOP_ARGS
     networks:
       teleop:
         ipv4_address: 172.28.0.12
@@ -84,7 +86,7 @@ services:
         exec teleop-follower --config "$$TELEOP_CONFIG" --domain "$$TELEOP_DOMAIN" --pair 0
         $${TELEOP_START_AT:+--start-at "$$TELEOP_START_AT"}
         $${TELEOP_DURATION:+--duration "$$TELEOP_DURATION"}
-        --out /work/out $$TELEOP_ARGS
+        --out out $$TELEOP_ARGS
     networks:
       teleop:
         ipv4_address: 172.28.0.13

@@ -85,7 +85,8 @@ TEST_F(DockerCompose, ConfigAcceptsTheComposeFile) {
                          " --config \\S+ --domain \\S+ --pair\\s+0 [^\\n]*");
     EXPECT_TRUE(std::regex_search(r.output, cmd)) << role << "\n" << r.output;
   }
-  EXPECT_NE(r.output.find("--out /work/out"), std::string::npos);
+  EXPECT_NE(r.output.find("--out out"), std::string::npos);
+  EXPECT_NE(r.output.find("working_dir: /srv/teleop"), std::string::npos) << r.output;
   // CYCLONEDDS_URI set for every service, pointing at the mounted unicast config.
   size_t uris = 0;
   for (size_t p = r.output.find("CYCLONEDDS_URI: file:///etc/teleop/cyclonedds.xml");
@@ -94,11 +95,11 @@ TEST_F(DockerCompose, ConfigAcceptsTheComposeFile) {
     ++uris;
   EXPECT_EQ(uris, 3u) << r.output;
   // Mounted: the scenarios (read-only), the DDS config and the output folder.
-  EXPECT_NE(r.output.find("/config:/work/config:ro"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("/config:/srv/teleop/config:ro"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("/deploy/docker/cyclonedds.xml:/etc/teleop/cyclonedds.xml:ro"),
             std::string::npos)
       << r.output;
-  EXPECT_NE(r.output.find(":/work/out"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(":/srv/teleop/out"), std::string::npos) << r.output;
   // The user-defined bridge network with its subnet.
   EXPECT_NE(r.output.find("driver: bridge"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("subnet: 172.28.0.0/24"), std::string::npos) << r.output;

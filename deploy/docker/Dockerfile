@@ -29,7 +29,7 @@ COPY config config
 
 # Build with cmake into /opt/teleop: the programs in /opt/teleop/bin, the scenarios and
 # DDS configs in /opt/teleop/config (the compose file mounts the host's config/ over
-# /work/config, so edits there need no rebuild).
+# config/ of the working folder /srv/teleop, so edits there need no rebuild).
 RUN cmake -S /src/teleop -B /opt/teleop/build -DCMAKE_BUILD_TYPE=Release \
       -DTELEOP_BUILD_TESTS=OFF -DTELEOP_BUILD_BENCH=OFF \
  && cmake --build /opt/teleop/build -j"$(nproc)" \
@@ -42,5 +42,5 @@ RUN cmake -S /src/teleop -B /opt/teleop/build -DCMAKE_BUILD_TYPE=Release \
 COPY deploy/docker/cyclonedds.xml /etc/teleop/cyclonedds.xml
 ENV PATH=/opt/teleop/bin:$PATH \
     CYCLONEDDS_URI=file:///etc/teleop/cyclonedds.xml
-WORKDIR /work
+WORKDIR /srv/teleop
 CMD ["teleop", "--help"]

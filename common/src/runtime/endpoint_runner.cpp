@@ -40,7 +40,7 @@ const char* mode_name(std::uint8_t m) {
 struct LiveStatus {
   std::atomic<std::uint8_t> mode{transport::kWireStarting};
   std::atomic<double> run_time{0.0}, coupling{1.0}, delay{0.0}, tracking_error{0.0};
-  std::atomic<std::uint64_t> ticks{0}, overruns{0}, rejected{0}, accepted{0}, safe_holds{0};
+  std::atomic<std::uint64_t> ticks{0}, overruns{0}, rejected{0}, safe_holds{0};
 };
 
 // The CSV columns of one side (the `teleop sim` columns that side knows, then the runtime's
