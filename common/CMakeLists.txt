@@ -12,6 +12,7 @@ add_library(teleop_core
   src/controller.cpp
   src/endpoint.cpp
   src/plant_stepper.cpp
+  src/planar2_rk4.cpp
   src/json_reader.cpp
   src/scenario.cpp
   src/metrics.cpp

@@ -23,6 +23,17 @@ double SinesDelay::rate(double t) const noexcept {
   return r;
 }
 
+void SinesDelay::delay_and_rate(double t, double& d, double& r) const noexcept {
+  d = mean_;
+  r = 0.0;
+  for (const SineTerm& k : terms_) {
+    double s, c;
+    ::sincos(k.omega * t + k.phase, &s, &c);
+    d += k.amplitude * s;
+    r += k.amplitude * k.omega * c;
+  }
+}
+
 double SinesDelay::upper_bound() const noexcept {
   double d = mean_;
   for (const SineTerm& k : terms_) d += std::fabs(k.amplitude);

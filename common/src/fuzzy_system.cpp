@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 
 namespace teleop::control {
@@ -25,7 +26,7 @@ double FuzzyInput::memberships(double x, double* mu) const noexcept {
   const double d = u - i0;  // in [−0.5, 0.5]
   mu[i0] = std::exp(-d * d);
   double up = std::exp(2.0 * d - 1.0);  // μ_{i0+1}/μ_{i0}
-  double dn = std::exp(-2.0 * d - 1.0);  // μ_{i0−1}/μ_{i0}
+  double dn = kExpMinus2 / up;           // μ_{i0−1}/μ_{i0} = exp(−2d − 1), one exp() less
   double sum = mu[i0];
   for (int i = i0 + 1; i < n_; ++i) {
     mu[i] = mu[i - 1] * up;
@@ -61,24 +62,42 @@ FuzzyCompensator::FuzzyCompensator(int dof, const FlsParams& p)
       n_(p.sets_per_input),
       rules_(p.sets_per_input * p.sets_per_input),
       theta_(static_cast<size_t>(dof) * 2 * static_cast<size_t>(rules_), 0.0),
-      mv_(static_cast<size_t>(n_)),
-      mq_(static_cast<size_t>(n_)) {}
+      mu_(static_cast<size_t>(dof) * 4 * static_cast<size_t>(n_)),
+      inv_sum_(static_cast<size_t>(dof) * 2),
+      w_(static_cast<size_t>(rules_)) {}
 
-double FuzzyCompensator::apply(double* theta, double velocity, double position,
+double FuzzyCompensator::apply(double* theta, const double* mv, const double* mq, double inv,
                                double gain_e) noexcept {
-  // ξ_r = μ_v,i μ_q,j / (Σμ_v Σμ_q): one division for the output and the update.
-  const double inv = 1.0 / (vel_.memberships(velocity, mv_.data()) *
-                            pos_.memberships(position, mq_.data()));
-  const double g = gain_e * inv;
-  double out = 0.0;
-  for (int i = 0; i < n_; ++i) {
-    double* row = theta + static_cast<size_t>(i) * n_;
-    double acc = 0.0;
-    for (int j = 0; j < n_; ++j) acc += row[j] * mq_[static_cast<size_t>(j)];
-    out += mv_[static_cast<size_t>(i)] * acc;
-    // Θ_r ← Θ_r + h (Γ ξ_r e − σ Θ_r), after the output has used the old Θ.
-    const double gi = g * mv_[static_cast<size_t>(i)];
-    for (int j = 0; j < n_; ++j) row[j] = decay_ * row[j] + gi * mq_[static_cast<size_t>(j)];
+  double* __restrict w = w_.data();
+  double* __restrict th = theta;
+  const int n = n_, rules = rules_;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) w[i * n + j] = mv[i] * mq[j];
+  // Over the rules two at a time (SSE2 lanes) with four partial sums of the output, which
+  // keeps the sum's dependency chain short. The output uses Θ before the update
+  // Θ_r ← Θ_r + h (Γ ξ_r e − σ Θ_r) = decay Θ_r + g w_r.
+  typedef double v2 __attribute__((vector_size(16)));
+  const double g = gain_e * inv, decay = decay_;
+  const v2 dec{decay, decay}, gg{g, g};
+  v2 acc0{0.0, 0.0}, acc1{0.0, 0.0};
+  int r = 0;
+  for (; r + 4 <= rules; r += 4) {
+    v2 t0, t1, w0, w1;
+    std::memcpy(&t0, th + r, sizeof t0);
+    std::memcpy(&t1, th + r + 2, sizeof t1);
+    std::memcpy(&w0, w + r, sizeof w0);
+    std::memcpy(&w1, w + r + 2, sizeof w1);
+    acc0 += t0 * w0;
+    acc1 += t1 * w1;
+    t0 = dec * t0 + gg * w0;
+    t1 = dec * t1 + gg * w1;
+    std::memcpy(th + r, &t0, sizeof t0);
+    std::memcpy(th + r + 2, &t1, sizeof t1);
+  }
+  double out = (acc0[0] + acc1[0]) + (acc0[1] + acc1[1]);
+  for (; r < rules; ++r) {
+    out += th[r] * w[r];
+    th[r] = decay * th[r] + g * w[r];
   }
   return out * inv;
 }
@@ -87,11 +106,23 @@ void FuzzyCompensator::step(const Vector& qd_remote, const Vector& q_remote,
                             const Vector& qd_local, const Vector& q_local, const Vector& error,
                             double h, Vector& xi_hat) noexcept {
   decay_ = 1.0 - h * p_.leakage;
+  const size_t n = static_cast<size_t>(n_);
+  // All memberships first: 4 independent exp() chains per joint that the CPU overlaps,
+  // instead of one system's memberships, then its rules, then the next system's.
   for (int k = 0; k < dof_; ++k) {
+    double* mu = mu_.data() + static_cast<size_t>(k) * 4 * n;
+    // ξ_r = μ_v,i μ_q,j / (Σμ_v Σμ_q): one division for the output and the update.
+    inv_sum_[2 * k] = 1.0 / (vel_.memberships(qd_remote[k], mu) *
+                             pos_.memberships(q_remote[k], mu + n));
+    inv_sum_[2 * k + 1] = 1.0 / (vel_.memberships(qd_local[k], mu + 2 * n) *
+                                 pos_.memberships(q_local[k], mu + 3 * n));
+  }
+  for (int k = 0; k < dof_; ++k) {
+    const double* mu = mu_.data() + static_cast<size_t>(k) * 4 * n;
     double* t1 = theta_.data() + (static_cast<size_t>(k) * 2) * rules_;
     double* t2 = t1 + rules_;
-    xi_hat[k] = apply(t1, qd_remote[k], q_remote[k], h * p_.gamma1 * error[k]) +
-                apply(t2, qd_local[k], q_local[k], h * p_.gamma2 * error[k]);
+    xi_hat[k] = apply(t1, mu, mu + n, inv_sum_[2 * k], h * p_.gamma1 * error[k]) +
+                apply(t2, mu + 2 * n, mu + 3 * n, inv_sum_[2 * k + 1], h * p_.gamma2 * error[k]);
   }
 }
 

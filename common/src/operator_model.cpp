@@ -1,10 +1,29 @@
 #include "teleop/env/operator_model.hpp"
 
+#include <cmath>
 #include <stdexcept>
 
 #include "teleop/io/numeric_csv.hpp"
 
 namespace teleop::env {
+
+void SineReference::eval_grid(double t0, double step, int count, double* out) noexcept {
+  if (step != grid_step_) {
+    grid_step_ = step;
+    rot_s_ = std::sin(omega_ * step);
+    rot_c_ = std::cos(omega_ * step);
+  }
+  const Eigen::Index n = offset_.size();
+  double s, c;
+  trig_.eval(omega_ * t0, s, c);
+  for (int j = 0; j < count; ++j) {
+    double* row = out + static_cast<long>(j) * n;
+    for (Eigen::Index i = 0; i < n; ++i) row[i] = offset_[i] + amplitude_[i] * s;
+    const double s_next = s * rot_c_ + c * rot_s_;
+    c = c * rot_c_ - s * rot_s_;
+    s = s_next;
+  }
+}
 
 ReplayReference::ReplayReference(std::vector<double> times, std::vector<Vector> values)
     : times_(std::move(times)), values_(std::move(values)) {

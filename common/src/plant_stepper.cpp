@@ -182,10 +182,12 @@ std::unique_ptr<PlantStepper> make_plant_stepper(model::RobotModel& robot,
                                                  const env::Environment* environment,
                                                  double period, int substeps) {
   const int n = robot.dof();
-  if (auto* p2 = dynamic_cast<model::Planar2*>(&robot))
+  if (auto* p2 = dynamic_cast<model::Planar2*>(&robot)) {
+    if (auto fast = make_planar2_stepper(*p2, op, environment, period, substeps)) return fast;
     return std::make_unique<Rk4Stepper<Ref<model::Planar2>, 2>>(Ref<model::Planar2>{p2}, op,
                                                                 environment, period, substeps,
                                                                 n);
+  }
   if (auto* pc = dynamic_cast<model::PlanarChain*>(&robot))
     return std::make_unique<Rk4Stepper<Ref<model::PlanarChain>, 0>>(
         Ref<model::PlanarChain>{pc}, op, environment, period, substeps, n);

@@ -9,6 +9,7 @@
 
 #include "teleop/env/environment.hpp"
 #include "teleop/env/operator_model.hpp"
+#include "teleop/model/planar2.hpp"
 #include "teleop/model/robot_model.hpp"
 
 namespace teleop::sim::detail {
@@ -39,5 +40,12 @@ std::unique_ptr<PlantStepper> make_plant_stepper(model::RobotModel& robot,
                                                  env::ImpedanceOperator* op,
                                                  const env::Environment* environment,
                                                  double period, int substeps);
+
+/// planar2 driven by an operator, or touching a Wall or FreeSpace: the two-lane RK4 of
+/// planar2_rk4.cpp (the same numbers as the generic stepper). Null for other parts.
+std::unique_ptr<PlantStepper> make_planar2_stepper(model::Planar2& robot,
+                                                   env::ImpedanceOperator* op,
+                                                   const env::Environment* environment,
+                                                   double period, int substeps);
 
 }  // namespace teleop::sim::detail

@@ -66,7 +66,9 @@ SimulationResult Simulation::run(bool keep_log, const std::function<void(long, l
     leader->measure(k, t, to_follower.slot(k));
     follower->measure(k, t, to_leader.slot(k));
     // 2. receive: zero-order hold of the sample sent at or before t − d(t).
-    const double d_f = fwd->delay(t), d_b = bwd->delay(t);
+    double d_f, d_b, rate_f, rate_b;
+    fwd->delay_and_rate(t, d_f, rate_f);
+    bwd->delay_and_rate(t, d_b, rate_b);
     bool new_f = false, new_l = false;
     const StateSample& at_follower = to_follower.received(k, t, d_f, h, new_f);
     const StateSample& at_leader = to_leader.received(k, t, d_b, h, new_l);
@@ -74,8 +76,8 @@ SimulationResult Simulation::run(bool keep_log, const std::function<void(long, l
     // when it arrives.
     if (new_f) est_f.update(t, t - at_follower.t);
     if (new_l) est_l.update(t, t - at_leader.t);
-    leader->control(at_leader, bwd->rate(t), est_l.value());
-    follower->control(at_follower, fwd->rate(t), est_f.value());
+    leader->control(at_leader, rate_b, est_l.value());
+    follower->control(at_follower, rate_f, est_f.value());
 
     // 4. energies, metrics and the row.
     energy.observe(follower->robot(), follower->q(), follower->qd(), follower->true_force(),

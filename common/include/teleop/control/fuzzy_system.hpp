@@ -17,7 +17,7 @@ class FuzzyInput {
   /// Memberships μ_i written to mu[0..N); returns their sum.
   ///
   /// With u = (x − lo)/σ, μ_{i+1}/μ_i = exp(2(u − i) − 1): from the nearest centre
-  /// i0 = round(u), three independent exp() calls and N products give all N memberships,
+  /// i0 = round(u), two exp() calls, a division and N products give all N memberships,
   /// each within a few ulp of the direct formula (the FLS was the second hot spot of a
   /// tick), and no value underflows before its true value does.
   double memberships(double x, double* mu) const noexcept;
@@ -67,14 +67,18 @@ class FuzzyCompensator {
   void basis(double velocity, double position, double* xi) const;
 
  private:
-  double apply(double* theta, double velocity, double position, double gain_e) noexcept;
+  /// One system's output and Θ update from its memberships mv, mq and 1/(Σμ_v Σμ_q).
+  double apply(double* theta, const double* mv, const double* mq, double inv,
+               double gain_e) noexcept;
 
   int dof_;
   FlsParams p_;
   FuzzyInput vel_, pos_;
   int n_, rules_;
   std::vector<double> theta_;  // dof × 2 × rules
-  std::vector<double> mv_, mq_;
+  std::vector<double> mu_;       // per joint: μ_v, μ_q remote, μ_v, μ_q local (N each)
+  std::vector<double> inv_sum_;  // per joint and system: 1/(Σμ_v Σμ_q)
+  std::vector<double> w_;        // one system's firing w_r
   double decay_ = 1.0;  // 1 − h σ_leak, for the h of the last step
 };
 

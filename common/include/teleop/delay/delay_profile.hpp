@@ -15,6 +15,11 @@ class DelayProfile {
   virtual double delay(double t) const noexcept = 0;
   /// ḋ(t), dimensionless.
   virtual double rate(double t) const noexcept = 0;
+  /// d(t) and ḋ(t) in one call (the batch simulator needs both every tick).
+  virtual void delay_and_rate(double t, double& d, double& r) const noexcept {
+    d = delay(t);
+    r = rate(t);
+  }
   /// An upper bound of d over all t (s): sizes delay lines and history buffers.
   virtual double upper_bound() const noexcept = 0;
   virtual std::string describe() const = 0;
@@ -49,6 +54,8 @@ class SinesDelay final : public DelayProfile {
       : mean_(mean), terms_(std::move(terms)) {}
   double delay(double t) const noexcept override;
   double rate(double t) const noexcept override;
+  /// One sincos() per term instead of a sin() and a cos(): the same values.
+  void delay_and_rate(double t, double& d, double& r) const noexcept override;
   double upper_bound() const noexcept override;
   std::string describe() const override;
   std::unique_ptr<DelayProfile> clone() const override {

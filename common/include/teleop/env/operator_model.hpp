@@ -17,6 +17,11 @@ class Reference {
   virtual ~Reference() = default;
   /// Writes q_ref(t) to q_ref[0..dof).
   virtual void eval(double t, double* q_ref) noexcept = 0;
+  /// q_ref at t0 + j·step for j = 0 … count−1, row j at out[j·dof()]: the RK4 stage
+  /// times of one control period. The default calls eval() count times.
+  virtual void eval_grid(double t0, double step, int count, double* out) noexcept {
+    for (int j = 0; j < count; ++j) eval(t0 + j * step, out + static_cast<long>(j) * dof());
+  }
   virtual int dof() const noexcept = 0;
   virtual std::unique_ptr<Reference> clone() const = 0;
 };
@@ -31,6 +36,9 @@ class SineReference final : public Reference {
     trig_.eval(omega_ * t, s, c);
     for (Eigen::Index i = 0; i < offset_.size(); ++i) q_ref[i] = offset_[i] + amplitude_[i] * s;
   }
+  /// sin ω(t0 + j·step) by rotating sin/cos of ω t0 by ω·step: one short polynomial and
+  /// count − 1 rotations instead of count evaluations (a few ulp over a control period).
+  void eval_grid(double t0, double step, int count, double* out) noexcept override;
   int dof() const noexcept override { return static_cast<int>(offset_.size()); }
   std::unique_ptr<Reference> clone() const override {
     return std::make_unique<SineReference>(offset_, amplitude_, omega_);
@@ -40,6 +48,7 @@ class SineReference final : public Reference {
   Vector offset_, amplitude_;
   double omega_;
   model::AngleTrig trig_;
+  double grid_step_ = 0.0, rot_s_ = 0.0, rot_c_ = 1.0;  // sin/cos of ω·grid_step_
 };
 
 /// A recorded trajectory: rows (t, q_ref_1 … q_ref_n), linear interpolation between rows,
@@ -86,6 +95,8 @@ class ImpedanceOperator {
       tau[i] += p_.K * (q_ref_[i] - q[i]) - p_.B * qd[i];
   }
   const Vector& last_reference() const noexcept { return q_ref_; }
+  const ImpedanceParams& params() const noexcept { return p_; }
+  Reference& reference() noexcept { return *ref_; }
 
  private:
   ImpedanceParams p_;

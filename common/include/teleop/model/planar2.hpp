@@ -47,6 +47,16 @@ class Planar2 final : public RobotModel {
   Matrix coriolis_matrix(const Vector& q, const Vector& qd) const override;
   double potential_energy(const Vector& q) const override;
 
+  /// The constants of the closed form (control.md §2), for integrators that evaluate it
+  /// themselves (the batch simulator's two-lane RK4).
+  struct Constants {
+    double a, b, c;   // inertia constants
+    double det0, b2;  // a c − c², b²
+    double g1, g2;    // (m1+m2) g l1, m2 g l2
+    double l1, l2;
+  };
+  Constants constants() const noexcept { return {a_, b_, c_, det0_, b2_, g1_, g2_, l1_, l2_}; }
+
   // ---- the same tick operations on raw arrays of 2 ----
   void update_raw(const double* q, const double* qd) noexcept {
     t1_.eval(q[0], s1_, c1_);

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -18,25 +19,33 @@ struct Columns {
   std::vector<std::string> names;
 };
 
-/// Rows of doubles, reserved up front so that appending in the loop does not allocate.
+/// Rows of doubles. reserve() allocates and zero-fills the storage up front, so that
+/// appending in the loop neither allocates nor takes a page fault on fresh memory (a run
+/// of the paper scenario writes 6.5 MB of rows; faulting them in during the loop cost
+/// about a quarter of its time on the benchmark machine, docs/results.md).
 class TrajectoryLog {
  public:
   explicit TrajectoryLog(int dof) : cols_(dof) {}
-  void reserve(size_t rows) { data_.reserve(rows * static_cast<size_t>(cols_.count)); }
+  void reserve(size_t rows) {
+    if (rows * width() > data_.size()) data_.resize(rows * width(), 0.0);
+  }
   /// A new zeroed row; no allocation while within the reserved size.
   double* append() {
-    data_.resize(data_.size() + static_cast<size_t>(cols_.count), 0.0);
-    return data_.data() + data_.size() - static_cast<size_t>(cols_.count);
+    if ((rows_ + 1) * width() > data_.size())
+      data_.resize(std::max<size_t>(2 * data_.size(), (rows_ + 1) * width()), 0.0);
+    return data_.data() + rows_++ * width();
   }
-  size_t rows() const { return data_.size() / static_cast<size_t>(cols_.count); }
-  const double* row(size_t i) const { return data_.data() + i * static_cast<size_t>(cols_.count); }
+  size_t rows() const { return rows_; }
+  const double* row(size_t i) const { return data_.data() + i * width(); }
   const Columns& columns() const { return cols_; }
   /// Writes a CSV (header line, then rows with 10 significant digits). Throws on I/O errors.
   void write_csv(const std::string& path) const;
 
  private:
+  size_t width() const { return static_cast<size_t>(cols_.count); }
   Columns cols_;
-  std::vector<double> data_;
+  std::vector<double> data_;  // capacity rows × width, zero-filled
+  size_t rows_ = 0;
 };
 
 /// Appends a double in shortest-roundtrip-limited form (precision significant digits).

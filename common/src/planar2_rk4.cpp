@@ -1,0 +1,234 @@
+// The RK4 of control.md §6 step 5 for the planar2 arm, on two SIMD lanes: the batch
+// simulator integrates the leader and the follower in one pass (lane 0 and lane 1), an
+// endpoint of the distributed runtime integrates its one plant in both lanes. Each lane
+// carries the operator's impedance (zero without an operator) and the wall (zero without
+// contact), so both plants run the same instructions.
+//
+// The equations are those of the generic stepper (plant_stepper.cpp with Planar2::*_raw
+// and AngleTrig), regrouped so that the velocity enters last (see acceleration()); the
+// results agree with it to round-off (tests/test_integrator.cpp). The operator's reference
+// is evaluated once per control period on the stage-time grid (Reference::eval_grid).
+// docs/results.md has the measurements.
+
+#include <cmath>
+#include <vector>
+
+#include "plant_stepper.hpp"
+#include "teleop/model/planar2.hpp"
+#include "teleop/model/trig.hpp"
+
+namespace teleop::sim::detail {
+namespace {
+
+// GCC vector extensions: two doubles, SSE2 (the x86-64 baseline), no intrinsics needed.
+typedef double v2 __attribute__((vector_size(16)));
+typedef long long v2i __attribute__((vector_size(16)));
+
+constexpr long long kAbsMask = 0x7fffffffffffffffLL;
+
+inline v2 splat(double x) noexcept { return v2{x, x}; }
+
+/// AngleTrig (model/trig.hpp) on two lanes, the same arithmetic lane by lane.
+struct TrigLanes {
+  v2 base{0.0, 0.0}, sb{0.0, 0.0}, cb{1.0, 1.0};
+
+  void eval(v2 a, v2& s, v2& c) noexcept {
+    v2 d = a - base;
+    const v2 ad = (v2)((v2i)d & v2i{kAbsMask, kAbsMask});
+    const v2i ok = ad <= model::AngleTrig::kMaxStep;  // false for NaN: libm propagates it
+    if (__builtin_expect(!(ok[0] && ok[1]), 0)) {
+      for (int l = 0; l < 2; ++l)
+        if (!ok[l]) {
+          base[l] = a[l];
+          sb[l] = std::sin(a[l]);
+          cb[l] = std::cos(a[l]);
+        }
+      d = a - base;  // 0 in a re-based lane: then s = sb and c = cb exactly
+    }
+    const v2 d2 = d * d;
+    const v2 sd = d * (1.0 + d2 * (-1.0 / 6 + d2 * (1.0 / 120)));
+    const v2 cd = 1.0 + d2 * (-0.5 + d2 * (1.0 / 24 + d2 * (-1.0 / 720)));
+    s = sb * cd + cb * sd;
+    c = cb * cd - sb * sd;
+  }
+};
+
+/// What one plant contributes to a lane.
+struct LaneConstants {
+  model::Planar2::Constants m;
+  double kh = 0.0, bh = 0.0;  // operator impedance K_h, B_h
+  double wk = 0.0, wb = 0.0, wpos = 0.0, nx = 1.0, ny = 0.0;  // wall K, B, position, normal
+};
+
+/// Two lanes' constants and this period's held torque and local gains.
+struct Lanes {
+  v2 a, b, c, det0, b2, g1, g2, l1, l2, kh, bh, wk, wb, wpos, nx, ny;
+  v2 held0, held1, kv, kp;
+};
+
+/// q̈ of both lanes at a stage state; r0, r1 = the operator's reference at the stage time.
+///
+/// M q̈ = τ − C q̇ − G with τ = held − k_v q̇ − k_p q + G + τ_h − J_fᵀ n F_e. The
+/// controller's gravity compensation and the plant's gravity are the same function and
+/// cancel, so neither is evaluated. Everything that depends on the stage position only
+/// (trig, M⁻¹, the Jacobian, contact or not) is computed first; the velocity enters last
+/// through terms linear in q̇ and the Coriolis term, so the chain from one stage's q̈ to the
+/// next stage's is a few multiply-adds long (the RK4 is latency-bound: docs/results.md).
+inline void acceleration(const Lanes& P, TrigLanes& t1, TrigLanes& t12, v2 q1, v2 q2, v2 w1,
+                         v2 w2, v2 r0, v2 r1, v2& a1, v2& a2) noexcept {
+  v2 s1, c1, s12, c12;
+  t1.eval(q1, s1, c1);
+  t12.eval(q1 + q2, s12, c12);
+  const v2 s2 = s12 * c1 - c12 * s1;  // q2 = (q1 + q2) − q1
+  const v2 c2 = c12 * c1 + s12 * s1;
+  // M⁻¹ (control.md §2); det M = a c − c² − b² c2².
+  const v2 inv_det = 1.0 / (P.det0 - P.b2 * (c2 * c2));
+  const v2 i11 = P.c * inv_det, i12 = -(P.c + P.b * c2) * inv_det,
+           i22 = (P.a + 2.0 * P.b * c2) * inv_det;
+  // Wall: p = n·x − position; ṗ = n·(J q̇) = u·q̇ with u = Jᵀ n, J = [x1  l2 c12; −x0  −l2 s12].
+  const v2 x0 = P.l1 * s1 + P.l2 * s12, x1 = P.l1 * c1 + P.l2 * c12;
+  const v2 u0 = x1 * P.nx - x0 * P.ny, u1 = P.l2 * (c12 * P.nx - s12 * P.ny);
+  const v2 p = P.nx * x0 + P.ny * x1 - P.wpos;
+  const v2i contact = p >= 0.0;  // F_e = K p + B ṗ in contact, else 0
+  const v2 kw = (v2)((v2i)P.wk & contact), bw = (v2)((v2i)P.wb & contact);
+  // Position-only part of τ − G: held − k_p q + K_h (q_ref − q) − u K p.
+  const v2 kwp = kw * p;
+  const v2 b0 = P.held0 - P.kp * q1 + P.kh * (r0 - q1) - u0 * kwp;
+  const v2 b1 = P.held1 - P.kp * q2 + P.kh * (r1 - q2) - u1 * kwp;
+  // Velocity part: −(k_v + B_h) q̇ − u B (u·q̇), and −C q̇ = b s2 [2 q̇1 q̇2 + q̇2², −q̇1²].
+  const v2 damp = P.kv + P.bh, bs = P.b * s2;
+  const v2 bu0 = bw * u0, bu1 = bw * u1;
+  const v2 L00 = -damp - bu0 * u0, L01 = -(bu0 * u1), L11 = -damp - bu1 * u1;
+  const v2 rr0 = b0 + (L00 * w1 + L01 * w2) + bs * (w2 * (2.0 * w1 + w2));
+  const v2 rr1 = b1 + (L01 * w1 + L11 * w2) - bs * (w1 * w1);
+  a1 = i11 * rr0 + i12 * rr1;
+  a2 = i12 * rr0 + i22 * rr1;
+}
+
+class Planar2Rk4 final : public PlantStepper {
+ public:
+  Planar2Rk4(const LaneConstants& k, env::ImpedanceOperator* op, double period, int substeps)
+      : k_(k),
+        op_(op),
+        h_(period),
+        substeps_(substeps),
+        grid_(op ? static_cast<size_t>(2 * substeps + 1) * 2 : 0, 0.0) {}
+
+  void integrate(double t, const double* held, double kv, double kp, double* q,
+                 double* qd) noexcept override {
+    const Inputs in{held, kv, kp, q, qd};
+    // Both lanes carry this plant; lane 1's results are discarded, its trig state too.
+    TrigLanes t1 = t1_, t12 = t12_;
+    run(*this, *this, t, in, in, t1, t12, /*store_b=*/false);
+    t1_.base[0] = t1.base[0], t1_.sb[0] = t1.sb[0], t1_.cb[0] = t1.cb[0];
+    t12_.base[0] = t12.base[0], t12_.sb[0] = t12.sb[0], t12_.cb[0] = t12.cb[0];
+    t1_.base[1] = t1_.base[0], t1_.sb[1] = t1_.sb[0], t1_.cb[1] = t1_.cb[0];
+    t12_.base[1] = t12_.base[0], t12_.sb[1] = t12_.sb[0], t12_.cb[1] = t12_.cb[0];
+  }
+
+  bool integrate_pair(PlantStepper& other, double t, const Inputs& a, const Inputs& b) noexcept
+      override {
+    auto* o = dynamic_cast<Planar2Rk4*>(&other);
+    if (!o || o->substeps_ != substeps_ || o->h_ != h_) return false;
+    // Lane 0 keeps this plant's trig state, lane 1 the other's.
+    TrigLanes t1{{t1_.base[0], o->t1_.base[0]}, {t1_.sb[0], o->t1_.sb[0]},
+                 {t1_.cb[0], o->t1_.cb[0]}};
+    TrigLanes t12{{t12_.base[0], o->t12_.base[0]}, {t12_.sb[0], o->t12_.sb[0]},
+                  {t12_.cb[0], o->t12_.cb[0]}};
+    run(*this, *o, t, a, b, t1, t12, /*store_b=*/true);
+    for (int l = 0; l < 2; ++l) {
+      TrigLanes& mine1 = l == 0 ? t1_ : o->t1_;
+      TrigLanes& mine12 = l == 0 ? t12_ : o->t12_;
+      mine1.base = splat(t1.base[l]), mine1.sb = splat(t1.sb[l]), mine1.cb = splat(t1.cb[l]);
+      mine12.base = splat(t12.base[l]), mine12.sb = splat(t12.sb[l]),
+      mine12.cb = splat(t12.cb[l]);
+    }
+    return true;
+  }
+
+ private:
+  /// The operator's reference on the stage-time grid t + j·dt/2, j = 0 … 2·substeps.
+  const double* reference_grid(double t) noexcept {
+    if (!op_) return nullptr;
+    op_->reference().eval_grid(t, 0.5 * (h_ / substeps_), 2 * substeps_ + 1, grid_.data());
+    return grid_.data();
+  }
+
+  static void run(Planar2Rk4& A, Planar2Rk4& B, double t, const Inputs& ia, const Inputs& ib,
+                  TrigLanes& t1, TrigLanes& t12, bool store_b) noexcept {
+    const LaneConstants &ka = A.k_, &kb = B.k_;
+    const Lanes P{{ka.m.a, kb.m.a},       {ka.m.b, kb.m.b},       {ka.m.c, kb.m.c},
+                  {ka.m.det0, kb.m.det0}, {ka.m.b2, kb.m.b2},     {ka.m.g1, kb.m.g1},
+                  {ka.m.g2, kb.m.g2},     {ka.m.l1, kb.m.l1},     {ka.m.l2, kb.m.l2},
+                  {ka.kh, kb.kh},         {ka.bh, kb.bh},         {ka.wk, kb.wk},
+                  {ka.wb, kb.wb},         {ka.wpos, kb.wpos},     {ka.nx, kb.nx},
+                  {ka.ny, kb.ny},         {ia.held[0], ib.held[0]}, {ia.held[1], ib.held[1]},
+                  {ia.kv, ib.kv},         {ia.kp, ib.kp}};
+    const double* ga = A.reference_grid(t);
+    const double* gb = &A == &B ? ga : B.reference_grid(t);
+    auto ref = [&](int j, v2& r0, v2& r1) {
+      r0 = v2{ga ? ga[2 * j] : 0.0, gb ? gb[2 * j] : 0.0};
+      r1 = v2{ga ? ga[2 * j + 1] : 0.0, gb ? gb[2 * j + 1] : 0.0};
+    };
+    v2 q1{ia.q[0], ib.q[0]}, q2{ia.q[1], ib.q[1]};
+    v2 w1{ia.qd[0], ib.qd[0]}, w2{ia.qd[1], ib.qd[1]};
+    const double dt = A.h_ / A.substeps_;
+    const double half = 0.5 * dt, w = dt / 6.0;
+    for (int s = 0; s < A.substeps_; ++s) {
+      v2 r0, r1, ka1, ka2, kb1, kb2, kc1, kc2, kd1, kd2;
+      // k1 at (q, q̇), t_s
+      ref(2 * s, r0, r1);
+      acceleration(P, t1, t12, q1, q2, w1, w2, r0, r1, ka1, ka2);
+      const v2 qa1 = w1, qa2 = w2;
+      // k2 at t_s + dt/2
+      ref(2 * s + 1, r0, r1);
+      const v2 vb1 = w1 + half * ka1, vb2 = w2 + half * ka2;
+      acceleration(P, t1, t12, q1 + half * qa1, q2 + half * qa2, vb1, vb2, r0, r1, kb1, kb2);
+      // k3 at t_s + dt/2
+      const v2 vc1 = w1 + half * kb1, vc2 = w2 + half * kb2;
+      acceleration(P, t1, t12, q1 + half * vb1, q2 + half * vb2, vc1, vc2, r0, r1, kc1, kc2);
+      // k4 at t_s + dt
+      ref(2 * s + 2, r0, r1);
+      const v2 vd1 = w1 + dt * kc1, vd2 = w2 + dt * kc2;
+      acceleration(P, t1, t12, q1 + dt * vc1, q2 + dt * vc2, vd1, vd2, r0, r1, kd1, kd2);
+      q1 += w * (qa1 + 2.0 * vb1 + 2.0 * vc1 + vd1);
+      q2 += w * (qa2 + 2.0 * vb2 + 2.0 * vc2 + vd2);
+      w1 += w * (ka1 + 2.0 * kb1 + 2.0 * kc1 + kd1);
+      w2 += w * (ka2 + 2.0 * kb2 + 2.0 * kc2 + kd2);
+    }
+    ia.q[0] = q1[0], ia.q[1] = q2[0], ia.qd[0] = w1[0], ia.qd[1] = w2[0];
+    if (store_b) ib.q[0] = q1[1], ib.q[1] = q2[1], ib.qd[0] = w1[1], ib.qd[1] = w2[1];
+  }
+
+  LaneConstants k_;
+  env::ImpedanceOperator* op_;
+  double h_;
+  int substeps_;
+  std::vector<double> grid_;  // (2·substeps + 1) × 2 reference values, sized once
+  TrigLanes t1_, t12_;        // sin/cos bases of q1 and q1 + q2 (both lanes equal)
+};
+
+}  // namespace
+
+std::unique_ptr<PlantStepper> make_planar2_stepper(model::Planar2& robot,
+                                                   env::ImpedanceOperator* op,
+                                                   const env::Environment* environment,
+                                                   double period, int substeps) {
+  LaneConstants k;
+  k.m = robot.constants();
+  if (op) {
+    if (op->reference().dof() != 2) return nullptr;
+    k.kh = op->params().K;
+    k.bh = op->params().B;
+  } else if (const auto* wall = dynamic_cast<const env::Wall*>(environment)) {
+    const env::WallParams& p = wall->params();
+    k.wk = p.K, k.wb = p.B, k.wpos = p.position;
+    const model::Vector2 n = wall->direction();
+    k.nx = n[0], k.ny = n[1];
+  } else if (!dynamic_cast<const env::FreeSpace*>(environment)) {
+    return nullptr;  // another environment: the generic stepper calls it
+  }
+  return std::make_unique<Planar2Rk4>(k, op, period, substeps);
+}
+
+}  // namespace teleop::sim::detail
