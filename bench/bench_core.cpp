@@ -49,6 +49,10 @@ void run_ticks(benchmark::State& state, const config::Scenario& s, control::Cont
   auto fwd = config::make_delay(s.forward);
   sim::DelayLine to_f(s.dof(), fwd->upper_bound(), s.control_period);
   sim::DelayLine to_l(s.dof(), fwd->upper_bound(), s.control_period);
+  if (t == control::ControllerType::kAfpdD) {  // as the simulator: memberships handed over
+    to_f.carry_fls(s.dof(), s.controller.fls.sets_per_input);
+    to_l.carry_fls(s.dof(), s.controller.fls.sets_per_input);
+  }
   const double h = s.control_period;
   long k = 0;
   for (auto _ : state) {
@@ -56,11 +60,12 @@ void run_ticks(benchmark::State& state, const config::Scenario& s, control::Cont
     leader->measure(k, t_k, to_f.slot(k));
     follower->measure(k, t_k, to_l.slot(k));
     bool fresh;
-    const double d = fwd->delay(t_k);
+    double d, rate;
+    fwd->delay_and_rate(t_k, d, rate);
     const auto& at_f = to_f.received(k, t_k, d, h, fresh);
     const auto& at_l = to_l.received(k, t_k, d, h, fresh);
-    leader->control(at_l, fwd->rate(t_k), 0.0);
-    follower->control(at_f, fwd->rate(t_k), 0.0);
+    leader->control(at_l, rate, 0.0, &to_f.slot(k));
+    follower->control(at_f, rate, 0.0, &to_l.slot(k));
     sim::Endpoint::integrate_pair(*leader, *follower, t_k);
     benchmark::DoNotOptimize(follower->q().data());
     if (++k == 30000) {  // stay inside the scenario's 30 s
@@ -121,11 +126,16 @@ void BM_PaperScenario(benchmark::State& state) {
   const auto t = control::all_controller_types()[static_cast<size_t>(state.range(0))];
   const bool log = state.range(1) != 0;
   const config::Scenario s = scenario(0);
+  double loop_s = 0.0;
   for (auto _ : state) {
     sim::Simulation simulation(s, t);
     auto r = simulation.run(log);
+    loop_s += r.wall_time_s;
     benchmark::DoNotOptimize(r.metrics.rms_tracking_error);
   }
+  // The time includes set-up (endpoints, the stability check's sampling of both profiles);
+  // loop_ms is the tick loop alone, what `teleop sim` reports as wall_time_s.
+  state.counters["loop_ms"] = 1e3 * loop_s / static_cast<double>(state.iterations());
   state.SetLabel(std::string(control::controller_type_name(t)) + (log ? ", with log" : ""));
   state.counters["realtime_factor"] = benchmark::Counter(
       s.duration * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);

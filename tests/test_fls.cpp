@@ -16,6 +16,7 @@
 namespace {
 
 using teleop::control::FlsParams;
+using teleop::control::FlsMemberships;
 using teleop::control::FuzzyCompensator;
 using teleop::control::FuzzyInput;
 using teleop::control::Vector;
@@ -373,6 +374,51 @@ TEST(FuzzyCompensator, JointsAreIndependent) {
   double sum = 0.0;
   for (int r = 0; r < fls.rules(); ++r) sum += std::fabs(fls.theta(1, 0)[r]);
   EXPECT_GT(sum, 0.0);
+}
+
+// The batch simulator hands a side's local memberships over with its sample
+// (FlsMemberships): the receiver's FLS must give bitwise what it computes itself, and must
+// ignore memberships of another FLS configuration.
+TEST(FuzzyCompensator, HandedOverMembershipsGiveTheSameNumbers) {
+  const FlsParams p = step_params();
+  const StepInputs a = inputs_a(), b = inputs_b();
+  const double h = 1e-3;
+  // The sender's local inputs (qd, q) are the receiver's remote inputs.
+  FuzzyCompensator sender(2, p), own(2, p), handed(2, p);
+  FlsMemberships m;
+  m.resize(2, p.sets_per_input);
+  Vector xs(2), x_own(2), x_handed(2);
+  for (int step = 0; step < 3; ++step) {
+    const StepInputs& in = step % 2 ? b : a;
+    sender.step(in.qd_rx, in.q_rx, in.qd, in.q, in.e, h, xs, nullptr, &m);
+    ASSERT_TRUE(m.valid);
+    own.step(in.qd, in.q, in.qd_rx, in.q_rx, in.e, h, x_own);
+    handed.step(in.qd, in.q, in.qd_rx, in.q_rx, in.e, h, x_handed, &m);
+    for (int k = 0; k < 2; ++k) {
+      ASSERT_EQ(x_own[k], x_handed[k]) << "step " << step << ", joint " << k;
+      for (int r = 0; r < own.rules(); ++r)
+        ASSERT_EQ(own.theta(k, 0)[r], handed.theta(k, 0)[r]) << "rule " << r;
+    }
+  }
+  // Poisoned values are used when the key matches (so the hand-over really happens) …
+  FuzzyCompensator used(2, p), plain(2, p);
+  for (double& v : m.values) v = 0.5;
+  Vector xu(2), xp(2);
+  used.step(a.qd, a.q, a.qd_rx, a.q_rx, a.e, h, xu, &m);
+  plain.step(a.qd, a.q, a.qd_rx, a.q_rx, a.e, h, xp);
+  EXPECT_NE(used.theta(0, 0)[0], plain.theta(0, 0)[0]);
+  // … and ignored when the sender's position range differs.
+  FlsParams other = p;
+  other.position_hi = 3.0;
+  FuzzyCompensator foreign(2, other), foreign_plain(2, other);
+  foreign.step(a.qd, a.q, a.qd_rx, a.q_rx, a.e, h, xu, &m);
+  foreign_plain.step(a.qd, a.q, a.qd_rx, a.q_rx, a.e, h, xp);
+  for (int r = 0; r < foreign.rules(); ++r)
+    ASSERT_EQ(foreign.theta(0, 0)[r], foreign_plain.theta(0, 0)[r]) << "rule " << r;
+  m.valid = false;
+  FuzzyCompensator invalid(2, p);
+  invalid.step(a.qd, a.q, a.qd_rx, a.q_rx, a.e, h, xu, &m);
+  EXPECT_EQ(invalid.theta(0, 0)[0], plain.theta(0, 0)[0]);
 }
 
 }  // namespace

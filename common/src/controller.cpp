@@ -86,7 +86,7 @@ void PddController::compute(const ControlInputs& in, ControlOutputs& out) noexce
       error_ = (e * qd_rx - qd) + p_.fls.lambda * (q_rx - q);
     else
       error_ = -qd;
-    fls_->step(qd_rx, q_rx, qd, q, error_, in.period, out.xi);
+    fls_->step(qd_rx, q_rx, qd, q, error_, in.period, out.xi, in.fls_remote, in.fls_local_out);
     out.tau_held += out.xi;
   }
 }
@@ -100,8 +100,11 @@ double DelayRateEstimator::update(double t, double measured_delay) noexcept {
     const double dt = t - last_t_;
     const double raw = (measured_delay - last_d_) / dt;
     // First-order low-pass, discretised exactly for a step of dt.
-    const double a = 1.0 - std::exp(-2.0 * M_PI * cutoff_hz_ * dt);
-    rate_ += a * (raw - rate_);
+    if (dt != gain_dt_) {  // samples mostly arrive one period apart: one exp() per step size
+      gain_dt_ = dt;
+      gain_ = 1.0 - std::exp(-2.0 * M_PI * cutoff_hz_ * dt);
+    }
+    rate_ += gain_ * (raw - rate_);
   }
   have_last_ = true;
   last_t_ = t;

@@ -43,12 +43,13 @@ void Endpoint::measure(long k, double t, StateSample& out) noexcept {
   }
   out.seq = k;
   out.t = t;
+  out.fls.valid = false;  // until control() hands this tick's memberships over
   out.q = q_;
   out.qd = qd_;
 }
 
 void Endpoint::control(const StateSample& remote, double delay_rate_true,
-                       double delay_rate_estimated) noexcept {
+                       double delay_rate_estimated, StateSample* sent) noexcept {
   model::RobotModel& robot = *parts_.robot;
   robot.update(q_, qd_);  // tick state (measure() may have been called for another state)
   // Force terms: the follower compensates its own measured force, the leader renders the
@@ -61,6 +62,8 @@ void Endpoint::control(const StateSample& remote, double delay_rate_true,
   in_.qd_rx = &remote.qd;
   in_.delay_rate_true = delay_rate_true;
   in_.delay_rate_estimated = delay_rate_estimated;
+  in_.fls_remote = remote.fls.valid ? &remote.fls : nullptr;
+  in_.fls_local_out = sent ? &sent->fls : nullptr;
   controller_->compute(in_, out_);
   if (role_ == Role::kLeader)
     rendered_force_ =

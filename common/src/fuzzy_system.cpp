@@ -5,6 +5,8 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "teleop/util/hot_clones.hpp"
+
 namespace teleop::control {
 
 namespace {
@@ -66,18 +68,22 @@ FuzzyCompensator::FuzzyCompensator(int dof, const FlsParams& p)
       inv_sum_(static_cast<size_t>(dof) * 2),
       w_(static_cast<size_t>(rules_)) {}
 
-double FuzzyCompensator::apply(double* theta, const double* mv, const double* mq, double inv,
-                               double gain_e) noexcept {
-  double* __restrict w = w_.data();
-  double* __restrict th = theta;
-  const int n = n_, rules = rules_;
+namespace {
+
+/// One system's output and Θ update (FuzzyCompensator::apply) for N sets per input; N = 0:
+/// the count n known at run time only. With N fixed the compiler unrolls the rule loops.
+template <int N>
+TELEOP_HOT_CLONES double apply_rules(double* __restrict th, const double* __restrict mv,
+                   const double* __restrict mq, double* __restrict w, int n, double inv,
+                   double g, double decay) noexcept {
+  if constexpr (N > 0) n = N;
+  const int rules = n * n;
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < n; ++j) w[i * n + j] = mv[i] * mq[j];
   // Over the rules two at a time (SSE2 lanes) with four partial sums of the output, which
   // keeps the sum's dependency chain short. The output uses Θ before the update
   // Θ_r ← Θ_r + h (Γ ξ_r e − σ Θ_r) = decay Θ_r + g w_r.
   typedef double v2 __attribute__((vector_size(16)));
-  const double g = gain_e * inv, decay = decay_;
   const v2 dec{decay, decay}, gg{g, g};
   v2 acc0{0.0, 0.0}, acc1{0.0, 0.0};
   int r = 0;
@@ -102,27 +108,72 @@ double FuzzyCompensator::apply(double* theta, const double* mv, const double* mq
   return out * inv;
 }
 
+}  // namespace
+
+double FuzzyCompensator::apply(double* theta, const double* mv, const double* mq, double inv,
+                               double gain_e) noexcept {
+  const double g = gain_e * inv;
+  double* w = w_.data();
+  switch (n_) {
+    case 3: return apply_rules<3>(theta, mv, mq, w, n_, inv, g, decay_);
+    case 5: return apply_rules<5>(theta, mv, mq, w, n_, inv, g, decay_);
+    case 7: return apply_rules<7>(theta, mv, mq, w, n_, inv, g, decay_);
+    case 9: return apply_rules<9>(theta, mv, mq, w, n_, inv, g, decay_);
+    default: return apply_rules<0>(theta, mv, mq, w, n_, inv, g, decay_);
+  }
+}
+
+bool FuzzyCompensator::accepts(const FlsMemberships& m) const noexcept {
+  return m.valid && m.sets == n_ && m.key[0] == p_.velocity_lo && m.key[1] == p_.velocity_hi &&
+         m.key[2] == p_.position_lo && m.key[3] == p_.position_hi &&
+         m.values.size() == static_cast<size_t>(dof_) * (2 * static_cast<size_t>(n_) + 1);
+}
+
 void FuzzyCompensator::step(const Vector& qd_remote, const Vector& q_remote,
                             const Vector& qd_local, const Vector& q_local, const Vector& error,
-                            double h, Vector& xi_hat) noexcept {
+                            double h, Vector& xi_hat, const FlsMemberships* remote_cached,
+                            FlsMemberships* local_out) noexcept {
   decay_ = 1.0 - h * p_.leakage;
   const size_t n = static_cast<size_t>(n_);
-  // All memberships first: 4 independent exp() chains per joint that the CPU overlaps,
-  // instead of one system's memberships, then its rules, then the next system's.
+  const size_t stride = 2 * n + 1;  // FlsMemberships layout per joint
+  const bool have_remote = remote_cached && accepts(*remote_cached);
+  // All memberships first: independent exp() chains that the CPU overlaps, instead of one
+  // system's memberships, then its rules, then the next system's.
   for (int k = 0; k < dof_; ++k) {
     double* mu = mu_.data() + static_cast<size_t>(k) * 4 * n;
     // ξ_r = μ_v,i μ_q,j / (Σμ_v Σμ_q): one division for the output and the update.
-    inv_sum_[2 * k] = 1.0 / (vel_.memberships(qd_remote[k], mu) *
-                             pos_.memberships(q_remote[k], mu + n));
+    if (!have_remote)
+      inv_sum_[2 * k] = 1.0 / (vel_.memberships(qd_remote[k], mu) *
+                               pos_.memberships(q_remote[k], mu + n));
     inv_sum_[2 * k + 1] = 1.0 / (vel_.memberships(qd_local[k], mu + 2 * n) *
                                  pos_.memberships(q_local[k], mu + 3 * n));
   }
   for (int k = 0; k < dof_; ++k) {
     const double* mu = mu_.data() + static_cast<size_t>(k) * 4 * n;
+    const double* remote = mu;
+    double inv_remote = inv_sum_[2 * k];
+    if (have_remote) {
+      remote = remote_cached->values.data() + static_cast<size_t>(k) * stride;
+      inv_remote = remote[2 * n];
+    }
     double* t1 = theta_.data() + (static_cast<size_t>(k) * 2) * rules_;
     double* t2 = t1 + rules_;
-    xi_hat[k] = apply(t1, mu, mu + n, inv_sum_[2 * k], h * p_.gamma1 * error[k]) +
+    xi_hat[k] = apply(t1, remote, remote + n, inv_remote, h * p_.gamma1 * error[k]) +
                 apply(t2, mu + 2 * n, mu + 3 * n, inv_sum_[2 * k + 1], h * p_.gamma2 * error[k]);
+  }
+  if (local_out && local_out->values.size() == static_cast<size_t>(dof_) * stride) {
+    for (int k = 0; k < dof_; ++k) {
+      const double* mu = mu_.data() + static_cast<size_t>(k) * 4 * n;
+      double* out = local_out->values.data() + static_cast<size_t>(k) * stride;
+      std::memcpy(out, mu + 2 * n, 2 * n * sizeof(double));
+      out[2 * n] = inv_sum_[2 * k + 1];
+    }
+    local_out->valid = true;
+    local_out->sets = n_;
+    local_out->key[0] = p_.velocity_lo;
+    local_out->key[1] = p_.velocity_hi;
+    local_out->key[2] = p_.position_lo;
+    local_out->key[3] = p_.position_hi;
   }
 }
 

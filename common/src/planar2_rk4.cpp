@@ -16,6 +16,7 @@
 #include "plant_stepper.hpp"
 #include "teleop/model/planar2.hpp"
 #include "teleop/model/trig.hpp"
+#include "teleop/util/hot_clones.hpp"
 
 namespace teleop::sim::detail {
 namespace {
@@ -154,6 +155,10 @@ class Planar2Rk4 final : public PlantStepper {
     return grid_.data();
   }
 
+  // Compiled twice, for the x86-64 baseline (SSE2) and for x86-64-v3 (AVX2, FMA, and
+  // three-operand instructions: a third fewer instructions here), chosen when the program
+  // loads (GCC function multi-versioning). With FMA the results differ in the last bits.
+  TELEOP_HOT_CLONES
   static void run(Planar2Rk4& A, Planar2Rk4& B, double t, const Inputs& ia, const Inputs& ib,
                   TrigLanes& t1, TrigLanes& t12, bool store_b) noexcept {
     const LaneConstants &ka = A.k_, &kb = B.k_;
@@ -175,26 +180,33 @@ class Planar2Rk4 final : public PlantStepper {
     const double dt = A.h_ / A.substeps_;
     const double half = 0.5 * dt, w = dt / 6.0;
     for (int s = 0; s < A.substeps_; ++s) {
-      v2 r0, r1, ka1, ka2, kb1, kb2, kc1, kc2, kd1, kd2;
+      // The sums k1 + 2 k2 + 2 k3 + k4 are accumulated as the stages come (the same order
+      // of additions), so that fewer values stay live across the four stages.
+      v2 r0, r1, a1, a2;
       // k1 at (q, q̇), t_s
       ref(2 * s, r0, r1);
-      acceleration(P, t1, t12, q1, q2, w1, w2, r0, r1, ka1, ka2);
-      const v2 qa1 = w1, qa2 = w2;
+      acceleration(P, t1, t12, q1, q2, w1, w2, r0, r1, a1, a2);
+      v2 sq1 = w1, sq2 = w2, sw1 = a1, sw2 = a2;
       // k2 at t_s + dt/2
       ref(2 * s + 1, r0, r1);
-      const v2 vb1 = w1 + half * ka1, vb2 = w2 + half * ka2;
-      acceleration(P, t1, t12, q1 + half * qa1, q2 + half * qa2, vb1, vb2, r0, r1, kb1, kb2);
+      v2 v1 = w1 + half * a1, v2_ = w2 + half * a2;
+      acceleration(P, t1, t12, q1 + half * sq1, q2 + half * sq2, v1, v2_, r0, r1, a1, a2);
+      sq1 += 2.0 * v1, sq2 += 2.0 * v2_, sw1 += 2.0 * a1, sw2 += 2.0 * a2;
       // k3 at t_s + dt/2
-      const v2 vc1 = w1 + half * kb1, vc2 = w2 + half * kb2;
-      acceleration(P, t1, t12, q1 + half * vb1, q2 + half * vb2, vc1, vc2, r0, r1, kc1, kc2);
+      const v2 p1 = q1 + half * v1, p2 = q2 + half * v2_;
+      v1 = w1 + half * a1, v2_ = w2 + half * a2;
+      acceleration(P, t1, t12, p1, p2, v1, v2_, r0, r1, a1, a2);
+      sq1 += 2.0 * v1, sq2 += 2.0 * v2_, sw1 += 2.0 * a1, sw2 += 2.0 * a2;
       // k4 at t_s + dt
       ref(2 * s + 2, r0, r1);
-      const v2 vd1 = w1 + dt * kc1, vd2 = w2 + dt * kc2;
-      acceleration(P, t1, t12, q1 + dt * vc1, q2 + dt * vc2, vd1, vd2, r0, r1, kd1, kd2);
-      q1 += w * (qa1 + 2.0 * vb1 + 2.0 * vc1 + vd1);
-      q2 += w * (qa2 + 2.0 * vb2 + 2.0 * vc2 + vd2);
-      w1 += w * (ka1 + 2.0 * kb1 + 2.0 * kc1 + kd1);
-      w2 += w * (ka2 + 2.0 * kb2 + 2.0 * kc2 + kd2);
+      const v2 e1 = q1 + dt * v1, e2 = q2 + dt * v2_;
+      v1 = w1 + dt * a1, v2_ = w2 + dt * a2;
+      acceleration(P, t1, t12, e1, e2, v1, v2_, r0, r1, a1, a2);
+      sq1 += v1, sq2 += v2_, sw1 += a1, sw2 += a2;
+      q1 += w * sq1;
+      q2 += w * sq2;
+      w1 += w * sw1;
+      w2 += w * sw2;
     }
     ia.q[0] = q1[0], ia.q[1] = q2[0], ia.qd[0] = w1[0], ia.qd[1] = w2[0];
     if (store_b) ib.q[0] = q1[1], ib.q[1] = q2[1], ib.qd[0] = w1[1], ib.qd[1] = w2[1];

@@ -39,6 +39,12 @@ SimulationResult Simulation::run(bool keep_log, const std::function<void(long, l
   auto fwd = config::make_delay(s_.forward);
   auto bwd = config::make_delay(s_.backward);
   DelayLine to_follower(n, fwd->upper_bound(), h), to_leader(n, bwd->upper_bound(), h);
+  // One FLS configuration for both sides: each side's local memberships travel with its
+  // samples and the other side's FLS uses them for its remote inputs (FlsMemberships).
+  if (leader->controller().fuzzy() && follower->controller().fuzzy()) {
+    to_follower.carry_fls(n, s_.controller.fls.sets_per_input);
+    to_leader.carry_fls(n, s_.controller.fls.sets_per_input);
+  }
   // The leader's kinematics applied to its state as received by the follower: the leader
   // side of the energy comparison (control.md §7).
   EnergyMonitor energy(config::make_robot(s_.leader.robot), *follower->environment());
@@ -76,8 +82,8 @@ SimulationResult Simulation::run(bool keep_log, const std::function<void(long, l
     // when it arrives.
     if (new_f) est_f.update(t, t - at_follower.t);
     if (new_l) est_l.update(t, t - at_leader.t);
-    leader->control(at_leader, rate_b, est_l.value());
-    follower->control(at_follower, rate_f, est_f.value());
+    leader->control(at_leader, rate_b, est_l.value(), &to_follower.slot(k));
+    follower->control(at_follower, rate_f, est_f.value(), &to_leader.slot(k));
 
     // 4. energies, metrics and the row.
     energy.observe(follower->robot(), follower->q(), follower->qd(), follower->true_force(),

@@ -58,6 +58,10 @@ struct ControlInputs {
   double delay_rate_true = 0.0;
   double delay_rate_estimated = 0.0;
   double period = 0.001;  // control period h (s)
+  /// FLS memberships handed over between the sides (batch simulator; null otherwise):
+  /// the remote sample's, and where to put this tick's local ones.
+  const FlsMemberships* fls_remote = nullptr;
+  FlsMemberships* fls_local_out = nullptr;
 };
 
 /// τ = tau_held − kv q̇ − kp q + G(q): the held part is computed once a tick, the local
@@ -135,6 +139,7 @@ class DelayRateEstimator {
   double cutoff_hz_;
   bool have_last_ = false;
   double last_t_ = 0.0, last_d_ = 0.0, rate_ = 0.0;
+  double gain_dt_ = -1.0, gain_ = 0.0;  // the low-pass gain for the last step size
 };
 
 }  // namespace teleop::control

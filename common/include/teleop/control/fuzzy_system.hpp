@@ -31,6 +31,24 @@ class FuzzyInput {
   double lo_, hi_, sigma_, inv_sigma_;
 };
 
+/// The memberships of one side's local FLS inputs (q̇_k, q_k) at one tick: per joint μ_v
+/// (N values), μ_q (N) and 1/(Σμ_v Σμ_q). When that tick's sample reaches the other side,
+/// its FLS needs the memberships of exactly these values (its remote inputs x¹), so the
+/// batch simulator hands them over with the sample instead of computing them twice: the
+/// same numbers, bit for bit, half the exp() calls.
+struct FlsMemberships {
+  void resize(int dof, int sets) {
+    values.assign(static_cast<size_t>(dof) * (2 * static_cast<size_t>(sets) + 1), 0.0);
+    valid = false;
+  }
+  std::vector<double> values;
+  /// Written by the sender's step(); the receiver uses them only if its inputs have the
+  /// same sets and ranges (the key) — otherwise it computes its own.
+  bool valid = false;
+  int sets = 0;
+  double key[4] = {0, 0, 0, 0};  // velocity lo, hi, position lo, hi
+};
+
 enum class AdaptationLaw { kTracking, kLyapunov };
 
 struct FlsParams {
@@ -53,8 +71,14 @@ class FuzzyCompensator {
 
   /// Writes Ξ̂ (N·m) for the tick using Θ before the update, then advances Θ by forward
   /// Euler over h: Θ^p ← Θ^p + h (Γ_p ξ^p e − σ_leak Θ^p). No allocation.
+  /// remote_cached: the sender's memberships of (qd_remote, q_remote) if it handed them
+  /// over (null: computed here); local_out: where to hand over this side's (null: not).
   void step(const Vector& qd_remote, const Vector& q_remote, const Vector& qd_local,
-            const Vector& q_local, const Vector& error, double h, Vector& xi_hat) noexcept;
+            const Vector& q_local, const Vector& error, double h, Vector& xi_hat,
+            const FlsMemberships* remote_cached = nullptr,
+            FlsMemberships* local_out = nullptr) noexcept;
+  /// Whether memberships handed over as `m` fit this FLS's inputs.
+  bool accepts(const FlsMemberships& m) const noexcept;
 
   int dof() const noexcept { return dof_; }
   int rules() const noexcept { return rules_; }

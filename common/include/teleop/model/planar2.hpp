@@ -59,13 +59,17 @@ class Planar2 final : public RobotModel {
 
   // ---- the same tick operations on raw arrays of 2 ----
   void update_raw(const double* q, const double* qd) noexcept {
+    qd1_ = qd[0];
+    qd2_ = qd[1];
+    // A tick updates the model several times at one state (measure, control, energy).
+    if (q[0] == q1_ && q[1] == q2_) return;
+    q1_ = q[0];
+    q2_ = q[1];
     t1_.eval(q[0], s1_, c1_);
     t12_.eval(q[0] + q[1], s12_, c12_);
     // q2 = (q1 + q2) − q1 by the difference formulas: no third sin/cos.
     s2_ = s12_ * c1_ - c12_ * s1_;
     c2_ = c12_ * c1_ + s12_ * s1_;
-    qd1_ = qd[0];
-    qd2_ = qd[1];
   }
   void gravity_raw(double* g) const noexcept {
     g[0] = -g1_ * s1_ - g2_ * s12_;
@@ -97,6 +101,7 @@ class Planar2 final : public RobotModel {
   double g1_, g2_;      // (m1+m2) g l1 and m2 g l2
   AngleTrig t1_, t12_;  // sin/cos of q1 and q1+q2
   double s1_ = 0, c1_ = 1, s12_ = 0, c12_ = 1, s2_ = 0, c2_ = 1;
+  double q1_ = 0, q2_ = 0;  // the angles of the trig above
   double qd1_ = 0, qd2_ = 0;
 };
 

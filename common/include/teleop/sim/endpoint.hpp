@@ -23,6 +23,9 @@ struct StateSample {
   double t = 0.0;    // sender's tick time (s)
   Vector q, qd;      // rad, rad/s
   double force = 0;  // follower: measured contact force F̂_e; leader: rendered force (N)
+  /// The sender's FLS memberships of (qd, q), batch simulator only (never on the wire):
+  /// sized by the simulator when the controller has an FLS, invalid otherwise.
+  control::FlsMemberships fls;
   void resize(int dof) {
     q = Vector::Zero(dof);
     qd = Vector::Zero(dof);
@@ -55,8 +58,10 @@ class Endpoint {
   /// Steps 2–3: the held torque from the remote sample as received.
   /// delay_rate_true: ḋ of the remote data's channel if known (NaN otherwise);
   /// delay_rate_estimated: the estimate from measured delays.
-  void control(const StateSample& remote, double delay_rate_true,
-               double delay_rate_estimated) noexcept;
+  /// sent: this tick's own sample, to hand this side's FLS memberships over with it (the
+  /// batch simulator; null: not handed over). No effect without an FLS.
+  void control(const StateSample& remote, double delay_rate_true, double delay_rate_estimated,
+               StateSample* sent = nullptr) noexcept;
   /// Safe-hold and re-arm (system.md, "Endpoint behaviour under faults"), after control()
   /// or instead of it: the torque becomes coupling·(controller's) + (1 − coupling)·(safe
   /// hold's), blended in tau_held, kv and kp (τ is linear in them, so τ itself blends).

@@ -35,6 +35,10 @@ class DelayLine {
   /// fresh: this index is due (t − d ≥ its send time) and newer than any before, i.e. a
   /// sample "arrived" at this tick; only those feed the delay estimator.
   const StateSample& received(long k, double t, double d, double h, bool& fresh) noexcept;
+  /// Room in every slot for the sender's FLS memberships (FlsMemberships), sets per input.
+  void carry_fls(int dof, int sets) {
+    for (StateSample& s : ring_) s.fls.resize(dof, sets);
+  }
 
  private:
   long cap_;
