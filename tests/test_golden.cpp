@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -70,12 +71,17 @@ TEST_P(Golden, MatchesReference) {
   const nlohmann::json got = io::metrics_json(r.metrics);
   const nlohmann::json& want = (*summary_)["controllers"][name];
   ASSERT_EQ(want.size(), 8u);
+  double worst_rel = 0.0;
   for (auto it = want.begin(); it != want.end(); ++it) {
     ASSERT_TRUE(got.contains(it.key())) << it.key();
     const double w = it.value().get<double>(), g = got[it.key()].get<double>();
     const double tol = std::max(1e-6 * std::fabs(w), 1e-9);
     EXPECT_NEAR(g, w, tol) << name << " " << it.key();
+    if (std::fabs(w) > 1e-9) worst_rel = std::max(worst_rel, std::fabs(g - w) / std::fabs(w));
   }
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", worst_rel);
+  RecordProperty("worst_summary_rel_error", buf);
   // Stability report.
   for (const char* dir : {"forward", "backward"}) {
     const nlohmann::json& ws = (*summary_)["stability"][name][dir];
@@ -104,7 +110,8 @@ TEST_P(Golden, MatchesReference) {
       ASSERT_LE(err, 1e-6) << name << " tick " << i * 100 << " column " << g.header[c];
     }
   }
-  RecordProperty("worst_abs_error", std::to_string(worst));
+  std::snprintf(buf, sizeof buf, "%.3g", worst);
+  RecordProperty("worst_abs_error", buf);
 }
 
 INSTANTIATE_TEST_SUITE_P(PaperScenario, Golden,
