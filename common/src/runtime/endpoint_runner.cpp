@@ -225,6 +225,11 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const std::int64_t spin_ns = std::int64_t{o.spin_us} * 1000;
 
+  // Cyclone's receive threads stamp the arrival times and fill the mailbox: real-time at
+  // the loop's priority, so that other processes' loops do not delay them (docs/runtime.md;
+  // one below the loop measured worse at 10 pairs). After matching: the threads name
+  // themselves only once running.
+  promote_dds_receive_threads(program.c_str(), o.rt_priority, o.quiet);
   enter_realtime(program.c_str(), o.rt_priority, o.quiet);  // after the helper threads started
   for (; k <= K; ++k) {
     const std::int64_t deadline = mono_t0 + k * h_ns;

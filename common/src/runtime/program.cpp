@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <ctime>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 
 namespace teleop::runtime {
@@ -141,6 +142,38 @@ void enter_realtime(const char* program, int priority, bool quiet) {
   if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0)
     std::cerr << program << ": warning: SCHED_FIFO " << priority << ": " << std::strerror(errno)
               << "; running with normal scheduling (expect more period jitter)\n";
+}
+
+int promote_threads(const char* program, std::initializer_list<const char*> names,
+                    int priority, bool quiet) {
+  if (priority <= 0) return 0;
+  namespace fs = std::filesystem;
+  int promoted = 0;
+  bool warned = false;
+  std::error_code ec;
+  for (const fs::directory_entry& task : fs::directory_iterator("/proc/self/task", ec)) {
+    std::ifstream comm(task.path() / "comm");
+    std::string name;
+    if (!std::getline(comm, name)) continue;
+    bool wanted = false;
+    for (const char* n : names) wanted = wanted || name == n;
+    if (!wanted) continue;
+    const pid_t tid = static_cast<pid_t>(std::stol(task.path().filename().string()));
+    sched_param sp{};
+    sp.sched_priority = priority;
+    if (sched_setscheduler(tid, SCHED_FIFO, &sp) == 0) {
+      ++promoted;
+    } else if (!warned && !quiet) {
+      warned = true;
+      std::cerr << program << ": warning: SCHED_FIFO " << priority << " for thread " << name
+                << ": " << std::strerror(errno) << "\n";
+    }
+  }
+  return promoted;
+}
+
+int promote_dds_receive_threads(const char* program, int priority, bool quiet) {
+  return promote_threads(program, {"recv", "recvUC", "recvMC"}, priority, quiet);
 }
 
 const std::atomic<bool>& install_stop_signals() {

@@ -6,6 +6,7 @@
 //                 [--start-at EPOCH_NS] [--duration S] --out DIR
 
 #include <atomic>
+#include <initializer_list>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -56,6 +57,16 @@ bool load_pair_scenarios(const char* program, const ProgramOptions& o,
 /// normal policy. Also locks the process's memory (mlockall) so no page fault stalls the
 /// loop. Failures (no permission) are reported once on stderr and the run goes on.
 void enter_realtime(const char* program, int priority, bool quiet);
+
+/// The threads of this process whose name (/proc/self/task/<tid>/comm) is one of `names`
+/// switch to SCHED_FIFO `priority`; returns how many did. For Cyclone DDS's receive
+/// threads ("recv", "recvUC", "recvMC"), which deliver the samples and run the listeners:
+/// with SCHED_OTHER they wait behind every real-time loop of the machine. priority ≤ 0:
+/// nothing. A failure (no permission) is reported once on stderr unless quiet.
+int promote_threads(const char* program, std::initializer_list<const char*> names,
+                    int priority, bool quiet);
+/// promote_threads for Cyclone DDS 0.10's receive threads; call it after the bus exists.
+int promote_dds_receive_threads(const char* program, int priority, bool quiet);
 
 /// SIGINT and SIGTERM set the returned flag (and nothing else: async-signal-safe).
 const std::atomic<bool>& install_stop_signals();
