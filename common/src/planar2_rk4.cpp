@@ -52,6 +52,18 @@ struct TrigLanes {
     s = sb * cd + cb * sd;
     c = cb * cd - sb * sd;
   }
+  /// Lane l in both lanes (a single plant's state).
+  TrigLanes lane(int l) const noexcept {
+    TrigLanes r;
+    r.base = splat(base[l]), r.sb = splat(sb[l]), r.cb = splat(cb[l]);
+    return r;
+  }
+  /// Lane 0 of a and lane 0 of b.
+  static TrigLanes join(const TrigLanes& a, const TrigLanes& b) noexcept {
+    TrigLanes r;
+    r.base = v2{a.base[0], b.base[0]}, r.sb = v2{a.sb[0], b.sb[0]}, r.cb = v2{a.cb[0], b.cb[0]};
+    return r;
+  }
 };
 
 /// What one plant contributes to a lane.
@@ -63,7 +75,7 @@ struct LaneConstants {
 
 /// Two lanes' constants and this period's held torque and local gains.
 struct Lanes {
-  v2 a, b, c, det0, b2, g1, g2, l1, l2, kh, bh, wk, wb, wpos, nx, ny;
+  v2 a, b, c, det0, b2, l1, l2, kh, bh, wk, wb, wpos, nx, ny;  // no gravity: it cancels
   v2 held0, held1, kv, kp;
 };
 
@@ -118,32 +130,22 @@ class Planar2Rk4 final : public PlantStepper {
   void integrate(double t, const double* held, double kv, double kp, double* q,
                  double* qd) noexcept override {
     const Inputs in{held, kv, kp, q, qd};
-    // Both lanes carry this plant; lane 1's results are discarded, its trig state too.
+    // Both lanes carry this plant; lane 1's results are discarded.
     TrigLanes t1 = t1_, t12 = t12_;
     run(*this, *this, t, in, in, t1, t12, /*store_b=*/false);
-    t1_.base[0] = t1.base[0], t1_.sb[0] = t1.sb[0], t1_.cb[0] = t1.cb[0];
-    t12_.base[0] = t12.base[0], t12_.sb[0] = t12.sb[0], t12_.cb[0] = t12.cb[0];
-    t1_.base[1] = t1_.base[0], t1_.sb[1] = t1_.sb[0], t1_.cb[1] = t1_.cb[0];
-    t12_.base[1] = t12_.base[0], t12_.sb[1] = t12_.sb[0], t12_.cb[1] = t12_.cb[0];
+    t1_ = t1.lane(0);
+    t12_ = t12.lane(0);
   }
 
   bool integrate_pair(PlantStepper& other, double t, const Inputs& a, const Inputs& b) noexcept
       override {
     auto* o = dynamic_cast<Planar2Rk4*>(&other);
     if (!o || o->substeps_ != substeps_ || o->h_ != h_) return false;
-    // Lane 0 keeps this plant's trig state, lane 1 the other's.
-    TrigLanes t1{{t1_.base[0], o->t1_.base[0]}, {t1_.sb[0], o->t1_.sb[0]},
-                 {t1_.cb[0], o->t1_.cb[0]}};
-    TrigLanes t12{{t12_.base[0], o->t12_.base[0]}, {t12_.sb[0], o->t12_.sb[0]},
-                  {t12_.cb[0], o->t12_.cb[0]}};
+    // Lane 0 carries this plant, lane 1 the other.
+    TrigLanes t1 = TrigLanes::join(t1_, o->t1_), t12 = TrigLanes::join(t12_, o->t12_);
     run(*this, *o, t, a, b, t1, t12, /*store_b=*/true);
-    for (int l = 0; l < 2; ++l) {
-      TrigLanes& mine1 = l == 0 ? t1_ : o->t1_;
-      TrigLanes& mine12 = l == 0 ? t12_ : o->t12_;
-      mine1.base = splat(t1.base[l]), mine1.sb = splat(t1.sb[l]), mine1.cb = splat(t1.cb[l]);
-      mine12.base = splat(t12.base[l]), mine12.sb = splat(t12.sb[l]),
-      mine12.cb = splat(t12.cb[l]);
-    }
+    t1_ = t1.lane(0), t12_ = t12.lane(0);
+    o->t1_ = t1.lane(1), o->t12_ = t12.lane(1);
     return true;
   }
 
@@ -163,8 +165,8 @@ class Planar2Rk4 final : public PlantStepper {
                   TrigLanes& t1, TrigLanes& t12, bool store_b) noexcept {
     const LaneConstants &ka = A.k_, &kb = B.k_;
     const Lanes P{{ka.m.a, kb.m.a},       {ka.m.b, kb.m.b},       {ka.m.c, kb.m.c},
-                  {ka.m.det0, kb.m.det0}, {ka.m.b2, kb.m.b2},     {ka.m.g1, kb.m.g1},
-                  {ka.m.g2, kb.m.g2},     {ka.m.l1, kb.m.l1},     {ka.m.l2, kb.m.l2},
+                  {ka.m.det0, kb.m.det0}, {ka.m.b2, kb.m.b2},
+                  {ka.m.l1, kb.m.l1},     {ka.m.l2, kb.m.l2},
                   {ka.kh, kb.kh},         {ka.bh, kb.bh},         {ka.wk, kb.wk},
                   {ka.wb, kb.wb},         {ka.wpos, kb.wpos},     {ka.nx, kb.nx},
                   {ka.ny, kb.ny},         {ia.held[0], ib.held[0]}, {ia.held[1], ib.held[1]},
