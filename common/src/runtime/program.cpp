@@ -131,12 +131,33 @@ bool load_pair_scenarios(const char* program, const ProgramOptions& o,
   return true;
 }
 
+namespace {
+// Touches the next kPrefaultStack bytes of this thread's stack, so that the real-time
+// loop's deeper calls do not take a first-touch page fault (locked by MCL_ONFAULT from
+// then on). noinline: the array must live in a frame of its own below the caller's.
+constexpr std::size_t kPrefaultStack = 256 * 1024;
+__attribute__((noinline)) void prefault_stack() {
+  unsigned char stack[kPrefaultStack];
+  for (std::size_t i = 0; i < kPrefaultStack; i += 4096) stack[i] = 0;
+  asm volatile("" : : "r"(stack) : "memory");  // the stores must happen
+}
+}  // namespace
+
 void enter_realtime(const char* program, int priority, bool quiet) {
   (void)prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
   if (priority <= 0) return;
-  if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0 && !quiet)
+  // MCL_ONFAULT: lock pages as they are touched instead of populating every mapping. With
+  // plain MCL_CURRENT | MCL_FUTURE each thread's whole 8 MiB stack and every heap arena
+  // were faulted in and locked (~100 MB per endpoint). What the loop uses was touched
+  // during set-up; its stack is pre-faulted below. Kernels before 4.4 lack the flag.
+  int flags = MCL_CURRENT | MCL_FUTURE;
+#ifdef MCL_ONFAULT
+  flags |= MCL_ONFAULT;
+#endif
+  if (mlockall(flags) != 0 && mlockall(MCL_CURRENT | MCL_FUTURE) != 0 && !quiet)
     std::cerr << program << ": warning: mlockall: " << std::strerror(errno)
               << " (page faults may delay the loop)\n";
+  prefault_stack();
   sched_param sp{};
   sp.sched_priority = priority;
   if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0)
