@@ -9,7 +9,6 @@
 // publishes; the main thread publishes stats and status at 10 Hz, writes channel.csv and
 // the progress line, and decides when the run is over. One mutex guards the core.
 
-
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -309,7 +308,8 @@ int run(runtime::ProgramOptions& o, const config::Scenario& sc) {
         end_mono = start + duration_ns + tail_ns;
         if (!o.quiet) std::cerr << kProgram << ": leader and follower matched\n";
       } else if (now >= match_deadline) {
-        std::cerr << kProgram << ": no DDS peer: no writer matched within " << o.match_timeout << " s on ";
+        std::cerr << kProgram << ": no DDS peer: no writer matched within " << o.match_timeout
+                  << " s on ";
         if (!l) std::cerr << topic_hint(transport::kLeaderStateTopic, "teleop-leader", o.domain);
         if (!l && !f) std::cerr << " nor on ";
         if (!f)

@@ -5,8 +5,8 @@
 // it in exactly one source file of a test binary.
 
 #include <atomic>
-#include <cstddef>
 #include <cerrno>
+#include <cstddef>
 #include <cstdlib>
 #include <new>
 

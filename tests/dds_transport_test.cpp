@@ -175,8 +175,9 @@ TEST(DdsTransport, IgnoresSamplesOfAnotherPair) {
   // what is left to filter is a sender that puts a wrong pair id into pair 1's
   // partition: a raw writer in that partition, publishing pair-2 samples.
   auto bus = teleop::transport::make_dds_bus({domain, 8});
-  auto leader_other = bus->state_writer("teleop/leader/state", teleop::transport::pair_partition(1));
-  auto leader_mine = make_dds_state_link(leader_opts(domain, 1));   // pair 1
+  auto leader_other =
+      bus->state_writer("teleop/leader/state", teleop::transport::pair_partition(1));
+  auto leader_mine = make_dds_state_link(leader_opts(domain, 1));  // pair 1
   auto follower = make_dds_state_link(follower_opts(domain, 1));
   ASSERT_TRUE(follower->wait_matched(5s));
   ASSERT_TRUE(leader_mine->wait_matched(5s));

@@ -50,7 +50,9 @@ class Process {
       _exit(127);
     }
   }
-  Process(Process&& o) noexcept : pid_(o.pid_), status_(o.status_), log_(std::move(o.log_)) { o.pid_ = -1; }
+  Process(Process&& o) noexcept : pid_(o.pid_), status_(o.status_), log_(std::move(o.log_)) {
+    o.pid_ = -1;
+  }
   Process& operator=(Process&& o) noexcept {
     std::swap(pid_, o.pid_);
     std::swap(status_, o.status_);

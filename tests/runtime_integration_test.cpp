@@ -48,7 +48,9 @@ struct Csv {
     ADD_FAILURE() << "no column " << n;
     return 0;
   }
-  double at(size_t row, const std::string& n) const { return rows[row][static_cast<size_t>(col(n))]; }
+  double at(size_t row, const std::string& n) const {
+    return rows[row][static_cast<size_t>(col(n))];
+  }
 };
 
 Csv read_csv(const std::string& path) {
@@ -89,9 +91,12 @@ class RuntimeTest : public ::testing::Test {
 
   std::vector<std::string> common(const std::string& outdir, double duration,
                                   const std::vector<std::string>& sets) {
-    std::vector<std::string> a{"--config", kPaper, "--domain", std::to_string(domain),
-                               "--start-at", std::to_string(start_at), "--duration",
-                               std::to_string(duration), "--out", outdir, "--quiet"};
+    std::vector<std::string> a{"--config",   kPaper,
+                               "--domain",   std::to_string(domain),
+                               "--start-at", std::to_string(start_at),
+                               "--duration", std::to_string(duration),
+                               "--out",      outdir,
+                               "--quiet"};
     for (const std::string& s : sets) {
       a.push_back("--set");
       a.push_back(s);
@@ -286,7 +291,9 @@ TEST_F(RuntimeTest, InjectedBadSamplesAreRejectedAndCounted) {
   // The metrics are those of a clean run: compare the follower's delayed tracking with the
   // batch simulator's rows over the same 4 s.
   const Csv fl = read_csv(out + "/follower.csv");
-  const auto sim = teleop::testing::run_teleop("sim " + kPaper + " --controller afpd_d --duration 4 --quiet --out " + out + "/sim --set 'delay.forward=" + kConst100 + "' --set 'delay.backward=" + kConst100 + "'");
+  const auto sim = teleop::testing::run_teleop(
+      "sim " + kPaper + " --controller afpd_d --duration 4 --quiet --out " + out +
+      "/sim --set 'delay.forward=" + kConst100 + "' --set 'delay.backward=" + kConst100 + "'");
   ASSERT_EQ(sim.code, 0) << sim.output;
   const Csv ref = read_csv(out + "/sim/afpd_d.csv");
   ASSERT_EQ(fl.rows.size(), ref.rows.size());

@@ -2,10 +2,11 @@
 // "A test publisher injects bad samples"). It publishes, on the topics the endpoints read,
 // state samples that every endpoint must reject: NaN, wrong DOF, wrong pair, old seq,
 // joint limits exceeded, and wrong role; each kind `--count` times at 100 Hz, then prints
-// how many of each it sent. Marker values (3.33 rad, within the joint limits, and 10 rad) let the test check that none
-// of them ever reached a controller.
+// how many of each it sent. Marker values (3.33 rad, within the joint limits, and 10 rad) let the
+// test check that none of them ever reached a controller.
 //   sample_injector --domain N --pair P --dof n --count C [--delay-start S]
 
+#include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -13,8 +14,6 @@
 #include <limits>
 #include <string>
 #include <thread>
-
-#include <CLI/CLI.hpp>
 
 #include "teleop/transport/dds_state_link.hpp"
 
@@ -63,12 +62,25 @@ int main(int argc, char** argv) {
           s.n_force = 1;
           for (int j = 0; j < dof; ++j) s.q[static_cast<std::size_t>(j)] = 3.33;
           switch (kind) {
-            case 0: s.q[0] = nan; break;
-            case 1: s.n_joints = dof + 1; break;
-            case 2: s.pair = pair + 7; break;
-            case 3: s.seq = -5; break;  // older than any sample the receiver accepts
-            case 4: s.q[0] = 10.0; s.qd[0] = 1e3; break;
-            case 5: s.role = side == 0 ? kWireFollower : kWireLeader; break;
+            case 0:
+              s.q[0] = nan;
+              break;
+            case 1:
+              s.n_joints = dof + 1;
+              break;
+            case 2:
+              s.pair = pair + 7;
+              break;
+            case 3:
+              s.seq = -5;
+              break;  // older than any sample the receiver accepts
+            case 4:
+              s.q[0] = 10.0;
+              s.qd[0] = 1e3;
+              break;
+            case 5:
+              s.role = side == 0 ? kWireFollower : kWireLeader;
+              break;
           }
           (side == 0 ? to_follower : to_leader)->publish(s);
         }

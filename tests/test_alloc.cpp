@@ -7,10 +7,9 @@
 #include <cstdlib>
 #include <new>
 
+#include "alloc_counter.hpp"
 #include "teleop/config/scenario.hpp"
 #include "teleop/sim/simulation.hpp"
-
-#include "alloc_counter.hpp"
 
 using teleop::testing::g_allocations;
 using teleop::testing::g_counting;

@@ -13,12 +13,11 @@
 #include <string>
 #include <vector>
 
+#include "alloc_counter.hpp"
 #include "teleop/config/scenario.hpp"
 #include "teleop/delay/delay_profile.hpp"
 #include "teleop/delay/release_time.hpp"
 #include "teleop/runtime/channel_core.hpp"
-
-#include "alloc_counter.hpp"
 
 using teleop::testing::g_allocations;
 using teleop::testing::g_counting;

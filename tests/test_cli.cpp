@@ -28,14 +28,15 @@ TEST(TeleopCli, HelpOnEveryCommand) {
     EXPECT_EQ(r.code, 0) << sub << r.output;
     EXPECT_NE(r.output.find("Usage"), std::string::npos) << sub << r.output;
   }
-  EXPECT_EQ(run("").code, 2);             // a subcommand is required
-  EXPECT_EQ(run("frobnicate").code, 2);   // unknown subcommand
+  EXPECT_EQ(run("").code, 2);            // a subcommand is required
+  EXPECT_EQ(run("frobnicate").code, 2);  // unknown subcommand
 }
 
 TEST(TeleopCli, SimWritesSummaryAndCsvInTheDocumentedSchema) {
   TempDir dir;
-  const CommandResult r = run("sim " + kPaper + " --duration 0.5 --controller pd_d,afpd_d --quiet --out " +
-                       dir.path().string());
+  const CommandResult r =
+      run("sim " + kPaper + " --duration 0.5 --controller pd_d,afpd_d --quiet --out " +
+          dir.path().string());
   ASSERT_EQ(r.code, 0) << r.output;
   std::ifstream in(dir.path().string() + "/summary.json");
   const auto j = nlohmann::json::parse(in);
@@ -44,10 +45,10 @@ TEST(TeleopCli, SimWritesSummaryAndCsvInTheDocumentedSchema) {
   ASSERT_EQ(j["controllers"].size(), 2u);
   for (const char* c : {"pd_d", "afpd_d"}) {
     const auto& m = j["controllers"][c];
-    for (const char* k : {"rms_tracking_error", "rms_delayed_tracking_error",
-                          "max_abs_energy_error", "final_energy_error", "rms_energy_error",
-                          "final_follower_energy", "final_leader_energy", "max_contact_force",
-                          "wall_time_s"})
+    for (const char* k :
+         {"rms_tracking_error", "rms_delayed_tracking_error", "max_abs_energy_error",
+          "final_energy_error", "rms_energy_error", "final_follower_energy", "final_leader_energy",
+          "max_contact_force", "wall_time_s"})
       EXPECT_TRUE(m.contains(k) && m[k].is_number()) << c << " " << k;
     for (const char* dir_name : {"forward", "backward"})
       for (const char* k : {"bound", "d_max", "ddot_max", "satisfied"})
@@ -75,22 +76,25 @@ TEST(TeleopCli, CheckFailsOnThePapersOwnDelayAndSaysWhy) {
 TEST(TeleopCli, CheckPassesWhenEveryConditionHolds) {
   // Smaller, slower delay variation: d_max = 1.0 + 0.1 = 1.1 s < 1.551 s, max|d'| = 0.2.
   const CommandResult r = run("check " + kPaper +
-                       " --set delay.forward.terms.0.amplitude=0.1 --set "
-                       "delay.forward.terms.1.amplitude=0 --set "
-                       "delay.backward.terms.0.amplitude=0.1 --set "
-                       "delay.backward.terms.1.amplitude=0");
+                              " --set delay.forward.terms.0.amplitude=0.1 --set "
+                              "delay.forward.terms.1.amplitude=0 --set "
+                              "delay.backward.terms.0.amplitude=0.1 --set "
+                              "delay.backward.terms.1.amplitude=0");
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("all conditions hold"), std::string::npos) << r.output;
   // d_max = 1.16 s is below every controller's bound (the smallest, P+d's, is 1.2 s).
-  EXPECT_EQ(run("check " + kPaper + " --controller all --set delay.forward.mean=1.15 --set "
+  EXPECT_EQ(run("check " + kPaper +
+                " --controller all --set delay.forward.mean=1.15 --set "
                 "delay.forward.terms.0.amplitude=0.01 --set delay.forward.terms.1.amplitude=0 "
                 "--set delay.backward.mean=1.15 --set delay.backward.terms.0.amplitude=0.01 "
                 "--set delay.backward.terms.1.amplitude=0")
                 .code,
             0);
   // A delay above the P+d bound (1.2 s) fails for p_d only.
-  const CommandResult p = run("check " + kPaper + " --controller p_d --set delay.forward.mean=1.3 --set "
-                       "delay.forward.terms.0.amplitude=0 --set delay.forward.terms.1.amplitude=0");
+  const CommandResult p =
+      run("check " + kPaper +
+          " --controller p_d --set delay.forward.mean=1.3 --set "
+          "delay.forward.terms.0.amplitude=0 --set delay.forward.terms.1.amplitude=0");
   EXPECT_EQ(p.code, 1) << p.output;
   EXPECT_NE(p.output.find("d_max"), std::string::npos) << p.output;
 }
@@ -105,8 +109,9 @@ TEST(TeleopCli, SimStopsAndSaysSoWhenTheIntegrationDiverges) {
             ".robot.l=[0.15,0.15,0.15,0.15]" + p + ".robot.I=[0.005,0.005,0.005,0.005]" + p +
             ".q0=[0.2,0.2,0.2,0.2]";
   }
-  sets += " --set operator.reference.offset=[0.2,0.2,0.2,0.2] --set "
-          "operator.reference.amplitude=[0.1,0.1,0.1,0.1] --set environment.position=0.3";
+  sets +=
+      " --set operator.reference.offset=[0.2,0.2,0.2,0.2] --set "
+      "operator.reference.amplitude=[0.1,0.1,0.1,0.1] --set environment.position=0.3";
   TempDir dir;
   const std::string base = "sim " + kPaper + " --controller pd_d --duration 0.5 --quiet --out " +
                            dir.path().string() + sets;

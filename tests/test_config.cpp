@@ -68,7 +68,7 @@ class TempDirTest : public ::testing::Test {
   std::string out_dir() const { return (dir_ / "out").string(); }
   /// `teleop sim CONFIG [--duration 0.01] --out DIR/out --quiet EXTRA`
   CommandResult sim(const std::string& config, const std::string& extra = "",
-                bool short_run = true) const {
+                    bool short_run = true) const {
     return run_teleop("sim " + shell_quote(config) + (short_run ? " --duration 0.01" : "") +
                       " --out " + shell_quote(out_dir()) + " --quiet " + extra);
   }
@@ -117,17 +117,19 @@ void PrintTo(const ErrorCase& c, std::ostream* os) { *os << c.name << " (" << c.
 std::vector<ErrorCase> error_cases() {
   return {
       {"UnknownTopLevelKey", [](json& j) { j["foo"] = 1; }, "foo", true},
-      {"UnknownNestedKey", [](json& j) { j["controller"]["fls"]["foo"] = 1; },
-       "controller.fls.foo", true},
-      {"UnknownKeyInArrayElement",
-       [](json& j) { j["delay"]["forward"]["terms"][1]["bar"] = 0; }, "delay.forward.terms[1].bar",
+      {"UnknownNestedKey", [](json& j) { j["controller"]["fls"]["foo"] = 1; }, "controller.fls.foo",
        true},
+      {"UnknownKeyInArrayElement", [](json& j) { j["delay"]["forward"]["terms"][1]["bar"] = 0; },
+       "delay.forward.terms[1].bar", true},
       {"MissingDuration", [](json& j) { j.erase("duration"); }, "duration", false},
       {"MissingControllerKb", [](json& j) { j["controller"].erase("kb"); }, "controller.kb", true},
       {"DurationAsString", [](json& j) { j["duration"] = "30"; }, "duration", false},
       {"KdAsString", [](json& j) { j["controller"]["kd"] = "5"; }, "controller.kd", true},
-      {"LeaderQ0ThreeNumbers", [](json& j) { j["leader"]["q0"] = {0.4, 1.2, 0.1}; }, "leader.q0",
-       true},
+      {"LeaderQ0ThreeNumbers",
+       [](json& j) {
+         j["leader"]["q0"] = {0.4, 1.2, 0.1};
+       },
+       "leader.q0", true},
       {"FollowerMassOneNumber", [](json& j) { j["follower"]["robot"]["m"] = {0.23}; },
        "follower.robot.m", true},
       {"LeaderMassZero", [](json& j) { j["leader"]["robot"]["m"][0] = 0.0; }, "leader.robot.m[0]",
@@ -140,7 +142,9 @@ std::vector<ErrorCase> error_cases() {
       {"ControlPeriodNegative", [](json& j) { j["control_period"] = -0.001; }, "control_period",
        true},
       {"NegativeConstantDelay",
-       [](json& j) { j["delay"]["forward"] = {{"type", "constant"}, {"value", -0.1}}; },
+       [](json& j) {
+         j["delay"]["forward"] = {{"type", "constant"}, {"value", -0.1}};
+       },
        "delay.forward.value", true},
       {"SinesMeanBelowAmplitudes", [](json& j) { j["delay"]["backward"]["mean"] = 0.4; },
        "delay.backward.mean", true},
@@ -151,12 +155,17 @@ std::vector<ErrorCase> error_cases() {
       {"StabilityMuOne", [](json& j) { j["stability"]["mu"] = 1.0; }, "stability.mu", true},
       {"StabilityMuAboveOne", [](json& j) { j["stability"]["mu"] = 1.5; }, "stability.mu", true},
       {"VelocityRangeReversed",
-       [](json& j) { j["controller"]["fls"]["velocity_range"] = {2.0, -2.0}; },
+       [](json& j) {
+         j["controller"]["fls"]["velocity_range"] = {2.0, -2.0};
+       },
        "controller.fls.velocity_range", true},
-      {"VelocityRangeEmpty", [](json& j) { j["controller"]["fls"]["velocity_range"] = {1.0, 1.0}; },
+      {"VelocityRangeEmpty",
+       [](json& j) {
+         j["controller"]["fls"]["velocity_range"] = {1.0, 1.0};
+       },
        "controller.fls.velocity_range", true},
-      {"UnknownControllerType", [](json& j) { j["controller"]["type"] = "foo"; },
-       "controller.type", true},
+      {"UnknownControllerType", [](json& j) { j["controller"]["type"] = "foo"; }, "controller.type",
+       true},
       {"EtaModeUnknown", [](json& j) { j["controller"]["eta"]["mode"] = "sometimes"; },
        "controller.eta.mode", true},
       {"NotAnObject", [](json& j) { j["operator"] = 3; }, "operator", true},
@@ -308,10 +317,14 @@ TEST_F(SimCli, UnknownControllerName) {
 
 TEST_F(SimCli, BadCommandLineOptions) {
   EXPECT_EQ(sim(kPaper, "--bogus").code, 2);
-  EXPECT_EQ(run_teleop("sim " + shell_quote(kPaper) + " --duration -1 --out " + shell_quote(out_dir())).code,
-            2);
-  EXPECT_EQ(run_teleop("sim " + shell_quote(kPaper) + " --duration abc --out " + shell_quote(out_dir())).code,
-            2);
+  EXPECT_EQ(
+      run_teleop("sim " + shell_quote(kPaper) + " --duration -1 --out " + shell_quote(out_dir()))
+          .code,
+      2);
+  EXPECT_EQ(
+      run_teleop("sim " + shell_quote(kPaper) + " --duration abc --out " + shell_quote(out_dir()))
+          .code,
+      2);
   EXPECT_EQ(run_teleop("sim --quiet").code, 2) << "the config argument is required";
   EXPECT_EQ(run_teleop("nonsense").code, 2);
   EXPECT_EQ(run_teleop("").code, 2) << "a subcommand is required";

@@ -23,19 +23,24 @@ using teleop::control::Vector;
 
 // What control.md §4's table says, written independently of the library.
 struct TableRow {
-  bool kd_zero;       // p_d: k_d = 0
+  bool kd_zero;  // p_d: k_d = 0
   enum Eta { kOne, kGamma, kConfig } eta;
-  bool force_terms;   // "auto" resolution
+  bool force_terms;  // "auto" resolution
   bool fls;
 };
 
 TableRow table(ControllerType t) {
   switch (t) {
-    case ControllerType::kPD: return {true, TableRow::kOne, false, false};
-    case ControllerType::kPdD: return {false, TableRow::kOne, false, false};
-    case ControllerType::kPdDGamma: return {false, TableRow::kGamma, false, false};
-    case ControllerType::kPdDE: return {false, TableRow::kConfig, true, false};
-    case ControllerType::kAfpdD: return {false, TableRow::kConfig, true, true};
+    case ControllerType::kPD:
+      return {true, TableRow::kOne, false, false};
+    case ControllerType::kPdD:
+      return {false, TableRow::kOne, false, false};
+    case ControllerType::kPdDGamma:
+      return {false, TableRow::kGamma, false, false};
+    case ControllerType::kPdDE:
+      return {false, TableRow::kConfig, true, false};
+    case ControllerType::kAfpdD:
+      return {false, TableRow::kConfig, true, true};
   }
   return {};
 }
@@ -84,9 +89,12 @@ class ControllerTable : public ::testing::TestWithParam<Param> {
   double expected_kd(const ControllerParams& p) const { return table(type()).kd_zero ? 0.0 : p.kd; }
   double expected_eta(const ControllerParams& p, const ControlInputs& in) const {
     switch (table(type()).eta) {
-      case TableRow::kOne: return 1.0;
-      case TableRow::kGamma: return std::sqrt(1.0 - in.delay_rate_true);
-      case TableRow::kConfig: return p.eta_value;
+      case TableRow::kOne:
+        return 1.0;
+      case TableRow::kGamma:
+        return std::sqrt(1.0 - in.delay_rate_true);
+      case TableRow::kConfig:
+        return p.eta_value;
     }
     return 0.0;
   }
@@ -196,9 +204,15 @@ TEST_P(ControllerTable, EtaEstimatedMode) {
     c->compute(t.in, out);
     double eta = 0.0;
     switch (table(type()).eta) {
-      case TableRow::kOne: eta = 1.0; break;
-      case TableRow::kGamma: eta = std::sqrt(1.0 - 0.19); break;
-      case TableRow::kConfig: eta = std::sqrt(1.0 - std::min(0.5, std::max(-0.5, est))); break;
+      case TableRow::kOne:
+        eta = 1.0;
+        break;
+      case TableRow::kGamma:
+        eta = std::sqrt(1.0 - 0.19);
+        break;
+      case TableRow::kConfig:
+        eta = std::sqrt(1.0 - std::min(0.5, std::max(-0.5, est)));
+        break;
     }
     EXPECT_NEAR(out.eta, eta, 1e-15) << "estimated rate " << est;
     const double kd = expected_kd(p);

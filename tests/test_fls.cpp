@@ -15,8 +15,8 @@
 
 namespace {
 
-using teleop::control::FlsParams;
 using teleop::control::FlsMemberships;
+using teleop::control::FlsParams;
 using teleop::control::FuzzyCompensator;
 using teleop::control::FuzzyInput;
 using teleop::control::Vector;
@@ -246,7 +246,7 @@ StepInputs inputs_b() {
 FlsParams step_params() {
   FlsParams p = params_with_sets(5);
   p.gamma1 = 20.0;
-  p.gamma2 = 7.0;  // different from Γ_1 so that swapping the two systems shows
+  p.gamma2 = 7.0;   // different from Γ_1 so that swapping the two systems shows
   p.leakage = 0.5;  // large enough for its effect to be far above round-off
   return p;
 }

@@ -74,11 +74,11 @@ TEST_P(KernelVersusGeneric, SameTrajectories) {
 
 INSTANTIATE_TEST_SUITE_P(
     Environments, KernelVersusGeneric,
-    ::testing::Values(Env{"wall_x", {}},
-                      // A wall normal to y below the follower's start (y ≈ 0.40 m): contact from t = 0.
-                      Env{"wall_y",
-                          {R"(environment={"type":"wall","axis":1,"position":0.3,"K":20,"B":5})"}},
-                      Env{"none", {R"(environment={"type":"none"})"}}),
+    ::testing::Values(
+        Env{"wall_x", {}},
+        // A wall normal to y below the follower's start (y ≈ 0.40 m): contact from t = 0.
+        Env{"wall_y", {R"(environment={"type":"wall","axis":1,"position":0.3,"K":20,"B":5})"}},
+        Env{"none", {R"(environment={"type":"none"})"}}),
     [](const ::testing::TestParamInfo<Env>& i) { return std::string(i.param.name); });
 
 TEST(TwoLaneKernel, PairEqualsSeparateIntegration) {

@@ -349,8 +349,8 @@ TEST_P(ModelProperties, FreeArmConservesEnergyUnderRK4) {
     q << 0.4, 1.2;
     qd << 1.0, -1.0;
   }
-  const double scale = std::fabs(robot_->potential_energy(Vector::Zero(n_))) +
-                       robot_->kinetic_energy(q, qd);
+  const double scale =
+      std::fabs(robot_->potential_energy(Vector::Zero(n_))) + robot_->kinetic_energy(q, qd);
   double moved = 0.0;
   const double drift = rk4_energy_drift(*robot_, q, qd, 0.2e-3, 10.0, &moved);
   EXPECT_GT(moved, 0.1) << "the arm should have moved (test is not vacuous)";
@@ -468,7 +468,7 @@ TEST(SimulatorIntegrator, ConservativeSpringConservesEnergyThroughEndpoint) {
     sim::StateSample mine, remote;
     mine.resize(2);
     remote.resize(2);
-    remote.q << 0.9, 0.3;  // spring anchor, away from q0
+    remote.q << 0.9, 0.3;    // spring anchor, away from q0
     remote.qd << 5.0, -5.0;  // multiplied by k_d = 0: must have no effect
     const double kb = s.controller.kb, h = s.control_period;
     auto energy = [&](const Vector& q, const Vector& qd) {
@@ -488,8 +488,8 @@ TEST(SimulatorIntegrator, ConservativeSpringConservesEnergyThroughEndpoint) {
       moved = std::max(moved, (ep->q() - q0).cwiseAbs().maxCoeff());
     }
     EXPECT_GT(moved, 0.3) << control::role_name(role) << ": the arm should swing";
-    EXPECT_LE(drift / e0, 1e-9) << control::role_name(role) << ": drift " << drift << " J of "
-                                << e0 << " J";
+    EXPECT_LE(drift / e0, 1e-9) << control::role_name(role) << ": drift " << drift << " J of " << e0
+                                << " J";
   }
 }
 

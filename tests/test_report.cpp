@@ -46,8 +46,9 @@ class teleop_report : public ::testing::Test {
 
 TEST_F(teleop_report, DrawsThreePngsFromASimRun) {
   if (!gnuplot_on_path()) GTEST_SKIP() << "gnuplot is not on PATH (install gnuplot-nox)";
-  const CommandResult sim = run("sim " + shell_quote(std::string(TELEOP_SOURCE_DIR) + "/config/paper.json") +
-                          " --duration 2 --controller pd_d,afpd_d --quiet --out " + dir_arg());
+  const CommandResult sim =
+      run("sim " + shell_quote(std::string(TELEOP_SOURCE_DIR) + "/config/paper.json") +
+          " --duration 2 --controller pd_d,afpd_d --quiet --out " + dir_arg());
   ASSERT_EQ(sim.code, 0) << sim.output;
 
   const CommandResult rep = run("report " + dir_arg());

@@ -29,7 +29,7 @@ using teleop::testing::g_allocations;
 using teleop::testing::g_counting;
 
 struct Topic {
-  std::mutex mu;  // set-up only: registration, never taken by publish
+  std::mutex mu;                                // set-up only: registration, never taken by publish
   std::list<transport::StateHandler> handlers;  // stable addresses
   std::atomic<int> readers{0}, writers{0};
 };
@@ -110,11 +110,11 @@ class RuntimeAlloc : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(RuntimeAlloc, SteadyStateLoopsAllocateNothing) {
   teleop::testing::TempDir dir;
-  config::Scenario s = config::load_scenario(
-      std::string(TELEOP_SOURCE_DIR) + "/config/paper.json",
-      {std::string("controller.type=") + GetParam(),
-       R"(delay.forward={"type":"constant","value":0.02})",
-       R"(delay.backward={"type":"constant","value":0.02})"});
+  config::Scenario s =
+      config::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/config/paper.json",
+                            {std::string("controller.type=") + GetParam(),
+                             R"(delay.forward={"type":"constant","value":0.02})",
+                             R"(delay.backward={"type":"constant","value":0.02})"});
   auto bus = std::make_shared<MemoryBus>();
   const std::atomic<bool> stop{false};
   runtime::EndpointRunOptions o;
@@ -152,7 +152,8 @@ TEST_P(RuntimeAlloc, SteadyStateLoopsAllocateNothing) {
   EXPECT_EQ(rc_f, 0);
   EXPECT_EQ(counted, 0) << "allocations while the loops ran";
   // The loops really ran and exchanged samples (else the test would prove nothing).
-  const std::string fj = teleop::testing::run_command("cat " + dir.path().string() + "/follower.json").output;
+  const std::string fj =
+      teleop::testing::run_command("cat " + dir.path().string() + "/follower.json").output;
   EXPECT_NE(fj.find("\"mode_at_end\": \"engaged\""), std::string::npos) << fj;
 }
 

@@ -27,8 +27,10 @@ int run_check(const CheckOptions& o) {
     } else {
       auto t = control::parse_controller_type(o.controller);
       if (!t)
-        throw config::ConfigError("--controller", "expected all, p_d, pd_d, pd_d_gamma, "
-                                                  "pd_d_e or afpd_d; got '" + o.controller + "'");
+        throw config::ConfigError("--controller",
+                                  "expected all, p_d, pd_d, pd_d_gamma, "
+                                  "pd_d_e or afpd_d; got '" +
+                                      o.controller + "'");
       types = {*t};
     }
   } catch (const config::ConfigError& e) {
@@ -65,8 +67,8 @@ int run_check(const CheckOptions& o) {
   for (control::ControllerType t : types) {
     const double bound = sim::theorem1_bound(t, s.controller, mu);
     for (int dir = 0; dir < 2; ++dir) {
-      const auto c = sim::check_channel(dir == 0 ? *fwd : *bwd, bound, mu, s.ticks(),
-                                        s.control_period);
+      const auto c =
+          sim::check_channel(dir == 0 ? *fwd : *bwd, bound, mu, s.ticks(), s.control_period);
       std::printf("%-11s %-8s bound %.4f s  d_max %.4f s  max|d'| %.4f  %s%s\n",
                   control::controller_type_name(t), dir == 0 ? "forward" : "backward", c.bound,
                   c.d_max, c.ddot_max, c.satisfied ? "holds" : "FAILS: ", c.reason.c_str());

@@ -39,9 +39,10 @@ std::vector<control::ControllerType> parse_list(const std::string& spec,
   while (std::getline(ss, name, ',')) {
     auto t = control::parse_controller_type(name);
     if (!t)
-      throw config::ConfigError("--controller", "expected all or a comma-separated list of "
-                                                "p_d, pd_d, pd_d_gamma, pd_d_e, afpd_d; got '" +
-                                                    name + "'");
+      throw config::ConfigError("--controller",
+                                "expected all or a comma-separated list of "
+                                "p_d, pd_d, pd_d_gamma, pd_d_e, afpd_d; got '" +
+                                    name + "'");
     if (std::find(out.begin(), out.end(), *t) == out.end()) out.push_back(*t);
   }
   return out;

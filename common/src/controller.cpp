@@ -16,11 +16,16 @@ const std::vector<ControllerType>& all_controller_types() {
 
 const char* controller_type_name(ControllerType t) {
   switch (t) {
-    case ControllerType::kPD: return "p_d";
-    case ControllerType::kPdD: return "pd_d";
-    case ControllerType::kPdDGamma: return "pd_d_gamma";
-    case ControllerType::kPdDE: return "pd_d_e";
-    case ControllerType::kAfpdD: return "afpd_d";
+    case ControllerType::kPD:
+      return "p_d";
+    case ControllerType::kPdD:
+      return "pd_d";
+    case ControllerType::kPdDGamma:
+      return "pd_d_gamma";
+    case ControllerType::kPdDE:
+      return "pd_d_e";
+    case ControllerType::kAfpdD:
+      return "afpd_d";
   }
   return "?";
 }
@@ -37,14 +42,20 @@ PddController::PddController(Role role, int dof, const ControllerParams& p)
   // control.md §4 table.
   const bool table_force = p.type == ControllerType::kPdDE || p.type == ControllerType::kAfpdD;
   switch (p.type) {
-    case ControllerType::kPD: kd_ = 0.0, eta_source_ = EtaSource::kUnity; break;
-    case ControllerType::kPdD: kd_ = p.kd, eta_source_ = EtaSource::kUnity; break;
-    case ControllerType::kPdDGamma: kd_ = p.kd, eta_source_ = EtaSource::kGamma; break;
+    case ControllerType::kPD:
+      kd_ = 0.0, eta_source_ = EtaSource::kUnity;
+      break;
+    case ControllerType::kPdD:
+      kd_ = p.kd, eta_source_ = EtaSource::kUnity;
+      break;
+    case ControllerType::kPdDGamma:
+      kd_ = p.kd, eta_source_ = EtaSource::kGamma;
+      break;
     case ControllerType::kPdDE:
     case ControllerType::kAfpdD:
       kd_ = p.kd;
       eta_source_ = p.eta_mode == EtaMode::kConstant ? EtaSource::kConfigConstant
-                                                      : EtaSource::kConfigEstimated;
+                                                     : EtaSource::kConfigEstimated;
       break;
   }
   force_on_ = p.force_terms == ForceTerms::kAuto ? table_force : p.force_terms == ForceTerms::kOn;
@@ -54,14 +65,16 @@ PddController::PddController(Role role, int dof, const ControllerParams& p)
 
 double PddController::eta(const ControlInputs& in) const noexcept {
   switch (eta_source_) {
-    case EtaSource::kUnity: return 1.0;
+    case EtaSource::kUnity:
+      return 1.0;
     case EtaSource::kGamma: {
       // γ = sqrt(1 − ḋ) (paper eq. 7); ḋ ≥ 1 has no real γ, the factor goes to 0.
-      const double r = std::isfinite(in.delay_rate_true) ? in.delay_rate_true
-                                                         : in.delay_rate_estimated;
+      const double r =
+          std::isfinite(in.delay_rate_true) ? in.delay_rate_true : in.delay_rate_estimated;
       return std::sqrt(std::max(0.0, 1.0 - r));
     }
-    case EtaSource::kConfigConstant: return p_.eta_value;
+    case EtaSource::kConfigConstant:
+      return p_.eta_value;
     case EtaSource::kConfigEstimated: {
       const double r = std::clamp(in.delay_rate_estimated, -p_.eta_mu, p_.eta_mu);
       return std::sqrt(1.0 - r);

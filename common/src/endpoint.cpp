@@ -23,8 +23,8 @@ Endpoint::Endpoint(Role role, PlantParts parts, std::unique_ptr<control::Control
   qd_ = Vector::Zero(n_);
   out_.resize(n_);
   for (Vector* v : {&jt_force_, &tau_tick_, &g_}) *v = Vector::Zero(n_);
-  stepper_ = detail::make_plant_stepper(*parts_.robot, parts_.op.get(),
-                                        parts_.environment.get(), h_, substeps_);
+  stepper_ = detail::make_plant_stepper(*parts_.robot, parts_.op.get(), parts_.environment.get(),
+                                        h_, substeps_);
   in_.q = &q_;
   in_.qd = &qd_;
   in_.jt_measured_force = &jt_force_;
@@ -101,10 +101,10 @@ void Endpoint::integrate(double t) noexcept {
 }
 
 void Endpoint::integrate_pair(Endpoint& a, Endpoint& b, double t) noexcept {
-  const detail::PlantStepper::Inputs ia{a.out_.tau_held.data(), a.out_.kv, a.out_.kp,
-                                        a.q_.data(), a.qd_.data()};
-  const detail::PlantStepper::Inputs ib{b.out_.tau_held.data(), b.out_.kv, b.out_.kp,
-                                        b.q_.data(), b.qd_.data()};
+  const detail::PlantStepper::Inputs ia{a.out_.tau_held.data(), a.out_.kv, a.out_.kp, a.q_.data(),
+                                        a.qd_.data()};
+  const detail::PlantStepper::Inputs ib{b.out_.tau_held.data(), b.out_.kv, b.out_.kp, b.q_.data(),
+                                        b.qd_.data()};
   if (!a.stepper_->integrate_pair(*b.stepper_, t, ia, ib)) {
     a.integrate(t);
     b.integrate(t);

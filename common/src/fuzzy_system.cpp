@@ -28,7 +28,7 @@ double FuzzyInput::memberships(double x, double* mu) const noexcept {
   const double d = u - i0;  // in [−0.5, 0.5]
   mu[i0] = std::exp(-d * d);
   double up = std::exp(2.0 * d - 1.0);  // μ_{i0+1}/μ_{i0}
-  double dn = kExpMinus2 / up;           // μ_{i0−1}/μ_{i0} = exp(−2d − 1), one exp() less
+  double dn = kExpMinus2 / up;          // μ_{i0−1}/μ_{i0} = exp(−2d − 1), one exp() less
   double sum = mu[i0];
   for (int i = i0 + 1; i < n_; ++i) {
     mu[i] = mu[i - 1] * up;
@@ -74,8 +74,8 @@ namespace {
 /// the count n known at run time only. With N fixed the compiler unrolls the rule loops.
 template <int N>
 TELEOP_HOT_CLONES double apply_rules(double* __restrict th, const double* __restrict mv,
-                   const double* __restrict mq, double* __restrict w, int n, double inv,
-                   double g, double decay) noexcept {
+                                     const double* __restrict mq, double* __restrict w, int n,
+                                     double inv, double g, double decay) noexcept {
   if constexpr (N > 0) n = N;
   const int rules = n * n;
   for (int i = 0; i < n; ++i)
@@ -115,11 +115,16 @@ double FuzzyCompensator::apply(double* theta, const double* mv, const double* mq
   const double g = gain_e * inv;
   double* w = w_.data();
   switch (n_) {
-    case 3: return apply_rules<3>(theta, mv, mq, w, n_, inv, g, decay_);
-    case 5: return apply_rules<5>(theta, mv, mq, w, n_, inv, g, decay_);
-    case 7: return apply_rules<7>(theta, mv, mq, w, n_, inv, g, decay_);
-    case 9: return apply_rules<9>(theta, mv, mq, w, n_, inv, g, decay_);
-    default: return apply_rules<0>(theta, mv, mq, w, n_, inv, g, decay_);
+    case 3:
+      return apply_rules<3>(theta, mv, mq, w, n_, inv, g, decay_);
+    case 5:
+      return apply_rules<5>(theta, mv, mq, w, n_, inv, g, decay_);
+    case 7:
+      return apply_rules<7>(theta, mv, mq, w, n_, inv, g, decay_);
+    case 9:
+      return apply_rules<9>(theta, mv, mq, w, n_, inv, g, decay_);
+    default:
+      return apply_rules<0>(theta, mv, mq, w, n_, inv, g, decay_);
   }
 }
 
@@ -129,9 +134,9 @@ bool FuzzyCompensator::accepts(const FlsMemberships& m) const noexcept {
          m.values.size() == static_cast<size_t>(dof_) * (2 * static_cast<size_t>(n_) + 1);
 }
 
-void FuzzyCompensator::step(const Vector& qd_remote, const Vector& q_remote,
-                            const Vector& qd_local, const Vector& q_local, const Vector& error,
-                            double h, Vector& xi_hat, const FlsMemberships* remote_cached,
+void FuzzyCompensator::step(const Vector& qd_remote, const Vector& q_remote, const Vector& qd_local,
+                            const Vector& q_local, const Vector& error, double h, Vector& xi_hat,
+                            const FlsMemberships* remote_cached,
                             FlsMemberships* local_out) noexcept {
   decay_ = 1.0 - h * p_.leakage;
   const size_t n = static_cast<size_t>(n_);
@@ -143,8 +148,8 @@ void FuzzyCompensator::step(const Vector& qd_remote, const Vector& q_remote,
     double* mu = mu_.data() + static_cast<size_t>(k) * 4 * n;
     // ξ_r = μ_v,i μ_q,j / (Σμ_v Σμ_q): one division for the output and the update.
     if (!have_remote)
-      inv_sum_[2 * k] = 1.0 / (vel_.memberships(qd_remote[k], mu) *
-                               pos_.memberships(q_remote[k], mu + n));
+      inv_sum_[2 * k] =
+          1.0 / (vel_.memberships(qd_remote[k], mu) * pos_.memberships(q_remote[k], mu + n));
     inv_sum_[2 * k + 1] = 1.0 / (vel_.memberships(qd_local[k], mu + 2 * n) *
                                  pos_.memberships(q_local[k], mu + 3 * n));
   }

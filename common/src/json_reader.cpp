@@ -18,22 +18,32 @@ std::string describe_json(const json& v) {
 namespace {
 const char* check_phrase(Check c) {
   switch (c) {
-    case Check::kAny: return "a finite number";
-    case Check::kPositive: return "a number > 0";
-    case Check::kNonNegative: return "a number >= 0";
-    case Check::kUnit: return "a number in [0, 1]";
-    case Check::kUnitOpen: return "a number in [0, 1)";
+    case Check::kAny:
+      return "a finite number";
+    case Check::kPositive:
+      return "a number > 0";
+    case Check::kNonNegative:
+      return "a number >= 0";
+    case Check::kUnit:
+      return "a number in [0, 1]";
+    case Check::kUnitOpen:
+      return "a number in [0, 1)";
   }
   return "a number";
 }
 bool passes(double v, Check c) {
   if (!std::isfinite(v)) return false;
   switch (c) {
-    case Check::kAny: return true;
-    case Check::kPositive: return v > 0;
-    case Check::kNonNegative: return v >= 0;
-    case Check::kUnit: return v >= 0 && v <= 1;
-    case Check::kUnitOpen: return v >= 0 && v < 1;
+    case Check::kAny:
+      return true;
+    case Check::kPositive:
+      return v > 0;
+    case Check::kNonNegative:
+      return v >= 0;
+    case Check::kUnit:
+      return v >= 0 && v <= 1;
+    case Check::kUnitOpen:
+      return v >= 0 && v < 1;
   }
   return false;
 }
@@ -76,8 +86,8 @@ JsonObject JsonObject::object(const char* key) const { return JsonObject(get(key
 double JsonObject::number(const char* key, Check c) const {
   const json& v = get(key);
   if (!v.is_number())
-    throw ConfigError(path(key), std::string("expected ") + check_phrase(c) + ", got " +
-                                     describe_json(v));
+    throw ConfigError(path(key),
+                      std::string("expected ") + check_phrase(c) + ", got " + describe_json(v));
   const double x = v.get<double>();
   check_value(x, c, path(key));
   return x;
@@ -134,8 +144,8 @@ Eigen::VectorXd JsonObject::vector(const char* key, int size, Check c) const {
   for (size_t i = 0; i < v.size(); ++i) {
     const std::string p = path(key) + "[" + std::to_string(i) + "]";
     if (!v[i].is_number())
-      throw ConfigError(p, std::string("expected ") + check_phrase(c) + ", got " +
-                               describe_json(v[i]));
+      throw ConfigError(
+          p, std::string("expected ") + check_phrase(c) + ", got " + describe_json(v[i]));
     out[static_cast<Eigen::Index>(i)] = v[i].get<double>();
     check_value(out[static_cast<Eigen::Index>(i)], c, p);
   }
@@ -209,8 +219,8 @@ void apply_override(json& j, const std::string& assignment) {
         throw ConfigError(walked, "is an array: expected an index, got '" + k + "'");
       }
       if (idx >= node->size())
-        throw ConfigError(walked, "index out of range (array of " +
-                                      std::to_string(node->size()) + ")");
+        throw ConfigError(walked,
+                          "index out of range (array of " + std::to_string(node->size()) + ")");
       node = &(*node)[idx];
     } else {
       if (node->is_null()) *node = json::object();

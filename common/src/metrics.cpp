@@ -44,14 +44,17 @@ Metrics MetricsAccumulator::result() const {
   return m;
 }
 
-double theorem1_bound(control::ControllerType type, const control::ControllerParams& p,
-                      double mu) {
+double theorem1_bound(control::ControllerType type, const control::ControllerParams& p, double mu) {
   using control::ControllerType;
   const double kb = p.kb, B = p.B;
   double kd = p.kd, eta2 = 1.0;
   switch (type) {
-    case ControllerType::kPD: kd = 0.0; break;
-    case ControllerType::kPdD: eta2 = 1.0; break;
+    case ControllerType::kPD:
+      kd = 0.0;
+      break;
+    case ControllerType::kPdD:
+      eta2 = 1.0;
+      break;
     case ControllerType::kPdDGamma:
       // eq. (19): η = γ exactly, the (1 − μ) of eq. (18) cancels.
       return 0.8 * ((kd + B - kb) / kb - kd * kd / (4.0 * kb * kb));

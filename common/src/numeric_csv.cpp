@@ -44,7 +44,8 @@ std::vector<NumericCsvRow> read_numeric_csv(const std::string& path, const std::
       } catch (const std::exception&) {
         ok = false;
       }
-      if (!ok) throw std::runtime_error(csv_error(path, line_no, "'" + cell + "' is not a finite number"));
+      if (!ok)
+        throw std::runtime_error(csv_error(path, line_no, "'" + cell + "' is not a finite number"));
       row.values.push_back(v);
     }
     rows.push_back(std::move(row));

@@ -40,10 +40,10 @@ std::unique_ptr<ReplayReference> ReplayReference::from_csv(const std::string& pa
   for (const io::NumericCsvRow& r : io::read_numeric_csv(path, "replay CSV")) {
     const std::vector<double>& row = r.values;
     if (static_cast<int>(row.size()) != dof + 1)
-      throw std::runtime_error(io::csv_error(
-          path, r.line,
-          "expected " + std::to_string(dof + 1) + " columns (t, q_ref_1..q_ref_" +
-              std::to_string(dof) + "), got " + std::to_string(row.size())));
+      throw std::runtime_error(
+          io::csv_error(path, r.line,
+                        "expected " + std::to_string(dof + 1) + " columns (t, q_ref_1..q_ref_" +
+                            std::to_string(dof) + "), got " + std::to_string(row.size())));
     if (!times.empty() && !(row[0] > times.back()))
       throw std::runtime_error(io::csv_error(path, r.line, "times must increase strictly"));
     times.push_back(row[0]);

@@ -69,7 +69,7 @@ struct TrigLanes {
 /// What one plant contributes to a lane.
 struct LaneConstants {
   model::Planar2::Constants m;
-  double kh = 0.0, bh = 0.0;  // operator impedance K_h, B_h
+  double kh = 0.0, bh = 0.0;                                  // operator impedance K_h, B_h
   double wk = 0.0, wb = 0.0, wpos = 0.0, nx = 1.0, ny = 0.0;  // wall K, B, position, normal
 };
 
@@ -87,8 +87,8 @@ struct Lanes {
 /// (trig, M⁻¹, the Jacobian, contact or not) is computed first; the velocity enters last
 /// through terms linear in q̇ and the Coriolis term, so the chain from one stage's q̈ to the
 /// next stage's is a few multiply-adds long (the RK4 is latency-bound: docs/results.md).
-inline void acceleration(const Lanes& P, TrigLanes& t1, TrigLanes& t12, v2 q1, v2 q2, v2 w1,
-                         v2 w2, v2 r0, v2 r1, v2& a1, v2& a2) noexcept {
+inline void acceleration(const Lanes& P, TrigLanes& t1, TrigLanes& t12, v2 q1, v2 q2, v2 w1, v2 w2,
+                         v2 r0, v2 r1, v2& a1, v2& a2) noexcept {
   v2 s1, c1, s12, c12;
   t1.eval(q1, s1, c1);
   t12.eval(q1 + q2, s12, c12);
@@ -137,8 +137,8 @@ class Planar2Rk4 final : public PlantStepper {
     t12_ = t12.lane(0);
   }
 
-  bool integrate_pair(PlantStepper& other, double t, const Inputs& a, const Inputs& b) noexcept
-      override {
+  bool integrate_pair(PlantStepper& other, double t, const Inputs& a,
+                      const Inputs& b) noexcept override {
     auto* o = dynamic_cast<Planar2Rk4*>(&other);
     if (!o || o->substeps_ != substeps_ || o->h_ != h_) return false;
     // Lane 0 carries this plant, lane 1 the other.
@@ -164,13 +164,12 @@ class Planar2Rk4 final : public PlantStepper {
   static void run(Planar2Rk4& A, Planar2Rk4& B, double t, const Inputs& ia, const Inputs& ib,
                   TrigLanes& t1, TrigLanes& t12, bool store_b) noexcept {
     const LaneConstants &ka = A.k_, &kb = B.k_;
-    const Lanes P{{ka.m.a, kb.m.a},       {ka.m.b, kb.m.b},       {ka.m.c, kb.m.c},
-                  {ka.m.det0, kb.m.det0}, {ka.m.b2, kb.m.b2},
-                  {ka.m.l1, kb.m.l1},     {ka.m.l2, kb.m.l2},
-                  {ka.kh, kb.kh},         {ka.bh, kb.bh},         {ka.wk, kb.wk},
-                  {ka.wb, kb.wb},         {ka.wpos, kb.wpos},     {ka.nx, kb.nx},
-                  {ka.ny, kb.ny},         {ia.held[0], ib.held[0]}, {ia.held[1], ib.held[1]},
-                  {ia.kv, ib.kv},         {ia.kp, ib.kp}};
+    const Lanes P{{ka.m.a, kb.m.a},         {ka.m.b, kb.m.b},   {ka.m.c, kb.m.c},
+                  {ka.m.det0, kb.m.det0},   {ka.m.b2, kb.m.b2}, {ka.m.l1, kb.m.l1},
+                  {ka.m.l2, kb.m.l2},       {ka.kh, kb.kh},     {ka.bh, kb.bh},
+                  {ka.wk, kb.wk},           {ka.wb, kb.wb},     {ka.wpos, kb.wpos},
+                  {ka.nx, kb.nx},           {ka.ny, kb.ny},     {ia.held[0], ib.held[0]},
+                  {ia.held[1], ib.held[1]}, {ia.kv, ib.kv},     {ia.kp, ib.kp}};
     const double* ga = A.reference_grid(t);
     const double* gb = &A == &B ? ga : B.reference_grid(t);
     auto ref = [&](int j, v2& r0, v2& r1) {

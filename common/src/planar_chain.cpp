@@ -12,9 +12,7 @@ PlanarChain::PlanarChain(const PlanarParams& p) : p_(p), n_(static_cast<int>(p.m
   qd_ = Vector::Zero(n_);
 }
 
-std::unique_ptr<RobotModel> PlanarChain::clone() const {
-  return std::make_unique<PlanarChain>(p_);
-}
+std::unique_ptr<RobotModel> PlanarChain::clone() const { return std::make_unique<PlanarChain>(p_); }
 
 void PlanarChain::update_raw(const double* q, const double* qd) noexcept {
   double theta = 0.0, w = 0.0;

@@ -66,8 +66,12 @@ class Rk4Stepper final : public PlantStepper {
         normal_(environment ? environment->direction() : model::Vector2::UnitX()),
         h_(period),
         substeps_(substeps),
-        k_(n), g_(n), tau_(n), qs_(n), vs_(n), kq_{Joints<N>(n), Joints<N>(n), Joints<N>(n),
-                                                      Joints<N>(n)},
+        k_(n),
+        g_(n),
+        tau_(n),
+        qs_(n),
+        vs_(n),
+        kq_{Joints<N>(n), Joints<N>(n), Joints<N>(n), Joints<N>(n)},
         kv_{Joints<N>(n), Joints<N>(n), Joints<N>(n), Joints<N>(n)} {}
 
   void integrate(double t, const double* held, double kv, double kp, double* q,
@@ -80,8 +84,8 @@ class Rk4Stepper final : public PlantStepper {
     }
   }
 
-  bool integrate_pair(PlantStepper& other, double t, const Inputs& a, const Inputs& b) noexcept
-      override {
+  bool integrate_pair(PlantStepper& other, double t, const Inputs& a,
+                      const Inputs& b) noexcept override {
     auto* o = dynamic_cast<Rk4Stepper*>(&other);
     if (!o || o->substeps_ != substeps_ || o->h_ != h_) return false;
     // Two independent dependency chains in one loop: the CPU overlaps the stages of the
@@ -122,10 +126,8 @@ class Rk4Stepper final : public PlantStepper {
   void combine(double dt, double* q, double* qd) noexcept {
     const int n = k_.size();
     const double w = dt / 6.0;
-    const double *q1 = kq_[0].data(), *q2 = kq_[1].data(), *q3 = kq_[2].data(),
-                 *q4 = kq_[3].data();
-    const double *v1 = kv_[0].data(), *v2 = kv_[1].data(), *v3 = kv_[2].data(),
-                 *v4 = kv_[3].data();
+    const double *q1 = kq_[0].data(), *q2 = kq_[1].data(), *q3 = kq_[2].data(), *q4 = kq_[3].data();
+    const double *v1 = kv_[0].data(), *v2 = kv_[1].data(), *v3 = kv_[2].data(), *v4 = kv_[3].data();
     for (int i = 0; i < n; ++i) {
       q[i] += w * (q1[i] + 2.0 * q2[i] + 2.0 * q3[i] + q4[i]);
       qd[i] += w * (v1[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]);
@@ -179,20 +181,19 @@ struct Ref {
 
 std::unique_ptr<PlantStepper> make_plant_stepper(model::RobotModel& robot,
                                                  env::ImpedanceOperator* op,
-                                                 const env::Environment* environment,
-                                                 double period, int substeps) {
+                                                 const env::Environment* environment, double period,
+                                                 int substeps) {
   const int n = robot.dof();
   if (auto* p2 = dynamic_cast<model::Planar2*>(&robot)) {
     if (auto fast = make_planar2_stepper(*p2, op, environment, period, substeps)) return fast;
     return std::make_unique<Rk4Stepper<Ref<model::Planar2>, 2>>(Ref<model::Planar2>{p2}, op,
-                                                                environment, period, substeps,
-                                                                n);
+                                                                environment, period, substeps, n);
   }
   if (auto* pc = dynamic_cast<model::PlanarChain*>(&robot))
     return std::make_unique<Rk4Stepper<Ref<model::PlanarChain>, 0>>(
         Ref<model::PlanarChain>{pc}, op, environment, period, substeps, n);
-  return std::make_unique<Rk4Stepper<VirtualModel, 0>>(VirtualModel(robot), op, environment,
-                                                       period, substeps, n);
+  return std::make_unique<Rk4Stepper<VirtualModel, 0>>(VirtualModel(robot), op, environment, period,
+                                                       substeps, n);
 }
 
 }  // namespace teleop::sim::detail

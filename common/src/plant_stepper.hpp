@@ -38,8 +38,8 @@ class PlantStepper {
 /// Exactly one of op / environment is set.
 std::unique_ptr<PlantStepper> make_plant_stepper(model::RobotModel& robot,
                                                  env::ImpedanceOperator* op,
-                                                 const env::Environment* environment,
-                                                 double period, int substeps);
+                                                 const env::Environment* environment, double period,
+                                                 int substeps);
 
 /// planar2 driven by an operator, or touching a Wall or FreeSpace: the two-lane RK4 of
 /// planar2_rk4.cpp (the same numbers as the generic stepper). Null for other parts.

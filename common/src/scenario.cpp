@@ -109,7 +109,8 @@ OperatorSpec parse_operator(const JsonObject& o, int dof, const std::string& bas
     op.reference.omega = r.number("omega", Check::kNonNegative);
   } else {
     const std::filesystem::path f(r.string("file"));
-    op.reference.file = f.is_absolute() ? f.string() : (std::filesystem::path(base_dir) / f).string();
+    op.reference.file =
+        f.is_absolute() ? f.string() : (std::filesystem::path(base_dir) / f).string();
     try {
       env::ReplayReference::from_csv(op.reference.file, dof);  // validated once, here
     } catch (const std::exception& e) {
@@ -213,14 +214,14 @@ DelaySpec parse_delay(const JsonObject& o, const std::string& base_dir) {
       d.terms.push_back(term);
     }
     if (d.mean - amplitude_sum < 0.0)
-      throw ConfigError(o.path("mean"), "expected mean >= sum of |amplitude| (a delay is never "
-                                        "negative), got mean " + std::to_string(d.mean) +
-                                        " and sum " + std::to_string(amplitude_sum));
+      throw ConfigError(o.path("mean"),
+                        "expected mean >= sum of |amplitude| (a delay is never "
+                        "negative), got mean " +
+                            std::to_string(d.mean) + " and sum " + std::to_string(amplitude_sum));
   }
   if (o.has("loss")) d.loss = parse_loss(o.object("loss"));
   d.duplicate = o.number_or("duplicate", 0.0, Check::kUnit);
-  d.seed = static_cast<std::uint64_t>(
-      o.integer_or("seed", 1, 0, std::numeric_limits<long>::max()));
+  d.seed = static_cast<std::uint64_t>(o.integer_or("seed", 1, 0, std::numeric_limits<long>::max()));
   d.ou.seed = d.seed;
   o.done();
   return d;
@@ -228,8 +229,8 @@ DelaySpec parse_delay(const JsonObject& o, const std::string& base_dir) {
 
 RuntimeSpec parse_runtime(const JsonObject& o) {
   RuntimeSpec r;
-  r.clock_sync = o.choice_or("clock_sync", "synchronized", {"synchronized", "none"}) ==
-                 "synchronized";
+  r.clock_sync =
+      o.choice_or("clock_sync", "synchronized", {"synchronized", "none"}) == "synchronized";
   r.watchdog_timeout = o.number_or("watchdog_timeout", r.watchdog_timeout, Check::kPositive);
   r.rearm_time = o.number_or("rearm_time", r.rearm_time, Check::kNonNegative);
   r.rearm_ramp = o.number_or("rearm_ramp", r.rearm_ramp, Check::kNonNegative);
@@ -266,7 +267,8 @@ Scenario parse_scenario(const json& j, const std::string& base_dir) {
     s.force_sensor.gain_error = f.number("gain_error");
     s.force_sensor.offset = f.number("offset");
     s.force_sensor.noise_std = f.number("noise_std", Check::kNonNegative);
-    s.force_sensor.seed = static_cast<std::uint64_t>(f.integer_or("seed", 1, 0, std::numeric_limits<long>::max()));
+    s.force_sensor.seed =
+        static_cast<std::uint64_t>(f.integer_or("seed", 1, 0, std::numeric_limits<long>::max()));
     f.done();
   }
   const JsonObject d = top.object("delay");

@@ -1,20 +1,18 @@
 #include "teleop/sim/simulation.hpp"
 
-#include "teleop/sim/energy_monitor.hpp"
-
 #include <chrono>
 #include <cmath>
+
+#include "teleop/sim/energy_monitor.hpp"
 
 namespace teleop::sim {
 
 DelayLine::DelayLine(int dof, double max_delay, double period)
-    : cap_(static_cast<long>(std::ceil(max_delay / period)) + 2),
-      ring_(static_cast<size_t>(cap_)) {
+    : cap_(static_cast<long>(std::ceil(max_delay / period)) + 2), ring_(static_cast<size_t>(cap_)) {
   for (StateSample& s : ring_) s.resize(dof);
 }
 
-const StateSample& DelayLine::received(long k, double t, double d, double h,
-                                       bool& fresh) noexcept {
+const StateSample& DelayLine::received(long k, double t, double d, double h, bool& fresh) noexcept {
   long j = static_cast<long>(std::floor((t - d) / h + 1e-9));
   const bool due = j >= 0;
   if (j < 0) j = 0;                        // before the first arrival: sample 0 (system.md)
@@ -114,8 +112,8 @@ SimulationResult Simulation::run(bool keep_log, const std::function<void(long, l
     }
     energy.advance(h);
     if (k == K) break;
-    const double vmax = std::max(leader->qd().cwiseAbs().maxCoeff(),
-                                 follower->qd().cwiseAbs().maxCoeff());
+    const double vmax =
+        std::max(leader->qd().cwiseAbs().maxCoeff(), follower->qd().cwiseAbs().maxCoeff());
     if (!(vmax < Simulation::kDivergedVelocity)) {  // NaN compares false too
       r.diverged = true;
       r.ticks = k;
@@ -130,8 +128,7 @@ SimulationResult Simulation::run(bool keep_log, const std::function<void(long, l
     Endpoint::integrate_pair(*leader, *follower, t);
     if (progress && k % progress_every == 0) progress(k, K);
   }
-  r.wall_time_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  r.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   r.metrics = metrics.result();
   return r;
 }

@@ -19,8 +19,8 @@ json metrics_json(const sim::Metrics& m) {
 }
 
 json stability_json(const sim::ChannelStability& c) {
-  json j = {{"bound", c.bound}, {"d_max", c.d_max}, {"ddot_max", c.ddot_max},
-            {"satisfied", c.satisfied}};
+  json j = {
+      {"bound", c.bound}, {"d_max", c.d_max}, {"ddot_max", c.ddot_max}, {"satisfied", c.satisfied}};
   if (!c.satisfied) j["reason"] = c.reason;
   return j;
 }
@@ -42,7 +42,9 @@ json summary_json(const config::Scenario& s, const std::vector<ControllerSummary
     stability[name] = {{"forward", stability_json(r.forward)},
                        {"backward", stability_json(r.backward)}};
   }
-  json j = {{"scenario", s.name}, {"duration", duration}, {"controllers", controllers},
+  json j = {{"scenario", s.name},
+            {"duration", duration},
+            {"controllers", controllers},
             {"stability", stability}};
   if (interrupted) j["interrupted"] = true;
   return j;

@@ -228,7 +228,8 @@ ChannelCore::ChannelCore(const ChannelCoreSetup& setup)
   streams_.reserve(pairs_.size() * kDirections);
   for (std::size_t p = 0; p < pairs_.size(); ++p) {
     for (std::size_t i = 0; i < kDirections; ++i) {
-      const DirectionSetup& in = setup.per_pair.empty() ? setup.directions[i] : setup.per_pair[p][i];
+      const DirectionSetup& in =
+          setup.per_pair.empty() ? setup.directions[i] : setup.per_pair[p][i];
       // One random stream per (pair, direction): the losses of a pair do not depend on
       // how its samples interleave with the other pairs'.
       const std::uint64_t stream_id = (static_cast<std::uint64_t>(pairs_[p]) << 1) | i;

@@ -27,11 +27,16 @@ constexpr std::int64_t kNsPerS = 1'000'000'000;
 
 const char* mode_name(std::uint8_t m) {
   switch (m) {
-    case transport::kWireStarting: return "starting";
-    case transport::kWireEngaged: return "engaged";
-    case transport::kWireSafeHold: return "safe-hold";
-    case transport::kWireStopped: return "stopped";
-    default: return "?";
+    case transport::kWireStarting:
+      return "starting";
+    case transport::kWireEngaged:
+      return "engaged";
+    case transport::kWireSafeHold:
+      return "safe-hold";
+    case transport::kWireStopped:
+      return "stopped";
+    default:
+      return "?";
   }
 }
 
@@ -72,8 +77,11 @@ nlohmann::json percentiles_us(const LatencyHistogram& h, bool p999) {
 // Delays in seconds from a histogram in µs.
 nlohmann::json delay_stats_s(const LatencyHistogram& h) {
   if (h.count() == 0) return nlohmann::json{{"count", 0}};
-  return {{"p1", h.percentile(0.01) * 1e-6}, {"p50", h.percentile(0.5) * 1e-6},
-          {"p99", h.percentile(0.99) * 1e-6}, {"max", h.max() * 1e-6}, {"count", h.count()}};
+  return {{"p1", h.percentile(0.01) * 1e-6},
+          {"p50", h.percentile(0.5) * 1e-6},
+          {"p99", h.percentile(0.99) * 1e-6},
+          {"max", h.max() * 1e-6},
+          {"count", h.count()}};
 }
 
 }  // namespace
@@ -107,8 +115,8 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
   control::DelayRateEstimator estimator(s.controller.eta_cutoff_hz);
   SampleValidator validator(o.pair, is_leader ? transport::kWireFollower : transport::kWireLeader,
                             n, rt.joint_limit, rt.velocity_limit);
-  LatencyHistogram wake_late(100'000, 1.0);          // µs, 1 µs bins up to 100 ms
-  LatencyHistogram one_way(250'000, 20.0);           // µs, 20 µs bins up to 5 s
+  LatencyHistogram wake_late(100'000, 1.0);  // µs, 1 µs bins up to 100 ms
+  LatencyHistogram one_way(250'000, 20.0);   // µs, 20 µs bins up to 5 s
   LatencyHistogram rtt_half(250'000, 20.0);
   Eigen::VectorXd q_hold = ep->q();
 
@@ -197,7 +205,8 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
       } catch (...) {
       }
       if (!o.quiet && ++tick % 10 == 0) {
-        std::fprintf(stderr, "%s: t=%.1f s %s coupling=%.2f delay=%.1f ms error=%.4f rad "
+        std::fprintf(stderr,
+                     "%s: t=%.1f s %s coupling=%.2f delay=%.1f ms error=%.4f rad "
                      "rejected=%llu overruns=%llu\n",
                      program.c_str(), r.run_time_s, mode_name(r.mode), r.coupling,
                      r.measured_delay_s * 1e3, r.tracking_error,
@@ -270,8 +279,9 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
       one_way.add(d_one_way * 1e6);
       double d_rtt = nan;
       if (best.echo_seq >= 0 && best.echo_t_send_ns > 0) {
-        d_rtt = 0.5 * static_cast<double>(best.t_receive_ns - best.echo_t_send_ns -
-                                          best.echo_hold_ns) * 1e-9;
+        d_rtt = 0.5 *
+                static_cast<double>(best.t_receive_ns - best.echo_t_send_ns - best.echo_hold_ns) *
+                1e-9;
         rtt_half.add(d_rtt * 1e6);
       }
       const double d = rt.clock_sync ? d_one_way : d_rtt;
@@ -328,7 +338,8 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
 
     // 6. the log row and the live status.
     const double track = is_leader ? (ep->q() - remote.q).norm() : (remote.q - ep->q()).norm();
-    if (energy) energy->observe(ep->robot(), ep->q(), ep->qd(), ep->true_force(), remote.q, remote.qd);
+    if (energy)
+      energy->observe(ep->robot(), ep->q(), ep->qd(), ep->true_force(), remote.q, remote.qd);
     if (CsvLogWriter::Row* row = log->begin_row()) {
       double* r = row->data();
       int c = 0;
@@ -427,7 +438,8 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
   j["overruns"] = overruns;
   nlohmann::json rej{{"total", validator.rejected()}};
   for (int r = 0; r < static_cast<int>(RejectReason::kCount); ++r)
-    rej[reject_reason_name(static_cast<RejectReason>(r))] = validator.count(static_cast<RejectReason>(r));
+    rej[reject_reason_name(static_cast<RejectReason>(r))] =
+        validator.count(static_cast<RejectReason>(r));
   rej["mailbox_overflow"] = link->overflowed();
   j["rejected"] = rej;
   j["safe_hold_entries"] = safe_holds;
@@ -435,7 +447,8 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
   j["mode_at_end"] = mode_name(mode);
   j["measured_delay_s"] = {{"one_way", delay_stats_s(one_way)},
                            {"round_trip_half", delay_stats_s(rtt_half)}};
-  j["log"] = {{"file", std::string(role) + ".csv"}, {"rows", log->rows_written()},
+  j["log"] = {{"file", std::string(role) + ".csv"},
+              {"rows", log->rows_written()},
               {"dropped_rows", log_drops_seen}};
   const std::string json_path = o.out_dir + "/" + role + ".json";
   std::ofstream out(json_path);
@@ -446,9 +459,11 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
   if (!out) std::cerr << program << ": cannot write " << json_path << "\n";
   if (log_drops_seen > 0)
     std::cerr << program << ": " << log_drops_seen << " log rows dropped (writer too slow)\n";
-  if (diverged) std::cerr << program << ": the plant diverged at t = " << static_cast<double>(k) * h << " s\n";
+  if (diverged)
+    std::cerr << program << ": the plant diverged at t = " << static_cast<double>(k) * h << " s\n";
   if (!o.quiet)
-    std::fprintf(stderr, "%s: %s after %ld ticks; jitter p99 %.1f us, overruns %llu, rejected %llu, "
+    std::fprintf(stderr,
+                 "%s: %s after %ld ticks; jitter p99 %.1f us, overruns %llu, rejected %llu, "
                  "safe-holds %llu; wrote %s and %s\n",
                  program.c_str(), interrupted ? "stopped" : "done", k - k0 + 1,
                  wake_late.percentile(0.99), static_cast<unsigned long long>(overruns),
@@ -460,11 +475,10 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
 int endpoint_main(int argc, char** argv, control::Role role) {
   const bool is_leader = role == Role::kLeader;
   const std::string program = is_leader ? "teleop-leader" : "teleop-follower";
-  CLI::App app(is_leader
-                   ? "teleop-leader: the simulated haptic device, operator model and leader "
-                     "controller at 1/h Hz over DDS"
-                   : "teleop-follower: the simulated robot, environment, force sensor and "
-                     "follower controller at 1/h Hz over DDS",
+  CLI::App app(is_leader ? "teleop-leader: the simulated haptic device, operator model and leader "
+                           "controller at 1/h Hz over DDS"
+                         : "teleop-follower: the simulated robot, environment, force sensor and "
+                           "follower controller at 1/h Hz over DDS",
                program);
   ProgramOptions po;
   add_program_options(app, po, false);

@@ -6,9 +6,9 @@
 
 #include <cerrno>
 #include <csignal>
-#include <cstring>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -38,8 +38,7 @@ void add_program_options(CLI::App& app, ProgramOptions& o, bool multi_pair) {
       ->required()
       ->check(CLI::Range(0, 230));
   if (multi_pair) {
-    app.add_option("--pair", o.pairs,
-                   "teleoperation pair id to relay (repeatable; default 0)")
+    app.add_option("--pair", o.pairs, "teleoperation pair id to relay (repeatable; default 0)")
         ->check(CLI::Range(0u, 1'000'000u));
     app.add_option("--pair-set", o.pair_sets,
                    "ID:K=V, an override for one pair only (repeatable), e.g. --pair-set "
@@ -106,7 +105,8 @@ bool load_pair_scenarios(const char* program, const ProgramOptions& o,
       }
     }
     if (!ok) {
-      std::cerr << program << ": --pair-set " << e << ": expected ID:K=V, e.g. 1:delay.forward.value=0.05\n";
+      std::cerr << program << ": --pair-set " << e
+                << ": expected ID:K=V, e.g. 1:delay.forward.value=0.05\n";
       return false;
     }
     size_t idx = o.pairs.size();
@@ -165,8 +165,8 @@ void enter_realtime(const char* program, int priority, bool quiet) {
               << "; running with normal scheduling (expect more period jitter)\n";
 }
 
-int promote_threads(const char* program, std::initializer_list<const char*> names,
-                    int priority, bool quiet) {
+int promote_threads(const char* program, std::initializer_list<const char*> names, int priority,
+                    bool quiet) {
   if (priority <= 0) return 0;
   namespace fs = std::filesystem;
   int promoted = 0;
@@ -186,8 +186,8 @@ int promote_threads(const char* program, std::initializer_list<const char*> name
       ++promoted;
     } else if (!warned && !quiet) {
       warned = true;
-      std::cerr << program << ": warning: SCHED_FIFO " << priority << " for thread " << name
-                << ": " << std::strerror(errno) << "\n";
+      std::cerr << program << ": warning: SCHED_FIFO " << priority << " for thread " << name << ": "
+                << std::strerror(errno) << "\n";
     }
   }
   return promoted;

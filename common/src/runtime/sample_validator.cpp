@@ -6,13 +6,20 @@ namespace teleop::runtime {
 
 const char* reject_reason_name(RejectReason r) {
   switch (r) {
-    case RejectReason::kPair: return "pair";
-    case RejectReason::kRole: return "role";
-    case RejectReason::kDof: return "dof";
-    case RejectReason::kNonFinite: return "non_finite";
-    case RejectReason::kJointLimits: return "joint_limits";
-    case RejectReason::kOldSeq: return "old_seq";
-    case RejectReason::kCount: break;
+    case RejectReason::kPair:
+      return "pair";
+    case RejectReason::kRole:
+      return "role";
+    case RejectReason::kDof:
+      return "dof";
+    case RejectReason::kNonFinite:
+      return "non_finite";
+    case RejectReason::kJointLimits:
+      return "joint_limits";
+    case RejectReason::kOldSeq:
+      return "old_seq";
+    case RejectReason::kCount:
+      break;
   }
   return "?";
 }
@@ -27,7 +34,8 @@ bool SampleValidator::accept(const transport::WireState& s) noexcept {
       return reject(RejectReason::kNonFinite);
   }
   for (int i = 0; i < s.n_force; ++i)
-    if (!std::isfinite(s.force[static_cast<std::size_t>(i)])) return reject(RejectReason::kNonFinite);
+    if (!std::isfinite(s.force[static_cast<std::size_t>(i)]))
+      return reject(RejectReason::kNonFinite);
   for (int i = 0; i < dof_; ++i) {
     const auto j = static_cast<std::size_t>(i);
     if (std::fabs(s.q[j]) > q_lim_ || std::fabs(s.qd[j]) > qd_lim_)
@@ -40,7 +48,8 @@ bool SampleValidator::accept(const transport::WireState& s) noexcept {
 
 std::uint64_t SampleValidator::rejected() const noexcept {
   std::uint64_t n = 0;
-  for (int r = 1; r < static_cast<int>(RejectReason::kCount); ++r) n += counts_[static_cast<std::size_t>(r)];
+  for (int r = 1; r < static_cast<int>(RejectReason::kCount); ++r)
+    n += counts_[static_cast<std::size_t>(r)];
   return n;
 }
 

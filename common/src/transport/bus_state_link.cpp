@@ -17,13 +17,12 @@ constexpr std::size_t kMailbox = 256;
 
 class BusStateLink final : public StateLink {
  public:
-  BusStateLink(std::shared_ptr<Bus> bus, const std::string& out_topic,
-               const std::string& in_topic, std::uint32_t pair)
+  BusStateLink(std::shared_ptr<Bus> bus, const std::string& out_topic, const std::string& in_topic,
+               std::uint32_t pair)
       : bus_(std::move(bus)), pair_(pair), mailbox_(kMailbox) {
     const std::string partition = pair_partition(pair);
     writer_ = bus_->state_writer(out_topic, partition);
-    reader_ = bus_->state_reader(in_topic, partition,
-                                 [this](const WireState& s) { on_sample(s); });
+    reader_ = bus_->state_reader(in_topic, partition, [this](const WireState& s) { on_sample(s); });
   }
   ~BusStateLink() override {
     reader_.reset();  // no handler call after this

@@ -191,9 +191,7 @@ class ListenerReader : public Subscription {
   dds_entity_t reader() const noexcept { return reader_.get(); }
 
  private:
-  static void on_data(dds_entity_t rd, void* arg) {
-    static_cast<Derived*>(arg)->drain(rd);
-  }
+  static void on_data(dds_entity_t rd, void* arg) { static_cast<Derived*>(arg)->drain(rd); }
   Entity reader_;
 };
 
@@ -244,7 +242,8 @@ class DdsStateReader final : public ListenerReader<DdsStateReader> {
 
 // The low-rate report topics: plain structs without sequences, taken by value.
 template <class Msg, class Report, class Handler, void (*kConvert)(const Msg&, Report&)>
-class DdsReportReader final : public ListenerReader<DdsReportReader<Msg, Report, Handler, kConvert>> {
+class DdsReportReader final
+    : public ListenerReader<DdsReportReader<Msg, Report, Handler, kConvert>> {
  public:
   DdsReportReader(dds_entity_t participant, dds_entity_t topic, const dds_qos_t* qos,
                   const std::string& name, Handler h)
@@ -255,8 +254,8 @@ class DdsReportReader final : public ListenerReader<DdsReportReader<Msg, Report,
   ~DdsReportReader() override { this->delete_reader(); }
   void drain(dds_entity_t rd) noexcept {
     for (;;) {
-      const dds_return_t n =
-          dds_take(rd, ptrs_.data(), infos_.data(), kTakeBatch, static_cast<std::uint32_t>(kTakeBatch));
+      const dds_return_t n = dds_take(rd, ptrs_.data(), infos_.data(), kTakeBatch,
+                                      static_cast<std::uint32_t>(kTakeBatch));
       if (n <= 0) return;
       for (dds_return_t i = 0; i < n; ++i) {
         if (!infos_[static_cast<std::size_t>(i)].valid_data) continue;
@@ -431,7 +430,8 @@ class DdsBus final : public Bus {
     const dds_entity_t e = check_entity(
         publisher ? dds_create_publisher(participant_.get(), qos.get(), nullptr)
                   : dds_create_subscriber(participant_.get(), qos.get(), nullptr),
-        ((publisher ? "publisher for partition " : "subscriber for partition ") + partition).c_str());
+        ((publisher ? "publisher for partition " : "subscriber for partition ") + partition)
+            .c_str());
     cache.emplace(partition, e);
     return e;
   }
@@ -441,9 +441,9 @@ class DdsBus final : public Bus {
     if (name.empty()) throw DdsError("DDS: empty topic name");
     const auto it = topics_.find(name);
     if (it != topics_.end()) return it->second;
-    const dds_entity_t t = check_entity(
-        dds_create_topic(participant_.get(), desc, name.c_str(), qos, nullptr),
-        ("topic " + name).c_str());
+    const dds_entity_t t =
+        check_entity(dds_create_topic(participant_.get(), desc, name.c_str(), qos, nullptr),
+                     ("topic " + name).c_str());
     topics_.emplace(name, t);
     return t;
   }

@@ -60,17 +60,17 @@ struct LossSpec {
 
 /// One direction's delay profile (system.md, "The channel"; docs/config.md "delay").
 struct DelaySpec {
-  std::string type;  // "constant" | "sines" | "trace" | "ou"
+  std::string type;                    // "constant" | "sines" | "trace" | "ou"
   double value = 0.0;                  // constant: s
   double mean = 0.0;                   // sines: s
   std::vector<delay::SineTerm> terms;  // sines
   std::string file;                    // trace: the CSV, resolved against the config's folder
   delay::TraceRows trace;              // trace: its rows, read and checked at load
   delay::TraceEnd trace_end = delay::TraceEnd::kHold;  // trace: "end": "hold" | "loop"
-  delay::OuParams ou;                  // ou (its seed is `seed` below)
+  delay::OuParams ou;                                  // ou (its seed is `seed` below)
   LossSpec loss;
-  double duplicate = 0.0;   // probability that a forwarded sample is sent twice
-  std::uint64_t seed = 1;   // of the loss and duplication draws, and of the ou path
+  double duplicate = 0.0;  // probability that a forwarded sample is sent twice
+  std::uint64_t seed = 1;  // of the loss and duplication draws, and of the ou path
 };
 
 /// The distributed runtime's settings (system.md, "Configuration additions").
@@ -101,7 +101,7 @@ struct Scenario {
   DelaySpec forward, backward;
   double stability_mu = 0.5;
   RuntimeSpec runtime;
-  std::string source;  // file it was read from
+  std::string source;   // file it was read from
   nlohmann::json json;  // the document after overrides
 
   int dof() const { return leader.robot.dof(); }

@@ -31,9 +31,9 @@ enum class ForceTerms { kAuto, kOn, kOff };
 
 struct ControllerParams {
   ControllerType type = ControllerType::kAfpdD;
-  double kd = 5.0;  // N·m·s/rad, velocity coupling
+  double kd = 5.0;   // N·m·s/rad, velocity coupling
   double kb = 10.0;  // N·m/rad, position coupling
-  double B = 25.0;  // N·m·s/rad, local damping
+  double B = 25.0;   // N·m·s/rad, local damping
   EtaMode eta_mode = EtaMode::kConstant;
   double eta_value = 0.7;      // constant mode
   double eta_mu = 0.5;         // estimated mode: |ḋ̂| clamp
@@ -100,9 +100,7 @@ class PddController final : public Controller {
   void compute(const ControlInputs& in, ControlOutputs& out) noexcept override;
   ControllerType type() const noexcept override { return p_.type; }
   const ControllerParams& params() const noexcept override { return p_; }
-  const FuzzyCompensator* fuzzy() const noexcept override {
-    return fls_ ? &*fls_ : nullptr;
-  }
+  const FuzzyCompensator* fuzzy() const noexcept override { return fls_ ? &*fls_ : nullptr; }
 
   /// What the table resolves to for this type (exposed for `teleop check` and tests).
   double effective_kd() const noexcept { return kd_; }

@@ -53,7 +53,7 @@ enum class AdaptationLaw { kTracking, kLyapunov };
 
 struct FlsParams {
   int sets_per_input = 5;
-  double velocity_lo = -2.0, velocity_hi = 2.0;  // rad/s
+  double velocity_lo = -2.0, velocity_hi = 2.0;                              // rad/s
   double position_lo = -3.141592653589793, position_hi = 3.141592653589793;  // rad
   double gamma1 = 20.0, gamma2 = 20.0;  // adaptation gains Γ_1, Γ_2
   double lambda = 2.0;                  // position weight of the tracking error (1/s)
@@ -99,11 +99,11 @@ class FuzzyCompensator {
   FlsParams p_;
   FuzzyInput vel_, pos_;
   int n_, rules_;
-  std::vector<double> theta_;  // dof × 2 × rules
+  std::vector<double> theta_;    // dof × 2 × rules
   std::vector<double> mu_;       // per joint: μ_v, μ_q remote, μ_v, μ_q local (N each)
   std::vector<double> inv_sum_;  // per joint and system: 1/(Σμ_v Σμ_q)
   std::vector<double> w_;        // one system's firing w_r
-  double decay_ = 1.0;  // 1 − h σ_leak, for the h of the last step
+  double decay_ = 1.0;           // 1 − h σ_leak, for the h of the last step
 };
 
 }  // namespace teleop::control

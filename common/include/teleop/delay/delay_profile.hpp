@@ -50,8 +50,7 @@ struct SineTerm {
 /// d(t) = mean + Σ a_i sin(ω_i t + φ_i): the paper's 1 + 0.2 sin 2t + 0.3 cos t.
 class SinesDelay final : public DelayProfile {
  public:
-  SinesDelay(double mean, std::vector<SineTerm> terms)
-      : mean_(mean), terms_(std::move(terms)) {}
+  SinesDelay(double mean, std::vector<SineTerm> terms) : mean_(mean), terms_(std::move(terms)) {}
   double delay(double t) const noexcept override;
   double rate(double t) const noexcept override;
   /// One sincos() per term instead of a sin() and a cos(): the same values.

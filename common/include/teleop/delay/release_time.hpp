@@ -8,7 +8,7 @@ namespace teleop::delay {
 /// released at the r with r − d(r) = a, so that a receiver at time t sees what was sent
 /// at t − d(t) (control.md §1) — the batch simulator's delay line, in continuous time.
 struct Release {
-  double time = 0.0;     // r (s)
+  double time = 0.0;  // r (s)
   int iterations = 0;
   bool converged = false;  // false: the profile breaks |ḋ| < 1 near a; time = a + d(a)
 };

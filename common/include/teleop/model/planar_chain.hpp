@@ -53,10 +53,10 @@ class PlanarChain final : public RobotModel {
 
   struct Link {  // per-link cache, sized once
     AngleTrig trig;
-    double s = 0, c = 1;       // sin/cos of the absolute angle θ_i = q_1 + … + q_i
-    double w = 0;              // θ̇_i
-    Vector2 o{0, 0};           // joint i position (base of link i)
-    Vector2 e{0, 0};           // link end: point mass i, and joint i+1
+    double s = 0, c = 1;  // sin/cos of the absolute angle θ_i = q_1 + … + q_i
+    double w = 0;         // θ̇_i
+    Vector2 o{0, 0};      // joint i position (base of link i)
+    Vector2 e{0, 0};      // link end: point mass i, and joint i+1
     V3 S{}, cbias{}, U{}, pA{};
     M3 IA{};
     double D = 1, u = 0;

@@ -23,8 +23,8 @@ struct EndpointRunOptions {
   std::string out_dir;           // <role>.csv and <role>.json go here
   double match_timeout = 10.0;   // s to wait for the channel's endpoints
   bool quiet = false;
-  int rt_priority = 80;          // SCHED_FIFO priority of the loop thread, 0 = none
-  int spin_us = 0;               // wake spin_us early and busy-wait to the deadline
+  int rt_priority = 80;  // SCHED_FIFO priority of the loop thread, 0 = none
+  int spin_us = 0;       // wake spin_us early and busy-wait to the deadline
 };
 
 /// Runs one endpoint until the duration is over or *stop is set; writes the CSV (every

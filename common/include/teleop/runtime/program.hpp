@@ -5,13 +5,12 @@
 //   teleop-<role> --config FILE [--set K=V]... --domain N [--pair ID]
 //                 [--start-at EPOCH_NS] [--duration S] --out DIR
 
+#include <CLI/CLI.hpp>
 #include <atomic>
-#include <initializer_list>
 #include <cstdint>
+#include <initializer_list>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
 
 #include "teleop/config/scenario.hpp"
 
@@ -25,16 +24,16 @@ inline constexpr int kExitDds = 3;      // DDS set-up failure or no peer within 
 
 struct ProgramOptions {
   std::string config;
-  std::vector<std::string> overrides;  // --set K=V, in order
-  int domain = -1;                     // required
+  std::vector<std::string> overrides;   // --set K=V, in order
+  int domain = -1;                      // required
   std::vector<std::uint32_t> pairs{0};  // --pair (the channel accepts several)
-  std::vector<std::string> pair_sets;  // channel: --pair-set ID:K=V, one pair's override
-  std::int64_t start_at_ns = 0;        // CLOCK_REALTIME epoch ns; 0 = start when matched
-  double duration = -1.0;              // s; < 0 = the scenario's duration
-  std::string out;                     // required
-  double match_timeout = 10.0;         // s to wait for DDS peers before exit 3
-  int rt_priority = 80;                // SCHED_FIFO priority of the loop thread; 0 = none
-  int spin_us = 0;                     // endpoints: sleep to deadline − spin, then busy-wait
+  std::vector<std::string> pair_sets;   // channel: --pair-set ID:K=V, one pair's override
+  std::int64_t start_at_ns = 0;         // CLOCK_REALTIME epoch ns; 0 = start when matched
+  double duration = -1.0;               // s; < 0 = the scenario's duration
+  std::string out;                      // required
+  double match_timeout = 10.0;          // s to wait for DDS peers before exit 3
+  int rt_priority = 80;                 // SCHED_FIFO priority of the loop thread; 0 = none
+  int spin_us = 0;                      // endpoints: sleep to deadline − spin, then busy-wait
   bool quiet = false;
 };
 
@@ -63,8 +62,8 @@ void enter_realtime(const char* program, int priority, bool quiet);
 /// threads ("recv", "recvUC", "recvMC"), which deliver the samples and run the listeners:
 /// with SCHED_OTHER they wait behind every real-time loop of the machine. priority ≤ 0:
 /// nothing. A failure (no permission) is reported once on stderr unless quiet.
-int promote_threads(const char* program, std::initializer_list<const char*> names,
-                    int priority, bool quiet);
+int promote_threads(const char* program, std::initializer_list<const char*> names, int priority,
+                    bool quiet);
 /// promote_threads for Cyclone DDS 0.10's receive threads; call it after the bus exists.
 int promote_dds_receive_threads(const char* program, int priority, bool quiet);
 

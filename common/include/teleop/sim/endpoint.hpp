@@ -36,7 +36,7 @@ struct StateSample {
 /// the operator model, the follower's robot touches an environment through a sensor.
 struct PlantParts {
   std::unique_ptr<model::RobotModel> robot;
-  std::unique_ptr<env::ImpedanceOperator> op;  // leader only
+  std::unique_ptr<env::ImpedanceOperator> op;     // leader only
   std::unique_ptr<env::Environment> environment;  // follower only
   std::unique_ptr<env::ForceSensor> sensor;       // follower only
 };
@@ -94,7 +94,6 @@ class Endpoint {
   const control::Controller& controller() const noexcept { return *controller_; }
 
  private:
-
   Role role_;
   PlantParts parts_;
   std::unique_ptr<control::Controller> controller_;

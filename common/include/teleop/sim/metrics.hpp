@@ -61,8 +61,8 @@ struct ChannelStability {
   /// and keeps arrival order. Otherwise the channel falls back to FIFO release at a + d(a)
   /// (system.md, "The channel"; delay/release_time.hpp).
   bool rate_below_one = true;
-  bool satisfied = false; // d_max < bound and max(ddot_max, ddot_sup) ≤ μ < 1
-  std::string reason;     // why not, empty when satisfied
+  bool satisfied = false;  // d_max < bound and max(ddot_max, ddot_sup) ≤ μ < 1
+  std::string reason;      // why not, empty when satisfied
 };
 
 /// The bound for a controller type. For η "estimated" the worst case of η² = 1 − ḋ̂ with

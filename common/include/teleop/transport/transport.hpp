@@ -66,15 +66,14 @@ inline std::string pair_partition(std::uint32_t pair) {
 
 /// teleop_idl::ProcessStatus: what every process reports at 10 Hz on teleop/status.
 struct StatusReport {
-  std::string role;              // "leader", "follower", "channel" (at most 15 chars)
+  std::string role;  // "leader", "follower", "channel" (at most 15 chars)
   std::uint32_t pair = 0;
-  std::uint8_t mode = 0;         // WireMode
-  double run_time_s = 0.0;       // t = now − t0 of the sender
-  double coupling = 0.0;         // 0 in safe-hold, ramping to 1 on re-arm, 1 engaged
-  double measured_delay_s = 0.0; // newest measured one-way delay of the remote data (s)
-  double tracking_error = 0.0;   // follower: ‖q_l^d − q_f‖; leader: ‖q_l − q_f^d‖ (rad)
-  std::uint64_t ticks = 0, overruns = 0, rejected = 0, samples_received = 0,
-                safe_hold_entries = 0;
+  std::uint8_t mode = 0;          // WireMode
+  double run_time_s = 0.0;        // t = now − t0 of the sender
+  double coupling = 0.0;          // 0 in safe-hold, ramping to 1 on re-arm, 1 engaged
+  double measured_delay_s = 0.0;  // newest measured one-way delay of the remote data (s)
+  double tracking_error = 0.0;  // follower: ‖q_l^d − q_f‖; leader: ‖q_l − q_f^d‖ (rad)
+  std::uint64_t ticks = 0, overruns = 0, rejected = 0, samples_received = 0, safe_hold_entries = 0;
 };
 
 /// teleop_idl::ChannelStats: what teleop-channel did, per pair and direction.
@@ -139,10 +138,10 @@ class Bus {
   virtual std::unique_ptr<Subscription> state_reader(const std::string& topic,
                                                      const std::string& partition,
                                                      StateHandler on_sample) = 0;
-  virtual std::unique_ptr<StatusWriter> status_writer() = 0;                   // kStatusTopic
-  virtual std::unique_ptr<Subscription> status_reader(StatusHandler h) = 0;    // kStatusTopic
-  virtual std::unique_ptr<StatsWriter> stats_writer() = 0;              // kChannelStatsTopic
-  virtual std::unique_ptr<Subscription> stats_reader(StatsHandler h) = 0;  // kChannelStatsTopic
+  virtual std::unique_ptr<StatusWriter> status_writer() = 0;                 // kStatusTopic
+  virtual std::unique_ptr<Subscription> status_reader(StatusHandler h) = 0;  // kStatusTopic
+  virtual std::unique_ptr<StatsWriter> stats_writer() = 0;                   // kChannelStatsTopic
+  virtual std::unique_ptr<Subscription> stats_reader(StatsHandler h) = 0;    // kChannelStatsTopic
 };
 
 /// One side's state link: publishes the own state, takes the remote one.
@@ -185,9 +184,9 @@ class StateLink {
   virtual std::uint64_t overflowed() const noexcept = 0;
 };
 
-/// The endpoint's StateLink over any Bus, in the pair's partition: a writer on out_topic, and a reader on in_topic
-/// whose handler puts this pair's samples into a lock-free mailbox that take_latest()
-/// drains. The link keeps the bus alive.
+/// The endpoint's StateLink over any Bus, in the pair's partition: a writer on out_topic, and a
+/// reader on in_topic whose handler puts this pair's samples into a lock-free mailbox that
+/// take_latest() drains. The link keeps the bus alive.
 std::unique_ptr<StateLink> make_state_link(std::shared_ptr<Bus> bus, const std::string& out_topic,
                                            const std::string& in_topic, std::uint32_t pair);
 

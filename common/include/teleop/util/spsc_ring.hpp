@@ -26,7 +26,9 @@ class SpscRing {
     if (next == tail_.load(std::memory_order_acquire)) return nullptr;
     return &buf_[h];
   }
-  void commit() noexcept { head_.store(inc(head_.load(std::memory_order_relaxed)), std::memory_order_release); }
+  void commit() noexcept {
+    head_.store(inc(head_.load(std::memory_order_relaxed)), std::memory_order_release);
+  }
   /// Producer: copies v in; false (and nothing stored) when full.
   bool try_push(const T& v) noexcept {
     T* slot = begin_push();
@@ -42,7 +44,9 @@ class SpscRing {
     if (t == head_.load(std::memory_order_acquire)) return nullptr;
     return &buf_[t];
   }
-  void pop() noexcept { tail_.store(inc(tail_.load(std::memory_order_relaxed)), std::memory_order_release); }
+  void pop() noexcept {
+    tail_.store(inc(tail_.load(std::memory_order_relaxed)), std::memory_order_release);
+  }
   bool try_pop(T& out) noexcept {
     const T* f = front();
     if (f == nullptr) return false;
