@@ -226,21 +226,6 @@ class StatusBoard {
   std::map<std::pair<std::string, std::uint32_t>, Entry> latest_;
 };
 
-const char* mode_name(std::uint8_t m) {
-  switch (m) {
-    case transport::kWireStarting:
-      return "starting";
-    case transport::kWireEngaged:
-      return "engaged";
-    case transport::kWireSafeHold:
-      return "safe-hold";
-    case transport::kWireStopped:
-      return "stopped";
-    default:
-      return "?";
-  }
-}
-
 // One progress line per pair: run time, each side's mode, measured delay and coupling,
 // and the follower's tracking error ‖q_l^d − q_f‖.
 void print_progress(const StatusBoard& board, int pairs, double run_time, double duration,
@@ -266,7 +251,7 @@ void print_progress(const StatusBoard& board, int pairs, double run_time, double
         line += "(no status yet)";
         continue;
       }
-      line += mode_name(r.mode);
+      line += transport::wire_mode_name(r.mode);
       if (age > 1.0) line += fmt(" (silent %.1f s)", age);
       line += fmt(" d=%.1f ms", r.measured_delay_s * 1e3) + fmt(" c=%.2f", r.coupling);
       if (std::string(role) == "follower") err = r.tracking_error;

@@ -25,21 +25,6 @@ using transport::WireState;
 
 constexpr std::int64_t kNsPerS = 1'000'000'000;
 
-const char* mode_name(std::uint8_t m) {
-  switch (m) {
-    case transport::kWireStarting:
-      return "starting";
-    case transport::kWireEngaged:
-      return "engaged";
-    case transport::kWireSafeHold:
-      return "safe-hold";
-    case transport::kWireStopped:
-      return "stopped";
-    default:
-      return "?";
-  }
-}
-
 // What the tick shares with the status thread: written by the tick with relaxed stores,
 // read at 10 Hz. A report may mix two consecutive ticks; nothing decides on it.
 struct LiveStatus {
@@ -208,7 +193,7 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
         std::fprintf(stderr,
                      "%s: t=%.1f s %s coupling=%.2f delay=%.1f ms error=%.4f rad "
                      "rejected=%llu overruns=%llu\n",
-                     program.c_str(), r.run_time_s, mode_name(r.mode), r.coupling,
+                     program.c_str(), r.run_time_s, transport::wire_mode_name(r.mode), r.coupling,
                      r.measured_delay_s * 1e3, r.tracking_error,
                      static_cast<unsigned long long>(r.rejected),
                      static_cast<unsigned long long>(r.overruns));
@@ -444,7 +429,7 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
   j["rejected"] = rej;
   j["safe_hold_entries"] = safe_holds;
   j["samples_received"] = link->received();
-  j["mode_at_end"] = mode_name(mode);
+  j["mode_at_end"] = transport::wire_mode_name(mode);
   j["measured_delay_s"] = {{"one_way", delay_stats_s(one_way)},
                            {"round_trip_half", delay_stats_s(rtt_half)}};
   j["log"] = {{"file", std::string(role) + ".csv"},

@@ -27,6 +27,23 @@ enum WireMode : std::uint8_t {
   kWireStopped = 3
 };
 
+/// "starting", "engaged", "safe-hold", "stopped" ("?" for another value): the names of
+/// the modes in status lines and summaries.
+inline const char* wire_mode_name(std::uint8_t m) noexcept {
+  switch (m) {
+    case kWireStarting:
+      return "starting";
+    case kWireEngaged:
+      return "engaged";
+    case kWireSafeHold:
+      return "safe-hold";
+    case kWireStopped:
+      return "stopped";
+    default:
+      return "?";
+  }
+}
+
 /// teleop_idl::StateSample with fixed arrays, so filling and reading it never allocates.
 /// Only the first n_joints (n_force) entries are sent and meaningful.
 struct WireState {
