@@ -1,8 +1,8 @@
 #pragma once
 // TELEOP_HOT_CLONES before a hot numeric function compiles it twice, for the x86-64
 // baseline and for x86-64-v3 (AVX2, FMA, three-operand VEX forms), and picks the version
-// when the program loads (GCC's target_clones: an ifunc resolved once, no per-call
-// cost). The build keeps targeting the baseline, so the binaries run on any x86-64 CPU.
+// when the program loads (GCC's target_clones: an ifunc resolved once; a call costs one
+// indirect jump). The build keeps targeting the baseline, so the binaries run on any x86-64 CPU.
 // Where FMA is used the last bits of a result can differ from the baseline's; the
 // results agree to round-off, not bitwise, across CPUs. Empty elsewhere (other compilers
 // or architectures, or TELEOP_NO_CLONES defined).
