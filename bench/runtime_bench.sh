@@ -12,9 +12,11 @@
 #             for the added latency leader → channel → follower (the follower's measured
 #             one-way delay, clock_sync synchronized).
 # Then ddsperf (cyclonedds-tools) ping/pong on a domain of its own with the same
-# CYCLONEDDS_URI: the DDS round trip the latency is compared with; and a bare
-# clock_nanosleep loop (SCHED_FIFO, 1 ns timer slack, as the endpoints), the platform's
-# wake-up floor. Needs: the built programs, ddsperf, python3, g++ (for the floor only).
+# CYCLONEDDS_URI: the DDS round trip the latency is compared with (ddsperf prints half the
+# round trip, see below); build/bin/relay_probe, the same two hops as the runtime on the
+# project's transport without the programs (source -> relay -> sink, three processes); and
+# a bare clock_nanosleep loop (SCHED_FIFO, 1 ns timer slack, as the endpoints), the
+# platform's wake-up floor. Needs: the built programs, ddsperf, python3, g++ (floor only).
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -34,6 +36,7 @@ RT_PRIORITY=""
 SPIN_US=""
 SKIP_ZERO=0
 SPIN=0
+CPUS=""
 
 usage() {
   cat <<EOF
@@ -51,8 +54,10 @@ Options:
   --bin DIR             directory of teleop-leader/-follower/-channel (default $BIN)
   --config FILE         scenario (default config/paper.json)
   --domain N            first DDS domain of the runs; run i uses N+i (default $DOMAIN_BASE)
-  --ddsperf-domain N    domain of the ddsperf runs, N and N+1 (default $DDSPERF_DOMAIN)
-  --ddsperf-duration S  length of each ddsperf ping run (default $DDSPERF_DURATION)
+  --ddsperf-domain N    domain of the ddsperf runs, N and N+1, and of the relay probe,
+                        N-1 (default $DDSPERF_DOMAIN)
+  --ddsperf-duration S  length of each ddsperf ping run and of the relay probe (default
+                        $DDSPERF_DURATION)
   --floor-duration S    length of the bare clock_nanosleep loop, 0 = skip (default $FLOOR_DURATION)
   --wait-load L         before starting, wait until the 1-min load average is below L,
                         0 = do not wait (default $WAIT_LOAD)
@@ -61,6 +66,9 @@ Options:
   --spin-us N           passed to every program: busy-wait the last N us before each
                         tick / release deadline (default: the programs' own, 0)
   --no-zero             skip the zero-delay runs (no latency figure)
+  --cpus LIST           run every program, ddsperf and the relay probe under
+                        taskset -c LIST (e.g. 0: a pair's whole chain on one CPU, so that no
+                        sample has to wake a thread on another, idle CPU)
   --spin                diagnostic: keep one nice-19 busy loop per CPU running during
                         ddsperf and the runs, so that no vCPU goes idle (the machine CPU
                         figure is then meaningless); the bare floor loop is measured both
@@ -68,7 +76,8 @@ Options:
   -h, --help            this text
 
 Targets (issue 3): jitter p99 < 100 us and p99.9 < 500 us per endpoint; release error
-p99 < 200 us; latency p50 <= 1.5 x ddsperf round-trip p50.
+p99 < 200 us; latency p50 <= 1.5 x ddsperf round-trip p50 (ddsperf prints half the round
+trip; the script doubles it).
 CYCLONEDDS_URI is always set to file://$ROOT/config/dds/loopback.xml.
 EOF
 }
@@ -92,6 +101,7 @@ while [ $# -gt 0 ]; do
     --spin-us) SPIN_US="${2:?}"; shift 2 ;;
     --no-zero) SKIP_ZERO=1; shift ;;
     --spin) SPIN=1; shift ;;
+    --cpus) CPUS="${2:?}"; shift 2 ;;
     -h | --help) usage; exit 0 ;;
     *) usage >&2; die "unknown option: $1" ;;
   esac
@@ -109,7 +119,15 @@ is_num "$MAX_WAIT" || die "--max-wait: a number"
 [ -z "$RT_PRIORITY" ] || [[ "$RT_PRIORITY" =~ ^[0-9]+$ ]] || die "--rt-priority: 0..99"
 n_runs=$(( $(wc -w <<<"$PAIRS") * (2 - SKIP_ZERO) ))
 (( DOMAIN_BASE + n_runs - 1 <= 230 )) || die "--domain: runs need domains $DOMAIN_BASE..$((DOMAIN_BASE + n_runs - 1)), the programs take 0..230"
-(( DDSPERF_DOMAIN + 1 <= 232 )) || die "--ddsperf-domain: at most 231"
+(( DDSPERF_DOMAIN + 1 <= 232 && DDSPERF_DOMAIN >= 1 )) || die "--ddsperf-domain: 1..231"
+[ -x "$BIN/relay_probe" ] || die "$BIN/relay_probe not found (build with the benchmarks)"
+PIN=()
+if [ -n "$CPUS" ]; then
+  [[ "$CPUS" =~ ^[0-9]+([,-][0-9]+)*$ ]] || die "--cpus: a CPU list such as 0 or 0,1 or 0-1"
+  command -v taskset >/dev/null || die "taskset not found (apt-get install util-linux)"
+  taskset -c "$CPUS" true 2>/dev/null || die "--cpus $CPUS: not CPUs of this machine"
+  PIN=(taskset -c "$CPUS")
+fi
 for p in teleop-leader teleop-follower teleop-channel; do
   [ -x "$BIN/$p" ] || die "$BIN/$p not found (build first, or --bin DIR)"
 done
@@ -126,6 +144,7 @@ OUT="$(cd "$OUT" && pwd)"
 COMMAND_LINE="bench/runtime_bench.sh --duration $DURATION --pairs \"$PAIRS\" --out $OUT"
 [ "$SKIP_ZERO" -eq 0 ] || COMMAND_LINE+=" --no-zero"
 [ "$SPIN" -eq 0 ] || COMMAND_LINE+=" --spin"
+[ -z "$CPUS" ] || COMMAND_LINE+=" --cpus $CPUS"
 [ -z "$RT_PRIORITY" ] || COMMAND_LINE+=" --rt-priority $RT_PRIORITY"
 [ -z "$SPIN_US" ] || [[ "$SPIN_US" =~ ^[0-9]+$ ]] || die "--spin-us: 0..900"
 [ -z "$SPIN_US" ] || COMMAND_LINE+=" --spin-us $SPIN_US"
@@ -225,15 +244,15 @@ run_set() {
 
   local pids=() names=()
   mkdir -p "$dir/channel"
-  "$BIN/teleop-channel" "${common[@]}" "${pairs_args[@]}" --out "$dir/channel" \
+  "${PIN[@]}" "$BIN/teleop-channel" "${common[@]}" "${pairs_args[@]}" --out "$dir/channel" \
     2>"$dir/logs/channel.log" &
   pids+=($!); names+=(channel)
   for ((i = 0; i < n; i++)); do
     mkdir -p "$dir/leader-$i" "$dir/follower-$i"
-    "$BIN/teleop-leader" "${common[@]}" --pair "$i" --out "$dir/leader-$i" \
+    "${PIN[@]}" "$BIN/teleop-leader" "${common[@]}" --pair "$i" --out "$dir/leader-$i" \
       2>"$dir/logs/leader-$i.log" &
     pids+=($!); names+=("leader-$i")
-    "$BIN/teleop-follower" "${common[@]}" --pair "$i" --out "$dir/follower-$i" \
+    "${PIN[@]}" "$BIN/teleop-follower" "${common[@]}" --pair "$i" --out "$dir/follower-$i" \
       2>"$dir/logs/follower-$i.log" &
     pids+=($!); names+=("follower-$i")
   done
@@ -301,12 +320,12 @@ run_ddsperf() {
   shift 2
   mkdir -p "$OUT/ddsperf"
   echo "-- ddsperf $name: ping $* (domain $domain, ${DDSPERF_DURATION} s), load $(loadavg)"
-  ddsperf -i "$domain" pong >"$OUT/ddsperf/$name-pong.txt" 2>&1 &
+  "${PIN[@]}" ddsperf -i "$domain" pong >"$OUT/ddsperf/$name-pong.txt" 2>&1 &
   local pong=$!
   CHILDREN=("$pong")
   sleep 0.5
   local rc=0
-  ddsperf -Qinitwait:10 -Qminmatch:1 -D "$DDSPERF_DURATION" -i "$domain" ping "$@" \
+  "${PIN[@]}" ddsperf -Qinitwait:10 -Qminmatch:1 -D "$DDSPERF_DURATION" -i "$domain" ping "$@" \
     >"$OUT/ddsperf/$name-ping.txt" 2>&1 || rc=$?
   kill -INT "$pong" 2>/dev/null || true
   wait "$pong" 2>/dev/null || true
@@ -318,6 +337,34 @@ run_ddsperf() {
 # back-to-back ping, which keeps both CPUs busy and so gives the lowest round trip.
 run_ddsperf rate1k "$DDSPERF_DOMAIN" 1kHz size 136
 run_ddsperf b2b $((DDSPERF_DOMAIN + 1))
+
+# --- the bare relay: the runtime's two hops without the programs ---------------------------
+# relay_probe at 1 kHz, with the programs' real-time settings (SCHED_FIFO source loop and
+# Cyclone receive threads at the programs' priority).
+run_relay_probe() {
+  local domain=$((DDSPERF_DOMAIN - 1)) prio="${RT_PRIORITY:-80}" rc=0
+  local samples n
+  samples=$(awk "BEGIN{printf \"%d\", $DDSPERF_DURATION * 1000}")
+  (( samples >= 1000 )) || samples=1000
+  mkdir -p "$OUT/relay"
+  echo "-- relay probe: source -> relay -> sink, 1 kHz, $samples samples (domain $domain), load $(loadavg)"
+  "${PIN[@]}" "$BIN/relay_probe" relay --domain "$domain" --rt-priority "$prio" \
+    --timeout $(( samples / 1000 + 60 )) 2>"$OUT/relay/relay.log" &
+  local relay=$!
+  "${PIN[@]}" "$BIN/relay_probe" sink --domain "$domain" --rt-priority "$prio" \
+    --samples "$samples" --timeout $(( samples / 1000 + 40 )) >"$OUT/relay/sink.json" 2>"$OUT/relay/sink.log" &
+  local sink=$!
+  CHILDREN=("$relay" "$sink")
+  sleep 0.5
+  "${PIN[@]}" "$BIN/relay_probe" source --domain "$domain" --rt-priority "$prio" \
+    --samples "$samples" 2>"$OUT/relay/source.log" || rc=$?
+  wait "$sink" || rc=$?
+  kill -TERM "$relay" 2>/dev/null || true
+  wait "$relay" 2>/dev/null || true
+  CHILDREN=()
+  [ "$rc" -eq 0 ] || { echo "   relay probe failed ($rc): $(cat "$OUT/relay/"*.log | tail -n 3 | tr '\n' ' ')" >&2; FAILED=1; }
+}
+run_relay_probe
 stop_spinners
 
 # --- the platform's floor: a bare absolute clock_nanosleep loop at 1 kHz -----------------
@@ -395,7 +442,7 @@ LOAD_END="$(loadavg)"
 export RB_OUT="$OUT" RB_PAIRS="$PAIRS" RB_DURATION="$DURATION" RB_CONFIG="$CONFIG" \
   RB_COMMAND="$COMMAND_LINE" RB_LOAD_BEFORE="$LOAD_BEFORE" RB_LOAD_START="$LOAD_START" \
   RB_LOAD_END="$LOAD_END" RB_SKIP_ZERO="$SKIP_ZERO" RB_DDSPERF_DURATION="$DDSPERF_DURATION" \
-  RB_SPIN="$SPIN"
+  RB_SPIN="$SPIN" RB_CPUS="$CPUS"
 python3 - <<'PY'
 import csv, datetime, json, os, platform, re, statistics, subprocess
 
@@ -548,6 +595,10 @@ def analyse(kind, n):
     return res
 
 
+# ddsperf's "ping" lines give, per second, statistics of HALF the round trip: its pong
+# handler records (t_now - t_ping_sent) / 2 (src/tools/ddsperf/ddsperf.c, process_pong ->
+# update_roundtrip; in Debian's 0.10.2 binary the sub/shr 63/add/sar sequence before the
+# pongstat lock). The round trip is twice the printed figure.
 def ddsperf(name):
     path = os.path.join(out, "ddsperf", f"{name}-ping.txt")
     rx = re.compile(r"size (\d+) mean ([\d.]+)us min ([\d.]+)us 50% ([\d.]+)us 90% ([\d.]+)us "
@@ -566,10 +617,12 @@ def ddsperf(name):
         secs = secs[1:]  # the first second includes discovery and warm-up
     if not secs:
         return None
+    half_p50 = statistics.median(s["p50"] for s in secs)
     return {"file": path, "seconds": len(secs), "size": secs[0]["size"],
-            "rtt_p50_us": statistics.median(s["p50"] for s in secs),
-            "rtt_p99_us_median_of_seconds": statistics.median(s["p99"] for s in secs),
-            "rtt_max_us": max(s["max"] for s in secs),
+            "printed_half_rtt_p50_us": half_p50,
+            "rtt_p50_us": 2.0 * half_p50,
+            "rtt_p99_us_median_of_seconds": 2.0 * statistics.median(s["p99"] for s in secs),
+            "rtt_max_us": 2.0 * max(s["max"] for s in secs),
             "roundtrips": sum(s["cnt"] for s in secs)}
 
 
@@ -579,6 +632,7 @@ for n in pairs:
     if not skip_zero:
         runs["zero"][n] = analyse("zero", n)
 dp = {"rate1k": ddsperf("rate1k"), "b2b": ddsperf("b2b")}
+relay = load(os.path.join(out, "relay", "sink.json"))
 floor = load(os.path.join(out, "floor", "floor.json"))
 floor_spin = load(os.path.join(out, "floor", "floor-spin.json"))
 ref = dp["rate1k"]["rtt_p50_us"] if dp["rate1k"] else None
@@ -641,11 +695,18 @@ lat1 = rows[0]["latency_p50_us"] if rows else None
 lines = []
 if dp["rate1k"]:
     lines.append(f'ddsperf round trip p50: {dp["rate1k"]["rtt_p50_us"]:.1f} µs (ping 1 kHz, {dp["rate1k"]["size"]} B; '
+                 f'2 × the {dp["rate1k"]["printed_half_rtt_p50_us"]:.1f} µs ddsperf prints; '
                  f'1.5× = {1.5 * dp["rate1k"]["rtt_p50_us"]:.1f} µs)'
                  + (f'; back-to-back ping, {dp["b2b"]["size"]} B: {dp["b2b"]["rtt_p50_us"]:.1f} µs' if dp["b2b"] else ""))
+if relay:
+    lines.append(f'bare relay (relay_probe: source → relay → sink on the project\'s transport, 1 kHz, SCHED_FIFO '
+                 f'{relay["rt_priority"]}): one-way p50/p90/p99 {relay["p50_us"]:.1f}/{relay["p90_us"]:.1f}/'
+                 f'{relay["p99_us"]:.1f} µs over {relay["samples"]} samples'
+                 + (f' = {relay["p50_us"] / ref:.2f} × ddsperf RTT p50' if ref else ""))
 if lat1 is not None and ref:
     lines.append(f'latency leader → channel → follower p50, 0 delay, {rows[0]["pairs"]} pair(s): {lat1:.1f} µs '
-                 f'= {lat1 / ref:.2f} × ddsperf RTT p50 → {verdict(lat1 <= LAT_RATIO * ref)}')
+                 f'= {lat1 / ref:.2f} × ddsperf RTT p50 → {verdict(lat1 <= LAT_RATIO * ref)}'
+                 + (f'; {lat1 / relay["p50_us"]:.2f} × the bare relay' if relay else ""))
 if floor:
     lines.append(f'bare clock_nanosleep loop (1 kHz, SCHED_FIFO {floor["priority"]}, slack 1 ns), lateness '
                  f'p50/p99/p99.9/max: {floor["p50"]:.0f}/{floor["p99"]:.0f}/{floor["p999"]:.0f}/{floor["max"]:.0f} µs'
@@ -653,6 +714,8 @@ if floor:
                     f'{floor_spin["p999"]:.0f}/{floor_spin["max"]:.0f} µs' if floor_spin else ""))
 if os.environ["RB_SPIN"] == "1":
     lines.append("--spin: a nice-19 busy loop per CPU ran during the runs (machine CPU is not meaningful)")
+if os.environ.get("RB_CPUS"):
+    lines.append(f'--cpus {os.environ["RB_CPUS"]}: every process ran under taskset -c {os.environ["RB_CPUS"]}')
 
 # Details of every run, for the markdown.
 detail_head = ["run", "pairs", "leader jitter p50/p99/p99.9/max µs (worst)", "follower jitter (worst)",
@@ -716,8 +779,8 @@ summary = {
                      "end": os.environ["RB_LOAD_END"]},
     "targets": {"jitter_p99_us": JIT_P99, "jitter_p999_us": JIT_P999, "release_p99_us": REL_P99,
                 "latency_over_ddsperf_rtt_p50": LAT_RATIO},
-    "table": rows, "ddsperf": dp, "sleep_floor_us": floor, "sleep_floor_spin_us": floor_spin,
-    "spin": os.environ["RB_SPIN"] == "1",
+    "table": rows, "ddsperf": dp, "relay_probe_us": relay, "sleep_floor_us": floor, "sleep_floor_spin_us": floor_spin,
+    "spin": os.environ["RB_SPIN"] == "1", "cpus": os.environ.get("RB_CPUS") or None,
     "latency_ratio_to_ddsperf": (lat1 / ref) if lat1 is not None and ref else None,
     "runs": {k: {str(n): r for n, r in v.items()} for k, v in runs.items()},
     "warnings": warnings,
