@@ -72,7 +72,8 @@ int run_source(transport::Bus& bus, const Options& o, const std::atomic<bool>& s
     std::cerr << kProgram << ": source: no relay matched within " << o.match_timeout << " s\n";
     return kExitDds;
   }
-  teleop::runtime::promote_dds_receive_threads(kProgram, o.rt_priority, true);
+  teleop::runtime::promote_dds_receive_threads(
+      kProgram, teleop::runtime::receive_priority(o.rt_priority, -1), true);
   teleop::runtime::enter_realtime(kProgram, o.rt_priority, false);
   // Discovery of the relay's writer by the sink takes a moment after we matched.
   teleop::runtime::sleep_until_monotonic(teleop::runtime::monotonic_ns() + 1'000'000'000, &stop);
@@ -99,7 +100,8 @@ int run_relay(transport::Bus& bus, const Options& o, const std::atomic<bool>& st
   transport::StateWriter* out = w.get();
   auto r = bus.state_reader(kInTopic, transport::pair_partition(0),
                             [out](const transport::WireState& s) { out->publish(s); });
-  teleop::runtime::promote_dds_receive_threads(kProgram, o.rt_priority, true);
+  teleop::runtime::promote_dds_receive_threads(
+      kProgram, teleop::runtime::receive_priority(o.rt_priority, -1), true);
   const std::int64_t end =
       teleop::runtime::monotonic_ns() + static_cast<std::int64_t>(o.timeout * 1e9);
   while (!stop.load() && teleop::runtime::monotonic_ns() < end)
@@ -118,7 +120,8 @@ int run_sink(transport::Bus& bus, const Options& o, const std::atomic<bool>& sto
         lat_us[i] = 1e-3 * static_cast<double>(s.t_receive_ns - s.t_send_ns);
         n.store(i + 1, std::memory_order_release);
       });
-  teleop::runtime::promote_dds_receive_threads(kProgram, o.rt_priority, true);
+  teleop::runtime::promote_dds_receive_threads(
+      kProgram, teleop::runtime::receive_priority(o.rt_priority, -1), true);
   const std::int64_t end =
       teleop::runtime::monotonic_ns() + static_cast<std::int64_t>(o.timeout * 1e9);
   while (n.load(std::memory_order_acquire) < capacity) {
@@ -159,7 +162,7 @@ int main(int argc, char** argv) {
   app.add_option("--warmup", o.warmup, "sink: first samples not counted (default 500)")
       ->check(CLI::Range(0L, 100'000'000L));
   app.add_option("--rt-priority", o.rt_priority,
-                 "SCHED_FIFO priority of the source's loop and of Cyclone's receive threads, "
+                 "SCHED_FIFO priority of the source's loop, Cyclone's receive threads one above, "
                  "as the programs' --rt-priority (default 0: normal scheduling)")
       ->check(CLI::Range(0, 99));
   app.add_option("--match-timeout", o.match_timeout, "source: s to wait for the relay (default 10)")

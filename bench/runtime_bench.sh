@@ -340,7 +340,7 @@ run_ddsperf b2b $((DDSPERF_DOMAIN + 1))
 
 # --- the bare relay: the runtime's two hops without the programs ---------------------------
 # relay_probe at 1 kHz, with the programs' real-time settings (SCHED_FIFO source loop and
-# Cyclone receive threads at the programs' priority).
+# Cyclone's receive threads one above, as the programs do).
 run_relay_probe() {
   local domain=$((DDSPERF_DOMAIN - 1)) prio="${RT_PRIORITY:-80}" rc=0
   local samples n

@@ -414,6 +414,12 @@ TEST_F(RuntimeTest, BadCommandLinesExit2AndMissingPeersExit3) {
     EXPECT_NE(r.output.find("unknown key"), std::string::npos) << r.output;
     r = run_command(p + " --config /nonexistent.json --domain 1 --out " + out);
     EXPECT_EQ(r.code, 2);
+    r = run_command(p + base + " --cpus 0-x");
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.output.find("--cpus 0-x: expected a CPU list"), std::string::npos) << r.output;
+    r = run_command(p + base + " --cpus 1000");  // no machine here has CPU 1000
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.output.find("none of these CPUs is online"), std::string::npos) << r.output;
     r = run_command("env -u CYCLONEDDS_URI " + p + base);
     EXPECT_EQ(r.code, 2);
     EXPECT_NE(r.output.find("CYCLONEDDS_URI"), std::string::npos) << r.output;

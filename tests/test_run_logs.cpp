@@ -512,9 +512,10 @@ TEST(TeleopRun, ShortRunWritesTheSimOutputs) {
   const auto out = dir.path() / "run";
   const auto r = teleop::testing::run_command(
       run_env() + teleop::testing::shell_quote(std::string(TELEOP_BIN_DIR) + "/teleop") + " run " +
-      teleop::testing::shell_quote(kPaper) + " --controller pd_d --duration 1.5 --quiet --domain " +
+      teleop::testing::shell_quote(kPaper) +
+      " --controller pd_d --duration 1.5 --quiet --cpus 0 --domain " +
       std::to_string(test_domain(0)) + " --out " + teleop::testing::shell_quote(out.string()));
-  ASSERT_EQ(r.code, 0) << r.output;
+  ASSERT_EQ(r.code, 0) << r.output;  // --cpus 0: all three programs on CPU 0
   for (const char* f : {"leader.log", "follower.log", "channel.log", "leader.csv", "follower.csv",
                         "pd_d.csv", "summary.json", "scenario.json"})
     EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
@@ -536,6 +537,17 @@ TEST(TeleopRun, ShortRunWritesTheSimOutputs) {
   for (const char* d : {"forward", "backward"})
     EXPECT_GT(j["runtime"]["channel"][d]["forwarded"].get<double>(), 0.0) << d;
   EXPECT_EQ(read_json(out / "scenario.json")["controller"]["type"], "pd_d");
+}
+
+TEST(TeleopRun, BadCpuListIsExit2BeforeAnythingStarts) {
+  teleop::testing::TempDir dir;
+  const auto r = teleop::testing::run_command(
+      run_env() + teleop::testing::shell_quote(std::string(TELEOP_BIN_DIR) + "/teleop") + " run " +
+      teleop::testing::shell_quote(kPaper) + " --cpus 1-0 --quiet --out " +
+      teleop::testing::shell_quote((dir.path() / "run").string()));
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("--cpus 1-0: expected a CPU list"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "run" / "leader.log"));
 }
 
 TEST(TeleopRun, SigtermStillWritesTheSummary) {

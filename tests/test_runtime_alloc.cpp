@@ -123,6 +123,7 @@ TEST_P(RuntimeAlloc, SteadyStateLoopsAllocateNothing) {
   o.out_dir = dir.path().string();
   o.quiet = true;
   o.rt_priority = 0;  // no mlockall / SCHED_FIFO in a unit test
+  o.rx_priority = 0;
   int rc_l = -1, rc_f = -1;
   std::thread leader([&] {
     runtime::EndpointRunOptions lo = o;

@@ -68,6 +68,7 @@ struct RunOptions {
   int domain = -1;
   int pairs = 1;
   std::string dds_config;
+  std::string cpus;  // --cpus, passed on to the three programs
   bool quiet = false;
 };
 
@@ -322,6 +323,14 @@ int run_distributed(const RunOptions& o) {
     sets.push_back("controller.type=" + o.controller);
   }
   if (o.duration > 0) sets.push_back(fmt("duration=%.17g", o.duration));
+  if (!o.cpus.empty()) {
+    try {
+      (void)runtime::parse_cpu_list(o.cpus);  // the programs apply it; the form is checked here
+    } catch (const std::invalid_argument& e) {
+      std::cerr << kCmd << ": --cpus " << o.cpus << ": " << e.what() << "\n";
+      return kExitUsage;
+    }
+  }
   config::Scenario s;
   try {
     s = config::load_scenario(o.config, sets);
@@ -433,6 +442,7 @@ int run_distributed(const RunOptions& o) {
   common.insert(common.end(),
                 {"--domain", std::to_string(domain), "--start-at", std::to_string(start_at),
                  "--duration", fmt("%.17g", s.duration), "--quiet"});
+  if (!o.cpus.empty()) common.insert(common.end(), {"--cpus", o.cpus});
   std::vector<Child> children;
   auto log_name = [&](const std::string& role, int p) {
     return out / (o.pairs > 1 && role != "channel" ? role + "-" + std::to_string(p) + ".log"
@@ -667,6 +677,11 @@ Action add_run_command(CLI::App& app) {
   app.add_option("--dds-config", o->dds_config,
                  "Cyclone DDS configuration file (default: $CYCLONEDDS_URI if set, else "
                  "config/dds/loopback.xml)");
+  app.add_option("--cpus", o->cpus,
+                 "CPUs the three programs run on, as taskset -c takes them (e.g. 0: a pair's "
+                 "whole chain on one CPU, so that no sample has to wake a thread on another, "
+                 "idle CPU; default: all)")
+      ->type_name("LIST");
   app.add_flag("--quiet", o->quiet, "no progress output");
   app.footer(
       "Starts teleop-leader, teleop-follower and teleop-channel (next to this executable) on "

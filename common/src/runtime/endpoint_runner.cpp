@@ -219,11 +219,11 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const std::int64_t spin_ns = std::int64_t{o.spin_us} * 1000;
 
-  // Cyclone's receive threads stamp the arrival times and fill the mailbox: real-time at
-  // the loop's priority, so that other processes' loops do not delay them (docs/runtime.md;
-  // one below the loop measured worse at 10 pairs). After matching: the threads name
-  // themselves only once running.
-  promote_dds_receive_threads(program.c_str(), o.rt_priority, o.quiet);
+  // Cyclone's receive threads stamp the arrival times and fill the mailbox: real-time, one
+  // above the loop by default, so that neither our tick nor other processes' loops hold a
+  // sample up (docs/runtime.md; one below the loop measured worse at 10 pairs). After
+  // matching: the threads name themselves only once running.
+  promote_dds_receive_threads(program.c_str(), o.rx_priority, o.quiet);
   enter_realtime(program.c_str(), o.rt_priority, o.quiet);  // after the helper threads started
   for (; k <= K; ++k) {
     const std::int64_t deadline = mono_t0 + k * h_ns;
@@ -493,6 +493,7 @@ int endpoint_main(int argc, char** argv, control::Role role) {
   o.match_timeout = po.match_timeout;
   o.quiet = po.quiet;
   o.rt_priority = po.rt_priority;
+  o.rx_priority = receive_priority(po.rt_priority, po.rx_priority);
   o.spin_us = po.spin_us;
   try {
     return run_endpoint(s, o, bus, stop);

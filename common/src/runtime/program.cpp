@@ -4,6 +4,7 @@
 #include <sys/mman.h>
 #include <sys/prctl.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <csignal>
 #include <cstdio>
@@ -13,6 +14,9 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <stdexcept>
+#include <system_error>
+#include <vector>
 
 namespace teleop::runtime {
 namespace {
@@ -62,15 +66,33 @@ void add_program_options(CLI::App& app, ProgramOptions& o, bool multi_pair) {
                  "SCHED_FIFO priority of the real-time thread, 1..99, 0 = normal scheduling "
                  "(default 80; needs root or CAP_SYS_NICE, else a warning and normal scheduling)")
       ->check(CLI::Range(0, 99));
+  app.add_option("--rx-priority", o.rx_priority,
+                 "SCHED_FIFO priority of Cyclone DDS's receive threads, 0 = normal scheduling "
+                 "(default: --rt-priority + 1, so that a sample is not held up by a tick)")
+      ->check(CLI::Range(0, 99));
   app.add_option("--spin-us", o.spin_us,
                  "wake this many µs before each deadline (tick or release) and busy-wait the "
                  "rest (0 = sleep to the deadline, the default): trades CPU for jitter on "
                  "machines whose timer wake-up latency is high")
       ->check(CLI::Range(0, 900));
+  app.add_option("--cpus", o.cpus,
+                 "CPUs this process and all its threads may run on, as taskset -c takes them "
+                 "(e.g. 0, 0-1, 0,2; default: all)")
+      ->type_name("LIST");
   app.add_flag("--quiet", o.quiet, "no progress output on stderr");
 }
 
 bool load_program_scenario(const char* program, ProgramOptions& o, config::Scenario& s) {
+  if (!o.cpus.empty()) {
+    // First, while this is the only thread: the threads started later (Cyclone's, the log
+    // writer) inherit the mask.
+    try {
+      set_cpu_affinity(parse_cpu_list(o.cpus));
+    } catch (const std::exception& e) {
+      std::cerr << program << ": --cpus " << o.cpus << ": " << e.what() << "\n";
+      return false;
+    }
+  }
   try {
     s = config::load_scenario(o.config, o.overrides);
   } catch (const config::ConfigError& e) {
@@ -129,6 +151,50 @@ bool load_pair_scenarios(const char* program, const ProgramOptions& o,
     }
   }
   return true;
+}
+
+std::vector<int> parse_cpu_list(const std::string& text) {
+  const auto bad = [&](const std::string& why) {
+    return std::invalid_argument("expected a CPU list such as 0, 0-1 or 0,2-3 (" + why + ")");
+  };
+  if (text.empty()) throw bad("empty");
+  constexpr int kMaxCpu = CPU_SETSIZE - 1;
+  const auto number = [&](const std::string& t) {
+    if (t.empty() || t.find_first_not_of("0123456789") != std::string::npos)
+      throw bad("'" + t + "' is not a CPU number");
+    if (t.size() > 5 || std::stoi(t) > kMaxCpu)
+      throw bad("CPU " + t + " is beyond " + std::to_string(kMaxCpu));
+    return std::stoi(t);
+  };
+  std::vector<bool> in(static_cast<std::size_t>(kMaxCpu) + 1, false);
+  std::size_t pos = 0;
+  while (pos <= text.size()) {
+    const std::size_t comma = std::min(text.find(',', pos), text.size());
+    const std::string item = text.substr(pos, comma - pos);
+    const std::size_t dash = item.find('-');
+    const int lo = number(item.substr(0, dash));
+    const int hi = dash == std::string::npos ? lo : number(item.substr(dash + 1));
+    if (hi < lo) throw bad("range " + item + " runs backwards");
+    for (int c = lo; c <= hi; ++c) in[static_cast<std::size_t>(c)] = true;
+    pos = comma + 1;
+  }
+  std::vector<int> cpus;
+  for (int c = 0; c <= kMaxCpu; ++c)
+    if (in[static_cast<std::size_t>(c)]) cpus.push_back(c);
+  return cpus;
+}
+
+void set_cpu_affinity(const std::vector<int>& cpus) {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  for (const int c : cpus)
+    if (c >= 0 && c < CPU_SETSIZE) CPU_SET(c, &set);
+  if (sched_setaffinity(0, sizeof set, &set) != 0) {
+    const int err = errno;
+    throw std::system_error(
+        err, std::generic_category(),
+        err == EINVAL ? "none of these CPUs is online here" : "sched_setaffinity");
+  }
 }
 
 namespace {

@@ -33,7 +33,9 @@ struct ProgramOptions {
   std::string out;                      // required
   double match_timeout = 10.0;          // s to wait for DDS peers before exit 3
   int rt_priority = 80;                 // SCHED_FIFO priority of the loop thread; 0 = none
+  int rx_priority = -1;                 // of Cyclone's receive threads; -1 = receive_priority()
   int spin_us = 0;                      // endpoints: sleep to deadline − spin, then busy-wait
+  std::string cpus;                     // --cpus: CPU list of the process ("" = all)
   bool quiet = false;
 };
 
@@ -50,6 +52,17 @@ bool load_program_scenario(const char* program, ProgramOptions& o, config::Scena
 bool load_pair_scenarios(const char* program, const ProgramOptions& o,
                          std::vector<config::Scenario>& out);
 
+/// Parses a CPU list in the form taskset -c and the kernel's cpulist files use: "0",
+/// "0-1", "0,2-3". Returns the CPU numbers, ascending, without repeats. Throws
+/// std::invalid_argument with the reason for anything else.
+std::vector<int> parse_cpu_list(const std::string& text);
+
+/// Restricts the calling thread to `cpus`, and with it every thread it creates from then
+/// on: called in main before any other thread exists (load_program_scenario does it for
+/// --cpus), it pins the whole process, Cyclone DDS's threads included. Throws
+/// std::system_error (EINVAL: none of the CPUs is online).
+void set_cpu_affinity(const std::vector<int>& cpus);
+
 /// Real-time habits for the calling thread (the 1 kHz loop, the channel's release thread):
 /// 1 ns timer slack, and SCHED_FIFO at `priority` (1..99; 0 = keep the normal policy).
 /// Call it from that thread after the helper threads were started, so they keep the
@@ -64,6 +77,17 @@ void enter_realtime(const char* program, int priority, bool quiet);
 /// nothing. A failure (no permission) is reported once on stderr unless quiet.
 int promote_threads(const char* program, std::initializer_list<const char*> names, int priority,
                     bool quiet);
+/// The SCHED_FIFO priority of Cyclone's receive threads: rx_priority if given (>= 0),
+/// else one above the loop's rt_priority (at most 99; 0 when rt_priority is 0). Above the
+/// loop because a receive thread's work per sample is short and bounded (take, stamp,
+/// hand over or relay), and it is the whole latency path: at the loop's priority a sample
+/// that arrives during a tick on the same CPU waits for the tick to end (docs/runtime.md).
+inline int receive_priority(int rt_priority, int rx_priority) noexcept {
+  if (rx_priority >= 0) return rx_priority;
+  if (rt_priority <= 0) return 0;
+  return rt_priority < 99 ? rt_priority + 1 : 99;
+}
+
 /// promote_threads for Cyclone DDS 0.10's receive threads; call it after the bus exists.
 int promote_dds_receive_threads(const char* program, int priority, bool quiet);
 
