@@ -45,6 +45,7 @@ struct Options {
   long samples = 10000;
   long warmup = 500;
   int rt_priority = 0;
+  int rx_priority = -1;
   double match_timeout = 10.0;
   double timeout = 120.0;
 };
@@ -73,7 +74,7 @@ int run_source(transport::Bus& bus, const Options& o, const std::atomic<bool>& s
     return kExitDds;
   }
   teleop::runtime::promote_dds_receive_threads(
-      kProgram, teleop::runtime::receive_priority(o.rt_priority, -1), true);
+      kProgram, teleop::runtime::receive_priority(o.rt_priority, o.rx_priority), true);
   teleop::runtime::enter_realtime(kProgram, o.rt_priority, false);
   // Discovery of the relay's writer by the sink takes a moment after we matched.
   teleop::runtime::sleep_until_monotonic(teleop::runtime::monotonic_ns() + 1'000'000'000, &stop);
@@ -101,7 +102,7 @@ int run_relay(transport::Bus& bus, const Options& o, const std::atomic<bool>& st
   auto r = bus.state_reader(kInTopic, transport::pair_partition(0),
                             [out](const transport::WireState& s) { out->publish(s); });
   teleop::runtime::promote_dds_receive_threads(
-      kProgram, teleop::runtime::receive_priority(o.rt_priority, -1), true);
+      kProgram, teleop::runtime::receive_priority(o.rt_priority, o.rx_priority), true);
   const std::int64_t end =
       teleop::runtime::monotonic_ns() + static_cast<std::int64_t>(o.timeout * 1e9);
   while (!stop.load() && teleop::runtime::monotonic_ns() < end)
@@ -121,7 +122,7 @@ int run_sink(transport::Bus& bus, const Options& o, const std::atomic<bool>& sto
         n.store(i + 1, std::memory_order_release);
       });
   teleop::runtime::promote_dds_receive_threads(
-      kProgram, teleop::runtime::receive_priority(o.rt_priority, -1), true);
+      kProgram, teleop::runtime::receive_priority(o.rt_priority, o.rx_priority), true);
   const std::int64_t end =
       teleop::runtime::monotonic_ns() + static_cast<std::int64_t>(o.timeout * 1e9);
   while (n.load(std::memory_order_acquire) < capacity) {
@@ -136,10 +137,11 @@ int run_sink(transport::Bus& bus, const Options& o, const std::atomic<bool>& sto
   std::vector<double> v(lat_us.begin() + o.warmup, lat_us.end());
   std::sort(v.begin(), v.end());
   std::printf(
-      "{\"samples\": %zu, \"rate_hz\": %.1f, \"rt_priority\": %d, \"p50_us\": %.2f, "
-      "\"p90_us\": %.2f, \"p99_us\": %.2f, \"max_us\": %.2f}\n",
-      v.size(), o.rate_hz, o.rt_priority, percentile(v, 0.5), percentile(v, 0.9),
-      percentile(v, 0.99), v.back());
+      "{\"samples\": %zu, \"rate_hz\": %.1f, \"rt_priority\": %d, \"rx_priority\": %d, "
+      "\"p50_us\": %.2f, \"p90_us\": %.2f, \"p99_us\": %.2f, \"max_us\": %.2f}\n",
+      v.size(), o.rate_hz, o.rt_priority,
+      teleop::runtime::receive_priority(o.rt_priority, o.rx_priority), percentile(v, 0.5),
+      percentile(v, 0.9), percentile(v, 0.99), v.back());
   return kExitOk;
 }
 
@@ -162,8 +164,12 @@ int main(int argc, char** argv) {
   app.add_option("--warmup", o.warmup, "sink: first samples not counted (default 500)")
       ->check(CLI::Range(0L, 100'000'000L));
   app.add_option("--rt-priority", o.rt_priority,
-                 "SCHED_FIFO priority of the source's loop, Cyclone's receive threads one above, "
-                 "as the programs' --rt-priority (default 0: normal scheduling)")
+                 "SCHED_FIFO priority of the source's loop, as the programs' --rt-priority "
+                 "(default 0: normal scheduling)")
+      ->check(CLI::Range(0, 99));
+  app.add_option("--rx-priority", o.rx_priority,
+                 "SCHED_FIFO priority of Cyclone's receive threads, as the programs' "
+                 "(default: --rt-priority)")
       ->check(CLI::Range(0, 99));
   app.add_option("--match-timeout", o.match_timeout, "source: s to wait for the relay (default 10)")
       ->check(CLI::PositiveNumber);

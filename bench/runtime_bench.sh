@@ -33,6 +33,7 @@ FLOOR_DURATION=20
 WAIT_LOAD=1.0
 MAX_WAIT=900
 RT_PRIORITY=""
+RX_PRIORITY=""
 SPIN_US=""
 SKIP_ZERO=0
 SPIN=0
@@ -63,6 +64,8 @@ Options:
                         0 = do not wait (default $WAIT_LOAD)
   --max-wait S          give up waiting after S s and run anyway (default $MAX_WAIT)
   --rt-priority N       passed to every program (default: the programs' own, 80)
+  --rx-priority N       passed to every program and the relay probe: priority of the DDS
+                        receive threads (default: the programs' own, = --rt-priority)
   --spin-us N           passed to every program: busy-wait the last N us before each
                         tick / release deadline (default: the programs' own, 0)
   --no-zero             skip the zero-delay runs (no latency figure)
@@ -98,6 +101,7 @@ while [ $# -gt 0 ]; do
     --wait-load) WAIT_LOAD="${2:?}"; shift 2 ;;
     --max-wait) MAX_WAIT="${2:?}"; shift 2 ;;
     --rt-priority) RT_PRIORITY="${2:?}"; shift 2 ;;
+    --rx-priority) RX_PRIORITY="${2:?}"; shift 2 ;;
     --spin-us) SPIN_US="${2:?}"; shift 2 ;;
     --no-zero) SKIP_ZERO=1; shift ;;
     --spin) SPIN=1; shift ;;
@@ -146,6 +150,8 @@ COMMAND_LINE="bench/runtime_bench.sh --duration $DURATION --pairs \"$PAIRS\" --o
 [ "$SPIN" -eq 0 ] || COMMAND_LINE+=" --spin"
 [ -z "$CPUS" ] || COMMAND_LINE+=" --cpus $CPUS"
 [ -z "$RT_PRIORITY" ] || COMMAND_LINE+=" --rt-priority $RT_PRIORITY"
+[ -z "$RX_PRIORITY" ] || [[ "$RX_PRIORITY" =~ ^[0-9]+$ ]] || die "--rx-priority: 0..99"
+[ -z "$RX_PRIORITY" ] || COMMAND_LINE+=" --rx-priority $RX_PRIORITY"
 [ -z "$SPIN_US" ] || [[ "$SPIN_US" =~ ^[0-9]+$ ]] || die "--spin-us: 0..900"
 [ -z "$SPIN_US" ] || COMMAND_LINE+=" --spin-us $SPIN_US"
 
@@ -235,6 +241,7 @@ run_set() {
   local common=(--config "$CONFIG" "$@" --domain "$domain" --start-at "$start_at"
                 --duration "$DURATION" --quiet)
   [ -z "$RT_PRIORITY" ] || common+=(--rt-priority "$RT_PRIORITY")
+  [ -z "$RX_PRIORITY" ] || common+=(--rx-priority "$RX_PRIORITY")
   [ -z "$SPIN_US" ] || common+=(--spin-us "$SPIN_US")
   local pairs_args=() i
   for ((i = 0; i < n; i++)); do pairs_args+=(--pair "$i"); done
@@ -340,23 +347,25 @@ run_ddsperf b2b $((DDSPERF_DOMAIN + 1))
 
 # --- the bare relay: the runtime's two hops without the programs ---------------------------
 # relay_probe at 1 kHz, with the programs' real-time settings (SCHED_FIFO source loop and
-# Cyclone's receive threads one above, as the programs do).
+# Cyclone's receive threads as the programs have them).
 run_relay_probe() {
   local domain=$((DDSPERF_DOMAIN - 1)) prio="${RT_PRIORITY:-80}" rc=0
+  local rx=()
+  [ -z "$RX_PRIORITY" ] || rx=(--rx-priority "$RX_PRIORITY")
   local samples n
   samples=$(awk "BEGIN{printf \"%d\", $DDSPERF_DURATION * 1000}")
   (( samples >= 1000 )) || samples=1000
   mkdir -p "$OUT/relay"
   echo "-- relay probe: source -> relay -> sink, 1 kHz, $samples samples (domain $domain), load $(loadavg)"
-  "${PIN[@]}" "$BIN/relay_probe" relay --domain "$domain" --rt-priority "$prio" \
+  "${PIN[@]}" "$BIN/relay_probe" relay --domain "$domain" --rt-priority "$prio" "${rx[@]}" \
     --timeout $(( samples / 1000 + 60 )) 2>"$OUT/relay/relay.log" &
   local relay=$!
-  "${PIN[@]}" "$BIN/relay_probe" sink --domain "$domain" --rt-priority "$prio" \
+  "${PIN[@]}" "$BIN/relay_probe" sink --domain "$domain" --rt-priority "$prio" "${rx[@]}" \
     --samples "$samples" --timeout $(( samples / 1000 + 40 )) >"$OUT/relay/sink.json" 2>"$OUT/relay/sink.log" &
   local sink=$!
   CHILDREN=("$relay" "$sink")
   sleep 0.5
-  "${PIN[@]}" "$BIN/relay_probe" source --domain "$domain" --rt-priority "$prio" \
+  "${PIN[@]}" "$BIN/relay_probe" source --domain "$domain" --rt-priority "$prio" "${rx[@]}" \
     --samples "$samples" 2>"$OUT/relay/source.log" || rc=$?
   wait "$sink" || rc=$?
   kill -TERM "$relay" 2>/dev/null || true
@@ -700,7 +709,7 @@ if dp["rate1k"]:
                  + (f'; back-to-back ping, {dp["b2b"]["size"]} B: {dp["b2b"]["rtt_p50_us"]:.1f} µs' if dp["b2b"] else ""))
 if relay:
     lines.append(f'bare relay (relay_probe: source → relay → sink on the project\'s transport, 1 kHz, SCHED_FIFO '
-                 f'{relay["rt_priority"]}): one-way p50/p90/p99 {relay["p50_us"]:.1f}/{relay["p90_us"]:.1f}/'
+                 f'{relay["rt_priority"]}, receive threads {relay.get("rx_priority", relay["rt_priority"])}): one-way p50/p90/p99 {relay["p50_us"]:.1f}/{relay["p90_us"]:.1f}/'
                  f'{relay["p99_us"]:.1f} µs over {relay["samples"]} samples'
                  + (f' = {relay["p50_us"] / ref:.2f} × ddsperf RTT p50' if ref else ""))
 if lat1 is not None and ref:

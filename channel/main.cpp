@@ -298,10 +298,10 @@ int run(runtime::ProgramOptions& o, const config::Scenario& sc) {
       if (l && f) {
         matched = true;
         // Cyclone's receive threads run the receive path, including the fast-path publish:
-        // real-time, one above the release thread by default, so that the endpoints'
-        // real-time loops cannot starve them (docs/channel.md, "Threads"). Only now: they
-        // name themselves after they start, and discovery has certainly run through them
-        // by the time of a match.
+        // real-time, at the release thread's priority by default (--rx-priority), so that
+        // the endpoints' real-time loops cannot starve them, nor they the loops
+        // (docs/channel.md, "Threads"). Only now: they name themselves after they start,
+        // and discovery has certainly run through them by the time of a match.
         runtime::promote_dds_receive_threads(
             kProgram, runtime::receive_priority(o.rt_priority, o.rx_priority), o.quiet);
         // Without --start-at the endpoints start when they are matched, i.e. about now.

@@ -57,12 +57,11 @@ TEST(PromoteThreads, OnlyTheNamedThreadsBecomeRealTime) {
 // --cpus: the list syntax of taskset -c, and the mask reaching threads created afterwards.
 namespace {
 
-TEST(ReceivePriority, OneAboveTheLoopUnlessGiven) {
+TEST(ReceivePriority, TheLoopsUnlessGiven) {
   using teleop::runtime::receive_priority;
-  EXPECT_EQ(receive_priority(80, -1), 81);
-  EXPECT_EQ(receive_priority(99, -1), 99) << "capped";
+  EXPECT_EQ(receive_priority(80, -1), 80);
   EXPECT_EQ(receive_priority(0, -1), 0) << "no real time for the loop, none for them";
-  EXPECT_EQ(receive_priority(80, 70), 70);
+  EXPECT_EQ(receive_priority(80, 81), 81);
   EXPECT_EQ(receive_priority(80, 0), 0);
 }
 

@@ -68,7 +68,8 @@ struct RunOptions {
   int domain = -1;
   int pairs = 1;
   std::string dds_config;
-  std::string cpus;  // --cpus, passed on to the three programs
+  std::string cpus;      // --cpus, passed on to the three programs
+  int rx_priority = -1;  // --rx-priority, passed on; -1 = the programs' default
   bool quiet = false;
 };
 
@@ -443,6 +444,8 @@ int run_distributed(const RunOptions& o) {
                 {"--domain", std::to_string(domain), "--start-at", std::to_string(start_at),
                  "--duration", fmt("%.17g", s.duration), "--quiet"});
   if (!o.cpus.empty()) common.insert(common.end(), {"--cpus", o.cpus});
+  if (o.rx_priority >= 0)
+    common.insert(common.end(), {"--rx-priority", std::to_string(o.rx_priority)});
   std::vector<Child> children;
   auto log_name = [&](const std::string& role, int p) {
     return out / (o.pairs > 1 && role != "channel" ? role + "-" + std::to_string(p) + ".log"
@@ -682,6 +685,10 @@ Action add_run_command(CLI::App& app) {
                  "whole chain on one CPU, so that no sample has to wake a thread on another, "
                  "idle CPU; default: all)")
       ->type_name("LIST");
+  app.add_option("--rx-priority", o->rx_priority,
+                 "SCHED_FIFO priority of the programs' DDS receive threads (default: their "
+                 "loops' priority, 80); with --cpus 0, 81 gives the lowest latency")
+      ->check(CLI::Range(0, 99));
   app.add_flag("--quiet", o->quiet, "no progress output");
   app.footer(
       "Starts teleop-leader, teleop-follower and teleop-channel (next to this executable) on "

@@ -219,10 +219,10 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const std::int64_t spin_ns = std::int64_t{o.spin_us} * 1000;
 
-  // Cyclone's receive threads stamp the arrival times and fill the mailbox: real-time, one
-  // above the loop by default, so that neither our tick nor other processes' loops hold a
-  // sample up (docs/runtime.md; one below the loop measured worse at 10 pairs). After
-  // matching: the threads name themselves only once running.
+  // Cyclone's receive threads stamp the arrival times and fill the mailbox: real-time, at
+  // the loop's priority by default (--rx-priority), so that other processes' loops do not
+  // delay them (docs/runtime.md; one below or one above the loop measured worse with
+  // several pairs). After matching: the threads name themselves only once running.
   promote_dds_receive_threads(program.c_str(), o.rx_priority, o.quiet);
   enter_realtime(program.c_str(), o.rt_priority, o.quiet);  // after the helper threads started
   for (; k <= K; ++k) {

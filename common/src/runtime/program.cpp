@@ -68,7 +68,8 @@ void add_program_options(CLI::App& app, ProgramOptions& o, bool multi_pair) {
       ->check(CLI::Range(0, 99));
   app.add_option("--rx-priority", o.rx_priority,
                  "SCHED_FIFO priority of Cyclone DDS's receive threads, 0 = normal scheduling "
-                 "(default: --rt-priority + 1, so that a sample is not held up by a tick)")
+                 "(default: --rt-priority; one above it gives the lowest latency when a "
+                 "pair's three programs share one CPU, see --cpus)")
       ->check(CLI::Range(0, 99));
   app.add_option("--spin-us", o.spin_us,
                  "wake this many µs before each deadline (tick or release) and busy-wait the "

@@ -24,7 +24,7 @@ struct EndpointRunOptions {
   double match_timeout = 10.0;   // s to wait for the channel's endpoints
   bool quiet = false;
   int rt_priority = 80;  // SCHED_FIFO priority of the loop thread, 0 = none
-  int rx_priority = 81;  // of Cyclone's receive threads (receive_priority()), 0 = none
+  int rx_priority = 80;  // of Cyclone's receive threads (receive_priority()), 0 = none
   int spin_us = 0;       // wake spin_us early and busy-wait to the deadline
 };
 

@@ -77,15 +77,14 @@ void enter_realtime(const char* program, int priority, bool quiet);
 /// nothing. A failure (no permission) is reported once on stderr unless quiet.
 int promote_threads(const char* program, std::initializer_list<const char*> names, int priority,
                     bool quiet);
-/// The SCHED_FIFO priority of Cyclone's receive threads: rx_priority if given (>= 0),
-/// else one above the loop's rt_priority (at most 99; 0 when rt_priority is 0). Above the
-/// loop because a receive thread's work per sample is short and bounded (take, stamp,
-/// hand over or relay), and it is the whole latency path: at the loop's priority a sample
-/// that arrives during a tick on the same CPU waits for the tick to end (docs/runtime.md).
+/// The SCHED_FIFO priority of Cyclone's receive threads (--rx-priority): rx_priority if
+/// given (>= 0), else the loop's rt_priority. Equal by default because that measured best
+/// with several pairs on 2 vCPUs: one above the loops, the receive threads (the channel's
+/// relay every pair's samples) starved the loops and each other at 4 and 10 pairs. With a
+/// pair's three programs on one CPU (--cpus), one above gives the lowest latency: a sample
+/// arriving during a tick then does not wait for the tick (docs/results.md).
 inline int receive_priority(int rt_priority, int rx_priority) noexcept {
-  if (rx_priority >= 0) return rx_priority;
-  if (rt_priority <= 0) return 0;
-  return rt_priority < 99 ? rt_priority + 1 : 99;
+  return rx_priority >= 0 ? rx_priority : (rt_priority > 0 ? rt_priority : 0);
 }
 
 /// promote_threads for Cyclone DDS 0.10's receive threads; call it after the bus exists.
