@@ -57,6 +57,7 @@ struct Relay {
   std::unique_ptr<runtime::ChannelCore> core;  // guarded by mu
   bool stop = false;                           // guarded by mu
   std::uint64_t overruns = 0;                  // guarded by mu
+  std::uint64_t publish_failures = 0;          // guarded by mu: releases the middleware refused
   std::int64_t t0_mono_ns = 0;                 // immutable once the threads run
   int rt_priority = 0;                         // of the release thread (--rt-priority)
   std::int64_t spin_ns = 0;                    // --spin-us: busy-wait the last part
@@ -86,9 +87,10 @@ void publish_popped(Relay& relay, std::unique_lock<std::mutex>& lock, const Writ
   std::unique_lock<std::mutex> publishing(relay.publish_mu);
   lock.unlock();
   const std::int64_t published = runtime::monotonic_ns();
-  writer_of(writers, rel).publish(rel.sample);
+  const bool sent = writer_of(writers, rel).publish(rel.sample);
   publishing.unlock();
   lock.lock();
+  if (!sent) ++relay.publish_failures;
   const std::int64_t error = published - (relay.t0_mono_ns + rel.release_ns);
   relay.core->record_release_error(rel, error);
   if (error > kOverrunNs) ++relay.overruns;
@@ -416,6 +418,7 @@ int run(runtime::ProgramOptions& o, const config::Scenario& sc) {
   j["clock_sync"] = sc.runtime.clock_sync ? "synchronized" : "none";
   j["ignored_other_pairs"] = core.ignored();
   j["overruns"] = relay.overruns;
+  j["publish_failures"] = relay.publish_failures;
   for (Direction d : {Direction::kForward, Direction::kBackward}) {
     nlohmann::json dj = direction_json(core.totals(d), core.total_release_errors(d));
     dj["upper_bound_s"] = core.upper_bound(d);

@@ -123,8 +123,8 @@ TEST(DdsTransport, RoundTripsEveryFieldBothWays) {
   constexpr int kDof = 7;
   constexpr std::int64_t kLast = 49;
   for (std::int64_t k = 0; k <= kLast; ++k) {
-    leader->publish(make_sample(7, 0, k, kDof));
-    follower->publish(make_sample(7, 1, k, kDof));
+    EXPECT_TRUE(leader->publish(make_sample(7, 0, k, kDof)));
+    EXPECT_TRUE(follower->publish(make_sample(7, 1, k, kDof)));
   }
   WireState at_follower, at_leader;
   bool got_f = false, got_l = false, resent = false;

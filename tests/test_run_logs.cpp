@@ -537,6 +537,8 @@ TEST(TeleopRun, ShortRunWritesTheSimOutputs) {
   for (const char* d : {"forward", "backward"})
     EXPECT_GT(j["runtime"]["channel"][d]["forwarded"].get<double>(), 0.0) << d;
   EXPECT_EQ(read_json(out / "scenario.json")["controller"]["type"], "pd_d");
+  for (const char* f : {"leader.json", "follower.json", "channel.json"})
+    EXPECT_EQ(read_json(out / f)["publish_failures"], 0) << f;
 }
 
 TEST(TeleopRun, BadCpuListIsExit2BeforeAnythingStarts) {

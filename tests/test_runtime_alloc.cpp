@@ -11,9 +11,12 @@
 
 #include <atomic>
 #include <chrono>
+#include <fstream>
 #include <list>
 #include <map>
 #include <mutex>
+#include <nlohmann/json.hpp>
+#include <string>
 #include <thread>
 
 #include "alloc_counter.hpp"
@@ -38,19 +41,24 @@ class MemoryBus final : public transport::Bus {
  public:
   class Writer final : public transport::StateWriter {
    public:
-    Writer(Topic& own, Topic& target) : own_(own), target_(target) { ++own_.writers; }
-    void publish(const transport::WireState& s) noexcept override {
+    Writer(Topic& own, Topic& target, bool refuse) : own_(own), target_(target), refuse_(refuse) {
+      ++own_.writers;
+    }
+    bool publish(const transport::WireState& s) noexcept override {
+      if (refuse_) return false;  // as a middleware that refuses the sample
       transport::WireState rx = s;
       rx.t_receive_ns = runtime::realtime_ns();
       const int n = target_.readers.load();
       int i = 0;
       for (auto it = target_.handlers.begin(); i < n; ++it, ++i) (*it)(rx);
+      return true;
     }
     int matched() const override { return target_.readers.load(); }
 
    private:
     Topic& own_;
     Topic& target_;
+    bool refuse_;
   };
   class Reader final : public transport::Subscription {
    public:
@@ -70,7 +78,7 @@ class MemoryBus final : public transport::Bus {
   // One pair only here: the partition is ignored.
   std::unique_ptr<transport::StateWriter> state_writer(const std::string& topic,
                                                        const std::string&) override {
-    return std::make_unique<Writer>(get(topic), get(topic + "/delayed"));
+    return std::make_unique<Writer>(get(topic), get(topic + "/delayed"), topic == refused_topic);
   }
   std::unique_ptr<transport::Subscription> state_reader(const std::string& topic,
                                                         const std::string&,
@@ -96,6 +104,7 @@ class MemoryBus final : public transport::Bus {
   std::unique_ptr<transport::Subscription> stats_reader(transport::StatsHandler) override {
     return nullptr;
   }
+  std::string refused_topic;  // writers created on this topic refuse every sample
 
  private:
   Topic& get(const std::string& name) {
@@ -104,6 +113,43 @@ class MemoryBus final : public transport::Bus {
   }
   std::mutex mu_;
   std::map<std::string, Topic> topics_;
+};
+
+// Options of an in-process endpoint for these tests: no real-time set-up, quiet.
+runtime::EndpointRunOptions test_options(const std::string& out_dir, double start_in_s,
+                                         double duration) {
+  runtime::EndpointRunOptions o;
+  o.start_at_ns = runtime::realtime_ns() + static_cast<std::int64_t>(start_in_s * 1e9);
+  o.duration = duration;
+  o.out_dir = out_dir;
+  o.quiet = true;
+  o.rt_priority = 0;  // no mlockall / SCHED_FIFO in a unit test
+  o.rx_priority = 0;
+  return o;
+}
+
+// Leader and follower, each run_endpoint on a thread of its own, over one bus.
+struct PairRun {
+  PairRun(const config::Scenario& s, const runtime::EndpointRunOptions& o,
+          const std::shared_ptr<MemoryBus>& bus) {
+    leader = std::thread([this, &s, o, bus] {
+      runtime::EndpointRunOptions lo = o;
+      lo.role = control::Role::kLeader;
+      rc_leader = runtime::run_endpoint(s, lo, bus, stop);
+    });
+    follower = std::thread([this, &s, o, bus] {
+      runtime::EndpointRunOptions fo = o;
+      fo.role = control::Role::kFollower;
+      rc_follower = runtime::run_endpoint(s, fo, bus, stop);
+    });
+  }
+  void join() {
+    leader.join();
+    follower.join();
+  }
+  const std::atomic<bool> stop{false};
+  int rc_leader = -1, rc_follower = -1;
+  std::thread leader, follower;
 };
 
 class RuntimeAlloc : public ::testing::TestWithParam<const char*> {};
@@ -116,25 +162,8 @@ TEST_P(RuntimeAlloc, SteadyStateLoopsAllocateNothing) {
                              R"(delay.forward={"type":"constant","value":0.02})",
                              R"(delay.backward={"type":"constant","value":0.02})"});
   auto bus = std::make_shared<MemoryBus>();
-  const std::atomic<bool> stop{false};
-  runtime::EndpointRunOptions o;
-  o.start_at_ns = runtime::realtime_ns() + 300'000'000;
-  o.duration = 0.6;
-  o.out_dir = dir.path().string();
-  o.quiet = true;
-  o.rt_priority = 0;  // no mlockall / SCHED_FIFO in a unit test
-  o.rx_priority = 0;
-  int rc_l = -1, rc_f = -1;
-  std::thread leader([&] {
-    runtime::EndpointRunOptions lo = o;
-    lo.role = control::Role::kLeader;
-    rc_l = runtime::run_endpoint(s, lo, bus, stop);
-  });
-  std::thread follower([&] {
-    runtime::EndpointRunOptions fo = o;
-    fo.role = control::Role::kFollower;
-    rc_f = runtime::run_endpoint(s, fo, bus, stop);
-  });
+  const runtime::EndpointRunOptions o = test_options(dir.path().string(), 0.3, 0.6);
+  PairRun run(s, o, bus);
   // Count from run time 0.15 s to 0.45 s: both loops are running, samples flow (the
   // in-memory channel has no delay), the log writer writes, the status thread reports.
   auto sleep_until = [&](double t) {
@@ -147,10 +176,9 @@ TEST_P(RuntimeAlloc, SteadyStateLoopsAllocateNothing) {
   sleep_until(0.45);
   g_counting = false;
   const long counted = g_allocations.load();
-  leader.join();
-  follower.join();
-  EXPECT_EQ(rc_l, 0);
-  EXPECT_EQ(rc_f, 0);
+  run.join();
+  EXPECT_EQ(run.rc_leader, 0);
+  EXPECT_EQ(run.rc_follower, 0);
   EXPECT_EQ(counted, 0) << "allocations while the loops ran";
   // The loops really ran and exchanged samples (else the test would prove nothing).
   const std::string fj =
@@ -159,5 +187,24 @@ TEST_P(RuntimeAlloc, SteadyStateLoopsAllocateNothing) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Controllers, RuntimeAlloc, ::testing::Values("afpd_d", "pd_d", "p_d"));
+
+// A write the middleware refuses is counted, not lost silently: the leader's writer
+// refuses everything, so every sample it tried (each tick and the final "stopped" one) is a
+// publish failure, and the follower, which never hears from it, counts none of its own.
+TEST(RuntimePublish, RefusedWritesAreCounted) {
+  teleop::testing::TempDir dir;
+  config::Scenario s = config::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/config/paper.json");
+  auto bus = std::make_shared<MemoryBus>();
+  bus->refused_topic = transport::kLeaderStateTopic;
+  PairRun run(s, test_options(dir.path().string(), 0.2, 0.3), bus);
+  run.join();
+  EXPECT_EQ(run.rc_leader, 0);
+  EXPECT_EQ(run.rc_follower, 0);
+  const nlohmann::json lj = nlohmann::json::parse(std::ifstream(dir.path() / "leader.json"));
+  const nlohmann::json fj = nlohmann::json::parse(std::ifstream(dir.path() / "follower.json"));
+  EXPECT_EQ(lj["publish_failures"].get<long>(), lj["ticks"].get<long>() + 1) << lj.dump(1);
+  EXPECT_EQ(fj["publish_failures"].get<long>(), 0);
+  EXPECT_EQ(fj["samples_received"].get<long>(), 0) << "nothing got through";
+}
 
 }  // namespace

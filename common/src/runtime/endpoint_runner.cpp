@@ -212,7 +212,7 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
   double last_accept_t = 0.0, flowing_since = -1.0, ramp_start = -1.0, prev_accept_t = -1.0;
   double measured_delay = 0.0;
   std::int64_t last_rx_seq = -1, echo_t_send = 0, echo_t_receive = 0;
-  std::uint64_t safe_holds = 0, overruns = 0, log_drops_seen = 0;
+  std::uint64_t safe_holds = 0, overruns = 0, log_drops_seen = 0, publish_failures = 0;
   bool diverged = false, interrupted = false;
   long k = k0;
   const bool know_rate = o.start_at_ns > 0;  // the channel's profile shares our t origin
@@ -319,7 +319,7 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
     tx.echo_t_send_ns = echo_t_send;
     tx.t_send_ns = realtime_ns();
     tx.echo_hold_ns = last_rx_seq >= 0 ? tx.t_send_ns - echo_t_receive : 0;
-    link->publish(tx);
+    if (!link->publish(tx)) ++publish_failures;
 
     // 6. the log row and the live status.
     const double track = is_leader ? (ep->q() - remote.q).norm() : (remote.q - ep->q()).norm();
@@ -385,7 +385,7 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
   tx.mode = transport::kWireStopped;
   tx.seq = k + 1;
   tx.t_send_ns = realtime_ns();
-  link->publish(tx);
+  if (!link->publish(tx)) ++publish_failures;
   status_stop.store(true);
   status_thread.join();
   {
@@ -421,6 +421,7 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
   j["clock_sync"] = rt.clock_sync ? "synchronized" : "none";
   j["period_jitter_us"] = percentiles_us(wake_late, true);
   j["overruns"] = overruns;
+  j["publish_failures"] = publish_failures;  // own samples the middleware refused
   nlohmann::json rej{{"total", validator.rejected()}};
   for (int r = 0; r < static_cast<int>(RejectReason::kCount); ++r)
     rej[reject_reason_name(static_cast<RejectReason>(r))] =

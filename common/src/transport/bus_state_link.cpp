@@ -29,7 +29,7 @@ class BusStateLink final : public StateLink {
     writer_.reset();
   }
 
-  void publish(const WireState& s) noexcept override { writer_->publish(s); }
+  bool publish(const WireState& s) noexcept override { return writer_->publish(s); }
 
   bool take_latest(WireState& out) noexcept override {
     bool found = false;

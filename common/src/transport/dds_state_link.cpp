@@ -128,7 +128,7 @@ class DdsStateWriter final : public StateWriter {
       : writer_(check_entity(dds_create_writer(participant, topic, qos, nullptr),
                              ("writer on " + name).c_str())) {}
 
-  void publish(const WireState& s) noexcept override {
+  bool publish(const WireState& s) noexcept override {
     // Built on the stack each call: no allocation, no shared state.
     teleop_idl_StateSample m{};
     m.pair = s.pair;
@@ -143,9 +143,9 @@ class DdsStateWriter final : public StateWriter {
     borrow_sequence(m.qd, s.qd.data(), s.n_joints, kSeqBound);
     borrow_sequence(m.tau, s.tau.data(), s.n_joints, kSeqBound);
     borrow_sequence(m.force, s.force.data(), s.n_force, kForceBound);
-    // A failed best-effort write is indistinguishable from a lost sample for the receiver;
-    // nothing useful to do about it inside a tick.
-    (void)dds_write(writer_.get(), &m);
+    // A failed best-effort write is a lost sample for the receiver; nothing useful to do
+    // about it inside a tick but to report it, so that the caller can count it.
+    return dds_write(writer_.get(), &m) == DDS_RETCODE_OK;
   }
 
   int matched() const override {

@@ -108,7 +108,9 @@ class StateWriter {
  public:
   virtual ~StateWriter() = default;
   /// Never blocks, never throws, allocates nothing: may run in a tick or a release thread.
-  virtual void publish(const WireState& s) noexcept = 0;
+  /// Returns false if the middleware refused the sample (it was not sent); the callers
+  /// count these (`publish_failures` in <role>.json and channel.json).
+  virtual bool publish(const WireState& s) noexcept = 0;
   /// Matched remote readers now.
   virtual int matched() const = 0;
 };
@@ -174,8 +176,9 @@ class StateLink {
 
   /// Send the own state. n_joints / n_force beyond the capacities are clamped. Delivery
   /// is best effort: a lost sample is the network's loss, the endpoint's zero-order hold
-  /// covers it (system.md, "Endpoint behaviour under faults").
-  virtual void publish(const WireState& s) noexcept = 0;
+  /// covers it (system.md, "Endpoint behaviour under faults"). Returns false if the
+  /// sample could not be handed to the middleware (StateWriter::publish).
+  virtual bool publish(const WireState& s) noexcept = 0;
 
   /// The newest (highest seq) remote sample of this link's pair received since the last
   /// call, with t_receive_ns; false if none arrived. Older samples received meanwhile are
