@@ -67,14 +67,22 @@ double percentile(const std::vector<double>& sorted, double p) {
   return sorted[std::min(i, sorted.size() - 1)];
 }
 
+// Cyclone's receive threads to the programs' priority; says so if none was found. Call it
+// after a match, as the programs do: the threads name themselves only once running.
+void promote_receive_threads(const Options& o) {
+  const int prio = teleop::runtime::receive_priority(o.rt_priority, o.rx_priority);
+  if (prio > 0 && teleop::runtime::promote_dds_receive_threads(kProgram, prio, false) == 0)
+    std::cerr << kProgram << ": warning: no DDS receive thread found to run at SCHED_FIFO " << prio
+              << "\n";
+}
+
 int run_source(transport::Bus& bus, const Options& o, const std::atomic<bool>& stop) {
   auto w = bus.state_writer(kInTopic, transport::pair_partition(0));
   if (!wait_matched([&] { return w->matched(); }, o.match_timeout, stop)) {
     std::cerr << kProgram << ": source: no relay matched within " << o.match_timeout << " s\n";
     return kExitDds;
   }
-  teleop::runtime::promote_dds_receive_threads(
-      kProgram, teleop::runtime::receive_priority(o.rt_priority, o.rx_priority), true);
+  promote_receive_threads(o);
   teleop::runtime::enter_realtime(kProgram, o.rt_priority, false);
   // Discovery of the relay's writer by the sink takes a moment after we matched.
   teleop::runtime::sleep_until_monotonic(teleop::runtime::monotonic_ns() + 1'000'000'000, &stop);
@@ -101,8 +109,11 @@ int run_relay(transport::Bus& bus, const Options& o, const std::atomic<bool>& st
   transport::StateWriter* out = w.get();
   auto r = bus.state_reader(kInTopic, transport::pair_partition(0),
                             [out](const transport::WireState& s) { out->publish(s); });
-  teleop::runtime::promote_dds_receive_threads(
-      kProgram, teleop::runtime::receive_priority(o.rt_priority, o.rx_priority), true);
+  if (!wait_matched([&] { return r->matched(); }, o.timeout, stop)) {
+    std::cerr << kProgram << ": relay: no source matched within " << o.timeout << " s\n";
+    return kExitDds;
+  }
+  promote_receive_threads(o);
   const std::int64_t end =
       teleop::runtime::monotonic_ns() + static_cast<std::int64_t>(o.timeout * 1e9);
   while (!stop.load() && teleop::runtime::monotonic_ns() < end)
@@ -121,8 +132,11 @@ int run_sink(transport::Bus& bus, const Options& o, const std::atomic<bool>& sto
         lat_us[i] = 1e-3 * static_cast<double>(s.t_receive_ns - s.t_send_ns);
         n.store(i + 1, std::memory_order_release);
       });
-  teleop::runtime::promote_dds_receive_threads(
-      kProgram, teleop::runtime::receive_priority(o.rt_priority, o.rx_priority), true);
+  if (!wait_matched([&] { return r->matched(); }, o.timeout, stop)) {
+    std::cerr << kProgram << ": sink: no relay matched within " << o.timeout << " s\n";
+    return kExitDds;
+  }
+  promote_receive_threads(o);
   const std::int64_t end =
       teleop::runtime::monotonic_ns() + static_cast<std::int64_t>(o.timeout * 1e9);
   while (n.load(std::memory_order_acquire) < capacity) {

@@ -10,6 +10,12 @@ OUT="${2:?OUT_DIR}"
 rm -rf "$OUT"
 "$ROOT/bench/runtime_bench.sh" --bin "$BIN" --duration 3 --pairs 1 --ddsperf-duration 1 \
   --floor-duration 0 --wait-load 0 --domain 100 --ddsperf-domain 110 --out "$OUT"
+# The probe must have found Cyclone's receive threads to make real-time (a permission
+# warning, as a non-root user, is fine).
+if grep -l "no DDS receive thread found" "$OUT"/relay/*.log; then
+  echo "runtime_bench smoke: relay_probe ran without real-time receive threads" >&2
+  exit 1
+fi
 python3 - "$OUT/results.json" <<'PY'
 import json, sys
 r = json.load(open(sys.argv[1]))

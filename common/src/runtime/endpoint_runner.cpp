@@ -221,8 +221,8 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
 
   // Cyclone's receive threads stamp the arrival times and fill the mailbox: real-time, at
   // the loop's priority by default (--rx-priority), so that other processes' loops do not
-  // delay them (docs/runtime.md; one below or one above the loop measured worse with
-  // several pairs). After matching: the threads name themselves only once running.
+  // delay them (docs/runtime.md; one below or one above the loop measured worse at 10
+  // pairs). After matching: the threads name themselves only once running.
   promote_dds_receive_threads(program.c_str(), o.rx_priority, o.quiet);
   enter_realtime(program.c_str(), o.rt_priority, o.quiet);  // after the helper threads started
   for (; k <= K; ++k) {

@@ -79,8 +79,9 @@ int promote_threads(const char* program, std::initializer_list<const char*> name
                     bool quiet);
 /// The SCHED_FIFO priority of Cyclone's receive threads (--rx-priority): rx_priority if
 /// given (>= 0), else the loop's rt_priority. Equal by default because that measured best
-/// with several pairs on 2 vCPUs: one above the loops, the receive threads (the channel's
-/// relay every pair's samples) starved the loops and each other at 4 and 10 pairs. With a
+/// with many pairs on 2 vCPUs: one above the loops, the receive threads (the channel's
+/// relay every pair's samples) starved the loops at 10 pairs (and with only the endpoints'
+/// above, the channel's starved at 4 and 10). With a
 /// pair's three programs on one CPU (--cpus), one above gives the lowest latency: a sample
 /// arriving during a tick then does not wait for the tick (docs/results.md).
 inline int receive_priority(int rt_priority, int rx_priority) noexcept {
