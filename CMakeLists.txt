@@ -3,6 +3,7 @@ project(teleop VERSION 0.1.0 LANGUAGES CXX)
 
 option(TELEOP_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(TELEOP_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(TELEOP_WERROR "Treat compiler warnings as errors (scripts/test and scripts/demo set it)" OFF)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -11,6 +12,8 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+# The compile commands database for clang-tidy (scripts/tidy) and editors.
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 # Everything we need comes from Debian packages; nothing is downloaded.
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -21,7 +24,8 @@ find_package(Threads REQUIRED)
 find_package(CycloneDDS REQUIRED)
 
 add_library(teleop_warnings INTERFACE)
-target_compile_options(teleop_warnings INTERFACE -Wall -Wextra -Wpedantic)
+target_compile_options(teleop_warnings INTERFACE -Wall -Wextra -Wpedantic
+  $<$<BOOL:${TELEOP_WERROR}>:-Werror>)
 
 add_subdirectory(common)
 add_subdirectory(tools)

@@ -7,10 +7,18 @@ target_compile_definitions(bench_core PRIVATE TELEOP_SOURCE_DIR="${PROJECT_SOURC
 add_executable(relay_probe relay_probe.cpp)
 target_link_libraries(relay_probe PRIVATE teleop::runtime teleop_warnings)
 
-# The benchmark script end to end, shortest form (bench/smoke_test.sh): a broken script or a
-# missing figure fails; slow figures do not. Domains 100.. and 109..111: none of the other
-# DDS tests use them, and the lock keeps it away from those tests anyway.
+# The platform's wake-up floor of bench/runtime_bench.sh (no project code: a bare loop).
+add_executable(sleep_floor sleep_floor.cpp)
+target_link_libraries(sleep_floor PRIVATE teleop_warnings)
+
 if(TELEOP_BUILD_TESTS)
+  # The benchmark's analysis on a synthetic run (every verdict and ratio known).
+  find_package(Python3 REQUIRED COMPONENTS Interpreter)
+  add_test(NAME runtime_bench_report_test
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_runtime_bench_report.py)
+  # The benchmark script end to end, shortest form (bench/smoke_test.sh): a broken script
+  # or a missing figure fails; slow figures do not. Domains 100.. and 109..111: none of the
+  # other DDS tests use them, and the lock keeps it away from those tests anyway.
   add_test(NAME runtime_bench_smoke
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/smoke_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
       ${CMAKE_BINARY_DIR}/bench-smoke)

@@ -35,7 +35,10 @@ teleop_install() {
 
 teleop_build() {
   echo "== building in $TELEOP_BUILD"
-  cmake -S "$TELEOP_ROOT" -B "$TELEOP_BUILD" -DCMAKE_BUILD_TYPE=Release >/dev/null
+  # Warnings are errors here (the tree is kept warning-free on Debian 12's g++ 12);
+  # TELEOP_WERROR=OFF in the environment builds anyway with another compiler.
+  cmake -S "$TELEOP_ROOT" -B "$TELEOP_BUILD" -DCMAKE_BUILD_TYPE=Release \
+    -DTELEOP_WERROR="${TELEOP_WERROR:-ON}" >/dev/null
   cmake --build "$TELEOP_BUILD" -j"$(nproc)"
 }
 

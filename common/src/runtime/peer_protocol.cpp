@@ -293,10 +293,8 @@ PeerProtocol::Step PeerProtocol::update(double t) noexcept {
       enter_safe_hold(HoldReason::kPeerStopped, step);
     else if (session_changed_)
       enter_safe_hold(HoldReason::kNewSession, step);
-    else if (resync_pending_)  // nothing was accepted for longer than the watchdog time
-      enter_safe_hold(HoldReason::kWatchdog, step);
-    else if (t - last_accept_t_ > c_.watchdog_timeout)
-      enter_safe_hold(HoldReason::kWatchdog, step);
+    else if (resync_pending_ || t - last_accept_t_ > c_.watchdog_timeout)
+      enter_safe_hold(HoldReason::kWatchdog, step);  // a re-anchor means the same: silence
   } else if (mode_ == transport::kWireSafeHold && !step.entered_safe_hold) {
     if (duplicate) {
       flowing_since_ = t;  // the re-arm waits rearm_time after the duplicate is gone
