@@ -3,6 +3,7 @@ project(teleop VERSION 0.1.0 LANGUAGES CXX)
 
 option(TELEOP_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(TELEOP_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(TELEOP_FUZZ "Build the fuzz targets with libFuzzer, ASan and UBSan (clang; scripts/fuzz)" OFF)
 option(TELEOP_WERROR "Treat compiler warnings as errors (scripts/test and scripts/demo set it)" OFF)
 
 set(CMAKE_CXX_STANDARD 17)
@@ -23,6 +24,16 @@ find_package(Threads REQUIRED)
 # The distributed runtime (idl/, transport, the three programs) is the product: required.
 find_package(CycloneDDS REQUIRED)
 
+if(TELEOP_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "TELEOP_FUZZ needs clang (libFuzzer): CXX=clang++-14")
+  endif()
+  # Everything instrumented for coverage and checked; only the fuzz targets link libFuzzer.
+  add_compile_options(-fsanitize=address,undefined,fuzzer-no-link -fno-sanitize-recover=undefined
+    -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 add_library(teleop_warnings INTERFACE)
 target_compile_options(teleop_warnings INTERFACE -Wall -Wextra -Wpedantic
   $<$<BOOL:${TELEOP_WERROR}>:-Werror>)
@@ -40,3 +51,4 @@ endif()
 if(TELEOP_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+add_subdirectory(fuzz)

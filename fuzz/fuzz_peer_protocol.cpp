@@ -88,7 +88,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
     WireState s;
     s.pair = (op & 1) ? 1 : r.take<std::uint8_t>();
-    s.role = (op & 2) ? tp::kWireLeader : r.take<std::uint8_t>();
+    s.role = (op & 2) ? static_cast<std::uint8_t>(tp::kWireLeader) : r.take<std::uint8_t>();
     s.session = (op & 4) ? 1 + (r.take<std::uint8_t>() & 3) : r.take<std::uint64_t>();
     const std::uint8_t seq_how = r.take<std::uint8_t>();
     // Near the last accepted seq (wrapping, not overflowing), or anything.

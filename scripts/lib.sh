@@ -17,9 +17,17 @@ TELEOP_PACKAGES=(
   docker-compose  # tests/test_deploy.cpp validates deploy/docker-compose.yml with it
 )
 
+# What only the tests add (scripts/test): libFuzzer and its runtimes for the fuzz ctests
+# (scripts/fuzz), iproute2 for the three-namespace test (deploy/netns/run.sh).
+TELEOP_TEST_PACKAGES=(clang libclang-rt-14-dev iproute2)
+
+# teleop_install [PACKAGE...]: installs those of TELEOP_PACKAGES (or of the given list)
+# that are missing.
 teleop_install() {
   local missing=()
-  for p in "${TELEOP_PACKAGES[@]}"; do
+  local wanted=("$@")
+  [ ${#wanted[@]} -gt 0 ] || wanted=("${TELEOP_PACKAGES[@]}")
+  for p in "${wanted[@]}"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
   done
   if [ ${#missing[@]} -eq 0 ]; then
@@ -33,12 +41,45 @@ teleop_install() {
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
 }
 
+TELEOP_BUILD_TYPE=Release
+TELEOP_CMAKE_ARGS=()
+TELEOP_CTEST_ARGS=()
+
+# teleop_sanitize address,undefined | thread: the next teleop_build goes to a folder of its
+# own with the sanitizers on, and the tests run under options that make any report fatal.
+teleop_sanitize() {
+  local list="$1" flags
+  case "$list" in
+    address,undefined | undefined,address | address | undefined)
+      flags="-fsanitize=$list -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
+      export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1"
+      export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+      ;;
+    thread)
+      flags="-fsanitize=thread -fno-omit-frame-pointer"
+      export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$TELEOP_ROOT/tests/tsan.supp"
+      ;;
+    *)
+      echo "scripts/test: --sanitize: expected address,undefined or thread, got '$list'" >&2
+      exit 2
+      ;;
+  esac
+  TELEOP_BUILD="$TELEOP_ROOT/build-sanitize-${list//,/-}"
+  TELEOP_BUILD_TYPE=RelWithDebInfo
+  TELEOP_CMAKE_ARGS=(-DCMAKE_CXX_FLAGS="$flags" -DCMAKE_EXE_LINKER_FLAGS="$flags"
+                     -DTELEOP_BUILD_BENCH=OFF)
+  # Not under sanitizers: the coverage-guided fuzz run (a clang build of its own, with
+  # ASan/UBSan already) and the timing benchmarks' smoke test (a 2-20x slower binary).
+  TELEOP_CTEST_ARGS=(-LE fuzz -E "runtime_bench_smoke")
+  echo "== sanitizers: $list in $TELEOP_BUILD"
+}
+
 teleop_build() {
   echo "== building in $TELEOP_BUILD"
   # Warnings are errors here (the tree is kept warning-free on Debian 12's g++ 12);
   # TELEOP_WERROR=OFF in the environment builds anyway with another compiler.
-  cmake -S "$TELEOP_ROOT" -B "$TELEOP_BUILD" -DCMAKE_BUILD_TYPE=Release \
-    -DTELEOP_WERROR="${TELEOP_WERROR:-ON}" >/dev/null
+  cmake -S "$TELEOP_ROOT" -B "$TELEOP_BUILD" -DCMAKE_BUILD_TYPE="$TELEOP_BUILD_TYPE" \
+    -DTELEOP_WERROR="${TELEOP_WERROR:-ON}" "${TELEOP_CMAKE_ARGS[@]}" >/dev/null
   cmake --build "$TELEOP_BUILD" -j"$(nproc)"
 }
 

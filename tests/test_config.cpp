@@ -169,6 +169,44 @@ std::vector<ErrorCase> error_cases() {
       {"EtaModeUnknown", [](json& j) { j["controller"]["eta"]["mode"] = "sometimes"; },
        "controller.eta.mode", true},
       {"NotAnObject", [](json& j) { j["operator"] = 3; }, "operator", true},
+      // Bounds (issue 10): each value here crashed, hung or allocated without bound.
+      {"ConstantDelayOneBillionSeconds",
+       [](json& j) {
+         j["delay"]["forward"] = {{"type", "constant"}, {"value", 1e9}};
+       },
+       "delay.forward.value", true},
+      {"DurationHuge", [](json& j) { j["duration"] = 1e300; }, "duration", false},
+      {"TooManyTicks", [](json& j) { j["duration"] = 86400.0; }, "duration", false},
+      {"ControlPeriodPicoseconds", [](json& j) { j["control_period"] = 1e-12; }, "control_period",
+       true},
+      {"OuGridTooFine",
+       [](json& j) {
+         j["delay"]["forward"] = {{"type", "ou"}, {"mean", 0.05}, {"sigma", 0.01},
+                                  {"tau", 0.1},   {"max", 0.2},   {"dt", 1e-6}};
+       },
+       "delay.forward.dt", false},
+      {"SinesReachBeyondTenSeconds",
+       [](json& j) {
+         j["delay"]["forward"] = {{"type", "sines"},
+                                  {"mean", 9.0},
+                                  {"terms", {{{"amplitude", 5.0}, {"omega", 1.0}}}}};
+       },
+       "delay.forward.type", true},
+      {"SubstepsHuge", [](json& j) { j["physics_substeps"] = 100000; }, "physics_substeps", true},
+      {"ThirtyThreeJoints",
+       [](json& j) {
+         j["leader"]["robot"] = {{"model", "planar"},
+                                 {"m", std::vector<double>(33, 1.0)},
+                                 {"l", std::vector<double>(33, 0.1)},
+                                 {"I", std::vector<double>(33, 0.0)}};
+       },
+       "leader.robot.m", true},
+      {"FlsSetsHuge", [](json& j) { j["controller"]["fls"]["sets_per_input"] = 1000; },
+       "controller.fls.sets_per_input", true},
+      {"WatchdogAnHour", [](json& j) { j["runtime"]["watchdog_timeout"] = 3600.0; },
+       "runtime.watchdog_timeout", true},
+      {"WallStiffnessInfinite", [](json& j) { j["environment"]["K"] = 1e300; }, "environment.K",
+       true},
   };
 }
 
@@ -201,6 +239,111 @@ INSTANTIATE_TEST_SUITE_P(Cases, ConfigErrors, ::testing::ValuesIn(error_cases())
 
 // ---------------------------------------------------------------------------------------
 // File-level errors.
+
+// 100 000 nested arrays crashed the reader (a stack overflow formatting the error).
+TEST_F(SimCli, DeepNestingIsRejected) {
+  const std::string deep = std::string(100000, '[') + std::string(100000, ']');
+  const std::string file = write_text(deep, "deep.json");
+  CommandResult r = sim(file);
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find(file + ": nested deeper than 64 levels"), std::string::npos)
+      << r.output;
+  r = sim(kPaper, "--set delay.forward=@" + shell_quote(file));
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("--set delay.forward: " + file + ": nested deeper"), std::string::npos)
+      << r.output;
+  r = sim(kPaper, "--set 'x=" + std::string(70, '[') + std::string(70, ']') + "'");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("nested deeper"), std::string::npos) << r.output;
+  // 64 levels are fine (the error is then about the unknown key, not the depth).
+  r = sim(kPaper, "--set 'x=" + std::string(60, '[') + std::string(60, ']') + "'");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("x: unknown key"), std::string::npos) << r.output;
+}
+
+TEST_F(SimCli, DuplicateKeysAreRejected) {
+  std::string text = paper().dump(2);
+  text.insert(text.find('{') + 1, "\"duration\": 7,");
+  const std::string file = write_text(text, "dup.json");
+  CommandResult r = sim(file);
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("the key \"duration\" appears twice"), std::string::npos) << r.output;
+  expect_config_error(file, {}, file);
+  // Nested: the message gives the key's path.
+  const std::string profile =
+      write_text(R"({"type": "constant", "value": 0.1, "value": 0.2})", "p.json");
+  r = sim(kPaper, "--set delay.forward=@" + shell_quote(profile));
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("the key \"value\" appears twice"), std::string::npos) << r.output;
+  text = paper().dump(2);
+  const size_t kb = text.find("\"kb\"");
+  ASSERT_NE(kb, std::string::npos);
+  text.insert(kb, "\"kd\": 1.0, ");
+  r = sim(write_text(text, "dup2.json"));
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("the key \"controller.kd\" appears twice"), std::string::npos)
+      << r.output;
+}
+
+// A directory or a device where a file belongs aborted (an uncaught ios_failure) or read
+// without end (/dev/zero).
+TEST_F(SimCli, OnlyRegularFilesAreRead) {
+  CommandResult r = sim(dir_.string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("expected the scenario file to be a regular file, it is a directory"),
+            std::string::npos)
+      << r.output;
+  r = sim(kPaper, "--set delay.forward=@" + shell_quote(dir_.string()));
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("--set delay.forward: "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("it is a directory"), std::string::npos) << r.output;
+  r = sim("/dev/zero");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("it is a character device"), std::string::npos) << r.output;
+  r = sim(kPaper, R"(--set 'delay.forward={"type":"trace","file":"/dev/zero"}')");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("delay.forward.file: "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("character device"), std::string::npos) << r.output;
+  r = sim(kPaper, R"(--set 'operator.reference={"type":"replay","file":"/dev/zero"}')");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("operator.reference.file: "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("character device"), std::string::npos) << r.output;
+}
+
+// The bounds hold in every command that reads a scenario, `teleop run` and the programs
+// included (a delay of 1e300 s in `teleop run` relayed nothing and exited 0).
+TEST_F(SimCli, BoundsHoldInEveryCommand) {
+  const std::string huge_delay = R"(--set 'delay.forward={"type":"constant","value":1e300}')";
+  for (const char* cmd : {"check ", "run "}) {
+    const CommandResult r = run_teleop(cmd + shell_quote(kPaper) + " " + huge_delay);
+    EXPECT_EQ(r.code, 2) << cmd << r.output;
+    EXPECT_NE(r.output.find("delay.forward.value: expected a number in [0, 10]"),
+              std::string::npos)
+        << cmd << r.output;
+  }
+  const CommandResult r =
+      teleop::testing::run_command(shell_quote(std::string(TELEOP_BIN_DIR) + "/teleop-leader") + " --config " +
+                  shell_quote(kPaper) + " --domain 7 --duration 1e300 --out " +
+                  shell_quote((dir_ / "o").string()) + " 2>&1");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("duration: expected a number in (0, 86400]"), std::string::npos)
+      << r.output;
+}
+
+// `teleop sim` printed "wrote …" and exited 0 when the disk was full: /dev/full stands in.
+TEST_F(SimCli, AFailedWriteExitsOne) {
+  for (const char* name : {"summary.json", "pd_d.csv"}) {
+    const fs::path out = dir_ / (std::string("full_") + name);
+    fs::create_directories(out);
+    fs::create_symlink("/dev/full", out / name);
+    const CommandResult r = run_teleop("sim " + shell_quote(kPaper) +
+                                       " --controller pd_d --duration 0.5 --quiet --out " +
+                                       shell_quote(out.string()));
+    EXPECT_EQ(r.code, 1) << name << r.output;
+    EXPECT_NE(r.output.find("write failed"), std::string::npos) << name << r.output;
+    EXPECT_EQ(r.output.find("wrote"), std::string::npos) << name << r.output;
+  }
+}
 
 TEST_F(SimCli, InvalidJsonSyntax) {
   std::string text = paper().dump(2);

@@ -473,6 +473,32 @@ TEST(RunLogsRuntime, CopiesTheProgramsCountersIntoRuntime) {
   EXPECT_NE(warnings[1].find(p("channel.json") + ": missing"), std::string::npos) << warnings[1];
 }
 
+// A run that ends before t_settle (a killed peer, Ctrl-C) has no tracking error: the
+// summary says null and why, never 0 (issue 10).
+TEST_F(RunLogs, RunEndingBeforeSettleHasNullTrackingError) {
+  write_logs(500, 500);  // ticks 0..499; the settle tick is 600
+  const runtime::MergedLogs m = merge();
+  EXPECT_FALSE(m.metrics.has_tracking_error());
+  EXPECT_EQ(m.metrics.settle_tick, 600);
+  const io::ControllerSummary c =
+      runtime::run_controller_summary(*scenario_, control::ControllerType::kAfpdD, m, 1.0);
+  const nlohmann::json j = runtime::run_summary_json(*scenario_, c, nlohmann::json::object());
+  const nlohmann::json& a = j["controllers"]["afpd_d"];
+  EXPECT_TRUE(a["rms_tracking_error"].is_null()) << a.dump();
+  EXPECT_TRUE(a["rms_delayed_tracking_error"].is_null()) << a.dump();
+  EXPECT_NE(a.value("rms_unavailable", "").find("ended before t_settle (tick 600)"),
+            std::string::npos)
+      << a.dump();
+  EXPECT_TRUE(a["max_abs_energy_error"].is_number());  // the other metrics are still there
+  // One tick past the settle tick is enough for a number.
+  write_logs(602, 602);
+  const runtime::MergedLogs m2 = merge();
+  EXPECT_TRUE(m2.metrics.has_tracking_error());
+  EXPECT_EQ(m2.metrics.settled_ticks, 2);
+  EXPECT_TRUE(io::metrics_json(m2.metrics)["rms_tracking_error"].is_number());
+  EXPECT_FALSE(io::metrics_json(m2.metrics).contains("rms_unavailable"));
+}
+
 TEST_F(RunLogs, SummaryHasTheSimSchemaPlusRuntime) {
   write_logs(rows_, rows_);
   const runtime::MergedLogs m = merge();

@@ -269,8 +269,9 @@ void print_result(const std::string& controller, const runtime::MergedLogs& m,
   const sim::Metrics& x = m.metrics;
   std::printf("%-11s %10s %10s %10s %10s %10s %9s %9s\n", "controller", "rms_track", "rms_dtrack",
               "max|eE|", "final_eE", "rms_eE", "max_Fe", "wall_s");
-  std::printf("%-11s %10.5f %10.5f %10.6f %10.6f %10.6f %9.4f %9.2f\n", controller.c_str(),
-              x.rms_tracking_error, x.rms_delayed_tracking_error, x.max_abs_energy_error,
+  std::printf("%-11s %10s %10s %10.6f %10.6f %10.6f %9.4f %9.2f\n", controller.c_str(),
+              io::rms_text(x, x.rms_tracking_error).c_str(),
+              io::rms_text(x, x.rms_delayed_tracking_error).c_str(), x.max_abs_energy_error,
               x.final_energy_error, x.rms_energy_error, x.max_contact_force, wall);
   auto num = [](const nlohmann::json& j, const char* a, const char* b = nullptr) -> std::string {
     const nlohmann::json* v = &j;

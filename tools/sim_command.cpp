@@ -54,9 +54,11 @@ void print_table(const std::vector<sim::SimulationResult>& results) {
               "wall_ms");
   for (const auto& r : results) {
     const auto& m = r.metrics;
-    std::printf("%-11s %10.5f %10.5f %10.6f %10.6f %10.6f %10.6f %10.6f %9.4f %9.2f\n",
-                control::controller_type_name(r.controller), m.rms_tracking_error,
-                m.rms_delayed_tracking_error, m.max_abs_energy_error, m.final_energy_error,
+    std::printf("%-11s %10s %10s %10.6f %10.6f %10.6f %10.6f %10.6f %9.4f %9.2f\n",
+                control::controller_type_name(r.controller),
+                io::rms_text(m, m.rms_tracking_error).c_str(),
+                io::rms_text(m, m.rms_delayed_tracking_error).c_str(), m.max_abs_energy_error,
+                m.final_energy_error,
                 m.rms_energy_error, m.final_follower_energy, m.final_leader_energy,
                 m.max_contact_force, 1e3 * r.wall_time_s);
   }

@@ -1,9 +1,11 @@
 #include "teleop/config/json_reader.hpp"
 
+#include "teleop/util/file_input.hpp"
+
 #include <cmath>
-#include <fstream>
 #include <regex>
 #include <sstream>
+#include <vector>
 
 namespace teleop::config {
 
@@ -15,45 +17,69 @@ std::string describe_json(const json& v) {
   return s;
 }
 
-namespace {
-const char* check_phrase(Check c) {
-  switch (c) {
-    case Check::kAny:
-      return "a finite number";
-    case Check::kPositive:
-      return "a number > 0";
-    case Check::kNonNegative:
-      return "a number >= 0";
-    case Check::kUnit:
-      return "a number in [0, 1]";
-    case Check::kUnitOpen:
-      return "a number in [0, 1)";
-  }
-  return "a number";
-}
-bool passes(double v, Check c) {
+bool Range::contains(double v) const noexcept {
   if (!std::isfinite(v)) return false;
-  switch (c) {
-    case Check::kAny:
-      return true;
-    case Check::kPositive:
-      return v > 0;
-    case Check::kNonNegative:
-      return v >= 0;
-    case Check::kUnit:
-      return v >= 0 && v <= 1;
-    case Check::kUnitOpen:
-      return v >= 0 && v < 1;
-  }
-  return false;
+  const bool lo_ok = lo_open ? v > lo : v >= lo;
+  const bool hi_ok = hi_open ? v < hi : v <= hi;
+  return lo_ok && hi_ok;
 }
-}  // namespace
 
-void check_value(double v, Check c, const std::string& path) {
-  if (!passes(v, c)) {
+std::string Range::phrase() const {
+  std::ostringstream s;
+  s << "a number in " << (lo_open ? '(' : '[') << lo << ", " << hi << (hi_open ? ')' : ']');
+  return s.str();
+}
+
+void check_value(double v, Range r, const std::string& path) {
+  if (!r.contains(v)) {
     std::ostringstream s;
-    s << "expected " << check_phrase(c) << ", got " << v;
+    s << "expected " << r.phrase() << ", got " << v;
     throw ConfigError(path, s.str());
+  }
+}
+
+json parse_config_json(const std::string& text, const std::string& where) {
+  // The callback sees every event with its depth: it stops a deep document before the
+  // tree is built, and keeps one set of keys per open object (with the keys' path).
+  struct Open {
+    std::set<std::string> keys;
+    std::string path;
+  };
+  std::vector<Open> open;
+  std::string last_key;
+  const json::parser_callback_t check = [&](int depth, json::parse_event_t event, json& parsed) {
+    if (depth > kMaxJsonDepth)
+      throw ConfigError(where, "nested deeper than " + std::to_string(kMaxJsonDepth) +
+                                   " levels (objects and arrays)");
+    switch (event) {
+      case json::parse_event_t::object_start: {
+        std::string path = open.empty() ? std::string() : open.back().path;
+        if (!open.empty() && !last_key.empty()) path += (path.empty() ? "" : ".") + last_key;
+        open.push_back(Open{{}, path});
+        last_key.clear();
+        break;
+      }
+      case json::parse_event_t::object_end:
+        if (!open.empty()) open.pop_back();
+        last_key.clear();
+        break;
+      case json::parse_event_t::key:
+        last_key = parsed.get<std::string>();
+        if (!open.empty() && !open.back().keys.insert(last_key).second) {
+          const std::string& at = open.back().path;
+          throw ConfigError(where, "the key \"" + (at.empty() ? "" : at + ".") + last_key +
+                                       "\" appears twice in one object; keep one");
+        }
+        break;
+      default:
+        break;
+    }
+    return true;
+  };
+  try {
+    return json::parse(text, check, /*allow_exceptions=*/true, /*ignore_comments=*/true);
+  } catch (const json::exception& e) {  // parse_error, out_of_range (1e999)
+    throw ConfigError(where, std::string("not valid JSON: ") + e.what());
   }
 }
 
@@ -83,18 +109,17 @@ const json& JsonObject::raw(const char* key) const { return get(key); }
 
 JsonObject JsonObject::object(const char* key) const { return JsonObject(get(key), path(key)); }
 
-double JsonObject::number(const char* key, Check c) const {
+double JsonObject::number(const char* key, Range r) const {
   const json& v = get(key);
   if (!v.is_number())
-    throw ConfigError(path(key),
-                      std::string("expected ") + check_phrase(c) + ", got " + describe_json(v));
+    throw ConfigError(path(key), "expected " + r.phrase() + ", got " + describe_json(v));
   const double x = v.get<double>();
-  check_value(x, c, path(key));
+  check_value(x, r, path(key));
   return x;
 }
 
-double JsonObject::number_or(const char* key, double fallback, Check c) const {
-  return has(key) ? number(key, c) : fallback;
+double JsonObject::number_or(const char* key, double fallback, Range r) const {
+  return has(key) ? number(key, r) : fallback;
 }
 
 long JsonObject::integer(const char* key, long min_value, long max_value) const {
@@ -134,7 +159,7 @@ std::string JsonObject::choice_or(const char* key, const char* fallback,
   return has(key) ? choice(key, allowed) : std::string(fallback);
 }
 
-Eigen::VectorXd JsonObject::vector(const char* key, int size, Check c) const {
+Eigen::VectorXd JsonObject::vector(const char* key, int size, Range r) const {
   const json& v = get(key);
   const std::string form = size >= 0 ? "an array of " + std::to_string(size) + " numbers"
                                      : std::string("a non-empty array of numbers");
@@ -144,10 +169,9 @@ Eigen::VectorXd JsonObject::vector(const char* key, int size, Check c) const {
   for (size_t i = 0; i < v.size(); ++i) {
     const std::string p = path(key) + "[" + std::to_string(i) + "]";
     if (!v[i].is_number())
-      throw ConfigError(
-          p, std::string("expected ") + check_phrase(c) + ", got " + describe_json(v[i]));
+      throw ConfigError(p, "expected " + r.phrase() + ", got " + describe_json(v[i]));
     out[static_cast<Eigen::Index>(i)] = v[i].get<double>();
-    check_value(out[static_cast<Eigen::Index>(i)], c, p);
+    check_value(out[static_cast<Eigen::Index>(i)], r, p);
   }
   return out;
 }
@@ -179,24 +203,26 @@ void apply_override(json& j, const std::string& assignment) {
   const std::string text = assignment.substr(eq + 1);
   json value;
   if (!text.empty() && text[0] == '@') {
-    std::ifstream in(text.substr(1));
-    if (!in) throw ConfigError("--set " + key, "cannot read the file " + text.substr(1));
+    const std::string file = text.substr(1);
+    std::string content;
     try {
-      value = json::parse(in, nullptr, true, /*ignore_comments=*/true);
-    } catch (const json::exception& e) {  // parse_error, out_of_range (1e999)
-      throw ConfigError("--set " + key, text.substr(1) + " is not valid JSON: " + e.what());
+      content = util::read_regular_file(file, "file", util::kMaxConfigFileBytes);
+    } catch (const std::runtime_error& e) {
+      throw ConfigError("--set " + key, e.what());
+    }
+    try {
+      value = parse_config_json(content, file);
+    } catch (const ConfigError& e) {
+      throw ConfigError("--set " + key, file + ": " + e.message());
     }
   } else {
-    try {
-      value = json::parse(text);
-    } catch (const json::out_of_range&) {
-      throw ConfigError("--set " + key, "the number " + text + " is out of range");
-    } catch (const json::parse_error&) {
-      static const std::regex bare("[A-Za-z_][A-Za-z0-9_.\\-]*");
-      if (!std::regex_match(text, bare))
-        throw ConfigError("--set " + key, "expected a JSON value, got '" + text + "'");
-      value = text;  // a bare word is a string: --set controller.type=pd_d
-    }
+    // A bare word is a string (--set controller.type=pd_d); anything else is JSON.
+    static const std::regex bare("[A-Za-z_][A-Za-z0-9_.\\-]*");
+    const bool literal = text == "true" || text == "false" || text == "null";
+    if (!literal && std::regex_match(text, bare))
+      value = text;
+    else
+      value = parse_config_json(text, "--set " + key);
   }
   json* node = &j;
   std::string walked;
@@ -204,6 +230,9 @@ void apply_override(json& j, const std::string& assignment) {
   std::string part;
   std::vector<std::string> keys;
   while (std::getline(parts, part, '.')) keys.push_back(part);
+  if (keys.size() > static_cast<size_t>(kMaxJsonDepth))
+    throw ConfigError("--set " + key.substr(0, 40) + "...",
+                      "a path deeper than " + std::to_string(kMaxJsonDepth) + " levels");
   for (size_t i = 0; i < keys.size(); ++i) {
     const std::string& k = keys[i];
     if (k.empty()) throw ConfigError("--set " + key, "empty path component");

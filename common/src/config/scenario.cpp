@@ -2,12 +2,13 @@
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <sstream>
 
+#include "teleop/config/limits.hpp"
 #include "teleop/env/operator_model.hpp"
 #include "teleop/model/planar_chain.hpp"
+#include "teleop/util/file_input.hpp"
 
 namespace teleop::config {
 
@@ -21,10 +22,13 @@ RobotSpec parse_robot(const JsonObject& o, double gravity) {
   RobotSpec r;
   r.model = o.choice("model", {"planar2", "planar"});
   const int n = r.model == "planar2" ? 2 : -1;
-  r.params.m = o.vector("m", n, Check::kPositive);
+  r.params.m = o.vector("m", n, above(0.0, limits::kMaxMass));
   const int len = static_cast<int>(r.params.m.size());
-  r.params.l = o.vector("l", len, Check::kPositive);
-  r.params.I = o.vector("I", len, Check::kNonNegative);
+  if (len > limits::kMaxJoints)
+    throw ConfigError(o.path("m"), "expected at most " + std::to_string(limits::kMaxJoints) +
+                                       " joints (the wire's bound), got " + std::to_string(len));
+  r.params.l = o.vector("l", len, above(0.0, limits::kMaxLength));
+  r.params.I = o.vector("I", len, in(0.0, limits::kMaxInertia));
   r.params.gravity = gravity;
   o.done();
   return r;
@@ -33,17 +37,17 @@ RobotSpec parse_robot(const JsonObject& o, double gravity) {
 SideSpec parse_side(const JsonObject& o, double gravity) {
   SideSpec s;
   s.robot = parse_robot(o.object("robot"), gravity);
-  s.q0 = o.vector("q0", s.robot.dof());
+  s.q0 = o.vector("q0", s.robot.dof(), in(-limits::kMaxAngle, limits::kMaxAngle));
   o.done();
   return s;
 }
 
 control::FlsParams parse_fls(const JsonObject& o) {
   control::FlsParams f;
-  f.sets_per_input = static_cast<int>(o.integer_or("sets_per_input", f.sets_per_input, 2, 1000));
+  f.sets_per_input = static_cast<int>(o.integer_or("sets_per_input", f.sets_per_input, 2, limits::kMaxFlsSets));
   auto range = [&](const char* key, double& lo, double& hi) {
     if (!o.has(key)) return;
-    const Vector r = o.vector(key, 2);
+    const Vector r = o.vector(key, 2, in(-1e6, 1e6));
     if (!(r[1] > r[0]))
       throw ConfigError(o.path(key), "expected [lo, hi] with hi > lo, got [" +
                                          std::to_string(r[0]) + ", " + std::to_string(r[1]) + "]");
@@ -53,12 +57,12 @@ control::FlsParams parse_fls(const JsonObject& o) {
   range("velocity_range", f.velocity_lo, f.velocity_hi);
   range("position_range", f.position_lo, f.position_hi);
   if (o.has("gamma")) {
-    const Vector g = o.vector("gamma", 2, Check::kNonNegative);
+    const Vector g = o.vector("gamma", 2, in(0.0, limits::kMaxGain));
     f.gamma1 = g[0];
     f.gamma2 = g[1];
   }
-  f.lambda = o.number_or("lambda", f.lambda, Check::kNonNegative);
-  f.leakage = o.number_or("leakage", f.leakage, Check::kNonNegative);
+  f.lambda = o.number_or("lambda", f.lambda, in(0.0, limits::kMaxGain));
+  f.leakage = o.number_or("leakage", f.leakage, in(0.0, limits::kMaxGain));
   f.law = o.choice_or("law", "tracking", {"tracking", "lyapunov"}) == "tracking"
               ? control::AdaptationLaw::kTracking
               : control::AdaptationLaw::kLyapunov;
@@ -70,18 +74,18 @@ control::ControllerParams parse_controller(const JsonObject& o) {
   control::ControllerParams c;
   c.type = *control::parse_controller_type(
       o.choice("type", {"p_d", "pd_d", "pd_d_gamma", "pd_d_e", "afpd_d"}));
-  c.kd = o.number("kd", Check::kNonNegative);
-  c.kb = o.number("kb", Check::kPositive);
-  c.B = o.number("B", Check::kNonNegative);
+  c.kd = o.number("kd", in(0.0, limits::kMaxGain));
+  c.kb = o.number("kb", above(0.0, limits::kMaxGain));
+  c.B = o.number("B", in(0.0, limits::kMaxGain));
   if (o.has("eta")) {
     const JsonObject e = o.object("eta");
     if (e.choice("mode", {"constant", "estimated"}) == "constant") {
       c.eta_mode = control::EtaMode::kConstant;
-      c.eta_value = e.number("value", Check::kPositive);
+      c.eta_value = e.number("value", above(0.0, limits::kMaxGain));
     } else {
       c.eta_mode = control::EtaMode::kEstimated;
-      c.eta_mu = e.number("mu", Check::kUnitOpen);
-      c.eta_cutoff_hz = e.number("cutoff_hz", Check::kPositive);
+      c.eta_mu = e.number("mu", kUnitOpen);
+      c.eta_cutoff_hz = e.number("cutoff_hz", above(0.0, 1e6));
     }
     e.done();
   }
@@ -90,7 +94,7 @@ control::ControllerParams parse_controller(const JsonObject& o) {
                   : ft == "on" ? control::ForceTerms::kOn
                                : control::ForceTerms::kOff;
   c.force_feedback_gain =
-      o.number_or("force_feedback_gain", c.force_feedback_gain, Check::kNonNegative);
+      o.number_or("force_feedback_gain", c.force_feedback_gain, in(0.0, 1e3));
   if (o.has("fls")) c.fls = parse_fls(o.object("fls"));
   o.done();
   return c;
@@ -99,14 +103,14 @@ control::ControllerParams parse_controller(const JsonObject& o) {
 OperatorSpec parse_operator(const JsonObject& o, int dof, const std::string& base_dir) {
   OperatorSpec op;
   o.choice("type", {"impedance"});
-  op.K = o.number("K", Check::kNonNegative);
-  op.B = o.number("B", Check::kNonNegative);
+  op.K = o.number("K", in(0.0, limits::kMaxGain));
+  op.B = o.number("B", in(0.0, limits::kMaxGain));
   const JsonObject r = o.object("reference");
   op.reference.type = r.choice("type", {"sine", "replay"});
   if (op.reference.type == "sine") {
-    op.reference.offset = r.vector("offset", dof);
-    op.reference.amplitude = r.vector("amplitude", dof);
-    op.reference.omega = r.number("omega", Check::kNonNegative);
+    op.reference.offset = r.vector("offset", dof, in(-limits::kMaxAngle, limits::kMaxAngle));
+    op.reference.amplitude = r.vector("amplitude", dof, in(-limits::kMaxAngle, limits::kMaxAngle));
+    op.reference.omega = r.number("omega", in(0.0, limits::kMaxOmega));
   } else {
     const std::filesystem::path f(r.string("file"));
     op.reference.file =
@@ -128,9 +132,9 @@ EnvironmentSpec parse_environment(const JsonObject& o) {
   e.type = o.choice("type", {"wall", "none"});
   if (e.type == "wall") {
     e.wall.axis = static_cast<int>(o.integer("axis", 0, 1));  // 0 = x, 1 = y of the plane
-    e.wall.position = o.number("position");
-    e.wall.K = o.number("K", Check::kNonNegative);
-    e.wall.B = o.number("B", Check::kNonNegative);
+    e.wall.position = o.number("position", in(-limits::kMaxLength, limits::kMaxLength));
+    e.wall.K = o.number("K", in(0.0, limits::kMaxGain));
+    e.wall.B = o.number("B", in(0.0, limits::kMaxGain));
   }
   o.done();
   return e;
@@ -140,12 +144,12 @@ LossSpec parse_loss(const JsonObject& o) {
   LossSpec l;
   l.model = o.choice("model", {"none", "bernoulli", "gilbert_elliott"});
   if (l.model == "bernoulli") {
-    l.p = o.number("p", Check::kUnit);
+    l.p = o.number("p", kUnit);
   } else if (l.model == "gilbert_elliott") {
-    l.p_good_to_bad = o.number("p_good_to_bad", Check::kUnit);
-    l.p_bad_to_good = o.number("p_bad_to_good", Check::kUnit);
-    l.loss_good = o.number_or("loss_good", 0.0, Check::kUnit);
-    l.loss_bad = o.number_or("loss_bad", 1.0, Check::kUnit);
+    l.p_good_to_bad = o.number("p_good_to_bad", kUnit);
+    l.p_bad_to_good = o.number("p_bad_to_good", kUnit);
+    l.loss_good = o.number_or("loss_good", 0.0, kUnit);
+    l.loss_bad = o.number_or("loss_bad", 1.0, kUnit);
   }
   o.done();
   return l;
@@ -171,12 +175,12 @@ void parse_trace(const JsonObject& o, const std::string& base_dir, DelaySpec& d)
 /// An Ornstein–Uhlenbeck profile; its seed is the profile's `seed` (read by the caller).
 void parse_ou(const JsonObject& o, DelaySpec& d) {
   delay::OuParams& p = d.ou;
-  p.mean = o.number("mean", Check::kNonNegative);
-  p.sigma = o.number("sigma", Check::kNonNegative);
-  p.tau = o.number("tau", Check::kPositive);
-  p.min = o.number_or("min", 0.0, Check::kNonNegative);
-  p.max = o.number("max", Check::kNonNegative);
-  p.dt = o.number_or("dt", 1e-3, Check::kPositive);
+  p.mean = o.number("mean", in(0.0, limits::kMaxDelay));
+  p.sigma = o.number("sigma", in(0.0, limits::kMaxDelay));
+  p.tau = o.number("tau", above(0.0, limits::kMaxDuration));
+  p.min = o.number_or("min", 0.0, in(0.0, limits::kMaxDelay));
+  p.max = o.number("max", in(0.0, limits::kMaxDelay));
+  p.dt = o.number_or("dt", 1e-3, in(limits::kMinOuDt, limits::kMaxPeriod));
   auto num = [](double v) {
     std::ostringstream s;
     s << v;
@@ -194,21 +198,25 @@ DelaySpec parse_delay(const JsonObject& o, const std::string& base_dir) {
   DelaySpec d;
   d.type = o.choice("type", {"constant", "sines", "trace", "ou"});
   if (d.type == "constant") {
-    d.value = o.number("value", Check::kNonNegative);
+    d.value = o.number("value", in(0.0, limits::kMaxDelay));
   } else if (d.type == "trace") {
     parse_trace(o, base_dir, d);
   } else if (d.type == "ou") {
     parse_ou(o, d);
   } else {
-    d.mean = o.number("mean", Check::kNonNegative);
+    d.mean = o.number("mean", in(0.0, limits::kMaxDelay));
     const size_t n = o.array_size("terms");
+    if (n > static_cast<size_t>(limits::kMaxSineTerms))
+      throw ConfigError(o.path("terms"), "expected at most " +
+                                             std::to_string(limits::kMaxSineTerms) +
+                                             " terms, got " + std::to_string(n));
     double amplitude_sum = 0.0;
     for (size_t i = 0; i < n; ++i) {
       const JsonObject t = o.element("terms", i);
       delay::SineTerm term;
-      term.amplitude = t.number("amplitude");
-      term.omega = t.number("omega");
-      term.phase = t.number_or("phase", 0.0);
+      term.amplitude = t.number("amplitude", in(-limits::kMaxDelay, limits::kMaxDelay));
+      term.omega = t.number("omega", in(-limits::kMaxOmega, limits::kMaxOmega));
+      term.phase = t.number_or("phase", 0.0, in(-1e3, 1e3));
       t.done();
       amplitude_sum += std::fabs(term.amplitude);
       d.terms.push_back(term);
@@ -220,10 +228,18 @@ DelaySpec parse_delay(const JsonObject& o, const std::string& base_dir) {
                             std::to_string(d.mean) + " and sum " + std::to_string(amplitude_sum));
   }
   if (o.has("loss")) d.loss = parse_loss(o.object("loss"));
-  d.duplicate = o.number_or("duplicate", 0.0, Check::kUnit);
+  d.duplicate = o.number_or("duplicate", 0.0, kUnit);
   d.seed = static_cast<std::uint64_t>(o.integer_or("seed", 1, 0, std::numeric_limits<long>::max()));
   d.ou.seed = d.seed;
   o.done();
+  // One bound for every profile type: delay lines and channel queues are sized by it.
+  const double reach = make_delay(d)->upper_bound();
+  if (!(reach <= limits::kMaxDelay)) {
+    std::ostringstream m;
+    m << "the profile reaches a delay of " << reach << " s; expected at most "
+      << limits::kMaxDelay << " s";
+    throw ConfigError(o.path("type"), m.str());
+  }
   return d;
 }
 
@@ -231,13 +247,15 @@ RuntimeSpec parse_runtime(const JsonObject& o) {
   RuntimeSpec r;
   r.clock_sync =
       o.choice_or("clock_sync", "synchronized", {"synchronized", "none"}) == "synchronized";
-  r.watchdog_timeout = o.number_or("watchdog_timeout", r.watchdog_timeout, Check::kPositive);
-  r.rearm_time = o.number_or("rearm_time", r.rearm_time, Check::kNonNegative);
-  r.rearm_ramp = o.number_or("rearm_ramp", r.rearm_ramp, Check::kNonNegative);
+  r.watchdog_timeout =
+      o.number_or("watchdog_timeout", r.watchdog_timeout, above(0.0, limits::kMaxRuntimeTime));
+  r.rearm_time = o.number_or("rearm_time", r.rearm_time, in(0.0, limits::kMaxRuntimeTime));
+  r.rearm_ramp = o.number_or("rearm_ramp", r.rearm_ramp, in(0.0, limits::kMaxRuntimeTime));
   r.history_depth = static_cast<int>(o.integer_or("history_depth", r.history_depth, 1, 10000));
-  r.joint_limit = o.number_or("joint_limit", r.joint_limit, Check::kPositive);
-  r.velocity_limit = o.number_or("velocity_limit", r.velocity_limit, Check::kPositive);
-  r.max_clock_offset = o.number_or("max_clock_offset", r.max_clock_offset, Check::kNonNegative);
+  r.joint_limit = o.number_or("joint_limit", r.joint_limit, above(0.0, limits::kMaxAngle));
+  r.velocity_limit = o.number_or("velocity_limit", r.velocity_limit, above(0.0, 1e4));
+  r.max_clock_offset =
+      o.number_or("max_clock_offset", r.max_clock_offset, in(0.0, limits::kMaxRuntimeTime));
   o.done();
   return r;
 }
@@ -249,12 +267,19 @@ Scenario parse_scenario(const json& j, const std::string& base_dir) {
   Scenario s;
   s.json = j;
   s.name = top.has("name") ? top.string("name") : std::string("scenario");
-  s.duration = top.number("duration", Check::kPositive);
-  s.control_period = top.number("control_period", Check::kPositive);
+  s.duration = top.number("duration", above(0.0, limits::kMaxDuration));
+  s.control_period = top.number("control_period", in(limits::kMinPeriod, limits::kMaxPeriod));
   if (s.control_period > s.duration)
     throw ConfigError("control_period", "expected a period no longer than duration");
-  s.physics_substeps = static_cast<int>(top.integer_or("physics_substeps", 5, 1, 10000));
-  s.gravity = top.number_or("gravity", 9.81, Check::kNonNegative);
+  if (s.ticks() > limits::kMaxTicks) {
+    std::ostringstream m;
+    m << "expected at most " << limits::kMaxTicks << " ticks (duration / control_period), got "
+      << s.ticks() << "; shorten the run or lengthen the period";
+    throw ConfigError("duration", m.str());
+  }
+  s.physics_substeps =
+      static_cast<int>(top.integer_or("physics_substeps", 5, 1, limits::kMaxSubsteps));
+  s.gravity = top.number_or("gravity", 9.81, in(0.0, 100.0));
   s.leader = parse_side(top.object("leader"), s.gravity);
   s.follower = parse_side(top.object("follower"), s.gravity);
   if (s.leader.robot.dof() != s.follower.robot.dof())
@@ -265,9 +290,9 @@ Scenario parse_scenario(const json& j, const std::string& base_dir) {
   s.environment = parse_environment(top.object("environment"));
   if (top.has("force_sensor")) {
     const JsonObject f = top.object("force_sensor");
-    s.force_sensor.gain_error = f.number("gain_error");
-    s.force_sensor.offset = f.number("offset");
-    s.force_sensor.noise_std = f.number("noise_std", Check::kNonNegative);
+    s.force_sensor.gain_error = f.number("gain_error", in(-10.0, 10.0));
+    s.force_sensor.offset = f.number("offset", in(-1e6, 1e6));
+    s.force_sensor.noise_std = f.number("noise_std", in(0.0, 1e6));
     s.force_sensor.seed =
         static_cast<std::uint64_t>(f.integer_or("seed", 1, 0, std::numeric_limits<long>::max()));
     f.done();
@@ -275,10 +300,21 @@ Scenario parse_scenario(const json& j, const std::string& base_dir) {
   const JsonObject d = top.object("delay");
   s.forward = parse_delay(d.object("forward"), base_dir);
   s.backward = parse_delay(d.object("backward"), base_dir);
+  // An OU path is evaluated segment by segment over the run (the exact |d'| of Theorem 1):
+  // its grid steps are bounded like the ticks.
+  for (const auto& [spec, key] : {std::pair{&s.forward, "delay.forward.dt"},
+                                  std::pair{&s.backward, "delay.backward.dt"}}) {
+    if (spec->type != "ou" || s.duration / spec->ou.dt <= static_cast<double>(limits::kMaxTicks))
+      continue;
+    std::ostringstream m;
+    m << "expected at most " << limits::kMaxTicks << " grid steps over the run (duration / dt), got "
+      << s.duration / spec->ou.dt << "; use a larger dt";
+    throw ConfigError(key, m.str());
+  }
   d.done();
   if (top.has("stability")) {
     const JsonObject st = top.object("stability");
-    s.stability_mu = st.number("mu", Check::kUnitOpen);
+    s.stability_mu = st.number("mu", kUnitOpen);
     st.done();
   }
   if (top.has("runtime")) s.runtime = parse_runtime(top.object("runtime"));
@@ -287,14 +323,15 @@ Scenario parse_scenario(const json& j, const std::string& base_dir) {
 }
 
 Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides) {
-  std::ifstream in(path);
-  if (!in) throw ConfigError(path, "cannot open the scenario file");
-  json j;
+  std::string text;
   try {
-    j = json::parse(in, nullptr, true, /*ignore_comments=*/true);
-  } catch (const json::exception& e) {  // parse_error, out_of_range (1e999)
-    throw ConfigError(path, std::string("not valid JSON: ") + e.what());
+    text = util::read_regular_file(path, "scenario file", util::kMaxConfigFileBytes);
+  } catch (const std::runtime_error& e) {
+    // read_regular_file's what() is "<path>: <reason>": the path becomes the error's path.
+    const std::string w = e.what();
+    throw ConfigError(path, w.rfind(path + ": ", 0) == 0 ? w.substr(path.size() + 2) : w);
   }
+  json j = parse_config_json(text, path);
   try {
     for (const std::string& o : overrides) apply_override(j, o);
     const std::string base = std::filesystem::path(path).parent_path().string();

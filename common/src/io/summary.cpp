@@ -1,5 +1,6 @@
 #include "teleop/io/summary.hpp"
 
+#include <cstdio>
 #include <fstream>
 #include <stdexcept>
 
@@ -8,7 +9,7 @@ namespace teleop::io {
 using nlohmann::json;
 
 json metrics_json(const sim::Metrics& m) {
-  return {{"rms_tracking_error", m.rms_tracking_error},
+  json j = {{"rms_tracking_error", m.rms_tracking_error},
           {"rms_delayed_tracking_error", m.rms_delayed_tracking_error},
           {"max_abs_energy_error", m.max_abs_energy_error},
           {"final_energy_error", m.final_energy_error},
@@ -16,6 +17,20 @@ json metrics_json(const sim::Metrics& m) {
           {"final_follower_energy", m.final_follower_energy},
           {"final_leader_energy", m.final_leader_energy},
           {"max_contact_force", m.max_contact_force}};
+  if (!m.has_tracking_error()) {
+    j["rms_tracking_error"] = nullptr;
+    j["rms_delayed_tracking_error"] = nullptr;
+    j["rms_unavailable"] = "the run ended before t_settle (tick " + std::to_string(m.settle_tick) +
+                           "): the tracking error is taken over t >= t_settle only";
+  }
+  return j;
+}
+
+std::string rms_text(const sim::Metrics& m, double rms) {
+  if (!m.has_tracking_error()) return "n/a";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.5f", rms);
+  return buf;
 }
 
 json stability_json(const control::ChannelStability& c) {
@@ -72,7 +87,9 @@ void write_json(const std::string& path, const json& j) {
   std::ofstream out(path);
   if (!out) throw std::runtime_error(path + ": cannot open for writing");
   out << j.dump(1) << '\n';
-  if (!out) throw std::runtime_error(path + ": write failed");
+  out.flush();  // the bytes reach the file (or fail) here, not in the destructor
+  out.close();
+  if (!out) throw std::runtime_error(path + ": write failed (disk full?)");
 }
 
 }  // namespace teleop::io

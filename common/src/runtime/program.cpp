@@ -95,13 +95,19 @@ bool load_program_scenario(const char* program, ProgramOptions& o, config::Scena
       return false;
     }
   }
+  // --duration is the scenario's duration, checked against its range like any other.
+  if (o.duration > 0) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "duration=%.17g", o.duration);
+    o.overrides.emplace_back(buf);
+  }
   try {
     s = config::load_scenario(o.config, o.overrides);
   } catch (const config::ConfigError& e) {
     std::cerr << program << ": " << e.what() << "\n";
     return false;
   }
-  if (o.duration < 0) o.duration = s.duration;
+  o.duration = s.duration;
   std::error_code ec;
   std::filesystem::create_directories(o.out, ec);
   if (ec) {

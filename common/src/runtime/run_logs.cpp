@@ -11,6 +11,7 @@
 #include <tuple>
 
 #include "teleop/delay/delay_profile.hpp"
+#include "teleop/util/file_input.hpp"
 
 namespace teleop::runtime {
 namespace {
@@ -154,13 +155,15 @@ void copy_key(const json& src, json& dst, const std::string& key, const std::str
 
 // Reads a JSON file; null (and a warning) if it is missing or not valid JSON.
 json read_json_file(const std::string& path, std::vector<std::string>& warnings) {
-  std::ifstream in(path);
-  if (!in) {
-    warnings.push_back(path + ": missing; its counters are left out of the summary");
+  std::string text;
+  try {
+    text = util::read_regular_file(path, "run log", util::kMaxConfigFileBytes);
+  } catch (const std::runtime_error& e) {
+    warnings.push_back(std::string(e.what()) + "; its counters are left out of the summary");
     return nullptr;
   }
   try {
-    json j = json::parse(in);
+    json j = json::parse(text);
     if (!j.is_object()) {
       warnings.push_back(path + ": not a JSON object; left out of the summary");
       return nullptr;
@@ -218,10 +221,12 @@ int CsvTable::column(const std::string& name) const {
 CsvTable read_csv_table(const std::string& path) {
   CsvTable tab;
   tab.path = path;
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw RunLogError(path + ": missing or unreadable");
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) throw RunLogError(path + ": read failed");
+  std::string text;
+  try {
+    text = util::read_regular_file(path, "run log", util::kMaxLogFileBytes);
+  } catch (const std::runtime_error& e) {
+    throw RunLogError(e.what());
+  }
 
   size_t pos = 0, line_no = 0;
   auto next_line = [&](std::string& line, bool& complete) {

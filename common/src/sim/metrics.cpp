@@ -28,6 +28,8 @@ void MetricsAccumulator::add(long k, double tracking_error, double delayed_track
 
 Metrics MetricsAccumulator::result() const {
   Metrics m;
+  m.settle_tick = settle_;
+  m.settled_ticks = n_settled_;
   if (n_settled_ > 0) {
     m.rms_tracking_error = std::sqrt(sum_track2_ / n_settled_);
     m.rms_delayed_tracking_error = std::sqrt(sum_dtrack2_ / n_settled_);

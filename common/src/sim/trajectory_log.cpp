@@ -53,7 +53,8 @@ void TrajectoryLog::write_csv(const std::string& path) const {
   }
   buf += '\n';
   const size_t n = rows();
-  for (size_t r = 0; r < n; ++r) {
+  bool ok = true;  // a failed write (a full disk) fails the whole file
+  for (size_t r = 0; r < n && ok; ++r) {
     const double* row = this->row(r);
     for (int c = 0; c < cols_.count; ++c) {
       if (c) buf += ',';
@@ -61,12 +62,13 @@ void TrajectoryLog::write_csv(const std::string& path) const {
     }
     buf += '\n';
     if (buf.size() > (1u << 20)) {
-      if (std::fwrite(buf.data(), 1, buf.size(), f) != buf.size()) break;
+      ok = std::fwrite(buf.data(), 1, buf.size(), f) == buf.size();
       buf.clear();
     }
   }
-  const bool ok = std::fwrite(buf.data(), 1, buf.size(), f) == buf.size();
-  if (std::fclose(f) != 0 || !ok) throw std::runtime_error(path + ": write failed");
+  ok = ok && std::fwrite(buf.data(), 1, buf.size(), f) == buf.size();
+  ok = std::fflush(f) == 0 && ok;
+  if (std::fclose(f) != 0 || !ok) throw std::runtime_error(path + ": write failed (disk full?)");
 }
 
 }  // namespace teleop::sim

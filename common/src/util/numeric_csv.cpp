@@ -1,8 +1,9 @@
 #include "teleop/util/numeric_csv.hpp"
 
+#include "teleop/util/file_input.hpp"
+
 #include <cmath>
 #include <cstdlib>
-#include <fstream>
 #include <sstream>
 #include <stdexcept>
 
@@ -13,8 +14,7 @@ std::string csv_error(const std::string& path, int line, const std::string& mess
 }
 
 std::vector<NumericCsvRow> read_numeric_csv(const std::string& path, const std::string& what) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open the " + what);
+  std::istringstream in(read_regular_file(path, what, kMaxConfigFileBytes));
   std::vector<NumericCsvRow> rows;
   std::string line;
   int line_no = 0;

@@ -14,8 +14,12 @@ namespace teleop::config {
 class ConfigError : public std::runtime_error {
  public:
   ConfigError(const std::string& path, const std::string& message)
-      : std::runtime_error(path.empty() ? message : path + ": " + message), path_(path) {}
+      : std::runtime_error(path.empty() ? message : path + ": " + message),
+        path_(path),
+        message_(message) {}
   const std::string& path() const noexcept { return path_; }
+  /// what() without the path in front.
+  const std::string& message() const noexcept { return message_; }
   /// The same error with the file it came from in front of the message.
   ConfigError in_file(const std::string& file) const {
     return ConfigError(path_, file + ": " + what(), Prefixed{});
@@ -24,12 +28,38 @@ class ConfigError : public std::runtime_error {
  private:
   struct Prefixed {};
   ConfigError(const std::string& path, const std::string& full, Prefixed)
-      : std::runtime_error(full), path_(path) {}
+      : std::runtime_error(full), path_(path), message_(full) {}
   std::string path_;
+  std::string message_;
 };
 
-/// Value constraints the reader checks, each with the phrase used in the error.
-enum class Check { kAny, kPositive, kNonNegative, kUnit /* [0, 1] */, kUnitOpen /* [0, 1) */ };
+/// The interval a number must lie in; its phrase ("a number in (0, 10]") is in the error.
+/// Every numeric key of a configuration has one (docs/config.md, "Ranges").
+struct Range {
+  double lo;
+  double hi;
+  bool lo_open = false;  // lo itself excluded
+  bool hi_open = false;  // hi itself excluded
+  bool contains(double v) const noexcept;
+  std::string phrase() const;
+};
+/// [lo, hi]
+constexpr Range in(double lo, double hi) { return Range{lo, hi, false, false}; }
+/// (lo, hi]
+constexpr Range above(double lo, double hi) { return Range{lo, hi, true, false}; }
+/// [0, 1]: a probability.
+inline constexpr Range kUnit{0.0, 1.0, false, false};
+/// [0, 1)
+inline constexpr Range kUnitOpen{0.0, 1.0, false, true};
+
+/// The deepest nesting a configuration may have (objects and arrays), and so the depth at
+/// which parsing stops: far beyond any real scenario, far below a stack overflow.
+inline constexpr int kMaxJsonDepth = 64;
+
+/// Parses configuration JSON (comments allowed) from text. Rejects nesting deeper than
+/// kMaxJsonDepth and a key that appears twice in one object (no silent "last one wins").
+/// Throws ConfigError at `where` (the file, or "--set key").
+nlohmann::json parse_config_json(const std::string& text, const std::string& where);
 
 /// Strict, path-aware reading of one JSON object: every key must be read (or the object's
 /// done() reports the unknown ones), every value has the expected type and range.
@@ -39,8 +69,8 @@ class JsonObject {
 
   bool has(const char* key) const;
   JsonObject object(const char* key) const;
-  double number(const char* key, Check c = Check::kAny) const;
-  double number_or(const char* key, double fallback, Check c = Check::kAny) const;
+  double number(const char* key, Range r) const;
+  double number_or(const char* key, double fallback, Range r) const;
   /// An integer in [min_value, max_value] (the range is in the error).
   long integer(const char* key, long min_value, long max_value) const;
   long integer_or(const char* key, long fallback, long min_value, long max_value) const;
@@ -50,7 +80,7 @@ class JsonObject {
                         std::initializer_list<const char*> allowed) const;
   std::string string(const char* key) const;
   /// An array of numbers, of length `size` (any length ≥ 1 when size < 0).
-  Eigen::VectorXd vector(const char* key, int size, Check c = Check::kAny) const;
+  Eigen::VectorXd vector(const char* key, int size, Range r) const;
   const nlohmann::json& raw(const char* key) const;
   /// Array elements as objects (for lists of terms).
   size_t array_size(const char* key) const;
@@ -68,11 +98,12 @@ class JsonObject {
 };
 
 std::string describe_json(const nlohmann::json& v);
-void check_value(double v, Check c, const std::string& path);
+void check_value(double v, Range r, const std::string& path);
 
 /// Applies one `--set path=value` override to j. Paths are dotted keys with array indices
 /// as numbers (delay.forward.terms.0.amplitude). The value is JSON; a bare word such as
-/// pd_d is taken as a string; a value starting with '@' is the JSON content of that file.
+/// pd_d is taken as a string; a value starting with '@' is the JSON content of that file
+/// (a regular file of at most util::kMaxConfigFileBytes, read by parse_config_json).
 /// Missing objects along the path are created (the schema check then rejects unknown keys).
 void apply_override(nlohmann::json& j, const std::string& assignment);
 

@@ -9,7 +9,11 @@
 
 namespace teleop::io {
 
+/// The metrics as summary.json has them: the rms tracking errors are null, with the
+/// reason in "rms_unavailable", when the run ended before t_settle.
 nlohmann::json metrics_json(const sim::Metrics& m);
+/// An rms tracking error for a console table: "%.5f", or "n/a" before t_settle.
+std::string rms_text(const sim::Metrics& m, double rms);
 nlohmann::json stability_json(const control::ChannelStability& c);
 
 /// One controller's entry of summary.json, however its metrics were obtained: from the

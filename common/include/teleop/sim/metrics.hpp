@@ -5,9 +5,14 @@
 namespace teleop::sim {
 
 /// The metrics of docs/simulation.md §5 for one controller run.
+/// A run that ends before t_settle (Ctrl-C, a killed peer, a short run) has no tracking
+/// error: settled_ticks is 0 and the summaries write null with the reason, never 0.
 struct Metrics {
   double rms_tracking_error = 0.0;          // rad, ‖q_l − q_f‖ over t ≥ t_settle
   double rms_delayed_tracking_error = 0.0;  // rad, ‖q_l^d − q_f‖ over t ≥ t_settle
+  long settle_tick = 0;                     // round(t_settle / h)
+  long settled_ticks = 0;                   // ticks at or after settle_tick in the run
+  bool has_tracking_error() const noexcept { return settled_ticks > 0; }
   double max_abs_energy_error = 0.0;        // J, all ticks
   double final_energy_error = 0.0;          // J
   double rms_energy_error = 0.0;            // J

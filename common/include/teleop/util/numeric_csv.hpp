@@ -13,7 +13,8 @@ struct NumericCsvRow {
 /// Reads a CSV file of numbers (replay references, delay traces): empty lines and lines
 /// starting with '#' are skipped, the first line is a header unless its first cell is a
 /// number, every other cell must be a finite number. Throws std::runtime_error
-/// "path:line: 'cell' is not a finite number" (or "path: cannot open the <what>").
+/// "path:line: 'cell' is not a finite number", or read_regular_file's error for a path that
+/// is not a regular file of at most kMaxConfigFileBytes.
 std::vector<NumericCsvRow> read_numeric_csv(const std::string& path, const std::string& what);
 
 /// "path:line: message", for the callers' own checks on the rows.
