@@ -1,6 +1,6 @@
 // The paper scenario against its reference results in tests/data (docs/simulation.md §6):
-// summary metrics to 1e-6 relative (1e-9 absolute near zero) and the every-100th-tick
-// trajectories to 1e-6 absolute, for all five controllers.
+// summary metrics to 3e-11 relative (round-off; 1e-13 absolute near zero) and the
+// every-100th-tick trajectories to 1e-8 absolute (the CSV's own rounding), five controllers.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -75,7 +75,8 @@ TEST_P(Golden, MatchesReference) {
   for (auto it = want.begin(); it != want.end(); ++it) {
     ASSERT_TRUE(got.contains(it.key())) << it.key();
     const double w = it.value().get<double>(), g = got[it.key()].get<double>();
-    const double tol = std::max(1e-6 * std::fabs(w), 1e-9);
+    // Round-off only: the worst seen on g++ 12 -O2 is 1.1e-11 relative (afpd_d).
+    const double tol = std::max(3e-11 * std::fabs(w), 1e-13);
     EXPECT_NEAR(g, w, tol) << name << " " << it.key();
     if (std::fabs(w) > 1e-9) worst_rel = std::max(worst_rel, std::fabs(g - w) / std::fabs(w));
   }
@@ -107,7 +108,8 @@ TEST_P(Golden, MatchesReference) {
     for (size_t c = 0; c < index.size(); ++c) {
       const double err = std::fabs(row[index[c]] - g.rows[i][c]);
       worst = std::max(worst, err);
-      ASSERT_LE(err, 1e-6) << name << " tick " << i * 100 << " column " << g.header[c];
+      // The golden CSV carries 9 significant digits: 5e-9 is its rounding.
+      ASSERT_LE(err, 1e-8) << name << " tick " << i * 100 << " column " << g.header[c];
     }
   }
   std::snprintf(buf, sizeof buf, "%.3g", worst);
