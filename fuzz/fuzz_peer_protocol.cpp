@@ -7,11 +7,13 @@
 //   - an accepted sample is well formed: the pair, the remote role, the DOF, finite values
 //     within the limits, a non-zero session;
 //   - within one session, accepted seqs increase, and no joint moves further between two
-//     accepted samples than the velocity limit allows over their seq interval.
+//     accepted samples than the velocity limit allows over their seq interval, except
+//     across a resync (a stale lock re-anchored on its own session, counted).
 
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 
@@ -49,7 +51,7 @@ double value(Reader& r, double scale) {
 
 void check(bool ok, const char* what) {
   if (!ok) {
-    __builtin_printf("invariant broken: %s\n", what);
+    std::fprintf(stderr, "fuzz_peer_protocol: invariant broken: %s\n", what);
     std::abort();
   }
 }
@@ -73,6 +75,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   double t = 0.0;
   std::uint64_t last_session = 0;
   std::int64_t last_seq = -1;
+  std::uint64_t last_resyncs = 0;
   double last_q[tp::kMaxJoints] = {};
   while (!r.empty()) {
     const std::uint8_t op = r.take<std::uint8_t>();
@@ -118,7 +121,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       check(std::fabs(s.q[j]) <= c.joint_limit && std::fabs(s.qd[j]) <= c.velocity_limit,
             "within the limits");
     }
-    if (s.session == last_session && last_seq >= 0) {
+    // A stale lock that re-anchors on its own session (counted in resyncs, through
+    // safe-hold and the re-arm) may take a lower seq: by design, so that one forged
+    // sample with a far seq cannot lock the real stream out (docs/runtime.md).
+    const bool resynced = p.resyncs() != last_resyncs;
+    last_resyncs = p.resyncs();
+    if (s.session == last_session && last_seq >= 0 && !resynced) {
       check(s.seq > last_seq, "seq increases within a session");
       const double allowed =
           c.velocity_limit * static_cast<double>(s.seq - last_seq) * c.period + 1e-9;
