@@ -40,6 +40,22 @@ struct LiveStatus {
   std::atomic<std::uint8_t> mode{transport::kWireStarting}, fault{kFaultNone};
   std::atomic<double> run_time{0.0}, coupling{1.0}, delay{0.0}, tracking_error{0.0};
   std::atomic<std::uint64_t> ticks{0}, overruns{0}, rejected{0}, safe_holds{0}, lost{0};
+
+  /// The loop's part, once a tick: relaxed stores the status thread reads.
+  void publish(const PeerProtocol& p, double t, double coupling_now, double delay_now,
+               double error, long ticks_run) noexcept {
+    constexpr auto r = std::memory_order_relaxed;
+    mode.store(p.mode(), r);
+    fault.store(p.fault(), r);
+    run_time.store(t, r);
+    coupling.store(coupling_now, r);
+    delay.store(delay_now, r);
+    tracking_error.store(error, r);
+    ticks.store(static_cast<std::uint64_t>(ticks_run), r);
+    rejected.store(p.rejected(), r);
+    safe_holds.store(p.safe_hold_entries(), r);
+    lost.store(p.lost(), r);
+  }
 };
 
 // The CSV columns of one side (the `teleop sim` columns that side knows, then the runtime's
@@ -118,6 +134,41 @@ struct RemoteView {
   LatencyHistogram rtt_half{250'000, 20.0};
   std::int64_t echo_seq = -1, echo_t_send = 0, echo_t_receive = 0;
 };
+
+// One row of side_columns(), in that order; no allocation (the writer's ring is sized).
+void write_log_row(CsvLogWriter& log, double t, const sim::Endpoint& ep, const RemoteView& remote,
+                   const sim::EnergyMonitor* energy, std::uint8_t mode, double coupling,
+                   double late_us) noexcept {
+  CsvLogWriter::Row* row = log.begin_row();
+  if (row == nullptr) return;  // the writer counts the rows it had no room for
+  double* r = row->data();
+  int c = 0;
+  auto put = [&](const Eigen::VectorXd& v) {
+    for (Eigen::Index i = 0; i < v.size(); ++i) r[c++] = v[i];
+  };
+  r[c++] = t;
+  put(ep.q());
+  put(ep.qd());
+  put(remote.sample.q);
+  put(ep.tau());
+  put(ep.outputs().xi);
+  if (ep.role() == Role::kLeader) {
+    r[c++] = remote.sample.force;
+  } else {
+    r[c++] = ep.true_force();
+    r[c++] = ep.measured_force();
+  }
+  r[c++] = remote.measured_delay;
+  if (energy != nullptr) {
+    r[c++] = energy->e_follower();
+    r[c++] = energy->e_leader();
+  }
+  r[c++] = mode;
+  r[c++] = coupling;
+  r[c++] = static_cast<double>(remote.echo_seq);
+  r[c++] = late_us;
+  log.commit();
+}
 
 PeerProtocolConfig protocol_config(const config::Scenario& s, const EndpointRunOptions& o,
                                    double max_delay, const Eigen::VectorXd& remote_q0) {
@@ -362,46 +413,10 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
     if (energy)
       energy->observe(ep->robot(), ep->q(), ep->qd(), ep->true_force(), remote.sample.q,
                       remote.sample.qd);
-    if (CsvLogWriter::Row* row = log->begin_row()) {
-      double* r = row->data();
-      int c = 0;
-      r[c++] = t;
-      auto put = [&](const Eigen::VectorXd& v) {
-        for (int i = 0; i < n; ++i) r[c++] = v[i];
-      };
-      put(ep->q());
-      put(ep->qd());
-      put(remote.sample.q);
-      put(ep->tau());
-      put(ep->outputs().xi);
-      if (is_leader) {
-        r[c++] = remote.sample.force;
-      } else {
-        r[c++] = ep->true_force();
-        r[c++] = ep->measured_force();
-      }
-      r[c++] = remote.measured_delay;
-      if (energy) {
-        r[c++] = energy->e_follower();
-        r[c++] = energy->e_leader();
-      }
-      r[c++] = protocol.mode();
-      r[c++] = coupling;
-      r[c++] = static_cast<double>(remote.echo_seq);
-      r[c++] = late_us;
-      log->commit();
-    }
+    write_log_row(*log, t, *ep, remote, energy.get(), protocol.mode(), coupling, late_us);
     if (energy) energy->advance(h);
-    live.mode.store(protocol.mode(), std::memory_order_relaxed);
-    live.fault.store(protocol.fault(), std::memory_order_relaxed);
-    live.run_time.store(t, std::memory_order_relaxed);
-    live.coupling.store(coupling, std::memory_order_relaxed);
-    live.delay.store(remote.measured_delay, std::memory_order_relaxed);
-    live.tracking_error.store((ep->q() - remote.sample.q).norm(), std::memory_order_relaxed);
-    live.ticks.store(static_cast<std::uint64_t>(k - k0 + 1), std::memory_order_relaxed);
-    live.rejected.store(protocol.rejected(), std::memory_order_relaxed);
-    live.safe_holds.store(protocol.safe_hold_entries(), std::memory_order_relaxed);
-    live.lost.store(protocol.lost(), std::memory_order_relaxed);
+    live.publish(protocol, t, coupling, remote.measured_delay,
+                 (ep->q() - remote.sample.q).norm(), k - k0 + 1);
 
     if (k == K) break;
     if (!(ep->qd().cwiseAbs().maxCoeff() < sim::Simulation::kDivergedVelocity)) {
