@@ -65,6 +65,9 @@ teleop_sanitize() {
       ;;
   esac
   TELEOP_BUILD="$TELEOP_ROOT/build-sanitize-${list//,/-}"
+  # g++ 12 warns falsely under the sanitizers' instrumentation (-Wmaybe-uninitialized in
+  # libstdc++ headers): warnings are errors in the ordinary build only.
+  TELEOP_WERROR="${TELEOP_WERROR:-OFF}"
   TELEOP_BUILD_TYPE=RelWithDebInfo
   TELEOP_CMAKE_ARGS=(-DCMAKE_CXX_FLAGS="$flags" -DCMAKE_EXE_LINKER_FLAGS="$flags"
                      -DTELEOP_BUILD_BENCH=OFF)

@@ -2,8 +2,8 @@
 
 #include "teleop/util/file_input.hpp"
 
+#include <cctype>
 #include <cmath>
-#include <regex>
 #include <sstream>
 #include <vector>
 
@@ -216,10 +216,16 @@ void apply_override(json& j, const std::string& assignment) {
       throw ConfigError("--set " + key, file + ": " + e.message());
     }
   } else {
-    // A bare word is a string (--set controller.type=pd_d); anything else is JSON.
-    static const std::regex bare("[A-Za-z_][A-Za-z0-9_.\\-]*");
+    // A bare word ([A-Za-z_][A-Za-z0-9_.-]*) is a string (--set controller.type=pd_d);
+    // anything else is JSON.
+    auto word_char = [](char c, bool first) {
+      return std::isalpha(static_cast<unsigned char>(c)) || c == '_' ||
+             (!first && (std::isdigit(static_cast<unsigned char>(c)) || c == '.' || c == '-'));
+    };
+    bool bare = !text.empty();
+    for (size_t i = 0; i < text.size() && bare; ++i) bare = word_char(text[i], i == 0);
     const bool literal = text == "true" || text == "false" || text == "null";
-    if (!literal && std::regex_match(text, bare))
+    if (!literal && bare)
       value = text;
     else
       value = parse_config_json(text, "--set " + key);
