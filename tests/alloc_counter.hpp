@@ -18,6 +18,21 @@ inline void count_allocation() noexcept {
 }
 }  // namespace teleop::testing
 
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+// Under ASan or TSan (scripts/test --sanitize) the sanitizer owns the heap: interposing
+// glibc's malloc would hand its free() pointers it never made. Its allocator calls hooks
+// on every allocation instead, operator new included, so the checks count the same.
+// From <sanitizer/allocator_interface.h>, which clang ships and g++ does not.
+extern "C" int __sanitizer_install_malloc_and_free_hooks(
+    void (*malloc_hook)(const volatile void*, std::size_t),
+    void (*free_hook)(const volatile void*));
+namespace teleop::testing {
+inline void on_sanitizer_malloc(const volatile void*, std::size_t) { count_allocation(); }
+inline void on_sanitizer_free(const volatile void*) {}
+inline const int g_hooks_installed =
+    __sanitizer_install_malloc_and_free_hooks(on_sanitizer_malloc, on_sanitizer_free);
+}  // namespace teleop::testing
+#else
 // glibc's own entry points, which the interposed functions forward to.
 // They are declared noexcept like glibc's own (__THROW).
 extern "C" {
@@ -68,3 +83,4 @@ void operator delete(void* p) noexcept { std::free(p); }
 void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#endif  // sanitizers

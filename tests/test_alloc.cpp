@@ -47,6 +47,21 @@ config::Scenario scenario_for(int dof) {
   return config::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/config/paper.json", sets);
 }
 
+// The counter itself: it sees malloc, operator new and Eigen's heap vectors (so a 0 below
+// means no allocation, not a counter that is blind), in the sanitizer builds as well.
+TEST(AllocCounter, SeesEveryKindOfAllocation) {
+  g_allocations = 0;
+  g_counting = true;
+  void* volatile p = std::malloc(64);
+  std::free(p);
+  auto* volatile q = new int(3);
+  delete q;
+  Eigen::VectorXd v(100);
+  v.setZero();
+  g_counting = false;
+  EXPECT_GE(g_allocations.load(), 3);
+}
+
 TEST_P(NoAllocation, TickAllocatesNothing) {
   const Case c = GetParam();
   const config::Scenario s = scenario_for(c.dof);
