@@ -1,4 +1,4 @@
-# The library, one target per layer (docs/system.md, "Layout"). A layer's sources are
+# The library, one target per layer (docs/architecture.md). A layer's sources are
 # src/<area>/*.cpp of its areas; its headers include/teleop/<area>/. Each layer compiles
 # against an include folder of its own, in the build tree, that holds links to its own
 # areas' headers only, and sees the layers below it through their targets: a lower layer

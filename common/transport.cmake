@@ -1,4 +1,4 @@
-# The Cyclone DDS transport (docs/system.md, "Layout"): the only library that links ddsc and
+# The Cyclone DDS transport (docs/architecture.md): the only library that links ddsc and
 # the IDL-generated types. Its public headers (include/teleop/transport/) include no DDS
 # header; the core library and the batch simulator never need it.
 

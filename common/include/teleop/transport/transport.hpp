@@ -1,6 +1,6 @@
 #pragma once
 
-// The network as the runtime sees it (docs/system.md, "Layout"; docs/conventions.md,
+// The network as the runtime sees it (docs/architecture.md; docs/conventions.md,
 // "Layout and dependency direction"). No DDS header here: the control code and the batch simulator
 // depend only on this interface, the Cyclone DDS implementation sits behind
 // make_dds_state_link() in dds_state_link.hpp.
