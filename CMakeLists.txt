@@ -13,6 +13,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+include(GNUInstallDirs)
 # The compile commands database for clang-tidy (scripts/tidy) and editors.
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
@@ -43,6 +44,31 @@ add_subdirectory(tools)
 add_subdirectory(leader)
 add_subdirectory(follower)
 add_subdirectory(channel)
+
+# ---- install and export (docs/architecture.md, "Installing") ------------------------------
+# The library's headers and archives are installed by common/CMakeLists.txt; here the
+# programs, the files they need at run time, and the package config.
+include(CMakePackageConfigHelpers)
+set(TELEOP_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/teleop)
+# Exported too, as teleop::teleop, teleop::teleop-leader, …: a project built against the
+# package finds the programs through the package (examples/custom_controller/).
+install(TARGETS teleop teleop-leader teleop-follower teleop-channel
+  EXPORT teleopTargets
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# Scenarios, WAN presets and the DDS configurations; an installed `teleop run` finds
+# <prefix>/share/teleop/config/dds/loopback.xml from <prefix>/bin.
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/config/ DESTINATION ${CMAKE_INSTALL_DATADIR}/teleop/config)
+install(EXPORT teleopTargets NAMESPACE teleop:: DESTINATION ${TELEOP_INSTALL_CMAKEDIR})
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/teleopConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/teleopConfig.cmake INSTALL_DESTINATION ${TELEOP_INSTALL_CMAKEDIR}
+  PATH_VARS CMAKE_INSTALL_DATADIR)
+# 0.x: a minor version may change the API, so only the same minor version is compatible.
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/teleopConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/teleopConfig.cmake
+              ${PROJECT_BINARY_DIR}/teleopConfigVersion.cmake
+              ${PROJECT_SOURCE_DIR}/cmake/teleopPlugin.cmake
+  DESTINATION ${TELEOP_INSTALL_CMAKEDIR})
 
 if(TELEOP_BUILD_TESTS)
   enable_testing()

@@ -44,8 +44,8 @@ config::Scenario scenario(int dof, int sets = 5) {
 
 /// One control tick of both endpoints: measure, delay line, control, integrate.
 void run_ticks(benchmark::State& state, const config::Scenario& s, control::ControllerType t) {
-  auto leader = config::make_endpoint(s, control::Role::kLeader, t);
-  auto follower = config::make_endpoint(s, control::Role::kFollower, t);
+  auto leader = config::make_endpoint(s, control::Role::kLeader, control::controller_type_name(t));
+  auto follower = config::make_endpoint(s, control::Role::kFollower, control::controller_type_name(t));
   auto fwd = config::make_delay(s.forward);
   sim::DelayLine to_f(s.dof(), fwd->upper_bound(), s.control_period);
   sim::DelayLine to_l(s.dof(), fwd->upper_bound(), s.control_period);
@@ -70,8 +70,8 @@ void run_ticks(benchmark::State& state, const config::Scenario& s, control::Cont
     benchmark::DoNotOptimize(follower->q().data());
     if (++k == 30000) {  // stay inside the scenario's 30 s
       state.PauseTiming();
-      leader = config::make_endpoint(s, control::Role::kLeader, t);
-      follower = config::make_endpoint(s, control::Role::kFollower, t);
+      leader = config::make_endpoint(s, control::Role::kLeader, control::controller_type_name(t));
+      follower = config::make_endpoint(s, control::Role::kFollower, control::controller_type_name(t));
       k = 0;
       state.ResumeTiming();
     }
@@ -128,7 +128,7 @@ void BM_PaperScenario(benchmark::State& state) {
   const config::Scenario s = scenario(0);
   double loop_s = 0.0;
   for (auto _ : state) {
-    sim::Simulation simulation = config::make_simulation(s, t);
+    sim::Simulation simulation = config::make_simulation(s, control::controller_type_name(t));
     auto r = simulation.run(log);
     loop_s += r.wall_time_s;
     benchmark::DoNotOptimize(r.metrics.rms_tracking_error);

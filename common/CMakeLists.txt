@@ -47,7 +47,9 @@ teleop_layer(model AREAS model env DEPS teleop::util PUBLIC_LIBS Eigen3::Eigen)
 teleop_layer(delay AREAS delay DEPS teleop::util)
 teleop_layer(control AREAS control DEPS teleop::delay teleop::util PUBLIC_LIBS Eigen3::Eigen)
 teleop_layer(sim AREAS sim DEPS teleop::model teleop::control teleop::delay)
-teleop_layer(config AREAS config DEPS teleop::sim PUBLIC_LIBS nlohmann_json::nlohmann_json)
+# dlopen for --plugin (teleop/config/registry.hpp).
+teleop_layer(config AREAS config DEPS teleop::sim PUBLIC_LIBS nlohmann_json::nlohmann_json
+  PRIVATE_LIBS ${CMAKE_DL_LIBS})
 teleop_layer(io AREAS io DEPS teleop::config PUBLIC_LIBS nlohmann_json::nlohmann_json)
 
 # teleop::core: everything a batch simulation needs, from the models to the summaries.
@@ -58,3 +60,16 @@ add_library(teleop::core ALIAS teleop_core)
 
 include(${CMAKE_CURRENT_SOURCE_DIR}/transport.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/runtime.cmake)
+
+# ---- install and export (docs/architecture.md, "Installing") ------------------------------
+# One header tree (the build tree's per-layer roots are links into it), the layer archives,
+# and the exported target set teleopTargets with the namespace teleop::, so that another
+# project writes find_package(teleop CONFIG) and links teleop::core or teleop::runtime.
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/include/teleop
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS teleop_util teleop_model teleop_delay teleop_control teleop_sim teleop_config
+                teleop_io teleop_core teleop_transport teleop_runtime
+  EXPORT teleopTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+

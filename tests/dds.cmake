@@ -62,3 +62,14 @@ add_test(NAME runtime_netns_three_hosts
     --config ${PROJECT_SOURCE_DIR}/config/paper.json --domain 64 --duration 4 --delay 0.05)
 set_tests_properties(runtime_netns_three_hosts PROPERTIES
   SKIP_RETURN_CODE 77 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains TIMEOUT 240)
+
+# The installed package as another project uses it (issue 11; docs/architecture.md,
+# "Installing"): tests/install_example.sh installs this build to a temporary prefix, builds
+# examples/custom_controller/ against it with find_package(teleop CONFIG), and runs the
+# example's plugin through the installed teleop sim, check and a 4 s teleop run (its own
+# domain, 100..199, from the pid). Serial: the run is three 1 kHz processes, and the
+# example's build uses both cores.
+add_test(NAME install_example
+  COMMAND ${PROJECT_SOURCE_DIR}/tests/install_example.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(install_example PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE
+  RESOURCE_LOCK teleop_dds_domains)

@@ -45,8 +45,8 @@ TEST_P(KernelVersusGeneric, SameTrajectories) {
   const config::Scenario generic = paper(sets);
   for (control::ControllerType type :
        {control::ControllerType::kPdD, control::ControllerType::kAfpdD}) {
-    const sim::SimulationResult a = config::make_simulation(fast, type).run(true);
-    const sim::SimulationResult b = config::make_simulation(generic, type).run(true);
+    const sim::SimulationResult a = config::make_simulation(fast, control::controller_type_name(type)).run(true);
+    const sim::SimulationResult b = config::make_simulation(generic, control::controller_type_name(type)).run(true);
     ASSERT_TRUE(a.log && b.log);
     ASSERT_EQ(a.log->rows(), b.log->rows());
     const sim::Columns& c = a.log->columns();
@@ -84,10 +84,10 @@ INSTANTIATE_TEST_SUITE_P(
 TEST(TwoLaneKernel, PairEqualsSeparateIntegration) {
   const config::Scenario s = paper({});
   const auto type = control::ControllerType::kAfpdD;
-  auto l1 = config::make_endpoint(s, control::Role::kLeader, type);
-  auto f1 = config::make_endpoint(s, control::Role::kFollower, type);
-  auto l2 = config::make_endpoint(s, control::Role::kLeader, type);
-  auto f2 = config::make_endpoint(s, control::Role::kFollower, type);
+  auto l1 = config::make_endpoint(s, control::Role::kLeader, control::controller_type_name(type));
+  auto f1 = config::make_endpoint(s, control::Role::kFollower, control::controller_type_name(type));
+  auto l2 = config::make_endpoint(s, control::Role::kLeader, control::controller_type_name(type));
+  auto f2 = config::make_endpoint(s, control::Role::kFollower, control::controller_type_name(type));
   sim::StateSample ml, mf, junk;
   ml.resize(2);
   mf.resize(2);

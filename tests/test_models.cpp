@@ -463,7 +463,7 @@ TEST(SimulatorIntegrator, ConservativeSpringConservesEnergyThroughEndpoint) {
   ASSERT_GT(s.controller.kb, 0.0);
   for (control::Role role : {control::Role::kLeader, control::Role::kFollower}) {
     const bool leader = role == control::Role::kLeader;
-    auto ep = config::make_endpoint(s, role, control::ControllerType::kPD);
+    auto ep = config::make_endpoint(s, role, "p_d");
     auto model = config::make_robot(leader ? s.leader.robot : s.follower.robot);
     sim::StateSample mine, remote;
     mine.resize(2);

@@ -1,9 +1,11 @@
-add_executable(teleop teleop_main.cpp sim_command.cpp run_command.cpp check_command.cpp
-  report_command.cpp report_inputs.cpp report_script.cpp report_process.cpp)
+add_executable(teleop teleop_main.cpp command_support.cpp sim_command.cpp run_command.cpp
+  check_command.cpp report_command.cpp report_inputs.cpp report_script.cpp report_process.cpp)
 # teleop::runtime brings teleop::core, the DDS transport (the status reader of `teleop run`),
 # CLI11 and Threads.
 target_link_libraries(teleop PRIVATE teleop::runtime teleop::core CLI11::CLI11 Threads::Threads
   teleop_warnings)
 # `teleop run` falls back to this tree's config/dds/loopback.xml when it is not found beside
 # the build tree.
-target_compile_definitions(teleop PRIVATE TELEOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# Installed, it finds the one under share/teleop/config/dds/ first.
+target_compile_definitions(teleop PRIVATE TELEOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  TELEOP_INSTALL_DATADIR="${CMAKE_INSTALL_DATADIR}/teleop")

@@ -13,26 +13,16 @@ struct CheckOptions {
   std::string config;
   std::string controller;
   std::vector<std::string> sets;
+  std::vector<std::string> plugins;
 };
 
 int run_check(const CheckOptions& o) {
+  if (!load_plugins("teleop check", o.plugins)) return kExitUsage;
   config::Scenario s;
-  std::vector<control::ControllerType> types;
+  std::vector<std::string> types;
   try {
     s = config::load_scenario(o.config, o.sets);
-    if (o.controller.empty()) {
-      types = {s.controller.type};
-    } else if (o.controller == "all") {
-      types = control::all_controller_types();
-    } else {
-      auto t = control::parse_controller_type(o.controller);
-      if (!t)
-        throw config::ConfigError("--controller",
-                                  "expected all, p_d, pd_d, pd_d_gamma, "
-                                  "pd_d_e or afpd_d; got '" +
-                                      o.controller + "'");
-      types = {*t};
-    }
+    types = controller_list(o.controller, s.controller_type);
   } catch (const config::ConfigError& e) {
     std::cerr << "teleop check: " << e.what() << "\n";
     return kExitUsage;
@@ -64,13 +54,13 @@ int run_check(const CheckOptions& o) {
           dir == 0 ? "forward" : "backward", c.ddot_sup, how);
   }
   bool all_ok = true;
-  for (control::ControllerType t : types) {
-    const double bound = control::theorem1_bound(t, s.controller, mu);
+  for (const std::string& t : types) {
+    const double bound = config::theorem1_bound(t, s.controller, mu);
     for (int dir = 0; dir < 2; ++dir) {
       const auto c =
           control::check_channel(dir == 0 ? *fwd : *bwd, bound, mu, s.ticks(), s.control_period);
       std::printf("%-11s %-8s bound %.4f s  d_max %.4f s  max|d'| %.4f  %s%s\n",
-                  control::controller_type_name(t), dir == 0 ? "forward" : "backward", c.bound,
+                  t.c_str(), dir == 0 ? "forward" : "backward", c.bound,
                   c.d_max, c.ddot_max, c.satisfied ? "holds" : "FAILS: ", c.reason.c_str());
       all_ok = all_ok && c.satisfied;
     }
@@ -88,6 +78,7 @@ Action add_check_command(CLI::App& app) {
   app.add_option("--controller", o->controller,
                  "controller type to check, or all (default: the config's)");
   app.add_option("--set", o->sets, "override a config field: path=value")->type_name("K=V");
+  add_plugin_option(app, o->plugins);
   return [o] { return run_check(*o); };
 }
 

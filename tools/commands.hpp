@@ -1,6 +1,8 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <string>
+#include <vector>
 
 #include "teleop/util/exit_codes.hpp"
 
@@ -14,5 +16,16 @@ Action add_sim_command(CLI::App& app);
 Action add_check_command(CLI::App& app);
 Action add_report_command(CLI::App& app);
 Action add_run_command(CLI::App& app);
+
+// Shared by the subcommands (command_support.cpp).
+/// --plugin PATH, repeatable: libraries that add controller and delay types.
+void add_plugin_option(CLI::App& app, std::vector<std::string>& plugins);
+/// Loads the plugins into config::Registry::global(); prints "<command>: --plugin: reason"
+/// and returns false when one fails (exit kExitUsage).
+bool load_plugins(const char* command, const std::vector<std::string>& plugins);
+/// `--controller`: "" → {fallback}; "all" → every registered type (the five built-ins, then
+/// the plugins'); else a comma-separated list of registered names, without repeats.
+/// Throws config::ConfigError at "--controller" for an unknown name.
+std::vector<std::string> controller_list(const std::string& spec, const std::string& fallback);
 
 }  // namespace teleop::tools

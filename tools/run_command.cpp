@@ -39,6 +39,9 @@
 #ifndef TELEOP_SOURCE_DIR
 #define TELEOP_SOURCE_DIR ""
 #endif
+#ifndef TELEOP_INSTALL_DATADIR
+#define TELEOP_INSTALL_DATADIR "share/teleop"
+#endif
 
 namespace teleop::tools {
 namespace {
@@ -64,6 +67,7 @@ struct RunOptions {
   std::string controller;
   double duration = 0.0;
   std::vector<std::string> sets;
+  std::vector<std::string> plugins;
   std::string out;
   int domain = -1;
   int pairs = 1;
@@ -110,11 +114,13 @@ fs::path exe_dir() {
   return ec ? fs::path() : exe.parent_path();
 }
 
-// The loopback configuration of the source tree: beside the build tree (build/bin/teleop →
-// config/dds/loopback.xml), else where this was compiled from.
+// The loopback configuration: installed, <prefix>/bin/teleop →
+// <prefix>/share/teleop/config/dds/loopback.xml; else the source tree's beside the build
+// tree (build/bin/teleop → config/dds/loopback.xml); else where this was compiled from.
 fs::path default_dds_config(const fs::path& bin) {
   std::error_code ec;
-  for (const fs::path& p : {bin / ".." / ".." / "config" / "dds" / "loopback.xml",
+  for (const fs::path& p : {bin / ".." / TELEOP_INSTALL_DATADIR / "config" / "dds" / "loopback.xml",
+                            bin / ".." / ".." / "config" / "dds" / "loopback.xml",
                             fs::path(TELEOP_SOURCE_DIR) / "config" / "dds" / "loopback.xml"}) {
     if (!p.empty() && fs::is_regular_file(p, ec)) return fs::weakly_canonical(p, ec);
   }
@@ -318,11 +324,12 @@ void print_result(const std::string& controller, const runtime::MergedLogs& m,
 int run_distributed(const RunOptions& o) {
   // --- configuration: the scenario exactly as the three programs will see it -------------
   std::vector<std::string> sets = o.sets;
+  if (!load_plugins(kCmd, o.plugins)) return kExitUsage;
   if (!o.controller.empty()) {
-    if (!control::parse_controller_type(o.controller)) {
-      std::cerr << kCmd
-                << ": --controller: expected one of p_d, pd_d, pd_d_gamma, pd_d_e, "
-                   "afpd_d; got '"
+    const config::Registry& registry = config::Registry::global();
+    if (!registry.controller(o.controller)) {
+      std::cerr << kCmd << ": --controller: expected one of "
+                << config::Registry::quoted(registry.controller_names()) << "; got '"
                 << o.controller << "'\n";
       return kExitUsage;
     }
@@ -344,7 +351,7 @@ int run_distributed(const RunOptions& o) {
     std::cerr << kCmd << ": " << e.what() << "\n";
     return kExitUsage;
   }
-  const std::string controller = control::controller_type_name(s.controller.type);
+  const std::string controller = s.controller_type;
   const fs::path out = o.out.empty() ? fs::path("out") / (s.name + "-run") : fs::path(o.out);
   auto pair_dir = [&](int p) { return o.pairs > 1 ? out / ("pair-" + std::to_string(p)) : out; };
   try {
@@ -440,6 +447,9 @@ int run_distributed(const RunOptions& o) {
 
   const std::int64_t start_at = realtime_ns() + kStartDelayNs;
   std::vector<std::string> common{"--config", o.config};
+  // The programs load the same plugins (absolute: they may run elsewhere than here).
+  for (const std::string& p : o.plugins)
+    common.insert(common.end(), {"--plugin", fs::absolute(p).lexically_normal().string()});
   for (const std::string& kv : sets) {
     if (kv.rfind("duration=", 0) == 0) continue;  // passed as --duration
     common.push_back("--set");
@@ -623,7 +633,7 @@ int run_distributed(const RunOptions& o) {
       for (const std::string& w : warnings)
         std::fprintf(stderr, "%s: warning: %s%s\n", kCmd, tag.c_str(), w.c_str());
       const io::ControllerSummary cs =
-          runtime::run_controller_summary(s, s.controller.type, m, wall);
+          runtime::run_controller_summary(s, s.controller_type, m, wall);
       const nlohmann::json summary = runtime::run_summary_json(s, cs, rt);
       m.log.write_csv((dir / (controller + ".csv")).string());
       io::write_json((dir / "summary.json").string(), summary);
@@ -666,8 +676,8 @@ Action add_run_command(CLI::App& app) {
   auto o = std::make_shared<RunOptions>();
   app.add_option("config", o->config, "scenario JSON, e.g. config/paper.json")->required();
   app.add_option("--controller", o->controller,
-                 "p_d, pd_d, pd_d_gamma, pd_d_e or afpd_d (default: the config's "
-                 "controller.type)");
+                 "p_d, pd_d, pd_d_gamma, pd_d_e, afpd_d or a plugin's type (default: the "
+                 "config's controller.type)");
   app.add_option("--duration", o->duration, "run time in s (overrides the config)")
       ->check(CLI::PositiveNumber);
   app.add_option("--set", o->sets,
@@ -694,6 +704,7 @@ Action add_run_command(CLI::App& app) {
                  "SCHED_FIFO priority of the programs' DDS receive threads (default: their "
                  "loops' priority, 80); with --cpus 0, 81 gives the lowest latency")
       ->check(CLI::Range(0, 99));
+  add_plugin_option(app, o->plugins);
   app.add_flag("--quiet", o->quiet, "no progress output");
   app.footer(
       "Starts teleop-leader, teleop-follower and teleop-channel (next to this executable) on "

@@ -24,29 +24,11 @@ struct SimOptions {
   std::string controllers;
   double duration = 0.0;
   std::vector<std::string> sets;
+  std::vector<std::string> plugins;
   std::string out;
   int jobs = 0;
   bool quiet = false;
 };
-
-std::vector<control::ControllerType> parse_list(const std::string& spec,
-                                                control::ControllerType fallback) {
-  if (spec.empty()) return {fallback};
-  if (spec == "all") return control::all_controller_types();
-  std::vector<control::ControllerType> out;
-  std::stringstream ss(spec);
-  std::string name;
-  while (std::getline(ss, name, ',')) {
-    auto t = control::parse_controller_type(name);
-    if (!t)
-      throw config::ConfigError("--controller",
-                                "expected all or a comma-separated list of "
-                                "p_d, pd_d, pd_d_gamma, pd_d_e, afpd_d; got '" +
-                                    name + "'");
-    if (std::find(out.begin(), out.end(), *t) == out.end()) out.push_back(*t);
-  }
-  return out;
-}
 
 void print_table(const std::vector<sim::SimulationResult>& results) {
   std::printf("%-11s %10s %10s %10s %10s %10s %10s %10s %9s %9s\n", "controller", "rms_track",
@@ -55,8 +37,7 @@ void print_table(const std::vector<sim::SimulationResult>& results) {
   for (const auto& r : results) {
     const auto& m = r.metrics;
     std::printf("%-11s %10s %10s %10.6f %10.6f %10.6f %10.6f %10.6f %9.4f %9.2f\n",
-                control::controller_type_name(r.controller),
-                io::rms_text(m, m.rms_tracking_error).c_str(),
+                r.controller.c_str(), io::rms_text(m, m.rms_tracking_error).c_str(),
                 io::rms_text(m, m.rms_delayed_tracking_error).c_str(), m.max_abs_energy_error,
                 m.final_energy_error,
                 m.rms_energy_error, m.final_follower_energy, m.final_leader_energy,
@@ -72,11 +53,15 @@ int run_sim(const SimOptions& o) {
     std::snprintf(buf, sizeof buf, "duration=%.17g", o.duration);
     sets.emplace_back(buf);
   }
+  if (!load_plugins("teleop sim", o.plugins)) return kExitUsage;
   config::Scenario s;
-  std::vector<control::ControllerType> types;
+  std::vector<std::string> types;
+  // Built here, not in the workers: a registered type's parameters may still be refused.
+  std::vector<sim::Simulation> sims;
   try {
     s = config::load_scenario(o.config, sets);
-    types = parse_list(o.controllers, s.controller.type);
+    types = controller_list(o.controllers, s.controller_type);
+    for (const std::string& t : types) sims.push_back(config::make_simulation(s, t));
   } catch (const config::ConfigError& e) {
     std::cerr << "teleop sim: " << e.what() << "\n";
     return kExitUsage;
@@ -98,8 +83,8 @@ int run_sim(const SimOptions& o) {
   std::atomic<size_t> next{0};
   auto worker = [&] {
     for (size_t i; (i = next.fetch_add(1)) < types.size();) {
-      const char* name = control::controller_type_name(types[i]);
-      sim::Simulation sim = config::make_simulation(s, types[i]);
+      const char* name = types[i].c_str();
+      sim::Simulation& sim = sims[i];
       auto progress = [&](long k, long K) {
         if (o.quiet || k == 0) return;
         std::lock_guard<std::mutex> lock(print_mutex);
@@ -126,7 +111,7 @@ int run_sim(const SimOptions& o) {
 
   try {
     for (const auto& r : results)
-      r.log->write_csv(out + "/" + control::controller_type_name(r.controller) + ".csv");
+      r.log->write_csv(out + "/" + r.controller + ".csv");
     io::write_json(out + "/summary.json", io::summary_json(s, results));
     io::write_json(out + "/scenario.json", s.json);
   } catch (const std::exception& e) {
@@ -146,7 +131,7 @@ int run_sim(const SimOptions& o) {
                    "teleop sim: %s diverged at t = %.3f s (a joint velocity above %.0f rad/s): "
                    "the RK4 with physics_substeps = %d is unstable for these gains and "
                    "inertias; raise physics_substeps or lower controller.kd / controller.B\n",
-                   control::controller_type_name(r.controller), r.ticks * s.control_period,
+                   r.controller.c_str(), r.ticks * s.control_period,
                    sim::Simulation::kDivergedVelocity, s.physics_substeps);
       code = 1;
     }
@@ -159,8 +144,8 @@ Action add_sim_command(CLI::App& app) {
   auto o = std::make_shared<SimOptions>();
   app.add_option("config", o->config, "scenario JSON, e.g. config/paper.json")->required();
   app.add_option("--controller", o->controllers,
-                 "all, or a comma-separated list of p_d,pd_d,pd_d_gamma,pd_d_e,afpd_d "
-                 "(default: the config's controller.type)");
+                 "all, or a comma-separated list of p_d,pd_d,pd_d_gamma,pd_d_e,afpd_d and "
+                 "the plugins' types (default: the config's controller.type)");
   app.add_option("--duration", o->duration, "simulated time in s (overrides the config)")
       ->check(CLI::PositiveNumber);
   app.add_option("--set", o->sets,
@@ -170,6 +155,7 @@ Action add_sim_command(CLI::App& app) {
   app.add_option("--out", o->out, "output directory (default: out/<scenario name>)");
   app.add_option("--jobs", o->jobs, "parallel runs (default: one per core)")
       ->check(CLI::PositiveNumber);
+  add_plugin_option(app, o->plugins);
   app.add_flag("--quiet", o->quiet, "no progress output");
   return [o] { return run_sim(*o); };
 }

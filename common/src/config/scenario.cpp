@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
 
 #include "teleop/config/limits.hpp"
 #include "teleop/env/operator_model.hpp"
@@ -70,10 +71,26 @@ control::FlsParams parse_fls(const JsonObject& o) {
   return f;
 }
 
-control::ControllerParams parse_controller(const JsonObject& o) {
+// The parameters object of controller type `name` (controller.<name>, {} when absent) read
+// by the type's configure, which returns the maker.
+ControllerMaker configure_controller(const JsonObject& o, const ControllerEntry& e,
+                                     const control::ControllerParams& c) {
+  static const json kNone = json::object();
+  const JsonObject params = o.has(e.name.c_str()) ? o.object(e.name.c_str())
+                                                  : JsonObject(kNone, o.path(e.name.c_str()));
+  ControllerMaker m = e.configure(params, c);
+  params.done();
+  return m;
+}
+
+control::ControllerParams parse_controller(const JsonObject& o, std::string& type) {
   control::ControllerParams c;
-  c.type = *control::parse_controller_type(
-      o.choice("type", {"p_d", "pd_d", "pd_d_gamma", "pd_d_e", "afpd_d"}));
+  const Registry& registry = Registry::global();
+  type = o.string("type");
+  if (!registry.controller(type))
+    throw ConfigError(o.path("type"), "expected one of " + Registry::quoted(registry.controller_names()) +
+                                          ", got \"" + type + "\"");
+  if (auto builtin = control::parse_controller_type(type)) c.type = *builtin;
   c.kd = o.number("kd", in(0.0, limits::kMaxGain));
   c.kb = o.number("kb", above(0.0, limits::kMaxGain));
   c.B = o.number("B", in(0.0, limits::kMaxGain));
@@ -96,6 +113,13 @@ control::ControllerParams parse_controller(const JsonObject& o) {
   c.force_feedback_gain =
       o.number_or("force_feedback_gain", c.force_feedback_gain, in(0.0, 1e3));
   if (o.has("fls")) c.fls = parse_fls(o.object("fls"));
+  // Every registered type's parameters object that is there is checked now, so that
+  // `--controller NAME` cannot fail later; the configured type's even when absent.
+  for (const std::string& name : registry.controller_names()) {
+    const ControllerEntry& e = *registry.controller(name);
+    if (!control::parse_controller_type(name) && (name == type || o.has(name.c_str())))
+      configure_controller(o, e, c);
+  }
   o.done();
   return c;
 }
@@ -196,8 +220,15 @@ void parse_ou(const JsonObject& o, DelaySpec& d) {
 
 DelaySpec parse_delay(const JsonObject& o, const std::string& base_dir) {
   DelaySpec d;
-  d.type = o.choice("type", {"constant", "sines", "trace", "ou"});
-  if (d.type == "constant") {
+  const Registry& registry = Registry::global();
+  d.type = o.string("type");
+  const DelayEntry* custom = registry.delay(d.type);
+  if (!custom && !Registry::builtin_delay(d.type))
+    throw ConfigError(o.path("type"), "expected one of " + Registry::quoted(registry.delay_names()) +
+                                          ", got \"" + d.type + "\"");
+  if (custom) {
+    // Read after the common keys, so that the type sees the profile's seed.
+  } else if (d.type == "constant") {
     d.value = o.number("value", in(0.0, limits::kMaxDelay));
   } else if (d.type == "trace") {
     parse_trace(o, base_dir, d);
@@ -231,6 +262,7 @@ DelaySpec parse_delay(const JsonObject& o, const std::string& base_dir) {
   d.duplicate = o.number_or("duplicate", 0.0, kUnit);
   d.seed = static_cast<std::uint64_t>(o.integer_or("seed", 1, 0, std::numeric_limits<long>::max()));
   d.ou.seed = d.seed;
+  if (custom) d.custom = custom->configure(o, DelayContext{d.seed, base_dir});
   o.done();
   // One bound for every profile type: delay lines and channel queues are sized by it.
   const double reach = make_delay(d)->upper_bound();
@@ -285,7 +317,7 @@ Scenario parse_scenario(const json& j, const std::string& base_dir) {
   if (s.leader.robot.dof() != s.follower.robot.dof())
     throw ConfigError("follower.robot.m", "expected the same number of joints as the leader (" +
                                               std::to_string(s.leader.robot.dof()) + ")");
-  s.controller = parse_controller(top.object("controller"));
+  s.controller = parse_controller(top.object("controller"), s.controller_type);
   s.op = parse_operator(top.object("operator"), s.dof(), base_dir);
   s.environment = parse_environment(top.object("environment"));
   if (top.has("force_sensor")) {
@@ -349,6 +381,7 @@ std::unique_ptr<model::RobotModel> make_robot(const RobotSpec& spec) {
 }
 
 std::unique_ptr<delay::DelayProfile> make_delay(const DelaySpec& spec) {
+  if (spec.custom) return spec.custom();
   if (spec.type == "constant") return std::make_unique<delay::ConstantDelay>(spec.value);
   if (spec.type == "trace")
     return std::make_unique<delay::TraceDelay>(spec.trace, spec.trace_end, spec.file);
@@ -356,8 +389,20 @@ std::unique_ptr<delay::DelayProfile> make_delay(const DelaySpec& spec) {
   return std::make_unique<delay::SinesDelay>(spec.mean, spec.terms);
 }
 
+ControllerMaker make_controller_maker(const Scenario& s, const std::string& type) {
+  const Registry& registry = Registry::global();
+  const ControllerEntry* e = registry.controller(type);
+  if (!e)
+    throw ConfigError("--controller", "expected one of " +
+                                          Registry::quoted(registry.controller_names()) +
+                                          ", got \"" + type + "\"");
+  // The document was validated at load; read it again for this type's parameters.
+  const JsonObject o(s.json.at("controller"), "controller");
+  return configure_controller(o, *e, s.controller);
+}
+
 std::unique_ptr<sim::Endpoint> make_endpoint(const Scenario& s, control::Role role,
-                                             control::ControllerType type) {
+                                             const std::string& type) {
   const bool leader = role == control::Role::kLeader;
   const SideSpec& side = leader ? s.leader : s.follower;
   sim::PlantParts parts;
@@ -378,14 +423,13 @@ std::unique_ptr<sim::Endpoint> make_endpoint(const Scenario& s, control::Role ro
       parts.environment = std::make_unique<env::FreeSpace>();
     parts.sensor = std::make_unique<env::ForceSensor>(s.force_sensor);
   }
-  control::ControllerParams cp = s.controller;
-  cp.type = type;
-  auto ctrl = control::make_controller(role, side.robot.dof(), cp);
+  auto ctrl = make_controller_maker(s, type)(role, side.robot.dof());
+  if (!ctrl) throw std::invalid_argument("controller type " + type + ": the maker returned none");
   return std::make_unique<sim::Endpoint>(role, std::move(parts), std::move(ctrl), side.q0,
                                          s.control_period, s.physics_substeps);
 }
 
-sim::Simulation make_simulation(const Scenario& s, control::ControllerType type) {
+sim::Simulation make_simulation(const Scenario& s, const std::string& type) {
   sim::SimulationSetup setup;
   setup.leader = make_endpoint(s, control::Role::kLeader, type);
   setup.follower = make_endpoint(s, control::Role::kFollower, type);
@@ -394,6 +438,7 @@ sim::Simulation make_simulation(const Scenario& s, control::ControllerType type)
   setup.leader_kinematics = make_robot(s.leader.robot);
   setup.controller = type;
   setup.params = s.controller;
+  setup.theorem1_bound = theorem1_bound(type, s.controller, s.stability_mu);
   setup.duration = s.duration;
   setup.period = s.control_period;
   setup.stability_mu = s.stability_mu;

@@ -101,7 +101,7 @@ void PddController::compute(const ControlInputs& in, ControlOutputs& out) noexce
   }
 }
 
-std::unique_ptr<Controller> make_controller(Role role, int dof, const ControllerParams& p) {
+std::unique_ptr<PddController> make_controller(Role role, int dof, const ControllerParams& p) {
   return std::make_unique<PddController>(role, dof, p);
 }
 

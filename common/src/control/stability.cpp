@@ -43,8 +43,12 @@ ChannelStability check_channel(const delay::DelayProfile& d, double bound, doubl
     c.ddot_sup = std::max(c.ddot_max, pl->max_abs_rate(0.0, static_cast<double>(ticks) * period));
   c.rate_below_one = c.ddot_sup < 1.0;
   std::ostringstream why;
-  if (!(bound > 0.0)) why << "the bound " << bound << " s is not positive (gains too weak); ";
-  if (!(c.d_max < bound)) why << "d_max " << c.d_max << " s >= bound " << bound << " s; ";
+  if (std::isnan(bound))
+    why << "Theorem 1 gives no bound for this controller type; ";
+  else if (!(bound > 0.0))
+    why << "the bound " << bound << " s is not positive (gains too weak); ";
+  if (!std::isnan(bound) && !(c.d_max < bound))
+    why << "d_max " << c.d_max << " s >= bound " << bound << " s; ";
   if (!(c.ddot_max <= mu)) {
     why << "max |d'| " << c.ddot_max << " > mu " << mu << "; ";
   } else if (std::isinf(c.ddot_sup)) {

@@ -45,7 +45,7 @@ json summary_json(const config::Scenario& s, const std::vector<ControllerSummary
   bool interrupted = false;
   double duration = s.duration;
   for (const ControllerSummary& r : runs) {
-    const std::string name = control::controller_type_name(r.controller);
+    const std::string& name = r.controller;
     json m = metrics_json(r.metrics);
     m["wall_time_s"] = r.wall_time_s;
     if (r.interrupted) {

@@ -202,7 +202,7 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
   const double h = s.control_period;
   const auto h_ns = static_cast<std::int64_t>(std::llround(h * 1e9));
   const long K = std::lround(o.duration / h);
-  const control::ControllerType type = s.controller.type;
+  const std::string& type = s.controller_type;
   const char* out_topic = is_leader ? transport::kLeaderStateTopic : transport::kFollowerStateTopic;
   const char* in_topic =
       is_leader ? transport::kFollowerDelayedTopic : transport::kLeaderDelayedTopic;
@@ -460,7 +460,7 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
   j["role"] = role;
   j["pair"] = o.pair;
   j["session"] = std::to_string(tx.session);  // a string: JSON numbers lose 64-bit ids
-  j["controller"] = control::controller_type_name(type);
+  j["controller"] = type;
   j["start_at_ns"] = real_t0;
   j["first_tick"] = k0;
   j["ticks"] = k - k0 + 1;

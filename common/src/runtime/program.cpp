@@ -81,7 +81,21 @@ void add_program_options(CLI::App& app, ProgramOptions& o, bool multi_pair) {
                  "CPUs this process and all its threads may run on, as taskset -c takes them "
                  "(e.g. 0, 0-1, 0,2; default: all)")
       ->type_name("LIST");
+  app.add_option("--plugin", o.plugins,
+                 "shared library adding controller or delay types (repeatable; "
+                 "docs/config.md, \"Plugins\")")
+      ->type_name("PATH");
   app.add_flag("--quiet", o.quiet, "no progress output on stderr");
+}
+
+bool load_program_plugins(const char* program, const ProgramOptions& o) {
+  try {
+    config::load_plugins(o.plugins);
+  } catch (const std::runtime_error& e) {
+    std::cerr << program << ": --plugin: " << e.what() << "\n";
+    return false;
+  }
+  return true;
 }
 
 bool load_program_scenario(const char* program, ProgramOptions& o, config::Scenario& s) {
@@ -101,6 +115,7 @@ bool load_program_scenario(const char* program, ProgramOptions& o, config::Scena
     std::snprintf(buf, sizeof buf, "duration=%.17g", o.duration);
     o.overrides.emplace_back(buf);
   }
+  if (!load_program_plugins(program, o)) return false;
   try {
     s = config::load_scenario(o.config, o.overrides);
   } catch (const config::ConfigError& e) {
@@ -119,6 +134,7 @@ bool load_program_scenario(const char* program, ProgramOptions& o, config::Scena
 
 bool load_pair_scenarios(const char* program, const ProgramOptions& o,
                          std::vector<config::Scenario>& out) {
+  if (!load_program_plugins(program, o)) return false;
   std::vector<std::vector<std::string>> per(o.pairs.size(), o.overrides);
   for (const std::string& e : o.pair_sets) {
     const size_t colon = e.find(':');

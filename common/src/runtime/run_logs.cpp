@@ -440,7 +440,7 @@ json runtime_summary_json(const std::string& leader_json, const std::string& fol
 }
 
 io::ControllerSummary run_controller_summary(const config::Scenario& s,
-                                             control::ControllerType type, const MergedLogs& merged,
+                                             const std::string& type, const MergedLogs& merged,
                                              double wall_time_s) {
   io::ControllerSummary c;
   c.controller = type;
@@ -448,7 +448,7 @@ io::ControllerSummary run_controller_summary(const config::Scenario& s,
   const long K = s.ticks();
   const double h = s.control_period;
   // Theorem 1 per channel exactly as sim::Simulation::run: over the scenario's K ticks.
-  const double bound = control::theorem1_bound(type, s.controller, s.stability_mu);
+  const double bound = config::theorem1_bound(type, s.controller, s.stability_mu);
   c.forward = control::check_channel(*config::make_delay(s.forward), bound, s.stability_mu, K, h);
   c.backward = control::check_channel(*config::make_delay(s.backward), bound, s.stability_mu, K, h);
   c.wall_time_s = wall_time_s;

@@ -42,7 +42,6 @@ SimulationResult Simulation::run(bool keep_log, const std::function<void(long, l
   Endpoint* const follower = s_.follower.get();
   const delay::DelayProfile* const fwd = s_.forward.get();
   const delay::DelayProfile* const bwd = s_.backward.get();
-  const control::ControllerType type = s_.controller;
   DelayLine to_follower(n, fwd->upper_bound(), h), to_leader(n, bwd->upper_bound(), h);
   // One FLS configuration for both sides: each side's local memberships travel with its
   // samples and the other side's FLS uses them for its remote inputs (FlsMemberships).
@@ -53,9 +52,9 @@ SimulationResult Simulation::run(bool keep_log, const std::function<void(long, l
   EnergyMonitor energy(std::move(s_.leader_kinematics), *follower->environment());
 
   SimulationResult r;
-  r.controller = type;
+  r.controller = s_.controller;
   r.ticks = K;
-  const double bound = control::theorem1_bound(type, s_.params, s_.stability_mu);
+  const double bound = s_.theorem1_bound;
   r.forward = control::check_channel(*fwd, bound, s_.stability_mu, K, h);
   r.backward = control::check_channel(*bwd, bound, s_.stability_mu, K, h);
   if (keep_log) {

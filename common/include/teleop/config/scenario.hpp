@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "teleop/config/json_reader.hpp"
+#include "teleop/config/registry.hpp"
 #include "teleop/control/controller.hpp"
 #include "teleop/delay/delay_profile.hpp"
 #include "teleop/delay/ou_delay.hpp"
@@ -61,7 +62,8 @@ struct LossSpec {
 
 /// One direction's delay profile (docs/system.md, "The channel"; docs/config.md, "`delay`").
 struct DelaySpec {
-  std::string type;                    // "constant" | "sines" | "trace" | "ou"
+  std::string type;  // "constant" | "sines" | "trace" | "ou" | a registered type (registry.hpp)
+  DelayMaker custom;  // a registered type: its configured maker (empty for the built-ins)
   double value = 0.0;                  // constant: s
   double mean = 0.0;                   // sines: s
   std::vector<delay::SineTerm> terms;  // sines
@@ -100,6 +102,9 @@ struct Scenario {
   int physics_substeps = 5;
   double gravity = 9.81;
   SideSpec leader, follower;
+  /// controller.type: a name of the controller registry (teleop/config/registry.hpp).
+  std::string controller_type;
+  /// The gains of every type; .type is the built-in variant when controller_type is one.
   control::ControllerParams controller;
   OperatorSpec op;
   EnvironmentSpec environment;
@@ -123,10 +128,14 @@ Scenario parse_scenario(const nlohmann::json& j, const std::string& base_dir = "
 // Factories: from a validated scenario to the objects of a run.
 std::unique_ptr<model::RobotModel> make_robot(const RobotSpec& spec);
 std::unique_ptr<delay::DelayProfile> make_delay(const DelaySpec& spec);
-/// The endpoint of one side with the scenario's controller of type `type`.
+/// The maker of the registered controller type `type` with the scenario's parameters (the
+/// common gains and the object controller.<type>). Throws ConfigError for an unknown type
+/// (at `--controller`) or bad parameters.
+ControllerMaker make_controller_maker(const Scenario& s, const std::string& type);
+/// The endpoint of one side with the scenario's controller of type `type` (a registered name).
 std::unique_ptr<sim::Endpoint> make_endpoint(const Scenario& s, control::Role role,
-                                             control::ControllerType type);
+                                             const std::string& type);
 /// The batch simulator of the scenario with controller `type` on both sides.
-sim::Simulation make_simulation(const Scenario& s, control::ControllerType type);
+sim::Simulation make_simulation(const Scenario& s, const std::string& type);
 
 }  // namespace teleop::config

@@ -77,12 +77,16 @@ struct ControlOutputs {
   }
 };
 
-/// One signature for every variant (ros2_control's update, libfranka's callback).
+/// One signature for every variant (ros2_control's update, libfranka's callback): the
+/// built-in PddController and the types code outside the library registers
+/// (teleop/config/registry.hpp; examples/custom_controller/). compute runs in the control tick:
+/// it must not allocate, lock or throw.
 class Controller {
  public:
   virtual ~Controller() = default;
   virtual void compute(const ControlInputs& in, ControlOutputs& out) noexcept = 0;
-  virtual ControllerType type() const noexcept = 0;
+  /// The common gains (controller.kd, kb, B, …): the runtime's safe-hold holds with
+  /// kd + B and kb, the leader renders force_feedback_gain when force_terms_on().
   virtual const ControllerParams& params() const noexcept = 0;
   /// Whether the force terms of docs/controllers.md §1 are part of τ.
   virtual bool force_terms_on() const noexcept = 0;
@@ -98,7 +102,7 @@ class PddController final : public Controller {
   /// Throws std::invalid_argument on parameters no variant accepts (config time).
   PddController(Role role, int dof, const ControllerParams& p);
   void compute(const ControlInputs& in, ControlOutputs& out) noexcept override;
-  ControllerType type() const noexcept override { return p_.type; }
+  ControllerType type() const noexcept { return p_.type; }
   const ControllerParams& params() const noexcept override { return p_; }
   const FuzzyCompensator* fuzzy() const noexcept override { return fls_ ? &*fls_ : nullptr; }
 
@@ -121,8 +125,9 @@ class PddController final : public Controller {
   Vector error_;  // FLS error signal, sized once
 };
 
-/// The factory: the variant from the config's type.
-std::unique_ptr<Controller> make_controller(Role role, int dof, const ControllerParams& p);
+/// The factory of the built-in types: the variant from p.type. Any type by name, built-in
+/// or registered: config::Registry (teleop/config/registry.hpp).
+std::unique_ptr<PddController> make_controller(Role role, int dof, const ControllerParams& p);
 
 /// Low-passed derivative of a measured delay (η "estimated" mode, docs/controllers.md §3).
 class DelayRateEstimator {

@@ -31,6 +31,7 @@ struct ChannelStability {
 /// ḋ̂ ≥ −μ, i.e. η² = 1 + μ, is used (the clamp of docs/controllers.md §3).
 double theorem1_bound(ControllerType type, const ControllerParams& p, double mu);
 
+/// bound NaN: a controller type Theorem 1 does not cover (never satisfied, says so).
 ChannelStability check_channel(const delay::DelayProfile& d, double bound, double mu, long ticks,
                                double period);
 

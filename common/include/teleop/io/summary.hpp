@@ -19,7 +19,7 @@ nlohmann::json stability_json(const control::ChannelStability& c);
 /// One controller's entry of summary.json, however its metrics were obtained: from the
 /// batch simulator (a SimulationResult) or from the logs of a distributed run.
 struct ControllerSummary {
-  control::ControllerType controller = control::ControllerType::kPdD;
+  std::string controller;  // the controller type's name (teleop/config/registry.hpp)
   sim::Metrics metrics;
   control::ChannelStability forward, backward;
   double wall_time_s = 0.0;  // s

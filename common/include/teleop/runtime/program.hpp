@@ -3,7 +3,7 @@
 // What teleop-leader, teleop-follower and teleop-channel share: the command line of
 // issue 3 ("Programs' command lines"), clocks, the stop signal and the exit codes.
 //   teleop-<role> --config FILE [--set K=V]... --domain N [--pair ID]
-//                 [--start-at EPOCH_NS] [--duration S] --out DIR
+//                 [--start-at EPOCH_NS] [--duration S] --out DIR [--plugin PATH]...
 
 #include <CLI/CLI.hpp>
 #include <atomic>
@@ -20,6 +20,7 @@ namespace teleop::runtime {
 struct ProgramOptions {
   std::string config;
   std::vector<std::string> overrides;   // --set K=V, in order
+  std::vector<std::string> plugins;     // --plugin PATH: controller/delay types (registry.hpp)
   int domain = -1;                      // required
   std::vector<std::uint32_t> pairs{0};  // --pair (the channel accepts several)
   std::vector<std::string> pair_sets;   // channel: --pair-set ID:K=V, one pair's override
@@ -37,11 +38,15 @@ struct ProgramOptions {
 /// Registers the common options on app. multi_pair: --pair may repeat (the channel).
 void add_program_options(CLI::App& app, ProgramOptions& o, bool multi_pair);
 
-/// Loads the scenario with the overrides and checks the option values; prints
+/// Loads the --plugin libraries into config::Registry::global(); prints
+/// "<program>: <reason>" and returns false when one fails (the caller exits kExitUsage).
+bool load_program_plugins(const char* program, const ProgramOptions& o);
+
+/// Loads the plugins and the scenario with the overrides and checks the option values; prints
 /// "<program>: <reason>" and returns false on bad input (the caller exits kExitUsage).
 bool load_program_scenario(const char* program, ProgramOptions& o, config::Scenario& s);
 
-/// The channel's per-pair scenarios: for each of o.pairs, the scenario with o.overrides
+/// The channel's per-pair scenarios (after the plugins): for each of o.pairs, the scenario with o.overrides
 /// and then that pair's --pair-set overrides. Prints the reason and returns false on bad
 /// input (an ID not among the pairs, a malformed entry, a config error).
 bool load_pair_scenarios(const char* program, const ProgramOptions& o,

@@ -100,7 +100,7 @@ nlohmann::json runtime_summary_json(const std::string& leader_json,
 /// wall_time_s as given; interrupted (at the last merged tick) when fewer than the K + 1
 /// rows of the scenario were merged.
 io::ControllerSummary run_controller_summary(const config::Scenario& s,
-                                             control::ControllerType type, const MergedLogs& merged,
+                                             const std::string& type, const MergedLogs& merged,
                                              double wall_time_s);
 
 /// summary.json of `teleop run`: io::summary_json's document (the `teleop sim` schema) for

@@ -17,7 +17,7 @@
 namespace teleop::sim {
 
 struct SimulationResult {
-  control::ControllerType controller;
+  std::string controller;  // the controller type's name (teleop/config/registry.hpp)
   Metrics metrics;
   control::ChannelStability forward, backward;
   double wall_time_s = 0.0;  // the tick loop only: no config, no file output
@@ -59,8 +59,9 @@ struct SimulationSetup {
   /// The leader's kinematics, applied to its state as received by the follower: the
   /// leader side of the energy comparison (docs/simulation.md §4).
   std::unique_ptr<model::RobotModel> leader_kinematics;
-  control::ControllerType controller = control::ControllerType::kAfpdD;
-  control::ControllerParams params;  // the delay-rate estimator's cut-off, Theorem 1
+  std::string controller;             // the controller type's name, for the result
+  control::ControllerParams params;   // the delay-rate estimator's cut-off, the FLS size
+  double theorem1_bound = 0.0;        // s, Theorem 1's bound for the type (NaN: none)
   double duration = 0.0;             // s
   double period = 0.0;               // h, s
   double stability_mu = 0.5;         // μ of Theorem 1

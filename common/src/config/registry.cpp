@@ -1,0 +1,157 @@
+#include "teleop/config/registry.hpp"
+
+#include <dlfcn.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <stdexcept>
+
+#include "teleop/control/stability.hpp"
+
+namespace teleop::config {
+namespace {
+
+const char* const kBuiltinDelays[] = {"constant", "sines", "trace", "ou"};
+
+bool valid_name(const std::string& n) {
+  return !n.empty() && std::all_of(n.begin(), n.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+           c == '_' || c == '-';
+  });
+}
+
+// The five built-in types: one class, the table of docs/controllers.md §2. They take no
+// parameters object of their own (afpd_d's FLS is controller.fls, part of `common`).
+ControllerEntry builtin(control::ControllerType t) {
+  ControllerEntry e;
+  e.name = control::controller_type_name(t);
+  e.configure = [t](const JsonObject&, const control::ControllerParams& common) {
+    control::ControllerParams p = common;
+    p.type = t;
+    return ControllerMaker([p](control::Role role, int dof) -> std::unique_ptr<control::Controller> {
+      return control::make_controller(role, dof, p);
+    });
+  };
+  e.theorem1_bound = [t](const control::ControllerParams& common, double mu) {
+    return control::theorem1_bound(t, common, mu);
+  };
+  return e;
+}
+
+}  // namespace
+
+Registry::Registry() {
+  for (control::ControllerType t : control::all_controller_types()) controllers_.push_back(builtin(t));
+}
+
+Registry& Registry::global() {
+  static Registry r;
+  return r;
+}
+
+void Registry::add_controller(ControllerEntry entry) {
+  if (!valid_name(entry.name))
+    throw std::invalid_argument("controller type name '" + entry.name +
+                                "': expected letters, digits, '_' or '-'");
+  if (controller(entry.name))
+    throw std::invalid_argument("controller type '" + entry.name + "' is registered already");
+  if (!entry.configure)
+    throw std::invalid_argument("controller type '" + entry.name + "': no configure function");
+  controllers_.push_back(std::move(entry));
+}
+
+void Registry::add_delay(DelayEntry entry) {
+  if (!valid_name(entry.name))
+    throw std::invalid_argument("delay type name '" + entry.name +
+                                "': expected letters, digits, '_' or '-'");
+  if (builtin_delay(entry.name) || delay(entry.name))
+    throw std::invalid_argument("delay type '" + entry.name + "' is registered already");
+  if (!entry.configure)
+    throw std::invalid_argument("delay type '" + entry.name + "': no configure function");
+  delays_.push_back(std::move(entry));
+}
+
+const ControllerEntry* Registry::controller(const std::string& name) const {
+  for (const ControllerEntry& e : controllers_)
+    if (e.name == name) return &e;
+  return nullptr;
+}
+
+const DelayEntry* Registry::delay(const std::string& name) const {
+  for (const DelayEntry& e : delays_)
+    if (e.name == name) return &e;
+  return nullptr;
+}
+
+std::vector<std::string> Registry::controller_names() const {
+  std::vector<std::string> names;
+  for (const ControllerEntry& e : controllers_) names.push_back(e.name);
+  return names;
+}
+
+std::vector<std::string> Registry::delay_names() const {
+  std::vector<std::string> names(std::begin(kBuiltinDelays), std::end(kBuiltinDelays));
+  for (const DelayEntry& e : delays_) names.push_back(e.name);
+  return names;
+}
+
+bool Registry::builtin_delay(const std::string& name) {
+  return std::find(std::begin(kBuiltinDelays), std::end(kBuiltinDelays), name) !=
+         std::end(kBuiltinDelays);
+}
+
+std::string Registry::quoted(const std::vector<std::string>& names) {
+  std::string list;
+  for (const std::string& n : names) list += (list.empty() ? "\"" : ", \"") + n + "\"";
+  return list;
+}
+
+void Registry::load_plugin(const std::string& path) {
+  std::error_code ec;
+  const std::string canonical = std::filesystem::weakly_canonical(path, ec).string();
+  const std::string key = ec ? path : canonical;
+  if (std::find(plugins_.begin(), plugins_.end(), key) != plugins_.end()) return;
+  // dlopen searches the library path for a bare name; a plugin is named by its file.
+  const std::string file = path.find('/') == std::string::npos ? "./" + path : path;
+  // RTLD_NOW: a missing symbol is an error here, not a crash mid-run. RTLD_LOCAL: the
+  // plugin's symbols stay its own. Never closed: the registry keeps its functions.
+  void* handle = ::dlopen(file.c_str(), RTLD_NOW | RTLD_LOCAL);
+  if (!handle) throw std::runtime_error("plugin " + path + ": " + ::dlerror());
+  using AbiFn = int (*)();
+  using RegisterFn = void (*)(Registry&);
+  auto abi = reinterpret_cast<AbiFn>(::dlsym(handle, "teleop_plugin_abi"));
+  auto reg = reinterpret_cast<RegisterFn>(::dlsym(handle, "teleop_register"));
+  if (!abi || !reg)
+    throw std::runtime_error("plugin " + path +
+                             ": no teleop_plugin_abi/teleop_register (define them with "
+                             "TELEOP_PLUGIN, teleop/config/registry.hpp)");
+  if (abi() != kPluginAbi)
+    throw std::runtime_error("plugin " + path + ": built for plugin interface " +
+                             std::to_string(abi()) + ", this program has " +
+                             std::to_string(kPluginAbi) + " (rebuild it against this teleop)");
+  try {
+    reg(*this);
+  } catch (const std::exception& e) {
+    throw std::runtime_error("plugin " + path + ": teleop_register: " + e.what());
+  }
+  plugins_.push_back(key);
+}
+
+void load_plugins(const std::vector<std::string>& paths) {
+  for (const std::string& p : paths) Registry::global().load_plugin(p);
+}
+
+double theorem1_bound(const std::string& type, const control::ControllerParams& common,
+                      double mu) {
+  const ControllerEntry* e = Registry::global().controller(type);
+  if (!e)
+    throw ConfigError("--controller", "expected one of " +
+                                          Registry::quoted(Registry::global().controller_names()) +
+                                          ", got \"" + type + "\"");
+  return e->theorem1_bound ? e->theorem1_bound(common, mu)
+                           : std::numeric_limits<double>::quiet_NaN();
+}
+
+}  // namespace teleop::config

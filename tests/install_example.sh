@@ -1,0 +1,141 @@
+#!/usr/bin/env bash
+# The installed package as another project uses it (ctest install_example; issue 11):
+# installs this build to a temporary prefix, builds examples/custom_controller/ against it
+# with find_package(teleop CONFIG), and runs the example's plugin through the installed
+# `teleop sim`, `teleop check` and a short distributed `teleop run` (the three installed
+# programs over loopback DDS), and its linked program spring_sim. Asserts on what they
+# print and write. Exit 0 pass, 1 a check failed.
+#   tests/install_example.sh BUILD_DIR SOURCE_DIR [WORK_DIR]
+set -u -o pipefail
+BUILD=$1
+SRC=$2
+WORK=${3:-}
+if [ -z "$WORK" ]; then
+  WORK=$(mktemp -d "${TMPDIR:-/tmp}/teleop-install-example.XXXXXX")
+  trap 'rm -rf -- "$WORK"' EXIT
+fi
+mkdir -p "$WORK"
+PREFIX=$WORK/prefix
+EX=$WORK/example
+EXSRC=$SRC/examples/custom_controller
+FAILS=0
+fail() { echo "FAIL: $*"; FAILS=$((FAILS + 1)); }
+step() { echo "== $*"; }
+run() {  # run LOG command...: fails the test (and stops) when the command fails
+  local log=$1; shift
+  "$@" >"$log" 2>&1 || { local rc=$?; echo "FAIL: $* (exit $rc):"; tail -30 "$log"; exit 1; }
+}
+
+step "install to $PREFIX"
+run "$WORK/install.log" cmake --install "$BUILD" --prefix "$PREFIX"
+for f in bin/teleop bin/teleop-leader bin/teleop-follower bin/teleop-channel \
+         include/teleop/config/registry.hpp include/teleop/runtime/program.hpp \
+         lib/cmake/teleop/teleopConfig.cmake lib/cmake/teleop/teleopConfigVersion.cmake \
+         lib/cmake/teleop/teleopTargets.cmake share/teleop/config/dds/loopback.xml \
+         share/teleop/config/paper.json; do
+  [ -e "$PREFIX/$f" ] || fail "not installed: $f"
+done
+
+step "configure and build examples/custom_controller against it"
+launcher=()
+command -v ccache >/dev/null 2>&1 && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+run "$WORK/example-configure.log" cmake -S "$EXSRC" -B "$EX" -DCMAKE_PREFIX_PATH="$PREFIX" \
+  "${launcher[@]}"
+run "$WORK/example-build.log" cmake --build "$EX" -j2
+PLUGIN=$EX/custom_types.so
+[ -f "$PLUGIN" ] || fail "no plugin $PLUGIN"
+
+T=$PREFIX/bin/teleop
+CFG=$PREFIX/share/teleop/config/paper.json
+TRI=(--set "delay.forward=@$EXSRC/triangle.json" --set "delay.backward=@$EXSRC/triangle.json")
+
+step "teleop sim --plugin: spring with the defaults is p_d, with another stiffness it is not"
+run "$WORK/sim.log" "$T" sim "$CFG" --plugin "$PLUGIN" --controller p_d,spring --duration 4 \
+  "${TRI[@]}" --quiet --out "$WORK/sim"
+run "$WORK/sim20.log" "$T" sim "$CFG" --plugin "$PLUGIN" --controller spring --duration 4 \
+  "${TRI[@]}" --set 'controller.spring={"stiffness": 20}' --quiet --out "$WORK/sim20"
+python3 - "$WORK" <<'PY' || FAILS=$((FAILS + 1))
+import json, math, sys
+w = sys.argv[1]
+s = json.load(open(w + "/sim/summary.json"))
+s20 = json.load(open(w + "/sim20/summary.json"))
+sc = json.load(open(w + "/sim/scenario.json"))
+bad = []
+c = s["controllers"]
+if set(c) != {"p_d", "spring"}: bad.append("controllers %s" % sorted(c))
+else:
+    for k, v in c["p_d"].items():
+        if k != "wall_time_s" and v != c["spring"][k]:
+            bad.append("spring %s %r != p_d %r" % (k, c["spring"][k], v))
+    r = s20["controllers"]["spring"]["rms_tracking_error"]
+    if not (math.isfinite(r) and abs(r - c["spring"]["rms_tracking_error"]) > 1e-3):
+        bad.append("stiffness 20 gives rms %r, the default %r" % (r, c["spring"]["rms_tracking_error"]))
+st = s["stability"]["spring"]["forward"]
+if st["satisfied"] or "no bound" not in st.get("reason", "") or st["d_max"] != 0.25:
+    bad.append("stability.spring.forward %r" % st)
+if sc["delay"]["forward"]["type"] != "triangle": bad.append("scenario delay %r" % sc["delay"])
+for b in bad: print("FAIL: teleop sim:", b)
+print("ok: spring == p_d at stiffness = kb; rms %.6f (default) vs %.6f (stiffness 20)" %
+      (c["spring"]["rms_tracking_error"], s20["controllers"]["spring"]["rms_tracking_error"]))
+sys.exit(1 if bad else 0)
+PY
+
+step "errors: an unknown type without the plugin, a bad parameter, a missing plugin (exit 2)"
+expect_2() {  # expect_2 WHAT PATTERN command...
+  local what=$1 pat=$2 out rc; shift 2
+  out=$("$@" 2>&1); rc=$?
+  [ "$rc" = 2 ] || fail "$what: exit $rc, expected 2: $out"
+  grep -q -- "$pat" <<<"$out" || fail "$what: no '$pat' in: $out"
+}
+expect_2 "no plugin" 'controller.type: expected one of' "$T" sim "$CFG" --set controller.type=spring --quiet --out "$WORK/x"
+expect_2 "bad stiffness" 'controller.spring.stiffness: expected a number > 0' \
+  "$T" sim "$CFG" --plugin "$PLUGIN" --set 'controller.spring={"stiffness": -1}' --quiet --out "$WORK/x"
+expect_2 "bad triangle" 'delay.forward.period' "$T" sim "$CFG" --plugin "$PLUGIN" \
+  --set 'delay.forward={"type":"triangle","low":0,"high":1,"period":1}' --quiet --out "$WORK/x"
+expect_2 "missing plugin" 'plugin /nonexistent.so' "$T" sim "$CFG" --plugin /nonexistent.so --quiet --out "$WORK/x"
+expect_2 "teleop-leader missing plugin" 'plugin /nonexistent.so' "$PREFIX/bin/teleop-leader" \
+  --config "$CFG" --domain 1 --out "$WORK/x" --plugin /nonexistent.so
+
+step "teleop check --plugin"
+out=$("$T" check "$CFG" --plugin "$PLUGIN" --controller spring "${TRI[@]}" 2>&1)
+grep -q "triangle 0.05 .. 0.25 s, period 2 s" <<<"$out" || fail "teleop check: no triangle profile: $out"
+grep -q "spring .*FAILS: Theorem 1 gives no bound" <<<"$out" || fail "teleop check: $out"
+
+step "the linked program spring_sim (teleop::core) agrees with teleop sim"
+out=$("$EX/spring_sim" "$CFG" duration=4 "delay.forward=@$EXSRC/triangle.json" \
+      "delay.backward=@$EXSRC/triangle.json" 2>&1) || fail "spring_sim: $out"
+want=$(python3 -c 'import json,sys; print("%.6f" % json.load(open(sys.argv[1]))["controllers"]["spring"]["rms_tracking_error"])' "$WORK/sim/summary.json")
+grep -q "rms_tracking_error $want rad" <<<"$out" || fail "spring_sim says '$out', teleop sim $want"
+
+step "teleop run --plugin: the three installed programs with the plugin's types over DDS"
+DOMAIN=$((100 + $$ % 100))  # 100..199: none of the other DDS tests' domains (20..99, 64)
+unset CYCLONEDDS_URI  # the installed teleop run must find <prefix>/share/teleop/config/dds/loopback.xml
+"$T" run "$CFG" --plugin "$PLUGIN" --controller spring --duration 4 "${TRI[@]}" \
+  --domain "$DOMAIN" --out "$WORK/run" >"$WORK/run.log" 2>&1 ||
+  { fail "teleop run exited $?:"; tail -30 "$WORK/run.log"; }
+grep -q "DDS domain $DOMAIN, file://$PREFIX/share/teleop/config/dds/loopback.xml" "$WORK/run.log" ||
+  fail "teleop run did not use the installed loopback.xml on domain $DOMAIN: $(head -3 "$WORK/run.log")"
+python3 - "$WORK" <<'PY' || FAILS=$((FAILS + 1))
+import json, sys
+w = sys.argv[1]
+try:
+    run = json.load(open(w + "/run/summary.json"))
+    lead = json.load(open(w + "/run/leader.json"))
+except Exception as e:
+    print("FAIL: teleop run: no results:", e); sys.exit(1)
+sim = json.load(open(w + "/sim/summary.json"))["controllers"]["spring"]
+bad = []
+if list(run["controllers"]) != ["spring"]: bad.append("controllers %s" % list(run["controllers"]))
+if lead.get("controller") != "spring": bad.append("leader.json controller %r" % lead.get("controller"))
+r, s = run["controllers"]["spring"]["rms_tracking_error"], sim["rms_tracking_error"]
+# The distributed run equals the batch run (docs/runtime.md); 3 %, as the paper-run test.
+if not abs(r - s) <= 0.03 * s: bad.append("rms_tracking_error %.6f vs teleop sim %.6f" % (r, s))
+for b in bad: print("FAIL: teleop run:", b)
+print("ok: teleop run spring rms %.6f, teleop sim %.6f" % (r, s))
+sys.exit(1 if bad else 0)
+PY
+
+if [ "$FAILS" -eq 0 ]; then echo PASS; exit 0; fi
+echo "FAIL: $FAILS check(s) failed (files in $WORK)"
+trap - EXIT
+exit 1
