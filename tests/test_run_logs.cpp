@@ -521,6 +521,32 @@ TEST_F(RunLogs, SummaryHasTheSimSchemaPlusRuntime) {
   EXPECT_EQ(run["duration"], batch["duration"]);
 }
 
+// `teleop merge DIR` (deploy/netns/run.sh uses it): the same files as `teleop run` writes,
+// from the logs and DIR/scenario.json, with the same numbers as merge_run_logs.
+TEST_F(RunLogs, TeleopMergeWritesWhatTeleopRunWrites) {
+  write_logs(rows_, rows_);
+  io::write_json((dir_.path() / "scenario.json").string(), scenario_->json);
+  const std::string teleop = teleop::testing::shell_quote(std::string(TELEOP_BIN_DIR) + "/teleop");
+  const std::string dir = teleop::testing::shell_quote(dir_.path().string());
+  auto r = teleop::testing::run_command(teleop + " merge " + dir);
+  ASSERT_EQ(r.code, 0) << r.output;
+  const runtime::MergedLogs m = merge();
+  std::ifstream in(dir_.path() / "summary.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["controllers"]["afpd_d"]["rms_tracking_error"].get<double>(),
+            m.metrics.rms_tracking_error);
+  EXPECT_EQ(j["controllers"]["afpd_d"]["max_abs_energy_error"].get<double>(),
+            m.metrics.max_abs_energy_error);
+  EXPECT_TRUE(j.contains("runtime"));
+  EXPECT_EQ(slurp((dir_.path() / "afpd_d.csv").string()), slurp(sim_csv_));
+  // No channel.json here: a warning, not a failure; no follower.csv: exit 1.
+  EXPECT_NE(r.output.find("channel.json"), std::string::npos) << r.output;
+  std::filesystem::remove(follower_);
+  r = teleop::testing::run_command(teleop + " merge " + dir);
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("follower.csv"), std::string::npos) << r.output;
+}
+
 }  // namespace
 
 // `teleop run` end to end: the three real programs over loopback DDS for a short run, on a

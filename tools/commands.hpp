@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "teleop/runtime/run_logs.hpp"
 #include "teleop/util/exit_codes.hpp"
 
 // The `teleop` subcommands. Each registers its options on `app` and returns the action
@@ -16,6 +17,7 @@ Action add_sim_command(CLI::App& app);
 Action add_check_command(CLI::App& app);
 Action add_report_command(CLI::App& app);
 Action add_run_command(CLI::App& app);
+Action add_merge_command(CLI::App& app);
 
 // Shared by the subcommands (command_support.cpp).
 /// --plugin PATH, repeatable: libraries that add controller and delay types.
@@ -27,5 +29,9 @@ bool load_plugins(const char* command, const std::vector<std::string>& plugins);
 /// the plugins'); else a comma-separated list of registered names, without repeats.
 /// Throws config::ConfigError at "--controller" for an unknown name.
 std::vector<std::string> controller_list(const std::string& spec, const std::string& fallback);
+/// The result table of a distributed run (teleop run, teleop merge): the metrics, the
+/// loops' and the channel's counters of the "runtime" object, wall = real run time (s).
+void print_run_result(const std::string& controller, const runtime::MergedLogs& m,
+                      const nlohmann::json& rt, double wall);
 
 }  // namespace teleop::tools

@@ -270,57 +270,6 @@ void print_progress(const StatusBoard& board, int pairs, double run_time, double
   }
 }
 
-void print_result(const std::string& controller, const runtime::MergedLogs& m,
-                  const nlohmann::json& rt, double wall) {
-  const sim::Metrics& x = m.metrics;
-  std::printf("%-11s %10s %10s %10s %10s %10s %9s %9s\n", "controller", "rms_track", "rms_dtrack",
-              "max|eE|", "final_eE", "rms_eE", "max_Fe", "wall_s");
-  std::printf("%-11s %10s %10s %10.6f %10.6f %10.6f %9.4f %9.2f\n", controller.c_str(),
-              io::rms_text(x, x.rms_tracking_error).c_str(),
-              io::rms_text(x, x.rms_delayed_tracking_error).c_str(), x.max_abs_energy_error,
-              x.final_energy_error, x.rms_energy_error, x.max_contact_force, wall);
-  auto num = [](const nlohmann::json& j, const char* a, const char* b = nullptr) -> std::string {
-    const nlohmann::json* v = &j;
-    for (const char* k : {a, b}) {
-      if (k == nullptr) break;
-      if (!v->is_object() || !v->contains(k)) return "-";
-      v = &(*v)[k];
-    }
-    if (v->is_object() && v->contains("total")) v = &(*v)["total"];
-    if (!v->is_number()) return "-";
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.6g", v->get<double>());
-    return buf;
-  };
-  for (const char* side : {"leader", "follower"}) {
-    const nlohmann::json& s = rt.value(side, nlohmann::json::object());
-    const std::string fault = s.is_object() && s.contains("fault") && s["fault"].is_string()
-                                  ? s["fault"].get<std::string>()
-                                  : "none";
-    std::printf(
-        "%-8s jitter p99 %s us, p99.9 %s us, max %s us; overruns %s, rejected %s, lost %s, "
-        "safe-holds %s, received %s; modes: %ld engaged, %ld safe-hold ticks%s%s\n",
-        side, num(s, "period_jitter_us", "p99").c_str(), num(s, "period_jitter_us", "p999").c_str(),
-        num(s, "period_jitter_us", "max").c_str(), num(s, "overruns").c_str(),
-        num(s, "rejected").c_str(), num(s, "lost").c_str(), num(s, "safe_hold_entries").c_str(),
-        num(s, "samples_received").c_str(),
-        side[0] == 'l' ? m.leader_modes[1] : m.follower_modes[1],
-        side[0] == 'l' ? m.leader_modes[2] : m.follower_modes[2],
-        fault == "none" ? "" : "; FAULT ", fault == "none" ? "" : fault.c_str());
-  }
-  const nlohmann::json& ch = rt.value("channel", nlohmann::json::object());
-  for (const char* d : {"forward", "backward"}) {
-    const nlohmann::json& s = ch.value(d, nlohmann::json::object());
-    std::printf(
-        "channel %-8s %s received, %s forwarded, %s dropped, %s duplicated; release "
-        "error p99 %s us, max %s us\n",
-        d, num(s, "received").c_str(), num(s, "forwarded").c_str(), num(s, "dropped").c_str(),
-        num(s, "duplicated").c_str(), num(s, "release_error_us", "p99").c_str(),
-        num(s, "release_error_us", "max").c_str());
-  }
-  std::printf("units: rad (tracking), J (energies), N (force); wall_s = real run time\n");
-}
-
 int run_distributed(const RunOptions& o) {
   // --- configuration: the scenario exactly as the three programs will see it -------------
   std::vector<std::string> sets = o.sets;
@@ -623,23 +572,15 @@ int run_distributed(const RunOptions& o) {
     const fs::path dir = pair_dir(p);
     const std::string tag = o.pairs > 1 ? "pair " + std::to_string(p) + ": " : "";
     try {
-      const runtime::MergedLogs m =
-          runtime::merge_run_logs((dir / "leader.csv").string(), (dir / "follower.csv").string(),
-                                  s.dof(), s.control_period, s.duration);
-      std::vector<std::string> warnings = m.warnings;
-      const nlohmann::json rt = runtime::runtime_summary_json(
-          (dir / "leader.json").string(), (dir / "follower.json").string(),
-          (out / "channel.json").string(), warnings, o.pairs > 1 ? p : -1);
+      std::vector<std::string> warnings;
+      const runtime::RunResults res = runtime::write_run_results(
+          s, dir.string(), (out / "channel.json").string(), o.pairs > 1 ? p : -1, wall, warnings);
       for (const std::string& w : warnings)
         std::fprintf(stderr, "%s: warning: %s%s\n", kCmd, tag.c_str(), w.c_str());
-      const io::ControllerSummary cs =
-          runtime::run_controller_summary(s, s.controller_type, m, wall);
-      const nlohmann::json summary = runtime::run_summary_json(s, cs, rt);
-      m.log.write_csv((dir / (controller + ".csv")).string());
-      io::write_json((dir / "summary.json").string(), summary);
-      pairs_summary[std::to_string(p)] = summary;
+      const io::ControllerSummary& cs = res.summary;
+      pairs_summary[std::to_string(p)] = res.summary_json;
       if (o.pairs > 1) std::printf("pair %d (%s)\n", p, dir.string().c_str());
-      print_result(controller, m, rt, wall);
+      print_run_result(controller, res.merged, res.runtime, wall);
       if (cs.interrupted && !o.quiet)
         std::fprintf(stderr, "%s: %sthe logs end at t = %.3f s of %.3f s\n", kCmd, tag.c_str(),
                      static_cast<double>(cs.ticks) * s.control_period, s.duration);
@@ -671,6 +612,57 @@ int run_distributed(const RunOptions& o) {
 }
 
 }  // namespace
+
+void print_run_result(const std::string& controller, const runtime::MergedLogs& m,
+                      const nlohmann::json& rt, double wall) {
+  const sim::Metrics& x = m.metrics;
+  std::printf("%-11s %10s %10s %10s %10s %10s %9s %9s\n", "controller", "rms_track", "rms_dtrack",
+              "max|eE|", "final_eE", "rms_eE", "max_Fe", "wall_s");
+  std::printf("%-11s %10s %10s %10.6f %10.6f %10.6f %9.4f %9.2f\n", controller.c_str(),
+              io::rms_text(x, x.rms_tracking_error).c_str(),
+              io::rms_text(x, x.rms_delayed_tracking_error).c_str(), x.max_abs_energy_error,
+              x.final_energy_error, x.rms_energy_error, x.max_contact_force, wall);
+  auto num = [](const nlohmann::json& j, const char* a, const char* b = nullptr) -> std::string {
+    const nlohmann::json* v = &j;
+    for (const char* k : {a, b}) {
+      if (k == nullptr) break;
+      if (!v->is_object() || !v->contains(k)) return "-";
+      v = &(*v)[k];
+    }
+    if (v->is_object() && v->contains("total")) v = &(*v)["total"];
+    if (!v->is_number()) return "-";
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.6g", v->get<double>());
+    return buf;
+  };
+  for (const char* side : {"leader", "follower"}) {
+    const nlohmann::json& s = rt.value(side, nlohmann::json::object());
+    const std::string fault = s.is_object() && s.contains("fault") && s["fault"].is_string()
+                                  ? s["fault"].get<std::string>()
+                                  : "none";
+    std::printf(
+        "%-8s jitter p99 %s us, p99.9 %s us, max %s us; overruns %s, rejected %s, lost %s, "
+        "safe-holds %s, received %s; modes: %ld engaged, %ld safe-hold ticks%s%s\n",
+        side, num(s, "period_jitter_us", "p99").c_str(), num(s, "period_jitter_us", "p999").c_str(),
+        num(s, "period_jitter_us", "max").c_str(), num(s, "overruns").c_str(),
+        num(s, "rejected").c_str(), num(s, "lost").c_str(), num(s, "safe_hold_entries").c_str(),
+        num(s, "samples_received").c_str(),
+        side[0] == 'l' ? m.leader_modes[1] : m.follower_modes[1],
+        side[0] == 'l' ? m.leader_modes[2] : m.follower_modes[2],
+        fault == "none" ? "" : "; FAULT ", fault == "none" ? "" : fault.c_str());
+  }
+  const nlohmann::json& ch = rt.value("channel", nlohmann::json::object());
+  for (const char* d : {"forward", "backward"}) {
+    const nlohmann::json& s = ch.value(d, nlohmann::json::object());
+    std::printf(
+        "channel %-8s %s received, %s forwarded, %s dropped, %s duplicated; release "
+        "error p99 %s us, max %s us\n",
+        d, num(s, "received").c_str(), num(s, "forwarded").c_str(), num(s, "dropped").c_str(),
+        num(s, "duplicated").c_str(), num(s, "release_error_us", "p99").c_str(),
+        num(s, "release_error_us", "max").c_str());
+  }
+  std::printf("units: rad (tracking), J (energies), N (force); wall_s = real run time\n");
+}
 
 Action add_run_command(CLI::App& app) {
   auto o = std::make_shared<RunOptions>();

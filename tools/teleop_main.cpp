@@ -25,6 +25,10 @@ int main(int argc, char** argv) {
       teleop::tools::add_check_command);
   add("report", "draw the paper's figures (PNG) from a run directory",
       teleop::tools::add_report_command);
+  add("merge",
+      "the results of a distributed run (summary.json, the merged CSV) from the programs' "
+      "files in a run directory",
+      teleop::tools::add_merge_command);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -287,38 +287,6 @@ jflat() {
 }
 jget() { jflat "$1" | awk -F'\t' -v k="$2" '$1 == k { print $2; exit }'; }
 
-# rms ‖ql − qf‖ (leader row k vs follower row k) and rms ‖ql_rx − qf‖ (follower row k) over
-# t >= settle, as teleop's metrics define them. Prints "rms_track rms_dtrack rows" or
-# "error: ...".
-tracking() {
-  awk -F, -v L="$1" -v settle="$3" '
-    FNR == 1 {
-      for (i = 1; i <= NF; i++) col[FILENAME, $i] = i
-      if (FILENAME != L) { for (i = 1; i <= NF; i++) if ($i ~ /^qf_[0-9]+$/) dof++ }
-      next
-    }
-    FILENAME == L { lt[FNR] = $(col[L, "t"]); for (j = 1; j <= 9; j++) if ((L, "ql_" j) in col) lq[FNR, j] = $(col[L, "ql_" j]); nl = FNR; next }
-    {
-      if (!(FNR in lt)) { short = 1; next }
-      t = $(col[FILENAME, "t"])
-      if (t - lt[FNR] > 1e-6 || lt[FNR] - t > 1e-6) { bad = FNR; next }
-      if (t < settle - 1e-7) next
-      a = 0; b = 0
-      for (j = 1; j <= dof; j++) {
-        qf = $(col[FILENAME, "qf_" j])
-        e = lq[FNR, j] - qf; a += e * e
-        e = $(col[FILENAME, "ql_rx_" j]) - qf; b += e * e
-      }
-      s1 += a; s2 += b; n++
-    }
-    END {
-      if (dof == 0) { print "error: no qf_ columns"; exit }
-      if (bad) { print "error: t differs between the logs at row " bad; exit }
-      if (n == 0) { print "error: no rows after t = " settle; exit }
-      printf "%.6f %.6f %d\n", sqrt(s1 / n), sqrt(s2 / n), n
-    }' "$1" "$2"
-}
-
 # Float tests via awk: fcmp EXPR (e.g. "0.05 < 0.1") → status 0 if true.
 fcmp() { awk "BEGIN { exit !($*) }"; }
 
@@ -346,7 +314,6 @@ PERIOD=$(jget "$CONFIG" control_period)
 is_num "${PERIOD:-x}" || PERIOD=0.001
 TICKS=$(awk -v d="$DURATION" -v p="$PERIOD" 'BEGIN { printf "%d", d / p + 0.5 }')
 MIN_SAMPLES=$(awk -v k="$TICKS" 'BEGIN { printf "%d", 0.8 * k }')
-SETTLE=$(awk -v d="$DURATION" 'BEGIN { s = d / 2; if (s > 5) s = 5; print s }')
 CONST="{\"type\":\"constant\",\"value\":$DELAY}"
 DELAY_SETS=(--set "delay.forward=$CONST" --set "delay.backward=$CONST")
 
@@ -439,18 +406,22 @@ run_case() {
     SUMMARY_ROWS+=("$name channel $d received=$(jget "$j" "$d.received") forwarded=$(jget "$j" "$d.forwarded") release_error_p99_us=$(jget "$j" "$d.release_error_us.p99")")
   done
 
-  # The follower tracks the leader as in the batch simulator.
-  local tr track dtrack rows
-  tr=$(tracking "$dir/leader.csv" "$dir/follower.csv" "$SETTLE")
-  if [[ $tr == error* ]]; then
-    check "tracking errors from the logs: $tr" false
-  else
-    read -r track dtrack rows <<<"$tr"
-    check "rms ‖ql − qf‖ = $track rad over $rows rows, within $TRACK_TOL of teleop sim's $SIM_TRACK" \
+  # The follower tracks the leader as in the batch simulator: `teleop merge` computes the
+  # metrics from the two logs with the batch simulator's code, as `teleop run` does, and
+  # writes summary.json and the merged CSV beside them.
+  local track dtrack rows
+  if "$BIN_DIR/teleop" merge "$dir" --config "$CONFIG" "${DELAY_SETS[@]}" \
+      --set "runtime.clock_sync=$clock" --duration "$DURATION" >"$dir/merge.log" 2>&1; then
+    track=$(jget "$dir/summary.json" "controllers.$CONTROLLER.rms_tracking_error")
+    dtrack=$(jget "$dir/summary.json" "controllers.$CONTROLLER.rms_delayed_tracking_error")
+    rows=$(( $(wc -l <"$dir/$CONTROLLER.csv") - 1 ))
+    check "rms ‖ql − qf‖ = $track rad over $rows merged rows, within $TRACK_TOL of teleop sim's $SIM_TRACK" \
       rel_near "$track" "$SIM_TRACK" "$TRACK_TOL"
     check "rms ‖ql_rx − qf‖ = $dtrack rad, within $TRACK_TOL of teleop sim's $SIM_DTRACK" \
       rel_near "$dtrack" "$SIM_DTRACK" "$TRACK_TOL"
     SUMMARY_ROWS+=("$name tracking rms_tracking_error=$track rms_delayed_tracking_error=$dtrack (teleop sim: $(fmt "$SIM_TRACK"), $(fmt "$SIM_DTRACK"))")
+  else
+    check "teleop merge $dir: $(tail -1 "$dir/merge.log")" false
   fi
 
   # The traffic went over the veths and the bridge: each host sent at least one packet per

@@ -464,4 +464,20 @@ json run_summary_json(const config::Scenario& s, const io::ControllerSummary& c,
   return j;
 }
 
+RunResults write_run_results(const config::Scenario& s, const std::string& dir,
+                             const std::string& channel_json, long channel_pair,
+                             double wall_time_s, std::vector<std::string>& warnings) {
+  RunResults r(s.dof());
+  r.merged = merge_run_logs(dir + "/leader.csv", dir + "/follower.csv", s.dof(), s.control_period,
+                            s.duration);
+  warnings.insert(warnings.end(), r.merged.warnings.begin(), r.merged.warnings.end());
+  r.runtime = runtime_summary_json(dir + "/leader.json", dir + "/follower.json", channel_json,
+                                   warnings, channel_pair);
+  r.summary = run_controller_summary(s, s.controller_type, r.merged, wall_time_s);
+  r.summary_json = run_summary_json(s, r.summary, r.runtime);
+  r.merged.log.write_csv(dir + "/" + s.controller_type + ".csv");
+  io::write_json(dir + "/summary.json", r.summary_json);
+  return r;
+}
+
 }  // namespace teleop::runtime

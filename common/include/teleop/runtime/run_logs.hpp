@@ -108,4 +108,23 @@ io::ControllerSummary run_controller_summary(const config::Scenario& s,
 nlohmann::json run_summary_json(const config::Scenario& s, const io::ControllerSummary& c,
                                 const nlohmann::json& runtime);
 
+/// One pair's results of a distributed run, as written by write_run_results.
+struct RunResults {
+  explicit RunResults(int dof) : merged(dof) {}
+  MergedLogs merged;
+  io::ControllerSummary summary;
+  nlohmann::json runtime;       // the "runtime" object
+  nlohmann::json summary_json;  // what DIR/summary.json holds
+};
+
+/// What `teleop run` (after the programs end) and `teleop merge DIR` write: from
+/// DIR/leader.csv, DIR/follower.csv, DIR/leader.json, DIR/follower.json and `channel_json`
+/// (channel_pair as in runtime_summary_json), the merged DIR/<controller>.csv (the
+/// `teleop sim` columns) and DIR/summary.json (the `teleop sim` schema plus "runtime"), for
+/// the scenario `s` as the programs ran it. Warnings are appended to `warnings`. Throws
+/// RunLogError (logs) or std::runtime_error (writing).
+RunResults write_run_results(const config::Scenario& s, const std::string& dir,
+                             const std::string& channel_json, long channel_pair,
+                             double wall_time_s, std::vector<std::string>& warnings);
+
 }  // namespace teleop::runtime
