@@ -39,6 +39,24 @@ teleop_test(test_alloc LIBS teleop::config)
 teleop_test(test_profiles LIBS teleop::config PROGRAMS teleop)
 teleop_test(test_config LIBS teleop::config PROGRAMS teleop teleop-leader)
 teleop_test(test_golden LIBS teleop::io)
+# The registry of controller and delay types, and plugins: four small plugins built from
+# registry_test_plugin.cpp (a good one, another ABI version, no entry points, one whose
+# registration throws), as teleop_add_plugin() builds them for an installed package.
+teleop_test(test_registry LIBS teleop::config)
+include(${PROJECT_SOURCE_DIR}/cmake/teleopPlugin.cmake)
+foreach(variant IN ITEMS 1 2 3 4)
+  set(plugin registry_test_plugin_${variant})
+  teleop_add_plugin(${plugin} ${CMAKE_CURRENT_SOURCE_DIR}/registry_test_plugin.cpp)
+  target_compile_definitions(${plugin} PRIVATE TELEOP_TEST_PLUGIN=${variant})
+  target_link_libraries(${plugin} PRIVATE teleop_warnings)
+  set_target_properties(${plugin} PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  add_dependencies(test_registry ${plugin})
+endforeach()
+target_compile_definitions(test_registry PRIVATE
+  TELEOP_TEST_PLUGIN_GOOD="$<TARGET_FILE:registry_test_plugin_1>"
+  TELEOP_TEST_PLUGIN_WRONG_ABI="$<TARGET_FILE:registry_test_plugin_2>"
+  TELEOP_TEST_PLUGIN_NONE="$<TARGET_FILE:registry_test_plugin_3>"
+  TELEOP_TEST_PLUGIN_THROWS="$<TARGET_FILE:registry_test_plugin_4>")
 teleop_test(test_cli LIBS nlohmann_json::nlohmann_json PROGRAMS teleop)
 teleop_test(test_report LIBS nlohmann_json::nlohmann_json PROGRAMS teleop)
 teleop_test(test_deploy LIBS nlohmann_json::nlohmann_json PROGRAMS ${TELEOP_ALL_PROGRAMS})
