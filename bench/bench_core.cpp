@@ -45,7 +45,8 @@ config::Scenario scenario(int dof, int sets = 5) {
 /// One control tick of both endpoints: measure, delay line, control, integrate.
 void run_ticks(benchmark::State& state, const config::Scenario& s, control::ControllerType t) {
   auto leader = config::make_endpoint(s, control::Role::kLeader, control::controller_type_name(t));
-  auto follower = config::make_endpoint(s, control::Role::kFollower, control::controller_type_name(t));
+  auto follower =
+      config::make_endpoint(s, control::Role::kFollower, control::controller_type_name(t));
   auto fwd = config::make_delay(s.forward);
   sim::DelayLine to_f(s.dof(), fwd->upper_bound(), s.control_period);
   sim::DelayLine to_l(s.dof(), fwd->upper_bound(), s.control_period);
@@ -71,7 +72,8 @@ void run_ticks(benchmark::State& state, const config::Scenario& s, control::Cont
     if (++k == 30000) {  // stay inside the scenario's 30 s
       state.PauseTiming();
       leader = config::make_endpoint(s, control::Role::kLeader, control::controller_type_name(t));
-      follower = config::make_endpoint(s, control::Role::kFollower, control::controller_type_name(t));
+      follower =
+          config::make_endpoint(s, control::Role::kFollower, control::controller_type_name(t));
       k = 0;
       state.ResumeTiming();
     }

@@ -65,8 +65,10 @@ TEST(AllocCounter, SeesEveryKindOfAllocation) {
 TEST_P(NoAllocation, TickAllocatesNothing) {
   const Case c = GetParam();
   const config::Scenario s = scenario_for(c.dof);
-  auto leader = config::make_endpoint(s, control::Role::kLeader, control::controller_type_name(c.type));
-  auto follower = config::make_endpoint(s, control::Role::kFollower, control::controller_type_name(c.type));
+  auto leader =
+      config::make_endpoint(s, control::Role::kLeader, control::controller_type_name(c.type));
+  auto follower =
+      config::make_endpoint(s, control::Role::kFollower, control::controller_type_name(c.type));
   auto fwd = config::make_delay(s.forward);
   sim::DelayLine line_f(c.dof, fwd->upper_bound(), s.control_period);
   sim::DelayLine line_l(c.dof, fwd->upper_bound(), s.control_period);

@@ -494,8 +494,7 @@ TEST_F(SimCli, ReplayReferenceRelativeToConfigFolder) {
   EXPECT_EQ(s.op.reference.type, "replay");
   EXPECT_EQ(fs::path(s.op.reference.file), dir_ / "ref.csv");
   // The endpoint builds a working reference from it.
-  EXPECT_NO_THROW(teleop::config::make_endpoint(s, teleop::control::Role::kLeader,
-                                                "pd_d"));
+  EXPECT_NO_THROW(teleop::config::make_endpoint(s, teleop::control::Role::kLeader, "pd_d"));
 }
 
 TEST_F(SimCli, ReplayReferenceWrongColumnCount) {

@@ -61,7 +61,8 @@ nlohmann::json* Golden::summary_ = nullptr;
 TEST_P(Golden, MatchesReference) {
   const control::ControllerType type = GetParam();
   const std::string name = control::controller_type_name(type);
-  sim::Simulation simulation = config::make_simulation(*scenario_, control::controller_type_name(type));
+  sim::Simulation simulation =
+      config::make_simulation(*scenario_, control::controller_type_name(type));
   const sim::SimulationResult r = simulation.run(true);
   ASSERT_EQ(r.ticks, 30000);
   ASSERT_TRUE(r.log.has_value());

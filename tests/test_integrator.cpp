@@ -45,8 +45,10 @@ TEST_P(KernelVersusGeneric, SameTrajectories) {
   const config::Scenario generic = paper(sets);
   for (control::ControllerType type :
        {control::ControllerType::kPdD, control::ControllerType::kAfpdD}) {
-    const sim::SimulationResult a = config::make_simulation(fast, control::controller_type_name(type)).run(true);
-    const sim::SimulationResult b = config::make_simulation(generic, control::controller_type_name(type)).run(true);
+    const sim::SimulationResult a =
+        config::make_simulation(fast, control::controller_type_name(type)).run(true);
+    const sim::SimulationResult b =
+        config::make_simulation(generic, control::controller_type_name(type)).run(true);
     ASSERT_TRUE(a.log && b.log);
     ASSERT_EQ(a.log->rows(), b.log->rows());
     const sim::Columns& c = a.log->columns();

@@ -51,7 +51,8 @@ void register_test_types() {
   done = true;
   ControllerEntry c;
   c.name = "test_pd";
-  c.configure = [](const teleop::config::JsonObject& p, const teleop::control::ControllerParams& common) {
+  c.configure = [](const teleop::config::JsonObject& p,
+                   const teleop::control::ControllerParams& common) {
     teleop::control::ControllerParams q = common;
     q.type = teleop::control::ControllerType::kPdD;
     q.kd *= p.number_or("scale", 1.0, teleop::config::Check::kPositive);
@@ -68,8 +69,9 @@ void register_test_types() {
   d.name = "fixed";
   d.configure = [](const teleop::config::JsonObject& o, const teleop::config::DelayContext&) {
     const double v = o.number("d", teleop::config::Check::kNonNegative);
-    return teleop::config::DelayMaker(
-        [v]() -> std::unique_ptr<teleop::delay::DelayProfile> { return std::make_unique<FixedDelay>(v); });
+    return teleop::config::DelayMaker([v]() -> std::unique_ptr<teleop::delay::DelayProfile> {
+      return std::make_unique<FixedDelay>(v);
+    });
   };
   Registry::global().add_delay(d);
 }
@@ -103,7 +105,8 @@ TEST(Registry, LinkedTypesWorkThroughTheScenario) {
   register_test_types();
   // test_pd with scale 1 is pd_d: the same numbers.
   const auto s = teleop::config::load_scenario(
-      kPaper, {"duration=1", "controller.type=test_pd", R"(delay.forward={"type":"fixed","d":0.2})"});
+      kPaper,
+      {"duration=1", "controller.type=test_pd", R"(delay.forward={"type":"fixed","d":0.2})"});
   EXPECT_EQ(s.controller_type, "test_pd");
   EXPECT_EQ(s.forward.type, "fixed");
   EXPECT_EQ(teleop::config::make_delay(s.forward)->describe(), "fixed 0.200000");
@@ -114,24 +117,27 @@ TEST(Registry, LinkedTypesWorkThroughTheScenario) {
   EXPECT_EQ(a.forward.bound, b.forward.bound);
   EXPECT_EQ(a.forward.d_max, 0.2);
   // Its parameters object changes the law.
-  const auto s2 = teleop::config::load_scenario(
-      kPaper, {"duration=1", R"(controller.test_pd={"scale": 2})"});
+  const auto s2 =
+      teleop::config::load_scenario(kPaper, {"duration=1", R"(controller.test_pd={"scale": 2})"});
   EXPECT_NE(teleop::config::make_simulation(s2, "test_pd").run(false).metrics.rms_tracking_error,
             b.metrics.rms_tracking_error);
 }
 
 TEST(Registry, ErrorsNameThePath) {
   register_test_types();
-  EXPECT_NE(config_error({R"(controller.test_pd={"scale": -1})"}).find("controller.test_pd.scale: expected a number > 0"),
+  EXPECT_NE(config_error({R"(controller.test_pd={"scale": -1})"})
+                .find("controller.test_pd.scale: expected a number > 0"),
             std::string::npos);
-  EXPECT_NE(config_error({R"(controller.test_pd={"bogus": 1})"}).find("controller.test_pd.bogus: unknown key"),
+  EXPECT_NE(config_error({R"(controller.test_pd={"bogus": 1})"})
+                .find("controller.test_pd.bogus: unknown key"),
             std::string::npos);
   // A built-in has no parameters object of its own.
   EXPECT_NE(config_error({R"(controller.pd_d={})"}).find("controller.pd_d: unknown key"),
             std::string::npos);
   EXPECT_NE(config_error({R"(delay.forward={"type":"fixed"})"}).find("delay.forward.d: missing"),
             std::string::npos);
-  EXPECT_NE(config_error({R"(delay.forward={"type":"fixed","d":0.1,"x":1})"}).find("delay.forward.x: unknown key"),
+  EXPECT_NE(config_error({R"(delay.forward={"type":"fixed","d":0.1,"x":1})"})
+                .find("delay.forward.x: unknown key"),
             std::string::npos);
   const std::string e = config_error({"controller.type=nope"});
   EXPECT_NE(e.find("controller.type: expected one of \"p_d\""), std::string::npos) << e;
@@ -154,8 +160,10 @@ TEST(Plugins, LoadRegistersIntoTheGivenRegistry) {
   ASSERT_NE(r.controller("plug_hold"), nullptr);
   EXPECT_EQ(Registry::global().controller("plug_hold"), nullptr);
   r.load_plugin(TELEOP_TEST_PLUGIN_GOOD);  // again: nothing happens
-  const auto maker = r.controller("plug_hold")->configure(
-      teleop::config::JsonObject(nlohmann::json::object(), "controller.plug_hold"), {});
+  const auto maker =
+      r.controller("plug_hold")
+          ->configure(teleop::config::JsonObject(nlohmann::json::object(), "controller.plug_hold"),
+                      {});
   const auto c = maker(teleop::control::Role::kLeader, 2);
   ASSERT_NE(c, nullptr);
   EXPECT_FALSE(c->force_terms_on());

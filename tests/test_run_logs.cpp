@@ -157,8 +157,7 @@ class RunLogs : public ::testing::Test {
     char buf[48];
     std::snprintf(buf, sizeof buf, "duration=%.17g", kDuration);
     scenario_ = new config::Scenario(config::load_scenario(kPaper, {buf}));
-    result_ = new sim::SimulationResult(
-        config::make_simulation(*scenario_, "afpd_d").run(true));
+    result_ = new sim::SimulationResult(config::make_simulation(*scenario_, "afpd_d").run(true));
   }
   static void TearDownTestSuite() {
     delete result_;
@@ -250,8 +249,7 @@ TEST_F(RunLogs, ShorterFileGivesTheCommonPrefix) {
                       metrics_of_csv(sim_csv_, 700, kDuration, scenario_->control_period));
 
     // The summary marks the run interrupted at the last common tick, like `teleop sim`.
-    const io::ControllerSummary c =
-        runtime::run_controller_summary(*scenario_, "afpd_d", m, 1.5);
+    const io::ControllerSummary c = runtime::run_controller_summary(*scenario_, "afpd_d", m, 1.5);
     EXPECT_TRUE(c.interrupted);
     EXPECT_EQ(c.ticks, 699);
     const nlohmann::json j = runtime::run_summary_json(*scenario_, c, nlohmann::json::object());
@@ -290,8 +288,7 @@ TEST_F(RunLogs, LateStartAndLostRowsKeepTheTickNumbers) {
   EXPECT_NE(m.warnings[1].find("the first: tick 100"), std::string::npos) << m.warnings[1];
   expect_metrics_eq(m.metrics,
                     metrics_of_csv(sim_csv_, rows_, kDuration, scenario_->control_period, keep));
-  const io::ControllerSummary c =
-      runtime::run_controller_summary(*scenario_, "afpd_d", m, 1.0);
+  const io::ControllerSummary c = runtime::run_controller_summary(*scenario_, "afpd_d", m, 1.0);
   EXPECT_FALSE(c.interrupted);
 }
 
@@ -502,8 +499,7 @@ TEST_F(RunLogs, RunEndingBeforeSettleHasNullTrackingError) {
 TEST_F(RunLogs, SummaryHasTheSimSchemaPlusRuntime) {
   write_logs(rows_, rows_);
   const runtime::MergedLogs m = merge();
-  const io::ControllerSummary c =
-      runtime::run_controller_summary(*scenario_, "afpd_d", m, 2.5);
+  const io::ControllerSummary c = runtime::run_controller_summary(*scenario_, "afpd_d", m, 2.5);
   EXPECT_FALSE(c.interrupted);
   const nlohmann::json rt = {{"leader", nlohmann::json::object()}};
   const nlohmann::json run = runtime::run_summary_json(*scenario_, c, rt);

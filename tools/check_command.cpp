@@ -59,9 +59,9 @@ int run_check(const CheckOptions& o) {
     for (int dir = 0; dir < 2; ++dir) {
       const auto c =
           control::check_channel(dir == 0 ? *fwd : *bwd, bound, mu, s.ticks(), s.control_period);
-      std::printf("%-11s %-8s bound %.4f s  d_max %.4f s  max|d'| %.4f  %s%s\n",
-                  t.c_str(), dir == 0 ? "forward" : "backward", c.bound,
-                  c.d_max, c.ddot_max, c.satisfied ? "holds" : "FAILS: ", c.reason.c_str());
+      std::printf("%-11s %-8s bound %.4f s  d_max %.4f s  max|d'| %.4f  %s%s\n", t.c_str(),
+                  dir == 0 ? "forward" : "backward", c.bound, c.d_max, c.ddot_max,
+                  c.satisfied ? "holds" : "FAILS: ", c.reason.c_str());
       all_ok = all_ok && c.satisfied;
     }
   }

@@ -34,10 +34,10 @@ std::vector<std::string> controller_list(const std::string& spec, const std::str
   std::string name;
   while (std::getline(ss, name, ',')) {
     if (!registry.controller(name))
-      throw config::ConfigError("--controller",
-                                "expected all or a comma-separated list of " +
-                                    config::Registry::quoted(registry.controller_names()) +
-                                    "; got '" + name + "'");
+      throw config::ConfigError(
+          "--controller", "expected all or a comma-separated list of " +
+                              config::Registry::quoted(registry.controller_names()) + "; got '" +
+                              name + "'");
     if (std::find(out.begin(), out.end(), name) == out.end()) out.push_back(name);
   }
   return out;

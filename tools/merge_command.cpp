@@ -54,7 +54,8 @@ int run_merge(const MergeOptions& o) {
     const double wall = static_cast<double>(s.ticks()) * s.control_period;
     const runtime::RunResults r =
         runtime::write_run_results(s, dir.string(), channel, o.pair, wall, warnings);
-    for (const std::string& w : warnings) std::fprintf(stderr, "%s: warning: %s\n", kCmd, w.c_str());
+    for (const std::string& w : warnings)
+      std::fprintf(stderr, "%s: warning: %s\n", kCmd, w.c_str());
     print_run_result(s.controller_type, r.merged, r.runtime, wall);
     std::printf("wrote %s/summary.json and %s.csv\n", dir.string().c_str(),
                 s.controller_type.c_str());
@@ -69,8 +70,9 @@ int run_merge(const MergeOptions& o) {
 
 Action add_merge_command(CLI::App& app) {
   auto o = std::make_shared<MergeOptions>();
-  app.add_option("dir", o->dir, "run directory with leader.csv, follower.csv, leader.json, "
-                                "follower.json (and channel.json)")
+  app.add_option("dir", o->dir,
+                 "run directory with leader.csv, follower.csv, leader.json, "
+                 "follower.json (and channel.json)")
       ->required();
   app.add_option("--config", o->config,
                  "the scenario the programs ran (default: DIR/scenario.json); give the same "

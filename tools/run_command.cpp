@@ -648,8 +648,8 @@ void print_run_result(const std::string& controller, const runtime::MergedLogs& 
         num(s, "rejected").c_str(), num(s, "lost").c_str(), num(s, "safe_hold_entries").c_str(),
         num(s, "samples_received").c_str(),
         side[0] == 'l' ? m.leader_modes[1] : m.follower_modes[1],
-        side[0] == 'l' ? m.leader_modes[2] : m.follower_modes[2],
-        fault == "none" ? "" : "; FAULT ", fault == "none" ? "" : fault.c_str());
+        side[0] == 'l' ? m.leader_modes[2] : m.follower_modes[2], fault == "none" ? "" : "; FAULT ",
+        fault == "none" ? "" : fault.c_str());
   }
   const nlohmann::json& ch = rt.value("channel", nlohmann::json::object());
   for (const char* d : {"forward", "backward"}) {

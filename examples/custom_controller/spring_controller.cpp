@@ -6,8 +6,8 @@ namespace custom {
 namespace {
 
 using teleop::control::ControlInputs;
-using teleop::control::ControlOutputs;
 using teleop::control::ControllerParams;
+using teleop::control::ControlOutputs;
 
 // The framework adds G(q) and applies the local part −kv q̇ − kp q at every integrator
 // stage (ControlOutputs): the held part is k q_j^d.

@@ -4,10 +4,9 @@
 #include <cstdio>
 #include <exception>
 #include <string>
-#include <vector>
-
 #include <teleop/config/scenario.hpp>
 #include <teleop/sim/simulation.hpp>
+#include <vector>
 
 #include "custom_types.hpp"
 

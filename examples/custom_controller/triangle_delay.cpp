@@ -48,9 +48,10 @@ teleop::config::DelayEntry triangle_delay() {
     if (high < low) throw ConfigError(o.path("high"), "expected high >= low");
     if (2.0 * (high - low) / period >= 1.0)
       throw ConfigError(o.path("period"), "expected 2 (high - low) / period < 1 (|d'| < 1)");
-    return teleop::config::DelayMaker([low, high, period]() -> std::unique_ptr<teleop::delay::DelayProfile> {
-      return std::make_unique<TriangleDelay>(low, high, period);
-    });
+    return teleop::config::DelayMaker(
+        [low, high, period]() -> std::unique_ptr<teleop::delay::DelayProfile> {
+          return std::make_unique<TriangleDelay>(low, high, period);
+        });
   };
   return e;
 }

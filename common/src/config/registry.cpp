@@ -17,8 +17,8 @@ const char* const kBuiltinDelays[] = {"constant", "sines", "trace", "ou"};
 
 bool valid_name(const std::string& n) {
   return !n.empty() && std::all_of(n.begin(), n.end(), [](char c) {
-    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-           c == '_' || c == '-';
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
+           c == '-';
   });
 }
 
@@ -30,9 +30,10 @@ ControllerEntry builtin(control::ControllerType t) {
   e.configure = [t](const JsonObject&, const control::ControllerParams& common) {
     control::ControllerParams p = common;
     p.type = t;
-    return ControllerMaker([p](control::Role role, int dof) -> std::unique_ptr<control::Controller> {
-      return control::make_controller(role, dof, p);
-    });
+    return ControllerMaker(
+        [p](control::Role role, int dof) -> std::unique_ptr<control::Controller> {
+          return control::make_controller(role, dof, p);
+        });
   };
   e.theorem1_bound = [t](const control::ControllerParams& common, double mu) {
     return control::theorem1_bound(t, common, mu);
@@ -43,7 +44,8 @@ ControllerEntry builtin(control::ControllerType t) {
 }  // namespace
 
 Registry::Registry() {
-  for (control::ControllerType t : control::all_controller_types()) controllers_.push_back(builtin(t));
+  for (control::ControllerType t : control::all_controller_types())
+    controllers_.push_back(builtin(t));
 }
 
 Registry& Registry::global() {
@@ -143,8 +145,7 @@ void load_plugins(const std::vector<std::string>& paths) {
   for (const std::string& p : paths) Registry::global().load_plugin(p);
 }
 
-double theorem1_bound(const std::string& type, const control::ControllerParams& common,
-                      double mu) {
+double theorem1_bound(const std::string& type, const control::ControllerParams& common, double mu) {
   const ControllerEntry* e = Registry::global().controller(type);
   if (!e)
     throw ConfigError("--controller", "expected one of " +

@@ -76,8 +76,8 @@ control::FlsParams parse_fls(const JsonObject& o) {
 ControllerMaker configure_controller(const JsonObject& o, const ControllerEntry& e,
                                      const control::ControllerParams& c) {
   static const json kNone = json::object();
-  const JsonObject params = o.has(e.name.c_str()) ? o.object(e.name.c_str())
-                                                  : JsonObject(kNone, o.path(e.name.c_str()));
+  const JsonObject params =
+      o.has(e.name.c_str()) ? o.object(e.name.c_str()) : JsonObject(kNone, o.path(e.name.c_str()));
   ControllerMaker m = e.configure(params, c);
   params.done();
   return m;
@@ -88,7 +88,8 @@ control::ControllerParams parse_controller(const JsonObject& o, std::string& typ
   const Registry& registry = Registry::global();
   type = o.string("type");
   if (!registry.controller(type))
-    throw ConfigError(o.path("type"), "expected one of " + Registry::quoted(registry.controller_names()) +
+    throw ConfigError(o.path("type"), "expected one of " +
+                                          Registry::quoted(registry.controller_names()) +
                                           ", got \"" + type + "\"");
   if (auto builtin = control::parse_controller_type(type)) c.type = *builtin;
   c.kd = o.number("kd", in(0.0, limits::kMaxGain));
@@ -224,8 +225,9 @@ DelaySpec parse_delay(const JsonObject& o, const std::string& base_dir) {
   d.type = o.string("type");
   const DelayEntry* custom = registry.delay(d.type);
   if (!custom && !Registry::builtin_delay(d.type))
-    throw ConfigError(o.path("type"), "expected one of " + Registry::quoted(registry.delay_names()) +
-                                          ", got \"" + d.type + "\"");
+    throw ConfigError(
+        o.path("type"),
+        "expected one of " + Registry::quoted(registry.delay_names()) + ", got \"" + d.type + "\"");
   if (custom) {
     // Read after the common keys, so that the type sees the profile's seed.
   } else if (d.type == "constant") {

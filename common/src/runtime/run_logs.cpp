@@ -439,9 +439,8 @@ json runtime_summary_json(const std::string& leader_json, const std::string& fol
   return rt;
 }
 
-io::ControllerSummary run_controller_summary(const config::Scenario& s,
-                                             const std::string& type, const MergedLogs& merged,
-                                             double wall_time_s) {
+io::ControllerSummary run_controller_summary(const config::Scenario& s, const std::string& type,
+                                             const MergedLogs& merged, double wall_time_s) {
   io::ControllerSummary c;
   c.controller = type;
   c.metrics = merged.metrics;
@@ -465,8 +464,8 @@ json run_summary_json(const config::Scenario& s, const io::ControllerSummary& c,
 }
 
 RunResults write_run_results(const config::Scenario& s, const std::string& dir,
-                             const std::string& channel_json, long channel_pair,
-                             double wall_time_s, std::vector<std::string>& warnings) {
+                             const std::string& channel_json, long channel_pair, double wall_time_s,
+                             std::vector<std::string>& warnings) {
   RunResults r(s.dof());
   r.merged = merge_run_logs(dir + "/leader.csv", dir + "/follower.csv", s.dof(), s.control_period,
                             s.duration);

@@ -115,8 +115,7 @@ void load_plugins(const std::vector<std::string>& paths);
 
 /// Theorem 1's bound for the registered controller type `type` (NaN when it has none).
 /// Throws ConfigError at `--controller` for an unknown type.
-double theorem1_bound(const std::string& type, const control::ControllerParams& common,
-                      double mu);
+double theorem1_bound(const std::string& type, const control::ControllerParams& common, double mu);
 
 }  // namespace teleop::config
 
@@ -125,9 +124,9 @@ double theorem1_bound(const std::string& type, const control::ControllerParams& 
 ///   TELEOP_PLUGIN(registry) { registry.add_controller({"spring", configure, {}}); }
 /// Register into the given registry only: a plugin that links the library has a
 /// Registry::global() of its own, which the programs never read.
-#define TELEOP_PLUGIN(registry)                                                          \
-  extern "C" __attribute__((visibility("default"))) int teleop_plugin_abi() {             \
-    return ::teleop::config::kPluginAbi;                                                  \
-  }                                                                                       \
-  extern "C" __attribute__((visibility("default"))) void teleop_register(                 \
+#define TELEOP_PLUGIN(registry)                                               \
+  extern "C" __attribute__((visibility("default"))) int teleop_plugin_abi() { \
+    return ::teleop::config::kPluginAbi;                                      \
+  }                                                                           \
+  extern "C" __attribute__((visibility("default"))) void teleop_register(     \
       ::teleop::config::Registry& registry)

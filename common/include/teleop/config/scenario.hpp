@@ -62,7 +62,7 @@ struct LossSpec {
 
 /// One direction's delay profile (docs/system.md, "The channel"; docs/config.md, "`delay`").
 struct DelaySpec {
-  std::string type;  // "constant" | "sines" | "trace" | "ou" | a registered type (registry.hpp)
+  std::string type;   // "constant" | "sines" | "trace" | "ou" | a registered type (registry.hpp)
   DelayMaker custom;  // a registered type: its configured maker (empty for the built-ins)
   double value = 0.0;                  // constant: s
   double mean = 0.0;                   // sines: s

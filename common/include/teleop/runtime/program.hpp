@@ -46,9 +46,9 @@ bool load_program_plugins(const char* program, const ProgramOptions& o);
 /// "<program>: <reason>" and returns false on bad input (the caller exits kExitUsage).
 bool load_program_scenario(const char* program, ProgramOptions& o, config::Scenario& s);
 
-/// The channel's per-pair scenarios (after the plugins): for each of o.pairs, the scenario with o.overrides
-/// and then that pair's --pair-set overrides. Prints the reason and returns false on bad
-/// input (an ID not among the pairs, a malformed entry, a config error).
+/// The channel's per-pair scenarios (after the plugins): for each of o.pairs, the scenario with
+/// o.overrides and then that pair's --pair-set overrides. Prints the reason and returns false on
+/// bad input (an ID not among the pairs, a malformed entry, a config error).
 bool load_pair_scenarios(const char* program, const ProgramOptions& o,
                          std::vector<config::Scenario>& out);
 

@@ -99,9 +99,8 @@ nlohmann::json runtime_summary_json(const std::string& leader_json,
 /// per channel for the scenario's profiles over its K ticks (as `teleop sim` computes it),
 /// wall_time_s as given; interrupted (at the last merged tick) when fewer than the K + 1
 /// rows of the scenario were merged.
-io::ControllerSummary run_controller_summary(const config::Scenario& s,
-                                             const std::string& type, const MergedLogs& merged,
-                                             double wall_time_s);
+io::ControllerSummary run_controller_summary(const config::Scenario& s, const std::string& type,
+                                             const MergedLogs& merged, double wall_time_s);
 
 /// summary.json of `teleop run`: io::summary_json's document (the `teleop sim` schema) for
 /// the one controller, plus "runtime" (runtime_summary_json).
@@ -124,7 +123,7 @@ struct RunResults {
 /// the scenario `s` as the programs ran it. Warnings are appended to `warnings`. Throws
 /// RunLogError (logs) or std::runtime_error (writing).
 RunResults write_run_results(const config::Scenario& s, const std::string& dir,
-                             const std::string& channel_json, long channel_pair,
-                             double wall_time_s, std::vector<std::string>& warnings);
+                             const std::string& channel_json, long channel_pair, double wall_time_s,
+                             std::vector<std::string>& warnings);
 
 }  // namespace teleop::runtime

@@ -59,9 +59,9 @@ struct SimulationSetup {
   /// The leader's kinematics, applied to its state as received by the follower: the
   /// leader side of the energy comparison (docs/simulation.md §4).
   std::unique_ptr<model::RobotModel> leader_kinematics;
-  std::string controller;             // the controller type's name, for the result
-  control::ControllerParams params;   // the delay-rate estimator's cut-off, the FLS size
-  double theorem1_bound = 0.0;        // s, Theorem 1's bound for the type (NaN: none)
+  std::string controller;            // the controller type's name, for the result
+  control::ControllerParams params;  // the delay-rate estimator's cut-off, the FLS size
+  double theorem1_bound = 0.0;       // s, Theorem 1's bound for the type (NaN: none)
   double duration = 0.0;             // s
   double period = 0.0;               // h, s
   double stability_mu = 0.5;         // μ of Theorem 1
