@@ -72,4 +72,5 @@ set_tests_properties(runtime_netns_three_hosts PROPERTIES
 add_test(NAME install_example
   COMMAND ${PROJECT_SOURCE_DIR}/tests/install_example.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(install_example PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE
+  ENVIRONMENT CMAKE=${CMAKE_COMMAND}
   RESOURCE_LOCK teleop_dds_domains)

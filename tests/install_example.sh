@@ -18,6 +18,7 @@ mkdir -p "$WORK"
 PREFIX=$WORK/prefix
 EX=$WORK/example
 EXSRC=$SRC/examples/custom_controller
+CMAKE=${CMAKE:-cmake}  # ctest passes the cmake that configured the build
 FAILS=0
 fail() { echo "FAIL: $*"; FAILS=$((FAILS + 1)); }
 step() { echo "== $*"; }
@@ -27,7 +28,7 @@ run() {  # run LOG command...: fails the test (and stops) when the command fails
 }
 
 step "install to $PREFIX"
-run "$WORK/install.log" cmake --install "$BUILD" --prefix "$PREFIX"
+run "$WORK/install.log" "$CMAKE" --install "$BUILD" --prefix "$PREFIX"
 for f in bin/teleop bin/teleop-leader bin/teleop-follower bin/teleop-channel \
          include/teleop/config/registry.hpp include/teleop/runtime/program.hpp \
          lib/cmake/teleop/teleopConfig.cmake lib/cmake/teleop/teleopConfigVersion.cmake \
@@ -39,9 +40,9 @@ done
 step "configure and build examples/custom_controller against it"
 launcher=()
 command -v ccache >/dev/null 2>&1 && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
-run "$WORK/example-configure.log" cmake -S "$EXSRC" -B "$EX" -DCMAKE_PREFIX_PATH="$PREFIX" \
+run "$WORK/example-configure.log" "$CMAKE" -S "$EXSRC" -B "$EX" -DCMAKE_PREFIX_PATH="$PREFIX" \
   "${launcher[@]}"
-run "$WORK/example-build.log" cmake --build "$EX" -j2
+run "$WORK/example-build.log" "$CMAKE" --build "$EX" -j2
 PLUGIN=$EX/custom_types.so
 [ -f "$PLUGIN" ] || fail "no plugin $PLUGIN"
 

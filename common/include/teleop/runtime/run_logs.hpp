@@ -1,7 +1,7 @@
 #pragma once
 
-// What `teleop run` does with the files the three programs leave in the run directory
-// (issue 3, item 6): merge DIR/leader.csv and DIR/follower.csv into one CSV with the
+// What `teleop run` and `teleop merge` do with the files the three programs leave in the run
+// directory (issue 3, item 6): merge DIR/leader.csv and DIR/follower.csv into one CSV with the
 // columns of `teleop sim` (sim::Columns), compute the metrics from the merged rows with the
 // batch simulator's own sim::MetricsAccumulator, and gather the loop and channel counters
 // of DIR/leader.json, DIR/follower.json and DIR/channel.json into the summary's "runtime"
