@@ -24,6 +24,9 @@ double FuzzyInput::memberships(double x, double* mu) const noexcept {
   const double xc = std::clamp(x, lo_, hi_);
   const double u = (xc - lo_) * inv_sigma_;  // in [0, N−1]
   // NaN survives the clamp; it must not become an index (it propagates to μ instead).
+  // u >= 0 where it is cast, so (int)(u + 0.5) rounds correctly (half up), without a call
+  // to lround in the FLS's inner loop.
+  // NOLINTNEXTLINE(bugprone-incorrect-roundings)
   const int i0 = u >= 0.0 ? std::min(static_cast<int>(u + 0.5), n_ - 1) : 0;
   const double d = u - i0;  // in [−0.5, 0.5]
   mu[i0] = std::exp(-d * d);
