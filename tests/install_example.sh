@@ -89,7 +89,7 @@ expect_2() {  # expect_2 WHAT PATTERN command...
   grep -q -- "$pat" <<<"$out" || fail "$what: no '$pat' in: $out"
 }
 expect_2 "no plugin" 'controller.type: expected one of' "$T" sim "$CFG" --set controller.type=spring --quiet --out "$WORK/x"
-expect_2 "bad stiffness" 'controller.spring.stiffness: expected a number > 0' \
+expect_2 "bad stiffness" 'controller.spring.stiffness: expected a number in (0, ' \
   "$T" sim "$CFG" --plugin "$PLUGIN" --set 'controller.spring={"stiffness": -1}' --quiet --out "$WORK/x"
 expect_2 "bad triangle" 'delay.forward.period' "$T" sim "$CFG" --plugin "$PLUGIN" \
   --set 'delay.forward={"type":"triangle","low":0,"high":1,"period":1}' --quiet --out "$WORK/x"

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "teleop/config/limits.hpp"
 #include "teleop/config/registry.hpp"
 #include "teleop/config/scenario.hpp"
 
@@ -55,7 +56,7 @@ void register_test_types() {
                    const teleop::control::ControllerParams& common) {
     teleop::control::ControllerParams q = common;
     q.type = teleop::control::ControllerType::kPdD;
-    q.kd *= p.number_or("scale", 1.0, teleop::config::Check::kPositive);
+    q.kd *= p.number_or("scale", 1.0, teleop::config::above(0.0, 100.0));
     return teleop::config::ControllerMaker(
         [q](teleop::control::Role role, int dof) -> std::unique_ptr<teleop::control::Controller> {
           return teleop::control::make_controller(role, dof, q);
@@ -68,7 +69,7 @@ void register_test_types() {
   DelayEntry d;
   d.name = "fixed";
   d.configure = [](const teleop::config::JsonObject& o, const teleop::config::DelayContext&) {
-    const double v = o.number("d", teleop::config::Check::kNonNegative);
+    const double v = o.number("d", teleop::config::in(0.0, teleop::config::limits::kMaxDelay));
     return teleop::config::DelayMaker([v]() -> std::unique_ptr<teleop::delay::DelayProfile> {
       return std::make_unique<FixedDelay>(v);
     });
@@ -126,7 +127,7 @@ TEST(Registry, LinkedTypesWorkThroughTheScenario) {
 TEST(Registry, ErrorsNameThePath) {
   register_test_types();
   EXPECT_NE(config_error({R"(controller.test_pd={"scale": -1})"})
-                .find("controller.test_pd.scale: expected a number > 0"),
+                .find("controller.test_pd.scale: expected a number in (0, 100]"),
             std::string::npos);
   EXPECT_NE(config_error({R"(controller.test_pd={"bogus": 1})"})
                 .find("controller.test_pd.bogus: unknown key"),

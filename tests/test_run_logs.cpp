@@ -477,8 +477,7 @@ TEST_F(RunLogs, RunEndingBeforeSettleHasNullTrackingError) {
   const runtime::MergedLogs m = merge();
   EXPECT_FALSE(m.metrics.has_tracking_error());
   EXPECT_EQ(m.metrics.settle_tick, 600);
-  const io::ControllerSummary c =
-      runtime::run_controller_summary(*scenario_, control::ControllerType::kAfpdD, m, 1.0);
+  const io::ControllerSummary c = runtime::run_controller_summary(*scenario_, "afpd_d", m, 1.0);
   const nlohmann::json j = runtime::run_summary_json(*scenario_, c, nlohmann::json::object());
   const nlohmann::json& a = j["controllers"]["afpd_d"];
   EXPECT_TRUE(a["rms_tracking_error"].is_null()) << a.dump();

@@ -39,9 +39,8 @@ void print_table(const std::vector<sim::SimulationResult>& results) {
     std::printf("%-11s %10s %10s %10.6f %10.6f %10.6f %10.6f %10.6f %9.4f %9.2f\n",
                 r.controller.c_str(), io::rms_text(m, m.rms_tracking_error).c_str(),
                 io::rms_text(m, m.rms_delayed_tracking_error).c_str(), m.max_abs_energy_error,
-                m.final_energy_error,
-                m.rms_energy_error, m.final_follower_energy, m.final_leader_energy,
-                m.max_contact_force, 1e3 * r.wall_time_s);
+                m.final_energy_error, m.rms_energy_error, m.final_follower_energy,
+                m.final_leader_energy, m.max_contact_force, 1e3 * r.wall_time_s);
   }
   std::printf("units: rad (tracking), J (energies), N (force); wall_ms = tick loop only\n");
 }
@@ -110,8 +109,7 @@ int run_sim(const SimOptions& o) {
   for (auto& t : pool) t.join();
 
   try {
-    for (const auto& r : results)
-      r.log->write_csv(out + "/" + r.controller + ".csv");
+    for (const auto& r : results) r.log->write_csv(out + "/" + r.controller + ".csv");
     io::write_json(out + "/summary.json", io::summary_json(s, results));
     io::write_json(out + "/scenario.json", s.json);
   } catch (const std::exception& e) {

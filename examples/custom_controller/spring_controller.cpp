@@ -1,4 +1,5 @@
 #include <memory>
+#include <teleop/config/limits.hpp>
 
 #include "custom_types.hpp"
 
@@ -42,9 +43,9 @@ teleop::config::ControllerEntry spring_controller() {
   e.name = "spring";
   // Configuration time: read and check controller.spring; errors name the path.
   e.configure = [](const teleop::config::JsonObject& p, const ControllerParams& common) {
-    using teleop::config::Check;
-    const double k = p.number_or("stiffness", common.kb, Check::kPositive);
-    const double b = p.number_or("damping", common.B, Check::kNonNegative);
+    namespace cfg = teleop::config;
+    const double k = p.number_or("stiffness", common.kb, cfg::above(0.0, cfg::limits::kMaxGain));
+    const double b = p.number_or("damping", common.B, cfg::in(0.0, cfg::limits::kMaxGain));
     return teleop::config::ControllerMaker(
         [common, k, b](teleop::control::Role, int) -> std::unique_ptr<teleop::control::Controller> {
           return std::make_unique<SpringController>(common, k, b);

@@ -1,6 +1,7 @@
 #include <cmath>
 #include <memory>
 #include <sstream>
+#include <teleop/config/limits.hpp>
 
 #include "custom_types.hpp"
 
@@ -40,11 +41,12 @@ teleop::config::DelayEntry triangle_delay() {
   e.name = "triangle";
   // The type's keys sit in the profile object itself, beside type, loss, duplicate, seed.
   e.configure = [](const teleop::config::JsonObject& o, const teleop::config::DelayContext&) {
-    using teleop::config::Check;
+    namespace cfg = teleop::config;
     using teleop::config::ConfigError;
-    const double low = o.number("low", Check::kNonNegative);
-    const double high = o.number("high", Check::kNonNegative);
-    const double period = o.number("period", Check::kPositive);
+    // Every number with a range (docs/config.md, "Ranges"): the package's delay bound.
+    const double low = o.number("low", cfg::in(0.0, cfg::limits::kMaxDelay));
+    const double high = o.number("high", cfg::in(0.0, cfg::limits::kMaxDelay));
+    const double period = o.number("period", cfg::above(0.0, 1e6));
     if (high < low) throw ConfigError(o.path("high"), "expected high >= low");
     if (2.0 * (high - low) / period >= 1.0)
       throw ConfigError(o.path("period"), "expected 2 (high - low) / period < 1 (|d'| < 1)");
