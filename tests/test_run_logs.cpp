@@ -157,8 +157,7 @@ class RunLogs : public ::testing::Test {
     char buf[48];
     std::snprintf(buf, sizeof buf, "duration=%.17g", kDuration);
     scenario_ = new config::Scenario(config::load_scenario(kPaper, {buf}));
-    result_ = new sim::SimulationResult(
-        config::make_simulation(*scenario_, control::ControllerType::kAfpdD).run(true));
+    result_ = new sim::SimulationResult(config::make_simulation(*scenario_, "afpd_d").run(true));
   }
   static void TearDownTestSuite() {
     delete result_;
@@ -250,8 +249,7 @@ TEST_F(RunLogs, ShorterFileGivesTheCommonPrefix) {
                       metrics_of_csv(sim_csv_, 700, kDuration, scenario_->control_period));
 
     // The summary marks the run interrupted at the last common tick, like `teleop sim`.
-    const io::ControllerSummary c =
-        runtime::run_controller_summary(*scenario_, control::ControllerType::kAfpdD, m, 1.5);
+    const io::ControllerSummary c = runtime::run_controller_summary(*scenario_, "afpd_d", m, 1.5);
     EXPECT_TRUE(c.interrupted);
     EXPECT_EQ(c.ticks, 699);
     const nlohmann::json j = runtime::run_summary_json(*scenario_, c, nlohmann::json::object());
@@ -290,8 +288,7 @@ TEST_F(RunLogs, LateStartAndLostRowsKeepTheTickNumbers) {
   EXPECT_NE(m.warnings[1].find("the first: tick 100"), std::string::npos) << m.warnings[1];
   expect_metrics_eq(m.metrics,
                     metrics_of_csv(sim_csv_, rows_, kDuration, scenario_->control_period, keep));
-  const io::ControllerSummary c =
-      runtime::run_controller_summary(*scenario_, control::ControllerType::kAfpdD, m, 1.0);
+  const io::ControllerSummary c = runtime::run_controller_summary(*scenario_, "afpd_d", m, 1.0);
   EXPECT_FALSE(c.interrupted);
 }
 
@@ -480,8 +477,7 @@ TEST_F(RunLogs, RunEndingBeforeSettleHasNullTrackingError) {
   const runtime::MergedLogs m = merge();
   EXPECT_FALSE(m.metrics.has_tracking_error());
   EXPECT_EQ(m.metrics.settle_tick, 600);
-  const io::ControllerSummary c =
-      runtime::run_controller_summary(*scenario_, control::ControllerType::kAfpdD, m, 1.0);
+  const io::ControllerSummary c = runtime::run_controller_summary(*scenario_, "afpd_d", m, 1.0);
   const nlohmann::json j = runtime::run_summary_json(*scenario_, c, nlohmann::json::object());
   const nlohmann::json& a = j["controllers"]["afpd_d"];
   EXPECT_TRUE(a["rms_tracking_error"].is_null()) << a.dump();
@@ -502,8 +498,7 @@ TEST_F(RunLogs, RunEndingBeforeSettleHasNullTrackingError) {
 TEST_F(RunLogs, SummaryHasTheSimSchemaPlusRuntime) {
   write_logs(rows_, rows_);
   const runtime::MergedLogs m = merge();
-  const io::ControllerSummary c =
-      runtime::run_controller_summary(*scenario_, control::ControllerType::kAfpdD, m, 2.5);
+  const io::ControllerSummary c = runtime::run_controller_summary(*scenario_, "afpd_d", m, 2.5);
   EXPECT_FALSE(c.interrupted);
   const nlohmann::json rt = {{"leader", nlohmann::json::object()}};
   const nlohmann::json run = runtime::run_summary_json(*scenario_, c, rt);
@@ -519,6 +514,32 @@ TEST_F(RunLogs, SummaryHasTheSimSchemaPlusRuntime) {
   EXPECT_EQ(run["controllers"]["afpd_d"]["wall_time_s"], 2.5);
   EXPECT_EQ(run["scenario"], batch["scenario"]);
   EXPECT_EQ(run["duration"], batch["duration"]);
+}
+
+// `teleop merge DIR` (deploy/netns/run.sh uses it): the same files as `teleop run` writes,
+// from the logs and DIR/scenario.json, with the same numbers as merge_run_logs.
+TEST_F(RunLogs, TeleopMergeWritesWhatTeleopRunWrites) {
+  write_logs(rows_, rows_);
+  io::write_json((dir_.path() / "scenario.json").string(), scenario_->json);
+  const std::string teleop = teleop::testing::shell_quote(std::string(TELEOP_BIN_DIR) + "/teleop");
+  const std::string dir = teleop::testing::shell_quote(dir_.path().string());
+  auto r = teleop::testing::run_command(teleop + " merge " + dir);
+  ASSERT_EQ(r.code, 0) << r.output;
+  const runtime::MergedLogs m = merge();
+  std::ifstream in(dir_.path() / "summary.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["controllers"]["afpd_d"]["rms_tracking_error"].get<double>(),
+            m.metrics.rms_tracking_error);
+  EXPECT_EQ(j["controllers"]["afpd_d"]["max_abs_energy_error"].get<double>(),
+            m.metrics.max_abs_energy_error);
+  EXPECT_TRUE(j.contains("runtime"));
+  EXPECT_EQ(slurp((dir_.path() / "afpd_d.csv").string()), slurp(sim_csv_));
+  // No channel.json here: a warning, not a failure; no follower.csv: exit 1.
+  EXPECT_NE(r.output.find("channel.json"), std::string::npos) << r.output;
+  std::filesystem::remove(follower_);
+  r = teleop::testing::run_command(teleop + " merge " + dir);
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("follower.csv"), std::string::npos) << r.output;
 }
 
 }  // namespace

@@ -39,6 +39,9 @@
 #ifndef TELEOP_SOURCE_DIR
 #define TELEOP_SOURCE_DIR ""
 #endif
+#ifndef TELEOP_INSTALL_DATADIR
+#define TELEOP_INSTALL_DATADIR "share/teleop"
+#endif
 
 namespace teleop::tools {
 namespace {
@@ -64,6 +67,7 @@ struct RunOptions {
   std::string controller;
   double duration = 0.0;
   std::vector<std::string> sets;
+  std::vector<std::string> plugins;
   std::string out;
   int domain = -1;
   int pairs = 1;
@@ -110,11 +114,13 @@ fs::path exe_dir() {
   return ec ? fs::path() : exe.parent_path();
 }
 
-// The loopback configuration of the source tree: beside the build tree (build/bin/teleop →
-// config/dds/loopback.xml), else where this was compiled from.
+// The loopback configuration: installed, <prefix>/bin/teleop →
+// <prefix>/share/teleop/config/dds/loopback.xml; else the source tree's beside the build
+// tree (build/bin/teleop → config/dds/loopback.xml); else where this was compiled from.
 fs::path default_dds_config(const fs::path& bin) {
   std::error_code ec;
-  for (const fs::path& p : {bin / ".." / ".." / "config" / "dds" / "loopback.xml",
+  for (const fs::path& p : {bin / ".." / TELEOP_INSTALL_DATADIR / "config" / "dds" / "loopback.xml",
+                            bin / ".." / ".." / "config" / "dds" / "loopback.xml",
                             fs::path(TELEOP_SOURCE_DIR) / "config" / "dds" / "loopback.xml"}) {
     if (!p.empty() && fs::is_regular_file(p, ec)) return fs::weakly_canonical(p, ec);
   }
@@ -264,65 +270,15 @@ void print_progress(const StatusBoard& board, int pairs, double run_time, double
   }
 }
 
-void print_result(const std::string& controller, const runtime::MergedLogs& m,
-                  const nlohmann::json& rt, double wall) {
-  const sim::Metrics& x = m.metrics;
-  std::printf("%-11s %10s %10s %10s %10s %10s %9s %9s\n", "controller", "rms_track", "rms_dtrack",
-              "max|eE|", "final_eE", "rms_eE", "max_Fe", "wall_s");
-  std::printf("%-11s %10s %10s %10.6f %10.6f %10.6f %9.4f %9.2f\n", controller.c_str(),
-              io::rms_text(x, x.rms_tracking_error).c_str(),
-              io::rms_text(x, x.rms_delayed_tracking_error).c_str(), x.max_abs_energy_error,
-              x.final_energy_error, x.rms_energy_error, x.max_contact_force, wall);
-  auto num = [](const nlohmann::json& j, const char* a, const char* b = nullptr) -> std::string {
-    const nlohmann::json* v = &j;
-    for (const char* k : {a, b}) {
-      if (k == nullptr) break;
-      if (!v->is_object() || !v->contains(k)) return "-";
-      v = &(*v)[k];
-    }
-    if (v->is_object() && v->contains("total")) v = &(*v)["total"];
-    if (!v->is_number()) return "-";
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.6g", v->get<double>());
-    return buf;
-  };
-  for (const char* side : {"leader", "follower"}) {
-    const nlohmann::json& s = rt.value(side, nlohmann::json::object());
-    const std::string fault = s.is_object() && s.contains("fault") && s["fault"].is_string()
-                                  ? s["fault"].get<std::string>()
-                                  : "none";
-    std::printf(
-        "%-8s jitter p99 %s us, p99.9 %s us, max %s us; overruns %s, rejected %s, lost %s, "
-        "safe-holds %s, received %s; modes: %ld engaged, %ld safe-hold ticks%s%s\n",
-        side, num(s, "period_jitter_us", "p99").c_str(), num(s, "period_jitter_us", "p999").c_str(),
-        num(s, "period_jitter_us", "max").c_str(), num(s, "overruns").c_str(),
-        num(s, "rejected").c_str(), num(s, "lost").c_str(), num(s, "safe_hold_entries").c_str(),
-        num(s, "samples_received").c_str(),
-        side[0] == 'l' ? m.leader_modes[1] : m.follower_modes[1],
-        side[0] == 'l' ? m.leader_modes[2] : m.follower_modes[2],
-        fault == "none" ? "" : "; FAULT ", fault == "none" ? "" : fault.c_str());
-  }
-  const nlohmann::json& ch = rt.value("channel", nlohmann::json::object());
-  for (const char* d : {"forward", "backward"}) {
-    const nlohmann::json& s = ch.value(d, nlohmann::json::object());
-    std::printf(
-        "channel %-8s %s received, %s forwarded, %s dropped, %s duplicated; release "
-        "error p99 %s us, max %s us\n",
-        d, num(s, "received").c_str(), num(s, "forwarded").c_str(), num(s, "dropped").c_str(),
-        num(s, "duplicated").c_str(), num(s, "release_error_us", "p99").c_str(),
-        num(s, "release_error_us", "max").c_str());
-  }
-  std::printf("units: rad (tracking), J (energies), N (force); wall_s = real run time\n");
-}
-
 int run_distributed(const RunOptions& o) {
   // --- configuration: the scenario exactly as the three programs will see it -------------
   std::vector<std::string> sets = o.sets;
+  if (!load_plugins(kCmd, o.plugins)) return kExitUsage;
   if (!o.controller.empty()) {
-    if (!control::parse_controller_type(o.controller)) {
-      std::cerr << kCmd
-                << ": --controller: expected one of p_d, pd_d, pd_d_gamma, pd_d_e, "
-                   "afpd_d; got '"
+    const config::Registry& registry = config::Registry::global();
+    if (!registry.controller(o.controller)) {
+      std::cerr << kCmd << ": --controller: expected one of "
+                << config::Registry::quoted(registry.controller_names()) << "; got '"
                 << o.controller << "'\n";
       return kExitUsage;
     }
@@ -344,7 +300,7 @@ int run_distributed(const RunOptions& o) {
     std::cerr << kCmd << ": " << e.what() << "\n";
     return kExitUsage;
   }
-  const std::string controller = control::controller_type_name(s.controller.type);
+  const std::string controller = s.controller_type;
   const fs::path out = o.out.empty() ? fs::path("out") / (s.name + "-run") : fs::path(o.out);
   auto pair_dir = [&](int p) { return o.pairs > 1 ? out / ("pair-" + std::to_string(p)) : out; };
   try {
@@ -440,6 +396,9 @@ int run_distributed(const RunOptions& o) {
 
   const std::int64_t start_at = realtime_ns() + kStartDelayNs;
   std::vector<std::string> common{"--config", o.config};
+  // The programs load the same plugins (absolute: they may run elsewhere than here).
+  for (const std::string& p : o.plugins)
+    common.insert(common.end(), {"--plugin", fs::absolute(p).lexically_normal().string()});
   for (const std::string& kv : sets) {
     if (kv.rfind("duration=", 0) == 0) continue;  // passed as --duration
     common.push_back("--set");
@@ -613,23 +572,15 @@ int run_distributed(const RunOptions& o) {
     const fs::path dir = pair_dir(p);
     const std::string tag = o.pairs > 1 ? "pair " + std::to_string(p) + ": " : "";
     try {
-      const runtime::MergedLogs m =
-          runtime::merge_run_logs((dir / "leader.csv").string(), (dir / "follower.csv").string(),
-                                  s.dof(), s.control_period, s.duration);
-      std::vector<std::string> warnings = m.warnings;
-      const nlohmann::json rt = runtime::runtime_summary_json(
-          (dir / "leader.json").string(), (dir / "follower.json").string(),
-          (out / "channel.json").string(), warnings, o.pairs > 1 ? p : -1);
+      std::vector<std::string> warnings;
+      const runtime::RunResults res = runtime::write_run_results(
+          s, dir.string(), (out / "channel.json").string(), o.pairs > 1 ? p : -1, wall, warnings);
       for (const std::string& w : warnings)
         std::fprintf(stderr, "%s: warning: %s%s\n", kCmd, tag.c_str(), w.c_str());
-      const io::ControllerSummary cs =
-          runtime::run_controller_summary(s, s.controller.type, m, wall);
-      const nlohmann::json summary = runtime::run_summary_json(s, cs, rt);
-      m.log.write_csv((dir / (controller + ".csv")).string());
-      io::write_json((dir / "summary.json").string(), summary);
-      pairs_summary[std::to_string(p)] = summary;
+      const io::ControllerSummary& cs = res.summary;
+      pairs_summary[std::to_string(p)] = res.summary_json;
       if (o.pairs > 1) std::printf("pair %d (%s)\n", p, dir.string().c_str());
-      print_result(controller, m, rt, wall);
+      print_run_result(controller, res.merged, res.runtime, wall);
       if (cs.interrupted && !o.quiet)
         std::fprintf(stderr, "%s: %sthe logs end at t = %.3f s of %.3f s\n", kCmd, tag.c_str(),
                      static_cast<double>(cs.ticks) * s.control_period, s.duration);
@@ -662,12 +613,63 @@ int run_distributed(const RunOptions& o) {
 
 }  // namespace
 
+void print_run_result(const std::string& controller, const runtime::MergedLogs& m,
+                      const nlohmann::json& rt, double wall) {
+  const sim::Metrics& x = m.metrics;
+  std::printf("%-11s %10s %10s %10s %10s %10s %9s %9s\n", "controller", "rms_track", "rms_dtrack",
+              "max|eE|", "final_eE", "rms_eE", "max_Fe", "wall_s");
+  std::printf("%-11s %10s %10s %10.6f %10.6f %10.6f %9.4f %9.2f\n", controller.c_str(),
+              io::rms_text(x, x.rms_tracking_error).c_str(),
+              io::rms_text(x, x.rms_delayed_tracking_error).c_str(), x.max_abs_energy_error,
+              x.final_energy_error, x.rms_energy_error, x.max_contact_force, wall);
+  auto num = [](const nlohmann::json& j, const char* a, const char* b = nullptr) -> std::string {
+    const nlohmann::json* v = &j;
+    for (const char* k : {a, b}) {
+      if (k == nullptr) break;
+      if (!v->is_object() || !v->contains(k)) return "-";
+      v = &(*v)[k];
+    }
+    if (v->is_object() && v->contains("total")) v = &(*v)["total"];
+    if (!v->is_number()) return "-";
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.6g", v->get<double>());
+    return buf;
+  };
+  for (const char* side : {"leader", "follower"}) {
+    const nlohmann::json& s = rt.value(side, nlohmann::json::object());
+    const std::string fault = s.is_object() && s.contains("fault") && s["fault"].is_string()
+                                  ? s["fault"].get<std::string>()
+                                  : "none";
+    std::printf(
+        "%-8s jitter p99 %s us, p99.9 %s us, max %s us; overruns %s, rejected %s, lost %s, "
+        "safe-holds %s, received %s; modes: %ld engaged, %ld safe-hold ticks%s%s\n",
+        side, num(s, "period_jitter_us", "p99").c_str(), num(s, "period_jitter_us", "p999").c_str(),
+        num(s, "period_jitter_us", "max").c_str(), num(s, "overruns").c_str(),
+        num(s, "rejected").c_str(), num(s, "lost").c_str(), num(s, "safe_hold_entries").c_str(),
+        num(s, "samples_received").c_str(),
+        side[0] == 'l' ? m.leader_modes[1] : m.follower_modes[1],
+        side[0] == 'l' ? m.leader_modes[2] : m.follower_modes[2], fault == "none" ? "" : "; FAULT ",
+        fault == "none" ? "" : fault.c_str());
+  }
+  const nlohmann::json& ch = rt.value("channel", nlohmann::json::object());
+  for (const char* d : {"forward", "backward"}) {
+    const nlohmann::json& s = ch.value(d, nlohmann::json::object());
+    std::printf(
+        "channel %-8s %s received, %s forwarded, %s dropped, %s duplicated; release "
+        "error p99 %s us, max %s us\n",
+        d, num(s, "received").c_str(), num(s, "forwarded").c_str(), num(s, "dropped").c_str(),
+        num(s, "duplicated").c_str(), num(s, "release_error_us", "p99").c_str(),
+        num(s, "release_error_us", "max").c_str());
+  }
+  std::printf("units: rad (tracking), J (energies), N (force); wall_s = real run time\n");
+}
+
 Action add_run_command(CLI::App& app) {
   auto o = std::make_shared<RunOptions>();
   app.add_option("config", o->config, "scenario JSON, e.g. config/paper.json")->required();
   app.add_option("--controller", o->controller,
-                 "p_d, pd_d, pd_d_gamma, pd_d_e or afpd_d (default: the config's "
-                 "controller.type)");
+                 "p_d, pd_d, pd_d_gamma, pd_d_e, afpd_d or a plugin's type (default: the "
+                 "config's controller.type)");
   app.add_option("--duration", o->duration, "run time in s (overrides the config)")
       ->check(CLI::PositiveNumber);
   app.add_option("--set", o->sets,
@@ -694,6 +696,7 @@ Action add_run_command(CLI::App& app) {
                  "SCHED_FIFO priority of the programs' DDS receive threads (default: their "
                  "loops' priority, 80); with --cpus 0, 81 gives the lowest latency")
       ->check(CLI::Range(0, 99));
+  add_plugin_option(app, o->plugins);
   app.add_flag("--quiet", o->quiet, "no progress output");
   app.footer(
       "Starts teleop-leader, teleop-follower and teleop-channel (next to this executable) on "

@@ -439,16 +439,15 @@ json runtime_summary_json(const std::string& leader_json, const std::string& fol
   return rt;
 }
 
-io::ControllerSummary run_controller_summary(const config::Scenario& s,
-                                             control::ControllerType type, const MergedLogs& merged,
-                                             double wall_time_s) {
+io::ControllerSummary run_controller_summary(const config::Scenario& s, const std::string& type,
+                                             const MergedLogs& merged, double wall_time_s) {
   io::ControllerSummary c;
   c.controller = type;
   c.metrics = merged.metrics;
   const long K = s.ticks();
   const double h = s.control_period;
   // Theorem 1 per channel exactly as sim::Simulation::run: over the scenario's K ticks.
-  const double bound = control::theorem1_bound(type, s.controller, s.stability_mu);
+  const double bound = config::theorem1_bound(type, s.controller, s.stability_mu);
   c.forward = control::check_channel(*config::make_delay(s.forward), bound, s.stability_mu, K, h);
   c.backward = control::check_channel(*config::make_delay(s.backward), bound, s.stability_mu, K, h);
   c.wall_time_s = wall_time_s;
@@ -462,6 +461,22 @@ json run_summary_json(const config::Scenario& s, const io::ControllerSummary& c,
   json j = io::summary_json(s, std::vector<io::ControllerSummary>{c});
   j["runtime"] = runtime;
   return j;
+}
+
+RunResults write_run_results(const config::Scenario& s, const std::string& dir,
+                             const std::string& channel_json, long channel_pair, double wall_time_s,
+                             std::vector<std::string>& warnings) {
+  RunResults r(s.dof());
+  r.merged = merge_run_logs(dir + "/leader.csv", dir + "/follower.csv", s.dof(), s.control_period,
+                            s.duration);
+  warnings.insert(warnings.end(), r.merged.warnings.begin(), r.merged.warnings.end());
+  r.runtime = runtime_summary_json(dir + "/leader.json", dir + "/follower.json", channel_json,
+                                   warnings, channel_pair);
+  r.summary = run_controller_summary(s, s.controller_type, r.merged, wall_time_s);
+  r.summary_json = run_summary_json(s, r.summary, r.runtime);
+  r.merged.log.write_csv(dir + "/" + s.controller_type + ".csv");
+  io::write_json(dir + "/summary.json", r.summary_json);
+  return r;
 }
 
 }  // namespace teleop::runtime

@@ -1,7 +1,7 @@
 #pragma once
 
-// What `teleop run` does with the files the three programs leave in the run directory
-// (issue 3, item 6): merge DIR/leader.csv and DIR/follower.csv into one CSV with the
+// What `teleop run` and `teleop merge` do with the files the three programs leave in the run
+// directory (issue 3, item 6): merge DIR/leader.csv and DIR/follower.csv into one CSV with the
 // columns of `teleop sim` (sim::Columns), compute the metrics from the merged rows with the
 // batch simulator's own sim::MetricsAccumulator, and gather the loop and channel counters
 // of DIR/leader.json, DIR/follower.json and DIR/channel.json into the summary's "runtime"
@@ -99,13 +99,31 @@ nlohmann::json runtime_summary_json(const std::string& leader_json,
 /// per channel for the scenario's profiles over its K ticks (as `teleop sim` computes it),
 /// wall_time_s as given; interrupted (at the last merged tick) when fewer than the K + 1
 /// rows of the scenario were merged.
-io::ControllerSummary run_controller_summary(const config::Scenario& s,
-                                             control::ControllerType type, const MergedLogs& merged,
-                                             double wall_time_s);
+io::ControllerSummary run_controller_summary(const config::Scenario& s, const std::string& type,
+                                             const MergedLogs& merged, double wall_time_s);
 
 /// summary.json of `teleop run`: io::summary_json's document (the `teleop sim` schema) for
 /// the one controller, plus "runtime" (runtime_summary_json).
 nlohmann::json run_summary_json(const config::Scenario& s, const io::ControllerSummary& c,
                                 const nlohmann::json& runtime);
+
+/// One pair's results of a distributed run, as written by write_run_results.
+struct RunResults {
+  explicit RunResults(int dof) : merged(dof) {}
+  MergedLogs merged;
+  io::ControllerSummary summary;
+  nlohmann::json runtime;       // the "runtime" object
+  nlohmann::json summary_json;  // what DIR/summary.json holds
+};
+
+/// What `teleop run` (after the programs end) and `teleop merge DIR` write: from
+/// DIR/leader.csv, DIR/follower.csv, DIR/leader.json, DIR/follower.json and `channel_json`
+/// (channel_pair as in runtime_summary_json), the merged DIR/<controller>.csv (the
+/// `teleop sim` columns) and DIR/summary.json (the `teleop sim` schema plus "runtime"), for
+/// the scenario `s` as the programs ran it. Warnings are appended to `warnings`. Throws
+/// RunLogError (logs) or std::runtime_error (writing).
+RunResults write_run_results(const config::Scenario& s, const std::string& dir,
+                             const std::string& channel_json, long channel_pair, double wall_time_s,
+                             std::vector<std::string>& warnings);
 
 }  // namespace teleop::runtime
