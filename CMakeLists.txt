@@ -24,6 +24,7 @@ find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 # The distributed runtime (idl/, transport, the three programs) is the product: required.
 find_package(CycloneDDS REQUIRED)
+find_package(OpenSSL 3 REQUIRED)  # libcrypto: the PKI of DDS Security (docs/security.md)
 
 if(TELEOP_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")

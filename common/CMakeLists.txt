@@ -6,7 +6,7 @@
 #
 #   util ─┬─ model (model, env) ─┐
 #         ├─ delay ── control ───┴─ sim ── config ── io ─┬─ runtime
-#         └─ transport ──────────────────────────────────┘
+#         └─ transport ── security ──────────────────────┘
 include(GNUInstallDirs)
 
 # teleop_layer(NAME AREAS area... [DEPS target...] [PUBLIC_LIBS lib...] [PRIVATE_LIBS lib...])
@@ -59,6 +59,7 @@ set_target_properties(teleop_core PROPERTIES EXPORT_NAME core)
 add_library(teleop::core ALIAS teleop_core)
 
 include(${CMAKE_CURRENT_SOURCE_DIR}/transport.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/security.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/runtime.cmake)
 
 # ---- install and export (docs/architecture.md, "Installing") ------------------------------

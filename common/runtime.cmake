@@ -2,5 +2,5 @@
 # the channel's relay and its loss models, loop statistics, the CSV writer thread, the run
 # logs' merge, and the command line shared by teleop-leader, teleop-follower and
 # teleop-channel. Its headers include no DDS header.
-teleop_layer(runtime AREAS runtime DEPS teleop::io teleop::transport
+teleop_layer(runtime AREAS runtime DEPS teleop::io teleop::transport teleop::security
   PUBLIC_LIBS CLI11::CLI11 Threads::Threads)

@@ -29,6 +29,8 @@ int main(int argc, char** argv) {
       "the results of a distributed run (summary.json, the merged CSV) from the programs' "
       "files in a run directory",
       teleop::tools::add_merge_command);
+  add("pki", "make and check the PKI of a secure deployment (DDS Security, docs/security.md)",
+      teleop::tools::add_pki_command);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,0 +1,128 @@
+#pragma once
+
+// DDS Security for the three programs (docs/security.md): the identities of a deployment,
+// what each may publish and subscribe, the files of a PKI directory, making one
+// (`teleop pki init`) and checking one (`teleop pki check`, and every program before it
+// creates its participant). OpenSSL's libcrypto does the cryptography; nothing here is
+// hand-written crypto. No DDS header: the transport takes the file names only.
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace teleop::security {
+
+/// A credential problem, in plain words, naming the file (docs/security.md, "Errors").
+/// what() is "<file>: <reason>".
+class SecurityError : public std::runtime_error {
+ public:
+  SecurityError(std::string file, std::string reason);
+  const std::string& file() const noexcept { return file_; }
+  const std::string& reason() const noexcept { return reason_; }
+
+ private:
+  std::string file_, reason_;
+};
+
+/// Identity names: "leader-<pair>", "follower-<pair>", "channel", and "monitor" (the status
+/// reader of `teleop run`). The certificate subject of identity N is "CN=N,O=teleop".
+std::string leader_identity(std::uint32_t pair);
+std::string follower_identity(std::uint32_t pair);
+inline constexpr const char* kChannelIdentity = "channel";
+inline constexpr const char* kMonitorIdentity = "monitor";
+std::string subject_of(const std::string& identity);
+
+enum class Access { kPublish, kSubscribe };
+
+/// One topic a program writes or reads, in one partition ("" = the default partition, where
+/// teleop/status and teleop/channel/stats live).
+struct TopicAccess {
+  Access access = Access::kPublish;
+  std::string topic;
+  std::string partition;
+  bool operator==(const TopicAccess& o) const {
+    return access == o.access && topic == o.topic && partition == o.partition;
+  }
+  bool operator<(const TopicAccess& o) const;
+  /// "publish teleop/leader/state in partition teleop-pair-0" (or "in the default partition").
+  std::string describe() const;
+};
+
+/// Exactly the topics and partitions each program uses (transport/transport.hpp's names;
+/// docs/security.md, "Permissions of each program").
+std::vector<TopicAccess> leader_access(std::uint32_t pair);
+std::vector<TopicAccess> follower_access(std::uint32_t pair);
+std::vector<TopicAccess> channel_access(const std::vector<std::uint32_t>& pairs);
+std::vector<TopicAccess> monitor_access();
+
+/// The files one participant needs, all in one directory (docs/security.md, "Files"):
+///   identity_ca.pem  permissions_ca.pem  governance.p7s                 (shared, public)
+///   <id>.cert.pem  <id>.key.pem  <id>.permissions.p7s                  (the identity's own)
+struct IdentityFiles {
+  std::string identity_ca, identity_certificate, private_key;
+  std::string permissions_ca, governance, permissions;
+};
+IdentityFiles identity_files(const std::string& dir, const std::string& identity);
+
+/// Protection of the state samples' payload in the governance document. kEncrypt is the
+/// policy of docs/security.md; kSign exists to measure what encryption costs.
+enum class DataProtection { kSign, kEncrypt };
+
+struct PkiOptions {
+  int pairs = 1;                 // leader-0..pairs-1, follower-0..pairs-1
+  double days = 365;             // validity of the identity certificates and permissions
+  double ca_days = 3650;         // validity of the two CAs
+  std::int64_t now_s = -1;       // "now" (Unix s), -1 = the clock; certificates start 1 min before
+  DataProtection data = DataProtection::kEncrypt;
+  int domain_min = 0, domain_max = 230;  // domain ids the documents apply to
+};
+
+/// Writes a complete PKI into dir (created if needed; existing files are replaced): the two
+/// CAs (keys under dir/ca/), the signed governance, and per identity its key, certificate and
+/// signed permissions. Returns the identity names. Throws SecurityError.
+std::vector<std::string> init_pki(const std::string& dir, const PkiOptions& o);
+
+/// Issues (or re-issues) one identity in an existing PKI dir with the given validity window
+/// (Unix s) and permissions, signed by the CAs in dir/ca/. For rotation and for tests.
+void issue_identity(const std::string& dir, const std::string& identity,
+                    const std::vector<TopicAccess>& access, std::int64_t not_before_s,
+                    std::int64_t not_after_s, int domain_min = 0, int domain_max = 230);
+
+/// The governance and permissions documents as pki init writes them (unsigned XML).
+std::string governance_xml(DataProtection data, int domain_min, int domain_max);
+std::string permissions_xml(const std::string& identity, const std::vector<TopicAccess>& access,
+                            std::int64_t not_before_s, std::int64_t not_after_s, int domain_min,
+                            int domain_max);
+
+/// Signs `content` as S/MIME (text, detached, the form `openssl smime -sign -text` writes and
+/// the DDS Security access control plugin reads) with the CA certificate and key files.
+std::string smime_sign(const std::string& content, const std::string& ca_cert_file,
+                       const std::string& ca_key_file);
+
+struct CheckOptions {
+  int domain = -1;          // the domain id the participant joins; -1: not checked
+  bool exact = false;       // the permissions must grant nothing beyond `needed`
+  std::int64_t now_s = -1;  // -1 = the clock
+};
+
+/// Everything the middleware would check, checked first and reported in plain words: the
+/// files exist; the identity certificate chains to the identity CA and is inside its validity
+/// window; the private key matches it; the governance and permissions are S/MIME signed by
+/// the permissions CA and unchanged; the permissions hold a grant for the certificate's
+/// subject that is valid now, covers the domain and allows every entry of `needed` (and, with
+/// exact, nothing else). Throws SecurityError naming the file and the reason.
+void check_identity(const IdentityFiles& f, const std::string& identity,
+                    const std::vector<TopicAccess>& needed, const CheckOptions& o = {});
+
+/// What `needed` is for identity `name` in a deployment of `pairs` pairs (the channel serves
+/// all of them); throws SecurityError for a name that is not an identity of teleop.
+std::vector<TopicAccess> access_of(const std::string& identity, int pairs);
+
+/// `teleop pki check DIR`: every identity in dir (every <id>.cert.pem) checked exactly, and
+/// the governance checked against docs/security.md's policy. Returns one line per problem
+/// (empty: all good); `checked` receives the identities looked at.
+std::vector<std::string> check_pki(const std::string& dir, std::vector<std::string>& checked,
+                                   std::int64_t now_s = -1);
+
+}  // namespace teleop::security

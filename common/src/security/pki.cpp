@@ -1,0 +1,461 @@
+// Making and checking a PKI with OpenSSL's libcrypto (docs/security.md, "Files" and
+// "Errors"): EC P-256 keys, X.509 certificates, S/MIME signed documents in the form
+// `openssl smime -sign -text` writes and Cyclone DDS's access control plugin reads
+// (PKCS7_verify with PKCS7_TEXT against the permissions CA).
+#include "teleop/security/pki.hpp"
+
+#include <openssl/bio.h>
+#include <openssl/err.h>
+#include <openssl/evp.h>
+#include <openssl/pem.h>
+#include <openssl/pkcs7.h>
+#include <openssl/rand.h>
+#include <openssl/x509.h>
+#include <openssl/x509v3.h>
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <set>
+#include <sstream>
+
+#include "documents.hpp"
+
+namespace teleop::security {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Free {
+  void operator()(X509* p) const noexcept { X509_free(p); }
+  void operator()(EVP_PKEY* p) const noexcept { EVP_PKEY_free(p); }
+  void operator()(BIO* p) const noexcept { BIO_free_all(p); }
+  void operator()(PKCS7* p) const noexcept { PKCS7_free(p); }
+  void operator()(X509_STORE* p) const noexcept { X509_STORE_free(p); }
+  void operator()(X509_STORE_CTX* p) const noexcept { X509_STORE_CTX_free(p); }
+  void operator()(X509_EXTENSION* p) const noexcept { X509_EXTENSION_free(p); }
+};
+using X509Ptr = std::unique_ptr<X509, Free>;
+using KeyPtr = std::unique_ptr<EVP_PKEY, Free>;
+using BioPtr = std::unique_ptr<BIO, Free>;
+using Pkcs7Ptr = std::unique_ptr<PKCS7, Free>;
+using StorePtr = std::unique_ptr<X509_STORE, Free>;
+using StoreCtxPtr = std::unique_ptr<X509_STORE_CTX, Free>;
+using ExtPtr = std::unique_ptr<X509_EXTENSION, Free>;
+
+std::int64_t clock_s() { return static_cast<std::int64_t>(std::time(nullptr)); }
+
+std::string openssl_error() {
+  const unsigned long e = ERR_get_error();
+  ERR_clear_error();
+  if (e == 0) return "unknown OpenSSL error";
+  char buf[256];
+  ERR_error_string_n(e, buf, sizeof buf);
+  return buf;
+}
+
+std::string read_whole(const std::string& file) {
+  std::error_code ec;
+  if (!fs::exists(file, ec)) throw SecurityError(file, "missing (no such file)");
+  if (!fs::is_regular_file(file, ec)) throw SecurityError(file, "not a regular file");
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw SecurityError(file, std::string("cannot be read: ") + std::strerror(errno));
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void write_whole(const std::string& file, const std::string& data, bool secret = false) {
+  std::error_code ec;
+  fs::remove(file, ec);
+  std::ofstream out(file, std::ios::binary | std::ios::trunc);
+  if (!out) throw SecurityError(file, std::string("cannot be written: ") + std::strerror(errno));
+  if (secret) ::chmod(file.c_str(), 0600);  // before the key is in it
+  out << data;
+  out.close();
+  if (!out) throw SecurityError(file, "cannot be written");
+}
+
+BioPtr mem_bio(const std::string& s) {
+  return BioPtr(BIO_new_mem_buf(s.data(), static_cast<int>(s.size())));
+}
+
+std::string bio_string(BIO* b) {
+  char* p = nullptr;
+  const long n = BIO_get_mem_data(b, &p);
+  return n > 0 ? std::string(p, static_cast<std::size_t>(n)) : std::string();
+}
+
+X509Ptr load_cert(const std::string& file) {
+  const std::string pem = read_whole(file);
+  BioPtr b = mem_bio(pem);
+  X509Ptr x(PEM_read_bio_X509(b.get(), nullptr, nullptr, nullptr));
+  ERR_clear_error();
+  if (!x) throw SecurityError(file, "not a PEM certificate");
+  return x;
+}
+
+KeyPtr load_key(const std::string& file) {
+  const std::string pem = read_whole(file);
+  BioPtr b = mem_bio(pem);
+  KeyPtr k(PEM_read_bio_PrivateKey(b.get(), nullptr, nullptr, nullptr));
+  ERR_clear_error();
+  if (!k) throw SecurityError(file, "not a PEM private key (or it is encrypted)");
+  return k;
+}
+
+std::string subject_string(X509* x) {
+  BioPtr b(BIO_new(BIO_s_mem()));
+  X509_NAME_print_ex(b.get(), X509_get_subject_name(x), 0, XN_FLAG_RFC2253);
+  return bio_string(b.get());
+}
+
+std::string asn1_time_string(const ASN1_TIME* t) {
+  std::tm tm{};
+  if (t == nullptr || ASN1_TIME_to_tm(t, &tm) != 1) return "?";
+  return detail::xml_time(static_cast<std::int64_t>(timegm(&tm)));
+}
+
+// ---- making ---------------------------------------------------------------------------
+
+void add_ext(X509* x, X509* issuer, int nid, const char* value) {
+  X509V3_CTX ctx;
+  X509V3_set_ctx(&ctx, issuer, x, nullptr, nullptr, 0);
+  ExtPtr e(X509V3_EXT_conf_nid(nullptr, &ctx, nid, value));
+  if (!e || X509_add_ext(x, e.get(), -1) != 1)
+    throw SecurityError("(certificate)", "cannot add an extension: " + openssl_error());
+}
+
+KeyPtr new_key() {
+  // EC P-256: one of the two key types Cyclone DDS's authentication plugin accepts (the
+  // other is RSA 2048), and the cheaper one in the handshake.
+  KeyPtr k(EVP_EC_gen("P-256"));
+  if (!k) throw SecurityError("(key)", "cannot generate an EC P-256 key: " + openssl_error());
+  return k;
+}
+
+// issuer == nullptr: self-signed (a CA).
+X509Ptr new_cert(EVP_PKEY* key, const std::string& cn, X509* issuer, EVP_PKEY* issuer_key,
+                 std::int64_t nb, std::int64_t na, bool ca) {
+  X509Ptr x(X509_new());
+  if (!x) throw SecurityError("(certificate)", openssl_error());
+  X509_set_version(x.get(), 2);
+  std::uint64_t serial = 0;
+  if (RAND_bytes(reinterpret_cast<unsigned char*>(&serial), sizeof serial) != 1)
+    throw SecurityError("(certificate)", "no random serial: " + openssl_error());
+  ASN1_INTEGER_set_uint64(X509_get_serialNumber(x.get()), serial >> 1);
+  ASN1_TIME_set(X509_getm_notBefore(x.get()), static_cast<time_t>(nb));
+  ASN1_TIME_set(X509_getm_notAfter(x.get()), static_cast<time_t>(na));
+  X509_set_pubkey(x.get(), key);
+  X509_NAME* name = X509_get_subject_name(x.get());
+  // O first, CN last: printed RFC 2253 style (most specific first) as "CN=<cn>,O=teleop",
+  // the <subject_name> of the permissions (security::subject_of).
+  X509_NAME_add_entry_by_txt(name, "O", MBSTRING_ASC,
+                             reinterpret_cast<const unsigned char*>("teleop"), -1, -1, 0);
+  X509_NAME_add_entry_by_txt(name, "CN", MBSTRING_ASC,
+                             reinterpret_cast<const unsigned char*>(cn.c_str()), -1, -1, 0);
+  X509_set_issuer_name(x.get(), issuer ? X509_get_subject_name(issuer) : name);
+  X509* iss = issuer ? issuer : x.get();
+  if (ca) {
+    add_ext(x.get(), iss, NID_basic_constraints, "critical,CA:TRUE");
+    // digitalSignature as well: the permissions CA signs the S/MIME documents itself.
+    add_ext(x.get(), iss, NID_key_usage, "critical,keyCertSign,cRLSign,digitalSignature");
+  } else {
+    add_ext(x.get(), iss, NID_basic_constraints, "critical,CA:FALSE");
+    add_ext(x.get(), iss, NID_key_usage, "critical,digitalSignature,keyAgreement");
+  }
+  add_ext(x.get(), iss, NID_subject_key_identifier, "hash");
+  if (issuer) add_ext(x.get(), iss, NID_authority_key_identifier, "keyid:always");
+  if (X509_sign(x.get(), issuer_key ? issuer_key : key, EVP_sha256()) == 0)
+    throw SecurityError("(certificate)", "cannot sign: " + openssl_error());
+  return x;
+}
+
+std::string cert_pem(X509* x) {
+  BioPtr b(BIO_new(BIO_s_mem()));
+  PEM_write_bio_X509(b.get(), x);
+  return bio_string(b.get());
+}
+std::string key_pem(EVP_PKEY* k) {
+  BioPtr b(BIO_new(BIO_s_mem()));
+  PEM_write_bio_PrivateKey(b.get(), k, nullptr, nullptr, 0, nullptr, nullptr);
+  return bio_string(b.get());
+}
+
+struct CaFiles {
+  std::string identity_cert, identity_key, permissions_cert, permissions_key;
+};
+CaFiles ca_files(const std::string& dir) {
+  const fs::path d(dir);
+  return {(d / "identity_ca.pem").string(), (d / "ca" / "identity_ca.key.pem").string(),
+          (d / "permissions_ca.pem").string(), (d / "ca" / "permissions_ca.key.pem").string()};
+}
+
+// ---- checking -------------------------------------------------------------------------
+
+// Why OpenSSL refused a chain, in words a user acts on.
+std::string chain_problem(int err, X509* cert, const std::string& ca_file) {
+  switch (err) {
+    case X509_V_ERR_CERT_HAS_EXPIRED:
+      return "the certificate has expired (not after " +
+             asn1_time_string(X509_get0_notAfter(cert)) + ")";
+    case X509_V_ERR_CERT_NOT_YET_VALID:
+      return "the certificate is not valid yet (not before " +
+             asn1_time_string(X509_get0_notBefore(cert)) + "; check this machine's clock)";
+    case X509_V_ERR_UNABLE_TO_GET_ISSUER_CERT_LOCALLY:
+    case X509_V_ERR_UNABLE_TO_GET_ISSUER_CERT:
+    case X509_V_ERR_CERT_SIGNATURE_FAILURE:
+    case X509_V_ERR_DEPTH_ZERO_SELF_SIGNED_CERT:
+    case X509_V_ERR_SELF_SIGNED_CERT_IN_CHAIN:
+      return "the certificate is not signed by the identity CA " + ca_file +
+             " (issued by another CA: " + subject_string(cert) + ")";
+    default:
+      return std::string("the certificate does not verify against ") + ca_file + ": " +
+             X509_verify_cert_error_string(err);
+  }
+}
+
+void check_chain(X509* cert, const std::string& cert_file, X509* ca, const std::string& ca_file,
+                 std::int64_t now_s) {
+  StorePtr store(X509_STORE_new());
+  StoreCtxPtr ctx(X509_STORE_CTX_new());
+  if (!store || !ctx || X509_STORE_add_cert(store.get(), ca) != 1 ||
+      X509_STORE_CTX_init(ctx.get(), store.get(), cert, nullptr) != 1)
+    throw SecurityError(cert_file, "cannot set up the verification: " + openssl_error());
+  X509_STORE_CTX_set_time(ctx.get(), 0, static_cast<time_t>(now_s));
+  if (X509_verify_cert(ctx.get()) == 1) return;
+  const int err = X509_STORE_CTX_get_error(ctx.get());
+  const int depth = X509_STORE_CTX_get_error_depth(ctx.get());
+  ERR_clear_error();
+  if (depth > 0 && (err == X509_V_ERR_CERT_HAS_EXPIRED || err == X509_V_ERR_CERT_NOT_YET_VALID))
+    throw SecurityError(ca_file, "the identity CA " + chain_problem(err, ca, ca_file).substr(4));
+  throw SecurityError(cert_file, chain_problem(err, cert, ca_file));
+}
+
+void check_ca(X509* ca, const std::string& file, std::int64_t now_s) {
+  const time_t now = static_cast<time_t>(now_s);
+  if (X509_cmp_time(X509_get0_notAfter(ca), const_cast<time_t*>(&now)) <= 0)
+    throw SecurityError(file, "the CA certificate has expired (not after " +
+                                  asn1_time_string(X509_get0_notAfter(ca)) + ")");
+  if (X509_cmp_time(X509_get0_notBefore(ca), const_cast<time_t*>(&now)) >= 0)
+    throw SecurityError(file, "the CA certificate is not valid yet (not before " +
+                                  asn1_time_string(X509_get0_notBefore(ca)) + ")");
+}
+
+// The signed document's content, if `file` is S/MIME signed by `ca` and unchanged.
+std::string verified_content(const std::string& file, X509* ca, const std::string& ca_file,
+                             const char* what) {
+  const std::string smime = read_whole(file);
+  BioPtr in = mem_bio(smime);
+  BIO* bcont_raw = nullptr;
+  Pkcs7Ptr p7(SMIME_read_PKCS7(in.get(), &bcont_raw));
+  BioPtr bcont(bcont_raw);
+  ERR_clear_error();
+  if (!p7)
+    throw SecurityError(file, std::string("not an S/MIME signed ") + what +
+                                  " document (sign it with teleop pki init or openssl smime "
+                                  "-sign -text)");
+  // Once without checking who signed: tells an edited document from a re-signed one.
+  const std::string detached = bcont ? bio_string(bcont.get()) : std::string();
+  {
+    BioPtr content = detached.empty() ? BioPtr() : mem_bio(detached);
+    BioPtr out(BIO_new(BIO_s_mem()));
+    if (PKCS7_verify(p7.get(), nullptr, nullptr, content.get(), out.get(),
+                     PKCS7_TEXT | PKCS7_NOVERIFY) != 1) {
+      ERR_clear_error();
+      throw SecurityError(file, std::string("the ") + what +
+                                    " document was changed after it was signed (its signature "
+                                    "does not match the content)");
+    }
+  }
+  StorePtr store(X509_STORE_new());
+  X509_STORE_add_cert(store.get(), ca);
+  BioPtr content = detached.empty() ? BioPtr() : mem_bio(detached);
+  BioPtr out(BIO_new(BIO_s_mem()));
+  if (PKCS7_verify(p7.get(), nullptr, store.get(), content.get(), out.get(), PKCS7_TEXT) != 1) {
+    ERR_clear_error();
+    std::string signer = "an unknown certificate";
+    if (STACK_OF(X509)* signers = PKCS7_get0_signers(p7.get(), nullptr, 0)) {
+      if (sk_X509_num(signers) > 0) signer = subject_string(sk_X509_value(signers, 0));
+      sk_X509_free(signers);
+    }
+    ERR_clear_error();
+    throw SecurityError(file, std::string("the ") + what + " document is signed by " + signer +
+                                  ", not by the permissions CA " + ca_file);
+  }
+  return bio_string(out.get());
+}
+
+}  // namespace
+
+std::string smime_sign(const std::string& content, const std::string& ca_cert_file,
+                       const std::string& ca_key_file) {
+  X509Ptr cert = load_cert(ca_cert_file);
+  KeyPtr key = load_key(ca_key_file);
+  BioPtr in = mem_bio(content);
+  const int flags = PKCS7_TEXT | PKCS7_DETACHED | PKCS7_STREAM;
+  Pkcs7Ptr p7(PKCS7_sign(cert.get(), key.get(), nullptr, in.get(), flags));
+  BioPtr out(BIO_new(BIO_s_mem()));
+  if (!p7 || SMIME_write_PKCS7(out.get(), p7.get(), in.get(), flags) != 1)
+    throw SecurityError(ca_cert_file, "cannot S/MIME sign: " + openssl_error());
+  return bio_string(out.get());
+}
+
+void issue_identity(const std::string& dir, const std::string& identity,
+                    const std::vector<TopicAccess>& access, std::int64_t not_before_s,
+                    std::int64_t not_after_s, int domain_min, int domain_max) {
+  const CaFiles ca = ca_files(dir);
+  X509Ptr id_ca = load_cert(ca.identity_cert);
+  KeyPtr id_ca_key = load_key(ca.identity_key);
+  const IdentityFiles f = identity_files(dir, identity);
+  KeyPtr key = new_key();
+  X509Ptr cert =
+      new_cert(key.get(), identity, id_ca.get(), id_ca_key.get(), not_before_s, not_after_s, false);
+  write_whole(f.private_key, key_pem(key.get()), true);
+  write_whole(f.identity_certificate, cert_pem(cert.get()));
+  const std::string xml =
+      permissions_xml(identity, access, not_before_s, not_after_s, domain_min, domain_max);
+  const std::string xml_file = (fs::path(dir) / (identity + ".permissions.xml")).string();
+  write_whole(xml_file, xml);
+  write_whole(f.permissions, smime_sign(xml, ca.permissions_cert, ca.permissions_key));
+}
+
+std::vector<std::string> init_pki(const std::string& dir, const PkiOptions& o) {
+  if (o.pairs < 1) throw SecurityError(dir, "--pairs must be at least 1");
+  if (!(o.days > 0) || !(o.ca_days >= o.days))
+    throw SecurityError(dir, "the validity must be positive, the CAs' at least the identities'");
+  std::error_code ec;
+  fs::create_directories(fs::path(dir) / "ca", ec);
+  if (ec) throw SecurityError(dir, "cannot create the directory: " + ec.message());
+  ::chmod((fs::path(dir) / "ca").c_str(), 0700);
+  // Certificates start a minute early: a peer whose clock is slightly behind accepts them.
+  const std::int64_t now = o.now_s >= 0 ? o.now_s : clock_s();
+  const std::int64_t nb = now - 60;
+  const auto secs = [](double days) { return static_cast<std::int64_t>(days * 86400.0); };
+  const CaFiles ca = ca_files(dir);
+  for (const auto& [cert_file, key_file, cn] :
+       {std::tuple{ca.identity_cert, ca.identity_key, std::string("teleop identity CA")},
+        std::tuple{ca.permissions_cert, ca.permissions_key, std::string("teleop permissions CA")}}) {
+    KeyPtr k = new_key();
+    X509Ptr c = new_cert(k.get(), cn, nullptr, nullptr, nb, now + secs(o.ca_days), true);
+    write_whole(key_file, key_pem(k.get()), true);
+    write_whole(cert_file, cert_pem(c.get()));
+  }
+  const std::string gov = governance_xml(o.data, o.domain_min, o.domain_max);
+  write_whole((fs::path(dir) / "governance.xml").string(), gov);
+  write_whole((fs::path(dir) / "governance.p7s").string(),
+              smime_sign(gov, ca.permissions_cert, ca.permissions_key));
+  std::vector<std::string> ids;
+  for (int p = 0; p < o.pairs; ++p) {
+    ids.push_back(leader_identity(static_cast<std::uint32_t>(p)));
+    ids.push_back(follower_identity(static_cast<std::uint32_t>(p)));
+  }
+  ids.push_back(kChannelIdentity);
+  ids.push_back(kMonitorIdentity);
+  for (const std::string& id : ids)
+    issue_identity(dir, id, access_of(id, o.pairs), nb, now + secs(o.days), o.domain_min,
+                   o.domain_max);
+  return ids;
+}
+
+void check_identity(const IdentityFiles& f, const std::string& identity,
+                    const std::vector<TopicAccess>& needed, const CheckOptions& o) {
+  const std::int64_t now = o.now_s >= 0 ? o.now_s : clock_s();
+  for (const std::string& file : {f.identity_ca, f.identity_certificate, f.private_key,
+                                  f.permissions_ca, f.governance, f.permissions})
+    (void)read_whole(file);  // missing files first, all named in the same way
+  X509Ptr id_ca = load_cert(f.identity_ca);
+  check_ca(id_ca.get(), f.identity_ca, now);
+  X509Ptr cert = load_cert(f.identity_certificate);
+  check_chain(cert.get(), f.identity_certificate, id_ca.get(), f.identity_ca, now);
+  const std::string subject = subject_string(cert.get());
+  if (subject != subject_of(identity))
+    throw SecurityError(f.identity_certificate,
+                        "the certificate is for " + subject + ", this program is " +
+                            subject_of(identity));
+  KeyPtr key = load_key(f.private_key);
+  const int type = EVP_PKEY_get_base_id(key.get());
+  if (!(type == EVP_PKEY_EC || (type == EVP_PKEY_RSA && EVP_PKEY_get_bits(key.get()) == 2048)))
+    throw SecurityError(f.private_key,
+                        "a key type Cyclone DDS does not accept (EC P-256 or RSA 2048 only)");
+  if (X509_check_private_key(cert.get(), key.get()) != 1) {
+    ERR_clear_error();
+    throw SecurityError(f.private_key,
+                        "the private key does not match the certificate " + f.identity_certificate);
+  }
+  X509Ptr perm_ca = load_cert(f.permissions_ca);
+  check_ca(perm_ca.get(), f.permissions_ca, now);
+  const std::string gov = verified_content(f.governance, perm_ca.get(), f.permissions_ca,
+                                           "governance");
+  if (const std::string p = detail::governance_problem(gov, o.domain, false); !p.empty())
+    throw SecurityError(f.governance, p);
+  const std::string perms = verified_content(f.permissions, perm_ca.get(), f.permissions_ca,
+                                             "permissions");
+  if (const std::string p =
+          detail::permissions_problem(perms, subject, needed, o.domain, o.exact, now);
+      !p.empty())
+    throw SecurityError(f.permissions, p);
+}
+
+std::vector<std::string> check_pki(const std::string& dir, std::vector<std::string>& checked,
+                                   std::int64_t now_s) {
+  const std::int64_t now = now_s >= 0 ? now_s : clock_s();
+  std::vector<std::string> problems;
+  std::set<std::string> ids;
+  int pairs = 0;
+  std::error_code ec;
+  for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
+    const std::string n = e.path().filename().string();
+    const std::string suffix = ".cert.pem";
+    if (n.size() <= suffix.size() || n.compare(n.size() - suffix.size(), suffix.size(), suffix) != 0)
+      continue;
+    const std::string id = n.substr(0, n.size() - suffix.size());
+    ids.insert(id);
+    for (const char* r : {"leader-", "follower-"})
+      if (id.rfind(r, 0) == 0) {
+        try {
+          pairs = std::max(pairs, std::stoi(id.substr(std::strlen(r))) + 1);
+        } catch (const std::exception&) {
+          // Not a number: access_of names it below.
+        }
+      }
+  }
+  if (ec) {
+    problems.push_back(dir + ": cannot be listed: " + ec.message());
+    return problems;
+  }
+  if (ids.empty()) problems.push_back(dir + ": no identity certificates (*.cert.pem)");
+  // The CAs and the governance, once.
+  const IdentityFiles shared = identity_files(dir, "");
+  try {
+    X509Ptr id_ca = load_cert(shared.identity_ca);
+    check_ca(id_ca.get(), shared.identity_ca, now);
+    X509Ptr perm_ca = load_cert(shared.permissions_ca);
+    check_ca(perm_ca.get(), shared.permissions_ca, now);
+    const std::string gov =
+        verified_content(shared.governance, perm_ca.get(), shared.permissions_ca, "governance");
+    if (const std::string p = detail::governance_problem(gov, -1, true); !p.empty())
+      problems.push_back(shared.governance + ": " + p);
+  } catch (const SecurityError& e) {
+    problems.push_back(e.what());
+  }
+  for (const std::string& id : ids) {
+    checked.push_back(id);
+    try {
+      CheckOptions co;
+      co.exact = true;
+      co.now_s = now;
+      check_identity(identity_files(dir, id), id, access_of(id, pairs), co);
+    } catch (const SecurityError& e) {
+      problems.push_back(e.what());
+    }
+  }
+  return problems;
+}
+
+}  // namespace teleop::security

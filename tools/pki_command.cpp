@@ -1,0 +1,121 @@
+// `teleop pki`: the PKI of a secure deployment (docs/security.md, "Making and deploying the
+// PKI"; issue 13).
+//   teleop pki init DIR [--pairs N] [--days D] [--data-protection encrypt|sign] [--force]
+//   teleop pki check DIR
+//   teleop pki export DIR IDENTITY OUT     the files one machine needs, and no other key
+#include <filesystem>
+#include <iostream>
+
+#include "commands.hpp"
+#include "teleop/security/pki.hpp"
+
+namespace teleop::tools {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct PkiArgs {
+  std::string dir, identity, out, data = "encrypt";
+  int pairs = 1;
+  double days = 365;
+  bool force = false;
+};
+
+int pki_init(const PkiArgs& a) {
+  std::error_code ec;
+  if (!a.force && fs::exists(fs::path(a.dir) / "ca", ec)) {
+    std::cerr << "teleop pki init: " << a.dir
+              << " already holds a PKI (ca/); --force replaces it, and with it every key\n";
+    return kExitUsage;
+  }
+  security::PkiOptions o;
+  o.pairs = a.pairs;
+  o.days = a.days;
+  o.ca_days = std::max(o.ca_days, a.days);
+  o.data = a.data == "sign" ? security::DataProtection::kSign : security::DataProtection::kEncrypt;
+  try {
+    const std::vector<std::string> ids = security::init_pki(a.dir, o);
+    std::cout << "teleop pki init: " << a.dir << ": identity CA, permissions CA, governance ("
+              << a.data << "), " << ids.size() << " identities:";
+    for (const std::string& id : ids) std::cout << " " << id;
+    std::cout << "\n  valid " << a.days << " days; the CA keys are in " << (fs::path(a.dir) / "ca").string()
+              << " and never leave this machine.\n  Each machine gets `teleop pki export "
+              << a.dir << " IDENTITY OUT` (docs/deploy.md, \"Secure deployment\").\n";
+  } catch (const security::SecurityError& e) {
+    std::cerr << "teleop pki init: " << e.what() << "\n";
+    return kExitFailure;
+  }
+  return kExitOk;
+}
+
+int pki_check(const PkiArgs& a) {
+  std::vector<std::string> ids;
+  const std::vector<std::string> problems = security::check_pki(a.dir, ids);
+  for (const std::string& p : problems) std::cout << "FAIL " << p << "\n";
+  std::cout << "teleop pki check: " << a.dir << ": " << ids.size() << " identities";
+  for (const std::string& id : ids) std::cout << " " << id;
+  std::cout << "; " << (problems.empty() ? "all good" : std::to_string(problems.size()) + " problem(s)")
+            << "\n";
+  return problems.empty() ? kExitOk : kExitFailure;
+}
+
+int pki_export(const PkiArgs& a) {
+  const security::IdentityFiles f = security::identity_files(a.dir, a.identity);
+  std::error_code ec;
+  fs::create_directories(a.out, ec);
+  if (ec) {
+    std::cerr << "teleop pki export: " << a.out << ": " << ec.message() << "\n";
+    return kExitUsage;
+  }
+  for (const std::string& file : {f.identity_ca, f.permissions_ca, f.governance,
+                                  f.identity_certificate, f.private_key, f.permissions}) {
+    const fs::path to = fs::path(a.out) / fs::path(file).filename();
+    fs::copy_file(file, to, fs::copy_options::overwrite_existing, ec);
+    if (ec) {
+      std::cerr << "teleop pki export: " << file << ": " << ec.message() << "\n";
+      return kExitFailure;
+    }
+  }
+  fs::permissions(fs::path(a.out) / fs::path(f.private_key).filename(), fs::perms::owner_read |
+                  fs::perms::owner_write, ec);
+  std::cout << "teleop pki export: " << a.identity << " -> " << a.out
+            << " (CA certificates, governance, its certificate, key and permissions)\n";
+  return kExitOk;
+}
+
+}  // namespace
+
+Action add_pki_command(CLI::App& app) {
+  auto a = std::make_shared<PkiArgs>();
+  app.require_subcommand(1);
+  CLI::App* init = app.add_subcommand(
+      "init", "make a PKI: identity CA, permissions CA, governance, and per process a key, a "
+              "certificate and least-privilege permissions (docs/security.md)");
+  init->add_option("DIR", a->dir, "output directory")->required();
+  init->add_option("--pairs", a->pairs, "leader/follower pairs (default 1)")
+      ->check(CLI::Range(1, 1000));
+  init->add_option("--days", a->days, "validity of the identities and permissions (default 365)")
+      ->check(CLI::Range(0.001, 36500.0));
+  init->add_option("--data-protection", a->data,
+                   "payload protection of every topic: encrypt (the policy, default) or sign "
+                   "(readable on the wire; for measuring the cost of encryption)")
+      ->check(CLI::IsMember({"encrypt", "sign"}));
+  init->add_flag("--force", a->force, "replace an existing PKI in DIR");
+  CLI::App* check = app.add_subcommand(
+      "check", "verify a PKI: chains, validity, key matches, signatures, and that each "
+               "permissions document grants exactly what its program uses");
+  check->add_option("DIR", a->dir, "PKI directory")->required();
+  CLI::App* exp = app.add_subcommand(
+      "export", "copy the files one machine needs (no other identity's key, no CA key)");
+  exp->add_option("DIR", a->dir, "PKI directory")->required();
+  exp->add_option("IDENTITY", a->identity, "leader-N, follower-N, channel or monitor")->required();
+  exp->add_option("OUT", a->out, "output directory")->required();
+  return [a, init, check, exp]() {
+    if (init->parsed()) return pki_init(*a);
+    if (check->parsed()) return pki_check(*a);
+    if (exp->parsed()) return pki_export(*a);
+    return kExitUsage;
+  };
+}
+
+}  // namespace teleop::tools
