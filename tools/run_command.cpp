@@ -32,6 +32,8 @@
 #include "teleop/config/scenario.hpp"
 #include "teleop/io/summary.hpp"
 #include "teleop/runtime/program.hpp"
+#include "teleop/runtime/program_bus.hpp"
+#include "teleop/security/pki.hpp"
 #include "teleop/runtime/run_logs.hpp"
 #include "teleop/transport/dds_state_link.hpp"
 #include "teleop/transport/transport.hpp"
@@ -74,7 +76,44 @@ struct RunOptions {
   std::string dds_config;
   std::string cpus;      // --cpus, passed on to the three programs
   int rx_priority = -1;  // --rx-priority, passed on; -1 = the programs' default
+  std::string security;  // --security DIR: an existing PKI, passed on
+  bool secure = false;   // --secure: a throw-away PKI for this run
+  std::string data_protection = "encrypt";  // --secure's governance: encrypt | sign
   bool quiet = false;
+};
+
+// --secure: a PKI made for one run in a private temporary directory, removed afterwards
+// (docs/security.md, "teleop run --secure").
+class ThrowAwayPki {
+ public:
+  ~ThrowAwayPki() {
+    std::error_code ec;
+    if (!dir_.empty()) fs::remove_all(dir_, ec);
+  }
+  bool make(int pairs, security::DataProtection data) {
+    std::string tmpl = (fs::temp_directory_path() / "teleop-pki-XXXXXX").string();
+    if (mkdtemp(tmpl.data()) == nullptr) {
+      std::fprintf(stderr, "%s: --secure: mkdtemp: %s\n", kCmd, std::strerror(errno));
+      return false;
+    }
+    dir_ = tmpl;
+    security::PkiOptions po;
+    po.pairs = pairs;
+    po.days = 1;
+    po.ca_days = 1;
+    po.data = data;
+    try {
+      (void)security::init_pki(dir_, po);
+    } catch (const security::SecurityError& e) {
+      std::fprintf(stderr, "%s: --secure: %s\n", kCmd, e.what());
+      return false;
+    }
+    return true;
+  }
+  const std::string& dir() const { return dir_; }
+
+ private:
+  std::string dir_;
 };
 
 struct Child {
@@ -347,6 +386,21 @@ int run_distributed(const RunOptions& o) {
   ::setenv("CYCLONEDDS_URI", uri.c_str(), 1);
   const int domain = o.domain >= 0 ? o.domain : fresh_domain();
 
+  // DDS Security: --secure makes a PKI for this run, --security DIR names one, else the
+  // config's security.dir; the programs get the directory and check their credentials.
+  if (o.secure && !o.security.empty()) {
+    std::cerr << kCmd << ": --secure and --security DIR exclude each other\n";
+    return kExitUsage;
+  }
+  ThrowAwayPki throwaway;
+  std::string security_dir = o.security.empty() ? s.security.dir : o.security;
+  if (o.secure) {
+    if (!throwaway.make(o.pairs, o.data_protection == "sign" ? security::DataProtection::kSign
+                                                            : security::DataProtection::kEncrypt))
+      return 1;
+    security_dir = throwaway.dir();
+  }
+
   // A previous run's files in DIR must not pass for this run's if a program fails early.
   {
     std::error_code ec;
@@ -368,24 +422,32 @@ int run_distributed(const RunOptions& o) {
 
   if (!o.quiet)
     std::fprintf(stderr,
-                 "%s: %s, %s, %.1f s, %d pair(s); DDS domain %d, %s; logs and results in %s\n",
+                 "%s: %s, %s, %.1f s, %d pair(s); DDS domain %d, %s%s; logs and results in %s\n",
                  kCmd, s.name.c_str(), controller.c_str(), s.duration, o.pairs, domain, uri.c_str(),
+                 security_dir.empty()
+                     ? ""
+                     : (o.secure ? ", DDS Security (throw-away PKI)"
+                                 : (", DDS Security from " + security_dir).c_str()),
                  out.string().c_str());
 
   // --- watch: our own participant on the run's domain, teleop/status only ----------------
+  // With security, as the identity "monitor", which may read teleop/status and nothing else.
   StatusBoard board;
   std::unique_ptr<transport::Bus> bus;
   std::unique_ptr<transport::Subscription> status_sub;
   try {
-    bus = transport::make_dds_bus({domain, s.runtime.history_depth});
-    status_sub =
-        bus->status_reader([&board](const transport::StatusReport& r) { board.update(r); });
+    bus = runtime::make_program_bus(kCmd, security_dir, domain, s.runtime.history_depth,
+                                    security::kMonitorIdentity, security::monitor_access());
+    if (bus)
+      status_sub =
+          bus->status_reader([&board](const transport::StatusReport& r) { board.update(r); });
   } catch (const std::exception& e) {
     std::cerr << kCmd << ": warning: no progress lines, the status reader failed: " << e.what()
               << "\n";
     status_sub.reset();
     bus.reset();
   }
+  if (!bus) std::cerr << kCmd << ": warning: no progress lines (no status reader)\n";
 
   // --- launch ----------------------------------------------------------------------------
   struct sigaction sa {};
@@ -410,6 +472,7 @@ int run_distributed(const RunOptions& o) {
   if (!o.cpus.empty()) common.insert(common.end(), {"--cpus", o.cpus});
   if (o.rx_priority >= 0)
     common.insert(common.end(), {"--rx-priority", std::to_string(o.rx_priority)});
+  if (!security_dir.empty()) common.insert(common.end(), {"--security", security_dir});
   std::vector<Child> children;
   auto log_name = [&](const std::string& role, int p) {
     return out / (o.pairs > 1 && role != "channel" ? role + "-" + std::to_string(p) + ".log"
@@ -697,6 +760,17 @@ Action add_run_command(CLI::App& app) {
                  "loops' priority, 80); with --cpus 0, 81 gives the lowest latency")
       ->check(CLI::Range(0, 99));
   add_plugin_option(app, o->plugins);
+  app.add_flag("--secure", o->secure,
+               "DDS Security with a throw-away PKI made for this run (teleop pki init in a "
+               "private temporary directory, removed afterwards; docs/security.md)");
+  app.add_option("--security", o->security,
+                 "DDS Security with the PKI in DIR (teleop pki init), passed on to the "
+                 "programs; default: the config's security.dir")
+      ->type_name("DIR");
+  app.add_option("--data-protection", o->data_protection,
+                 "with --secure: encrypt (default, the policy) or sign the state samples' "
+                 "payload (to measure what encryption costs)")
+      ->check(CLI::IsMember({"encrypt", "sign"}));
   app.add_flag("--quiet", o->quiet, "no progress output");
   app.footer(
       "Starts teleop-leader, teleop-follower and teleop-channel (next to this executable) on "

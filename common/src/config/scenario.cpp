@@ -352,6 +352,13 @@ Scenario parse_scenario(const json& j, const std::string& base_dir) {
     st.done();
   }
   if (top.has("runtime")) s.runtime = parse_runtime(top.object("runtime"));
+  if (top.has("security")) {
+    const JsonObject sec = top.object("security");
+    const std::filesystem::path dir = sec.string("dir");
+    s.security.dir = dir.empty() || dir.is_absolute() ? dir.string()
+                                                      : (std::filesystem::path(base_dir) / dir).string();
+    sec.done();
+  }
   top.done();
   return s;
 }

@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "teleop/runtime/channel_runner.hpp"
+#include "teleop/runtime/program_bus.hpp"
 
 #include "teleop/config/scenario.hpp"
 #include "teleop/runtime/channel_core.hpp"
@@ -469,9 +470,13 @@ int channel_main(int argc, char** argv) {
   if (!load_program_scenario(kProgram, o, sc)) return kExitUsage;
   if (!check_dds_environment(kProgram)) return kExitUsage;
   const std::atomic<bool>& stop = install_stop_signals();
-  std::shared_ptr<transport::Bus> bus;
+  // One identity, "channel", serves every pair on its command line (docs/security.md).
+  std::shared_ptr<transport::Bus> bus =
+      make_program_bus(kProgram, security_dir(o.security, sc.security.dir), o.domain,
+                       sc.runtime.history_depth, security::kChannelIdentity,
+                       security::channel_access(o.pairs));
+  if (!bus) return kExitDds;
   try {
-    bus = transport::make_dds_bus(transport::BusOptions{o.domain, sc.runtime.history_depth});
     return run_channel(o, sc, bus, stop);
   } catch (const transport::DdsError& e) {
     std::cerr << kProgram << ": " << e.what() << "\n";

@@ -1,4 +1,5 @@
 #include "teleop/runtime/endpoint_runner.hpp"
+#include "teleop/runtime/program_bus.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -552,13 +553,13 @@ int endpoint_main(int argc, char** argv, control::Role role) {
   config::Scenario s;
   if (!load_program_scenario(program.c_str(), po, s)) return kExitUsage;
   if (!check_dds_environment(program.c_str())) return kExitUsage;
-  std::shared_ptr<transport::Bus> bus;
-  try {
-    bus = transport::make_dds_bus({po.domain, s.runtime.history_depth});
-  } catch (const transport::DdsError& e) {
-    std::cerr << program << ": " << e.what() << "\n";
-    return kExitDds;
-  }
+  const std::uint32_t pair = po.pairs.front();
+  std::shared_ptr<transport::Bus> bus = make_program_bus(
+      program.c_str(), security_dir(po.security, s.security.dir), po.domain,
+      s.runtime.history_depth,
+      is_leader ? security::leader_identity(pair) : security::follower_identity(pair),
+      is_leader ? security::leader_access(pair) : security::follower_access(pair));
+  if (!bus) return kExitDds;
   EndpointRunOptions o;
   o.role = role;
   o.pair = po.pairs.front();

@@ -85,6 +85,11 @@ void add_program_options(CLI::App& app, ProgramOptions& o, bool multi_pair) {
                  "shared library adding controller or delay types (repeatable; "
                  "docs/config.md, \"Plugins\")")
       ->type_name("PATH");
+  app.add_option("--security", o.security,
+                 "DDS Security: the directory with this program's credentials (teleop pki "
+                 "init/export; docs/security.md); default: the config's security.dir, none if "
+                 "unset")
+      ->type_name("DIR");
   app.add_flag("--quiet", o.quiet, "no progress output on stderr");
 }
 

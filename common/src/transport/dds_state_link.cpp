@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <array>
 #include <cstring>
+#include <filesystem>
 #include <map>
 #include <thread>
 #include <vector>
@@ -377,9 +378,13 @@ class DdsBus final : public Bus {
       throw DdsError("DDS: domain_id must be >= 0, got " + std::to_string(o.domain_id));
     }
     // Cyclone reads CYCLONEDDS_URI itself when the domain is first created.
+    detail::Qos qos = o.security.enabled() ? security_qos(o.security) : detail::Qos();
     participant_ = Entity(check_entity(
-        dds_create_participant(static_cast<dds_domainid_t>(o.domain_id), nullptr, nullptr),
-        "participant (check CYCLONEDDS_URI and the domain id)"));
+        dds_create_participant(static_cast<dds_domainid_t>(o.domain_id), qos.get(), nullptr),
+        o.security.enabled()
+            ? "participant with DDS Security (Cyclone refused the credentials; the "
+              "security messages above say why)"
+            : "participant (check CYCLONEDDS_URI and the domain id)"));
   }
   // The participant's deletion deletes the topics and any entity still alive.
   ~DdsBus() override = default;
@@ -416,6 +421,34 @@ class DdsBus final : public Bus {
   }
 
  private:
+  // The builtin plugins of OMG DDS Security 1.1 as Cyclone DDS 0.10 names them (Debian
+  // ships them in libddsc0debian/, where its ddsc looks), and the participant's six files
+  // as file: URIs (docs/security.md, "How the programs use it").
+  static detail::Qos security_qos(const DdsSecurityFiles& f) {
+    detail::Qos q = detail::make_qos();
+    const auto prop = [&](const char* name, const std::string& value) {
+      dds_qset_prop(q.get(), name, value.c_str());
+    };
+    const auto file = [](const std::string& path) {
+      return "file:" + std::filesystem::absolute(path).lexically_normal().string();
+    };
+    prop("dds.sec.auth.library.path", "dds_security_auth");
+    prop("dds.sec.auth.library.init", "init_authentication");
+    prop("dds.sec.auth.library.finalize", "finalize_authentication");
+    prop("dds.sec.crypto.library.path", "dds_security_crypto");
+    prop("dds.sec.crypto.library.init", "init_crypto");
+    prop("dds.sec.crypto.library.finalize", "finalize_crypto");
+    prop("dds.sec.access.library.path", "dds_security_ac");
+    prop("dds.sec.access.library.init", "init_access_control");
+    prop("dds.sec.access.library.finalize", "finalize_access_control");
+    prop("dds.sec.auth.identity_ca", file(f.identity_ca));
+    prop("dds.sec.auth.identity_certificate", file(f.identity_certificate));
+    prop("dds.sec.auth.private_key", file(f.private_key));
+    prop("dds.sec.access.permissions_ca", file(f.permissions_ca));
+    prop("dds.sec.access.governance", file(f.governance));
+    prop("dds.sec.access.permissions", file(f.permissions));
+    return q;
+  }
   static int check_depth(int d) {
     if (d < 1) throw DdsError("DDS: history_depth must be >= 1, got " + std::to_string(d));
     return d;

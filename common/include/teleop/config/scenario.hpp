@@ -93,6 +93,12 @@ struct RuntimeSpec {
   double max_clock_offset = 0.1;
 };
 
+/// DDS Security (docs/config.md, "`security`"; docs/security.md): the PKI directory the
+/// programs take their credentials from; "" = no security. --security DIR overrides it.
+struct SecuritySpec {
+  std::string dir;  // resolved against the config file's folder
+};
+
 /// A whole scenario (docs/config.md; the paper's: docs/simulation.md §6). Immutable once
 /// loaded.
 struct Scenario {
@@ -112,6 +118,7 @@ struct Scenario {
   DelaySpec forward, backward;
   double stability_mu = 0.5;
   RuntimeSpec runtime;
+  SecuritySpec security;
   std::string source;   // file it was read from
   nlohmann::json json;  // the document after overrides
 

@@ -32,6 +32,7 @@ struct ProgramOptions {
   int rx_priority = -1;                 // of Cyclone's receive threads; -1 = receive_priority()
   int spin_us = 0;                      // endpoints: sleep to deadline − spin, then busy-wait
   std::string cpus;                     // --cpus: CPU list of the process ("" = all)
+  std::string security;                 // --security DIR: DDS Security PKI ("" = config's)
   bool quiet = false;
 };
 

@@ -1,0 +1,30 @@
+#pragma once
+
+// The DDS participant of a program, plain or with DDS Security (docs/security.md, "How the
+// programs use it"): the credentials are checked before the participant is created, so a bad
+// one is reported in plain words instead of Cyclone's bare refusal.
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "teleop/security/pki.hpp"
+#include "teleop/transport/dds_state_link.hpp"
+
+namespace teleop::runtime {
+
+/// make_dds_bus on `domain`; with a non-empty security_dir, with the credentials of `identity`
+/// from it, after security::check_identity confirmed they are valid now and allow `needed` on
+/// this domain. On any failure prints "<program>: ..." (for credentials: "<program>: DDS
+/// Security: <file>: <reason>") and returns nullptr: the caller exits kExitDds.
+std::unique_ptr<transport::Bus> make_program_bus(const char* program,
+                                                 const std::string& security_dir, int domain,
+                                                 int history_depth, const std::string& identity,
+                                                 const std::vector<security::TopicAccess>& needed);
+
+/// --security DIR if given, else the scenario's security.dir ("" = no security).
+inline std::string security_dir(const std::string& option, const std::string& config_dir) {
+  return option.empty() ? config_dir : option;
+}
+
+}  // namespace teleop::runtime

@@ -1,0 +1,33 @@
+#include "teleop/runtime/program_bus.hpp"
+
+#include <iostream>
+
+namespace teleop::runtime {
+
+std::unique_ptr<transport::Bus> make_program_bus(const char* program,
+                                                 const std::string& security_dir, int domain,
+                                                 int history_depth, const std::string& identity,
+                                                 const std::vector<security::TopicAccess>& needed) {
+  transport::BusOptions bo(domain, history_depth);
+  if (!security_dir.empty()) {
+    const security::IdentityFiles f = security::identity_files(security_dir, identity);
+    try {
+      security::CheckOptions co;
+      co.domain = domain;
+      security::check_identity(f, identity, needed, co);
+    } catch (const security::SecurityError& e) {
+      std::cerr << program << ": DDS Security: " << e.what() << "\n";
+      return nullptr;
+    }
+    bo.security = {f.identity_ca,    f.identity_certificate, f.private_key,
+                   f.permissions_ca, f.governance,           f.permissions};
+  }
+  try {
+    return transport::make_dds_bus(bo);
+  } catch (const transport::DdsError& e) {
+    std::cerr << program << ": " << e.what() << "\n";
+    return nullptr;
+  }
+}
+
+}  // namespace teleop::runtime
