@@ -16,12 +16,21 @@
 //                  `--count` ms (the real q plus 1.4 rad on joint 1), as a second leader
 //   channel_future to the channel: the leader's real session, the next seq, t_send 1 h ahead
 //   channel_min    to the channel: the same with t_send = INT64_MIN
+//   stranger       a participant without DDS Security credentials (issue 13): reads every
+//                  topic of the run and, for `--count` ms at 1 kHz, publishes plausible
+//                  samples on the four state topics; does not wait for a match. Prints
+//                  "matched_readers N", "matched_writers N" (the most seen at once),
+//                  "received N" (samples of any topic) and "sent N".
 //
 //   sample_injector --domain N --kind KIND [--pair P] [--dof n] [--count C]
 //                   [--delay-start S]
 // Prints "<class> <sent>" per line. Exit 0, or 3 if no endpoint matched within 10 s.
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
+#include <atomic>
+#include <memory>
+#include <vector>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -124,6 +133,66 @@ int malformed(StateWriter& to_follower, StateWriter& to_leader, std::uint32_t pa
   return 0;
 }
 
+// Everything a participant without credentials could try: subscribe to every topic the
+// programs use and publish on every topic they read, each state sample a plausible leader or
+// follower state (the configured initial positions shifted by 1.4 rad on joint 1).
+int stranger(int domain, std::uint32_t pair, int dof, int ms) {
+  try {
+    auto bus = make_dds_bus({domain, 8});
+    const std::string part = pair_partition(pair);
+    // Its own samples come back to its own readers (one participant, the same topics): only
+    // other sessions count, and each state reader's match with its own writer is taken off.
+    const std::uint64_t session = 0x5742'a6e7'0000'0000ULL | pair;
+    std::atomic<long> received{0};
+    const auto count = [&](const WireState& s) {
+      if (s.session < session || s.session > session + 3) received.fetch_add(1);
+    };
+    std::vector<std::unique_ptr<Subscription>> subs;
+    std::vector<std::unique_ptr<StateWriter>> writers;
+    for (const char* t : {kLeaderStateTopic, kFollowerStateTopic, kLeaderDelayedTopic,
+                          kFollowerDelayedTopic}) {
+      subs.push_back(bus->state_reader(t, part, count));
+      writers.push_back(bus->state_writer(t, part));
+    }
+    subs.push_back(bus->status_reader([&](const StatusReport&) { received.fetch_add(1); }));
+    subs.push_back(bus->stats_reader([&](const ChannelStatsReport&) { received.fetch_add(1); }));
+    int max_readers = 0, max_writers = 0;
+    long sent = 0;
+    const int self = static_cast<int>(writers.size());
+    auto next = std::chrono::steady_clock::now();
+    for (int i = 0; i < ms; ++i) {
+      int r = 0, w = 0;
+      for (const auto& s : subs) r += s->matched();
+      for (const auto& x : writers) w += x->matched();
+      max_readers = std::max(max_readers, r - self);
+      max_writers = std::max(max_writers, w - self);
+      for (std::size_t t = 0; t < writers.size(); ++t) {
+        WireState s;
+        s.pair = pair;
+        s.role = (t % 2 == 0) ? kWireLeader : kWireFollower;
+        s.session = session + t;
+        s.seq = i + 1;
+        s.t_send_ns = realtime_now();
+        s.echo_seq = -1;
+        s.mode = kWireEngaged;
+        s.n_joints = dof;
+        s.n_force = 1;
+        for (int j = 0; j < dof; ++j) s.q[static_cast<std::size_t>(j)] = (t % 2 == 0 ? 0.4 : 0.2) + j * 0.8;
+        s.q[0] += 1.4;
+        if (writers[t]->publish(s)) ++sent;
+      }
+      next += std::chrono::milliseconds(1);
+      std::this_thread::sleep_until(next);
+    }
+    std::printf("matched_readers %d\nmatched_writers %d\nreceived %ld\nsent %ld\n", max_readers,
+                max_writers, received.load(), sent);
+    return 0;
+  } catch (const DdsError& e) {
+    std::fprintf(stderr, "sample_injector: %s\n", e.what());
+    return 3;
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -138,9 +207,11 @@ int main(int argc, char** argv) {
   app.add_option("--count", count, "samples of each class (second_leader: ms of publishing)");
   app.add_option("--kind", kind, "what to forge")
       ->check(CLI::IsMember({"malformed", "seq_max", "old_seq", "t_future", "t_past",
-                             "position_step", "second_leader", "channel_future", "channel_min"}));
+                             "position_step", "second_leader", "channel_future", "channel_min",
+                             "stranger"}));
   app.add_option("--delay-start", delay_start, "s to wait after matching before injecting");
   CLI11_PARSE(app, argc, argv);
+  if (kind == "stranger") return stranger(domain, pair, dof, count);
   try {
     auto bus = make_dds_bus({domain, 8});
     const std::string part = pair_partition(pair);

@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <ctime>
 #include <filesystem>
@@ -338,9 +339,16 @@ std::vector<std::string> init_pki(const std::string& dir, const PkiOptions& o) {
   const std::int64_t nb = now - 60;
   const auto secs = [](double days) { return static_cast<std::int64_t>(days * 86400.0); };
   const CaFiles ca = ca_files(dir);
+  // A random tag in the CAs' names tells one PKI's CAs from another's in every message.
+  std::uint32_t tag_bits = 0;
+  if (RAND_bytes(reinterpret_cast<unsigned char*>(&tag_bits), sizeof tag_bits) != 1)
+    throw SecurityError(dir, "no random bytes: " + openssl_error());
+  char tag[16];
+  std::snprintf(tag, sizeof tag, " %08x", tag_bits);
   for (const auto& [cert_file, key_file, cn] :
-       {std::tuple{ca.identity_cert, ca.identity_key, std::string("teleop identity CA")},
-        std::tuple{ca.permissions_cert, ca.permissions_key, std::string("teleop permissions CA")}}) {
+       {std::tuple{ca.identity_cert, ca.identity_key, "teleop identity CA" + std::string(tag)},
+        std::tuple{ca.permissions_cert, ca.permissions_key,
+                   "teleop permissions CA" + std::string(tag)}}) {
     KeyPtr k = new_key();
     X509Ptr c = new_cert(k.get(), cn, nullptr, nullptr, nb, now + secs(o.ca_days), true);
     write_whole(key_file, key_pem(k.get()), true);
@@ -410,11 +418,13 @@ std::vector<std::string> check_pki(const std::string& dir, std::vector<std::stri
   int pairs = 0;
   std::error_code ec;
   for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
+    // An identity is there if any of its three files is: a missing one is then reported.
     const std::string n = e.path().filename().string();
-    const std::string suffix = ".cert.pem";
-    if (n.size() <= suffix.size() || n.compare(n.size() - suffix.size(), suffix.size(), suffix) != 0)
-      continue;
-    const std::string id = n.substr(0, n.size() - suffix.size());
+    std::string id;
+    for (const std::string suffix : {".cert.pem", ".key.pem", ".permissions.p7s"})
+      if (n.size() > suffix.size() && n.compare(n.size() - suffix.size(), suffix.size(), suffix) == 0)
+        id = n.substr(0, n.size() - suffix.size());
+    if (id.empty()) continue;
     ids.insert(id);
     for (const char* r : {"leader-", "follower-"})
       if (id.rfind(r, 0) == 0) {

@@ -119,7 +119,7 @@ void check_identity(const IdentityFiles& f, const std::string& identity,
 /// all of them); throws SecurityError for a name that is not an identity of teleop.
 std::vector<TopicAccess> access_of(const std::string& identity, int pairs);
 
-/// `teleop pki check DIR`: every identity in dir (every <id>.cert.pem) checked exactly, and
+/// `teleop pki check DIR`: every identity in dir (any of its files) checked exactly, and
 /// the governance checked against docs/security.md's policy. Returns one line per problem
 /// (empty: all good); `checked` receives the identities looked at.
 std::vector<std::string> check_pki(const std::string& dir, std::vector<std::string>& checked,

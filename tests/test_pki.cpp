@@ -1,0 +1,150 @@
+// The PKI of DDS Security without DDS (issue 13; docs/security.md): what `teleop pki init`
+// writes passes `teleop pki check`, each program's permissions are exactly what it uses, and
+// every spoiled credential is caught with the file and the reason.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+
+#include "security_support.hpp"
+#include "teleop/security/pki.hpp"
+#include "test_support.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+namespace sec = teleop::security;
+using teleop::testing::TempDir;
+
+TEST(Pki, InitThenCheckFindsNothingAndTheCliAgrees) {
+  TempDir tmp;
+  const std::string dir = (tmp.path() / "pki").string();
+  sec::PkiOptions o;
+  o.pairs = 2;
+  const auto ids = sec::init_pki(dir, o);
+  EXPECT_EQ(ids, (std::vector<std::string>{"leader-0", "follower-0", "leader-1", "follower-1",
+                                           "channel", "monitor"}));
+  std::vector<std::string> checked;
+  EXPECT_EQ(sec::check_pki(dir, checked), std::vector<std::string>{});
+  EXPECT_EQ(checked.size(), 6u);
+  // The CA keys are kept apart from what a machine receives, and no key is world-readable.
+  EXPECT_TRUE(fs::exists(fs::path(dir) / "ca" / "identity_ca.key.pem"));
+  const auto perms = fs::status(fs::path(dir) / "leader-0.key.pem").permissions();
+  EXPECT_EQ(perms & (fs::perms::group_all | fs::perms::others_all), fs::perms::none);
+  const auto chk = teleop::testing::run_teleop("pki check " + dir);
+  EXPECT_EQ(chk.code, 0) << chk.output;
+  EXPECT_NE(chk.output.find("all good"), std::string::npos) << chk.output;
+}
+
+// The S/MIME documents are the standard form: OpenSSL's own command verifies them against the
+// permissions CA (skipped where the openssl command is missing).
+TEST(Pki, SignedDocumentsVerifyWithTheOpensslCommand) {
+  if (teleop::testing::run_command("command -v openssl").code != 0) GTEST_SKIP() << "no openssl";
+  TempDir tmp;
+  const std::string dir = (tmp.path() / "pki").string();
+  sec::init_pki(dir, {});
+  for (const char* doc : {"governance.p7s", "leader-0.permissions.p7s"}) {
+    const auto r = teleop::testing::run_command(
+        "openssl smime -verify -text -in " + dir + "/" + doc + " -CAfile " + dir +
+        "/permissions_ca.pem -out /dev/null 2>&1");
+    EXPECT_EQ(r.code, 0) << doc << ": " << r.output;
+  }
+  const auto v = teleop::testing::run_command("openssl verify -CAfile " + dir +
+                                              "/identity_ca.pem " + dir + "/channel.cert.pem");
+  EXPECT_EQ(v.code, 0) << v.output;
+}
+
+TEST(Pki, EachProgramIsGrantedExactlyWhatItUses) {
+  TempDir tmp;
+  const std::string dir = (tmp.path() / "pki").string();
+  sec::PkiOptions o;
+  o.pairs = 2;
+  sec::init_pki(dir, o);
+  sec::CheckOptions exact;
+  exact.exact = true;
+  exact.domain = 7;
+  // Its own needs: fine. Another pair's: refused, naming what is missing.
+  EXPECT_NO_THROW(sec::check_identity(sec::identity_files(dir, "leader-1"), "leader-1",
+                                      sec::leader_access(1), exact));
+  try {
+    sec::check_identity(sec::identity_files(dir, "leader-1"), "leader-1", sec::leader_access(0),
+                        exact);
+    ADD_FAILURE() << "leader-1's permissions allowed pair 0";
+  } catch (const sec::SecurityError& e) {
+    EXPECT_NE(e.reason().find("does not allow to publish teleop/leader/state in partition "
+                              "teleop-pair-0"),
+              std::string::npos)
+        << e.what();
+  }
+  // Less than it was granted, checked exactly: the grant is too wide.
+  std::vector<sec::TopicAccess> fewer = sec::follower_access(0);
+  fewer.pop_back();
+  try {
+    sec::check_identity(sec::identity_files(dir, "follower-0"), "follower-0", fewer, exact);
+    ADD_FAILURE() << "an over-wide grant passed the exact check";
+  } catch (const sec::SecurityError& e) {
+    EXPECT_NE(e.reason().find("grants more than the program needs: publish teleop/status"),
+              std::string::npos)
+        << e.what();
+  }
+  // The leader's grant: its state out, the follower's delayed state in, status; nothing else.
+  const std::string xml = teleop::testing::slurp(fs::path(dir) / "leader-0.permissions.xml");
+  EXPECT_NE(xml.find("<topic>teleop/leader/state</topic>"), std::string::npos);
+  EXPECT_EQ(xml.find("teleop/follower/state<"), std::string::npos);
+  EXPECT_EQ(xml.find("teleop-pair-1"), std::string::npos);
+  EXPECT_EQ(xml.find('*'), std::string::npos);
+  // The channel serves both pairs: four state topics per pair plus stats and status.
+  EXPECT_EQ(sec::channel_access({0, 1}).size(), 10u);
+  // A domain outside the documents' range.
+  sec::CheckOptions far = exact;
+  far.domain = 231;
+  EXPECT_THROW(sec::check_identity(sec::identity_files(dir, "leader-0"), "leader-0",
+                                   sec::leader_access(0), far),
+               sec::SecurityError);
+}
+
+TEST(Pki, CheckRejectsAGovernanceBelowThePolicy) {
+  TempDir tmp;
+  const std::string dir = (tmp.path() / "pki").string();
+  sec::PkiOptions o;
+  o.data = sec::DataProtection::kSign;  // the measuring variant: payload readable
+  sec::init_pki(dir, o);
+  std::vector<std::string> ids;
+  const auto problems = sec::check_pki(dir, ids);
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_NE(problems[0].find("governance.p7s: <data_protection_kind> of teleop/leader/state is "
+                             "'SIGN', the policy is ENCRYPT"),
+            std::string::npos)
+      << problems[0];
+}
+
+class PkiBad : public ::testing::TestWithParam<teleop::testing::BadCredential> {};
+
+TEST_P(PkiBad, IsCaughtWithTheFileAndTheReason) {
+  const auto& c = GetParam();
+  TempDir tmp;
+  const std::string dir = (tmp.path() / "pki").string();
+  teleop::testing::make_bad_pki(dir, (tmp.path() / "other").string(), c.name);
+  try {
+    sec::CheckOptions co;
+    co.domain = 5;
+    sec::check_identity(sec::identity_files(dir, "leader-0"), "leader-0", sec::leader_access(0),
+                        co);
+    ADD_FAILURE() << c.name << " passed";
+  } catch (const sec::SecurityError& e) {
+    EXPECT_EQ(fs::path(e.file()).filename().string(), c.file) << e.what();
+    EXPECT_NE(e.reason().find(c.reason), std::string::npos) << e.what();
+  }
+  // pki check finds it too; the other identities stay fine.
+  std::vector<std::string> ids;
+  const auto problems = sec::check_pki(dir, ids);
+  ASSERT_FALSE(problems.empty()) << c.name;
+  EXPECT_TRUE(std::any_of(problems.begin(), problems.end(), [&](const std::string& p) {
+    return p.find(c.file) != std::string::npos;
+  })) << problems.front();
+}
+
+INSTANTIATE_TEST_SUITE_P(Cases, PkiBad, ::testing::ValuesIn(teleop::testing::bad_credentials()),
+                         [](const auto& info) { return std::string(info.param.name); });
+
+}  // namespace
