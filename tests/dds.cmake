@@ -74,3 +74,21 @@ add_test(NAME install_example
 set_tests_properties(install_example PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE
   ENVIRONMENT CMAKE=${CMAKE_COMMAND}
   RESOURCE_LOCK teleop_dds_domains)
+
+# DDS Security (issue 13; docs/security.md): the secure paper run against `teleop sim`, a
+# stranger without credentials, the leader's permissions, every bad credential (exit 3 with
+# the file and the reason), and the wire seen through an AF_PACKET socket in a network
+# namespace the test makes for itself (skipped without root). Serial like the other runtime
+# tests; its own domains (160..199, under the lock).
+add_executable(security_runtime_test ${CMAKE_CURRENT_SOURCE_DIR}/security_runtime_test.cpp)
+target_link_libraries(security_runtime_test PRIVATE teleop::security teleop::transport
+  nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main Threads::Threads teleop_warnings)
+target_compile_definitions(security_runtime_test PRIVATE
+  TELEOP_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+  TELEOP_TEST_BIN_DIR="${CMAKE_BINARY_DIR}/tests"
+  TELEOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+set_target_properties(security_runtime_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+add_dependencies(security_runtime_test teleop teleop-leader teleop-follower teleop-channel
+  sample_injector)
+gtest_discover_tests(security_runtime_test DISCOVERY_TIMEOUT 60
+  PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains)

@@ -1,0 +1,408 @@
+// DDS Security against the real programs (issue 13, "Tests"; docs/security.md): a secure run
+// equals `teleop sim`; a stranger without credentials matches nothing and reaches nobody; a
+// valid identity with the leader's permissions can do only what the leader may; every bad
+// credential exits 3 naming the file and the reason; and on the wire the leader's state is
+// visible without security and never with it.
+#include <arpa/inet.h>
+#include <linux/if_packet.h>
+#include <net/ethernet.h>
+#include <net/if.h>
+#include <netinet/ip.h>
+#include <netinet/udp.h>
+#include <sched.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstring>
+#include <thread>
+
+#include "runtime_test_support.hpp"
+#include "security_support.hpp"
+#include "teleop/security/pki.hpp"
+#include "teleop/transport/dds_state_link.hpp"
+
+namespace {
+
+using namespace teleop::testing;
+namespace sec = teleop::security;
+namespace tr = teleop::transport;
+
+// A domain of its own (serial with every DDS test through the resource lock).
+int own_domain() { return 160 + static_cast<int>(getpid() % 40); }
+
+std::string quote(const std::string& s) { return shell_quote(s); }
+
+// --- 1. a secure run equals teleop sim ------------------------------------------------------
+
+TEST(SecureRun, PaperScenarioMatchesTeleopSimWithin3Percent) {
+  TempDir tmp;
+  const std::string out = tmp.path().string();
+  const auto sim = run_teleop("sim " + kPaper + " --duration 8 --quiet --out " + out + "/sim");
+  ASSERT_EQ(sim.code, 0) << sim.output;
+  const auto run = run_teleop("run " + kPaper + " --secure --duration 8 --domain " +
+                              std::to_string(own_domain()) + " --out " + out + "/run");
+  ASSERT_EQ(run.code, 0) << run.output;
+  EXPECT_NE(run.output.find("DDS Security (throw-away PKI)"), std::string::npos) << run.output;
+  const json a = read_json(out + "/sim/summary.json")["controllers"]["afpd_d"];
+  const json b = read_json(out + "/run/summary.json")["controllers"]["afpd_d"];
+  for (const char* m : {"rms_tracking_error", "rms_delayed_tracking_error"}) {
+    const double x = a[m].get<double>(), y = b[m].get<double>();
+    EXPECT_NEAR(y, x, 0.03 * x) << m;
+  }
+  const json rt = read_json(out + "/run/summary.json")["runtime"];
+  EXPECT_EQ(rt["leader"]["safe_hold_entries"], 0);
+  EXPECT_EQ(rt["follower"]["safe_hold_entries"], 0);
+  // The throw-away PKI is gone with the run.
+  EXPECT_EQ(run_command("ls -d /tmp/teleop-pki-* 2>/dev/null | wc -l").output, "0\n");
+}
+
+// --- 2. a stranger without credentials ------------------------------------------------------
+
+struct StrangerResult {
+  long matched_readers = -1, matched_writers = -1, received = -1, sent = -1;
+};
+
+StrangerResult parse_stranger(const std::string& text) {
+  StrangerResult r;
+  std::istringstream in(text);
+  std::string k;
+  long v = 0;
+  while (in >> k >> v) {
+    if (k == "matched_readers") r.matched_readers = v;
+    if (k == "matched_writers") r.matched_writers = v;
+    if (k == "received") r.received = v;
+    if (k == "sent") r.sent = v;
+  }
+  return r;
+}
+
+// teleop run (plain or --secure) with the stranger publishing on every topic for 3 s of it.
+StrangerResult run_with_stranger(const std::string& out, bool secure, CommandResult& run) {
+  const int domain = own_domain();
+  std::vector<std::string> argv{kBin + "/teleop", "run",   kPaper,       "--duration", "6",
+                                "--domain",       std::to_string(domain), "--quiet", "--out", out};
+  if (secure) argv.push_back("--secure");
+  std::filesystem::create_directories(out);
+  Process p(argv, out + "/teleop-run.log");
+  std::this_thread::sleep_for(std::chrono::milliseconds(2500));  // into the run (t0 at 2 s)
+  const CommandResult s = run_command(quote(std::string(TELEOP_TEST_BIN_DIR) + "/sample_injector") +
+                                      " --domain " + std::to_string(domain) +
+                                      " --kind stranger --count 3000");
+  run.code = p.wait(60);
+  run.output = p.log();
+  EXPECT_EQ(s.code, 0) << s.output;
+  return parse_stranger(s.output);
+}
+
+TEST(SecureRun, StrangerWithoutCredentialsMatchesNothingAndReachesNobody) {
+  TempDir tmp;
+  // Control: without security the stranger sees the run and disturbs it (so this test can
+  // tell the two apart).
+  CommandResult plain;
+  const StrangerResult p = run_with_stranger(tmp.path().string() + "/plain", false, plain);
+  EXPECT_GT(p.matched_readers, 0);
+  EXPECT_GT(p.matched_writers, 0);
+  EXPECT_GT(p.received, 1000);
+  // Secure: nothing matches, nothing arrives either way, the run is undisturbed.
+  CommandResult secure;
+  const std::string dir = tmp.path().string() + "/secure";
+  const StrangerResult s = run_with_stranger(dir, true, secure);
+  ASSERT_EQ(secure.code, 0) << secure.output;
+  EXPECT_GT(s.sent, 10000);
+  EXPECT_EQ(s.matched_readers, 0);
+  EXPECT_EQ(s.matched_writers, 0);
+  EXPECT_EQ(s.received, 0);
+  const json rt = read_json(dir + "/summary.json")["runtime"];
+  for (const char* side : {"leader", "follower"}) {
+    EXPECT_EQ(rt[side]["rejected"]["total"], 0) << side;
+    EXPECT_EQ(rt[side]["safe_hold_entries"], 0) << side;
+    EXPECT_EQ(rt[side]["fault"], "none") << side;
+  }
+  // Every sample the endpoints received is one the channel forwarded, and the channel
+  // received exactly what the two endpoints sent (no stranger sample in its input).
+  const json ch = read_json(dir + "/channel.json");
+  const json lj = read_json(dir + "/leader.json"), fj = read_json(dir + "/follower.json");
+  EXPECT_LE(fj["samples_received"].get<double>(), ch["forward"]["forwarded"].get<double>());
+  EXPECT_LE(lj["samples_received"].get<double>(), ch["backward"]["forwarded"].get<double>());
+  EXPECT_EQ(ch["forward"]["upstream_lost"], 0);
+  EXPECT_EQ(ch["backward"]["upstream_lost"], 0);
+  EXPECT_EQ(ch["forward"]["out_of_bounds"], 0);
+}
+
+// --- 3. a valid identity with the leader's permissions --------------------------------------
+
+tr::DdsSecurityFiles files_of(const std::string& dir, const std::string& id) {
+  const sec::IdentityFiles f = sec::identity_files(dir, id);
+  return {f.identity_ca,    f.identity_certificate, f.private_key,
+          f.permissions_ca, f.governance,           f.permissions};
+}
+
+TEST(SecureRun, LeaderPermissionsCannotWriteFollowerTopicsNorReadAnotherPair) {
+  TempDir tmp;
+  const std::string dir = (tmp.path() / "pki").string();
+  sec::PkiOptions o;
+  o.pairs = 2;
+  sec::init_pki(dir, o);
+  tr::BusOptions bo(own_domain(), 8);
+  bo.security = files_of(dir, "leader-0");
+  auto bus = tr::make_dds_bus(bo);
+  const std::string p0 = tr::pair_partition(0), p1 = tr::pair_partition(1);
+  // What the leader may do works (the identity is valid and the refusals below are not a
+  // participant that can do nothing).
+  EXPECT_NO_THROW(bus->state_writer(tr::kLeaderStateTopic, p0));
+  EXPECT_NO_THROW(bus->state_reader(tr::kFollowerDelayedTopic, p0, [](const tr::WireState&) {}));
+  EXPECT_NO_THROW(bus->status_writer());
+  // The follower's topics: neither its state nor the delayed leader state it obeys.
+  for (const char* t : {tr::kFollowerStateTopic, tr::kLeaderDelayedTopic, tr::kFollowerDelayedTopic}) {
+    try {
+      bus->state_writer(t, p0);
+      ADD_FAILURE() << "leader-0 could write " << t;
+    } catch (const tr::DdsError& e) {
+      EXPECT_NE(std::string(e.what()).find("Not Allowed By Security"), std::string::npos)
+          << e.what();
+    }
+  }
+  // Another pair: not even its own topics.
+  EXPECT_THROW(bus->state_reader(tr::kFollowerDelayedTopic, p1, [](const tr::WireState&) {}),
+               tr::DdsError);
+  EXPECT_THROW(bus->state_writer(tr::kLeaderStateTopic, p1), tr::DdsError);
+  EXPECT_THROW(bus->state_reader(tr::kLeaderStateTopic, p0, [](const tr::WireState&) {}),
+               tr::DdsError);
+  EXPECT_THROW(bus->stats_writer(), tr::DdsError);
+}
+
+// A participant that signs itself a grant for everything with its own permissions CA has a
+// valid identity, but the others do not accept its permissions: it matches nothing.
+TEST(SecureRun, SelfSignedPermissionsAreRefusedByThePeers) {
+  TempDir tmp;
+  const std::string dir = (tmp.path() / "pki").string(), rogue = (tmp.path() / "rogue").string();
+  sec::init_pki(dir, {});
+  sec::init_pki(rogue, {});
+  // leader-0's real identity, with rogue permissions: every topic of pair 0 both ways.
+  std::vector<sec::TopicAccess> all;
+  for (const char* t : {tr::kLeaderStateTopic, tr::kFollowerStateTopic, tr::kLeaderDelayedTopic,
+                        tr::kFollowerDelayedTopic})
+    for (const sec::Access a : {sec::Access::kPublish, sec::Access::kSubscribe})
+      all.push_back({a, t, tr::pair_partition(0)});
+  const std::int64_t now = static_cast<std::int64_t>(std::time(nullptr));
+  const std::string xml = sec::permissions_xml("leader-0", all, now - 60, now + 3600, 0, 230);
+  namespace fs = std::filesystem;
+  const fs::path r(rogue);
+  spit(r / "leader-0.permissions.p7s", sec::smime_sign(xml, (r / "permissions_ca.pem").string(),
+                                                       (r / "ca" / "permissions_ca.key.pem").string()));
+  for (const char* f : {"leader-0.cert.pem", "leader-0.key.pem", "identity_ca.pem"})
+    fs::copy_file(fs::path(dir) / f, r / f, fs::copy_options::overwrite_existing);
+  // The rogue's governance is its own CA's too (it must verify with the CA it names).
+  struct Heard {
+    int writer_matched = -1, follower_matched = -1, follower_got = -1;
+  };
+  const int domain = own_domain();
+  const auto follower_hears = [&](const tr::DdsSecurityFiles& writer_files) {
+    // The follower lives in a child process: Cyclone's security plugins are per domain and
+    // process, so the two participants must not share one.
+    const std::string result = (tmp.path() / "follower.txt").string();
+    const pid_t child = fork();
+    if (child == 0) {
+      tr::BusOptions good(domain, 8);
+      good.security = files_of(dir, "follower-0");
+      auto follower = tr::make_dds_bus(good);
+      std::atomic<int> got{0};
+      auto reader = follower->state_reader(tr::kLeaderDelayedTopic, tr::pair_partition(0),
+                                           [&](const tr::WireState&) { got.fetch_add(1); });
+      int matched = 0;
+      for (int i = 0; i < 500; ++i) {
+        matched = std::max(matched, reader->matched());
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
+      std::ofstream(result) << matched << " " << got.load() << "\n";
+      _exit(0);
+    }
+    Heard h;
+    {
+      tr::BusOptions bo(domain, 8);
+      bo.security = writer_files;
+      auto bus = tr::make_dds_bus(bo);
+      auto writer = bus->state_writer(tr::kLeaderDelayedTopic, tr::pair_partition(0));
+      tr::WireState s;
+      s.n_joints = 2;
+      h.writer_matched = 0;
+      for (int i = 0; i < 400; ++i) {
+        s.seq = i;
+        writer->publish(s);
+        h.writer_matched = std::max(h.writer_matched, writer->matched());
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
+    }
+    int st = 0;
+    EXPECT_EQ(waitpid(child, &st, 0), child);
+    std::istringstream in(slurp(result));
+    in >> h.follower_matched >> h.follower_got;
+    return h;
+  };
+  // Control: the channel, which may write the delayed leader state, is heard.
+  const Heard real = follower_hears(files_of(dir, "channel"));
+  EXPECT_GT(real.writer_matched, 0);
+  EXPECT_GT(real.follower_got, 0);
+  // The rogue: its own permissions let it create the writer, and nobody matches it.
+  const Heard rogue_heard = follower_hears(files_of(rogue, "leader-0"));
+  EXPECT_EQ(rogue_heard.writer_matched, 0);
+  EXPECT_EQ(rogue_heard.follower_matched, 0);
+  EXPECT_EQ(rogue_heard.follower_got, 0);
+}
+
+// --- 4. bad credentials: exit 3, the file and the reason -----------------------------------
+
+class BadCredentials : public ::testing::TestWithParam<BadCredential> {};
+
+int run_leader(const std::string& pki, const std::string& out, std::string& log) {
+  std::filesystem::create_directories(out);
+  Process p({kBin + "/teleop-leader", "--config", kPaper, "--domain", std::to_string(own_domain()),
+             "--security", pki, "--match-timeout", "1", "--duration", "1", "--out", out,
+             "--rt-priority", "0", "--quiet"},
+            out + "/leader.log");
+  const int rc = p.wait(30);
+  log = p.log();
+  return rc;
+}
+
+TEST_P(BadCredentials, ExitWith3NamingTheFileAndTheReason) {
+  const BadCredential& c = GetParam();
+  TempDir tmp;
+  const std::string pki = (tmp.path() / "pki").string();
+  make_bad_pki(pki, (tmp.path() / "other").string(), c.name);
+  std::string log;
+  EXPECT_EQ(run_leader(pki, (tmp.path() / "out").string(), log), 3) << log;
+  EXPECT_NE(log.find("teleop-leader: DDS Security: " + pki + "/" + c.file + ": "),
+            std::string::npos)
+      << log;
+  EXPECT_NE(log.find(c.reason), std::string::npos) << log;
+}
+
+INSTANTIATE_TEST_SUITE_P(Cases, BadCredentials, ::testing::ValuesIn(bad_credentials()),
+                         [](const auto& info) { return std::string(info.param.name); });
+
+// The control: good credentials get past the checks and the participant is created; with no
+// peer the leader then exits 3 for the match timeout, and says that instead.
+TEST(BadCredentialsControl, GoodCredentialsGetToTheMatchTimeout) {
+  TempDir tmp;
+  const std::string pki = (tmp.path() / "pki").string();
+  sec::init_pki(pki, {});
+  std::string log;
+  EXPECT_EQ(run_leader(pki, (tmp.path() / "out").string(), log), 3) << log;
+  EXPECT_EQ(log.find("DDS Security:"), std::string::npos) << log;
+  EXPECT_NE(log.find("teleop/leader/state"), std::string::npos) << log;
+}
+
+// --- 5. on the wire ----------------------------------------------------------------------------
+
+// Every UDP payload on `lo` of this network namespace, searched for 8 bytes.
+class Capture {
+ public:
+  explicit Capture(const unsigned char* needle) {
+    std::memcpy(needle_, needle, sizeof needle_);
+    fd_ = socket(AF_PACKET, SOCK_RAW, htons(ETH_P_ALL));
+    if (fd_ < 0) return;
+    sockaddr_ll sll{};
+    sll.sll_family = AF_PACKET;
+    sll.sll_protocol = htons(ETH_P_ALL);
+    sll.sll_ifindex = static_cast<int>(if_nametoindex("lo"));
+    timeval tv{0, 100'000};
+    setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+    if (bind(fd_, reinterpret_cast<sockaddr*>(&sll), sizeof sll) != 0) {
+      close(fd_);
+      fd_ = -1;
+      return;
+    }
+    thread_ = std::thread([this] { loop(); });
+  }
+  ~Capture() { stop(); }
+  bool ok() const { return fd_ >= 0; }
+  void stop() {
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
+    if (fd_ >= 0) close(fd_);
+    fd_ = -1;
+  }
+  long udp_packets() const { return udp_.load(); }
+  long hits() const { return hits_.load(); }
+
+ private:
+  void loop() {
+    std::vector<unsigned char> buf(70000);
+    while (!stop_) {
+      sockaddr_ll from{};
+      socklen_t len = sizeof from;
+      const ssize_t n =
+          recvfrom(fd_, buf.data(), buf.size(), 0, reinterpret_cast<sockaddr*>(&from), &len);
+      if (n <= 0) continue;
+      // lo shows every packet twice (out and in): count the outgoing copy only.
+      if (from.sll_pkttype == PACKET_OUTGOING) continue;
+      std::size_t off = sizeof(ether_header);
+      if (static_cast<std::size_t>(n) < off + sizeof(iphdr)) continue;
+      const auto* ip = reinterpret_cast<const iphdr*>(buf.data() + off);
+      if (ip->version != 4 || ip->protocol != IPPROTO_UDP) continue;
+      off += static_cast<std::size_t>(ip->ihl) * 4 + sizeof(udphdr);
+      if (static_cast<std::size_t>(n) < off) continue;
+      ++udp_;
+      const unsigned char* p = buf.data() + off;
+      const std::size_t m = static_cast<std::size_t>(n) - off;
+      if (memmem(p, m, needle_, sizeof needle_) != nullptr) ++hits_;
+    }
+  }
+  int fd_ = -1;
+  unsigned char needle_[8]{};
+  std::atomic<bool> stop_{false};
+  std::atomic<long> udp_{0}, hits_{0};
+  std::thread thread_;
+};
+
+bool bring_lo_up() {
+  const int s = socket(AF_INET, SOCK_DGRAM, 0);
+  if (s < 0) return false;
+  ifreq ifr{};
+  std::strncpy(ifr.ifr_name, "lo", IFNAMSIZ - 1);
+  bool ok = ioctl(s, SIOCGIFFLAGS, &ifr) == 0;
+  ifr.ifr_flags = static_cast<short>(ifr.ifr_flags | IFF_UP | IFF_RUNNING);
+  ok = ok && ioctl(s, SIOCSIFFLAGS, &ifr) == 0;
+  close(s);
+  return ok;
+}
+
+TEST(OnTheWire, LeaderStateIsVisibleWithoutSecurityAndNeverWithIt) {
+  if (geteuid() != 0) GTEST_SKIP() << "needs root: a network namespace of its own";
+  // This process and the programs it starts get a network namespace of their own: only this
+  // test's traffic is on its lo.
+  if (unshare(CLONE_NEWNET) != 0) GTEST_SKIP() << "unshare(CLONE_NEWNET): " << std::strerror(errno);
+  ASSERT_TRUE(bring_lo_up());
+  // A distinctive leader q0 (rad) on joint 1: sent in the leader's first sample, relayed once.
+  const double q0 = 0.41234567890123456;
+  unsigned char needle[8];
+  std::memcpy(needle, &q0, sizeof needle);
+  char set[64];
+  std::snprintf(set, sizeof set, "'leader.q0=[%.17g,1.2]'", q0);
+  TempDir tmp;
+  long plain_hits = 0, plain_udp = 0;
+  for (const bool secure : {false, true}) {
+    Capture cap(needle);
+    ASSERT_TRUE(cap.ok()) << "AF_PACKET socket: " << std::strerror(errno);
+    const std::string out = tmp.path().string() + (secure ? "/secure" : "/plain");
+    const auto run = run_teleop("run " + kPaper + " --duration 3 --quiet --set " + set +
+                                " --out " + out + (secure ? " --secure" : ""));
+    cap.stop();
+    ASSERT_EQ(run.code, 0) << run.output;
+    EXPECT_GT(cap.udp_packets(), 3000) << (secure ? "secure" : "plain");
+    if (secure) {
+      EXPECT_EQ(cap.hits(), 0) << "the leader's q0 was readable in a secure run";
+    } else {
+      plain_hits = cap.hits();
+      plain_udp = cap.udp_packets();
+    }
+  }
+  EXPECT_GE(plain_hits, 1) << "the capture never saw the plain value in " << plain_udp
+                           << " UDP packets: it proves nothing about the secure run";
+}
+
+}  // namespace
