@@ -92,3 +92,13 @@ add_dependencies(security_runtime_test teleop teleop-leader teleop-follower tele
   sample_injector)
 gtest_discover_tests(security_runtime_test DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains)
+
+# The same three hosts with DDS Security (issue 13, test 6): a PKI from `teleop pki init`, each
+# host with only its own key (`teleop pki export`; the rest hidden from its program by a tmpfs
+# in its mount namespace). One case, synchronized clocks; domain 65.
+add_test(NAME runtime_netns_three_hosts_secure
+  COMMAND ${PROJECT_SOURCE_DIR}/deploy/netns/run.sh --bin-dir ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+    --config ${PROJECT_SOURCE_DIR}/config/paper.json --domain 65 --duration 4 --delay 0.05
+    --cases sync --secure)
+set_tests_properties(runtime_netns_three_hosts_secure PROPERTIES
+  SKIP_RETURN_CODE 77 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains TIMEOUT 240)

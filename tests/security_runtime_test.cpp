@@ -394,6 +394,8 @@ TEST(OnTheWire, LeaderStateIsVisibleWithoutSecurityAndNeverWithIt) {
     cap.stop();
     ASSERT_EQ(run.code, 0) << run.output;
     EXPECT_GT(cap.udp_packets(), 3000) << (secure ? "secure" : "plain");
+    std::printf("%s run: %ld UDP payloads on lo, %ld with the leader's q0\n",
+                secure ? "secure" : "plain", cap.udp_packets(), cap.hits());
     if (secure) {
       EXPECT_EQ(cap.hits(), 0) << "the leader's q0 was readable in a secure run";
     } else {

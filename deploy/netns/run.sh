@@ -16,7 +16,10 @@
 # its namespace's veth by name, multicast off, unicast peers = the three addresses.
 #
 # Runs the scenario twice, with runtime.clock_sync "synchronized" and "none", and checks the
-# programs' logs. Everything it created is removed on exit, also on failure or Ctrl-C.
+# programs' logs. With --secure the three run with DDS Security (docs/security.md): a PKI made
+# by `teleop pki init`, each host given only its own identity by `teleop pki export`, and
+# everything else (the PKI with the CA keys, the other hosts' keys) hidden from its program
+# by an empty tmpfs mounted over it in the program's own mount namespace. Everything it created is removed on exit, also on failure or Ctrl-C.
 #
 # Exit codes: 0 all checks passed, 1 a check failed, 2 bad command line / missing program,
 # 77 cannot run here (not root, no `ip netns`, cannot create a namespace, veth or bridge).
@@ -47,6 +50,7 @@ Options:
                      \`teleop sim\` of the same scenario (default: 0.03)
   --cases LIST       comma-separated subset of sync,none (default: sync,none)
   --lead S           --start-at this many seconds after launch (default: 3)
+  --secure           DDS Security: each host holds only its own key (docs/security.md)
   -h, --help         this text
 
 Exit codes: 0 pass, 1 a check failed, 2 usage error, 77 cannot run here (reason printed).
@@ -67,6 +71,7 @@ TRACK_TOL=0.03
 CASES="sync,none"
 LEAD=3
 MATCH_TIMEOUT=15
+SECURE=0
 
 die_usage() { echo "run.sh: $*" >&2; echo "run.sh: see --help" >&2; exit 2; }
 need_arg() { [ $# -ge 2 ] || die_usage "$1 needs a value"; }
@@ -85,6 +90,7 @@ while [ $# -gt 0 ]; do
     --track-tol) need_arg "$@"; TRACK_TOL=$2; shift 2 ;;
     --cases) need_arg "$@"; CASES=$2; shift 2 ;;
     --lead) need_arg "$@"; LEAD=$2; shift 2 ;;
+    --secure) SECURE=1; shift ;;
     *) die_usage "unknown argument '$1'" ;;
   esac
 done
@@ -268,6 +274,35 @@ for r in "${ROLES[@]}"; do
 EOF
 done
 
+# ---- DDS Security: a PKI, one directory per host with only its own key ------------------
+declare -A IDENTITY=([leader]=leader-0 [channel]=channel [follower]=follower-0)
+declare -A HIDE=()      # per host: what its program must not see
+declare -A SEC_ARGS=()  # per host: --security DIR
+if [ "$SECURE" -eq 1 ]; then
+  "$BIN_DIR/teleop" pki init "$OUT/pki" --days 1 >"$OUT/pki.log" 2>&1 ||
+    { echo "run.sh: teleop pki init failed:"; cat "$OUT/pki.log"; exit 1; }
+  for r in "${ROLES[@]}"; do
+    "$BIN_DIR/teleop" pki export "$OUT/pki" "${IDENTITY[$r]}" "$OUT/keys/$r" >>"$OUT/pki.log" 2>&1 ||
+      { echo "run.sh: teleop pki export failed:"; cat "$OUT/pki.log"; exit 1; }
+    SEC_ARGS[$r]="--security $OUT/keys/$r"
+  done
+  for r in "${ROLES[@]}"; do
+    HIDE[$r]="$OUT/pki"
+    for o in "${ROLES[@]}"; do [ "$o" = "$r" ] || HIDE[$r]="${HIDE[$r]} $OUT/keys/$o"; done
+  done
+  echo "security: PKI in $OUT/pki; each host sees only $OUT/keys/<host>"
+fi
+# Runs "$@" in host $1's namespace with HIDE[$1] covered by empty tmpfs mounts (ip netns exec
+# gives every command a mount namespace of its own, slave to the host's: nothing leaks out).
+# It execs: call it in the background (its pid is then the program's) or in $( ).
+in_host() {
+  local r=$1; shift
+  # shellcheck disable=SC2016
+  exec ip netns exec "${NS[$r]}" env HIDE_DIRS="${HIDE[$r]:-}" sh -c \
+    'for d in $HIDE_DIRS; do mount -t tmpfs -o size=4k,mode=0700 teleop-hidden "$d" || exit 97; done; exec "$@"' \
+    sh "$@"
+}
+
 # ---- helpers: JSON and CSV reading without jq ------------------------------------------
 # Flattens a pretty-printed JSON file (one key per line, as nlohmann::json::dump(n) writes
 # it) into "a.b.c<TAB>value" lines; string values without their quotes.
@@ -317,6 +352,15 @@ MIN_SAMPLES=$(awk -v k="$TICKS" 'BEGIN { printf "%d", 0.8 * k }')
 CONST="{\"type\":\"constant\",\"value\":$DELAY}"
 DELAY_SETS=(--set "delay.forward=$CONST" --set "delay.backward=$CONST")
 
+if [ "$SECURE" -eq 1 ]; then
+  echo "security: what each host can read of the keys"
+  for r in "${ROLES[@]}"; do
+    keys=$(in_host "$r" find "$OUT" -name '*.key.pem' 2>&1 | sort | tr '\n' ' ')
+    check "the $r host sees one private key, its own: ${keys:-none}" \
+      eq "$keys" "$OUT/keys/$r/${IDENTITY[$r]}.key.pem "
+  done
+fi
+
 # ---- reference: the batch simulator on the same scenario -------------------------------
 echo "reference: teleop sim $(basename "$CONFIG") --duration $DURATION, constant $DELAY s both ways"
 "$BIN_DIR/teleop" sim "$CONFIG" --duration "$DURATION" --quiet --out "$OUT/sim" \
@@ -342,8 +386,9 @@ run_case() {
   PIDS=()
   local -A pid_of
   for r in channel leader follower; do
-    ip netns exec "${NS[$r]}" env CYCLONEDDS_URI="file://$OUT/dds/$r.xml" \
-      "$BIN_DIR/teleop-$r" --config "$CONFIG" "${DELAY_SETS[@]}" --set "runtime.clock_sync=$clock" \
+    # shellcheck disable=SC2086  # SEC_ARGS: two words or none
+    in_host "$r" env CYCLONEDDS_URI="file://$OUT/dds/$r.xml" \
+      "$BIN_DIR/teleop-$r" --config "$CONFIG" "${DELAY_SETS[@]}" --set "runtime.clock_sync=$clock" ${SEC_ARGS[$r]:-} \
       --domain "$DOMAIN" --pair 0 --start-at "$start_at" --duration "$DURATION" \
       --match-timeout "$MATCH_TIMEOUT" --out "$dir" --quiet >"$dir/$r.log" 2>&1 &
     pid_of[$r]=$!
