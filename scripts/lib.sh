@@ -12,6 +12,7 @@ TELEOP_PACKAGES=(
   libeigen3-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libbenchmark-dev
   cyclonedds-dev cyclonedds-tools
+  libssl-dev openssl  # DDS Security: libcrypto for teleop pki and the credential checks (docs/security.md)
   gnuplot-nox
   python3  # scripts/check-citations (ctest citations)
   docker-compose  # tests/test_deploy.cpp validates deploy/docker-compose.yml with it

@@ -13,6 +13,7 @@ RUN apt-get update \
       libeigen3-dev nlohmann-json3-dev libcli11-dev \
       libgtest-dev libbenchmark-dev \
       cyclonedds-dev cyclonedds-tools \
+      libssl-dev openssl \
       gnuplot-nox python3 \
  && rm -rf /var/lib/apt/lists/*
 
