@@ -32,7 +32,7 @@ inline const std::vector<BadCredential>& bad_credentials() {
       {"edited_permissions", "leader-0.permissions.p7s", "changed after it was signed"},
       {"resigned_permissions", "leader-0.permissions.p7s", "not by the permissions CA"},
       {"permissions_miss_a_topic", "leader-0.permissions.p7s",
-       "does not allow to subscribe teleop/follower/state/delayed in partition teleop-pair-0"},
+       "does not grant what the program needs: subscribe teleop/follower/state/delayed in partition teleop-pair-0"},
   };
   return cases;
 }

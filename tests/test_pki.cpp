@@ -71,7 +71,7 @@ TEST(Pki, EachProgramIsGrantedExactlyWhatItUses) {
                         exact);
     ADD_FAILURE() << "leader-1's permissions allowed pair 0";
   } catch (const sec::SecurityError& e) {
-    EXPECT_NE(e.reason().find("does not allow to publish teleop/leader/state in partition "
+    EXPECT_NE(e.reason().find("does not grant what the program needs: publish teleop/leader/state in partition "
                               "teleop-pair-0"),
               std::string::npos)
         << e.what();

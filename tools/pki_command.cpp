@@ -40,7 +40,7 @@ int pki_init(const PkiArgs& a) {
     for (const std::string& id : ids) std::cout << " " << id;
     std::cout << "\n  valid " << a.days << " days; the CA keys are in " << (fs::path(a.dir) / "ca").string()
               << " and never leave this machine.\n  Each machine gets `teleop pki export "
-              << a.dir << " IDENTITY OUT` (docs/deploy.md, \"Secure deployment\").\n";
+              << a.dir << " IDENTITY OUT` (docs/deploy.md §7).\n";
   } catch (const security::SecurityError& e) {
     std::cerr << "teleop pki init: " << e.what() << "\n";
     return kExitFailure;

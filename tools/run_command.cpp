@@ -83,7 +83,7 @@ struct RunOptions {
 };
 
 // --secure: a PKI made for one run in a private temporary directory, removed afterwards
-// (docs/security.md, "teleop run --secure").
+// (docs/security.md, "How the programs use it").
 class ThrowAwayPki {
  public:
   ~ThrowAwayPki() {

@@ -191,7 +191,7 @@ std::string permissions_problem(const std::string& xml, const std::string& subje
         break;
       }
     }
-    if (!allowed) return "does not allow to " + a.describe();
+    if (!allowed) return "does not grant what the program needs: " + a.describe();
   }
   if (exact) {
     const std::set<TopicAccess> want(needed.begin(), needed.end());
