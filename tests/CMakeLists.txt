@@ -59,7 +59,7 @@ target_compile_definitions(test_registry PRIVATE
   TELEOP_TEST_PLUGIN_THROWS="$<TARGET_FILE:registry_test_plugin_4>")
 teleop_test(test_cli LIBS nlohmann_json::nlohmann_json PROGRAMS teleop)
 # DDS Security's PKI without DDS (issue 13): make, check, spoil.
-teleop_test(test_pki LIBS teleop::security PROGRAMS teleop)
+teleop_test(test_pki LIBS teleop::security teleop::config PROGRAMS teleop)
 teleop_test(test_report LIBS nlohmann_json::nlohmann_json PROGRAMS teleop)
 teleop_test(test_deploy LIBS nlohmann_json::nlohmann_json PROGRAMS ${TELEOP_ALL_PROGRAMS})
 teleop_test(test_threads LIBS teleop::runtime)

@@ -45,7 +45,11 @@ TEST(SecureRun, PaperScenarioMatchesTeleopSimWithin3Percent) {
   const auto run = run_teleop("run " + kPaper + " --secure --duration 8 --domain " +
                               std::to_string(own_domain()) + " --out " + out + "/run");
   ASSERT_EQ(run.code, 0) << run.output;
-  EXPECT_NE(run.output.find("DDS Security (throw-away PKI)"), std::string::npos) << run.output;
+  const std::string tag = "DDS Security (throw-away PKI in ";
+  const std::size_t at = run.output.find(tag);
+  ASSERT_NE(at, std::string::npos) << run.output;
+  const std::size_t from = at + tag.size();
+  const std::string pki = run.output.substr(from, run.output.find(')', from) - from);
   const json a = read_json(out + "/sim/summary.json")["controllers"]["afpd_d"];
   const json b = read_json(out + "/run/summary.json")["controllers"]["afpd_d"];
   for (const char* m : {"rms_tracking_error", "rms_delayed_tracking_error"}) {
@@ -56,7 +60,8 @@ TEST(SecureRun, PaperScenarioMatchesTeleopSimWithin3Percent) {
   EXPECT_EQ(rt["leader"]["safe_hold_entries"], 0);
   EXPECT_EQ(rt["follower"]["safe_hold_entries"], 0);
   // The throw-away PKI is gone with the run.
-  EXPECT_EQ(run_command("ls -d /tmp/teleop-pki-* 2>/dev/null | wc -l").output, "0\n");
+  EXPECT_FALSE(pki.empty());
+  EXPECT_FALSE(std::filesystem::exists(pki)) << pki;
 }
 
 // --- 2. a stranger without credentials ------------------------------------------------------

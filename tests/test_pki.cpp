@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "security_support.hpp"
+#include "teleop/config/scenario.hpp"
 #include "teleop/security/pki.hpp"
 #include "test_support.hpp"
 
@@ -116,6 +117,50 @@ TEST(Pki, CheckRejectsAGovernanceBelowThePolicy) {
                              "'SIGN', the policy is ENCRYPT"),
             std::string::npos)
       << problems[0];
+}
+
+// The command line: init refuses to overwrite a PKI (its CA keys) without --force; export
+// gives a machine its six files and exactly one private key, its own.
+TEST(PkiCli, InitKeepsAnExistingPkiAndExportCopiesOneKey) {
+  TempDir tmp;
+  const std::string dir = (tmp.path() / "pki").string();
+  ASSERT_EQ(teleop::testing::run_teleop("pki init " + dir + " --days 2").code, 0);
+  const std::string ca_key = teleop::testing::slurp(fs::path(dir) / "ca" / "identity_ca.key.pem");
+  const auto again = teleop::testing::run_teleop("pki init " + dir);
+  EXPECT_EQ(again.code, 2) << again.output;
+  EXPECT_NE(again.output.find("--force"), std::string::npos) << again.output;
+  EXPECT_EQ(teleop::testing::slurp(fs::path(dir) / "ca" / "identity_ca.key.pem"), ca_key);
+  const std::string out = (tmp.path() / "A").string();
+  const auto ex = teleop::testing::run_teleop("pki export " + dir + " leader-0 " + out);
+  ASSERT_EQ(ex.code, 0) << ex.output;
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(out)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"governance.p7s", "identity_ca.pem",
+                                             "leader-0.cert.pem", "leader-0.key.pem",
+                                             "leader-0.permissions.p7s", "permissions_ca.pem"}));
+  // The exported directory alone is enough for the leader's check.
+  sec::CheckOptions co;
+  co.domain = 3;
+  EXPECT_NO_THROW(sec::check_identity(sec::identity_files(out, "leader-0"), "leader-0",
+                                      sec::leader_access(0), co));
+  const auto bad = teleop::testing::run_teleop("pki check " + (tmp.path() / "nothing").string());
+  EXPECT_EQ(bad.code, 1) << bad.output;
+}
+
+// The config's security block: a directory relative to the config file; nothing else in it.
+TEST(PkiConfig, SecurityDirIsResolvedAgainstTheConfigFolder) {
+  nlohmann::json j = nlohmann::json::parse(teleop::testing::slurp(
+      fs::path(TELEOP_SOURCE_DIR) / "config" / "paper.json"));
+  EXPECT_EQ(teleop::config::parse_scenario(j, "/etc/teleop").security.dir, "");
+  j["security"] = {{"dir", "pki"}};
+  EXPECT_EQ(teleop::config::parse_scenario(j, "/etc/teleop").security.dir, "/etc/teleop/pki");
+  j["security"] = {{"dir", "/srv/pki"}};
+  EXPECT_EQ(teleop::config::parse_scenario(j, "/etc/teleop").security.dir, "/srv/pki");
+  j["security"] = {{"dir", "pki"}, {"identity", "leader-0"}};
+  EXPECT_THROW(teleop::config::parse_scenario(j, "."), teleop::config::ConfigError);
+  j["security"] = {{"directory", "pki"}};
+  EXPECT_THROW(teleop::config::parse_scenario(j, "."), teleop::config::ConfigError);
 }
 
 class PkiBad : public ::testing::TestWithParam<teleop::testing::BadCredential> {};

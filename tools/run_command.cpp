@@ -400,6 +400,11 @@ int run_distributed(const RunOptions& o) {
       return 1;
     security_dir = throwaway.dir();
   }
+  const std::string security_note =
+      security_dir.empty()
+          ? ""
+          : (o.secure ? ", DDS Security (throw-away PKI in " : ", DDS Security (PKI in ") +
+                security_dir + ")";
 
   // A previous run's files in DIR must not pass for this run's if a program fails early.
   {
@@ -424,10 +429,7 @@ int run_distributed(const RunOptions& o) {
     std::fprintf(stderr,
                  "%s: %s, %s, %.1f s, %d pair(s); DDS domain %d, %s%s; logs and results in %s\n",
                  kCmd, s.name.c_str(), controller.c_str(), s.duration, o.pairs, domain, uri.c_str(),
-                 security_dir.empty()
-                     ? ""
-                     : (o.secure ? ", DDS Security (throw-away PKI)"
-                                 : (", DDS Security from " + security_dir).c_str()),
+                 security_note.c_str(),
                  out.string().c_str());
 
   // --- watch: our own participant on the run's domain, teleop/status only ----------------
