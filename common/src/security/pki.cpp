@@ -26,6 +26,7 @@
 #include <sstream>
 
 #include "documents.hpp"
+#include "teleop/util/file_input.hpp"
 
 namespace teleop::security {
 namespace {
@@ -60,15 +61,20 @@ std::string openssl_error() {
   return buf;
 }
 
+// Credentials are a few kB; a larger file is not one.
+constexpr std::size_t kMaxCredentialBytes = std::size_t{1} << 20;
+
 std::string read_whole(const std::string& file) {
   std::error_code ec;
   if (!fs::exists(file, ec)) throw SecurityError(file, "missing (no such file)");
-  if (!fs::is_regular_file(file, ec)) throw SecurityError(file, "not a regular file");
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw SecurityError(file, std::string("cannot be read: ") + std::strerror(errno));
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  try {
+    return util::read_regular_file(file, "credential file", kMaxCredentialBytes);
+  } catch (const std::runtime_error& e) {
+    // "<path>: <reason>": the reason alone, the path goes into SecurityError::file().
+    const std::string w = e.what();
+    const std::string prefix = file + ": ";
+    throw SecurityError(file, w.rfind(prefix, 0) == 0 ? w.substr(prefix.size()) : w);
+  }
 }
 
 void write_whole(const std::string& file, const std::string& data, bool secret = false) {
