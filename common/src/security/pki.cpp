@@ -116,11 +116,12 @@ KeyPtr load_key(const std::string& file) {
   return k;
 }
 
-std::string subject_string(X509* x) {
+std::string name_string(const X509_NAME* n) {
   BioPtr b(BIO_new(BIO_s_mem()));
-  X509_NAME_print_ex(b.get(), X509_get_subject_name(x), 0, XN_FLAG_RFC2253);
+  X509_NAME_print_ex(b.get(), n, 0, XN_FLAG_RFC2253);
   return bio_string(b.get());
 }
+std::string subject_string(X509* x) { return name_string(X509_get_subject_name(x)); }
 
 std::string asn1_time_string(const ASN1_TIME* t) {
   std::tm tm{};
@@ -220,13 +221,14 @@ std::string chain_problem(int err, X509* cert, const std::string& ca_file) {
     case X509_V_ERR_DEPTH_ZERO_SELF_SIGNED_CERT:
     case X509_V_ERR_SELF_SIGNED_CERT_IN_CHAIN:
       return "the certificate is not signed by the identity CA " + ca_file +
-             " (issued by another CA: " + subject_string(cert) + ")";
+             " (it was issued by " + name_string(X509_get_issuer_name(cert)) + ")";
     default:
       return std::string("the certificate does not verify against ") + ca_file + ": " +
              X509_verify_cert_error_string(err);
   }
 }
 
+// Call after check_ca(ca, ...).
 void check_chain(X509* cert, const std::string& cert_file, X509* ca, const std::string& ca_file,
                  std::int64_t now_s) {
   StorePtr store(X509_STORE_new());
@@ -236,11 +238,9 @@ void check_chain(X509* cert, const std::string& cert_file, X509* ca, const std::
     throw SecurityError(cert_file, "cannot set up the verification: " + openssl_error());
   X509_STORE_CTX_set_time(ctx.get(), 0, static_cast<time_t>(now_s));
   if (X509_verify_cert(ctx.get()) == 1) return;
+  // The CA's own validity was checked before (check_ca): what fails here is the certificate.
   const int err = X509_STORE_CTX_get_error(ctx.get());
-  const int depth = X509_STORE_CTX_get_error_depth(ctx.get());
   ERR_clear_error();
-  if (depth > 0 && (err == X509_V_ERR_CERT_HAS_EXPIRED || err == X509_V_ERR_CERT_NOT_YET_VALID))
-    throw SecurityError(ca_file, "the identity CA " + chain_problem(err, ca, ca_file).substr(4));
   throw SecurityError(cert_file, chain_problem(err, cert, ca_file));
 }
 
