@@ -144,6 +144,12 @@ TEST(PkiCli, InitKeepsAnExistingPkiAndExportCopiesOneKey) {
   co.domain = 3;
   EXPECT_NO_THROW(sec::check_identity(sec::identity_files(out, "leader-0"), "leader-0",
                                       sec::leader_access(0), co));
+  // Rotation: a renewed leader key replaces the old one, the rest of the PKI stays valid.
+  const std::string old_key = teleop::testing::slurp(fs::path(dir) / "leader-0.key.pem");
+  const auto rn = teleop::testing::run_teleop("pki renew " + dir + " leader-0 --days 5");
+  ASSERT_EQ(rn.code, 0) << rn.output;
+  EXPECT_NE(teleop::testing::slurp(fs::path(dir) / "leader-0.key.pem"), old_key);
+  EXPECT_EQ(teleop::testing::run_teleop("pki check " + dir).code, 0);
   const auto bad = teleop::testing::run_teleop("pki check " + (tmp.path() / "nothing").string());
   EXPECT_EQ(bad.code, 1) << bad.output;
 }

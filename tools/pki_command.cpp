@@ -2,6 +2,7 @@
 // PKI"; issue 13).
 //   teleop pki init DIR [--pairs N] [--days D] [--data-protection encrypt|sign] [--force]
 //   teleop pki check DIR
+//   teleop pki renew DIR IDENTITY [--days D]   rotation of one identity
 //   teleop pki export DIR IDENTITY OUT     the files one machine needs, and no other key
 #include <filesystem>
 #include <iostream>
@@ -59,6 +60,18 @@ int pki_check(const PkiArgs& a) {
   return problems.empty() ? kExitOk : kExitFailure;
 }
 
+int pki_renew(const PkiArgs& a) {
+  try {
+    security::renew_identity(a.dir, a.identity, a.days);
+  } catch (const security::SecurityError& e) {
+    std::cerr << "teleop pki renew: " << e.what() << "\n";
+    return kExitFailure;
+  }
+  std::cout << "teleop pki renew: " << a.identity << ": a new key, certificate and permissions, valid "
+            << a.days << " days; export it again to its machine\n";
+  return kExitOk;
+}
+
 int pki_export(const PkiArgs& a) {
   const security::IdentityFiles f = security::identity_files(a.dir, a.identity);
   std::error_code ec;
@@ -105,13 +118,21 @@ Action add_pki_command(CLI::App& app) {
       "check", "verify a PKI: chains, validity, key matches, signatures, and that each "
                "permissions document grants exactly what its program uses");
   check->add_option("DIR", a->dir, "PKI directory")->required();
+  CLI::App* renew = app.add_subcommand(
+      "renew", "a new key, certificate and permissions for one identity (rotation; the CAs and "
+               "the other machines' files stay)");
+  renew->add_option("DIR", a->dir, "PKI directory (with ca/)")->required();
+  renew->add_option("IDENTITY", a->identity, "leader-N, follower-N, channel or monitor")
+      ->required();
+  renew->add_option("--days", a->days, "validity (default 365)")->check(CLI::Range(0.001, 36500.0));
   CLI::App* exp = app.add_subcommand(
       "export", "copy the files one machine needs (no other identity's key, no CA key)");
   exp->add_option("DIR", a->dir, "PKI directory")->required();
   exp->add_option("IDENTITY", a->identity, "leader-N, follower-N, channel or monitor")->required();
   exp->add_option("OUT", a->out, "output directory")->required();
-  return [a, init, check, exp]() {
+  return [a, init, check, renew, exp]() {
     if (init->parsed()) return pki_init(*a);
+    if (renew->parsed()) return pki_renew(*a);
     if (check->parsed()) return pki_check(*a);
     if (exp->parsed()) return pki_export(*a);
     return kExitUsage;

@@ -416,15 +416,13 @@ void check_identity(const IdentityFiles& f, const std::string& identity,
     throw SecurityError(f.permissions, p);
 }
 
-std::vector<std::string> check_pki(const std::string& dir, std::vector<std::string>& checked,
-                                   std::int64_t now_s) {
-  const std::int64_t now = now_s >= 0 ? now_s : clock_s();
-  std::vector<std::string> problems;
+namespace {
+// The identities in dir (any of their three files present) and the number of pairs their
+// names imply (the channel serves pairs 0..pairs-1).
+std::set<std::string> identities_in(const std::string& dir, int& pairs, std::error_code& ec) {
   std::set<std::string> ids;
-  int pairs = 0;
-  std::error_code ec;
+  pairs = 0;
   for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
-    // An identity is there if any of its three files is: a missing one is then reported.
     const std::string n = e.path().filename().string();
     std::string id;
     for (const std::string suffix : {".cert.pem", ".key.pem", ".permissions.p7s"})
@@ -437,10 +435,33 @@ std::vector<std::string> check_pki(const std::string& dir, std::vector<std::stri
         try {
           pairs = std::max(pairs, std::stoi(id.substr(std::strlen(r))) + 1);
         } catch (const std::exception&) {
-          // Not a number: access_of names it below.
+          // Not a number: access_of names it.
         }
       }
   }
+  return ids;
+}
+}  // namespace
+
+void renew_identity(const std::string& dir, const std::string& identity, double days,
+                    std::int64_t now_s) {
+  std::error_code ec;
+  int pairs = 0;
+  (void)identities_in(dir, pairs, ec);
+  if (ec) throw SecurityError(dir, "cannot be listed: " + ec.message());
+  const std::int64_t now = now_s >= 0 ? now_s : clock_s();
+  issue_identity(dir, identity, access_of(identity, std::max(pairs, 1)), now - 60,
+                 now + static_cast<std::int64_t>(days * 86400.0));
+}
+
+std::vector<std::string> check_pki(const std::string& dir, std::vector<std::string>& checked,
+                                   std::int64_t now_s) {
+  const std::int64_t now = now_s >= 0 ? now_s : clock_s();
+  std::vector<std::string> problems;
+  int pairs = 0;
+  std::error_code ec;
+  // An identity is there if any of its three files is: a missing one is then reported.
+  const std::set<std::string> ids = identities_in(dir, pairs, ec);
   if (ec) {
     problems.push_back(dir + ": cannot be listed: " + ec.message());
     return problems;

@@ -89,6 +89,12 @@ void issue_identity(const std::string& dir, const std::string& identity,
                     const std::vector<TopicAccess>& access, std::int64_t not_before_s,
                     std::int64_t not_after_s, int domain_min = 0, int domain_max = 230);
 
+/// `teleop pki renew`: a new key, certificate and permissions for one identity of the PKI in
+/// dir (the same CAs, the same grant as pki init gives it), valid `days` from now (-1: the
+/// clock). The other machines need nothing new. Throws SecurityError.
+void renew_identity(const std::string& dir, const std::string& identity, double days,
+                    std::int64_t now_s = -1);
+
 /// The governance and permissions documents as pki init writes them (unsigned XML).
 std::string governance_xml(DataProtection data, int domain_min, int domain_max);
 std::string permissions_xml(const std::string& identity, const std::vector<TopicAccess>& access,
