@@ -69,7 +69,7 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/runtime.cmake)
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/include/teleop
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS teleop_util teleop_model teleop_delay teleop_control teleop_sim teleop_config
-                teleop_io teleop_core teleop_transport teleop_runtime
+                teleop_io teleop_core teleop_transport teleop_security teleop_runtime
   EXPORT teleopTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
