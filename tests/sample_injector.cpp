@@ -29,8 +29,6 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <atomic>
-#include <memory>
-#include <vector>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -38,9 +36,11 @@
 #include <ctime>
 #include <limits>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "teleop/transport/dds_state_link.hpp"
 
@@ -149,8 +149,8 @@ int stranger(int domain, std::uint32_t pair, int dof, int ms) {
     };
     std::vector<std::unique_ptr<Subscription>> subs;
     std::vector<std::unique_ptr<StateWriter>> writers;
-    for (const char* t : {kLeaderStateTopic, kFollowerStateTopic, kLeaderDelayedTopic,
-                          kFollowerDelayedTopic}) {
+    for (const char* t :
+         {kLeaderStateTopic, kFollowerStateTopic, kLeaderDelayedTopic, kFollowerDelayedTopic}) {
       subs.push_back(bus->state_reader(t, part, count));
       writers.push_back(bus->state_writer(t, part));
     }
@@ -177,7 +177,8 @@ int stranger(int domain, std::uint32_t pair, int dof, int ms) {
         s.mode = kWireEngaged;
         s.n_joints = dof;
         s.n_force = 1;
-        for (int j = 0; j < dof; ++j) s.q[static_cast<std::size_t>(j)] = (t % 2 == 0 ? 0.4 : 0.2) + j * 0.8;
+        for (int j = 0; j < dof; ++j)
+          s.q[static_cast<std::size_t>(j)] = (t % 2 == 0 ? 0.4 : 0.2) + j * 0.8;
         s.q[0] += 1.4;
         if (writers[t]->publish(s)) ++sent;
       }
@@ -206,9 +207,9 @@ int main(int argc, char** argv) {
   app.add_option("--dof", dof);
   app.add_option("--count", count, "samples of each class (second_leader: ms of publishing)");
   app.add_option("--kind", kind, "what to forge")
-      ->check(CLI::IsMember({"malformed", "seq_max", "old_seq", "t_future", "t_past",
-                             "position_step", "second_leader", "channel_future", "channel_min",
-                             "stranger"}));
+      ->check(
+          CLI::IsMember({"malformed", "seq_max", "old_seq", "t_future", "t_past", "position_step",
+                         "second_leader", "channel_future", "channel_min", "stranger"}));
   app.add_option("--delay-start", delay_start, "s to wait after matching before injecting");
   CLI11_PARSE(app, argc, argv);
   if (kind == "stranger") return stranger(domain, pair, dof, count);

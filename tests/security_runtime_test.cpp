@@ -87,15 +87,16 @@ StrangerResult parse_stranger(const std::string& text) {
 // teleop run (plain or --secure) with the stranger publishing on every topic for 3 s of it.
 StrangerResult run_with_stranger(const std::string& out, bool secure, CommandResult& run) {
   const int domain = own_domain();
-  std::vector<std::string> argv{kBin + "/teleop", "run",   kPaper,       "--duration", "6",
-                                "--domain",       std::to_string(domain), "--quiet", "--out", out};
+  std::vector<std::string> argv{
+      kBin + "/teleop",       "run",     kPaper,  "--duration", "6", "--domain",
+      std::to_string(domain), "--quiet", "--out", out};
   if (secure) argv.push_back("--secure");
   std::filesystem::create_directories(out);
   Process p(argv, out + "/teleop-run.log");
   std::this_thread::sleep_for(std::chrono::milliseconds(2500));  // into the run (t0 at 2 s)
-  const CommandResult s = run_command(quote(std::string(TELEOP_TEST_BIN_DIR) + "/sample_injector") +
-                                      " --domain " + std::to_string(domain) +
-                                      " --kind stranger --count 3000");
+  const CommandResult s =
+      run_command(quote(std::string(TELEOP_TEST_BIN_DIR) + "/sample_injector") + " --domain " +
+                  std::to_string(domain) + " --kind stranger --count 3000");
   run.code = p.wait(60);
   run.output = p.log();
   EXPECT_EQ(s.code, 0) << s.output;
@@ -161,7 +162,8 @@ TEST(SecureRun, LeaderPermissionsCannotWriteFollowerTopicsNorReadAnotherPair) {
   EXPECT_NO_THROW(bus->state_reader(tr::kFollowerDelayedTopic, p0, [](const tr::WireState&) {}));
   EXPECT_NO_THROW(bus->status_writer());
   // The follower's topics: neither its state nor the delayed leader state it obeys.
-  for (const char* t : {tr::kFollowerStateTopic, tr::kLeaderDelayedTopic, tr::kFollowerDelayedTopic}) {
+  for (const char* t :
+       {tr::kFollowerStateTopic, tr::kLeaderDelayedTopic, tr::kFollowerDelayedTopic}) {
     try {
       bus->state_writer(t, p0);
       ADD_FAILURE() << "leader-0 could write " << t;
@@ -196,8 +198,9 @@ TEST(SecureRun, SelfSignedPermissionsAreRefusedByThePeers) {
   const std::string xml = sec::permissions_xml("leader-0", all, now - 60, now + 3600, 0, 230);
   namespace fs = std::filesystem;
   const fs::path r(rogue);
-  spit(r / "leader-0.permissions.p7s", sec::smime_sign(xml, (r / "permissions_ca.pem").string(),
-                                                       (r / "ca" / "permissions_ca.key.pem").string()));
+  spit(r / "leader-0.permissions.p7s",
+       sec::smime_sign(xml, (r / "permissions_ca.pem").string(),
+                       (r / "ca" / "permissions_ca.key.pem").string()));
   for (const char* f : {"leader-0.cert.pem", "leader-0.key.pem", "identity_ca.pem"})
     fs::copy_file(fs::path(dir) / f, r / f, fs::copy_options::overwrite_existing);
   // The rogue's governance is its own CA's too (it must verify with the CA it names).
@@ -394,8 +397,8 @@ TEST(OnTheWire, LeaderStateIsVisibleWithoutSecurityAndNeverWithIt) {
     Capture cap(needle);
     ASSERT_TRUE(cap.ok()) << "AF_PACKET socket: " << std::strerror(errno);
     const std::string out = tmp.path().string() + (secure ? "/secure" : "/plain");
-    const auto run = run_teleop("run " + kPaper + " --duration 3 --quiet --set " + set +
-                                " --out " + out + (secure ? " --secure" : ""));
+    const auto run = run_teleop("run " + kPaper + " --duration 3 --quiet --set " + set + " --out " +
+                                out + (secure ? " --secure" : ""));
     cap.stop();
     ASSERT_EQ(run.code, 0) << run.output;
     EXPECT_GT(cap.udp_packets(), 3000) << (secure ? "secure" : "plain");

@@ -32,7 +32,8 @@ inline const std::vector<BadCredential>& bad_credentials() {
       {"edited_permissions", "leader-0.permissions.p7s", "changed after it was signed"},
       {"resigned_permissions", "leader-0.permissions.p7s", "not by the permissions CA"},
       {"permissions_miss_a_topic", "leader-0.permissions.p7s",
-       "does not grant what the program needs: subscribe teleop/follower/state/delayed in partition teleop-pair-0"},
+       "does not grant what the program needs: subscribe teleop/follower/state/delayed in "
+       "partition teleop-pair-0"},
   };
   return cases;
 }
@@ -49,7 +50,8 @@ inline void spit(const std::filesystem::path& p, const std::string& s) {
 
 /// Makes `dir` a PKI for one pair whose leader-0 credentials are spoiled as `name` says;
 /// `other` is a second, unrelated PKI (the wrong CA, the foreign signer).
-inline void make_bad_pki(const std::string& dir, const std::string& other, const std::string& name) {
+inline void make_bad_pki(const std::string& dir, const std::string& other,
+                         const std::string& name) {
   namespace fs = std::filesystem;
   namespace sec = teleop::security;
   sec::init_pki(dir, {});
@@ -67,7 +69,8 @@ inline void make_bad_pki(const std::string& dir, const std::string& other, const
                   fs::copy_options::overwrite_existing);
   } else if (name == "wrong_identity_ca") {
     sec::init_pki(other, {});
-    fs::copy_file(o / "identity_ca.pem", d / "identity_ca.pem", fs::copy_options::overwrite_existing);
+    fs::copy_file(o / "identity_ca.pem", d / "identity_ca.pem",
+                  fs::copy_options::overwrite_existing);
   } else if (name == "edited_permissions") {
     // Widen the grant in the signed text: every partition instead of the pair's own.
     std::string p7s = slurp(d / "leader-0.permissions.p7s");

@@ -45,9 +45,9 @@ TEST(Pki, SignedDocumentsVerifyWithTheOpensslCommand) {
   const std::string dir = (tmp.path() / "pki").string();
   sec::init_pki(dir, {});
   for (const char* doc : {"governance.p7s", "leader-0.permissions.p7s"}) {
-    const auto r = teleop::testing::run_command(
-        "openssl smime -verify -text -in " + dir + "/" + doc + " -CAfile " + dir +
-        "/permissions_ca.pem -out /dev/null 2>&1");
+    const auto r =
+        teleop::testing::run_command("openssl smime -verify -text -in " + dir + "/" + doc +
+                                     " -CAfile " + dir + "/permissions_ca.pem -out /dev/null 2>&1");
     EXPECT_EQ(r.code, 0) << doc << ": " << r.output;
   }
   const auto v = teleop::testing::run_command("openssl verify -CAfile " + dir +
@@ -72,8 +72,9 @@ TEST(Pki, EachProgramIsGrantedExactlyWhatItUses) {
                         exact);
     ADD_FAILURE() << "leader-1's permissions allowed pair 0";
   } catch (const sec::SecurityError& e) {
-    EXPECT_NE(e.reason().find("does not grant what the program needs: publish teleop/leader/state in partition "
-                              "teleop-pair-0"),
+    EXPECT_NE(e.reason().find(
+                  "does not grant what the program needs: publish teleop/leader/state in partition "
+                  "teleop-pair-0"),
               std::string::npos)
         << e.what();
   }
@@ -156,8 +157,8 @@ TEST(PkiCli, InitKeepsAnExistingPkiAndExportCopiesOneKey) {
 
 // The config's security block: a directory relative to the config file; nothing else in it.
 TEST(PkiConfig, SecurityDirIsResolvedAgainstTheConfigFolder) {
-  nlohmann::json j = nlohmann::json::parse(teleop::testing::slurp(
-      fs::path(TELEOP_SOURCE_DIR) / "config" / "paper.json"));
+  nlohmann::json j = nlohmann::json::parse(
+      teleop::testing::slurp(fs::path(TELEOP_SOURCE_DIR) / "config" / "paper.json"));
   EXPECT_EQ(teleop::config::parse_scenario(j, "/etc/teleop").security.dir, "");
   j["security"] = {{"dir", "pki"}};
   EXPECT_EQ(teleop::config::parse_scenario(j, "/etc/teleop").security.dir, "/etc/teleop/pki");

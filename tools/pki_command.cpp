@@ -39,9 +39,10 @@ int pki_init(const PkiArgs& a) {
     std::cout << "teleop pki init: " << a.dir << ": identity CA, permissions CA, governance ("
               << a.data << "), " << ids.size() << " identities:";
     for (const std::string& id : ids) std::cout << " " << id;
-    std::cout << "\n  valid " << a.days << " days; the CA keys are in " << (fs::path(a.dir) / "ca").string()
-              << " and never leave this machine.\n  Each machine gets `teleop pki export "
-              << a.dir << " IDENTITY OUT` (docs/deploy.md §7).\n";
+    std::cout << "\n  valid " << a.days << " days; the CA keys are in "
+              << (fs::path(a.dir) / "ca").string()
+              << " and never leave this machine.\n  Each machine gets `teleop pki export " << a.dir
+              << " IDENTITY OUT` (docs/deploy.md §7).\n";
   } catch (const security::SecurityError& e) {
     std::cerr << "teleop pki init: " << e.what() << "\n";
     return kExitFailure;
@@ -55,7 +56,8 @@ int pki_check(const PkiArgs& a) {
   for (const std::string& p : problems) std::cout << "FAIL " << p << "\n";
   std::cout << "teleop pki check: " << a.dir << ": " << ids.size() << " identities";
   for (const std::string& id : ids) std::cout << " " << id;
-  std::cout << "; " << (problems.empty() ? "all good" : std::to_string(problems.size()) + " problem(s)")
+  std::cout << "; "
+            << (problems.empty() ? "all good" : std::to_string(problems.size()) + " problem(s)")
             << "\n";
   return problems.empty() ? kExitOk : kExitFailure;
 }
@@ -67,8 +69,9 @@ int pki_renew(const PkiArgs& a) {
     std::cerr << "teleop pki renew: " << e.what() << "\n";
     return kExitFailure;
   }
-  std::cout << "teleop pki renew: " << a.identity << ": a new key, certificate and permissions, valid "
-            << a.days << " days; export it again to its machine\n";
+  std::cout << "teleop pki renew: " << a.identity
+            << ": a new key, certificate and permissions, valid " << a.days
+            << " days; export it again to its machine\n";
   return kExitOk;
 }
 
@@ -89,8 +92,8 @@ int pki_export(const PkiArgs& a) {
       return kExitFailure;
     }
   }
-  fs::permissions(fs::path(a.out) / fs::path(f.private_key).filename(), fs::perms::owner_read |
-                  fs::perms::owner_write, ec);
+  fs::permissions(fs::path(a.out) / fs::path(f.private_key).filename(),
+                  fs::perms::owner_read | fs::perms::owner_write, ec);
   std::cout << "teleop pki export: " << a.identity << " -> " << a.out
             << " (CA certificates, governance, its certificate, key and permissions)\n";
   return kExitOk;
@@ -102,8 +105,9 @@ Action add_pki_command(CLI::App& app) {
   auto a = std::make_shared<PkiArgs>();
   app.require_subcommand(1);
   CLI::App* init = app.add_subcommand(
-      "init", "make a PKI: identity CA, permissions CA, governance, and per process a key, a "
-              "certificate and least-privilege permissions (docs/security.md)");
+      "init",
+      "make a PKI: identity CA, permissions CA, governance, and per process a key, a "
+      "certificate and least-privilege permissions (docs/security.md)");
   init->add_option("DIR", a->dir, "output directory")->required();
   init->add_option("--pairs", a->pairs, "leader/follower pairs (default 1)")
       ->check(CLI::Range(1, 1000));
@@ -114,13 +118,15 @@ Action add_pki_command(CLI::App& app) {
                    "(readable on the wire; for measuring the cost of encryption)")
       ->check(CLI::IsMember({"encrypt", "sign"}));
   init->add_flag("--force", a->force, "replace an existing PKI in DIR");
-  CLI::App* check = app.add_subcommand(
-      "check", "verify a PKI: chains, validity, key matches, signatures, and that each "
-               "permissions document grants exactly what its program uses");
+  CLI::App* check =
+      app.add_subcommand("check",
+                         "verify a PKI: chains, validity, key matches, signatures, and that each "
+                         "permissions document grants exactly what its program uses");
   check->add_option("DIR", a->dir, "PKI directory")->required();
   CLI::App* renew = app.add_subcommand(
-      "renew", "a new key, certificate and permissions for one identity (rotation; the CAs and "
-               "the other machines' files stay)");
+      "renew",
+      "a new key, certificate and permissions for one identity (rotation; the CAs and "
+      "the other machines' files stay)");
   renew->add_option("DIR", a->dir, "PKI directory (with ca/)")->required();
   renew->add_option("IDENTITY", a->identity, "leader-N, follower-N, channel or monitor")
       ->required();

@@ -33,8 +33,8 @@
 #include "teleop/io/summary.hpp"
 #include "teleop/runtime/program.hpp"
 #include "teleop/runtime/program_bus.hpp"
-#include "teleop/security/pki.hpp"
 #include "teleop/runtime/run_logs.hpp"
+#include "teleop/security/pki.hpp"
 #include "teleop/transport/dds_state_link.hpp"
 #include "teleop/transport/transport.hpp"
 
@@ -396,7 +396,7 @@ int run_distributed(const RunOptions& o) {
   std::string security_dir = o.security.empty() ? s.security.dir : o.security;
   if (o.secure) {
     if (!throwaway.make(o.pairs, o.data_protection == "sign" ? security::DataProtection::kSign
-                                                            : security::DataProtection::kEncrypt))
+                                                             : security::DataProtection::kEncrypt))
       return 1;
     security_dir = throwaway.dir();
   }
@@ -429,8 +429,7 @@ int run_distributed(const RunOptions& o) {
     std::fprintf(stderr,
                  "%s: %s, %s, %.1f s, %d pair(s); DDS domain %d, %s%s; logs and results in %s\n",
                  kCmd, s.name.c_str(), controller.c_str(), s.duration, o.pairs, domain, uri.c_str(),
-                 security_note.c_str(),
-                 out.string().c_str());
+                 security_note.c_str(), out.string().c_str());
 
   // --- watch: our own participant on the run's domain, teleop/status only ----------------
   // With security, as the identity "monitor", which may read teleop/status and nothing else.

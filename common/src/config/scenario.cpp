@@ -355,8 +355,9 @@ Scenario parse_scenario(const json& j, const std::string& base_dir) {
   if (top.has("security")) {
     const JsonObject sec = top.object("security");
     const std::filesystem::path dir = sec.string("dir");
-    s.security.dir = dir.empty() || dir.is_absolute() ? dir.string()
-                                                      : (std::filesystem::path(base_dir) / dir).string();
+    s.security.dir = dir.empty() || dir.is_absolute()
+                         ? dir.string()
+                         : (std::filesystem::path(base_dir) / dir).string();
     sec.done();
   }
   top.done();

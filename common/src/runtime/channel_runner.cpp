@@ -9,6 +9,8 @@
 // publishes; the main thread publishes stats and status at 10 Hz, writes channel.csv and
 // the progress line, and decides when the run is over. One mutex guards the core.
 
+#include "teleop/runtime/channel_runner.hpp"
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -27,12 +29,10 @@
 #include <thread>
 #include <vector>
 
-#include "teleop/runtime/channel_runner.hpp"
-#include "teleop/runtime/program_bus.hpp"
-
 #include "teleop/config/scenario.hpp"
 #include "teleop/runtime/channel_core.hpp"
 #include "teleop/runtime/program.hpp"
+#include "teleop/runtime/program_bus.hpp"
 #include "teleop/transport/dds_state_link.hpp"
 #include "teleop/transport/transport.hpp"
 
@@ -471,10 +471,9 @@ int channel_main(int argc, char** argv) {
   if (!check_dds_environment(kProgram)) return kExitUsage;
   const std::atomic<bool>& stop = install_stop_signals();
   // One identity, "channel", serves every pair on its command line (docs/security.md).
-  std::shared_ptr<transport::Bus> bus =
-      make_program_bus(kProgram, security_dir(o.security, sc.security.dir), o.domain,
-                       sc.runtime.history_depth, security::kChannelIdentity,
-                       security::channel_access(o.pairs));
+  std::shared_ptr<transport::Bus> bus = make_program_bus(
+      kProgram, security_dir(o.security, sc.security.dir), o.domain, sc.runtime.history_depth,
+      security::kChannelIdentity, security::channel_access(o.pairs));
   if (!bus) return kExitDds;
   try {
     return run_channel(o, sc, bus, stop);

@@ -1,5 +1,4 @@
 #include "teleop/runtime/endpoint_runner.hpp"
-#include "teleop/runtime/program_bus.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -14,6 +13,7 @@
 #include "teleop/runtime/latency_histogram.hpp"
 #include "teleop/runtime/peer_protocol.hpp"
 #include "teleop/runtime/program.hpp"
+#include "teleop/runtime/program_bus.hpp"
 #include "teleop/sim/energy_monitor.hpp"
 #include "teleop/sim/simulation.hpp"
 #include "teleop/transport/dds_state_link.hpp"

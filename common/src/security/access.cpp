@@ -10,7 +10,9 @@
 namespace teleop::security {
 
 SecurityError::SecurityError(std::string file, std::string reason)
-    : std::runtime_error(file + ": " + reason), file_(std::move(file)), reason_(std::move(reason)) {}
+    : std::runtime_error(file + ": " + reason),
+      file_(std::move(file)),
+      reason_(std::move(reason)) {}
 
 std::string leader_identity(std::uint32_t pair) { return "leader-" + std::to_string(pair); }
 std::string follower_identity(std::uint32_t pair) { return "follower-" + std::to_string(pair); }
@@ -84,7 +86,8 @@ std::vector<TopicAccess> access_of(const std::string& identity, int pairs) {
       return r == "leader-" ? leader_access(pair) : follower_access(pair);
     }
   }
-  throw SecurityError(identity, "not an identity of teleop (leader-N, follower-N, channel, monitor)");
+  throw SecurityError(identity,
+                      "not an identity of teleop (leader-N, follower-N, channel, monitor)");
 }
 
 IdentityFiles identity_files(const std::string& dir, const std::string& identity) {

@@ -46,8 +46,8 @@ bool parse_xml_time(const std::string& t, std::int64_t& unix_s) {
     return true;
   }
   int hh = 0, mm = 0;
-  if ((rest[0] == '+' || rest[0] == '-') && std::sscanf(rest.c_str() + 1, "%2d:%2d", &hh, &mm) == 2 &&
-      rest.size() == 6) {
+  if ((rest[0] == '+' || rest[0] == '-') &&
+      std::sscanf(rest.c_str() + 1, "%2d:%2d", &hh, &mm) == 2 && rest.size() == 6) {
     const std::int64_t off = (hh * 60 + mm) * 60;
     unix_s = rest[0] == '+' ? s - off : s + off;
     return true;
@@ -61,10 +61,17 @@ std::string escape(const std::string& s) {
   std::string o;
   for (const char c : s) {
     switch (c) {
-      case '<': o += "&lt;"; break;
-      case '>': o += "&gt;"; break;
-      case '&': o += "&amp;"; break;
-      default: o += c;
+      case '<':
+        o += "&lt;";
+        break;
+      case '>':
+        o += "&gt;";
+        break;
+      case '&':
+        o += "&amp;";
+        break;
+      default:
+        o += c;
     }
   }
   return o;
@@ -174,7 +181,8 @@ std::string permissions_problem(const std::string& xml, const std::string& subje
     rules.push_back(std::move(r));
   }
   const bool default_allow = grant->child_text("default") == "ALLOW";
-  if (exact && default_allow) return "the grant's <default> is ALLOW: everything not denied is allowed";
+  if (exact && default_allow)
+    return "the grant's <default> is ALLOW: everything not denied is allowed";
   if (!std::any_of(rules.begin(), rules.end(),
                    [&](const Rule& r) { return r.allow && domain_in(r.domains, domain); }))
     return domain >= 0 ? "no allow rule covers domain " + std::to_string(domain)
@@ -272,7 +280,8 @@ const char* kind(DataProtection d) { return d == DataProtection::kSign ? "SIGN" 
 std::string governance_xml(DataProtection data, int domain_min, int domain_max) {
   std::ostringstream o;
   o << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
-       "<!-- teleop governance, written by `teleop pki init` (docs/security.md, \"Governance\") -->\n"
+       "<!-- teleop governance, written by `teleop pki init` (docs/security.md, \"Governance\") "
+       "-->\n"
        "<dds xmlns:xsi=\"http://www.w3.org/2001/XMLSchema-instance\" "
        "xsi:noNamespaceSchemaLocation=\"http://www.omg.org/spec/DDS-SECURITY/20170901/"
        "omg_shared_ca_governance.xsd\">\n"

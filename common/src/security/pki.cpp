@@ -220,8 +220,8 @@ std::string chain_problem(int err, X509* cert, const std::string& ca_file) {
     case X509_V_ERR_CERT_SIGNATURE_FAILURE:
     case X509_V_ERR_DEPTH_ZERO_SELF_SIGNED_CERT:
     case X509_V_ERR_SELF_SIGNED_CERT_IN_CHAIN:
-      return "the certificate is not signed by the identity CA " + ca_file +
-             " (it was issued by " + name_string(X509_get_issuer_name(cert)) + ")";
+      return "the certificate is not signed by the identity CA " + ca_file + " (it was issued by " +
+             name_string(X509_get_issuer_name(cert)) + ")";
     default:
       return std::string("the certificate does not verify against ") + ca_file + ": " +
              X509_verify_cert_error_string(err);
@@ -389,9 +389,8 @@ void check_identity(const IdentityFiles& f, const std::string& identity,
   check_chain(cert.get(), f.identity_certificate, id_ca.get(), f.identity_ca, now);
   const std::string subject = subject_string(cert.get());
   if (subject != subject_of(identity))
-    throw SecurityError(f.identity_certificate,
-                        "the certificate is for " + subject + ", this program is " +
-                            subject_of(identity));
+    throw SecurityError(f.identity_certificate, "the certificate is for " + subject +
+                                                    ", this program is " + subject_of(identity));
   KeyPtr key = load_key(f.private_key);
   const int type = EVP_PKEY_get_base_id(key.get());
   if (!(type == EVP_PKEY_EC || (type == EVP_PKEY_RSA && EVP_PKEY_get_bits(key.get()) == 2048)))
@@ -404,12 +403,12 @@ void check_identity(const IdentityFiles& f, const std::string& identity,
   }
   X509Ptr perm_ca = load_cert(f.permissions_ca);
   check_ca(perm_ca.get(), f.permissions_ca, now);
-  const std::string gov = verified_content(f.governance, perm_ca.get(), f.permissions_ca,
-                                           "governance");
+  const std::string gov =
+      verified_content(f.governance, perm_ca.get(), f.permissions_ca, "governance");
   if (const std::string p = detail::governance_problem(gov, o.domain, false); !p.empty())
     throw SecurityError(f.governance, p);
-  const std::string perms = verified_content(f.permissions, perm_ca.get(), f.permissions_ca,
-                                             "permissions");
+  const std::string perms =
+      verified_content(f.permissions, perm_ca.get(), f.permissions_ca, "permissions");
   if (const std::string p =
           detail::permissions_problem(perms, subject, needed, o.domain, o.exact, now);
       !p.empty())
@@ -426,7 +425,8 @@ std::set<std::string> identities_in(const std::string& dir, int& pairs, std::err
     const std::string n = e.path().filename().string();
     std::string id;
     for (const std::string suffix : {".cert.pem", ".key.pem", ".permissions.p7s"})
-      if (n.size() > suffix.size() && n.compare(n.size() - suffix.size(), suffix.size(), suffix) == 0)
+      if (n.size() > suffix.size() &&
+          n.compare(n.size() - suffix.size(), suffix.size(), suffix) == 0)
         id = n.substr(0, n.size() - suffix.size());
     if (id.empty()) continue;
     ids.insert(id);

@@ -23,7 +23,9 @@ class Parser {
   [[noreturn]] void fail(const std::string& why) const {
     throw std::runtime_error("XML: " + why + " (at byte " + std::to_string(pos_) + ")");
   }
-  bool at(const char* t) const { return s_.compare(pos_, std::char_traits<char>::length(t), t) == 0; }
+  bool at(const char* t) const {
+    return s_.compare(pos_, std::char_traits<char>::length(t), t) == 0;
+  }
   void skip_ws() {
     while (pos_ < s_.size() && std::isspace(static_cast<unsigned char>(s_[pos_]))) ++pos_;
   }
@@ -49,9 +51,9 @@ class Parser {
   }
   std::string name() {
     const std::size_t b = pos_;
-    while (pos_ < s_.size() && (std::isalnum(static_cast<unsigned char>(s_[pos_])) ||
-                                s_[pos_] == '_' || s_[pos_] == '-' || s_[pos_] == '.' ||
-                                s_[pos_] == ':'))
+    while (pos_ < s_.size() &&
+           (std::isalnum(static_cast<unsigned char>(s_[pos_])) || s_[pos_] == '_' ||
+            s_[pos_] == '-' || s_[pos_] == '.' || s_[pos_] == ':'))
       ++pos_;
     if (pos_ == b) fail("expected a name");
     return s_.substr(b, pos_ - b);
@@ -70,12 +72,18 @@ class Parser {
       const std::size_t semi = t.find(';', i);
       if (semi == std::string::npos) fail("an unterminated entity");
       const std::string e = t.substr(i + 1, semi - i - 1);
-      if (e == "lt") out += '<';
-      else if (e == "gt") out += '>';
-      else if (e == "amp") out += '&';
-      else if (e == "quot") out += '"';
-      else if (e == "apos") out += '\'';
-      else fail("unknown entity &" + e + ";");
+      if (e == "lt")
+        out += '<';
+      else if (e == "gt")
+        out += '>';
+      else if (e == "amp")
+        out += '&';
+      else if (e == "quot")
+        out += '"';
+      else if (e == "apos")
+        out += '\'';
+      else
+        fail("unknown entity &" + e + ";");
       i = semi;
     }
     return out;

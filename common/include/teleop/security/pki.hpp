@@ -70,10 +70,10 @@ IdentityFiles identity_files(const std::string& dir, const std::string& identity
 enum class DataProtection { kSign, kEncrypt };
 
 struct PkiOptions {
-  int pairs = 1;                 // leader-0..pairs-1, follower-0..pairs-1
-  double days = 365;             // validity of the identity certificates and permissions
-  double ca_days = 3650;         // validity of the two CAs
-  std::int64_t now_s = -1;       // "now" (Unix s), -1 = the clock; certificates start 1 min before
+  int pairs = 1;            // leader-0..pairs-1, follower-0..pairs-1
+  double days = 365;        // validity of the identity certificates and permissions
+  double ca_days = 3650;    // validity of the two CAs
+  std::int64_t now_s = -1;  // "now" (Unix s), -1 = the clock; certificates start 1 min before
   DataProtection data = DataProtection::kEncrypt;
   int domain_min = 0, domain_max = 230;  // domain ids the documents apply to
 };
