@@ -13,42 +13,38 @@ set_target_properties(dds_transport_test PROPERTIES
 gtest_discover_tests(dds_transport_test DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 120 RESOURCE_LOCK teleop_dds_domains)
 
-# The runtime's integration tests (issue 3, "Tests"): the real programs over loopback DDS,
-# each test on a domain of its own. RUN_SERIAL: three 1 kHz processes need the two cores
-# to themselves, or timing-based assertions (measured delays, watchdog) would depend on
-# whatever else ctest runs at the same moment.
+# The forged-sample publisher of the fault suite and the security tests.
 add_executable(sample_injector ${CMAKE_CURRENT_SOURCE_DIR}/sample_injector.cpp)
 target_link_libraries(sample_injector PRIVATE teleop::transport CLI11::CLI11 teleop_warnings)
 set_target_properties(sample_injector PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 
-add_executable(runtime_integration_test ${CMAKE_CURRENT_SOURCE_DIR}/runtime_integration_test.cpp)
-target_link_libraries(runtime_integration_test PRIVATE teleop::core nlohmann_json::nlohmann_json
-  GTest::gtest GTest::gtest_main Threads::Threads teleop_warnings)
-target_compile_definitions(runtime_integration_test PRIVATE
-  TELEOP_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
-  TELEOP_TEST_BIN_DIR="${CMAKE_BINARY_DIR}/tests"
-  TELEOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-set_target_properties(runtime_integration_test PROPERTIES
-  RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-add_dependencies(runtime_integration_test teleop teleop-leader teleop-follower teleop-channel
-  sample_injector)
-gtest_discover_tests(runtime_integration_test DISCOVERY_TIMEOUT 60
-  PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains)
+# teleop_program_test(NAME LIBS lib...): a GoogleTest binary that starts the real programs
+# (and sample_injector), each case a ctest of its own. RUN_SERIAL: three 1 kHz processes
+# need the two cores to themselves, or timing-based assertions (measured delays, watchdog)
+# would depend on whatever else ctest runs at the same moment; the lock keeps the DDS
+# domains of concurrent cases apart.
+function(teleop_program_test name)
+  cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
+  add_executable(${name} ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cpp)
+  target_link_libraries(${name} PRIVATE ${T_LIBS} nlohmann_json::nlohmann_json GTest::gtest
+    GTest::gtest_main Threads::Threads teleop_warnings)
+  target_compile_definitions(${name} PRIVATE
+    TELEOP_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+    TELEOP_TEST_BIN_DIR="${CMAKE_BINARY_DIR}/tests"
+    TELEOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  add_dependencies(${name} teleop teleop-leader teleop-follower teleop-channel sample_injector)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+    PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains)
+endfunction()
+
+# The runtime's integration tests (issue 3, "Tests"): the real programs over loopback DDS,
+# each test on a domain of its own.
+teleop_program_test(runtime_integration_test LIBS teleop::core)
 
 # The fault suite (issue 10): one fault per case against the real programs, forged samples
 # from sample_injector. Serial for the same reasons as the integration tests.
-add_executable(fault_suite_test ${CMAKE_CURRENT_SOURCE_DIR}/fault_suite_test.cpp)
-target_link_libraries(fault_suite_test PRIVATE teleop::util nlohmann_json::nlohmann_json GTest::gtest
-  GTest::gtest_main Threads::Threads teleop_warnings)
-target_compile_definitions(fault_suite_test PRIVATE
-  TELEOP_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
-  TELEOP_TEST_BIN_DIR="${CMAKE_BINARY_DIR}/tests"
-  TELEOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-set_target_properties(fault_suite_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-add_dependencies(fault_suite_test teleop teleop-leader teleop-follower teleop-channel
-  sample_injector)
-gtest_discover_tests(fault_suite_test DISCOVERY_TIMEOUT 60
-  PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains)
+teleop_program_test(fault_suite_test LIBS teleop::util)
 
 # Three hosts on one machine (issue 4, item 3; docs/deploy.md): deploy/netns/run.sh puts the
 # three programs in network namespaces of their own, joined by a bridge, and runs the paper
@@ -80,18 +76,7 @@ set_tests_properties(install_example PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE
 # the file and the reason), and the wire seen through an AF_PACKET socket in a network
 # namespace the test makes for itself (skipped without root). Serial like the other runtime
 # tests; its own domains (160..199, under the lock).
-add_executable(security_runtime_test ${CMAKE_CURRENT_SOURCE_DIR}/security_runtime_test.cpp)
-target_link_libraries(security_runtime_test PRIVATE teleop::security teleop::transport
-  nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main Threads::Threads teleop_warnings)
-target_compile_definitions(security_runtime_test PRIVATE
-  TELEOP_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
-  TELEOP_TEST_BIN_DIR="${CMAKE_BINARY_DIR}/tests"
-  TELEOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-set_target_properties(security_runtime_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-add_dependencies(security_runtime_test teleop teleop-leader teleop-follower teleop-channel
-  sample_injector)
-gtest_discover_tests(security_runtime_test DISCOVERY_TIMEOUT 60
-  PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains)
+teleop_program_test(security_runtime_test LIBS teleop::security teleop::transport)
 
 # The same three hosts with DDS Security (issue 13, test 6): a PKI from `teleop pki init`, each
 # host with only its own key (`teleop pki export`; the rest hidden from its program by a tmpfs
