@@ -67,8 +67,11 @@ set_tests_properties(runtime_netns_three_hosts PROPERTIES
 # example's build uses both cores.
 add_test(NAME install_example
   COMMAND ${PROJECT_SOURCE_DIR}/tests/install_example.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+# The example is compiled and linked with this build's flags: a sanitizer build
+# (scripts/test --sanitize) installs instrumented static libraries, which link only into
+# an instrumented program.
 set_tests_properties(install_example PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE
-  ENVIRONMENT CMAKE=${CMAKE_COMMAND}
+  ENVIRONMENT "CMAKE=${CMAKE_COMMAND};TELEOP_EXAMPLE_CXX_FLAGS=${CMAKE_CXX_FLAGS};TELEOP_EXAMPLE_LINKER_FLAGS=${CMAKE_EXE_LINKER_FLAGS}"
   RESOURCE_LOCK teleop_dds_domains)
 
 # DDS Security (issue 13; docs/security.md): the secure paper run against `teleop sim`, a

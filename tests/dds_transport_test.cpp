@@ -8,6 +8,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdlib>
+#include <memory>
 #include <string>
 #include <thread>
 
@@ -167,6 +168,39 @@ TEST(DdsTransport, FullCapacitySequencesRoundTrip) {
   }
   ASSERT_TRUE(ok);
   expect_equal(got, s);
+}
+
+// A writer that goes away unregisters its instance: the reader takes a key-only (invalid)
+// sample into one of its receive slots, and Cyclone resets that slot's sequences. The
+// next writer's full-capacity sample must still arrive whole, in the slot's own storage:
+// before the slots were re-bound after each take, Cyclone malloc'd new buffers there that
+// were never freed (the sanitizer build's LeakSanitizer fails this test on that).
+TEST(DdsTransport, SamplesAfterAWriterLeftArriveWhole) {
+  const int domain = fresh_domain();
+  // Declared first, destroyed last: the follower goes while the last leader is still
+  // there, so its last take was a valid sample (the condition of the leak).
+  std::unique_ptr<StateLink> leader;
+  auto follower = make_dds_state_link(follower_opts(domain, 4));
+  WireState got;
+  for (int round = 0; round < 3; ++round) {
+    SCOPED_TRACE(round);
+    leader = make_dds_state_link(leader_opts(domain, 4));
+    ASSERT_TRUE(leader->wait_matched(5s));
+    ASSERT_TRUE(follower->wait_matched(5s));
+    WireState s = make_sample(4, 0, 10 * (round + 1), teleop::transport::kMaxJoints);
+    s.n_force = teleop::transport::kMaxForce;
+    bool ok = false;
+    for (int attempt = 0; attempt < 10 && !ok; ++attempt) {
+      leader->publish(s);
+      ok = poll_until_seq(*follower, s.seq, got, 500ms);
+    }
+    ASSERT_TRUE(ok);
+    expect_equal(got, s);
+    if (round == 2) break;
+    leader.reset();  // unregisters pair 4's instance: an invalid sample at the follower
+    std::this_thread::sleep_for(200ms);
+    EXPECT_FALSE(follower->take_latest(got)) << "an invalid sample was handed on";
+  }
 }
 
 TEST(DdsTransport, IgnoresSamplesOfAnotherPair) {

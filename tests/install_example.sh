@@ -40,8 +40,14 @@ done
 step "configure and build examples/custom_controller against it"
 launcher=()
 command -v ccache >/dev/null 2>&1 && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+# The build's own compiler and linker flags (ctest passes them; empty in a plain build).
+flags=()
+[ -n "${TELEOP_EXAMPLE_CXX_FLAGS:-}" ] && flags+=(-DCMAKE_CXX_FLAGS="$TELEOP_EXAMPLE_CXX_FLAGS")
+[ -n "${TELEOP_EXAMPLE_LINKER_FLAGS:-}" ] &&
+  flags+=(-DCMAKE_EXE_LINKER_FLAGS="$TELEOP_EXAMPLE_LINKER_FLAGS"
+          -DCMAKE_SHARED_LINKER_FLAGS="$TELEOP_EXAMPLE_LINKER_FLAGS")
 run "$WORK/example-configure.log" "$CMAKE" -S "$EXSRC" -B "$EX" -DCMAKE_PREFIX_PATH="$PREFIX" \
-  "${launcher[@]}"
+  "${launcher[@]}" "${flags[@]}"
 run "$WORK/example-build.log" "$CMAKE" --build "$EX" -j2
 PLUGIN=$EX/custom_types.so
 [ -f "$PLUGIN" ] || fail "no plugin $PLUGIN"

@@ -350,9 +350,12 @@ class Capture {
       if (from.sll_pkttype == PACKET_OUTGOING) continue;
       std::size_t off = sizeof(ether_header);
       if (static_cast<std::size_t>(n) < off + sizeof(iphdr)) continue;
-      const auto* ip = reinterpret_cast<const iphdr*>(buf.data() + off);
-      if (ip->version != 4 || ip->protocol != IPPROTO_UDP) continue;
-      off += static_cast<std::size_t>(ip->ihl) * 4 + sizeof(udphdr);
+      // Copied out: the IP header after the 14-byte Ethernet header is not 4-byte aligned
+      // (UBSan: misaligned member access through a cast pointer).
+      iphdr ip{};
+      std::memcpy(&ip, buf.data() + off, sizeof ip);
+      if (ip.version != 4 || ip.protocol != IPPROTO_UDP) continue;
+      off += static_cast<std::size_t>(ip.ihl) * 4 + sizeof(udphdr);
       if (static_cast<std::size_t>(n) < off) continue;
       ++udp_;
       const unsigned char* p = buf.data() + off;

@@ -69,23 +69,53 @@ detail::Qos make_report_qos() {
   return qos;
 }
 
-// A receive slot: a generated sample whose sequences point into storage of our own,
-// set up once. _maximum = the IDL bound and _release = false tell the deserializer the
-// buffers are big enough and not its to free or grow: it writes _length and the values in
-// place, without allocating (a longer sequence from a misbehaving sender is truncated to
-// _maximum instead of reallocated).
-struct RxSlot {
-  teleop_idl_StateSample sample{};
-  std::array<double, kSeqBound> q{}, qd{}, tau{};
-  std::array<double, kForceBound> force{};
-};
-
 void bind_sequence(dds_sequence_double& seq, double* storage, std::uint32_t bound) {
   seq._buffer = storage;
   seq._maximum = bound;
   seq._length = 0;
   seq._release = false;
 }
+
+// A receive slot: a generated sample whose sequences point into storage of our own,
+// set up once. _maximum = the IDL bound and _release = false tell the deserializer the
+// buffers are big enough and not its to free or grow: it writes _length and the values in
+// place, without allocating (a longer sequence from a misbehaving sender is truncated to
+// _maximum instead of reallocated).
+//
+// Not so for an invalid sample (the key only: a writer unregistered or disposed the
+// instance, e.g. a peer exited): Cyclone 0.10 resets the sample's sequences to empty,
+// forgetting our buffers, and the next valid sample taken into that slot gets buffers
+// malloc'd by Cyclone, which nobody freed (LeakSanitizer found them in
+// RuntimeTest.InjectedBadSamplesAreRejectedAndCounted: 56 bytes per slot) and which are
+// grown again on the listener thread. rebind() after every take puts our storage back.
+struct RxSlot {
+  teleop_idl_StateSample sample{};
+  std::array<double, kSeqBound> q{}, qd{}, tau{};
+  std::array<double, kForceBound> force{};
+
+  void bind() noexcept {
+    bind_sequence(sample.q, q.data(), kSeqBound);
+    bind_sequence(sample.qd, qd.data(), kSeqBound);
+    bind_sequence(sample.tau, tau.data(), kSeqBound);
+    bind_sequence(sample.force, force.data(), kForceBound);
+  }
+  // Puts back whichever sequence no longer points at its storage, freeing what the
+  // deserializer put there instead. Four pointer compares when nothing moved.
+  void rebind() noexcept {
+    rebind_sequence(sample.q, q.data(), kSeqBound);
+    rebind_sequence(sample.qd, qd.data(), kSeqBound);
+    rebind_sequence(sample.tau, tau.data(), kSeqBound);
+    rebind_sequence(sample.force, force.data(), kForceBound);
+  }
+
+ private:
+  static void rebind_sequence(dds_sequence_double& seq, double* storage,
+                              std::uint32_t bound) noexcept {
+    if (seq._buffer == storage && seq._maximum == bound && !seq._release) return;
+    if (seq._release && seq._buffer != nullptr && seq._buffer != storage) dds_free(seq._buffer);
+    bind_sequence(seq, storage, bound);
+  }
+};
 
 // For writing: the sequences borrow the caller's arrays. dds_write only reads the sample
 // (it serializes a copy), so pointing the non-const _buffer at const data is safe; and
@@ -204,12 +234,8 @@ class DdsStateReader final : public ListenerReader<DdsStateReader> {
                  const std::string& name, StateHandler h)
       : handler_(std::move(h)), rx_(kTakeBatch) {
     for (std::size_t i = 0; i < kTakeBatch; ++i) {
-      RxSlot& s = rx_[i];
-      bind_sequence(s.sample.q, s.q.data(), kSeqBound);
-      bind_sequence(s.sample.qd, s.qd.data(), kSeqBound);
-      bind_sequence(s.sample.tau, s.tau.data(), kSeqBound);
-      bind_sequence(s.sample.force, s.force.data(), kForceBound);
-      rx_ptrs_[i] = &s.sample;
+      rx_[i].bind();
+      rx_ptrs_[i] = &rx_[i].sample;
     }
     create(participant, topic, qos, name);  // last: the listener may fire at once
   }
@@ -225,11 +251,14 @@ class DdsStateReader final : public ListenerReader<DdsStateReader> {
       if (n <= 0) return;
       const std::int64_t now = realtime_now_ns();
       for (dds_return_t i = 0; i < n; ++i) {
+        RxSlot& slot = rx_[static_cast<std::size_t>(i)];
         // Invalid samples only carry a dispose/unregister notification and the key.
-        if (!infos_[static_cast<std::size_t>(i)].valid_data) continue;
-        copy_out(rx_[static_cast<std::size_t>(i)].sample, ws_);
-        ws_.t_receive_ns = now;
-        handler_(ws_);
+        if (infos_[static_cast<std::size_t>(i)].valid_data) {
+          copy_out(slot.sample, ws_);
+          ws_.t_receive_ns = now;
+          handler_(ws_);
+        }
+        slot.rebind();
       }
       if (static_cast<std::size_t>(n) < kTakeBatch) return;
     }
