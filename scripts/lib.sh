@@ -58,7 +58,10 @@ teleop_sanitize() {
       ;;
     thread)
       flags="-fsanitize=thread -fno-omit-frame-pointer"
-      export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$TELEOP_ROOT/tests/tsan.supp"
+      # ignore_noninstrumented_modules: no race reports from inside Debian's (uninstrumented)
+      # DDS libraries, whose locks TSan still sees (tests/tsan.supp says why not
+      # called_from_lib).
+      export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:ignore_noninstrumented_modules=1:suppressions=$TELEOP_ROOT/tests/tsan.supp"
       ;;
     *)
       echo "scripts/test: --sanitize: expected address,undefined or thread, got '$list'" >&2

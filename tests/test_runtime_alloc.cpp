@@ -11,6 +11,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <filesystem>
 #include <fstream>
 #include <list>
 #include <map>
@@ -152,6 +153,15 @@ struct PairRun {
   std::thread leader, follower;
 };
 
+// A run whose set-up took longer than its lead time ends before the endpoints matched:
+// no tick ran, both exit 1 and write no <role>.json ("the run ... was over before the DDS
+// endpoints matched"). Only that case is retried; any other failure is reported.
+bool set_up_too_late(const PairRun& run, const std::filesystem::path& dir) {
+  return run.rc_leader == 1 && run.rc_follower == 1 &&
+         !std::filesystem::exists(dir / "leader.json") &&
+         !std::filesystem::exists(dir / "follower.json");
+}
+
 class RuntimeAlloc : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(RuntimeAlloc, SteadyStateLoopsAllocateNothing) {
@@ -165,12 +175,14 @@ TEST_P(RuntimeAlloc, SteadyStateLoopsAllocateNothing) {
   // The count proves something only if both loops had started before 0.15 s (their first
   // tick is in the JSON): on a loaded machine the set-up can run late, into the window,
   // and then the run is repeated with a longer lead time.
-  for (int attempt = 0; attempt < 4; ++attempt) {
+  // The lead time triples with each attempt (0.3 to 8.1 s): under ThreadSanitizer on the
+  // loaded 2-core VM the set-up took 3.5 s.
+  double lead = 0.3;
+  for (int attempt = 0; attempt < 4; ++attempt, lead *= 3.0) {
     SCOPED_TRACE("attempt " + std::to_string(attempt));
     teleop::testing::TempDir dir;
     auto bus = std::make_shared<MemoryBus>();
-    const runtime::EndpointRunOptions o =
-        test_options(dir.path().string(), 0.3 + 0.5 * attempt, 0.6);
+    const runtime::EndpointRunOptions o = test_options(dir.path().string(), lead, 0.6);
     PairRun run(s, o, bus);
     auto sleep_until = [&](double t) {
       std::this_thread::sleep_for(std::chrono::nanoseconds(
@@ -183,6 +195,7 @@ TEST_P(RuntimeAlloc, SteadyStateLoopsAllocateNothing) {
     g_counting = false;
     const long counted = g_allocations.load();
     run.join();
+    if (set_up_too_late(run, dir.path())) continue;
     EXPECT_EQ(run.rc_leader, 0);
     EXPECT_EQ(run.rc_follower, 0);
     const auto json_of = [&](const char* f) {
@@ -211,10 +224,18 @@ TEST(RuntimePublish, RefusedWritesAreCounted) {
   config::Scenario s = config::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/config/paper.json");
   auto bus = std::make_shared<MemoryBus>();
   bus->refused_topic = transport::kLeaderStateTopic;
-  PairRun run(s, test_options(dir.path().string(), 1.0, 0.3), bus);  // ample set-up time
-  run.join();
-  EXPECT_EQ(run.rc_leader, 0);
-  EXPECT_EQ(run.rc_follower, 0);
+  // Ample set-up time, and more if it was not enough (sanitizer builds on a loaded VM).
+  int rc_leader = -1, rc_follower = -1;
+  for (double lead = 1.0; lead < 30.0; lead *= 3.0) {
+    PairRun run(s, test_options(dir.path().string(), lead, 0.3), bus);
+    run.join();
+    rc_leader = run.rc_leader;
+    rc_follower = run.rc_follower;
+    if (!set_up_too_late(run, dir.path())) break;
+  }
+  EXPECT_EQ(rc_leader, 0);
+  EXPECT_EQ(rc_follower, 0);
+  ASSERT_TRUE(std::filesystem::exists(dir.path() / "leader.json")) << "no run started in time";
   const nlohmann::json lj = nlohmann::json::parse(std::ifstream(dir.path() / "leader.json"));
   const nlohmann::json fj = nlohmann::json::parse(std::ifstream(dir.path() / "follower.json"));
   // Every sample it tried; ticks far behind their deadline (a loaded machine) are not tried.
