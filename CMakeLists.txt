@@ -5,6 +5,9 @@ option(TELEOP_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(TELEOP_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(TELEOP_FUZZ "Build the fuzz targets with libFuzzer, ASan and UBSan (clang; scripts/fuzz)" OFF)
 option(TELEOP_WERROR "Treat compiler warnings as errors (scripts/test and scripts/demo set it)" OFF)
+# A second transport, Fast DDS, interoperating with Cyclone DDS on the wire (docs/transport.md):
+# needs libfastrtps-dev and fastddsgen (with a Java runtime); scripts/test and scripts/demo set it.
+option(TELEOP_WITH_FASTDDS "Build the Fast DDS transport (--transport fastdds)" OFF)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -25,6 +28,11 @@ find_package(Threads REQUIRED)
 # The distributed runtime (idl/, transport, the three programs) is the product: required.
 find_package(CycloneDDS REQUIRED)
 find_package(OpenSSL 3 REQUIRED)  # libcrypto: the PKI of DDS Security (docs/security.md)
+if(TELEOP_WITH_FASTDDS)
+  find_package(fastcdr REQUIRED)
+  find_package(fastrtps 2.9 REQUIRED)
+  find_program(FASTDDSGEN fastddsgen REQUIRED)
+endif()
 
 if(TELEOP_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")

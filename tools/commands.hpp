@@ -1,6 +1,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -34,5 +35,9 @@ std::vector<std::string> controller_list(const std::string& spec, const std::str
 /// loops' and the channel's counters of the "runtime" object, wall = real run time (s).
 void print_run_result(const std::string& controller, const runtime::MergedLogs& m,
                       const nlohmann::json& rt, double wall);
+/// teleop run --transport: "cyclonedds" or "fastdds" for the three programs, or
+/// "leader=fastdds,channel=cyclonedds,..." (a role not named: cyclonedds). The map has the
+/// keys leader, channel, follower. Throws std::invalid_argument with the reason.
+std::map<std::string, std::string> parse_transport_spec(const std::string& spec);
 
 }  // namespace teleop::tools

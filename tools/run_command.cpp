@@ -36,6 +36,7 @@
 #include "teleop/runtime/run_logs.hpp"
 #include "teleop/security/pki.hpp"
 #include "teleop/transport/dds_state_link.hpp"
+#include "teleop/transport/transport_factory.hpp"
 #include "teleop/transport/transport.hpp"
 
 #ifndef TELEOP_SOURCE_DIR
@@ -56,6 +57,9 @@ constexpr const char* kCmd = "teleop run";
 // Between launching the programs and t = 0: process start and DDS discovery on loopback
 // take well under a second; the rest is margin for a loaded 2-core machine.
 constexpr std::int64_t kStartDelayNs = 2'000'000'000;
+// With a Fast DDS program in the run: discovery across vendors took about 1 s here (Cyclone
+// with Cyclone 5-9 ms; docs/transport.md), so one more second of margin.
+constexpr std::int64_t kStartDelayFastDdsNs = 3'000'000'000;
 // How long the programs may take beyond start + duration before they are told to stop
 // (the match timeout of the programs is 10 s), and how long after SIGINT before SIGKILL.
 constexpr double kOverrunGraceS = 20.0;
@@ -74,6 +78,8 @@ struct RunOptions {
   int domain = -1;
   int pairs = 1;
   std::string dds_config;
+  std::string fastdds_config;  // --fastdds-config: the Fast DDS XML profile file
+  std::string transport = "cyclonedds";  // --transport: one name, or role=name,...
   std::string cpus;      // --cpus, passed on to the three programs
   int rx_priority = -1;  // --rx-priority, passed on; -1 = the programs' default
   std::string security;  // --security DIR: an existing PKI, passed on
@@ -156,11 +162,11 @@ fs::path exe_dir() {
 // The loopback configuration: installed, <prefix>/bin/teleop →
 // <prefix>/share/teleop/config/dds/loopback.xml; else the source tree's beside the build
 // tree (build/bin/teleop → config/dds/loopback.xml); else where this was compiled from.
-fs::path default_dds_config(const fs::path& bin) {
+fs::path default_dds_config(const fs::path& bin, const char* file = "loopback.xml") {
   std::error_code ec;
-  for (const fs::path& p : {bin / ".." / TELEOP_INSTALL_DATADIR / "config" / "dds" / "loopback.xml",
-                            bin / ".." / ".." / "config" / "dds" / "loopback.xml",
-                            fs::path(TELEOP_SOURCE_DIR) / "config" / "dds" / "loopback.xml"}) {
+  for (const fs::path& p : {bin / ".." / TELEOP_INSTALL_DATADIR / "config" / "dds" / file,
+                            bin / ".." / ".." / "config" / "dds" / file,
+                            fs::path(TELEOP_SOURCE_DIR) / "config" / "dds" / file}) {
     if (!p.empty() && fs::is_regular_file(p, ec)) return fs::weakly_canonical(p, ec);
   }
   return {};
@@ -309,6 +315,49 @@ void print_progress(const StatusBoard& board, int pairs, double run_time, double
   }
 }
 
+}  // namespace
+
+// --transport of teleop run: "cyclonedds", "fastdds" (every program), or a comma-separated
+// list of role=name for leader, channel and follower (a role not named: cyclonedds).
+// Throws std::invalid_argument with the reason.
+std::map<std::string, std::string> parse_transport_spec(const std::string& spec) {
+  const std::vector<std::string> names = transport::transport_names();
+  const auto known = [&](const std::string& n) {
+    return std::find(names.begin(), names.end(), n) != names.end();
+  };
+  std::map<std::string, std::string> m{
+      {"leader", transport::kCycloneDds}, {"channel", transport::kCycloneDds},
+      {"follower", transport::kCycloneDds}};
+  if (spec.find('=') == std::string::npos) {
+    if (!known(spec))
+      throw std::invalid_argument("expected cyclonedds, fastdds or role=name,...; got '" + spec +
+                                  "'");
+    for (auto& [role, t] : m) t = spec;
+    return m;
+  }
+  std::map<std::string, bool> seen;
+  std::size_t from = 0;
+  while (from <= spec.size()) {
+    const std::size_t comma = std::min(spec.find(',', from), spec.size());
+    const std::string item = spec.substr(from, comma - from);
+    const std::size_t eq = item.find('=');
+    const std::string role = eq == std::string::npos ? item : item.substr(0, eq);
+    const std::string name = eq == std::string::npos ? "" : item.substr(eq + 1);
+    if (m.count(role) == 0)
+      throw std::invalid_argument("'" + item + "': the role must be leader, channel or follower");
+    if (seen[role]) throw std::invalid_argument("'" + role + "' given twice");
+    seen[role] = true;
+    if (!known(name))
+      throw std::invalid_argument("'" + item + "': expected " + role + "=cyclonedds or " + role +
+                                  "=fastdds");
+    m[role] = name;
+    from = comma + 1;
+  }
+  return m;
+}
+
+namespace {
+
 int run_distributed(const RunOptions& o) {
   // --- configuration: the scenario exactly as the three programs will see it -------------
   std::vector<std::string> sets = o.sets;
@@ -386,6 +435,55 @@ int run_distributed(const RunOptions& o) {
   ::setenv("CYCLONEDDS_URI", uri.c_str(), 1);
   const int domain = o.domain >= 0 ? o.domain : fresh_domain();
 
+  // Transports: one per program (docs/transport.md). Fast DDS's profile file: --fastdds-config,
+  // else the caller's TELEOP_FASTDDS_PROFILES, else config/dds/fastdds-loopback.xml.
+  std::map<std::string, std::string> transports;
+  try {
+    transports = parse_transport_spec(o.transport);
+  } catch (const std::invalid_argument& e) {
+    std::cerr << kCmd << ": --transport: " << e.what() << "\n";
+    return kExitUsage;
+  }
+  bool any_fastdds = false;
+  for (const auto& [role, t] : transports) {
+    if (!transport::transport_built(t)) {
+      std::cerr << kCmd << ": --transport " << role << "=" << t
+                << ": not in this build (configure with -DTELEOP_WITH_FASTDDS=ON)\n";
+      return kExitUsage;
+    }
+    any_fastdds = any_fastdds || t == transport::kFastDds;
+  }
+  if (!o.fastdds_config.empty()) {
+    std::error_code ec;
+    if (!fs::is_regular_file(o.fastdds_config, ec)) {
+      std::cerr << kCmd << ": --fastdds-config " << o.fastdds_config << ": no such file\n";
+      return kExitUsage;
+    }
+    ::setenv(transport::kFastDdsProfilesEnv,
+             fs::absolute(o.fastdds_config).lexically_normal().string().c_str(), 1);
+  } else if (any_fastdds && transport::transport_config(transport::kFastDds).empty()) {
+    const fs::path p = default_dds_config(bin, "fastdds-loopback.xml");
+    if (p.empty()) {
+      std::cerr << kCmd << ": config/dds/fastdds-loopback.xml not found beside " << bin.string()
+                << "; pass --fastdds-config FILE or set " << transport::kFastDdsProfilesEnv
+                << "\n";
+      return kExitUsage;
+    }
+    ::setenv(transport::kFastDdsProfilesEnv, p.string().c_str(), 1);
+  }
+  if (any_fastdds) {
+    const std::string problem = transport::transport_environment_problem(transport::kFastDds);
+    if (!problem.empty()) {
+      std::cerr << kCmd << ": --transport: " << problem << "\n";
+      return kExitUsage;
+    }
+  }
+  const std::string transport_note =
+      "transport leader=" + transports["leader"] + " channel=" + transports["channel"] +
+      " follower=" + transports["follower"] +
+      (any_fastdds ? " (Fast DDS profile " + transport::transport_config(transport::kFastDds) + ")"
+                   : "");
+
   // DDS Security: --secure makes a PKI for this run, --security DIR names one, else the
   // config's security.dir; the programs get the directory and check their credentials.
   if (o.secure && !o.security.empty()) {
@@ -399,6 +497,12 @@ int run_distributed(const RunOptions& o) {
                                                              : security::DataProtection::kEncrypt))
       return 1;
     security_dir = throwaway.dir();
+  }
+  if (any_fastdds && !security_dir.empty()) {
+    std::cerr << kCmd << ": --transport " << o.transport
+              << ": DDS Security (--secure, --security, security.dir) is implemented for "
+                 "cyclonedds only\n";
+    return kExitUsage;
   }
   const std::string security_note =
       security_dir.empty()
@@ -427,9 +531,10 @@ int run_distributed(const RunOptions& o) {
 
   if (!o.quiet)
     std::fprintf(stderr,
-                 "%s: %s, %s, %.1f s, %d pair(s); DDS domain %d, %s%s; logs and results in %s\n",
+                 "%s: %s, %s, %.1f s, %d pair(s); DDS domain %d, %s%s; %s; logs and results in "
+                 "%s\n",
                  kCmd, s.name.c_str(), controller.c_str(), s.duration, o.pairs, domain, uri.c_str(),
-                 security_note.c_str(), out.string().c_str());
+                 security_note.c_str(), transport_note.c_str(), out.string().c_str());
 
   // --- watch: our own participant on the run's domain, teleop/status only ----------------
   // With security, as the identity "monitor", which may read teleop/status and nothing else.
@@ -437,7 +542,8 @@ int run_distributed(const RunOptions& o) {
   std::unique_ptr<transport::Bus> bus;
   std::unique_ptr<transport::Subscription> status_sub;
   try {
-    bus = runtime::make_program_bus(kCmd, security_dir, domain, s.runtime.history_depth,
+    // The channel's transport: every program talks to it, whatever the mix.
+    bus = runtime::make_program_bus(kCmd, transports["channel"], security_dir, domain, s.runtime.history_depth,
                                     security::kMonitorIdentity, security::monitor_access());
     if (bus)
       status_sub =
@@ -457,7 +563,8 @@ int run_distributed(const RunOptions& o) {
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
 
-  const std::int64_t start_at = realtime_ns() + kStartDelayNs;
+  const std::int64_t start_at =
+      realtime_ns() + (any_fastdds ? kStartDelayFastDdsNs : kStartDelayNs);
   std::vector<std::string> common{"--config", o.config};
   // The programs load the same plugins (absolute: they may run elsewhere than here).
   for (const std::string& p : o.plugins)
@@ -496,6 +603,7 @@ int run_distributed(const RunOptions& o) {
   bool launch_failed = false;
   for (Child& c : children) {
     std::vector<std::string> args = common;
+    args.insert(args.end(), {"--transport", transports[c.role]});
     if (c.role == "channel") {
       args.push_back("--out");
       args.push_back(out.string());
@@ -751,6 +859,13 @@ Action add_run_command(CLI::App& app) {
   app.add_option("--dds-config", o->dds_config,
                  "Cyclone DDS configuration file (default: $CYCLONEDDS_URI if set, else "
                  "config/dds/loopback.xml)");
+  app.add_option("--transport", o->transport,
+                 "DDS implementation: cyclonedds (default) or fastdds for all three programs, or "
+                 "per program, e.g. leader=fastdds,channel=cyclonedds,follower=fastdds (a program "
+                 "not named: cyclonedds; docs/transport.md)");
+  app.add_option("--fastdds-config", o->fastdds_config,
+                 "Fast DDS XML profile file (default: $TELEOP_FASTDDS_PROFILES if set, else "
+                 "config/dds/fastdds-loopback.xml)");
   app.add_option("--cpus", o->cpus,
                  "CPUs the three programs run on, as taskset -c takes them (e.g. 0: a pair's "
                  "whole chain on one CPU, so that no sample has to wake a thread on another, "

@@ -35,6 +35,7 @@
 #include "teleop/runtime/program_bus.hpp"
 #include "teleop/transport/dds_state_link.hpp"
 #include "teleop/transport/transport.hpp"
+#include "teleop/transport/transport_factory.hpp"
 
 namespace teleop::runtime {
 namespace {
@@ -152,7 +153,7 @@ nlohmann::json direction_json(const StreamCounters& c,
 
 std::string topic_hint(const char* topic, const char* program, int domain) {
   return std::string(topic) + " (is " + program + " running on domain " + std::to_string(domain) +
-         " with the same CYCLONEDDS_URI?)";
+         " with a matching CYCLONEDDS_URI / TELEOP_FASTDDS_PROFILES?)";
 }
 
 }  // namespace
@@ -265,7 +266,7 @@ int run_channel(const ProgramOptions& o, const config::Scenario& sc,
   }
 
   if (!o.quiet) {
-    std::cerr << kProgram << ": domain " << o.domain << ", " << n_pairs << " pair(s), forward "
+    std::cerr << kProgram << ": " << o.transport << ", domain " << o.domain << ", " << n_pairs << " pair(s), forward "
               << sc.forward.type << " (max " << core.upper_bound(Direction::kForward) << " s, loss "
               << sc.forward.loss.model << "), backward " << sc.backward.type << " (max "
               << core.upper_bound(Direction::kBackward) << " s, loss " << sc.backward.loss.model
@@ -389,6 +390,9 @@ int run_channel(const ProgramOptions& o, const config::Scenario& sc,
 
   // Stop: no new samples, then no new releases.
   const std::int64_t stopped = monotonic_ns();
+  std::uint64_t over_bound = 0;  // dropped by the transport (Fast DDS: sequence over its bound)
+  for (const auto* v : {&leader_in, &follower_in})
+    for (const auto& r : *v) over_bound += r->malformed();
   leader_in.clear();
   follower_in.clear();
   releaser.stop();
@@ -405,6 +409,8 @@ int run_channel(const ProgramOptions& o, const config::Scenario& sc,
 
   nlohmann::json j;
   j["role"] = "channel";
+  j["transport"] = o.transport;
+  j["transport_config"] = transport::transport_config(o.transport);
   j["pairs"] = core.pairs();
   j["duration_s"] = static_cast<double>(stopped - relay.t0_mono_ns) * 1e-9;
   j["requested_duration_s"] = o.duration;
@@ -413,6 +419,7 @@ int run_channel(const ProgramOptions& o, const config::Scenario& sc,
   j["start_at_ns"] = t0_real;
   j["clock_sync"] = sc.runtime.clock_sync ? "synchronized" : "none";
   j["ignored_other_pairs"] = core.ignored();
+  j["rejected_over_bound"] = over_bound;
   j["overruns"] = relay.overruns;
   j["publish_failures"] = relay.publish_failures;
   j["report_failures"] = report_failures;
@@ -453,7 +460,8 @@ int channel_main(int argc, char** argv) {
       "teleop-channel - the emulated network between teleop-leader and teleop-follower.\n"
       "Relays teleop/leader/state -> teleop/leader/state/delayed and teleop/follower/state -> "
       "teleop/follower/state/delayed with the scenario's delay profiles (r - d(r) = a), loss "
-      "and duplication; reports on teleop/channel/stats. Needs CYCLONEDDS_URI."};
+      "and duplication; reports on teleop/channel/stats. Needs CYCLONEDDS_URI (--transport "
+      "cyclonedds) or TELEOP_FASTDDS_PROFILES (--transport fastdds)."};
   ProgramOptions o;
   add_program_options(app, o, /*multi_pair=*/true);
   try {
@@ -468,11 +476,13 @@ int channel_main(int argc, char** argv) {
   }
   config::Scenario sc;
   if (!load_program_scenario(kProgram, o, sc)) return kExitUsage;
-  if (!check_dds_environment(kProgram)) return kExitUsage;
+  if (!check_transport(kProgram, o.transport, security_dir(o.security, sc.security.dir)))
+    return kExitUsage;
   const std::atomic<bool>& stop = install_stop_signals();
   // One identity, "channel", serves every pair on its command line (docs/security.md).
   std::shared_ptr<transport::Bus> bus = make_program_bus(
-      kProgram, security_dir(o.security, sc.security.dir), o.domain, sc.runtime.history_depth,
+      kProgram, o.transport, security_dir(o.security, sc.security.dir), o.domain,
+      sc.runtime.history_depth,
       security::kChannelIdentity, security::channel_access(o.pairs));
   if (!bus) return kExitDds;
   try {

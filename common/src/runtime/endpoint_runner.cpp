@@ -17,6 +17,7 @@
 #include "teleop/sim/energy_monitor.hpp"
 #include "teleop/sim/simulation.hpp"
 #include "teleop/transport/dds_state_link.hpp"
+#include "teleop/transport/transport_factory.hpp"
 
 namespace teleop::runtime {
 namespace {
@@ -261,7 +262,8 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
     std::cerr << program << ": no DDS peer within " << o.match_timeout << " s: " << out_topic
               << " has no reader or " << in_topic
               << " no writer (is teleop-channel running on the same domain with the same "
-                 "CYCLONEDDS_URI?)\n";
+                 "DDS configuration? Cyclone and Fast DDS programs need the matching "
+                 "CYCLONEDDS_URI and TELEOP_FASTDDS_PROFILES)\n";
     log->close();
     return kExitDds;
   }
@@ -317,9 +319,9 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
       status_report(r);
       if (!o.quiet && tick % 10 == 0) {
         std::fprintf(stderr,
-                     "%s: t=%.1f s %s coupling=%.2f delay=%.1f ms error=%.4f rad "
+                     "%s [%s]: t=%.1f s %s coupling=%.2f delay=%.1f ms error=%.4f rad "
                      "rejected=%llu lost=%llu overruns=%llu%s%s\n",
-                     program.c_str(), r.run_time_s, transport::wire_mode_name(r.mode), r.coupling,
+                     program.c_str(), o.transport.c_str(), r.run_time_s, transport::wire_mode_name(r.mode), r.coupling,
                      r.measured_delay_s * 1e3, r.tracking_error,
                      static_cast<unsigned long long>(r.rejected),
                      static_cast<unsigned long long>(r.lost),
@@ -459,6 +461,8 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
 
   nlohmann::json j;
   j["role"] = role;
+  j["transport"] = o.transport;
+  j["transport_config"] = transport::transport_config(o.transport);
   j["pair"] = o.pair;
   j["session"] = std::to_string(tx.session);  // a string: JSON numbers lose 64-bit ids
   j["controller"] = type;
@@ -479,6 +483,8 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
     rej[reject_reason_name(static_cast<RejectReason>(r))] =
         protocol.count(static_cast<RejectReason>(r));
   rej["mailbox_overflow"] = link->overflowed();
+  // Dropped by the transport before any check (a sequence over its IDL bound, Fast DDS only).
+  rej["over_bound"] = link->malformed();
   j["rejected"] = rej;
   j["accepted"] = protocol.accepted();
   j["lost"] = protocol.lost();
@@ -552,10 +558,11 @@ int endpoint_main(int argc, char** argv, control::Role role) {
   const std::atomic<bool>& stop = install_stop_signals();
   config::Scenario s;
   if (!load_program_scenario(program.c_str(), po, s)) return kExitUsage;
-  if (!check_dds_environment(program.c_str())) return kExitUsage;
+  if (!check_transport(program.c_str(), po.transport, security_dir(po.security, s.security.dir)))
+    return kExitUsage;
   const std::uint32_t pair = po.pairs.front();
   std::shared_ptr<transport::Bus> bus = make_program_bus(
-      program.c_str(), security_dir(po.security, s.security.dir), po.domain,
+      program.c_str(), po.transport, security_dir(po.security, s.security.dir), po.domain,
       s.runtime.history_depth,
       is_leader ? security::leader_identity(pair) : security::follower_identity(pair),
       is_leader ? security::leader_access(pair) : security::follower_access(pair));
@@ -571,6 +578,7 @@ int endpoint_main(int argc, char** argv, control::Role role) {
   o.rt_priority = po.rt_priority;
   o.rx_priority = receive_priority(po.rt_priority, po.rx_priority);
   o.spin_us = po.spin_us;
+  o.transport = po.transport;
   try {
     return run_endpoint(s, o, bus, stop);
   } catch (const std::exception& e) {

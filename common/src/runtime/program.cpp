@@ -19,6 +19,8 @@
 #include <system_error>
 #include <vector>
 
+#include "teleop/transport/transport_factory.hpp"
+
 namespace teleop::runtime {
 namespace {
 
@@ -90,6 +92,11 @@ void add_program_options(CLI::App& app, ProgramOptions& o, bool multi_pair) {
                  "init/export; docs/security.md); default: the config's security.dir, none if "
                  "unset")
       ->type_name("DIR");
+  app.add_option("--transport", o.transport,
+                 "DDS implementation of this program: cyclonedds (default) or fastdds; either "
+                 "talks to the other on the wire (docs/transport.md). Fast DDS reads the profile "
+                 "file named by TELEOP_FASTDDS_PROFILES, Cyclone the file in CYCLONEDDS_URI")
+      ->check(CLI::IsMember(transport::transport_names()));
   app.add_flag("--quiet", o.quiet, "no progress output on stderr");
 }
 
@@ -340,6 +347,29 @@ bool check_dds_environment(const char* program) {
                  "a copy of config/dds/lan.xml (separate machines)\n";
     return false;
   }
+  return true;
+}
+
+bool check_transport(const char* program, const std::string& transport,
+                     const std::string& security_dir) {
+  if (!transport::transport_built(transport)) {
+    std::cerr << program << ": --transport " << transport
+              << ": not in this build (configure with -DTELEOP_WITH_FASTDDS=ON)\n";
+    return false;
+  }
+  if (transport != transport::kCycloneDds && !security_dir.empty()) {
+    std::cerr << program << ": --transport " << transport
+              << ": DDS Security (--security, security.dir) is implemented for cyclonedds only\n";
+    return false;
+  }
+  const std::string problem = transport::transport_environment_problem(transport);
+  if (!problem.empty()) {
+    std::cerr << program << ": --transport " << transport << ": " << problem << "\n";
+    return false;
+  }
+  // Always, --quiet or not: the logs of a run say which vendor and which file each program used.
+  std::cerr << program << ": transport " << transport << ", configuration "
+            << transport::transport_config(transport) << "\n";
   return true;
 }
 

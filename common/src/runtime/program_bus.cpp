@@ -4,7 +4,7 @@
 
 namespace teleop::runtime {
 
-std::unique_ptr<transport::Bus> make_program_bus(const char* program,
+std::unique_ptr<transport::Bus> make_program_bus(const char* program, const std::string& transport,
                                                  const std::string& security_dir, int domain,
                                                  int history_depth, const std::string& identity,
                                                  const std::vector<security::TopicAccess>& needed) {
@@ -23,7 +23,7 @@ std::unique_ptr<transport::Bus> make_program_bus(const char* program,
                    f.permissions_ca, f.governance,           f.permissions};
   }
   try {
-    return transport::make_dds_bus(bo);
+    return transport::make_bus(transport, bo);
   } catch (const transport::DdsError& e) {
     std::cerr << program << ": " << e.what() << "\n";
     return nullptr;

@@ -436,6 +436,18 @@ json runtime_summary_json(const std::string& leader_json, const std::string& fol
     }
   }
   rt["channel"] = channel;
+  // Which DDS implementation each program ran on (docs/transport.md); missing files were
+  // warned about above.
+  json transports = json::object();
+  std::vector<std::string> again;
+  for (const auto& [role, file] :
+       {std::pair<const char*, const std::string&>{"leader", leader_json},
+        {"follower", follower_json}, {"channel", channel_json}}) {
+    const json f = read_json_file(file, again);
+    if (f.is_object() && f.contains("transport") && f["transport"].is_string())
+      transports[role] = f["transport"];
+  }
+  rt["transport"] = transports;
   return rt;
 }
 

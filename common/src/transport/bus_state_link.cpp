@@ -64,6 +64,7 @@ class BusStateLink final : public StateLink {
   std::uint64_t overflowed() const noexcept override {
     return overflowed_.load(std::memory_order_relaxed);
   }
+  std::uint64_t malformed() const noexcept override { return reader_->malformed(); }
 
  private:
   // On the transport's receive thread: the only producer of the mailbox.

@@ -26,6 +26,7 @@ struct EndpointRunOptions {
   int rt_priority = 80;  // SCHED_FIFO priority of the loop thread, 0 = none
   int rx_priority = 80;  // of Cyclone's receive threads (receive_priority()), 0 = none
   int spin_us = 0;       // wake spin_us early and busy-wait to the deadline
+  std::string transport = "cyclonedds";  // the bus's transport, for the logs and <role>.json
 };
 
 /// Runs one endpoint until the duration is over or *stop is set; writes the CSV (every

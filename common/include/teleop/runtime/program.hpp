@@ -33,6 +33,7 @@ struct ProgramOptions {
   int spin_us = 0;                      // endpoints: sleep to deadline − spin, then busy-wait
   std::string cpus;                     // --cpus: CPU list of the process ("" = all)
   std::string security;                 // --security DIR: DDS Security PKI ("" = config's)
+  std::string transport = "cyclonedds";  // --transport: cyclonedds | fastdds (transport_factory)
   bool quiet = false;
 };
 
@@ -111,5 +112,13 @@ std::int64_t monotonic_from_realtime(std::int64_t realtime_ns_value) noexcept;
 /// (programs refuse to run on Cyclone's default configuration, which would use the
 /// machine's external interface). Returns false with a message if unset.
 bool check_dds_environment(const char* program);
+
+/// The --transport check of the three programs (docs/transport.md): the transport is built in,
+/// its configuration is the project's own (transport_environment_problem: CYCLONEDDS_URI, or
+/// TELEOP_FASTDDS_PROFILES and no Fast DDS default profile), and DDS Security is asked only of
+/// Cyclone. Prints "<program>: transport T, configuration FILE" and returns true, or prints
+/// the reason naming the option or the variable and returns false (the caller exits 2).
+bool check_transport(const char* program, const std::string& transport,
+                     const std::string& security_dir);
 
 }  // namespace teleop::runtime

@@ -2,8 +2,9 @@
 
 // The network as the runtime sees it (docs/architecture.md; docs/conventions.md,
 // "Layout and dependency direction"). No DDS header here: the control code and the batch simulator
-// depend only on this interface, the Cyclone DDS implementation sits behind
-// make_dds_state_link() in dds_state_link.hpp.
+// depend only on this interface; the Cyclone DDS implementation sits behind make_dds_bus() in
+// dds_state_link.hpp, the Fast DDS one behind make_fastdds_bus(), both chosen by name through
+// make_bus() in transport_factory.hpp (docs/transport.md).
 
 #include <array>
 #include <chrono>
@@ -133,6 +134,10 @@ class Subscription {
   virtual ~Subscription() = default;
   /// Matched remote writers now.
   virtual int matched() const = 0;
+  /// Samples the transport received and dropped because a sequence was longer than its IDL
+  /// bound (Fast DDS does not enforce bounds; Cyclone drops such samples before any reader
+  /// code sees them, so its readers report 0).
+  virtual std::uint64_t malformed() const noexcept { return 0; }
 };
 
 /// Low-rate reliable writers (status at 10 Hz, channel stats at 10 Hz). publish() never
@@ -208,6 +213,8 @@ class StateLink {
   virtual std::uint64_t other_pair() const noexcept = 0;
   /// Samples lost because the mailbox between the transport and the tick was full.
   virtual std::uint64_t overflowed() const noexcept = 0;
+  /// Samples the transport dropped as over its IDL bounds (Subscription::malformed()).
+  virtual std::uint64_t malformed() const noexcept = 0;
 };
 
 /// The endpoint's StateLink over any Bus, in the pair's partition: a writer on out_topic, and a
