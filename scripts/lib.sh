@@ -18,6 +18,11 @@ TELEOP_PACKAGES=(
   docker-compose  # tests/test_deploy.cpp validates deploy/docker-compose.yml with it
 )
 
+# Fast DDS, the second transport (docs/transport.md; TELEOP_WITH_FASTDDS): the library, the
+# type generator run at build time, and the Java runtime it needs.
+TELEOP_PACKAGES+=(libfastrtps-dev fastddsgen default-jre-headless)
+TELEOP_CMAKE_FASTDDS=(-DTELEOP_WITH_FASTDDS=ON)
+
 # What only the tests add (scripts/test): libFuzzer and its runtimes for the fuzz ctests
 # (scripts/fuzz), iproute2 for the three-namespace test (deploy/netns/run.sh).
 TELEOP_TEST_PACKAGES=(clang libclang-rt-14-dev iproute2)
@@ -86,9 +91,10 @@ teleop_build() {
   # Warnings are errors here (the tree is kept warning-free on Debian 12's g++ 12);
   # TELEOP_WERROR=OFF in the environment builds anyway with another compiler.
   cmake -S "$TELEOP_ROOT" -B "$TELEOP_BUILD" -DCMAKE_BUILD_TYPE="$TELEOP_BUILD_TYPE" \
-    -DTELEOP_WERROR="${TELEOP_WERROR:-ON}" "${TELEOP_CMAKE_ARGS[@]}" >/dev/null
+    -DTELEOP_WERROR="${TELEOP_WERROR:-ON}" "${TELEOP_CMAKE_FASTDDS[@]}" "${TELEOP_CMAKE_ARGS[@]}" >/dev/null
   cmake --build "$TELEOP_BUILD" -j"$(nproc)"
 }
 
 # DDS never leaves loopback here (docs/system.md, "DDS configuration").
 export CYCLONEDDS_URI="file://$TELEOP_ROOT/config/dds/loopback.xml"
+export TELEOP_FASTDDS_PROFILES="$TELEOP_ROOT/config/dds/fastdds-loopback.xml"

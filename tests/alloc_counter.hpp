@@ -13,8 +13,14 @@
 namespace teleop::testing {
 inline std::atomic<long> g_allocations{0};
 inline std::atomic<bool> g_counting{false};
+// The calling thread's share of g_allocations: for checks that must tell one thread's
+// allocations (a tick, a transport's receive thread) from the middleware's other threads.
+inline thread_local long t_allocations = 0;
 inline void count_allocation() noexcept {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
+  if (g_counting.load(std::memory_order_relaxed)) {
+    g_allocations.fetch_add(1);
+    ++t_allocations;
+  }
 }
 }  // namespace teleop::testing
 

@@ -13,6 +13,23 @@ set_target_properties(dds_transport_test PROPERTIES
 gtest_discover_tests(dds_transport_test DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 120 RESOURCE_LOCK teleop_dds_domains)
 
+# Fast DDS and the two vendors on the wire (issue 12; docs/transport.md): cross-vendor round
+# trips, reports and partitions, the over-bound sample from a raw Fast DDS writer, and the
+# allocation-free publish/receive path. It uses fastddsgen's generated header for the raw
+# writer; the types' code is in teleop::transport. Domains 200..229, under the lock.
+if(TELEOP_WITH_FASTDDS)
+  add_executable(fastdds_transport_test ${CMAKE_CURRENT_SOURCE_DIR}/fastdds_transport_test.cpp)
+  target_link_libraries(fastdds_transport_test PRIVATE teleop::transport fastrtps fastcdr
+    GTest::gtest GTest::gtest_main Threads::Threads teleop_warnings)
+  target_include_directories(fastdds_transport_test PRIVATE ${CMAKE_BINARY_DIR}/common/fastdds_idl)
+  target_compile_definitions(fastdds_transport_test PRIVATE TELEOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  set_target_properties(fastdds_transport_test PROPERTIES
+    RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  add_dependencies(fastdds_transport_test teleop_fastdds_generate)
+  gtest_discover_tests(fastdds_transport_test DISCOVERY_TIMEOUT 60
+    PROPERTIES TIMEOUT 120 RESOURCE_LOCK teleop_dds_domains)
+endif()
+
 # The forged-sample publisher of the fault suite and the security tests.
 add_executable(sample_injector ${CMAKE_CURRENT_SOURCE_DIR}/sample_injector.cpp)
 target_link_libraries(sample_injector PRIVATE teleop::transport CLI11::CLI11 teleop_warnings)
@@ -31,7 +48,8 @@ function(teleop_program_test name)
   target_compile_definitions(${name} PRIVATE
     TELEOP_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
     TELEOP_TEST_BIN_DIR="${CMAKE_BINARY_DIR}/tests"
-    TELEOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    TELEOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    $<$<BOOL:${TELEOP_WITH_FASTDDS}>:TELEOP_HAVE_FASTDDS=1>)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   add_dependencies(${name} teleop teleop-leader teleop-follower teleop-channel sample_injector)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60

@@ -6,6 +6,8 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -46,18 +48,32 @@ TEST_F(RuntimeTest, ConstantDelayIsMeasuredOneWayAndByRoundTrip) {
 }
 
 // The distributed run agrees with the batch simulator (issue 3: rms tracking errors within
-// 3 %, max |energy error| within 15 %), through `teleop run`.
-class Equivalence : public RuntimeTest, public ::testing::WithParamInterface<const char*> {};
+// 3 %, max |energy error| within 15 %), through `teleop run`; on Cyclone DDS, on Fast DDS, and
+// with the two vendors mixed on the wire (issue 12: leader and follower on one, the channel on
+// the other, both ways round).
+struct EquivalenceCase {
+  const char* controller;
+  const char* transport;  // teleop run --transport
+  const char* name;       // the test's name suffix
+};
+// What ctest shows for a case: its name, not the struct's bytes.
+void PrintTo(const EquivalenceCase& c, std::ostream* os) { *os << c.transport; }
+class Equivalence : public RuntimeTest, public ::testing::WithParamInterface<EquivalenceCase> {};
 
 TEST_P(Equivalence, DistributedRunMatchesTeleopSim) {
-  const std::string c = GetParam();
+  const std::string c = GetParam().controller;
+  const std::string transport = GetParam().transport;
+  if (transport != "cyclonedds" && !kHaveFastDds)
+    GTEST_SKIP() << "built without TELEOP_WITH_FASTDDS";
   const auto sim = teleop::testing::run_teleop("sim " + kPaper + " --controller " + c +
                                                " --duration 8 --quiet --out " + out + "/sim");
   ASSERT_EQ(sim.code, 0) << sim.output;
   const auto run = teleop::testing::run_teleop("run " + kPaper + " --controller " + c +
                                                " --duration 8 --domain " + std::to_string(domain) +
-                                               " --out " + out + "/run");
+                                               " --transport " + transport + " --out " + out +
+                                               "/run");
   ASSERT_EQ(run.code, 0) << run.output;
+  EXPECT_NE(run.output.find("transport leader="), std::string::npos) << run.output;
   const json a = read_json(out + "/sim/summary.json")["controllers"][c];
   const json b = read_json(out + "/run/summary.json")["controllers"][c];
   for (const char* m : {"rms_tracking_error", "rms_delayed_tracking_error"}) {
@@ -69,12 +85,33 @@ TEST_P(Equivalence, DistributedRunMatchesTeleopSim) {
   const json rt = read_json(out + "/run/summary.json")["runtime"];
   EXPECT_EQ(rt["leader"]["safe_hold_entries"], 0);
   EXPECT_EQ(rt["follower"]["safe_hold_entries"], 0);
+  // Each program ran on the transport it was given, and says so in its summary.
+  const std::map<std::string, std::map<std::string, std::string>> expected{
+      {"cyclonedds", {{"leader", "cyclonedds"}, {"channel", "cyclonedds"}, {"follower", "cyclonedds"}}},
+      {"fastdds", {{"leader", "fastdds"}, {"channel", "fastdds"}, {"follower", "fastdds"}}},
+      {"leader=fastdds,channel=cyclonedds,follower=fastdds",
+       {{"leader", "fastdds"}, {"channel", "cyclonedds"}, {"follower", "fastdds"}}},
+      {"leader=cyclonedds,channel=fastdds,follower=cyclonedds",
+       {{"leader", "cyclonedds"}, {"channel", "fastdds"}, {"follower", "cyclonedds"}}}};
+  for (const auto& [role, t] : expected.at(transport)) EXPECT_EQ(rt["transport"][role], t) << role;
+  // Slow cross-vendor discovery still lets every program start at tick 0.
+  for (const char* side : {"leader", "follower"})
+    EXPECT_EQ(read_json(out + "/run/" + side + ".json")["first_tick"], 0) << side;
   // teleop report works on the output of teleop run.
   const auto rep = teleop::testing::run_teleop("report " + out + "/run");
   EXPECT_EQ(rep.code, 0) << rep.output;
 }
 
-INSTANTIATE_TEST_SUITE_P(PaperScenario, Equivalence, ::testing::Values("afpd_d", "pd_d"));
+INSTANTIATE_TEST_SUITE_P(
+    PaperScenario, Equivalence,
+    ::testing::Values(EquivalenceCase{"afpd_d", "cyclonedds", "afpd_d"},
+                      EquivalenceCase{"pd_d", "cyclonedds", "pd_d"},
+                      EquivalenceCase{"afpd_d", "fastdds", "afpd_d_FastDds"},
+                      EquivalenceCase{"afpd_d", "leader=fastdds,channel=cyclonedds,follower=fastdds",
+                                      "afpd_d_EndpointsFastDdsChannelCyclone"},
+                      EquivalenceCase{"afpd_d", "leader=cyclonedds,channel=fastdds,follower=cyclonedds",
+                                      "afpd_d_EndpointsCycloneChannelFastDds"}),
+    [](const ::testing::TestParamInfo<EquivalenceCase>& i) { return std::string(i.param.name); });
 
 // Channel killed at 2 s: safe-hold within watchdog_timeout + 50 ms, the follower comes to
 // rest; channel restarted: both re-engage, and torques change no faster than the ramp.
@@ -146,13 +183,28 @@ TEST_F(RuntimeTest, ChannelLossSafeHoldAndRampedRearm) {
   }
 }
 
-TEST_F(RuntimeTest, InjectedBadSamplesAreRejectedAndCounted) {
+// The receive-side checks, once with every program on Cyclone and once on Fast DDS (issue 12:
+// the protocol checks work on either vendor); the injector is a Cyclone participant, so in
+// the second case every forged sample also crosses vendors.
+class InjectedBadSamples : public RuntimeTest {
+ protected:
+  void run_case(const Transports& tr);
+};
+
+TEST_F(InjectedBadSamples, AreRejectedAndCounted) { run_case({}); }
+
+TEST_F(InjectedBadSamples, AreRejectedAndCountedOnFastDds) {
+  if (!kHaveFastDds) GTEST_SKIP() << "built without TELEOP_WITH_FASTDDS";
+  run_case({"fastdds", "fastdds", "fastdds"});
+}
+
+void InjectedBadSamples::run_case(const Transports& tr) {
   const std::vector<std::string> sets{"delay.forward=" + kConst100, "delay.backward=" + kConst100};
   const double duration = 4.0;
   start_at = realtime_now_ns() + 1'500'000'000;
-  Process c = start("teleop-channel", out, duration, sets);
-  Process l = start("teleop-leader", out, duration, sets);
-  Process f = start("teleop-follower", out, duration, sets);
+  Process c = start("teleop-channel", out, duration, sets, {"--transport", tr.channel});
+  Process l = start("teleop-leader", out, duration, sets, {"--transport", tr.leader});
+  Process f = start("teleop-follower", out, duration, sets, {"--transport", tr.follower});
   const int count = 50;
   const auto inj = teleop::testing::run_command(
       teleop::testing::shell_quote(std::string(TELEOP_TEST_BIN_DIR) + "/sample_injector") +
@@ -172,6 +224,7 @@ TEST_F(RuntimeTest, InjectedBadSamplesAreRejectedAndCounted) {
       EXPECT_LE(r[reason].get<int>(), count) << reason;
     }
     EXPECT_EQ(j["safe_hold_entries"], 0);
+    EXPECT_EQ(j["transport"], std::string(side) == "leader" ? tr.leader : tr.follower);
     // No injected value (3.33 rad, 10 rad) ever reached the controller.
     const Csv log = read_csv(out + "/" + side + ".csv");
     const std::string rx = std::string(side) == "leader" ? "qf_rx_" : "ql_rx_";
@@ -318,10 +371,51 @@ TEST_F(RuntimeTest, BadCommandLinesExit2AndMissingPeersExit3) {
     r = run_command("env -u CYCLONEDDS_URI " + p + base);
     EXPECT_EQ(r.code, 2);
     EXPECT_NE(r.output.find("CYCLONEDDS_URI"), std::string::npos) << r.output;
+    // --transport (docs/transport.md): a bad name, and Fast DDS's own default profiles refused.
+    r = run_command(p + base + " --transport opensplice");
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.output.find("--transport"), std::string::npos) << r.output;
+    if (kHaveFastDds) {
+      r = run_command("env -u TELEOP_FASTDDS_PROFILES " + p + base + " --transport fastdds");
+      EXPECT_EQ(r.code, 2);
+      EXPECT_NE(r.output.find("TELEOP_FASTDDS_PROFILES is not set"), std::string::npos)
+          << r.output;
+      r = run_command("env FASTRTPS_DEFAULT_PROFILES_FILE=/etc/hostname " + p + base +
+                      " --transport fastdds");
+      EXPECT_EQ(r.code, 2);
+      EXPECT_NE(r.output.find("FASTRTPS_DEFAULT_PROFILES_FILE is set"), std::string::npos)
+          << r.output;
+      const std::string cwd = out + "/with-default-profile";
+      std::filesystem::create_directories(cwd);
+      std::ofstream(cwd + "/DEFAULT_FASTRTPS_PROFILES.xml") << "<dds/>\n";
+      r = run_command("cd " + shell_quote(cwd) + " && " + p + base + " --transport fastdds");
+      EXPECT_EQ(r.code, 2);
+      EXPECT_NE(r.output.find("DEFAULT_FASTRTPS_PROFILES.xml in the working directory"),
+                std::string::npos)
+          << r.output;
+      r = run_command(p + base + " --transport fastdds --security " + shell_quote(out));
+      EXPECT_EQ(r.code, 2);
+      EXPECT_NE(r.output.find("cyclonedds only"), std::string::npos) << r.output;
+      // A Fast DDS program alone on its domain: exit 3 like a Cyclone one.
+      r = run_command(p + base + " --transport fastdds --match-timeout 1");
+      EXPECT_EQ(r.code, 3) << r.output;
+      EXPECT_NE(r.output.find("no DDS peer"), std::string::npos) << r.output;
+      EXPECT_NE(r.output.find("transport fastdds, configuration"), std::string::npos) << r.output;
+    }
     // Nobody else on this domain: exit 3 after the timeout, with the reason.
     r = run_command(p + base + " --match-timeout 1");
     EXPECT_EQ(r.code, 3) << r.output;
     EXPECT_NE(r.output.find("no DDS peer"), std::string::npos) << r.output;
+  }
+  // teleop run --transport: a single name or role=name,...; anything else exits 2 naming it.
+  for (const char* bad : {"nope", "leader=nope", "pilot=fastdds", "leader=fastdds,leader=fastdds",
+                          "leader"}) {
+    SCOPED_TRACE(bad);
+    const auto r = teleop::testing::run_teleop("run " + kPaper + " --duration 1 --domain " +
+                                               std::to_string(domain) + " --out " + out +
+                                               "/bad-transport --transport " + bad);
+    EXPECT_EQ(r.code, 2) << r.output;
+    EXPECT_NE(r.output.find("--transport"), std::string::npos) << r.output;
   }
 }
 

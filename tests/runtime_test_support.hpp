@@ -26,11 +26,30 @@ inline const std::string kBin = TELEOP_BIN_DIR;
 inline const std::string kPaper = kSource + "/config/paper.json";
 inline const std::string kConst100 = R"({"type":"constant","value":0.1})";
 
+// Whether the programs were built with the Fast DDS transport (TELEOP_WITH_FASTDDS).
+#ifdef TELEOP_HAVE_FASTDDS
+inline constexpr bool kHaveFastDds = true;
+#else
+inline constexpr bool kHaveFastDds = false;
+#endif
+
+// --transport of each program in RuntimeTest::run_three (all cyclonedds by default).
+struct Transports {
+  std::string leader = "cyclonedds", channel = "cyclonedds", follower = "cyclonedds";
+  bool any_fastdds() const {
+    return leader == "fastdds" || channel == "fastdds" || follower == "fastdds";
+  }
+};
+
 class LoopbackEnv : public ::testing::Environment {
  public:
   void SetUp() override {
     const std::string uri = "file://" + kSource + "/config/dds/loopback.xml";
     ASSERT_EQ(setenv("CYCLONEDDS_URI", uri.c_str(), 1), 0);
+    // --transport fastdds: the project's loopback profile, never Fast DDS's defaults.
+    const std::string fast = kSource + "/config/dds/fastdds-loopback.xml";
+    ASSERT_EQ(setenv("TELEOP_FASTDDS_PROFILES", fast.c_str(), 1), 0);
+    ASSERT_EQ(unsetenv("FASTRTPS_DEFAULT_PROFILES_FILE"), 0);
   }
 };
 inline const auto* const kLoopbackEnv = ::testing::AddGlobalTestEnvironment(new LoopbackEnv);
@@ -110,11 +129,14 @@ class RuntimeTest : public ::testing::Test {
     return Process(argv, outdir + "/" + (log_name.empty() ? program : log_name) + ".log");
   }
   // Starts leader, follower and channel for `duration` s, waits for the three.
-  void run_three(double duration, const std::vector<std::string>& sets, const std::string& dir) {
+  // With tr, each program on its own transport; the start margin stays 1.5 s, which must cover
+  // the slower cross-vendor discovery too (about 1 s, docs/transport.md).
+  void run_three(double duration, const std::vector<std::string>& sets, const std::string& dir,
+                 const Transports& tr = {}) {
     start_at = realtime_now_ns() + 1'500'000'000;
-    Process c = start("teleop-channel", dir, duration, sets);
-    Process l = start("teleop-leader", dir, duration, sets);
-    Process f = start("teleop-follower", dir, duration, sets);
+    Process c = start("teleop-channel", dir, duration, sets, {"--transport", tr.channel});
+    Process l = start("teleop-leader", dir, duration, sets, {"--transport", tr.leader});
+    Process f = start("teleop-follower", dir, duration, sets, {"--transport", tr.follower});
     const double wait = duration + 20.0;
     EXPECT_EQ(l.wait(wait), 0) << l.log();
     EXPECT_EQ(f.wait(wait), 0) << f.log();

@@ -32,6 +32,16 @@
           <locator><udpv4><address>OWN_IP</address></udpv4></locator>
         </defaultUnicastLocatorList>
         <builtin>
+          <discovery_config>
+            <!-- As fastdds-loopback.xml: announcements often enough at start-up that a
+                 participant started later is found within the programs' start margin. -->
+            <initialAnnouncements>
+              <count>20</count>
+              <period><sec>0</sec><nanosec>100000000</nanosec></period>
+            </initialAnnouncements>
+            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+            <leaseDuration><sec>10</sec></leaseDuration>
+          </discovery_config>
           <metatrafficUnicastLocatorList>
             <locator><udpv4><address>OWN_IP</address></udpv4></locator>
           </metatrafficUnicastLocatorList>

@@ -40,6 +40,19 @@
           </locator>
         </defaultUnicastLocatorList>
         <builtin>
+          <discovery_config>
+            <!-- A Fast DDS participant does not answer a newcomer at once: one that started
+                 after the first burst of announcements was found only at the next periodic
+                 one (3 s by default), too late for the programs' 1.5-2 s start margin. Twenty
+                 announcements 100 ms apart cover the start-up of the other programs, then one
+                 a second. -->
+            <initialAnnouncements>
+              <count>20</count>
+              <period><sec>0</sec><nanosec>100000000</nanosec></period>
+            </initialAnnouncements>
+            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+            <leaseDuration><sec>10</sec></leaseDuration>
+          </discovery_config>
           <metatrafficUnicastLocatorList>
             <locator>
               <udpv4>

@@ -303,8 +303,7 @@ class FastReader : public Subscription, public dds::DataReaderListener {
   }
   void on_data_available(dds::DataReader* r) override {
     dds::SampleInfo info;
-    while (r->take_next_sample(&static_cast<Derived*>(this)->msg_, &info) ==
-           ReturnCode_t::RETCODE_OK) {
+    while (static_cast<Derived*>(this)->next(r, info) == ReturnCode_t::RETCODE_OK) {
       // Invalid samples carry only a dispose/unregister notification (and those Fast DDS 2.9
       // gets from Cyclone land on a wrong instance): ignored, as by the Cyclone reader.
       if (!info.valid_data) continue;
@@ -343,6 +342,13 @@ class FastStateReader final : public FastReader<FastStateReader> {
     create(sub, topic, qos, name);  // last: the listener may fire at once
   }
   ~FastStateReader() override { delete_reader(); }
+  // read, not take: Fast DDS 2.9 drops an instance from its map of instances with data when a
+  // take empties it and inserts it again (a heap node) with the next sample, one allocation
+  // per sample. Read samples stay until KEEP_LAST(depth) replaces them, the instance never
+  // empties, and the steady state allocates nothing (fastdds_transport_test).
+  ReturnCode_t next(dds::DataReader* r, dds::SampleInfo& info) {
+    return r->read_next_sample(&msg_, &info);
+  }
   void deliver() noexcept {
     if (!copy_out(msg_, ws_)) {
       // Over the IDL bound: Cyclone would have dropped it in deserialization (issue 12).
@@ -368,6 +374,9 @@ class FastReportReader final : public FastReader<FastReportReader<Msg, Report, H
     this->create(sub, topic, qos, name);
   }
   ~FastReportReader() override { this->delete_reader(); }
+  ReturnCode_t next(dds::DataReader* r, dds::SampleInfo& info) {
+    return r->take_next_sample(&msg_, &info);
+  }
   void deliver() {
     Report r;
     kConvert(msg_, r);
