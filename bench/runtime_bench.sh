@@ -39,6 +39,8 @@ SPIN_US=""
 SKIP_ZERO=0
 SPIN=0
 CPUS=""
+TRANSPORTS=""
+TR_LEADER=cyclonedds TR_CHANNEL=cyclonedds TR_FOLLOWER=cyclonedds
 
 usage() {
   cat <<EOF
@@ -73,6 +75,12 @@ Options:
   --cpus LIST           run every program, ddsperf and the relay probe under
                         taskset -c LIST (e.g. 0: a pair's whole chain on one CPU, so that no
                         sample has to wake a thread on another, idle CPU)
+  --transports "LIST"   also one zero-delay run of one pair per entry, each entry the
+                        transports of leader:channel:follower (docs/transport.md), e.g.
+                        "cyclonedds:cyclonedds:cyclonedds fastdds:fastdds:fastdds
+                        fastdds:cyclonedds:fastdds cyclonedds:fastdds:cyclonedds": latency
+                        and CPU per process side by side with ddsperf's round trip; with
+                        --transports, --pairs "" runs nothing else
   --spin                diagnostic: keep one nice-19 busy loop per CPU running during
                         ddsperf and the runs, so that no vCPU goes idle (the machine CPU
                         figure is then meaningless); the bare floor loop is measured both
@@ -107,6 +115,7 @@ while [ $# -gt 0 ]; do
     --no-zero) SKIP_ZERO=1; shift ;;
     --spin) SPIN=1; shift ;;
     --cpus) CPUS="${2:?}"; shift 2 ;;
+    --transports) TRANSPORTS="${2:?}"; shift 2 ;;
     -h | --help) usage; exit 0 ;;
     *) usage >&2; die "unknown option: $1" ;;
   esac
@@ -115,14 +124,18 @@ done
 is_num() { [[ "$1" =~ ^[0-9]+([.][0-9]+)?$ ]]; }
 { is_num "$DURATION" && awk "BEGIN{exit !($DURATION >= 3)}"; } || die "--duration: a number >= 3 s"
 for n in $PAIRS; do [[ "$n" =~ ^[1-9][0-9]*$ ]] || die "--pairs: positive integers, got '$n'"; done
-[ -n "$PAIRS" ] || die "--pairs: empty"
+[ -n "$PAIRS" ] || [ -n "$TRANSPORTS" ] || die "--pairs: empty"
+for t in $TRANSPORTS; do
+  [[ "$t" =~ ^(cyclonedds|fastdds):(cyclonedds|fastdds):(cyclonedds|fastdds)$ ]] ||
+    die "--transports: entries leader:channel:follower of cyclonedds or fastdds, got '$t'"
+done
 for v in "$DOMAIN_BASE" "$DDSPERF_DOMAIN"; do [[ "$v" =~ ^[0-9]+$ ]] || die "domain: '$v'"; done
 is_num "$DDSPERF_DURATION" || die "--ddsperf-duration: a number"
 is_num "$FLOOR_DURATION" || die "--floor-duration: a number"
 is_num "$WAIT_LOAD" || die "--wait-load: a number"
 is_num "$MAX_WAIT" || die "--max-wait: a number"
 [ -z "$RT_PRIORITY" ] || [[ "$RT_PRIORITY" =~ ^[0-9]+$ ]] || die "--rt-priority: 0..99"
-n_runs=$(( $(wc -w <<<"$PAIRS") * (2 - SKIP_ZERO) ))
+n_runs=$(( $(wc -w <<<"$PAIRS") * (2 - SKIP_ZERO) + $(wc -w <<<"$TRANSPORTS") ))
 (( DOMAIN_BASE + n_runs - 1 <= 230 )) || die "--domain: runs need domains $DOMAIN_BASE..$((DOMAIN_BASE + n_runs - 1)), the programs take 0..230"
 (( DDSPERF_DOMAIN + 1 <= 232 && DDSPERF_DOMAIN >= 1 )) || die "--ddsperf-domain: 1..231"
 [ -x "$BIN/relay_probe" ] || die "$BIN/relay_probe not found (build with the benchmarks)"
@@ -143,6 +156,8 @@ command -v ddsperf >/dev/null || die "ddsperf not found (apt-get install cyclone
 
 # DDS never leaves loopback here (docs/system.md, "DDS configuration").
 export CYCLONEDDS_URI="file://$ROOT/config/dds/loopback.xml"
+export TELEOP_FASTDDS_PROFILES="$ROOT/config/dds/fastdds-loopback.xml"
+unset FASTRTPS_DEFAULT_PROFILES_FILE
 
 [ -n "$OUT" ] || OUT="/tmp/teleop-runtime-bench-$(date +%Y%m%d-%H%M%S)"
 mkdir -p "$OUT"
@@ -151,6 +166,7 @@ COMMAND_LINE="bench/runtime_bench.sh --duration $DURATION --pairs \"$PAIRS\" --o
 [ "$SKIP_ZERO" -eq 0 ] || COMMAND_LINE+=" --no-zero"
 [ "$SPIN" -eq 0 ] || COMMAND_LINE+=" --spin"
 [ -z "$CPUS" ] || COMMAND_LINE+=" --cpus $CPUS"
+[ -z "$TRANSPORTS" ] || COMMAND_LINE+=" --transports \"$TRANSPORTS\""
 [ -z "$RT_PRIORITY" ] || COMMAND_LINE+=" --rt-priority $RT_PRIORITY"
 [ -z "$RX_PRIORITY" ] || [[ "$RX_PRIORITY" =~ ^[0-9]+$ ]] || die "--rx-priority: 0..99"
 [ -z "$RX_PRIORITY" ] || COMMAND_LINE+=" --rx-priority $RX_PRIORITY"
@@ -254,14 +270,17 @@ run_set() {
   local pids=() names=()
   mkdir -p "$dir/channel"
   "${PIN[@]}" "$BIN/teleop-channel" "${common[@]}" "${pairs_args[@]}" --out "$dir/channel" \
+    --transport "$TR_CHANNEL" \
     2>"$dir/logs/channel.log" &
   pids+=($!); names+=(channel)
   for ((i = 0; i < n; i++)); do
     mkdir -p "$dir/leader-$i" "$dir/follower-$i"
     "${PIN[@]}" "$BIN/teleop-leader" "${common[@]}" --pair "$i" --out "$dir/leader-$i" \
+      --transport "$TR_LEADER" \
       2>"$dir/logs/leader-$i.log" &
     pids+=($!); names+=("leader-$i")
     "${PIN[@]}" "$BIN/teleop-follower" "${common[@]}" --pair "$i" --out "$dir/follower-$i" \
+      --transport "$TR_FOLLOWER" \
       2>"$dir/logs/follower-$i.log" &
     pids+=($!); names+=("follower-$i")
   done
@@ -402,6 +421,14 @@ for n in $PAIRS; do
     idx=$((idx + 1))
   fi
 done
+# One pair, zero delay, per transport mix (docs/transport.md): runs/xport-<l>-<c>-<f>-n1.
+for t in $TRANSPORTS; do
+  IFS=: read -r TR_LEADER TR_CHANNEL TR_FOLLOWER <<<"$t"
+  run_set "xport-$TR_LEADER-$TR_CHANNEL-$TR_FOLLOWER" 1 $((DOMAIN_BASE + idx)) \
+    --set "delay.forward=$ZERO" --set "delay.backward=$ZERO" || FAILED=1
+  idx=$((idx + 1))
+done
+TR_LEADER=cyclonedds TR_CHANNEL=cyclonedds TR_FOLLOWER=cyclonedds
 stop_spinners
 LOAD_END="$(loadavg)"
 
@@ -409,7 +436,7 @@ LOAD_END="$(loadavg)"
 export RB_OUT="$OUT" RB_PAIRS="$PAIRS" RB_DURATION="$DURATION" RB_CONFIG="$CONFIG" \
   RB_COMMAND="$COMMAND_LINE" RB_LOAD_BEFORE="$LOAD_BEFORE" RB_LOAD_START="$LOAD_START" \
   RB_LOAD_END="$LOAD_END" RB_SKIP_ZERO="$SKIP_ZERO" RB_DDSPERF_DURATION="$DDSPERF_DURATION" \
-  RB_SPIN="$SPIN" RB_CPUS="$CPUS"
+  RB_SPIN="$SPIN" RB_CPUS="$CPUS" RB_TRANSPORTS="$TRANSPORTS"
 python3 "$ROOT/bench/runtime_bench_report.py"
 
 if [ "$FAILED" -ne 0 ]; then

@@ -332,12 +332,37 @@ def main(env):
                            r["load_before"]])
 
 
+    # The transport mixes (--transports; docs/transport.md): one pair, zero delay each.
+    xhead = ["leader:channel:follower", "latency p50 µs", "latency p99 µs", "p50 / ddsperf RTT p50",
+             "CPU % leader/channel/follower", "overruns L+F", "safe-holds"]
+    xtable, xrows = [], []
+    for t in env.get("RB_TRANSPORTS", "").split():
+        r = analyse(out, "xport-" + t.replace(":", "-"), 1)
+        runs.setdefault("xport", {})[t] = r
+        if r is None:
+            continue
+        lat = r["latency"]
+        xr = {"transports": t, "latency_p50_us": lat["forward_p50_us"], "latency_p99_us": lat["forward_p99_us"],
+              "ratio_to_ddsperf_rtt_p50": lat["forward_p50_us"] / ref if lat["forward_p50_us"] and ref else None,
+              "cpu_leader": r["leader"]["cpu_mean"], "cpu_channel": r.get("channel", {}).get("cpu"),
+              "cpu_follower": r["follower"]["cpu_mean"],
+              "overruns": r["leader"]["overruns_total"] + r["follower"]["overruns_total"],
+              "safe_holds": r["leader"]["safe_hold_entries_total"] + r["follower"]["safe_hold_entries_total"]}
+        xrows.append(xr)
+        xtable.append([t, f1(xr["latency_p50_us"]), f1(xr["latency_p99_us"]),
+                       "-" if xr["ratio_to_ddsperf_rtt_p50"] is None else f'{xr["ratio_to_ddsperf_rtt_p50"]:.2f}',
+                       f'{pct(xr["cpu_leader"])}/{pct(xr["cpu_channel"])}/{pct(xr["cpu_follower"])}',
+                       str(xr["overruns"]), str(xr["safe_holds"])])
+
     print()
     print(text_table(head, table))
     for l in lines:
         print(l)
     print()
     print(text_table(detail_head, detail))
+    if xtable:
+        print()
+        print(text_table(xhead, xtable))
     warnings = [f'{k}-n{n}: {w}' for k in runs for n, r in runs[k].items() if r for w in r["warnings"]]
     for w in warnings:
         print("warning:", w)
@@ -359,6 +384,7 @@ def main(env):
         "table": rows, "ddsperf": dp, "relay_probe_us": relay, "sleep_floor_us": floor, "sleep_floor_spin_us": floor_spin,
         "spin": env["RB_SPIN"] == "1", "cpus": env.get("RB_CPUS") or None,
         "latency_ratio_to_ddsperf": (lat1 / ref) if lat1 is not None and ref else None,
+        "transports": xrows,
         "runs": {k: {str(n): r for n, r in v.items()} for k, v in runs.items()},
         "warnings": warnings,
     }
@@ -374,6 +400,10 @@ def main(env):
         for l in lines:
             f.write(f"- {l}\n")
         f.write("\nEvery run:\n\n" + md_table(detail_head, detail) + "\n")
+        if xtable:
+            f.write("\nTransports (one pair, zero delay; latency = the follower's measured one-way delay "
+                    "leader → channel → follower; CPU over the steady part of the run):\n\n"
+                    + md_table(xhead, xtable) + "\n")
         for w in warnings:
             f.write(f"\n- warning: {w}")
         f.write("\n")

@@ -77,6 +77,18 @@ add_test(NAME runtime_netns_three_hosts
 set_tests_properties(runtime_netns_three_hosts PROPERTIES
   SKIP_RETURN_CODE 77 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains TIMEOUT 240)
 
+# The three hosts with the vendors mixed on the wire (issue 12; docs/transport.md): leader and
+# follower on Fast DDS, the channel on Cyclone DDS, each with its own LAN profile. One case,
+# synchronized clocks; domain 66.
+if(TELEOP_WITH_FASTDDS)
+  add_test(NAME runtime_netns_three_hosts_mixed_vendors
+    COMMAND ${PROJECT_SOURCE_DIR}/deploy/netns/run.sh --bin-dir ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+      --config ${PROJECT_SOURCE_DIR}/config/paper.json --domain 66 --duration 4 --delay 0.05
+      --cases sync --transport fastdds:cyclonedds:fastdds)
+  set_tests_properties(runtime_netns_three_hosts_mixed_vendors PROPERTIES
+    SKIP_RETURN_CODE 77 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains TIMEOUT 240)
+endif()
+
 # The installed package as another project uses it (issue 11; docs/architecture.md,
 # "Installing"): tests/install_example.sh installs this build to a temporary prefix, builds
 # examples/custom_controller/ against it with find_package(teleop CONFIG), and runs the

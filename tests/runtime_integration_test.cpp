@@ -113,6 +113,34 @@ INSTANTIATE_TEST_SUITE_P(
                                       "afpd_d_EndpointsCycloneChannelFastDds"}),
     [](const ::testing::TestParamInfo<EquivalenceCase>& i) { return std::string(i.param.name); });
 
+// Discovery across vendors takes about 1 s (Cyclone with Cyclone: milliseconds). The programs
+// started directly with the fixture's 1.5 s margin, in an asymmetric mix (leader on Fast DDS,
+// channel and follower on Cyclone), still all start at tick 0, hear each other from the start
+// and never hold: slow discovery does not fail the run (issue 12).
+TEST_F(RuntimeTest, MixedVendorsStartOnTimeWithinTheStartMargin) {
+  if (!kHaveFastDds) GTEST_SKIP() << "built without TELEOP_WITH_FASTDDS";
+  const std::vector<std::string> sets{"delay.forward=" + kConst100, "delay.backward=" + kConst100};
+  const Transports tr{"fastdds", "cyclonedds", "cyclonedds"};
+  run_three(3.0, sets, out, tr);
+  for (const char* side : {"leader", "follower"}) {
+    SCOPED_TRACE(side);
+    const json j = read_json(out + "/" + side + ".json");
+    EXPECT_EQ(j["transport"], std::string(side) == "leader" ? "fastdds" : "cyclonedds");
+    EXPECT_EQ(j["first_tick"], 0);
+    EXPECT_EQ(j["safe_hold_entries"], 0);
+    EXPECT_EQ(j["peer_heard"], true);
+    EXPECT_EQ(j["fault"], "none");
+    ASSERT_GT(j["measured_delay_s"]["one_way"]["count"].get<double>(), 2000);
+    EXPECT_NEAR(one_way_p(j, "one_way", "p99"), 0.1, 0.002);
+  }
+  const json c = read_json(out + "/channel.json");
+  EXPECT_EQ(c["transport"], "cyclonedds");
+  EXPECT_EQ(c["rejected_over_bound"], 0);
+  // The log of each program says which transport and which file it used.
+  const std::string log = teleop::testing::read_file(out + "/teleop-leader.log");
+  EXPECT_NE(log.find("transport fastdds, configuration"), std::string::npos) << log;
+}
+
 // Channel killed at 2 s: safe-hold within watchdog_timeout + 50 ms, the follower comes to
 // rest; channel restarted: both re-engage, and torques change no faster than the ramp.
 TEST_F(RuntimeTest, ChannelLossSafeHoldAndRampedRearm) {

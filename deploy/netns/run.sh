@@ -51,6 +51,9 @@ Options:
   --cases LIST       comma-separated subset of sync,none (default: sync,none)
   --lead S           --start-at this many seconds after launch (default: 3)
   --secure           DDS Security: each host holds only its own key (docs/security.md)
+  --transport L:C:F  the DDS implementation of leader:channel:follower, each cyclonedds or
+                     fastdds (default cyclonedds:cyclonedds:cyclonedds; docs/transport.md);
+                     a Fast DDS host gets a copy of config/dds/fastdds-lan.xml
   -h, --help         this text
 
 Exit codes: 0 pass, 1 a check failed, 2 usage error, 77 cannot run here (reason printed).
@@ -72,6 +75,7 @@ CASES="sync,none"
 LEAD=3
 MATCH_TIMEOUT=15
 SECURE=0
+TRANSPORT=cyclonedds:cyclonedds:cyclonedds
 
 die_usage() { echo "run.sh: $*" >&2; echo "run.sh: see --help" >&2; exit 2; }
 need_arg() { [ $# -ge 2 ] || die_usage "$1 needs a value"; }
@@ -91,11 +95,18 @@ while [ $# -gt 0 ]; do
     --cases) need_arg "$@"; CASES=$2; shift 2 ;;
     --lead) need_arg "$@"; LEAD=$2; shift 2 ;;
     --secure) SECURE=1; shift ;;
+    --transport) need_arg "$@"; TRANSPORT=$2; shift 2 ;;
     *) die_usage "unknown argument '$1'" ;;
   esac
 done
 
 is_num() { [[ $1 =~ ^[0-9]+([.][0-9]+)?$ ]]; }
+[[ $TRANSPORT =~ ^(cyclonedds|fastdds):(cyclonedds|fastdds):(cyclonedds|fastdds)$ ]] ||
+  die_usage "--transport must be leader:channel:follower of cyclonedds or fastdds, got '$TRANSPORT'"
+declare -A TRANSPORT_OF=()
+IFS=: read -r TRANSPORT_OF[leader] TRANSPORT_OF[channel] TRANSPORT_OF[follower] <<<"$TRANSPORT"
+[[ $SECURE -eq 0 || $TRANSPORT == cyclonedds:cyclonedds:cyclonedds ]] ||
+  die_usage "--secure: DDS Security is implemented for cyclonedds only (--transport $TRANSPORT)"
 [[ $DOMAIN =~ ^[0-9]+$ ]] && [ "$DOMAIN" -le 230 ] || die_usage "--domain must be 0..230"
 for v in DURATION DELAY TOL TRACK_TOL LEAD; do is_num "${!v}" || die_usage "bad number for $v: ${!v}"; done
 [[ $SUBNET =~ ^[0-9]{1,3}\.[0-9]{1,3}\.[0-9]{1,3}$ ]] || die_usage "--subnet must look like 10.213.0"
@@ -274,6 +285,14 @@ for r in "${ROLES[@]}"; do
 EOF
 done
 
+# ---- Fast DDS profile per host (--transport): config/dds/fastdds-lan.xml, filled in --------
+for r in "${ROLES[@]}"; do
+  sed -e "s/OWN_IP/${ADDR[$r]}/g" -e "s/LEADER_IP/${ADDR[leader]}/g" \
+    -e "s/CHANNEL_IP/${ADDR[channel]}/g" -e "s/FOLLOWER_IP/${ADDR[follower]}/g" \
+    "$REPO/config/dds/fastdds-lan.xml" >"$OUT/dds/$r-fastdds.xml"
+done
+echo "transports: leader ${TRANSPORT_OF[leader]}, channel ${TRANSPORT_OF[channel]}, follower ${TRANSPORT_OF[follower]}"
+
 # ---- DDS Security: a PKI, one directory per host with only its own key ------------------
 declare -A IDENTITY=([leader]=leader-0 [channel]=channel [follower]=follower-0)
 declare -A HIDE=()      # per host: what its program must not see
@@ -387,8 +406,9 @@ run_case() {
   local -A pid_of
   for r in channel leader follower; do
     # shellcheck disable=SC2086  # SEC_ARGS: two words or none
-    in_host "$r" env CYCLONEDDS_URI="file://$OUT/dds/$r.xml" \
-      "$BIN_DIR/teleop-$r" --config "$CONFIG" "${DELAY_SETS[@]}" --set "runtime.clock_sync=$clock" ${SEC_ARGS[$r]:-} \
+    in_host "$r" env -u FASTRTPS_DEFAULT_PROFILES_FILE CYCLONEDDS_URI="file://$OUT/dds/$r.xml" \
+      TELEOP_FASTDDS_PROFILES="$OUT/dds/$r-fastdds.xml" \
+      "$BIN_DIR/teleop-$r" --transport "${TRANSPORT_OF[$r]}" --config "$CONFIG" "${DELAY_SETS[@]}" --set "runtime.clock_sync=$clock" ${SEC_ARGS[$r]:-} \
       --domain "$DOMAIN" --pair 0 --start-at "$start_at" --duration "$DURATION" \
       --match-timeout "$MATCH_TIMEOUT" --out "$dir" --quiet >"$dir/$r.log" 2>&1 &
     pid_of[$r]=$!
