@@ -100,7 +100,8 @@ void expect_equal(const WireState& a, const WireState& b) {
     EXPECT_EQ(a.force[i], b.force[i]) << "force[" << i << "]";
 }
 
-std::unique_ptr<StateLink> link(const char* transport, int domain, bool leader, std::uint32_t pair) {
+std::unique_ptr<StateLink> link(const char* transport, int domain, bool leader,
+                                std::uint32_t pair) {
   std::shared_ptr<Bus> bus = make_bus(transport, BusOptions{domain, 8});
   return make_state_link(bus, leader ? kLeaderStateTopic : kFollowerStateTopic,
                          leader ? kFollowerStateTopic : kLeaderStateTopic, pair);
@@ -261,7 +262,7 @@ TEST(CrossVendor, PartitionsKeepPairsApart) {
 TEST(OverBound, FastDdsWriterSampleIsRejectedAndCounted) {
   namespace dds = eprosima::fastdds::dds;
   const int domain = fresh_domain();
-  auto fast_rx = link(kFastDds, domain, true, 3);      // loads the profile file first
+  auto fast_rx = link(kFastDds, domain, true, 3);  // loads the profile file first
   auto cyclone_rx = link(kCycloneDds, domain, true, 3);
   auto* factory = dds::DomainParticipantFactory::get_instance();
   dds::DomainParticipant* p =
@@ -269,7 +270,8 @@ TEST(OverBound, FastDdsWriterSampleIsRejectedAndCounted) {
   ASSERT_NE(p, nullptr);
   dds::TypeSupport ts(new teleop_idl::StateSamplePubSubType());
   ASSERT_EQ(ts.register_type(p), eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK);
-  dds::Topic* topic = p->create_topic(kFollowerStateTopic, ts.get_type_name(), dds::TOPIC_QOS_DEFAULT);
+  dds::Topic* topic =
+      p->create_topic(kFollowerStateTopic, ts.get_type_name(), dds::TOPIC_QOS_DEFAULT);
   ASSERT_NE(topic, nullptr);
   dds::PublisherQos pq = dds::PUBLISHER_QOS_DEFAULT;
   pq.partition().push_back(pair_partition(3).c_str());
@@ -312,7 +314,7 @@ TEST(OverBound, FastDdsWriterSampleIsRejectedAndCounted) {
   constexpr int kBad = 50;
   for (int i = 0; i < kBad; ++i) {
     auto bad = raw(++seq, kMaxJoints + 1);  // odd: over the bound
-    ASSERT_TRUE(w->write(&bad));           // Fast DDS sends it: it checks no bound
+    ASSERT_TRUE(w->write(&bad));            // Fast DDS sends it: it checks no bound
     std::this_thread::sleep_for(1ms);
     auto good = raw(++seq, 2);
     ASSERT_TRUE(w->write(&good));

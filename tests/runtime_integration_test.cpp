@@ -68,10 +68,9 @@ TEST_P(Equivalence, DistributedRunMatchesTeleopSim) {
   const auto sim = teleop::testing::run_teleop("sim " + kPaper + " --controller " + c +
                                                " --duration 8 --quiet --out " + out + "/sim");
   ASSERT_EQ(sim.code, 0) << sim.output;
-  const auto run = teleop::testing::run_teleop("run " + kPaper + " --controller " + c +
-                                               " --duration 8 --domain " + std::to_string(domain) +
-                                               " --transport " + transport + " --out " + out +
-                                               "/run");
+  const auto run = teleop::testing::run_teleop(
+      "run " + kPaper + " --controller " + c + " --duration 8 --domain " + std::to_string(domain) +
+      " --transport " + transport + " --out " + out + "/run");
   ASSERT_EQ(run.code, 0) << run.output;
   EXPECT_NE(run.output.find("transport leader="), std::string::npos) << run.output;
   const json a = read_json(out + "/sim/summary.json")["controllers"][c];
@@ -87,7 +86,8 @@ TEST_P(Equivalence, DistributedRunMatchesTeleopSim) {
   EXPECT_EQ(rt["follower"]["safe_hold_entries"], 0);
   // Each program ran on the transport it was given, and says so in its summary.
   const std::map<std::string, std::map<std::string, std::string>> expected{
-      {"cyclonedds", {{"leader", "cyclonedds"}, {"channel", "cyclonedds"}, {"follower", "cyclonedds"}}},
+      {"cyclonedds",
+       {{"leader", "cyclonedds"}, {"channel", "cyclonedds"}, {"follower", "cyclonedds"}}},
       {"fastdds", {{"leader", "fastdds"}, {"channel", "fastdds"}, {"follower", "fastdds"}}},
       {"leader=fastdds,channel=cyclonedds,follower=fastdds",
        {{"leader", "fastdds"}, {"channel", "cyclonedds"}, {"follower", "fastdds"}}},
@@ -107,9 +107,11 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(EquivalenceCase{"afpd_d", "cyclonedds", "afpd_d"},
                       EquivalenceCase{"pd_d", "cyclonedds", "pd_d"},
                       EquivalenceCase{"afpd_d", "fastdds", "afpd_d_FastDds"},
-                      EquivalenceCase{"afpd_d", "leader=fastdds,channel=cyclonedds,follower=fastdds",
+                      EquivalenceCase{"afpd_d",
+                                      "leader=fastdds,channel=cyclonedds,follower=fastdds",
                                       "afpd_d_EndpointsFastDdsChannelCyclone"},
-                      EquivalenceCase{"afpd_d", "leader=cyclonedds,channel=fastdds,follower=cyclonedds",
+                      EquivalenceCase{"afpd_d",
+                                      "leader=cyclonedds,channel=fastdds,follower=cyclonedds",
                                       "afpd_d_EndpointsCycloneChannelFastDds"}),
     [](const ::testing::TestParamInfo<EquivalenceCase>& i) { return std::string(i.param.name); });
 
@@ -406,8 +408,7 @@ TEST_F(RuntimeTest, BadCommandLinesExit2AndMissingPeersExit3) {
     if (kHaveFastDds) {
       r = run_command("env -u TELEOP_FASTDDS_PROFILES " + p + base + " --transport fastdds");
       EXPECT_EQ(r.code, 2);
-      EXPECT_NE(r.output.find("TELEOP_FASTDDS_PROFILES is not set"), std::string::npos)
-          << r.output;
+      EXPECT_NE(r.output.find("TELEOP_FASTDDS_PROFILES is not set"), std::string::npos) << r.output;
       r = run_command("env FASTRTPS_DEFAULT_PROFILES_FILE=/etc/hostname " + p + base +
                       " --transport fastdds");
       EXPECT_EQ(r.code, 2);
@@ -436,8 +437,8 @@ TEST_F(RuntimeTest, BadCommandLinesExit2AndMissingPeersExit3) {
     EXPECT_NE(r.output.find("no DDS peer"), std::string::npos) << r.output;
   }
   // teleop run --transport: a single name or role=name,...; anything else exits 2 naming it.
-  for (const char* bad : {"nope", "leader=nope", "pilot=fastdds", "leader=fastdds,leader=fastdds",
-                          "leader"}) {
+  for (const char* bad :
+       {"nope", "leader=nope", "pilot=fastdds", "leader=fastdds,leader=fastdds", "leader"}) {
     SCOPED_TRACE(bad);
     const auto r = teleop::testing::run_teleop("run " + kPaper + " --duration 1 --domain " +
                                                std::to_string(domain) + " --out " + out +

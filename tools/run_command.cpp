@@ -36,8 +36,8 @@
 #include "teleop/runtime/run_logs.hpp"
 #include "teleop/security/pki.hpp"
 #include "teleop/transport/dds_state_link.hpp"
-#include "teleop/transport/transport_factory.hpp"
 #include "teleop/transport/transport.hpp"
+#include "teleop/transport/transport_factory.hpp"
 
 #ifndef TELEOP_SOURCE_DIR
 #define TELEOP_SOURCE_DIR ""
@@ -78,7 +78,7 @@ struct RunOptions {
   int domain = -1;
   int pairs = 1;
   std::string dds_config;
-  std::string fastdds_config;  // --fastdds-config: the Fast DDS XML profile file
+  std::string fastdds_config;            // --fastdds-config: the Fast DDS XML profile file
   std::string transport = "cyclonedds";  // --transport: one name, or role=name,...
   std::string cpus;      // --cpus, passed on to the three programs
   int rx_priority = -1;  // --rx-priority, passed on; -1 = the programs' default
@@ -325,9 +325,9 @@ std::map<std::string, std::string> parse_transport_spec(const std::string& spec)
   const auto known = [&](const std::string& n) {
     return std::find(names.begin(), names.end(), n) != names.end();
   };
-  std::map<std::string, std::string> m{
-      {"leader", transport::kCycloneDds}, {"channel", transport::kCycloneDds},
-      {"follower", transport::kCycloneDds}};
+  std::map<std::string, std::string> m{{"leader", transport::kCycloneDds},
+                                       {"channel", transport::kCycloneDds},
+                                       {"follower", transport::kCycloneDds}};
   if (spec.find('=') == std::string::npos) {
     if (!known(spec))
       throw std::invalid_argument("expected cyclonedds, fastdds or role=name,...; got '" + spec +
@@ -465,8 +465,7 @@ int run_distributed(const RunOptions& o) {
     const fs::path p = default_dds_config(bin, "fastdds-loopback.xml");
     if (p.empty()) {
       std::cerr << kCmd << ": config/dds/fastdds-loopback.xml not found beside " << bin.string()
-                << "; pass --fastdds-config FILE or set " << transport::kFastDdsProfilesEnv
-                << "\n";
+                << "; pass --fastdds-config FILE or set " << transport::kFastDdsProfilesEnv << "\n";
       return kExitUsage;
     }
     ::setenv(transport::kFastDdsProfilesEnv, p.string().c_str(), 1);
@@ -543,8 +542,9 @@ int run_distributed(const RunOptions& o) {
   std::unique_ptr<transport::Subscription> status_sub;
   try {
     // The channel's transport: every program talks to it, whatever the mix.
-    bus = runtime::make_program_bus(kCmd, transports["channel"], security_dir, domain, s.runtime.history_depth,
-                                    security::kMonitorIdentity, security::monitor_access());
+    bus = runtime::make_program_bus(kCmd, transports["channel"], security_dir, domain,
+                                    s.runtime.history_depth, security::kMonitorIdentity,
+                                    security::monitor_access());
     if (bus)
       status_sub =
           bus->status_reader([&board](const transport::StatusReport& r) { board.update(r); });

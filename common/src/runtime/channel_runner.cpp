@@ -266,9 +266,10 @@ int run_channel(const ProgramOptions& o, const config::Scenario& sc,
   }
 
   if (!o.quiet) {
-    std::cerr << kProgram << ": " << o.transport << ", domain " << o.domain << ", " << n_pairs << " pair(s), forward "
-              << sc.forward.type << " (max " << core.upper_bound(Direction::kForward) << " s, loss "
-              << sc.forward.loss.model << "), backward " << sc.backward.type << " (max "
+    std::cerr << kProgram << ": " << o.transport << ", domain " << o.domain << ", " << n_pairs
+              << " pair(s), forward " << sc.forward.type << " (max "
+              << core.upper_bound(Direction::kForward) << " s, loss " << sc.forward.loss.model
+              << "), backward " << sc.backward.type << " (max "
               << core.upper_bound(Direction::kBackward) << " s, loss " << sc.backward.loss.model
               << "), clock_sync " << (sc.runtime.clock_sync ? "synchronized" : "none") << "\n";
   }
@@ -482,8 +483,7 @@ int channel_main(int argc, char** argv) {
   // One identity, "channel", serves every pair on its command line (docs/security.md).
   std::shared_ptr<transport::Bus> bus = make_program_bus(
       kProgram, o.transport, security_dir(o.security, sc.security.dir), o.domain,
-      sc.runtime.history_depth,
-      security::kChannelIdentity, security::channel_access(o.pairs));
+      sc.runtime.history_depth, security::kChannelIdentity, security::channel_access(o.pairs));
   if (!bus) return kExitDds;
   try {
     return run_channel(o, sc, bus, stop);

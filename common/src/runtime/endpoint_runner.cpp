@@ -321,9 +321,9 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
         std::fprintf(stderr,
                      "%s [%s]: t=%.1f s %s coupling=%.2f delay=%.1f ms error=%.4f rad "
                      "rejected=%llu lost=%llu overruns=%llu%s%s\n",
-                     program.c_str(), o.transport.c_str(), r.run_time_s, transport::wire_mode_name(r.mode), r.coupling,
-                     r.measured_delay_s * 1e3, r.tracking_error,
-                     static_cast<unsigned long long>(r.rejected),
+                     program.c_str(), o.transport.c_str(), r.run_time_s,
+                     transport::wire_mode_name(r.mode), r.coupling, r.measured_delay_s * 1e3,
+                     r.tracking_error, static_cast<unsigned long long>(r.rejected),
                      static_cast<unsigned long long>(r.lost),
                      static_cast<unsigned long long>(r.overruns), r.fault ? " fault=" : "",
                      r.fault ? fault_name(r.fault) : "");

@@ -442,7 +442,8 @@ json runtime_summary_json(const std::string& leader_json, const std::string& fol
   std::vector<std::string> again;
   for (const auto& [role, file] :
        {std::pair<const char*, const std::string&>{"leader", leader_json},
-        {"follower", follower_json}, {"channel", channel_json}}) {
+        {"follower", follower_json},
+        {"channel", channel_json}}) {
     const json f = read_json_file(file, again);
     if (f.is_object() && f.contains("transport") && f["transport"].is_string())
       transports[role] = f["transport"];

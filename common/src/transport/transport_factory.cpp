@@ -44,7 +44,8 @@ std::string transport_environment_problem(const std::string& name) {
       return "FASTRTPS_DEFAULT_PROFILES_FILE is set (" +
              env_or_empty("FASTRTPS_DEFAULT_PROFILES_FILE") +
              "); Fast DDS would load it besides the project's profile: unset it and name the "
-             "profile file in " + std::string(kFastDdsProfilesEnv);
+             "profile file in " +
+             std::string(kFastDdsProfilesEnv);
     std::error_code ec;
     if (std::filesystem::exists("DEFAULT_FASTRTPS_PROFILES.xml", ec))
       return "DEFAULT_FASTRTPS_PROFILES.xml in the working directory " +
@@ -56,7 +57,8 @@ std::string transport_environment_problem(const std::string& name) {
       return std::string(kFastDdsProfilesEnv) +
              " is not set; refusing to run on Fast DDS's default configuration (shared "
              "memory, multicast discovery, every interface). Set it, e.g. export " +
-             kFastDdsProfilesEnv + "=$PWD/config/dds/fastdds-loopback.xml (one machine) or a "
+             kFastDdsProfilesEnv +
+             "=$PWD/config/dds/fastdds-loopback.xml (one machine) or a "
              "copy of config/dds/fastdds-lan.xml (separate machines)";
     if (!std::filesystem::is_regular_file(f, ec))
       return std::string(kFastDdsProfilesEnv) + "=" + f + ": no such file";

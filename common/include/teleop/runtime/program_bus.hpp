@@ -14,10 +14,10 @@
 
 namespace teleop::runtime {
 
-/// make_bus(transport) on `domain` (transport_factory.hpp); with a non-empty security_dir, with the credentials of `identity`
-/// from it, after security::check_identity confirmed they are valid now and allow `needed` on
-/// this domain. On any failure prints "<program>: ..." (for credentials: "<program>: DDS
-/// Security: <file>: <reason>") and returns nullptr: the caller exits kExitDds.
+/// make_bus(transport) on `domain` (transport_factory.hpp); with a non-empty security_dir, with the
+/// credentials of `identity` from it, after security::check_identity confirmed they are valid now
+/// and allow `needed` on this domain. On any failure prints "<program>: ..." (for credentials:
+/// "<program>: DDS Security: <file>: <reason>") and returns nullptr: the caller exits kExitDds.
 std::unique_ptr<transport::Bus> make_program_bus(const char* program, const std::string& transport,
                                                  const std::string& security_dir, int domain,
                                                  int history_depth, const std::string& identity,

@@ -1,8 +1,8 @@
 #pragma once
 
-// The transports by name (docs/transport.md): "cyclonedds" (make_dds_bus, always built) and
-// "fastdds" (make_fastdds_bus, built with TELEOP_WITH_FASTDDS). Both put the same types,
-// topics, partitions, keys and QoS on the wire, so that each of the three programs may use
+// The transports by name (docs/transport.md, "How to choose"): "cyclonedds" (make_dds_bus,
+// always built) and "fastdds" (make_fastdds_bus, built with TELEOP_WITH_FASTDDS). Both put the same
+// types, topics, partitions, keys and QoS on the wire, so that each of the three programs may use
 // either and still talk to the others. No DDS header here.
 
 #include <memory>

@@ -3,7 +3,8 @@
 // same types, topics, partitions, keys and QoS on the wire as dds_state_link.cpp, so that a
 // program on either vendor talks to the others.
 //
-// Differences from Cyclone handled here (docs/transport.md, "Pitfalls"):
+// Differences from Cyclone handled here (docs/transport.md, "The pitfalls and how the project
+// handles them"):
 // - Fast DDS does not enforce sequence bounds: a writer clamps, a reader drops a sample with a
 //   sequence longer than its IDL bound and counts it (Subscription::malformed()).
 // - Every QoS is set explicitly (a Fast DDS writer defaults to RELIABLE, reader resource limits
@@ -66,7 +67,8 @@ std::int64_t realtime_now_ns() noexcept {
 // (max blocking 100 ms), KEEP_LAST(4), VOLATILE.
 template <class Qos>
 void set_common_qos(Qos& q, bool reliable, std::int32_t depth, std::int32_t instances) {
-  q.reliability().kind = reliable ? dds::RELIABLE_RELIABILITY_QOS : dds::BEST_EFFORT_RELIABILITY_QOS;
+  q.reliability().kind =
+      reliable ? dds::RELIABLE_RELIABILITY_QOS : dds::BEST_EFFORT_RELIABILITY_QOS;
   q.reliability().max_blocking_time = eprosima::fastrtps::Duration_t(0, 100'000'000);
   q.history().kind = dds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = depth;
@@ -388,10 +390,10 @@ class FastReportReader final : public FastReader<FastReportReader<Msg, Report, H
   Handler handler_;
 };
 
-using StatusReader = FastReportReader<teleop_idl::ProcessStatus, StatusReport, StatusHandler,
-                                      &status_from_msg>;
-using StatsReader = FastReportReader<teleop_idl::ChannelStats, ChannelStatsReport, StatsHandler,
-                                     &stats_from_msg>;
+using StatusReader =
+    FastReportReader<teleop_idl::ProcessStatus, StatusReport, StatusHandler, &status_from_msg>;
+using StatsReader =
+    FastReportReader<teleop_idl::ChannelStats, ChannelStatsReport, StatsHandler, &stats_from_msg>;
 
 // The profile file is loaded once per process (Fast DDS keeps profiles globally and would
 // report a second load of the same names as an error).
@@ -449,34 +451,31 @@ class FastBus final : public Bus {
   std::unique_ptr<Subscription> state_reader(const std::string& name, const std::string& partition,
                                              StateHandler h) override {
     if (!h) throw DdsError("Fast DDS: state_reader on " + name + " needs a handler");
-    return std::make_unique<FastStateReader>(subscriber(partition),
-                                             topic(name, "teleop_idl::StateSample"),
-                                             reader_qos(false, depth_, kStateInstances), name,
-                                             std::move(h));
+    return std::make_unique<FastStateReader>(
+        subscriber(partition), topic(name, "teleop_idl::StateSample"),
+        reader_qos(false, depth_, kStateInstances), name, std::move(h));
   }
   std::unique_ptr<StatusWriter> status_writer() override {
-    return std::make_unique<FastStatusWriter>(
-        publisher(""), topic(kStatusTopic, "teleop_idl::ProcessStatus"),
-        writer_qos(true, kReportDepth, kReportInstances));
+    return std::make_unique<FastStatusWriter>(publisher(""),
+                                              topic(kStatusTopic, "teleop_idl::ProcessStatus"),
+                                              writer_qos(true, kReportDepth, kReportInstances));
   }
   std::unique_ptr<Subscription> status_reader(StatusHandler h) override {
     if (!h) throw DdsError("Fast DDS: status_reader needs a handler");
-    return std::make_unique<StatusReader>(subscriber(""),
-                                          topic(kStatusTopic, "teleop_idl::ProcessStatus"),
-                                          reader_qos(true, kReportDepth, kReportInstances),
-                                          kStatusTopic, std::move(h));
+    return std::make_unique<StatusReader>(
+        subscriber(""), topic(kStatusTopic, "teleop_idl::ProcessStatus"),
+        reader_qos(true, kReportDepth, kReportInstances), kStatusTopic, std::move(h));
   }
   std::unique_ptr<StatsWriter> stats_writer() override {
-    return std::make_unique<FastStatsWriter>(
-        publisher(""), topic(kChannelStatsTopic, "teleop_idl::ChannelStats"),
-        writer_qos(true, kReportDepth, kReportInstances));
+    return std::make_unique<FastStatsWriter>(publisher(""),
+                                             topic(kChannelStatsTopic, "teleop_idl::ChannelStats"),
+                                             writer_qos(true, kReportDepth, kReportInstances));
   }
   std::unique_ptr<Subscription> stats_reader(StatsHandler h) override {
     if (!h) throw DdsError("Fast DDS: stats_reader needs a handler");
-    return std::make_unique<StatsReader>(subscriber(""),
-                                         topic(kChannelStatsTopic, "teleop_idl::ChannelStats"),
-                                         reader_qos(true, kReportDepth, kReportInstances),
-                                         kChannelStatsTopic, std::move(h));
+    return std::make_unique<StatsReader>(
+        subscriber(""), topic(kChannelStatsTopic, "teleop_idl::ChannelStats"),
+        reader_qos(true, kReportDepth, kReportInstances), kChannelStatsTopic, std::move(h));
   }
 
  private:
@@ -507,7 +506,8 @@ class FastBus final : public Bus {
     dds::PublisherQos q = dds::PUBLISHER_QOS_DEFAULT;
     if (!partition.empty()) q.partition().push_back(partition.c_str());
     dds::Publisher* p = participant_->create_publisher(q);
-    if (p == nullptr) throw DdsError("Fast DDS: cannot create a publisher for partition " + partition);
+    if (p == nullptr)
+      throw DdsError("Fast DDS: cannot create a publisher for partition " + partition);
     publishers_.emplace(partition, p);
     return p;
   }
