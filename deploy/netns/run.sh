@@ -446,6 +446,10 @@ run_case() {
   for f in leader.csv leader.json follower.csv follower.json channel.csv channel.json; do
     check "$f written" nonempty "$dir/$f"
   done
+  for r in "${ROLES[@]}"; do
+    v=$(jget "$dir/$r.json" transport)
+    check "$r.json transport = ${TRANSPORT_OF[$r]} (got ${v:-?})" eq "$v" "${TRANSPORT_OF[$r]}"
+  done
 
   local j v p50 cnt key
   key=one_way; [ "$clock" = none ] && key=round_trip_half
