@@ -99,7 +99,7 @@ die() { echo "runtime_bench: $*" >&2; exit 2; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --duration) DURATION="${2:?}"; shift 2 ;;
-    --pairs) PAIRS="${2:?}"; shift 2 ;;
+    --pairs) PAIRS="${2?}"; shift 2 ;;  # "" with --transports: no pair-count runs
     --out) OUT="${2:?}"; shift 2 ;;
     --bin) BIN="${2:?}"; shift 2 ;;
     --config) CONFIG="${2:?}"; shift 2 ;;
