@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "teleop/transport/dds_state_link.hpp"
+#include "wire_state_support.hpp"
 
 namespace {
 
@@ -48,50 +49,8 @@ DdsOptions follower_opts(int domain, std::uint32_t pair) {
   return {domain, "teleop/follower/state", "teleop/leader/state", pair, 8};
 }
 
-// Distinct values per field and per sample so a swapped or stale field shows.
-WireState make_sample(std::uint32_t pair, std::uint8_t role, std::int64_t seq, int dof) {
-  WireState s;
-  s.pair = pair;
-  s.role = role;
-  s.seq = seq;
-  s.t_send_ns = 1'700'000'000'000'000'000 + seq * 1'000'000 + role;
-  s.echo_seq = seq - 3;
-  s.echo_t_send_ns = 1'600'000'000'000'000'000 + seq * 7;
-  s.echo_hold_ns = 250'000 + seq;
-  s.mode = static_cast<std::uint8_t>(1 + seq % 3);
-  s.n_joints = dof;
-  s.n_force = 3;
-  for (int i = 0; i < dof; ++i) {
-    s.q[static_cast<std::size_t>(i)] = 0.01 * static_cast<double>(seq) + i + 0.1 * role;
-    s.qd[static_cast<std::size_t>(i)] = -0.5 * static_cast<double>(seq) - i;
-    s.tau[static_cast<std::size_t>(i)] = 1e-3 * static_cast<double>(seq * (i + 1));
-  }
-  for (int i = 0; i < s.n_force; ++i) {
-    s.force[static_cast<std::size_t>(i)] = 10.0 * static_cast<double>(seq) + i + role;
-  }
-  return s;
-}
-
-void expect_equal(const WireState& a, const WireState& b) {
-  EXPECT_EQ(a.pair, b.pair);
-  EXPECT_EQ(a.role, b.role);
-  EXPECT_EQ(a.seq, b.seq);
-  EXPECT_EQ(a.t_send_ns, b.t_send_ns);
-  EXPECT_EQ(a.echo_seq, b.echo_seq);
-  EXPECT_EQ(a.echo_t_send_ns, b.echo_t_send_ns);
-  EXPECT_EQ(a.echo_hold_ns, b.echo_hold_ns);
-  EXPECT_EQ(a.mode, b.mode);
-  ASSERT_EQ(a.n_joints, b.n_joints);
-  ASSERT_EQ(a.n_force, b.n_force);
-  for (std::size_t i = 0; i < static_cast<std::size_t>(a.n_joints); ++i) {
-    EXPECT_EQ(a.q[i], b.q[i]) << "q[" << i << "]";
-    EXPECT_EQ(a.qd[i], b.qd[i]) << "qd[" << i << "]";
-    EXPECT_EQ(a.tau[i], b.tau[i]) << "tau[" << i << "]";
-  }
-  for (std::size_t i = 0; i < static_cast<std::size_t>(a.n_force); ++i) {
-    EXPECT_EQ(a.force[i], b.force[i]) << "force[" << i << "]";
-  }
-}
+using teleop::testing::expect_equal;
+using teleop::testing::make_sample;
 
 // Polls take_latest until a sample with seq >= want arrives or the (generous, for a
 // loaded 2-core box) budget is spent; returns the newest sample seen.
