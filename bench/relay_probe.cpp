@@ -18,6 +18,8 @@
 #include <cstdint>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -69,11 +71,28 @@ double percentile(const std::vector<double>& sorted, double p) {
 
 // Cyclone's receive threads to the programs' priority; says so if none was found. Call it
 // after a match, as the programs do: the threads name themselves only once running.
+bool has_dds_receive_thread() {
+  std::error_code ec;
+  for (const auto& task : std::filesystem::directory_iterator("/proc/self/task", ec)) {
+    std::ifstream comm(task.path() / "comm");
+    std::string name;
+    if (std::getline(comm, name) && (name == "recv" || name == "recvUC" || name == "recvMC"))
+      return true;
+  }
+  return false;
+}
+
 void promote_receive_threads(const Options& o) {
   const int prio = teleop::runtime::receive_priority(o.rt_priority, o.rx_priority);
-  if (prio > 0 && teleop::runtime::promote_dds_receive_threads(kProgram, prio, false) == 0)
+  if (prio <= 0 || teleop::runtime::promote_dds_receive_threads(kProgram, prio, false) > 0) return;
+  // None promoted: refused (promote_threads warned with the reason), or none found at all
+  // (bench/smoke_test.sh fails on the second: the probe would not measure what it says).
+  if (!has_dds_receive_thread())
     std::cerr << kProgram << ": warning: no DDS receive thread found to run at SCHED_FIFO " << prio
               << "\n";
+  else
+    std::cerr << kProgram << ": warning: SCHED_FIFO " << prio
+              << " refused for the DDS receive threads; they run with normal scheduling\n";
 }
 
 int run_source(transport::Bus& bus, const Options& o, const std::atomic<bool>& stop) {

@@ -1,11 +1,20 @@
-# docker-compose demo: the three programs in three containers, as on three machines
-# (issue 4; docs/deploy.md, "docker-compose"). Validated with `docker-compose config`
-# only (tests/test_deploy.cpp); it has not been run here, where there is no Docker
-# engine.
+# Demo "paper" (docs/deploy.md, "docker-compose demos"): the paper scenario with the three
+# programs in three containers, as on three machines. scripts/compose-demo paper builds the
+# image, runs it, collects and checks the results; by hand (Debian's docker-compose 1.29 and
+# docker.io, /usr/bin first on PATH):
 #
-#   cd deploy && docker-compose build && docker-compose up
+#   cd deploy && TELEOP_BASE=local/debian:bookworm docker-compose build
+#   TELEOP_START_AT=$(( $(date +%s%N) + 10000000000 )) docker-compose up
+#   docker-compose ps        # each service's exit code; then docker-compose down
+#
+# (`up --abort-on-container-exit` would stop the channel when the leader exits, before the
+# channel has written its summary: run `up` and read the exit codes.)
 #
 # Settings (environment variables of the `docker-compose` command, all optional):
+#   TELEOP_BASE      base image of deploy/docker/Dockerfile (default debian:bookworm)
+#   TELEOP_SUBNET    first three numbers of the demo's /24 (default 172.28.0): the network
+#                    this file creates; the programs are at .11 (leader), .12 (channel),
+#                    .13 (follower), the peers of deploy/docker/cyclonedds.xml
 #   TELEOP_CONFIG    scenario inside the containers   (default config/paper.json, relative to the
 #                    containers' working folder: this repository's config/, mounted
 #                    read-only)
@@ -16,35 +25,54 @@
 #                    starts when its DDS peers are matched
 #   TELEOP_ARGS      more options for all three, e.g.
 #                    "--set delay.forward=@config/profiles/lte.json"
+#   TELEOP_SECURITY  --security folder inside the containers (docker-compose.secure.yml sets it)
 #   TELEOP_OUT       host folder for the logs         (default ../out/docker)
 #   TELEOP_UID, TELEOP_GID  owner of the log files    (default 0:0, root)
-version: "3.8"
+#   Real time: TELEOP_RT_RUNTIME  SCHED_FIFO budget of each container in µs per 1 s
+#                    (default 180000; needs a daemon started with --cpu-rt-runtime of at
+#                    least the sum, 0 = none: the programs then run without SCHED_FIFO
+#                    and say so in <role>.json "realtime")
+#              TELEOP_MEMLOCK  RLIMIT_MEMLOCK of the containers in bytes (default 8388608,
+#                    the hard limit of the machines this was written on)
+version: "2.4"
 
 x-teleop: &teleop
   image: teleop:latest
   build:
     context: ..
     dockerfile: deploy/docker/Dockerfile
+    args:
+      BASE: "${TELEOP_BASE:-debian:bookworm}"
   # The containers' working folder: config/ and out/ below are relative to it.
   working_dir: /srv/teleop
   user: "${TELEOP_UID:-0}:${TELEOP_GID:-0}"
   init: true            # SIGTERM from `docker-compose stop` reaches the program
   stop_signal: SIGTERM  # the programs finish the tick, flush the logs, exit 0
   stop_grace_period: 10s
-  environment:
+  # Real time where the host allows it: SCHED_FIFO (CAP_SYS_NICE and an RT budget of the
+  # container's cgroup), memory locking (CAP_IPC_LOCK, which mlockall needs beyond
+  # RLIMIT_MEMLOCK). Each program's <role>.json says what it obtained ("realtime").
+  cap_add: [SYS_NICE, IPC_LOCK]
+  cpu_rt_runtime: "${TELEOP_RT_RUNTIME:-180000}us"
+  ulimits:
+    rtprio: 99
+    memlock: ${TELEOP_MEMLOCK:-8388608}
+  environment: &teleop-env
     CYCLONEDDS_URI: file:///etc/teleop/cyclonedds.xml
+    TELEOP_SUBNET: "${TELEOP_SUBNET:-172.28.0}"
     TELEOP_CONFIG: "${TELEOP_CONFIG:-config/paper.json}"
     TELEOP_DOMAIN: "${TELEOP_DOMAIN:-7}"
     TELEOP_DURATION: "${TELEOP_DURATION:-}"
     TELEOP_START_AT: "${TELEOP_START_AT:-}"
     TELEOP_ARGS: "${TELEOP_ARGS:-}"
+    TELEOP_SECURITY: "${TELEOP_SECURITY:-}"
   volumes:
     - ../config:/srv/teleop/config:ro
     - ./docker/cyclonedds.xml:/etc/teleop/cyclonedds.xml:ro
     - "${TELEOP_OUT:-../out/docker}:/srv/teleop/out"
 
 # teleop-<role> --config FILE [--set K=V]... --domain N [--pair ID] [--start-at EPOCH_NS]
-#               [--duration S] --out DIR       ($$ is a literal $ for the shell)
+#               [--duration S] [--security DIR] --out DIR       ($$ is a literal $ for the shell)
 services:
   teleop-leader:
     <<: *teleop
@@ -56,10 +84,11 @@ services:
         exec teleop-leader --config "$$TELEOP_CONFIG" --domain "$$TELEOP_DOMAIN" --pair 0
         $${TELEOP_START_AT:+--start-at "$$TELEOP_START_AT"}
         $${TELEOP_DURATION:+--duration "$$TELEOP_DURATION"}
+        $${TELEOP_SECURITY:+--security "$$TELEOP_SECURITY"}
         --out out $$TELEOP_ARGS
     networks:
       teleop:
-        ipv4_address: 172.28.0.11
+        ipv4_address: "${TELEOP_SUBNET:-172.28.0}.11"
 
   teleop-channel:
     <<: *teleop
@@ -71,10 +100,11 @@ services:
         exec teleop-channel --config "$$TELEOP_CONFIG" --domain "$$TELEOP_DOMAIN" --pair 0
         $${TELEOP_START_AT:+--start-at "$$TELEOP_START_AT"}
         $${TELEOP_DURATION:+--duration "$$TELEOP_DURATION"}
+        $${TELEOP_SECURITY:+--security "$$TELEOP_SECURITY"}
         --out out $$TELEOP_ARGS
     networks:
       teleop:
-        ipv4_address: 172.28.0.12
+        ipv4_address: "${TELEOP_SUBNET:-172.28.0}.12"
 
   teleop-follower:
     <<: *teleop
@@ -86,14 +116,15 @@ services:
         exec teleop-follower --config "$$TELEOP_CONFIG" --domain "$$TELEOP_DOMAIN" --pair 0
         $${TELEOP_START_AT:+--start-at "$$TELEOP_START_AT"}
         $${TELEOP_DURATION:+--duration "$$TELEOP_DURATION"}
+        $${TELEOP_SECURITY:+--security "$$TELEOP_SECURITY"}
         --out out $$TELEOP_ARGS
     networks:
       teleop:
-        ipv4_address: 172.28.0.13
+        ipv4_address: "${TELEOP_SUBNET:-172.28.0}.13"
 
 networks:
   teleop:
     driver: bridge
     ipam:
       config:
-        - subnet: 172.28.0.0/24
+        - subnet: "${TELEOP_SUBNET:-172.28.0}.0/24"

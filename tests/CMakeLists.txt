@@ -79,3 +79,4 @@ endforeach()
 
 include(${CMAKE_CURRENT_SOURCE_DIR}/dds.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/citations.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/compose.cmake)

@@ -1,8 +1,9 @@
-// The docker-compose demo (issue 4; docs/deploy.md "docker-compose"). There is no
-// Docker engine here, so the compose file is validated with Debian's `docker-compose
-// config` (which parses, checks the schema and interpolates, without a daemon), and its
-// contents are checked against what the programs and deploy/docker/cyclonedds.xml need.
-// Without the docker-compose binary the tests are skipped with the reason, never passed.
+// The docker-compose demos' files (issue 4 and 15; docs/deploy.md "docker-compose demos"),
+// without a Docker engine: Debian's `docker-compose config` (which parses, checks the schema
+// and interpolates, without a daemon) and the contents checked against what the programs and
+// deploy/docker/cyclonedds.xml need. Building and running them is the ctest compose_demo
+// (scripts/compose-demo). Without the docker-compose binary the tests are skipped with the
+// reason, never passed.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -13,6 +14,7 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <tuple>
 
 #include "test_support.hpp"
 
@@ -63,12 +65,18 @@ class DockerCompose : public ::testing::Test {
   }
   /// `docker-compose -f FILE --project-directory deploy/ config`, without TELEOP_*
   /// variables of the caller's environment leaking into the interpolation.
-  CommandResult config(const fs::path& file) const {
+  /// With override_file: `-f FILE -f OVERRIDE` (docker-compose merges the second into the first).
+  CommandResult config(const fs::path& file, const fs::path& override_file = {}) const {
+    if (override_file.empty()) return config_of(" -f ", file);
+    return config_of(" -f " + shell_quote(file.string()) + " -f ", override_file);
+  }
+  CommandResult config_of(const std::string& files, const fs::path& file) const {
     return run_command(
         "env -u TELEOP_CONFIG -u TELEOP_DOMAIN -u TELEOP_DURATION "
         "-u TELEOP_START_AT -u TELEOP_ARGS -u TELEOP_OUT -u TELEOP_UID "
-        "-u TELEOP_GID " +
-        shell_quote(bin_) + " -f " + shell_quote(file.string()) + " --project-directory " +
+        "-u TELEOP_GID -u TELEOP_SUBNET -u TELEOP_BASE -u TELEOP_SECURITY -u TELEOP_KEYS "
+        "-u TELEOP_RT_RUNTIME -u TELEOP_MEMLOCK -u TELEOP_PAIR0_SETS -u TELEOP_PAIR1_SETS " +
+        shell_quote(bin_) + files + shell_quote(file.string()) + " --project-directory " +
         shell_quote(kDeploy.string()) + " config");
   }
   std::string bin_;
@@ -85,7 +93,7 @@ TEST_F(DockerCompose, ConfigAcceptsTheComposeFile) {
                          " --config \\S+ --domain \\S+ --pair\\s+0 [^\\n]*");
     EXPECT_TRUE(std::regex_search(r.output, cmd)) << role << "\n" << r.output;
   }
-  EXPECT_NE(r.output.find("--out out"), std::string::npos);
+  EXPECT_TRUE(std::regex_search(r.output, std::regex("--out\\s+out"))) << r.output;
   EXPECT_NE(r.output.find("working_dir: /srv/teleop"), std::string::npos) << r.output;
   // CYCLONEDDS_URI set for every service, pointing at the mounted unicast config.
   size_t uris = 0;
@@ -105,17 +113,80 @@ TEST_F(DockerCompose, ConfigAcceptsTheComposeFile) {
   EXPECT_NE(r.output.find("subnet: 172.28.0.0/24"), std::string::npos) << r.output;
 }
 
+// The Cyclone DDS peers are ${TELEOP_SUBNET}.N, expanded by Cyclone from the containers'
+// environment: every static address of each demo must be one of them, on the demo's subnet.
 TEST_F(DockerCompose, StaticAddressesAreTheCycloneDdsPeers) {
-  const CommandResult r = config(kDeploy / "docker-compose.yml");
-  ASSERT_EQ(r.code, 0) << r.output;
-  const std::set<std::string> addresses =
-      all(r.output, std::regex("ipv4_address: (\\d+\\.\\d+\\.\\d+\\.\\d+)"));
-  EXPECT_EQ(addresses.size(), 3u) << r.output;
-  for (const std::string& a : addresses) EXPECT_EQ(a.rfind("172.28.0.", 0), 0u) << a;
   const std::string xml = read(kDeploy / "docker" / "cyclonedds.xml");
-  EXPECT_EQ(all(xml, std::regex("<Peer address=\"([^\"]+)\"")), addresses) << xml;
+  const std::set<std::string> peers = all(xml, std::regex("<Peer address=\"\\$\\{TELEOP_SUBNET\\}(\\.\\d+)\"/>"));
+  EXPECT_EQ(all(xml, std::regex("<Peer address=\"([^\"]+)\"")).size(), peers.size())
+      << "every peer is on ${TELEOP_SUBNET}\n" << xml;
   EXPECT_NE(xml.find("<NetworkInterface name=\"eth0\"/>"), std::string::npos) << xml;
   EXPECT_NE(xml.find("<AllowMulticast>false</AllowMulticast>"), std::string::npos) << xml;
+  for (const auto& [file, subnet, n] :
+       {std::tuple<const char*, const char*, std::size_t>{"docker-compose.yml", "172.28.0", 3},
+        {"docker-compose.two-pairs.yml", "172.28.1", 5}}) {
+    const CommandResult r = config(kDeploy / file);
+    ASSERT_EQ(r.code, 0) << file << "\n" << r.output;
+    const std::set<std::string> addresses =
+        all(r.output, std::regex("ipv4_address: (\\d+\\.\\d+\\.\\d+\\.\\d+)"));
+    EXPECT_EQ(addresses.size(), n) << file << "\n" << r.output;
+    for (const std::string& a : addresses) {
+      EXPECT_EQ(a.rfind(std::string(subnet) + ".", 0), 0u) << file << ": " << a;
+      EXPECT_EQ(peers.count(a.substr(std::string(subnet).size())), 1u)
+          << file << ": " << a << " is not a peer of cyclonedds.xml";
+    }
+    EXPECT_NE(r.output.find(std::string("subnet: ") + subnet + ".0/24"), std::string::npos)
+        << file;
+    EXPECT_NE(r.output.find(std::string("TELEOP_SUBNET: ") + subnet), std::string::npos)
+        << file << ": the containers must know the subnet, Cyclone expands it";
+  }
+}
+
+// Real time where the host allows it: every service asks for SCHED_FIFO and locked memory.
+TEST_F(DockerCompose, EveryServiceAsksForRealTime) {
+  for (const char* file : {"docker-compose.yml", "docker-compose.two-pairs.yml"}) {
+    const CommandResult r = config(kDeploy / file);
+    ASSERT_EQ(r.code, 0) << file << "\n" << r.output;
+    const std::size_t services = all(r.output, std::regex("\n  (teleop-[a-z0-9-]+):")).size();
+    auto count = [&](const std::string& what) {
+      std::size_t c = 0;
+      for (std::size_t p = r.output.find(what); p != std::string::npos; p = r.output.find(what, p + 1))
+        ++c;
+      return c;
+    };
+    EXPECT_EQ(count("- SYS_NICE"), services) << file;
+    EXPECT_EQ(count("- IPC_LOCK"), services) << file;
+    EXPECT_EQ(count("cpu_rt_runtime: 180000"), services) << file;
+    EXPECT_EQ(count("rtprio: 99"), services) << file;
+  }
+}
+
+TEST_F(DockerCompose, TwoPairsThroughOneChannel) {
+  const CommandResult r = config(kDeploy / "docker-compose.two-pairs.yml");
+  ASSERT_EQ(r.code, 0) << r.output;
+  for (const char* service : {"teleop-leader:", "teleop-follower:", "teleop-leader-1:",
+                              "teleop-follower-1:", "teleop-channel:"})
+    EXPECT_NE(r.output.find(std::string("  ") + service), std::string::npos) << service;
+  EXPECT_TRUE(std::regex_search(r.output, std::regex("--pair\\s+0\\s+--pair\\s+1"))) << r.output;
+  EXPECT_NE(r.output.find("--pair-set"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("config/profiles/lan.json"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("config/profiles/metro.json"), std::string::npos) << r.output;
+}
+
+// The secure demo: each service mounts one identity folder, its own, and nothing of the PKI.
+TEST_F(DockerCompose, SecureDemoMountsOnlyEachServicesOwnIdentity) {
+  const CommandResult r = config(kDeploy / "docker-compose.yml", kDeploy / "docker-compose.secure.yml");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const std::set<std::string> mounts = all(r.output, std::regex("- (\\S+):/etc/teleop/pki:ro"));
+  std::set<std::string> roles;
+  for (const std::string& m : mounts) roles.insert(fs::path(m).filename().string());
+  EXPECT_EQ(roles, (std::set<std::string>{"leader", "channel", "follower"})) << r.output;
+  std::size_t n = 0;
+  for (std::size_t p = r.output.find("TELEOP_SECURITY: /etc/teleop/pki"); p != std::string::npos;
+       p = r.output.find("TELEOP_SECURITY: /etc/teleop/pki", p + 1))
+    ++n;
+  EXPECT_EQ(n, 3u) << r.output;
+  EXPECT_EQ(r.output.find("ca/"), std::string::npos) << "no CA folder mounted\n" << r.output;
 }
 
 TEST_F(DockerCompose, ConfigRejectsABrokenCopy) {
@@ -133,10 +204,17 @@ TEST_F(DockerCompose, ConfigRejectsABrokenCopy) {
   EXPECT_NE(r.output.find("ipv4_adress"), std::string::npos) << r.output;
 }
 
-TEST(DockerFiles, DockerfileBuildsOnBookwormWithTheProjectsPackages) {
+// deploy/docker/Dockerfile: two stages from one ARG BASE; the build stage installs the
+// project's build packages, the image that runs none of the -dev packages.
+TEST(DockerFiles, MultiStageFromOneBaseWithTheProjectsPackages) {
   const std::string df = read(kDeploy / "docker" / "Dockerfile");
-  EXPECT_NE(df.find("FROM debian:bookworm"), std::string::npos);
-  // Every package of scripts/lib.sh's TELEOP_PACKAGES but docker-compose.
+  EXPECT_NE(df.find("ARG BASE=debian:bookworm"), std::string::npos);
+  const std::size_t build = df.find("FROM ${BASE} AS build");
+  ASSERT_NE(build, std::string::npos);
+  const std::size_t run = df.find("FROM ${BASE}\n", build + 1);
+  ASSERT_NE(run, std::string::npos) << "a second stage from the same base";
+  const std::string build_stage = df.substr(build, run - build), run_stage = df.substr(run);
+  // The -dev packages and cmake of scripts/lib.sh's TELEOP_PACKAGES, in the build stage.
   const std::string lib = read(fs::path(TELEOP_SOURCE_DIR) / "scripts" / "lib.sh");
   std::stringstream lines(lib);
   std::string list;
@@ -153,13 +231,20 @@ TEST(DockerFiles, DockerfileBuildsOnBookwormWithTheProjectsPackages) {
   std::stringstream pkgs(list);
   int n = 0;
   for (std::string p; pkgs >> p;) {
-    if (p == "docker-compose") continue;
-    EXPECT_NE(df.find(" " + p), std::string::npos) << p << " is not installed in the image";
+    const bool dev = p.size() > 4 && p.compare(p.size() - 4, 4, "-dev") == 0;
+    if (!dev && p != "cmake" && p != "pkg-config") continue;
+    if (p == "libgtest-dev" || p == "libbenchmark-dev") continue;  // no tests in the image
+    EXPECT_NE(build_stage.find(" " + p), std::string::npos) << p << " is not in the build stage";
     ++n;
   }
-  EXPECT_GE(n, 10);
-  EXPECT_NE(df.find("-B /opt/teleop/build"), std::string::npos);
-  EXPECT_NE(df.find("/opt/teleop/bin"), std::string::npos);
+  EXPECT_GE(n, 6);
+  EXPECT_EQ(run_stage.find("-dev"), std::string::npos) << "a -dev package in the image\n" << run_stage;
+  EXPECT_NE(run_stage.find("COPY --from=build /opt/teleop /opt/teleop"), std::string::npos);
+  EXPECT_NE(run_stage.find("libddsc0debian"), std::string::npos);
+  // The build context: no build folder, output or .git in it.
+  const std::string ignore = read(fs::path(TELEOP_SOURCE_DIR) / ".dockerignore");
+  for (const char* p : {"\n.git\n", "\nbuild\n", "\nbuild-*\n", "\nout\n"})
+    EXPECT_NE(ignore.find(p), std::string::npos) << p;
 }
 
 }  // namespace

@@ -4,10 +4,15 @@
 #include <gtest/gtest.h>
 #include <pthread.h>
 #include <sched.h>
+#include <sys/mman.h>
 #include <sys/syscall.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
+#include <cstring>
+#include <nlohmann/json.hpp>
+#include <string>
 #include <stdexcept>
 #include <system_error>
 #include <thread>
@@ -36,13 +41,35 @@ struct NamedThread {
   std::thread t;
 };
 
+/// Whether this system lets a thread of this process switch to SCHED_FIFO 1, tried on a
+/// thread of its own (root is not enough: a container's cgroup may have no real-time budget);
+/// the reason when refused.
+std::string sched_fifo_refused() {
+  std::string reason;
+  std::thread([&] {
+    sched_param sp{};
+    sp.sched_priority = 1;
+    if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0)
+      reason = std::string("SCHED_FIFO is refused here: ") + std::strerror(errno) +
+               " (needs root or CAP_SYS_NICE, and a real-time budget in this cgroup)";
+  }).join();
+  return reason;
+}
+
 TEST(PromoteThreads, OnlyTheNamedThreadsBecomeRealTime) {
   NamedThread wanted("tlp-wanted"), other("tlp-other");
   EXPECT_EQ(teleop::runtime::promote_threads("test", {"tlp-wanted"}, 0, true), 0)
       << "priority 0 means off";
   EXPECT_EQ(sched_getscheduler(wanted.tid), SCHED_OTHER);
+  const std::string refused = sched_fifo_refused();
   const int n = teleop::runtime::promote_threads("test", {"tlp-wanted", "tlp-none"}, 1, true);
-  if (n == 0 && geteuid() != 0) GTEST_SKIP() << "SCHED_FIFO needs root or CAP_SYS_NICE";
+  if (!refused.empty()) {
+    // The fallback: nothing promoted, every thread keeps the normal policy, no exception.
+    EXPECT_EQ(n, 0);
+    EXPECT_EQ(sched_getscheduler(wanted.tid), SCHED_OTHER);
+    EXPECT_EQ(sched_getscheduler(other.tid), SCHED_OTHER);
+    GTEST_SKIP() << refused << "; tested only that nothing was promoted";
+  }
   EXPECT_EQ(n, 1);
   EXPECT_EQ(sched_getscheduler(wanted.tid), SCHED_FIFO);
   sched_param sp{};
@@ -50,6 +77,35 @@ TEST(PromoteThreads, OnlyTheNamedThreadsBecomeRealTime) {
   EXPECT_EQ(sp.sched_priority, 1);
   EXPECT_EQ(sched_getscheduler(other.tid), SCHED_OTHER);
   EXPECT_EQ(sched_getscheduler(0), SCHED_OTHER) << "the calling thread is not named so";
+}
+
+// enter_realtime reports what it obtained, as the programs' <role>.json "realtime" says: on
+// a thread of its own, so that the test binary's threads keep their policy.
+TEST(EnterRealtime, ReportsWhatTheSystemGranted) {
+  const std::string refused = sched_fifo_refused();
+  teleop::runtime::RealtimeStatus st;
+  int policy = -1;
+  std::thread([&] {
+    st = teleop::runtime::enter_realtime("test", 1, true);
+    policy = sched_getscheduler(0);
+  }).join();
+  munlockall();
+  EXPECT_EQ(st.requested_priority, 1);
+  EXPECT_EQ(st.sched_fifo, refused.empty()) << refused;
+  EXPECT_EQ(policy, st.sched_fifo ? SCHED_FIFO : SCHED_OTHER);
+  EXPECT_EQ(st.sched_fifo_error.empty(), st.sched_fifo);
+  EXPECT_EQ(st.memory_lock_error.empty(), st.memory_locked);
+  const nlohmann::json j = teleop::runtime::realtime_json(st);
+  EXPECT_EQ(j.at("sched_fifo").get<bool>(), st.sched_fifo);
+  EXPECT_EQ(j.at("memory_locked").get<bool>(), st.memory_locked);
+  EXPECT_EQ(j.at("sched_fifo_error").is_null(), st.sched_fifo);
+  EXPECT_EQ(j.at("memory_lock_error").is_null(), st.memory_locked);
+
+  const teleop::runtime::RealtimeStatus off = teleop::runtime::enter_realtime("test", 0, true);
+  EXPECT_FALSE(off.sched_fifo);
+  EXPECT_FALSE(off.memory_locked);
+  EXPECT_EQ(teleop::runtime::realtime_json(off).at("sched_fifo_error"),
+            "not requested (--rt-priority 0)");
 }
 
 }  // namespace

@@ -1,45 +1,62 @@
-# The teleop programs on Debian 12 (bookworm), for deploy/docker-compose.yml.
-# Build context: the repository root (the compose file sets it), e.g.
+# The teleop programs on Debian 12 (bookworm), for the compose demos of deploy/
+# (scripts/compose-demo; docs/deploy.md, "docker-compose demos"). Build context: the
+# repository root, e.g.
 #   docker build -f deploy/docker/Dockerfile -t teleop:latest .
-# Not built here: this machine has no Docker engine (docs/deploy.md says what was run).
-FROM debian:bookworm
+#   docker build -f deploy/docker/Dockerfile --build-arg BASE=local/debian:bookworm -t teleop:latest .
+# BASE: debian:bookworm where Docker Hub is reachable; scripts/compose-demo makes
+# local/debian:bookworm with debootstrap where no registry is (the base has to be Debian 12:
+# the packages below are bookworm's).
+#
+# Two stages: `build` has the compilers and the -dev packages and builds the four programs;
+# the image that runs has only the runtime libraries and /opt/teleop. Layers are ordered so
+# that a change of the sources reinstalls no package: the package layers come first.
+ARG BASE=debian:bookworm
 
+# ---- build ----------------------------------------------------------------------------------
+FROM ${BASE} AS build
 ARG DEBIAN_FRONTEND=noninteractive
-# The project's Debian packages, as TELEOP_PACKAGES in scripts/lib.sh (without
-# docker-compose, which only the host's test of this file needs).
+# The build packages of TELEOP_PACKAGES in scripts/lib.sh (cyclonedds-tools for idlc; no test,
+# benchmark or plotting packages: the image builds neither tests nor benchmarks).
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
-      build-essential cmake pkg-config \
+      g++ make cmake pkg-config \
       libeigen3-dev nlohmann-json3-dev libcli11-dev \
-      libgtest-dev libbenchmark-dev \
-      cyclonedds-dev cyclonedds-tools \
-      libssl-dev openssl \
-      gnuplot-nox python3 \
+      cyclonedds-dev cyclonedds-tools libssl-dev \
  && rm -rf /var/lib/apt/lists/*
 
-# Only what the build reads: a build folder of the host never enters the image.
+# Only what the build reads (.dockerignore keeps build folders, out/ and .git out of the
+# context as well).
 WORKDIR /src/teleop
 COPY CMakeLists.txt ./
+COPY cmake cmake
 COPY idl idl
 COPY common common
 COPY tools tools
 COPY leader leader
 COPY follower follower
 COPY channel channel
+COPY fuzz fuzz
 COPY config config
-
-# Build with cmake into /opt/teleop: the programs in /opt/teleop/bin, the scenarios and
-# DDS configs in /opt/teleop/config (the compose file mounts the host's config/ over
-# config/ of the working folder /srv/teleop, so edits there need no rebuild).
-RUN cmake -S /src/teleop -B /opt/teleop/build -DCMAKE_BUILD_TYPE=Release \
+RUN cmake -S /src/teleop -B /build -DCMAKE_BUILD_TYPE=Release \
       -DTELEOP_BUILD_TESTS=OFF -DTELEOP_BUILD_BENCH=OFF \
- && cmake --build /opt/teleop/build -j"$(nproc)" \
+ && cmake --build /build -j"$(nproc)" --target teleop teleop-leader teleop-follower teleop-channel \
  && mkdir -p /opt/teleop/bin \
- && cp /opt/teleop/build/bin/teleop /opt/teleop/build/bin/teleop-leader \
-       /opt/teleop/build/bin/teleop-follower /opt/teleop/build/bin/teleop-channel \
-       /opt/teleop/bin/ \
+ && cp /build/bin/teleop /build/bin/teleop-leader /build/bin/teleop-follower \
+       /build/bin/teleop-channel /opt/teleop/bin/ \
+ && strip /opt/teleop/bin/* \
  && cp -r /src/teleop/config /opt/teleop/config
 
+# ---- run ------------------------------------------------------------------------------------
+FROM ${BASE}
+ARG DEBIAN_FRONTEND=noninteractive
+# Runtime libraries only: Cyclone DDS (libddsc0debian, with its security plugins), libcrypto
+# (libssl3: teleop pki and the credential checks), and ddsperf (cyclonedds-tools) to measure
+# the DDS path between containers. libstdc++ is part of the base.
+RUN apt-get update \
+ && apt-get install -y --no-install-recommends \
+      libddsc0debian libssl3 cyclonedds-tools \
+ && rm -rf /var/lib/apt/lists/*
+COPY --from=build /opt/teleop /opt/teleop
 COPY deploy/docker/cyclonedds.xml /etc/teleop/cyclonedds.xml
 ENV PATH=/opt/teleop/bin:$PATH \
     CYCLONEDDS_URI=file:///etc/teleop/cyclonedds.xml

@@ -64,6 +64,7 @@ struct Relay {
   int rt_priority = 0;                         // of the release thread (--rt-priority)
   std::int64_t spin_ns = 0;                    // --spin-us: busy-wait the last part
   bool quiet = false;
+  RealtimeStatus realtime;  // written by the release thread at its start, read after join
 };
 
 std::chrono::steady_clock::time_point steady_at(std::int64_t monotonic_ns) {
@@ -101,7 +102,7 @@ void publish_popped(Relay& relay, std::unique_lock<std::mutex>& lock, const Writ
 void release_loop(Relay& relay, const Writers& writers) {
   // The default 50 µs timer slack would be added to every release error; SCHED_FIFO keeps
   // the other processes' work from delaying a release.
-  enter_realtime(kProgram, relay.rt_priority, relay.quiet);
+  relay.realtime = enter_realtime(kProgram, relay.rt_priority, relay.quiet);
   Released rel;  // one slot, reused: nothing allocates below
   std::unique_lock<std::mutex> lock(relay.mu);
   while (!relay.stop) {
@@ -281,6 +282,7 @@ int run_channel(const ProgramOptions& o, const config::Scenario& sc,
   const std::int64_t duration_ns = static_cast<std::int64_t>(o.duration * 1e9);
   const std::int64_t tail_ns = static_cast<std::int64_t>(max_bound * 1e9) + kEndMarginNs;
   bool matched = false;
+  int rx_promoted = 0;  // receive threads made SCHED_FIFO (after the match)
   std::int64_t end_mono = INT64_MAX;
   bool by_signal = false;
   int exit_code = kExitOk;
@@ -308,7 +310,7 @@ int run_channel(const ProgramOptions& o, const config::Scenario& sc,
         // the endpoints' real-time loops cannot starve them, nor they the loops
         // (docs/channel.md, "Threads"). Only now: they name themselves after they start,
         // and discovery has certainly run through them by the time of a match.
-        promote_dds_receive_threads(
+        rx_promoted = promote_dds_receive_threads(
             kProgram, receive_priority(o.rt_priority, o.rx_priority), o.quiet);
         // Without --start-at the endpoints start when they are matched, i.e. about now.
         const std::int64_t start =
@@ -424,6 +426,11 @@ int run_channel(const ProgramOptions& o, const config::Scenario& sc,
   j["overruns"] = relay.overruns;
   j["publish_failures"] = relay.publish_failures;
   j["report_failures"] = report_failures;
+  // What the release thread obtained (joined by now), and the receive threads.
+  RealtimeStatus rt = relay.realtime;
+  rt.receive_threads_promoted =
+      receive_priority(o.rt_priority, o.rx_priority) > 0 ? rx_promoted : -1;
+  j["realtime"] = realtime_json(rt);
   for (Direction d : {Direction::kForward, Direction::kBackward}) {
     nlohmann::json dj = direction_json(core.totals(d), core.total_release_errors(d));
     dj["upper_bound_s"] = core.upper_bound(d);

@@ -349,8 +349,10 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
   // the loop's priority by default (--rx-priority), so that other processes' loops do not
   // delay them (docs/runtime.md; one below or one above the loop measured worse at 10
   // pairs). After matching: the threads name themselves only once running.
-  promote_dds_receive_threads(program.c_str(), o.rx_priority, o.quiet);
-  enter_realtime(program.c_str(), o.rt_priority, o.quiet);  // after the helper threads started
+  const int rx_promoted = promote_dds_receive_threads(program.c_str(), o.rx_priority, o.quiet);
+  // After the helper threads started; what it obtained goes into <role>.json "realtime".
+  RealtimeStatus rt = enter_realtime(program.c_str(), o.rt_priority, o.quiet);
+  rt.receive_threads_promoted = o.rx_priority > 0 ? rx_promoted : -1;
   for (; k <= K; ++k) {
     // 1. sleep to the absolute deadline; measure the local state at t_k.
     const std::int64_t deadline = mono_t0 + k * h_ns;
@@ -474,6 +476,7 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
   j["diverged"] = diverged;
   j["clock_sync"] = s.runtime.clock_sync ? "synchronized" : "none";
   j["period_jitter_us"] = percentiles_us(wake_late, true);
+  j["realtime"] = realtime_json(rt);
   j["overruns"] = overruns;
   j["publish_failures"] = publish_failures;  // own samples the middleware refused
   j["late_unpublished"] = late_unpublished;  // ticks too late to be worth sending

@@ -4,6 +4,7 @@
 #include <sys/mman.h>
 #include <sys/prctl.h>
 #include <sys/random.h>
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -245,9 +246,18 @@ __attribute__((noinline)) void prefault_stack() {
 }
 }  // namespace
 
-void enter_realtime(const char* program, int priority, bool quiet) {
+RealtimeStatus enter_realtime(const char* program, int priority, bool quiet) {
   (void)prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
-  if (priority <= 0) return;
+  RealtimeStatus st;
+  st.requested_priority = priority;
+  if (priority <= 0) {
+    st.sched_fifo_error = st.memory_lock_error = "not requested (--rt-priority 0)";
+    return st;
+  }
+  rlimit lim{};
+  if (getrlimit(RLIMIT_MEMLOCK, &lim) == 0)
+    st.memlock_limit_bytes =
+        lim.rlim_cur == RLIM_INFINITY ? -1 : static_cast<std::int64_t>(lim.rlim_cur);
   // MCL_ONFAULT: lock pages as they are touched instead of populating every mapping. With
   // plain MCL_CURRENT | MCL_FUTURE each thread's whole 8 MiB stack and every heap arena
   // were faulted in and locked (~100 MB per endpoint). What the loop uses was touched
@@ -256,15 +266,46 @@ void enter_realtime(const char* program, int priority, bool quiet) {
 #ifdef MCL_ONFAULT
   flags |= MCL_ONFAULT;
 #endif
-  if (mlockall(flags) != 0 && mlockall(MCL_CURRENT | MCL_FUTURE) != 0 && !quiet)
-    std::cerr << program << ": warning: mlockall: " << std::strerror(errno)
-              << " (page faults may delay the loop)\n";
+  if (mlockall(flags) == 0 || mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
+    st.memory_locked = true;
+  } else {
+    const int err = errno;
+    st.memory_lock_error = std::string("mlockall: ") + std::strerror(err);
+    if (err == ENOMEM || err == EPERM)
+      st.memory_lock_error +=
+          " (RLIMIT_MEMLOCK " +
+          (st.memlock_limit_bytes < 0 ? std::string("unlimited")
+                                      : std::to_string(st.memlock_limit_bytes) + " B") +
+          "; needs CAP_IPC_LOCK or a larger ulimit -l)";
+    if (!quiet)
+      std::cerr << program << ": warning: running without locked memory: "
+                << st.memory_lock_error << " (page faults may delay the loop)\n";
+  }
   prefault_stack();
   sched_param sp{};
   sp.sched_priority = priority;
-  if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0)
+  if (sched_setscheduler(0, SCHED_FIFO, &sp) == 0) {
+    st.sched_fifo = true;
+  } else {
+    st.sched_fifo_error = std::string("sched_setscheduler: ") + std::strerror(errno);
     std::cerr << program << ": warning: SCHED_FIFO " << priority << ": " << std::strerror(errno)
               << "; running with normal scheduling (expect more period jitter)\n";
+  }
+  return st;
+}
+
+nlohmann::json realtime_json(const RealtimeStatus& s) {
+  auto or_null = [](const std::string& e) {
+    return e.empty() ? nlohmann::json(nullptr) : nlohmann::json(e);
+  };
+  return {{"requested_priority", s.requested_priority},
+          {"sched_fifo", s.sched_fifo},
+          {"sched_fifo_error", or_null(s.sched_fifo_error)},
+          {"memory_locked", s.memory_locked},
+          {"memory_lock_error", or_null(s.memory_lock_error)},
+          {"memlock_limit_bytes", s.memlock_limit_bytes < 0 ? nlohmann::json(nullptr)
+                                                            : nlohmann::json(s.memlock_limit_bytes)},
+          {"receive_threads_promoted", s.receive_threads_promoted}};
 }
 
 int promote_threads(const char* program, std::initializer_list<const char*> names, int priority,

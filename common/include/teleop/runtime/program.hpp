@@ -6,6 +6,7 @@
 //                 [--start-at EPOCH_NS] [--duration S] --out DIR [--plugin PATH]...
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 #include <atomic>
 #include <cstdint>
 #include <initializer_list>
@@ -65,12 +66,32 @@ std::vector<int> parse_cpu_list(const std::string& text);
 /// std::system_error (EINVAL: none of the CPUs is online).
 void set_cpu_affinity(const std::vector<int>& cpus);
 
+/// What enter_realtime obtained: each program's <role>.json reports it as "realtime"
+/// (realtime_json), so that a run in a container or on a machine without the rights says
+/// whether its loop ran with SCHED_FIFO and locked memory.
+struct RealtimeStatus {
+  int requested_priority = 0;      // --rt-priority; 0 = real time not asked for
+  bool sched_fifo = false;         // the loop's thread runs SCHED_FIFO requested_priority
+  std::string sched_fifo_error;    // why not (strerror, or "not requested"); empty if obtained
+  bool memory_locked = false;      // mlockall(MCL_CURRENT | MCL_FUTURE) succeeded
+  std::string memory_lock_error;   // why not; empty if locked
+  std::int64_t memlock_limit_bytes = -1;  // RLIMIT_MEMLOCK (soft) when it was tried; -1 = unlimited
+  int receive_threads_promoted = -1;      // DDS receive threads made SCHED_FIFO; -1 = not tried
+};
+
 /// Real-time habits for the calling thread (the 1 kHz loop, the channel's release thread):
 /// 1 ns timer slack, and SCHED_FIFO at `priority` (1..99; 0 = keep the normal policy).
 /// Call it from that thread after the helper threads were started, so they keep the
 /// normal policy. Also locks the process's memory (mlockall) so no page fault stalls the
-/// loop. Failures (no permission) are reported once on stderr and the run goes on.
-void enter_realtime(const char* program, int priority, bool quiet);
+/// loop. Failures (no permission, RLIMIT_MEMLOCK too small without CAP_IPC_LOCK) are
+/// reported on stderr (the SCHED_FIFO one even when quiet), the run goes on without, and
+/// the returned status says what was obtained.
+RealtimeStatus enter_realtime(const char* program, int priority, bool quiet);
+
+/// The "realtime" object of <role>.json: {"requested_priority", "sched_fifo",
+/// "sched_fifo_error", "memory_locked", "memory_lock_error", "memlock_limit_bytes",
+/// "receive_threads_promoted"} (errors null when obtained, the limit null when unlimited).
+nlohmann::json realtime_json(const RealtimeStatus& s);
 
 /// The threads of this process whose name (/proc/self/task/<tid>/comm) is one of `names`
 /// switch to SCHED_FIFO `priority`; returns how many did. For Cyclone DDS's receive

@@ -1,0 +1,135 @@
+# The Docker engine for scripts/compose-demo and scripts/fresh-check (docs/deploy.md,
+# "docker-compose demos"): Debian's packages, a daemon (reused, or started and later stopped),
+# and the local base image. Sourced, not executed. The caller defines step MESSAGE (progress),
+# fail MESSAGE (exit 1) and cannot_run MESSAGE (exit 77).
+
+# Debian's docker CLI and compose: another docker may come first on PATH, and compose 1.29
+# calls whatever `docker` it finds for `docker build`.
+export PATH="/usr/bin:/usr/sbin:/bin:/sbin:$PATH"
+DOCKER=/usr/bin/docker
+COMPOSE=/usr/bin/docker-compose
+
+# docker_tools: installs docker.io, docker-compose and debootstrap where missing (root or
+# sudo; else cannot_run). Needs scripts/lib.sh's teleop_install.
+docker_tools() {
+  local missing=() p
+  for p in docker.io docker-compose debootstrap; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  [ ${#missing[@]} -eq 0 ] && return 0
+  if [ "$(id -u)" -ne 0 ] && ! sudo -n true 2>/dev/null; then
+    cannot_run "${missing[*]} missing, and not root (apt-get install -y ${missing[*]})"
+  fi
+  teleop_install "${missing[@]}" || fail "apt-get install ${missing[*]} failed"
+}
+
+# The real-time budget a running dockerd hands out (its --cpu-rt-runtime), 0 without.
+docker_daemon_rt_budget() {
+  local pid
+  pid=$(cat /var/run/docker.pid 2>/dev/null) || { echo 0; return; }
+  tr '\0' '\n' <"/proc/$pid/cmdline" 2>/dev/null |
+    awk -F= '/^--cpu-rt-runtime=/ { print $2; f = 1 } END { if (!f) print 0 }'
+}
+
+# docker_daemon_up LOGDIR BUDGET_US: a daemon answering on /var/run/docker.sock. One that
+# runs is reused (also one of another network namespace: the socket is a file); otherwise
+# dockerd is started (root) with --cpu-rt-runtime BUDGET_US (less if the kernel's
+# real-time bandwidth is smaller; none without RT group scheduling) and its default bridge
+# on a subnet named here (TELEOP_DOCKER_BIP, 172.28.254.1/24). Sets DOCKER_RT_BUDGET and
+# DOCKER_STARTED_PID (empty when reused): the caller stops that one (docker_daemon_stop).
+docker_daemon_up() {
+  local log=$1/dockerd.log budget=$2 kernel_rt flags=()
+  DOCKER_STARTED_PID=""
+  # cgroup v1's cpu.rt_runtime_us: the kernel schedules real-time tasks per cgroup.
+  kernel_rt=$(cat /sys/fs/cgroup/cpu/cpu.rt_runtime_us 2>/dev/null || echo 0)
+  exec 9>/tmp/teleop-dockerd.lock
+  flock 9  # one script at a time decides whether to start a daemon
+  if "$DOCKER" info >/dev/null 2>&1; then
+    DOCKER_RT_BUDGET=$(docker_daemon_rt_budget)
+    step "dockerd: one is running, reused (real-time budget ${DOCKER_RT_BUDGET} µs per s)"
+  elif pgrep -x dockerd >/dev/null; then
+    step "dockerd: running but not answering yet; waiting up to 30 s"
+    for _ in $(seq 1 60); do "$DOCKER" info >/dev/null 2>&1 && break; sleep 0.5; done
+    "$DOCKER" info >/dev/null 2>&1 || fail "a dockerd runs but does not answer on /var/run/docker.sock"
+    DOCKER_RT_BUDGET=$(docker_daemon_rt_budget)
+  else
+    [ "$(id -u)" -eq 0 ] || cannot_run "no Docker daemon runs, and starting one needs root"
+    [ "$kernel_rt" -gt 50000 ] || budget=0
+    [ "$budget" -le $((kernel_rt - 50000)) ] || budget=$((kernel_rt - 50000))
+    [ "$budget" -gt 0 ] && flags+=(--cpu-rt-runtime="$budget")
+    flags+=(--bip "${TELEOP_DOCKER_BIP:-172.28.254.1/24}")
+    step "dockerd: starting one (${flags[*]}), log $log"
+    /usr/sbin/dockerd "${flags[@]}" >"$log" 2>&1 &
+    DOCKER_STARTED_PID=$!
+    for _ in $(seq 1 150); do
+      "$DOCKER" info >/dev/null 2>&1 && break
+      kill -0 "$DOCKER_STARTED_PID" 2>/dev/null || break
+      sleep 0.2
+    done
+    if ! "$DOCKER" info >/dev/null 2>&1; then
+      tail -5 "$log" >&2
+      kill "$DOCKER_STARTED_PID" 2>/dev/null
+      DOCKER_STARTED_PID=""
+      flock -u 9
+      cannot_run "dockerd did not start (log: $log)"
+    fi
+    DOCKER_RT_BUDGET=$budget
+  fi
+  flock -u 9
+}
+
+# docker_daemon_stop PID: stops the dockerd this script started (SIGTERM, 15 s, SIGKILL).
+docker_daemon_stop() {
+  [ -n "$1" ] || return 0
+  echo "== stopping the dockerd this script started (pid $1)"
+  kill -TERM "$1" 2>/dev/null
+  for _ in $(seq 1 150); do kill -0 "$1" 2>/dev/null || return 0; sleep 0.1; done
+  kill -KILL "$1" 2>/dev/null
+}
+
+# The Debian mirror apt uses here (deb822 .sources or one-line .list), for debootstrap.
+debian_mirror() {
+  awk '
+    FNR == 1 { uri = ""; suites = "" }
+    /^deb / { for (i = 2; i <= NF; i++) if ($i !~ /^\[/ && $i !~ /\]$/) { u = $i; s = $(i + 1); break }
+              if (s == "bookworm") { print u; exit } }
+    /^URIs:/ { uri = $2 }
+    /^Suites:/ { suites = $0 }
+    /^$/ { if (uri != "" && suites ~ /[ \t]bookworm([ \t]|$)/) { print uri; exit } uri = ""; suites = "" }
+    ENDFILE { if (uri != "" && suites ~ /[ \t]bookworm([ \t]|$)/) { print uri; exit } }
+  ' /etc/apt/sources.list /etc/apt/sources.list.d/*.list /etc/apt/sources.list.d/*.sources 2>/dev/null | head -1
+}
+
+# docker_base_image IMAGE LOGDIR: IMAGE present; local/debian:bookworm is made here from a
+# rootfs tarball kept in TELEOP_CACHE (default ~/.cache/teleop), made by debootstrap
+# --variant=minbase from the mirror apt uses if missing; another name is left to docker
+# build to pull.
+docker_base_image() {
+  local base=$1 cache tarball mirror rootfs
+  if "$DOCKER" image inspect "$base" >/dev/null 2>&1; then
+    step "base image $base: present"
+    return 0
+  fi
+  if [ "$base" != local/debian:bookworm ]; then
+    step "base image $base: not present; docker build will pull it"
+    return 0
+  fi
+  cache=${TELEOP_CACHE:-${XDG_CACHE_HOME:-$HOME/.cache}/teleop}
+  tarball=$cache/debian-bookworm-minbase.tar
+  mkdir -p "$cache" || fail "cannot create the cache folder $cache"
+  if [ ! -s "$tarball" ]; then
+    mirror=$(debian_mirror)
+    [ -n "$mirror" ] || fail "no bookworm mirror found in /etc/apt/sources.list*"
+    rootfs=$(mktemp -d "$cache/rootfs.XXXXXX")
+    step "base image: debootstrap --variant=minbase bookworm from $mirror (minutes on a busy machine)"
+    debootstrap --variant=minbase bookworm "$rootfs" "$mirror" >"$2/debootstrap.log" 2>&1 ||
+      { tail -5 "$2/debootstrap.log"; rm -rf "$rootfs"; fail "debootstrap failed"; }
+    if ! tar --numeric-owner -C "$rootfs" -cf "$tarball.tmp" . || ! mv "$tarball.tmp" "$tarball"; then
+      rm -rf "$rootfs" "$tarball.tmp"
+      fail "tar of the rootfs failed"
+    fi
+    rm -rf "$rootfs"
+  fi
+  step "base image: docker import $tarball as $base"
+  "$DOCKER" import "$tarball" "$base" >/dev/null || fail "docker import failed"
+}

@@ -1,0 +1,17 @@
+# The docker-compose demo "paper" built and run for real (issue 15; docs/deploy.md,
+# "docker-compose demos"): scripts/compose-demo builds the image (deploy/docker/Dockerfile, on
+# the local debootstrap base), runs the three programs in three containers on a network of
+# the test's own (172.28.9.0/24, project teleop-ctest), and checks that every service exited 0,
+# that teleop merge wrote summary.json and that it equals teleop sim within 3 %, and that no
+# container or network of the project is left. It uses a running dockerd (also one of the host
+# namespace from inside a network namespace: the socket is a file) or starts one and stops it.
+# Where no Docker engine can run (not root and none running, dockerd refused) it exits 77:
+# skipped, with the reason in the output. Serial: the image build compiles the programs on
+# both cores. TIMEOUT: a first run makes the base image (debootstrap, minutes on a loaded
+# machine) and compiles the image (about 4 min); later runs reuse both (about 1 min).
+add_test(NAME compose_demo
+  COMMAND ${PROJECT_SOURCE_DIR}/scripts/compose-demo paper
+    --bin-dir ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} --out ${CMAKE_BINARY_DIR}/compose-demo
+    --project teleop-ctest --subnet 172.28.9 --duration 8)
+set_tests_properties(compose_demo PROPERTIES
+  SKIP_RETURN_CODE 77 RUN_SERIAL TRUE TIMEOUT 2400 LABELS "compose;docker")
