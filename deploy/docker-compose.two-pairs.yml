@@ -31,7 +31,7 @@ x-teleop: &teleop
   cap_add: [SYS_NICE, IPC_LOCK]
   cpu_rt_runtime: "${TELEOP_RT_RUNTIME:-180000}us"
   ulimits:
-    rtprio: 99
+    rtprio: ${TELEOP_RTPRIO:-0}
     memlock: ${TELEOP_MEMLOCK:-8388608}
   environment:
     CYCLONEDDS_URI: file:///etc/teleop/cyclonedds.xml

@@ -32,8 +32,11 @@
 #                    (default 180000; needs a daemon started with --cpu-rt-runtime of at
 #                    least the sum, 0 = none: the programs then run without SCHED_FIFO
 #                    and say so in <role>.json "realtime")
-#              TELEOP_MEMLOCK  RLIMIT_MEMLOCK of the containers in bytes (default 8388608,
-#                    the hard limit of the machines this was written on)
+#              TELEOP_MEMLOCK, TELEOP_RTPRIO  RLIMIT_MEMLOCK (bytes) and RLIMIT_RTPRIO of the
+#                    containers (default 8388608 and 0, the hard limits of the machines this
+#                    was written on: a container cannot get more than the daemon's hard limit
+#                    without CAP_SYS_RESOURCE, and runc refuses to start it; the programs run
+#                    as root with CAP_SYS_NICE and CAP_IPC_LOCK, which need neither limit)
 version: "2.4"
 
 x-teleop: &teleop
@@ -55,7 +58,7 @@ x-teleop: &teleop
   cap_add: [SYS_NICE, IPC_LOCK]
   cpu_rt_runtime: "${TELEOP_RT_RUNTIME:-180000}us"
   ulimits:
-    rtprio: 99
+    rtprio: ${TELEOP_RTPRIO:-0}
     memlock: ${TELEOP_MEMLOCK:-8388608}
   environment: &teleop-env
     CYCLONEDDS_URI: file:///etc/teleop/cyclonedds.xml
