@@ -10,7 +10,7 @@
 # pair's leader is at .14, its follower at .15), and
 #   TELEOP_PAIR0_SETS, TELEOP_PAIR1_SETS  space-separated K=V overrides of one pair, given to
 #                    its leader and follower as --set K=V and to the channel as
-#                    --pair-set P:K=V (default: the lan preset for pair 0, metro for pair 1,
+#                    --pair-set P:K=V (default: the transatlantic preset for pair 0, geo-satellite for pair 1,
 #                    the backward path with its own seed)
 # The logs: channel.json/.csv in TELEOP_OUT, each pair's leader and follower in
 # TELEOP_OUT/pair-0/ and pair-1/ (what `teleop merge DIR --channel-json ... --pair P` reads).
@@ -29,7 +29,7 @@ x-teleop: &teleop
   stop_signal: SIGTERM
   stop_grace_period: 10s
   cap_add: [SYS_NICE, IPC_LOCK]
-  cpu_rt_runtime: "${TELEOP_RT_RUNTIME:-180000}us"
+  cpu_rt_runtime: "${TELEOP_RT_RUNTIME:-150000}us"
   ulimits:
     rtprio: ${TELEOP_RTPRIO:-0}
     memlock: ${TELEOP_MEMLOCK:-8388608}
@@ -40,9 +40,14 @@ x-teleop: &teleop
     TELEOP_DOMAIN: "${TELEOP_DOMAIN:-7}"
     TELEOP_DURATION: "${TELEOP_DURATION:-}"
     TELEOP_START_AT: "${TELEOP_START_AT:-}"
+    TELEOP_START_FILE: "${TELEOP_START_FILE:-}"
+    TELEOP_WAIT_START: >-
+      if [ -n "$$TELEOP_START_FILE" ]; then
+      while [ ! -s "$$TELEOP_START_FILE" ]; do sleep 0.1; done;
+      TELEOP_START_AT=$$(cat "$$TELEOP_START_FILE"); fi;
     TELEOP_ARGS: "${TELEOP_ARGS:-}"
-    TELEOP_PAIR0_SETS: "${TELEOP_PAIR0_SETS:-delay.forward=@config/profiles/lan.json delay.backward=@config/profiles/lan.json delay.backward.seed=2}"
-    TELEOP_PAIR1_SETS: "${TELEOP_PAIR1_SETS:-delay.forward=@config/profiles/metro.json delay.backward=@config/profiles/metro.json delay.backward.seed=2}"
+    TELEOP_PAIR0_SETS: "${TELEOP_PAIR0_SETS:-delay.forward=@config/profiles/transatlantic.json delay.backward=@config/profiles/transatlantic.json delay.backward.seed=2}"
+    TELEOP_PAIR1_SETS: "${TELEOP_PAIR1_SETS:-delay.forward=@config/profiles/geo-satellite.json delay.backward=@config/profiles/geo-satellite.json delay.backward.seed=2}"
   volumes:
     - ../config:/srv/teleop/config:ro
     - ./docker/cyclonedds.xml:/etc/teleop/cyclonedds.xml:ro
@@ -53,7 +58,7 @@ x-teleop: &teleop
 x-endpoint: &endpoint >-
   role=$$0; pair=$$1; eval "sets=\$$TELEOP_PAIR$${pair}_SETS"; set --;
   for kv in $$sets; do set -- "$$@" --set "$$kv"; done;
-  mkdir -p out/pair-$$pair;
+  mkdir -p out/pair-$$pair; eval "$$TELEOP_WAIT_START";
   exec teleop-$$role --config "$$TELEOP_CONFIG" --domain "$$TELEOP_DOMAIN" --pair $$pair
   $${TELEOP_START_AT:+--start-at "$$TELEOP_START_AT"}
   $${TELEOP_DURATION:+--duration "$$TELEOP_DURATION"}
@@ -63,11 +68,13 @@ services:
   teleop-channel:
     <<: *teleop
     hostname: teleop-channel
+    # The channel relays every pair's samples in both directions: twice an endpoint's budget.
+    cpu_rt_runtime: "${TELEOP_CHANNEL_RT_RUNTIME:-300000}us"
     command:
       - sh
       - -c
       - >-
-        set --;
+        eval "$$TELEOP_WAIT_START"; set --;
         for kv in $$TELEOP_PAIR0_SETS; do set -- "$$@" --pair-set "0:$$kv"; done;
         for kv in $$TELEOP_PAIR1_SETS; do set -- "$$@" --pair-set "1:$$kv"; done;
         exec teleop-channel --config "$$TELEOP_CONFIG" --domain "$$TELEOP_DOMAIN"

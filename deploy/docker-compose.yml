@@ -28,10 +28,13 @@
 #   TELEOP_SECURITY  --security folder inside the containers (docker-compose.secure.yml sets it)
 #   TELEOP_OUT       host folder for the logs         (default ../out/docker)
 #   TELEOP_UID, TELEOP_GID  owner of the log files    (default 0:0, root)
-#   Real time: TELEOP_RT_RUNTIME  SCHED_FIFO budget of each container in µs per 1 s
-#                    (default 180000; needs a daemon started with --cpu-rt-runtime of at
-#                    least the sum, 0 = none: the programs then run without SCHED_FIFO
-#                    and say so in <role>.json "realtime")
+#   Real time: TELEOP_RT_RUNTIME, TELEOP_CHANNEL_RT_RUNTIME  SCHED_FIFO budget of each
+#                    endpoint's and of the channel's container in µs per 1 s (default 150000
+#                    and 300000; the sum must fit the daemon's --cpu-rt-runtime, 0 = none:
+#                    the programs then run without SCHED_FIFO and say so in <role>.json
+#                    "realtime"). A container whose real-time threads use up their budget is
+#                    throttled for the rest of the second: too small a budget shows as
+#                    release errors of hundreds of ms and watchdog safe-holds.
 #              TELEOP_MEMLOCK, TELEOP_RTPRIO  RLIMIT_MEMLOCK (bytes) and RLIMIT_RTPRIO of the
 #                    containers (default 8388608 and 0, the hard limits of the machines this
 #                    was written on: a container cannot get more than the daemon's hard limit
@@ -56,7 +59,7 @@ x-teleop: &teleop
   # container's cgroup), memory locking (CAP_IPC_LOCK, which mlockall needs beyond
   # RLIMIT_MEMLOCK). Each program's <role>.json says what it obtained ("realtime").
   cap_add: [SYS_NICE, IPC_LOCK]
-  cpu_rt_runtime: "${TELEOP_RT_RUNTIME:-180000}us"
+  cpu_rt_runtime: "${TELEOP_RT_RUNTIME:-150000}us"
   ulimits:
     rtprio: ${TELEOP_RTPRIO:-0}
     memlock: ${TELEOP_MEMLOCK:-8388608}
@@ -67,6 +70,14 @@ x-teleop: &teleop
     TELEOP_DOMAIN: "${TELEOP_DOMAIN:-7}"
     TELEOP_DURATION: "${TELEOP_DURATION:-}"
     TELEOP_START_AT: "${TELEOP_START_AT:-}"
+    TELEOP_START_FILE: "${TELEOP_START_FILE:-}"
+    # With TELEOP_START_FILE: wait until that file (in out/) holds the start time, then use
+    # it as --start-at (scripts/compose-demo writes it once every container runs, so that
+    # creating the containers does not eat into the programs' lead).
+    TELEOP_WAIT_START: >-
+      if [ -n "$$TELEOP_START_FILE" ]; then
+      while [ ! -s "$$TELEOP_START_FILE" ]; do sleep 0.1; done;
+      TELEOP_START_AT=$$(cat "$$TELEOP_START_FILE"); fi;
     TELEOP_ARGS: "${TELEOP_ARGS:-}"
     TELEOP_SECURITY: "${TELEOP_SECURITY:-}"
   volumes:
@@ -84,6 +95,7 @@ services:
       - sh
       - -c
       - >-
+        eval "$$TELEOP_WAIT_START";
         exec teleop-leader --config "$$TELEOP_CONFIG" --domain "$$TELEOP_DOMAIN" --pair 0
         $${TELEOP_START_AT:+--start-at "$$TELEOP_START_AT"}
         $${TELEOP_DURATION:+--duration "$$TELEOP_DURATION"}
@@ -96,10 +108,13 @@ services:
   teleop-channel:
     <<: *teleop
     hostname: teleop-channel
+    # The channel relays every pair's samples in both directions: twice an endpoint's budget.
+    cpu_rt_runtime: "${TELEOP_CHANNEL_RT_RUNTIME:-300000}us"
     command:
       - sh
       - -c
       - >-
+        eval "$$TELEOP_WAIT_START";
         exec teleop-channel --config "$$TELEOP_CONFIG" --domain "$$TELEOP_DOMAIN" --pair 0
         $${TELEOP_START_AT:+--start-at "$$TELEOP_START_AT"}
         $${TELEOP_DURATION:+--duration "$$TELEOP_DURATION"}
@@ -116,6 +131,7 @@ services:
       - sh
       - -c
       - >-
+        eval "$$TELEOP_WAIT_START";
         exec teleop-follower --config "$$TELEOP_CONFIG" --domain "$$TELEOP_DOMAIN" --pair 0
         $${TELEOP_START_AT:+--start-at "$$TELEOP_START_AT"}
         $${TELEOP_DURATION:+--duration "$$TELEOP_DURATION"}

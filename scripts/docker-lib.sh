@@ -40,8 +40,6 @@ docker_daemon_rt_budget() {
 docker_daemon_up() {
   local log=$1/dockerd.log budget=$2 kernel_rt flags=()
   DOCKER_STARTED_PID=""
-  # cgroup v1's cpu.rt_runtime_us: the kernel schedules real-time tasks per cgroup.
-  kernel_rt=$(cat /sys/fs/cgroup/cpu/cpu.rt_runtime_us 2>/dev/null || echo 0)
   exec 9>/tmp/teleop-dockerd.lock
   flock 9  # one script at a time decides whether to start a daemon
   if "$DOCKER" info >/dev/null 2>&1; then
@@ -54,6 +52,9 @@ docker_daemon_up() {
     DOCKER_RT_BUDGET=$(docker_daemon_rt_budget)
   else
     [ "$(id -u)" -eq 0 ] || cannot_run "no Docker daemon runs, and starting one needs root"
+    docker_cgroups_visible || { flock -u 9; cannot_run "no cgroup hierarchy under /sys/fs/cgroup for dockerd"; }
+    # cgroup v1's cpu.rt_runtime_us: the kernel schedules real-time tasks per cgroup.
+    kernel_rt=$(cat /sys/fs/cgroup/cpu/cpu.rt_runtime_us 2>/dev/null || echo 0)
     [ "$kernel_rt" -gt 50000 ] || budget=0
     [ "$budget" -le $((kernel_rt - 50000)) ] || budget=$((kernel_rt - 50000))
     [ "$budget" -gt 0 ] && flags+=(--cpu-rt-runtime="$budget")
@@ -76,6 +77,23 @@ docker_daemon_up() {
     DOCKER_RT_BUDGET=$budget
   fi
   flock -u 9
+}
+
+# `ip netns exec` gives its command a mount namespace with a sysfs of the network namespace,
+# without the cgroup hierarchies that dockerd needs: mount them again there (cgroup v1, the
+# hierarchies this kernel has, as /proc/cgroups lists them; only in this mount namespace).
+docker_cgroups_visible() {
+  [ -e /sys/fs/cgroup/devices ] || [ -e /sys/fs/cgroup/cgroup.controllers ] && return 0
+  grep -q " /sys sysfs " /proc/self/mounts || return 1
+  step "dockerd: /sys/fs/cgroup is empty here (ip netns exec): mounting the cgroup hierarchies in this mount namespace"
+  mount -t tmpfs -o mode=755 cgroup /sys/fs/cgroup || return 1
+  local c
+  for c in $(awk '!/^#/ && $4 == 1 { print $1 }' /proc/cgroups); do
+    mkdir -p "/sys/fs/cgroup/$c" && mount -t cgroup -o "$c" cgroup "/sys/fs/cgroup/$c" 2>/dev/null ||
+      rmdir "/sys/fs/cgroup/$c" 2>/dev/null
+  done
+  mkdir -p /sys/fs/cgroup/systemd && mount -t cgroup -o none,name=systemd cgroup /sys/fs/cgroup/systemd 2>/dev/null
+  [ -e /sys/fs/cgroup/devices ]
 }
 
 # docker_daemon_stop PID: stops the dockerd this script started (SIGTERM, 15 s, SIGKILL).

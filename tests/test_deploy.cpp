@@ -156,7 +156,8 @@ TEST_F(DockerCompose, EveryServiceAsksForRealTime) {
     };
     EXPECT_EQ(count("- SYS_NICE"), services) << file;
     EXPECT_EQ(count("- IPC_LOCK"), services) << file;
-    EXPECT_EQ(count("cpu_rt_runtime: 180000"), services) << file;
+    EXPECT_EQ(count("cpu_rt_runtime: 150000"), services - 1) << file << ": the endpoints";
+    EXPECT_EQ(count("cpu_rt_runtime: 300000"), 1u) << file << ": the channel";
     EXPECT_EQ(count("rtprio: 0"), services) << file << ": the hard limit here, see the file";
   }
 }
@@ -169,8 +170,8 @@ TEST_F(DockerCompose, TwoPairsThroughOneChannel) {
     EXPECT_NE(r.output.find(std::string("  ") + service), std::string::npos) << service;
   EXPECT_TRUE(std::regex_search(r.output, std::regex("--pair\\s+0\\s+--pair\\s+1"))) << r.output;
   EXPECT_NE(r.output.find("--pair-set"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("config/profiles/lan.json"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("config/profiles/metro.json"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("config/profiles/transatlantic.json"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("config/profiles/geo-satellite.json"), std::string::npos) << r.output;
 }
 
 // The secure demo: each service mounts one identity folder, its own, and nothing of the PKI.
