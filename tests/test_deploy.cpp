@@ -89,8 +89,8 @@ TEST_F(DockerCompose, ConfigAcceptsTheComposeFile) {
     EXPECT_NE(r.output.find(std::string("  ") + service), std::string::npos) << service;
   // One program per service, with the command line of the programs (issue 3).
   for (const char* role : {"leader", "channel", "follower"}) {
-    const std::regex cmd(std::string("exec teleop-") + role +
-                         " --config \\S+ --domain \\S+ --pair\\s+0 [^\\n]*");
+    const std::regex cmd(std::string("exec\\s+teleop-") + role +
+                         "\\s+--config\\s+\\S+\\s+--domain\\s+\\S+\\s+--pair\\s+0\\s");
     EXPECT_TRUE(std::regex_search(r.output, cmd)) << role << "\n" << r.output;
   }
   EXPECT_TRUE(std::regex_search(r.output, std::regex("--out\\s+out"))) << r.output;
