@@ -23,5 +23,6 @@ if(TELEOP_BUILD_TESTS)
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/smoke_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
       ${CMAKE_BINARY_DIR}/bench-smoke)
   set_tests_properties(runtime_bench_smoke PROPERTIES
-    RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains TIMEOUT 180)
+    RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains TIMEOUT 180
+    SKIP_RETURN_CODE 77)  # SCHED_FIFO refused here: smoke_test.sh says why
 endif()

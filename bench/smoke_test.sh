@@ -10,12 +10,15 @@ OUT="${2:?OUT_DIR}"
 rm -rf "$OUT"
 "$ROOT/bench/runtime_bench.sh" --bin "$BIN" --duration 3 --pairs 1 --ddsperf-duration 1 \
   --floor-duration 0 --wait-load 0 --domain 100 --ddsperf-domain 110 --out "$OUT"
-# The probe must have found Cyclone's receive threads to make real-time (a permission
-# warning, as a non-root user, is fine).
+# The probe must have found Cyclone's receive threads to make real-time. Where the system
+# refuses SCHED_FIFO (no CAP_SYS_NICE, a cgroup without real-time budget, as in a fresh
+# container) that part cannot be checked: the rest is, then the test is skipped (exit 77)
+# with the reason.
 if grep -l "no DDS receive thread found" "$OUT"/relay/*.log; then
   echo "runtime_bench smoke: relay_probe ran without real-time receive threads" >&2
   exit 1
 fi
+REFUSED=$(grep -h -m1 "refused for the DDS receive threads" "$OUT"/relay/*.log | head -1 || true)
 python3 - "$OUT/results.json" <<'PY'
 import json, sys
 r = json.load(open(sys.argv[1]))
@@ -36,3 +39,8 @@ need(p and p["samples"] >= 1000 and 0 < p["p50_us"] <= p["p99_us"] <= p["max_us"
 need(r["runs"]["zero"]["1"] is not None, "zero-delay run")
 print("runtime_bench smoke: ok")
 PY
+if [ -n "$REFUSED" ]; then
+  echo "runtime_bench smoke: skipped: SCHED_FIFO is refused here ($REFUSED); every figure was" \
+       "checked, the real-time receive threads could not be"
+  exit 77
+fi
