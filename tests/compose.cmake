@@ -15,3 +15,10 @@ add_test(NAME compose_demo
     --project teleop-ctest --subnet 172.28.9 --duration 8)
 set_tests_properties(compose_demo PROPERTIES
   SKIP_RETURN_CODE 77 RUN_SERIAL TRUE TIMEOUT 2400 LABELS "compose;docker")
+
+# What scripts/compose-demo judges a run by (scripts/compose_results.py: the comparison with
+# teleop sim, the real-time report, the side-by-side table), on JSON files the test writes.
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+add_test(NAME compose_results
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_compose_results.py)
+set_tests_properties(compose_results PROPERTIES TIMEOUT 60 LABELS "compose")
