@@ -43,7 +43,20 @@ function(teleop_layer name)
 endfunction()
 
 teleop_layer(util AREAS util)
-teleop_layer(model AREAS model env DEPS teleop::util PUBLIC_LIBS Eigen3::Eigen)
+# Spatial arms from URDF (model/kdl_chain.hpp): Orocos KDL, kdl_parser and urdfdom, Debian's
+# liborocos-kdl-dev, libkdl-parser-dev and liburdfdom-dev, linked by name (their CMake
+# packages pull in ROS's catkin configuration).
+set(TELEOP_KDL_LIBS)
+foreach(lib kdl_parser orocos-kdl urdfdom_model)
+  find_library(TELEOP_LIB_${lib} ${lib})
+  if(NOT TELEOP_LIB_${lib})
+    message(FATAL_ERROR "lib${lib} not found: install liborocos-kdl-dev libkdl-parser-dev "
+                        "liburdfdom-dev (scripts/lib.sh installs them)")
+  endif()
+  list(APPEND TELEOP_KDL_LIBS ${lib})
+endforeach()
+teleop_layer(model AREAS model env DEPS teleop::util PUBLIC_LIBS Eigen3::Eigen
+  PRIVATE_LIBS ${TELEOP_KDL_LIBS})
 teleop_layer(delay AREAS delay DEPS teleop::util)
 teleop_layer(control AREAS control DEPS teleop::delay teleop::util PUBLIC_LIBS Eigen3::Eigen)
 teleop_layer(sim AREAS sim DEPS teleop::model teleop::control teleop::delay)

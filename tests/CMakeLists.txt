@@ -34,6 +34,8 @@ teleop_test(test_release_time LIBS teleop::delay)
 teleop_test(test_fls LIBS teleop::control)
 teleop_test(test_controllers LIBS teleop::control)
 teleop_test(test_models LIBS teleop::config)
+# Spatial arms from URDF through KDL (docs/models.md §8).
+teleop_test(test_kdl LIBS teleop::config PROGRAMS teleop)
 teleop_test(test_integrator LIBS teleop::config)
 teleop_test(test_alloc LIBS teleop::config)
 teleop_test(test_profiles LIBS teleop::config PROGRAMS teleop)

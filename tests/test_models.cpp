@@ -20,10 +20,12 @@
 
 #include "teleop/config/scenario.hpp"
 #include "teleop/control/controller.hpp"
+#include "teleop/model/kdl_chain.hpp"
 #include "teleop/model/planar2.hpp"
 #include "teleop/model/planar_chain.hpp"
 #include "teleop/model/trig.hpp"
 #include "teleop/sim/endpoint.hpp"
+#include "urdf_support.hpp"
 
 namespace {
 
@@ -36,6 +38,7 @@ using teleop::model::PlanarParams;
 using teleop::model::RobotModel;
 using teleop::model::Vector;
 using teleop::model::Vector2;
+using teleop::model::Vector3;
 
 constexpr double kPi = 3.141592653589793;
 constexpr int kSamples = 300;  // random states per property and model
@@ -79,7 +82,27 @@ PlanarParams random_chain(int n, unsigned seed) {
 struct ModelCase {
   std::string name;
   std::function<std::unique_ptr<RobotModel>()> make;
+  bool planar = true;  // the planar conventions (q = 0 up, +q towards +x) apply
 };
+
+/// The planar arm p as a URDF (tests/urdf_support.hpp) through KDL, gravity along −y.
+std::unique_ptr<RobotModel> kdl_planar(const PlanarParams& p, const std::string& stem) {
+  teleop::model::UrdfParams u;
+  u.file = teleop::testing::write_temp_file(stem + ".urdf", teleop::testing::planar_urdf(p));
+  u.base_link = "base";
+  u.tool_link = "tool";
+  u.gravity = teleop::model::Vector3(0.0, -p.gravity, 0.0);
+  return std::make_unique<teleop::model::KdlChain>(u);
+}
+
+/// The Franka Panda of config/robots/panda_cutting.urdf (docs/models.md §10).
+std::unique_ptr<RobotModel> kdl_panda() {
+  teleop::model::UrdfParams u;
+  u.file = std::string(TELEOP_SOURCE_DIR) + "/config/robots/panda_cutting.urdf";
+  u.base_link = "panda_link0";
+  u.tool_link = "cutting_head";
+  return std::make_unique<teleop::model::KdlChain>(u);
+}
 
 void PrintTo(const ModelCase& c, std::ostream* os) { *os << c.name; }
 
@@ -91,6 +114,10 @@ std::vector<ModelCase> model_cases() {
       {"Chain2", [] { return std::make_unique<PlanarChain>(random_chain(2, 102)); }},
       {"Chain3", [] { return std::make_unique<PlanarChain>(random_chain(3, 103)); }},
       {"Chain7", [] { return std::make_unique<PlanarChain>(random_chain(7, 107)); }},
+      // The same properties of the URDF models through KDL (docs/models.md §8).
+      {"UrdfPlanar2", [] { return kdl_planar(paper_follower(), "planar2"); }},
+      {"UrdfChain7", [] { return kdl_planar(random_chain(7, 107), "chain7"); }},
+      {"UrdfPanda", [] { return kdl_panda(); }, false},
   };
 }
 
@@ -106,7 +133,7 @@ double max_abs(const Matrix& m) { return m.cwiseAbs().maxCoeff(); }
 /// Central-difference Jacobian of the forward kinematics (tick API).
 Jacobian fd_jacobian(RobotModel& r, const Vector& q, double eps) {
   const int n = r.dof();
-  Jacobian j(2, n);
+  Jacobian j(3, n);
   for (int i = 0; i < n; ++i) {
     Vector qp = q, qm = q;
     qp[i] += eps;
@@ -268,10 +295,10 @@ TEST_P(ModelProperties, TickKinematicsMatchJacobian) {
   for (int s = 0; s < kSamples; ++s) {
     const Vector q = random_vector(rng, n_, -kPi, kPi);
     const Vector qd = random_vector(rng, n_, -3.0, 3.0);
-    const Vector2 f = Vector2(random_vector(rng, 2, -5.0, 5.0));
+    const Vector3 f = Vector3(random_vector(rng, 3, -5.0, 5.0));
     const Jacobian jfd = fd_jacobian(*robot_, q, 1e-6);
     robot_->update(q, qd);
-    const Vector2 v = robot_->ee_velocity();
+    const Vector3 v = robot_->ee_velocity();
     robot_->jacobian_transpose_times(f, tau);
     EXPECT_LE((v - jfd * qd).cwiseAbs().maxCoeff(), 1e-8 * L * qd.cwiseAbs().sum())
         << "q = " << q.transpose();
@@ -279,22 +306,23 @@ TEST_P(ModelProperties, TickKinematicsMatchJacobian) {
         << "q = " << q.transpose();
     // ee_position after update equals forward_kinematics of the same q (one state cache).
     robot_->update(q, qd);
-    const Vector2 x = robot_->ee_position();
+    const Vector3 x = robot_->ee_position();
     EXPECT_LE((x - robot_->forward_kinematics(q)).cwiseAbs().maxCoeff(), 1e-15 * L);
   }
 }
 
 // q = 0 points the arm straight up (+y) and positive angles turn it towards +x.
 TEST_P(ModelProperties, KinematicConventions) {
+  if (!GetParam().planar) GTEST_SKIP() << "a spatial arm: the planar conventions do not apply";
   double total = 0.0;
   Vector zero = Vector::Zero(n_);
-  const Vector2 up = robot_->forward_kinematics(zero);
+  const Vector3 up = robot_->forward_kinematics(zero);
   EXPECT_NEAR(up[0], 0.0, 1e-15);
   EXPECT_GT(up[1], 0.0);
   total = up[1];
   Vector q = Vector::Zero(n_);
   q[0] = kPi / 2;  // first joint a quarter turn: the whole arm along +x
-  const Vector2 right = robot_->forward_kinematics(q);
+  const Vector3 right = robot_->forward_kinematics(q);
   EXPECT_NEAR(right[0], total, 1e-12);
   EXPECT_NEAR(right[1], 0.0, 1e-12);
   // Gravity torque pulls an arm tilted towards +x further towards +x: G_1 = ∂U/∂q_1 < 0.
@@ -380,7 +408,7 @@ TEST(ChainVersusPlanar2, TwoLinkChainEqualsPlanar2) {
       const Vector q = random_vector(rng, 2, -kPi, kPi);
       const Vector qd = random_vector(rng, 2, -3.0, 3.0);
       const Vector tau = random_vector(rng, 2, -2.0, 2.0);
-      const Vector2 f = Vector2(random_vector(rng, 2, -5.0, 5.0));
+      const Vector3 f = Vector3(random_vector(rng, 3, -5.0, 5.0));
       expect_close(ch.mass_matrix(q), p2.mass_matrix(q), "M", q);
       expect_close(ch.coriolis_matrix(q, qd), p2.coriolis_matrix(q, qd), "C", q);
       expect_close(ch.gravity_at(q), p2.gravity_at(q), "G", q);
@@ -419,10 +447,11 @@ TEST(Planar2ClosedForm, MatchesSpecFormulas) {
   Vector G(2);
   G << -(m1 + m2) * g * l1 * std::sin(q1) - m2 * g * l2 * std::sin(q1 + q2),
       -m2 * g * l2 * std::sin(q1 + q2);
-  Vector2 x(l1 * std::sin(q1) + l2 * std::sin(q1 + q2), l1 * std::cos(q1) + l2 * std::cos(q1 + q2));
-  Jacobian J(2, 2);
+  Vector3 x(l1 * std::sin(q1) + l2 * std::sin(q1 + q2), l1 * std::cos(q1) + l2 * std::cos(q1 + q2),
+            0.0);
+  Jacobian J(3, 2);
   J << l1 * std::cos(q1) + l2 * std::cos(q1 + q2), l2 * std::cos(q1 + q2),
-      -l1 * std::sin(q1) - l2 * std::sin(q1 + q2), -l2 * std::sin(q1 + q2);
+      -l1 * std::sin(q1) - l2 * std::sin(q1 + q2), -l2 * std::sin(q1 + q2), 0.0, 0.0;
   expect_close(arm.mass_matrix(q), M, "M", q);
   expect_close(arm.coriolis_matrix(q, qd), C, "C", q);
   expect_close(arm.gravity_at(q), G, "G", q);

@@ -19,9 +19,46 @@ long Scenario::ticks() const { return std::lround(duration / control_period); }
 
 namespace {
 
-RobotSpec parse_robot(const JsonObject& o, double gravity) {
+/// A URDF path resolved against the scenario's folder.
+std::string resolve(const std::string& file, const std::string& base_dir) {
+  const std::filesystem::path f(file);
+  return f.is_absolute() ? f.string() : (std::filesystem::path(base_dir) / f).string();
+}
+
+RobotSpec parse_urdf_robot(const JsonObject& o, double gravity, const std::string& base_dir) {
   RobotSpec r;
-  r.model = o.choice("model", {"planar2", "planar"});
+  r.model = "urdf";
+  r.urdf.file = resolve(o.string("file"), base_dir);
+  r.urdf.base_link = o.string("base_link");
+  r.urdf.tool_link = o.string("tool_link");
+  if (o.has("damping"))
+    r.urdf.damping = o.vector("damping", -1, in(0.0, limits::kMaxGain));
+  r.urdf.gravity = model::Vector3(0.0, 0.0, -gravity);
+  try {
+    r.kdl = std::make_shared<const model::KdlChain>(r.urdf);
+  } catch (const model::UrdfError& e) {
+    // The element (file, link or joint) leads the message; the path names the key.
+    const bool link = e.element().rfind("link", 0) == 0;
+    const bool names_tool = link && e.element() == "link \"" + r.urdf.tool_link + "\"";
+    const char* key = !link ? "file" : names_tool ? "tool_link"
+                      : e.element() == "link \"" + r.urdf.base_link + "\"" ? "base_link" : "file";
+    throw ConfigError(o.path(key), e.what());
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(o.path("damping"), e.what());
+  }
+  if (r.kdl->dof() > limits::kMaxJoints)
+    throw ConfigError(o.path("tool_link"), "expected at most " +
+                                               std::to_string(limits::kMaxJoints) +
+                                               " moving joints (the wire's bound), got " +
+                                               std::to_string(r.kdl->dof()));
+  o.done();
+  return r;
+}
+
+RobotSpec parse_robot(const JsonObject& o, double gravity, const std::string& base_dir) {
+  RobotSpec r;
+  r.model = o.choice("model", {"planar2", "planar", "urdf"});
+  if (r.model == "urdf") return parse_urdf_robot(o, gravity, base_dir);
   const int n = r.model == "planar2" ? 2 : -1;
   r.params.m = o.vector("m", n, above(0.0, limits::kMaxMass));
   const int len = static_cast<int>(r.params.m.size());
@@ -35,9 +72,9 @@ RobotSpec parse_robot(const JsonObject& o, double gravity) {
   return r;
 }
 
-SideSpec parse_side(const JsonObject& o, double gravity) {
+SideSpec parse_side(const JsonObject& o, double gravity, const std::string& base_dir) {
   SideSpec s;
-  s.robot = parse_robot(o.object("robot"), gravity);
+  s.robot = parse_robot(o.object("robot"), gravity, base_dir);
   s.q0 = o.vector("q0", s.robot.dof(), in(-limits::kMaxAngle, limits::kMaxAngle));
   o.done();
   return s;
@@ -154,9 +191,21 @@ OperatorSpec parse_operator(const JsonObject& o, int dof, const std::string& bas
 
 EnvironmentSpec parse_environment(const JsonObject& o) {
   EnvironmentSpec e;
-  e.type = o.choice("type", {"wall", "none"});
-  if (e.type == "wall") {
-    e.wall.axis = static_cast<int>(o.integer("axis", 0, 1));  // 0 = x, 1 = y of the plane
+  e.type = o.choice("type", {"wall", "plane", "none"});
+  if (e.type == "plane") {
+    env::PlaneParams& p = e.plane;
+    const Vector n = o.vector("normal", 3, in(-1e3, 1e3));
+    if (!(n.norm() > 1e-9))
+      throw ConfigError(o.path("normal"), "expected a non-zero vector (the plane's normal)");
+    p.normal = n / n.norm();
+    p.point = o.vector("point", 3, in(-limits::kMaxLength, limits::kMaxLength));
+    p.K = o.number("K", in(0.0, limits::kMaxGain));
+    p.B = o.number("B", in(0.0, limits::kMaxGain));
+    p.mu = o.number_or("mu", 0.0, in(0.0, 10.0));
+    p.slip_velocity = o.number_or("slip_velocity", p.slip_velocity, above(0.0, 10.0));
+    p.viscous = o.number_or("viscous", 0.0, in(0.0, limits::kMaxGain));
+  } else if (e.type == "wall") {
+    e.wall.axis = static_cast<int>(o.integer("axis", 0, 2));  // 0 = x, 1 = y, 2 = z
     e.wall.position = o.number("position", in(-limits::kMaxLength, limits::kMaxLength));
     e.wall.K = o.number("K", in(0.0, limits::kMaxGain));
     e.wall.B = o.number("B", in(0.0, limits::kMaxGain));
@@ -314,11 +363,12 @@ Scenario parse_scenario(const json& j, const std::string& base_dir) {
   s.physics_substeps =
       static_cast<int>(top.integer_or("physics_substeps", 5, 1, limits::kMaxSubsteps));
   s.gravity = top.number_or("gravity", 9.81, in(0.0, 100.0));
-  s.leader = parse_side(top.object("leader"), s.gravity);
-  s.follower = parse_side(top.object("follower"), s.gravity);
+  s.leader = parse_side(top.object("leader"), s.gravity, base_dir);
+  s.follower = parse_side(top.object("follower"), s.gravity, base_dir);
   if (s.leader.robot.dof() != s.follower.robot.dof())
-    throw ConfigError("follower.robot.m", "expected the same number of joints as the leader (" +
-                                              std::to_string(s.leader.robot.dof()) + ")");
+    throw ConfigError(s.follower.robot.kdl ? "follower.robot.tool_link" : "follower.robot.m",
+                      "expected the same number of joints as the leader (" +
+                          std::to_string(s.leader.robot.dof()) + ")");
   s.controller = parse_controller(top.object("controller"), s.controller_type);
   s.op = parse_operator(top.object("operator"), s.dof(), base_dir);
   s.environment = parse_environment(top.object("environment"));
@@ -386,6 +436,7 @@ Scenario load_scenario(const std::string& path, const std::vector<std::string>& 
 }
 
 std::unique_ptr<model::RobotModel> make_robot(const RobotSpec& spec) {
+  if (spec.kdl) return spec.kdl->clone();
   if (spec.model == "planar2") return std::make_unique<model::Planar2>(spec.params);
   return std::make_unique<model::PlanarChain>(spec.params);
 }
@@ -429,6 +480,8 @@ std::unique_ptr<sim::Endpoint> make_endpoint(const Scenario& s, control::Role ro
   } else {
     if (s.environment.type == "wall")
       parts.environment = std::make_unique<env::Wall>(s.environment.wall);
+    else if (s.environment.type == "plane")
+      parts.environment = std::make_unique<env::Plane>(s.environment.plane);
     else
       parts.environment = std::make_unique<env::FreeSpace>();
     parts.sensor = std::make_unique<env::ForceSensor>(s.force_sensor);

@@ -42,15 +42,18 @@ void PlanarChain::gravity_raw(double* g) const noexcept {
   }
 }
 
-Vector2 PlanarChain::ee_position() const noexcept { return links_.back().e; }
+Vector3 PlanarChain::ee_position() const noexcept {
+  const Vector2& e = links_.back().e;
+  return {e[0], e[1], 0.0};
+}
 
-Vector2 PlanarChain::ee_velocity() const noexcept {
+Vector3 PlanarChain::ee_velocity() const noexcept {
   Vector2 v(0.0, 0.0);
   for (int i = 0; i < n_; ++i) {
     const Link& k = links_[static_cast<size_t>(i)];
     v += p_.l[i] * k.w * Vector2(k.c, -k.s);
   }
-  return v;
+  return {v[0], v[1], 0.0};
 }
 
 void PlanarChain::jt_raw(double fx, double fy, double* tau) const noexcept {

@@ -9,17 +9,17 @@ Vector RobotModel::gravity_at(const Vector& q) {
   return g;
 }
 
-Vector2 RobotModel::forward_kinematics(const Vector& q) {
+Vector3 RobotModel::forward_kinematics(const Vector& q) {
   update(q, Vector::Zero(dof()));
   return ee_position();
 }
 
 Jacobian RobotModel::jacobian(const Vector& q) {
   update(q, Vector::Zero(dof()));
-  Jacobian j(2, dof());
+  Jacobian j(3, dof());
   Vector col(dof());
-  for (int r = 0; r < 2; ++r) {
-    jacobian_transpose_times(Vector2::Unit(r), col);
+  for (int r = 0; r < 3; ++r) {
+    jacobian_transpose_times(Vector3::Unit(r), col);
     j.row(r) = col.transpose();
   }
   return j;

@@ -236,7 +236,8 @@ std::unique_ptr<PlantStepper> make_planar2_stepper(model::Planar2& robot,
   } else if (const auto* wall = dynamic_cast<const env::Wall*>(environment)) {
     const env::WallParams& p = wall->params();
     k.wk = p.K, k.wb = p.B, k.wpos = p.position;
-    const model::Vector2 n = wall->direction();
+    const model::Vector3 n = wall->direction();
+    if (n[2] != 0.0) return nullptr;  // not in the arm's plane: the generic stepper
     k.nx = n[0], k.ny = n[1];
   } else if (!dynamic_cast<const env::FreeSpace*>(environment)) {
     return nullptr;  // another environment: the generic stepper calls it

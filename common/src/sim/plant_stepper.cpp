@@ -2,6 +2,7 @@
 
 #include <Eigen/Core>
 
+#include "teleop/model/kdl_chain.hpp"
 #include "teleop/model/planar2.hpp"
 #include "teleop/model/planar_chain.hpp"
 
@@ -22,10 +23,10 @@ class VirtualModel {
     m_.gravity(v_);
     Eigen::Map<model::Vector>(g, v_.size()) = v_;
   }
-  model::Vector2 ee_position() const noexcept { return m_.ee_position(); }
-  model::Vector2 ee_velocity() const noexcept { return m_.ee_velocity(); }
-  void jt_raw(double fx, double fy, double* tau) noexcept {
-    m_.jacobian_transpose_times(model::Vector2(fx, fy), v_);
+  model::Vector3 ee_position() const noexcept { return m_.ee_position(); }
+  model::Vector3 ee_velocity() const noexcept { return m_.ee_velocity(); }
+  void jt_raw(double fx, double fy, double fz, double* tau) noexcept {
+    m_.jacobian_transpose_times(model::Vector3(fx, fy, fz), v_);
     Eigen::Map<model::Vector>(tau, v_.size()) = v_;
   }
   void forward_dynamics_raw(const double* tau, double* qdd) noexcept {
@@ -63,7 +64,6 @@ class Rk4Stepper final : public PlantStepper {
       : m_(std::move(model)),
         op_(op),
         env_(environment),
-        normal_(environment ? environment->direction() : model::Vector2::UnitX()),
         h_(period),
         substeps_(substeps),
         k_(n),
@@ -145,9 +145,9 @@ class Rk4Stepper final : public PlantStepper {
     if (op_) {
       op_->add_torque(t, q, qd, tau);  // τ_h
     } else {
-      const double fe = env_->force(m_.ee_position(), m_.ee_velocity());
+      const model::Vector3 fe = env_->force_vector(m_.ee_position(), m_.ee_velocity());
       double* jt = k_.data();
-      m_.jt_raw(-fe * normal_[0], -fe * normal_[1], jt);  // −J_fᵀ F_e
+      m_.jt_raw(-fe[0], -fe[1], -fe[2], jt);  // −J_fᵀ F_e
       for (int i = 0; i < n; ++i) tau[i] += jt[i];
     }
     m_.forward_dynamics_raw(tau, qdd);
@@ -156,7 +156,6 @@ class Rk4Stepper final : public PlantStepper {
   Model m_;
   env::ImpedanceOperator* op_;
   const env::Environment* env_;
-  model::Vector2 normal_;
   double h_;
   int substeps_;
   Joints<N> k_, g_, tau_, qs_, vs_;
@@ -169,11 +168,38 @@ struct Ref {
   M* m;
   void update_raw(const double* q, const double* qd) noexcept { m->update_raw(q, qd); }
   void gravity_raw(double* g) noexcept { m->gravity_raw(g); }
-  model::Vector2 ee_position() const noexcept { return m->ee_position(); }
-  model::Vector2 ee_velocity() const noexcept { return m->ee_velocity(); }
-  void jt_raw(double fx, double fy, double* tau) noexcept { m->jt_raw(fx, fy, tau); }
+  model::Vector3 ee_position() const noexcept { return m->ee_position(); }
+  model::Vector3 ee_velocity() const noexcept { return m->ee_velocity(); }
+  void jt_raw(double fx, double fy, double, double* tau) noexcept { m->jt_raw(fx, fy, tau); }
   void forward_dynamics_raw(const double* tau, double* qdd) noexcept {
     m->forward_dynamics_raw(tau, qdd);
+  }
+};
+
+/// A KdlChain without the terms a stage does not need (docs/models.md §8, "Cost"). The
+/// torque a stage builds always carries the exact gravity compensation +G(q) (the class
+/// comment of PlantStepper), and the plant subtracts the same G(q): the two cancel, so
+/// gravity_raw gives 0 and the forward dynamics leaves G out, q̈ = M⁻¹(τ − G − C q̇ − D q̇)
+/// with two Newton–Euler passes fewer. Jᵀ F is computed only when F ≠ 0 (in contact), and
+/// the tool's kinematics only when asked for (the follower's contact force).
+struct KdlRef {
+  model::KdlChain* m;
+  int n;
+  void update_raw(const double* q, const double* qd) noexcept { m->update_raw(q, qd); }
+  void gravity_raw(double* g) noexcept {
+    for (int i = 0; i < n; ++i) g[i] = 0.0;
+  }
+  model::Vector3 ee_position() const noexcept { return m->ee_position(); }
+  model::Vector3 ee_velocity() const noexcept { return m->ee_velocity(); }
+  void jt_raw(double fx, double fy, double fz, double* tau) noexcept {
+    if (fx == 0.0 && fy == 0.0 && fz == 0.0) {
+      for (int i = 0; i < n; ++i) tau[i] = 0.0;
+      return;
+    }
+    m->jt_raw(fx, fy, fz, tau);
+  }
+  void forward_dynamics_raw(const double* tau_c, double* qdd) noexcept {
+    m->forward_dynamics_without_gravity_raw(tau_c, qdd);
   }
 };
 
@@ -192,6 +218,9 @@ std::unique_ptr<PlantStepper> make_plant_stepper(model::RobotModel& robot,
   if (auto* pc = dynamic_cast<model::PlanarChain*>(&robot))
     return std::make_unique<Rk4Stepper<Ref<model::PlanarChain>, 0>>(
         Ref<model::PlanarChain>{pc}, op, environment, period, substeps, n);
+  if (auto* kc = dynamic_cast<model::KdlChain*>(&robot))
+    return std::make_unique<Rk4Stepper<KdlRef, 0>>(KdlRef{kc, n}, op, environment, period,
+                                                   substeps, n);
   return std::make_unique<Rk4Stepper<VirtualModel, 0>>(VirtualModel(robot), op, environment, period,
                                                        substeps, n);
 }

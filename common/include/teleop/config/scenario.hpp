@@ -15,6 +15,7 @@
 #include "teleop/delay/trace_delay.hpp"
 #include "teleop/env/environment.hpp"
 #include "teleop/env/force_sensor.hpp"
+#include "teleop/model/kdl_chain.hpp"
 #include "teleop/model/planar2.hpp"
 #include "teleop/sim/endpoint.hpp"
 #include "teleop/sim/simulation.hpp"
@@ -24,9 +25,12 @@ namespace teleop::config {
 using Vector = Eigen::VectorXd;
 
 struct RobotSpec {
-  std::string model;  // "planar2" | "planar"
-  model::PlanarParams params;
-  int dof() const { return static_cast<int>(params.m.size()); }
+  std::string model;  // "planar2" | "planar" | "urdf"
+  model::PlanarParams params;  // planar2, planar
+  model::UrdfParams urdf;      // urdf: file (resolved), links, damping, gravity along −z
+  /// urdf: the model as built and checked at load; make_robot clones it.
+  std::shared_ptr<const model::KdlChain> kdl;
+  int dof() const { return kdl ? kdl->dof() : static_cast<int>(params.m.size()); }
 };
 
 struct SideSpec {
@@ -47,8 +51,9 @@ struct OperatorSpec {
 };
 
 struct EnvironmentSpec {
-  std::string type;  // "wall" | "none"
+  std::string type;  // "wall" | "plane" | "none"
   env::WallParams wall;
+  env::PlaneParams plane;
 };
 
 /// Packet loss of one channel direction (docs/system.md, "Configuration additions"). Only the

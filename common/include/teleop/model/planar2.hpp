@@ -29,14 +29,14 @@ class Planar2 final : public RobotModel {
     update_raw(q.data(), qd.data());
   }
   void gravity(Vector& g) const noexcept override { gravity_raw(g.data()); }
-  Vector2 ee_position() const noexcept override {
-    return {l1_ * s1_ + l2_ * s12_, l1_ * c1_ + l2_ * c12_};
+  Vector3 ee_position() const noexcept override {
+    return {l1_ * s1_ + l2_ * s12_, l1_ * c1_ + l2_ * c12_, 0.0};
   }
-  Vector2 ee_velocity() const noexcept override {
+  Vector3 ee_velocity() const noexcept override {
     const double w12 = qd1_ + qd2_;
-    return {l1_ * c1_ * qd1_ + l2_ * c12_ * w12, -l1_ * s1_ * qd1_ - l2_ * s12_ * w12};
+    return {l1_ * c1_ * qd1_ + l2_ * c12_ * w12, -l1_ * s1_ * qd1_ - l2_ * s12_ * w12, 0.0};
   }
-  void jacobian_transpose_times(const Vector2& f, Vector& tau) const noexcept override {
+  void jacobian_transpose_times(const Vector3& f, Vector& tau) const noexcept override {
     jt_raw(f[0], f[1], tau.data());
   }
   void forward_dynamics(const Vector& tau, Vector& qdd) noexcept override {

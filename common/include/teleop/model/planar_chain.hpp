@@ -28,9 +28,9 @@ class PlanarChain final : public RobotModel {
     update_raw(q.data(), qd.data());
   }
   void gravity(Vector& g) const noexcept override { gravity_raw(g.data()); }
-  Vector2 ee_position() const noexcept override;
-  Vector2 ee_velocity() const noexcept override;
-  void jacobian_transpose_times(const Vector2& f, Vector& tau) const noexcept override {
+  Vector3 ee_position() const noexcept override;
+  Vector3 ee_velocity() const noexcept override;
+  void jacobian_transpose_times(const Vector3& f, Vector& tau) const noexcept override {
     jt_raw(f[0], f[1], tau.data());
   }
   void forward_dynamics(const Vector& tau, Vector& qdd) noexcept override {

@@ -30,7 +30,7 @@ class EnergyMonitor {
     wall_.penetration(follower.ee_position(), follower.ee_velocity(), p, pd);
     power_f_ = pd * follower_true_force;
     leader_kin_->update(ql_rx, dql_rx);
-    const model::Vector2 xl = leader_kin_->ee_position(), vl = leader_kin_->ee_velocity();
+    const model::Vector3 xl = leader_kin_->ee_position(), vl = leader_kin_->ee_velocity();
     wall_.penetration(xl, vl, p, pd);
     power_l_ = pd * wall_.force(xl, vl);
   }

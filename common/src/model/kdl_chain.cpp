@@ -1,0 +1,326 @@
+#include "teleop/model/kdl_chain.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <kdl/chain.hpp>
+#include <kdl/chaindynparam.hpp>
+#include <kdl/chainfksolverpos_recursive.hpp>
+#include <kdl/chainfksolvervel_recursive.hpp>
+#include <kdl/chainidsolver_recursive_newton_euler.hpp>
+#include <kdl/chainjnttojacsolver.hpp>
+#include <kdl/tree.hpp>
+#include <kdl_parser/kdl_parser.hpp>
+#include <urdf_parser/urdf_parser.h>
+
+#include <cmath>
+#include <sstream>
+
+#include "teleop/util/file_input.hpp"
+
+namespace teleop::model {
+namespace {
+
+std::string quoted(const std::string& kind, const std::string& name) {
+  return kind + " \"" + name + "\"";
+}
+
+/// The URDF document, parsed and checked for what KDL needs: the base and tool links exist,
+/// the tool descends from the base, every link on the way has a physical inertia and every
+/// joint a type KDL models. Returns the joints of the chain, base to tool.
+std::vector<urdf::JointConstSharedPtr> check_chain(const urdf::ModelInterface& m,
+                                                   const UrdfParams& p) {
+  for (const std::string* l : {&p.base_link, &p.tool_link})
+    if (!m.getLink(*l))
+      throw UrdfError(quoted("link", *l), "not in the URDF " + p.file);
+  std::vector<urdf::JointConstSharedPtr> joints;
+  urdf::LinkConstSharedPtr link = m.getLink(p.tool_link);
+  while (link && link->name != p.base_link) {
+    const urdf::Inertial* in = link->inertial.get();
+    if (in) {
+      const std::string where = quoted("link", link->name);
+      if (!(in->mass > 0.0) || !std::isfinite(in->mass)) {
+        std::ostringstream s;
+        s << "<inertial><mass value> must be > 0, got " << in->mass;
+        throw UrdfError(where, s.str());
+      }
+      Eigen::Matrix3d I;
+      I << in->ixx, in->ixy, in->ixz, in->ixy, in->iyy, in->iyz, in->ixz, in->iyz, in->izz;
+      if (!I.allFinite())
+        throw UrdfError(where, "<inertial><inertia> has a value that is not a finite number");
+      const Eigen::Vector3d e = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(I).eigenvalues();
+      if (!(e.minCoeff() > 0.0)) {
+        std::ostringstream s;
+        s << "<inertial><inertia> must be positive definite, got principal moments " << e[0]
+          << ", " << e[1] << ", " << e[2] << " kg·m²";
+        throw UrdfError(where, s.str());
+      }
+      // A rigid body's principal moments satisfy the triangle inequality.
+      if (e[0] + e[1] < e[2] * (1.0 - 1e-9)) {
+        std::ostringstream s;
+        s << "<inertial><inertia> is not a rigid body's (principal moments " << e[0] << ", "
+          << e[1] << ", " << e[2] << " break the triangle inequality)";
+        throw UrdfError(where, s.str());
+      }
+    }
+    const urdf::JointConstSharedPtr j = link->parent_joint;
+    if (!j) break;
+    switch (j->type) {
+      case urdf::Joint::REVOLUTE:
+      case urdf::Joint::CONTINUOUS:
+      case urdf::Joint::PRISMATIC:
+      case urdf::Joint::FIXED:
+        break;
+      default:
+        throw UrdfError(quoted("joint", j->name),
+                        "type not supported (revolute, continuous, prismatic or fixed)");
+    }
+    joints.insert(joints.begin(), j);
+    link = m.getLink(j->parent_link_name);
+  }
+  if (!link || link->name != p.base_link)
+    throw UrdfError(quoted("link", p.tool_link),
+                    "no chain from link \"" + p.base_link + "\" to it (the tool link must "
+                    "descend from the base link)");
+  return joints;
+}
+
+}  // namespace
+
+/// Every solver and buffer of one instance. KDL's solvers keep a reference to the chain:
+/// the chain is the first member and the Impl never moves (held by unique_ptr).
+struct KdlChain::Impl {
+  KDL::Chain chain;
+  KDL::ChainFkSolverVel_recursive fk;
+  KDL::ChainJntToJacSolver jac_solver;
+  KDL::ChainDynParam dyn;           // M(q); G(q) by a Newton–Euler pass with gravity
+  KDL::ChainIdSolver_RNE rne_bias;  // zero gravity: C q̇ (and the joints' rotor inertia · 0)
+  unsigned n;
+  KDL::JntArrayVel state;  // q, q̇ of update()
+  KDL::JntArray zero, out;
+  KDL::Wrenches no_wrench;
+  KDL::JntArray grav_out;
+  KDL::JntSpaceInertiaMatrix mass;
+  mutable KDL::FrameVel tool;
+  mutable KDL::Jacobian jac;
+  Eigen::LLT<Eigen::MatrixXd> llt;
+  Eigen::VectorXd rhs;
+  mutable bool fk_valid = false, jac_valid = false;
+
+  Impl(const KDL::Chain& c, const KDL::Vector& g)
+      : chain(c),
+        fk(chain),
+        jac_solver(chain),
+        dyn(chain, g),
+        rne_bias(chain, KDL::Vector::Zero()),
+        n(chain.getNrOfJoints()),
+        state(n),
+        zero(n),
+        out(n),
+        no_wrench(chain.getNrOfSegments(), KDL::Wrench::Zero()),
+        grav_out(n),
+        mass(n),
+        jac(n),
+        llt(static_cast<Eigen::Index>(n)),
+        rhs(static_cast<Eigen::Index>(n)) {}
+
+  void ensure_fk() const {
+    if (fk_valid) return;
+    const_cast<KDL::ChainFkSolverVel_recursive&>(fk).JntToCart(state, tool);
+    fk_valid = true;
+  }
+  void ensure_jac() const {
+    if (jac_valid) return;
+    const_cast<KDL::ChainJntToJacSolver&>(jac_solver).JntToJac(state.q, jac);
+    jac_valid = true;
+  }
+  /// q̈ = M⁻¹ (rhs) with rhs already holding the generalized force.
+  void solve(double* qdd) {
+    dyn.JntToMass(state.q, mass);
+    llt.compute(mass.data);
+    llt.solveInPlace(rhs);
+    for (unsigned i = 0; i < n; ++i) qdd[i] = rhs[i];
+  }
+};
+
+KdlChain::KdlChain(const UrdfParams& p) : p_(p) {
+  const std::string text = [&] {
+    try {
+      return util::read_regular_file(p.file, "URDF file", util::kMaxConfigFileBytes);
+    } catch (const std::runtime_error& e) {
+      throw UrdfError(quoted("file", p.file), e.what());
+    }
+  }();
+  const urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(text);
+  if (!model)
+    throw UrdfError(quoted("file", p.file),
+                    "not a valid URDF document (the URDF parser's messages are above)");
+  const std::vector<urdf::JointConstSharedPtr> joints = check_chain(*model, p);
+  KDL::Tree tree;
+  if (!kdl_parser::treeFromUrdfModel(*model, tree))
+    throw UrdfError(quoted("file", p.file), "KDL could not build a tree from the URDF");
+  KDL::Chain chain;
+  if (!tree.getChain(p.base_link, p.tool_link, chain))
+    throw UrdfError(quoted("link", p.tool_link),
+                    "no chain from link \"" + p.base_link + "\" to it in the KDL tree");
+  n_ = static_cast<int>(chain.getNrOfJoints());
+  if (n_ < 1)
+    throw UrdfError(quoted("link", p.tool_link),
+                    "the chain from link \"" + p.base_link + "\" has no moving joint");
+  Vector urdf_damping = Vector::Zero(n_);
+  int k = 0;
+  for (const urdf::JointConstSharedPtr& j : joints) {
+    if (j->type == urdf::Joint::FIXED) continue;
+    joint_names_.push_back(j->name);
+    if (j->dynamics) urdf_damping[k] = j->dynamics->damping;
+    ++k;
+  }
+  if (p.damping.size() == 0) {
+    damping_ = urdf_damping;
+  } else if (p.damping.size() != n_) {
+    throw std::invalid_argument("damping: expected " + std::to_string(n_) + " values, got " +
+                                std::to_string(p.damping.size()));
+  } else {
+    damping_ = p.damping;
+  }
+  for (int i = 0; i < n_; ++i)
+    if (!(damping_[i] >= 0.0) || !std::isfinite(damping_[i]))
+      throw UrdfError(quoted("joint", joint_names_[static_cast<size_t>(i)]),
+                      "damping must be a finite number >= 0");
+  impl_ = std::make_unique<Impl>(chain, KDL::Vector(p.gravity[0], p.gravity[1], p.gravity[2]));
+}
+
+KdlChain::~KdlChain() = default;
+
+KdlChain::KdlChain(const KdlChain& o)
+    : p_(o.p_),
+      impl_(std::make_unique<Impl>(o.impl_->chain,
+                                   KDL::Vector(o.p_.gravity[0], o.p_.gravity[1], o.p_.gravity[2]))),
+      n_(o.n_),
+      damping_(o.damping_),
+      joint_names_(o.joint_names_) {}
+
+std::unique_ptr<RobotModel> KdlChain::clone() const {
+  return std::unique_ptr<RobotModel>(new KdlChain(*this));
+}
+
+void KdlChain::update_raw(const double* q, const double* qd) noexcept {
+  Impl& m = *impl_;
+  for (int i = 0; i < n_; ++i) {
+    m.state.q(static_cast<unsigned>(i)) = q[i];
+    m.state.qdot(static_cast<unsigned>(i)) = qd[i];
+  }
+  m.fk_valid = m.jac_valid = false;
+}
+
+void KdlChain::gravity_raw(double* g) const noexcept {
+  // G(q): the Newton–Euler torque with q̇ = q̈ = 0, the torque that holds the arm.
+  impl_->dyn.JntToGravity(impl_->state.q, impl_->grav_out);
+  for (int i = 0; i < n_; ++i) g[i] = impl_->grav_out(static_cast<unsigned>(i));
+}
+
+Vector3 KdlChain::ee_position() const noexcept {
+  impl_->ensure_fk();
+  const KDL::Vector& x = impl_->tool.p.p;
+  return {x.x(), x.y(), x.z()};
+}
+
+Vector3 KdlChain::ee_velocity() const noexcept {
+  impl_->ensure_fk();
+  const KDL::Vector& v = impl_->tool.p.v;
+  return {v.x(), v.y(), v.z()};
+}
+
+void KdlChain::jt_raw(double fx, double fy, double fz, double* tau) const noexcept {
+  impl_->ensure_jac();
+  const Eigen::MatrixXd& j = impl_->jac.data;
+  for (int i = 0; i < n_; ++i) tau[i] = j(0, i) * fx + j(1, i) * fy + j(2, i) * fz;
+}
+
+void KdlChain::forward_dynamics_without_gravity_raw(const double* tau_c, double* qdd) noexcept {
+  Impl& m = *impl_;
+  m.rne_bias.CartToJnt(m.state.q, m.state.qdot, m.zero, m.no_wrench, m.out);  // C q̇
+  for (int i = 0; i < n_; ++i) {
+    const unsigned u = static_cast<unsigned>(i);
+    m.rhs[i] = tau_c[i] - m.out(u) - damping_[i] * m.state.qdot(u);
+  }
+  m.solve(qdd);
+}
+
+void KdlChain::forward_dynamics_raw(const double* tau, double* qdd) noexcept {
+  Impl& m = *impl_;
+  m.dyn.JntToGravity(m.state.q, m.grav_out);                                  // G
+  m.rne_bias.CartToJnt(m.state.q, m.state.qdot, m.zero, m.no_wrench, m.out);  // C q̇
+  for (int i = 0; i < n_; ++i) {
+    const unsigned u = static_cast<unsigned>(i);
+    m.rhs[i] = tau[i] - m.grav_out(u) - m.out(u) - damping_[i] * m.state.qdot(u);
+  }
+  m.solve(qdd);
+}
+
+Matrix KdlChain::mass_matrix(const Vector& q) const {
+  KDL::ChainDynParam dyn(impl_->chain, KDL::Vector::Zero());
+  KDL::JntArray jq(static_cast<unsigned>(n_));
+  jq.data = q;
+  KDL::JntSpaceInertiaMatrix h(static_cast<unsigned>(n_));
+  dyn.JntToMass(jq, h);
+  return h.data;
+}
+
+Vector KdlChain::coriolis_vector(const Vector& q, const Vector& qd) const {
+  KDL::ChainDynParam dyn(impl_->chain, KDL::Vector::Zero());
+  KDL::JntArray jq(static_cast<unsigned>(n_)), jqd(static_cast<unsigned>(n_)),
+      c(static_cast<unsigned>(n_));
+  jq.data = q;
+  jqd.data = qd;
+  dyn.JntToCoriolis(jq, jqd, c);
+  return c.data;
+}
+
+Matrix KdlChain::coriolis_matrix(const Vector& q, const Vector& qd) const {
+  Matrix c(n_, n_);
+  for (int j = 0; j < n_; ++j) {
+    const Vector e = Vector::Unit(n_, j);
+    c.col(j) = 0.25 * (coriolis_vector(q, e + qd) - coriolis_vector(q, e - qd));
+  }
+  return c;
+}
+
+double KdlChain::potential_energy(const Vector& q) const {
+  // U = −Σ m_i g·c_i, c_i the centre of mass of segment i in the base frame.
+  const KDL::Chain& ch = impl_->chain;
+  KDL::ChainFkSolverPos_recursive fk(ch);
+  KDL::JntArray jq(static_cast<unsigned>(n_));
+  jq.data = q;
+  const KDL::Vector g(p_.gravity[0], p_.gravity[1], p_.gravity[2]);
+  double u = 0.0;
+  for (unsigned s = 0; s < ch.getNrOfSegments(); ++s) {
+    const KDL::RigidBodyInertia& in = ch.getSegment(s).getInertia();
+    if (in.getMass() == 0.0) continue;
+    KDL::Frame f;
+    fk.JntToCart(jq, f, static_cast<int>(s) + 1);
+    u -= in.getMass() * KDL::dot(g, f * in.getCOG());
+  }
+  return u;
+}
+
+Eigen::Matrix<double, 6, Eigen::Dynamic> KdlChain::jacobian6(const Vector& q) const {
+  KDL::ChainJntToJacSolver solver(impl_->chain);
+  KDL::JntArray jq(static_cast<unsigned>(n_));
+  jq.data = q;
+  KDL::Jacobian j(static_cast<unsigned>(n_));
+  solver.JntToJac(jq, j);
+  return j.data;
+}
+
+void KdlChain::tool_pose(const Vector& q, Vector3& position, Eigen::Matrix3d& rotation) const {
+  KDL::ChainFkSolverPos_recursive fk(impl_->chain);
+  KDL::JntArray jq(static_cast<unsigned>(n_));
+  jq.data = q;
+  KDL::Frame f;
+  fk.JntToCart(jq, f);
+  position = Vector3(f.p.x(), f.p.y(), f.p.z());
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) rotation(r, c) = f.M(r, c);
+}
+
+}  // namespace teleop::model
