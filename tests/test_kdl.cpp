@@ -192,12 +192,12 @@ TEST(KdlGravityCompensation, HoldsPosture) {
   }
 }
 
-// The endpoint's leader safe-hold is τ = −(k_d + B) q̇ + G(q): no position term, so only exact
-// gravity compensation in the integrator's KDL path (plant_stepper.cpp, KdlRef) keeps a
-// posture; 2 s of ticks move it by less than 1e-9 rad.
+// The endpoint's leader safe-hold is τ = −(k_d + B) q̇ + G(q): no position term, so with the
+// operator's hand off (K = B = 0) only exact gravity compensation in the integrator's KDL
+// path (plant_stepper.cpp, KdlRef) keeps a posture; 2 s of ticks move it by < 1e-9 rad.
 TEST(KdlGravityCompensation, EndpointSafeHoldKeepsPosture) {
-  const teleop::config::Scenario s =
-      teleop::config::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/config/experiment_panda.json");
+  const teleop::config::Scenario s = teleop::config::load_scenario(
+      std::string(TELEOP_SOURCE_DIR) + "/config/experiment_panda.json", {"operator.K=0", "operator.B=0"});
   auto leader = teleop::config::make_endpoint(s, teleop::control::Role::kLeader, "pd_d");
   const Vector q0 = leader->q();
   for (int k = 0; k < 2000; ++k) {

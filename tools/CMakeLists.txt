@@ -10,3 +10,8 @@ target_link_libraries(teleop PRIVATE teleop::runtime teleop::core CLI11::CLI11 T
 # Installed, it finds the one under share/teleop/config/dds/ first.
 target_compile_definitions(teleop PRIVATE TELEOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   TELEOP_INSTALL_DATADIR="${CMAKE_INSTALL_DATADIR}/teleop")
+
+# The Franka cutting experiment's operator trajectory (config/experiment_panda_operator.csv;
+# docs/models.md §10): a thin main over KdlChain's inverse kinematics.
+add_executable(teleop-cut-trajectory cut_trajectory.cpp)
+target_link_libraries(teleop-cut-trajectory PRIVATE teleop::model teleop_warnings)

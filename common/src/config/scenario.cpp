@@ -402,6 +402,23 @@ Scenario parse_scenario(const json& j, const std::string& base_dir) {
     st.done();
   }
   if (top.has("runtime")) s.runtime = parse_runtime(top.object("runtime"));
+  if (top.has("cut")) {
+    const JsonObject c = top.object("cut");
+    if (s.environment.type != "plane")
+      throw ConfigError("cut", "expected environment.type \"plane\" (the line lies on the plane)");
+    sim::CutTask t;
+    t.start = c.vector("start", 3, in(-limits::kMaxLength, limits::kMaxLength));
+    t.end = c.vector("end", 3, in(-limits::kMaxLength, limits::kMaxLength));
+    if (!((t.end - t.start).norm() > 1e-6))
+      throw ConfigError(c.path("end"), "expected an end at least 1 µm from start");
+    t.normal = s.environment.plane.normal;
+    t.force_threshold = c.number("force_threshold", in(0.0, 1e6));
+    t.bin = c.number_or("bin", t.bin, above(1e-6, 1.0));
+    if ((t.end - t.start).norm() / t.bin > 1e7)
+      throw ConfigError(c.path("bin"), "expected at most 1e7 bins along the line");
+    c.done();
+    s.cut = t;
+  }
   if (top.has("security")) {
     const JsonObject sec = top.object("security");
     const std::filesystem::path dir = sec.string("dir");
@@ -477,6 +494,11 @@ std::unique_ptr<sim::Endpoint> make_endpoint(const Scenario& s, control::Role ro
       ref = env::ReplayReference::from_csv(r.file, s.dof());
     parts.op = std::make_unique<env::ImpedanceOperator>(env::ImpedanceParams{s.op.K, s.op.B},
                                                         std::move(ref));
+    // The leader renders the follower's force along the follower's contact normal.
+    if (s.environment.type == "wall")
+      parts.force_direction = env::Wall(s.environment.wall).direction();
+    else if (s.environment.type == "plane")
+      parts.force_direction = env::Plane(s.environment.plane).direction();
   } else {
     if (s.environment.type == "wall")
       parts.environment = std::make_unique<env::Wall>(s.environment.wall);
@@ -505,6 +527,7 @@ sim::Simulation make_simulation(const Scenario& s, const std::string& type) {
   setup.duration = s.duration;
   setup.period = s.control_period;
   setup.stability_mu = s.stability_mu;
+  setup.cut = s.cut;
   return sim::Simulation(std::move(setup));
 }
 

@@ -1,5 +1,7 @@
 #include "teleop/io/summary.hpp"
 
+#include <cmath>
+
 #include <cstdio>
 #include <fstream>
 #include <stdexcept>
@@ -40,6 +42,19 @@ json stability_json(const control::ChannelStability& c) {
   return j;
 }
 
+json cut_json(const sim::CutMetrics& c) {
+  auto num = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
+  return {{"length", c.length},
+          {"fraction_cut", c.fraction_cut},
+          {"contact_losses", c.contact_losses},
+          {"longest_gap", c.longest_gap},
+          {"ticks_cutting", c.ticks_cutting},
+          {"force_mean", num(c.force_mean)},
+          {"force_std", num(c.force_std)},
+          {"deviation_rms", num(c.deviation_rms)},
+          {"deviation_max", num(c.deviation_max)}};
+}
+
 json summary_json(const config::Scenario& s, const std::vector<ControllerSummary>& runs) {
   json controllers = json::object(), stability = json::object();
   bool interrupted = false;
@@ -53,6 +68,7 @@ json summary_json(const config::Scenario& s, const std::vector<ControllerSummary
       interrupted = true;
     }
     if (r.diverged) m["diverged_at"] = static_cast<double>(r.ticks) * s.control_period;
+    if (r.cut) m["cut"] = cut_json(*r.cut);
     controllers[name] = m;
     stability[name] = {{"forward", stability_json(r.forward)},
                        {"backward", stability_json(r.backward)}};
@@ -78,6 +94,7 @@ json summary_json(const config::Scenario& s, const std::vector<sim::SimulationRe
     c.ticks = r.ticks;
     c.interrupted = r.interrupted;
     c.diverged = r.diverged;
+    c.cut = r.cut;
     runs.push_back(c);
   }
   return summary_json(s, runs);

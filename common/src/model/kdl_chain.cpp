@@ -2,11 +2,13 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <kdl/chain.hpp>
 #include <kdl/chaindynparam.hpp>
 #include <kdl/chainfksolverpos_recursive.hpp>
 #include <kdl/chainfksolvervel_recursive.hpp>
 #include <kdl/chainidsolver_recursive_newton_euler.hpp>
+#include <kdl/chainiksolverpos_lma.hpp>
 #include <kdl/chainjnttojacsolver.hpp>
 #include <kdl/tree.hpp>
 #include <kdl_parser/kdl_parser.hpp>
@@ -91,7 +93,6 @@ std::vector<urdf::JointConstSharedPtr> check_chain(const urdf::ModelInterface& m
 struct KdlChain::Impl {
   KDL::Chain chain;
   KDL::ChainFkSolverVel_recursive fk;
-  KDL::ChainJntToJacSolver jac_solver;
   KDL::ChainDynParam dyn;           // M(q); G(q) by a Newton–Euler pass with gravity
   KDL::ChainIdSolver_RNE rne_bias;  // zero gravity: C q̇ (and the joints' rotor inertia · 0)
   unsigned n;
@@ -100,16 +101,20 @@ struct KdlChain::Impl {
   KDL::Wrenches no_wrench;
   KDL::JntArray grav_out;
   KDL::JntSpaceInertiaMatrix mass;
-  mutable KDL::FrameVel tool;
-  mutable KDL::Jacobian jac;
+  KDL::FrameVel tool;
+  // The joints' axes and origins in the base frame and the tool point at the updated q:
+  // Jᵀ f by z_i · ((p − o_i) × f) (revolute) or z_i · f (prismatic), an O(n) recursion of
+  // our own (KDL 1.5's ChainJntToJacSolver allocates on every call).
+  std::vector<KDL::Vector> axis, origin;
+  std::vector<char> prismatic;
+  KDL::Vector tool_point;
   Eigen::LLT<Eigen::MatrixXd> llt;
   Eigen::VectorXd rhs;
-  mutable bool fk_valid = false, jac_valid = false;
+  bool fk_valid = false, jac_valid = false;
 
   Impl(const KDL::Chain& c, const KDL::Vector& g)
       : chain(c),
         fk(chain),
-        jac_solver(chain),
         dyn(chain, g),
         rne_bias(chain, KDL::Vector::Zero()),
         n(chain.getNrOfJoints()),
@@ -119,18 +124,37 @@ struct KdlChain::Impl {
         no_wrench(chain.getNrOfSegments(), KDL::Wrench::Zero()),
         grav_out(n),
         mass(n),
-        jac(n),
+        axis(n),
+        origin(n),
+        prismatic(n, 0),
         llt(static_cast<Eigen::Index>(n)),
         rhs(static_cast<Eigen::Index>(n)) {}
 
-  void ensure_fk() const {
+  void ensure_fk() {
     if (fk_valid) return;
-    const_cast<KDL::ChainFkSolverVel_recursive&>(fk).JntToCart(state, tool);
+    fk.JntToCart(state, tool);
     fk_valid = true;
   }
-  void ensure_jac() const {
+  void ensure_jac() {
     if (jac_valid) return;
-    const_cast<KDL::ChainJntToJacSolver&>(jac_solver).JntToJac(state.q, jac);
+    KDL::Frame t = KDL::Frame::Identity();
+    unsigned j = 0;
+    for (unsigned s = 0; s < chain.getNrOfSegments(); ++s) {
+      const KDL::Segment& seg = chain.getSegment(s);
+      const KDL::Joint& joint = seg.getJoint();
+      double qs = 0.0;
+      if (joint.getType() != KDL::Joint::None) {
+        axis[j] = t.M * joint.JointAxis();
+        origin[j] = t * joint.JointOrigin();
+        const KDL::Joint::JointType k = joint.getType();
+        prismatic[j] = k == KDL::Joint::TransAxis || k == KDL::Joint::TransX ||
+                       k == KDL::Joint::TransY || k == KDL::Joint::TransZ;
+        qs = state.q(j);
+        ++j;
+      }
+      t = t * seg.pose(qs);
+    }
+    tool_point = t.p;
     jac_valid = true;
   }
   /// q̈ = M⁻¹ (rhs) with rhs already holding the generalized force.
@@ -231,9 +255,14 @@ Vector3 KdlChain::ee_velocity() const noexcept {
 }
 
 void KdlChain::jt_raw(double fx, double fy, double fz, double* tau) const noexcept {
-  impl_->ensure_jac();
-  const Eigen::MatrixXd& j = impl_->jac.data;
-  for (int i = 0; i < n_; ++i) tau[i] = j(0, i) * fx + j(1, i) * fy + j(2, i) * fz;
+  Impl& m = *impl_;
+  m.ensure_jac();
+  const KDL::Vector f(fx, fy, fz);
+  for (int i = 0; i < n_; ++i) {
+    const size_t k = static_cast<size_t>(i);
+    tau[i] = m.prismatic[k] ? KDL::dot(m.axis[k], f)
+                            : KDL::dot(m.axis[k], (m.tool_point - m.origin[k]) * f);
+  }
 }
 
 void KdlChain::forward_dynamics_without_gravity_raw(const double* tau_c, double* qdd) noexcept {
@@ -321,6 +350,27 @@ void KdlChain::tool_pose(const Vector& q, Vector3& position, Eigen::Matrix3d& ro
   position = Vector3(f.p.x(), f.p.y(), f.p.z());
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c) rotation(r, c) = f.M(r, c);
+}
+
+double KdlChain::inverse_kinematics(const Vector3& position, const Eigen::Matrix3d& rotation,
+                                   const Vector& seed, Vector& q, double* angle_error) const {
+  Eigen::Matrix<double, 6, 1> weights;
+  weights << 1.0, 1.0, 1.0, 0.1, 0.1, 0.1;
+  KDL::ChainIkSolverPos_LMA ik(impl_->chain, weights, 1e-12, 1000);
+  KDL::JntArray init(static_cast<unsigned>(n_)), out(static_cast<unsigned>(n_));
+  init.data = seed;
+  KDL::Rotation r;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r(i, j) = rotation(i, j);
+  const KDL::Frame goal(r, KDL::Vector(position[0], position[1], position[2]));
+  ik.CartToJnt(init, goal, out);
+  q = out.data;
+  Vector3 x;
+  Eigen::Matrix3d rr;
+  tool_pose(q, x, rr);
+  if (angle_error)
+    *angle_error = Eigen::AngleAxisd(rr.transpose() * rotation).angle();
+  return (x - position).norm();
 }
 
 }  // namespace teleop::model

@@ -56,7 +56,7 @@ void Endpoint::control(const StateSample& remote, double delay_rate_true,
   // follower's measured force as received (docs/controllers.md §1).
   const double f = role_ == Role::kFollower ? fe_meas_ : remote.force;
   const env::Environment* envm = parts_.environment.get();
-  const model::Vector3 normal = envm ? envm->direction() : model::Vector3::UnitX();
+  const model::Vector3 normal = envm ? envm->direction() : parts_.force_direction;
   robot.jacobian_transpose_times(f * normal, jt_force_);
   in_.q_rx = &remote.q;
   in_.qd_rx = &remote.qd;

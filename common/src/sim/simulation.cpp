@@ -65,6 +65,11 @@ SimulationResult Simulation::run(bool keep_log, const std::function<void(long, l
   MetricsAccumulator metrics(MetricsAccumulator::settle_tick(s_.duration, h));
   control::DelayRateEstimator est_l(s_.params.eta_cutoff_hz), est_f(s_.params.eta_cutoff_hz);
   const long progress_every = std::max(1L, K / 20);
+  std::optional<CutMetricsAccumulator> cut;
+  if (s_.cut) {
+    cut.emplace(*s_.cut);
+    if (keep_log) r.cut_path.reserve(static_cast<size_t>(K + 1) * SimulationResult::kCutPathWidth);
+  }
 
   const auto start = std::chrono::steady_clock::now();
   for (long k = 0; k <= K; ++k) {
@@ -86,7 +91,14 @@ SimulationResult Simulation::run(bool keep_log, const std::function<void(long, l
     leader->control(at_leader, rate_b, est_l.value(), &to_follower.slot(k));
     follower->control(at_follower, rate_f, est_f.value(), &to_leader.slot(k));
 
-    // 4. energies, metrics and the row.
+    // 4. energies, metrics and the row. The follower's model is at the tick state (control()).
+    if (cut) {
+      const model::Vector3 x = follower->robot().ee_position();
+      cut->add(x, follower->true_force());
+      if (keep_log)
+        r.cut_path.insert(r.cut_path.end(),
+                          {x[0], x[1], x[2], follower->true_force(), cut->cutting() ? 1.0 : 0.0});
+    }
     energy.observe(follower->robot(), follower->q(), follower->qd(), follower->true_force(),
                    at_follower.q, at_follower.qd);
     metrics.add(k, (leader->q() - follower->q()).norm(), (at_follower.q - follower->q()).norm(),
@@ -133,6 +145,7 @@ SimulationResult Simulation::run(bool keep_log, const std::function<void(long, l
   }
   r.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   r.metrics = metrics.result();
+  if (cut) r.cut = cut->result();
   return r;
 }
 

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -124,6 +125,8 @@ struct Scenario {
   double stability_mu = 0.5;
   RuntimeSpec runtime;
   SecuritySpec security;
+  /// The cutting task's line on the plane (docs/config.md, "`cut`"): cut metrics when set.
+  std::optional<sim::CutTask> cut;
   std::string source;   // file it was read from
   nlohmann::json json;  // the document after overrides
 

@@ -1,5 +1,7 @@
 #pragma once
 
+#include <optional>
+
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -26,7 +28,10 @@ struct ControllerSummary {
   long ticks = 0;            // the last tick with a row (rows 0..ticks)
   bool interrupted = false;  // stopped before the scenario's end: "interrupted_at"
   bool diverged = false;     // the plant blew up: "diverged_at"
+  std::optional<sim::CutMetrics> cut;  // the cutting task's metrics: "cut"
 };
+/// The "cut" object of a controller's summary (docs/simulation.md §7).
+nlohmann::json cut_json(const sim::CutMetrics& c);
 
 /// The summary.json of `teleop sim` (and of `teleop run`):
 /// {"scenario", "duration", "controllers": {NAME: {metrics…, "wall_time_s"}},

@@ -34,7 +34,8 @@ class UrdfError : public std::runtime_error {
 /// A serial arm from a URDF chain, with Orocos KDL's recursive solvers (docs/models.md §8):
 /// M(q) by the composite-rigid-body recursion (ChainDynParam::JntToMass), C(q,q̇)q̇ and G(q)
 /// by recursive Newton–Euler (ChainIdSolver_RNE), the tool point's position and velocity
-/// (ChainFkSolverVel_recursive) and its Jacobian (ChainJntToJacSolver), the forward dynamics
+/// (ChainFkSolverVel_recursive) and Jᵀ f from the joints' axes (an O(n) recursion of its
+/// own: KDL 1.5's ChainJntToJacSolver allocates on every call), the forward dynamics
 /// q̈ = M⁻¹(τ − C q̇ − G − D q̇) with a Cholesky factorisation of M and D the joint damping.
 ///
 /// Every KDL solver, joint array and matrix is allocated at construction: the tick API does
@@ -96,6 +97,12 @@ class KdlChain final : public RobotModel {
   Eigen::Matrix<double, 6, Eigen::Dynamic> jacobian6(const Vector& q) const;
   /// The tool frame's pose: position (m) and rotation matrix, in the base frame.
   void tool_pose(const Vector& q, Vector3& position, Eigen::Matrix3d& rotation) const;
+  /// Inverse kinematics of the tool pose (position, rotation) from `seed` by KDL's
+  /// Levenberg–Marquardt solver (ChainIkSolverPos_LMA, orientation weighted 0.1 against
+  /// position): q of the pose nearest the seed's. Returns the position error left (m);
+  /// the orientation error is returned in `angle_error` (rad) when given.
+  double inverse_kinematics(const Vector3& position, const Eigen::Matrix3d& rotation,
+                            const Vector& seed, Vector& q, double* angle_error = nullptr) const;
 
  private:
   KdlChain(const KdlChain& other);  // clone(): the same chain, no second parse

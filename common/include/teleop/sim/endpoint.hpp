@@ -39,6 +39,9 @@ struct PlantParts {
   std::unique_ptr<env::ImpedanceOperator> op;     // leader only
   std::unique_ptr<env::Environment> environment;  // follower only
   std::unique_ptr<env::ForceSensor> sensor;       // follower only
+  /// Leader: the line of action n̂ of the follower's environment, along which it renders
+  /// the received force (docs/controllers.md §1); the follower uses its environment's.
+  model::Vector3 force_direction = model::Vector3::UnitX();
 };
 
 /// One endpoint = plant + controller + the port to the remote side (docs/simulation.md §2).

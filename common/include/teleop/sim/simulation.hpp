@@ -11,6 +11,7 @@
 #include "teleop/delay/delay_profile.hpp"
 #include "teleop/model/robot_model.hpp"
 #include "teleop/sim/endpoint.hpp"
+#include "teleop/sim/cut_metrics.hpp"
 #include "teleop/sim/metrics.hpp"
 #include "teleop/sim/trajectory_log.hpp"
 
@@ -27,6 +28,11 @@ struct SimulationResult {
   /// the run stopped there: rows 0..ticks are valid, the last one shows the blow-up.
   bool diverged = false;
   std::optional<TrajectoryLog> log;
+  /// The scenario's cutting task (SimulationSetup::cut): its metrics, and with the log the
+  /// follower's tool path, kCutPathWidth values per tick: x, y, z (m), F_e (N), cutting (0/1).
+  std::optional<CutMetrics> cut;
+  std::vector<double> cut_path;
+  static constexpr int kCutPathWidth = 5;
 };
 
 /// Fixed-capacity store of one side's sent samples, indexed by sequence number: the
@@ -65,6 +71,7 @@ struct SimulationSetup {
   double duration = 0.0;             // s
   double period = 0.0;               // h, s
   double stability_mu = 0.5;         // μ of Theorem 1
+  std::optional<CutTask> cut;        // the cutting task's line, when the scenario has one
 };
 
 /// The batch simulator of docs/simulation.md §2: two endpoints, two delay lines, one thread.
