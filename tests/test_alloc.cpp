@@ -1,6 +1,7 @@
 // The control tick must not allocate (docs/conventions.md, "Real-time code"): count calls to
 // the global operator new around measure → control → integrate of both endpoints, for
-// every controller type, with DOF 2 (planar2) and 5 (planar chain).
+// every controller type, with DOF 2 (planar2), 5 (planar chain) and 7 (the Franka Panda from
+// URDF through KDL, config/experiment_panda.json, pressing on its plate).
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -26,6 +27,8 @@ struct Case {
 class NoAllocation : public ::testing::TestWithParam<Case> {};
 
 config::Scenario scenario_for(int dof) {
+  if (dof == 7)
+    return config::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/config/experiment_panda.json");
   std::vector<std::string> sets;
   if (dof != 2) {
     auto arr = [&](double v) {
@@ -91,8 +94,14 @@ TEST_P(NoAllocation, TickAllocatesNothing) {
   for (long k = 0; k < 10; ++k) tick(k);  // warm-up, outside the count
   g_allocations = 0;
   g_counting = true;
-  for (long k = 10; k < 3000; ++k) tick(k);  // 3 s: past the first arrivals at ~1.3 s
+  // 3 s: past the first arrivals at ~1.3 s; the Panda 6 s: its tool presses on the plate
+  // (in contact from about 3.6 s, the KDL Jᵀ F path).
+  const long ticks = c.dof == 7 ? 6000 : 3000;
+  for (long k = 10; k < ticks; ++k) tick(k);
   g_counting = false;
+  if (c.dof == 7) {
+    EXPECT_GT(follower->true_force(), 1.0) << "the Panda presses on the plate";
+  }
   EXPECT_EQ(g_allocations.load(), 0) << control::controller_type_name(c.type) << " dof " << c.dof;
   // The counter itself works (so the zero above means something).
   g_allocations = 0;
@@ -106,7 +115,7 @@ TEST_P(NoAllocation, TickAllocatesNothing) {
 std::vector<Case> cases() {
   std::vector<Case> v;
   for (auto t : control::all_controller_types())
-    for (int dof : {2, 5}) v.push_back({t, dof});
+    for (int dof : {2, 5, 7}) v.push_back({t, dof});
   return v;
 }
 

@@ -14,6 +14,9 @@
 #include <random>
 #include <string>
 
+#include <algorithm>
+#include <nlohmann/json.hpp>
+
 #include "alloc_counter.hpp"
 #include "teleop/config/scenario.hpp"
 #include "teleop/model/kdl_chain.hpp"
@@ -21,6 +24,7 @@
 #include "teleop/model/planar_chain.hpp"
 #include "teleop/sim/endpoint.hpp"
 #include "teleop/util/file_input.hpp"
+#include "test_support.hpp"
 #include "urdf_support.hpp"
 
 namespace {
@@ -329,6 +333,84 @@ TEST(KdlAllocation, TickApiAllocatesNothing) {
   teleop::testing::g_counting = false;
   EXPECT_EQ(teleop::testing::g_allocations.load(), 0);
   EXPECT_TRUE(std::isfinite(sink));
+}
+
+}  // namespace
+
+// ---- the scenario and the programs ------------------------------------------------------
+
+namespace {
+
+std::string experiment() { return std::string(TELEOP_SOURCE_DIR) + "/config/experiment_panda.json"; }
+
+TEST(KdlScenario, UrdfErrorsExitTwoNamingElementAndKey) {
+  using teleop::testing::run_teleop;
+  using teleop::testing::shell_quote;
+  auto r = run_teleop("check " + shell_quote(experiment()) +
+                      " --set follower.robot.tool_link=no_such_link");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("follower.robot.tool_link"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("link \"no_such_link\""), std::string::npos) << r.output;
+  r = run_teleop("sim " + shell_quote(experiment()) + " --set leader.robot.file=/nonexistent.urdf");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("leader.robot.file"), std::string::npos) << r.output;
+  r = run_teleop("check " + shell_quote(experiment()) + " --set leader.robot.damping=[1,2]");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("leader.robot.damping"), std::string::npos) << r.output;
+  r = run_teleop("check " + shell_quote(experiment()) +
+                 " --set 'environment={\"type\":\"none\"}'");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("cut"), std::string::npos) << r.output;
+  r = run_teleop("check " + shell_quote(experiment()) + " --set environment.normal=[0,0,0]");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("environment.normal"), std::string::npos) << r.output;
+}
+
+// Theorem 1 with the Panda's gains: the bound needs k_d + B well above k_b, which the
+// stiffness the cut needs (k_b = 400 N·m/rad) and the light wrist (RK4 at 1 kHz) rule out;
+// teleop check says so and exits 1 (docs/control.md, "The Franka
+// cutting experiment").
+TEST(KdlScenario, CheckRunsWithThePandasNumbers) {
+  const auto r = teleop::testing::run_teleop("check " + teleop::testing::shell_quote(experiment()));
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("afpd_d"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("gains too weak"), std::string::npos) << r.output;
+}
+
+// 10 s of the experiment: the follower reaches the plate and cuts (cut metrics printed,
+// summary.json and cut_<controller>.csv written with the tool path).
+TEST(KdlScenario, SimPrintsCutMetrics) {
+  teleop::testing::TempDir dir;
+  const auto r = teleop::testing::run_teleop(
+      "sim " + teleop::testing::shell_quote(experiment()) + " --controller pd_d --duration 10 --out " +
+      teleop::testing::shell_quote(dir.path().string()));
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("cut_%"), std::string::npos) << r.output;
+  const std::string summary = teleop::util::read_regular_file(dir.path().string() + "/summary.json", "summary",
+                                                              teleop::util::kMaxConfigFileBytes);
+  const nlohmann::json j = nlohmann::json::parse(summary);
+  const nlohmann::json& cut = j["controllers"]["pd_d"]["cut"];
+  EXPECT_GT(cut["ticks_cutting"].get<long>(), 500) << cut.dump();  // on the line from ~8 s
+  EXPECT_GT(cut["force_mean"].get<double>(), 1.0);
+  const std::string path = teleop::util::read_regular_file(dir.path().string() + "/cut_pd_d.csv", "cut",
+                                                           teleop::util::kMaxConfigFileBytes);
+  EXPECT_EQ(path.rfind("t,x,y,z,fe,cutting\n", 0), 0u);
+  EXPECT_EQ(std::count(path.begin(), path.end(), '\n'), 10002);  // header + ticks 0..10000
+}
+
+// The shipped operator trajectory is the generator's output (made by the project, not edited).
+TEST(KdlScenario, ShippedTrajectoryIsTheGeneratorsOutput) {
+  teleop::testing::TempDir dir;
+  const std::string out = dir.path().string() + "/operator.csv";
+  const auto r = teleop::testing::run_command(
+      teleop::testing::shell_quote(std::string(TELEOP_BIN_DIR) + "/teleop-cut-trajectory") + " " +
+      teleop::testing::shell_quote(panda_file()) + " " + teleop::testing::shell_quote(out));
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto made = teleop::util::read_regular_file(out, "csv", teleop::util::kMaxConfigFileBytes);
+  const auto shipped = teleop::util::read_regular_file(
+      std::string(TELEOP_SOURCE_DIR) + "/config/experiment_panda_operator.csv", "csv",
+      teleop::util::kMaxConfigFileBytes);
+  EXPECT_EQ(made, shipped);
 }
 
 }  // namespace
