@@ -7,6 +7,7 @@
 
 #include "teleop/config/scenario.hpp"
 #include "teleop/control/fuzzy_system.hpp"
+#include "teleop/model/kdl_chain.hpp"
 #include "teleop/sim/simulation.hpp"
 
 namespace {
@@ -146,6 +147,77 @@ BENCHMARK(BM_PaperScenario)
     ->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1}})
     ->Unit(benchmark::kMillisecond)
     ->MinTime(1.0);
+
+// ---- The Franka Panda from URDF (issue 14; docs/results.md, "The Franka Panda") ----------
+
+/// config/experiment_panda.json with `substeps` RK4 sub-steps per tick.
+config::Scenario panda_scenario(int substeps) {
+  return config::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/config/experiment_panda.json",
+                               {"physics_substeps=" + std::to_string(substeps)});
+}
+
+/// One tick of both Panda endpoints over the whole experiment (approach, pressing cut,
+/// lift), by controller and sub-step count.
+void BM_PandaTick(benchmark::State& state) {
+  const auto t = control::all_controller_types()[static_cast<size_t>(state.range(0))];
+  const int substeps = static_cast<int>(state.range(1));
+  state.SetLabel(std::string(control::controller_type_name(t)) + ", " +
+                 std::to_string(substeps) + " sub-step(s)");
+  run_ticks(state, panda_scenario(substeps), t);
+}
+BENCHMARK(BM_PandaTick)->ArgsProduct({{0, 1, 2, 3, 4}, {1}})->Args({1, 2})->Args({4, 2})->Args({4, 5});
+
+/// The whole 30 s cutting experiment as `teleop sim` runs it (log kept), per controller.
+void BM_PandaScenario(benchmark::State& state) {
+  const auto t = control::all_controller_types()[static_cast<size_t>(state.range(0))];
+  const config::Scenario s = panda_scenario(1);
+  double loop_s = 0.0;
+  for (auto _ : state) {
+    sim::Simulation simulation = config::make_simulation(s, control::controller_type_name(t));
+    auto r = simulation.run(true);
+    loop_s += r.wall_time_s;
+    benchmark::DoNotOptimize(r.metrics.rms_tracking_error);
+  }
+  state.counters["loop_ms"] = 1e3 * loop_s / static_cast<double>(state.iterations());
+  state.SetLabel(control::controller_type_name(t));
+  state.counters["realtime_factor"] = benchmark::Counter(
+      s.duration * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_PandaScenario)->DenseRange(0, 4)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+
+/// Each KDL term of the Panda once, at a moving state (the issue's calibration list).
+void BM_PandaTerm(benchmark::State& state) {
+  model::UrdfParams u;
+  u.file = std::string(TELEOP_SOURCE_DIR) + "/config/robots/panda_cutting.urdf";
+  u.base_link = "panda_link0";
+  u.tool_link = "cutting_head";
+  model::KdlChain arm(u);
+  Eigen::VectorXd q = Eigen::VectorXd::Constant(7, 0.3), qd = Eigen::VectorXd::Constant(7, 0.2),
+                  tau = Eigen::VectorXd::Constant(7, 1.0), out(7);
+  const int term = static_cast<int>(state.range(0));
+  static const char* const kNames[] = {"update only",  "G(q)",         "tool x and v (FK)",
+                                       "J^T f",        "q'' full",     "q'' without G",
+                                       "M (analysis)", "C q' (analysis)"};
+  state.SetLabel(kNames[term]);
+  double sink = 0.0;
+  for (auto _ : state) {
+    q[0] += 1e-9;  // a new state each time: no cached term
+    arm.update(q, qd);
+    switch (term) {
+      case 1: arm.gravity(out); break;
+      case 2: sink += arm.ee_position()[0] + arm.ee_velocity()[0]; break;
+      case 3: arm.jacobian_transpose_times(model::Vector3(1.0, 2.0, 3.0), out); break;
+      case 4: arm.forward_dynamics(tau, out); break;
+      case 5: arm.forward_dynamics_without_gravity_raw(tau.data(), out.data()); break;
+      case 6: sink += arm.mass_matrix(q)(0, 0); break;
+      case 7: sink += arm.coriolis_vector(q, qd)[0]; break;
+      default: break;
+    }
+    benchmark::DoNotOptimize(out.data());
+    benchmark::DoNotOptimize(sink);
+  }
+}
+BENCHMARK(BM_PandaTerm)->DenseRange(0, 7);
 
 }  // namespace
 

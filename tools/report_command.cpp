@@ -44,7 +44,7 @@ int run_report(const ReportOptions& o) {
   }
   // Figures left over from an earlier report would otherwise pass the check below even if
   // this gnuplot run failed to write them.
-  for (const ReportFigure& f : report_figures()) {
+  for (const ReportFigure& f : figures_for(rd)) {
     std::error_code ec;
     fs::remove(rd.dir / f.file, ec);
   }
@@ -71,7 +71,7 @@ int run_report(const ReportOptions& o) {
               << ")\n";
     return 1;
   }
-  for (const ReportFigure& f : report_figures()) {
+  for (const ReportFigure& f : figures_for(rd)) {
     std::error_code ec;
     const fs::path png = rd.dir / f.file;
     if (!fs::is_regular_file(png, ec) || fs::file_size(png, ec) == 0) {
@@ -84,7 +84,7 @@ int run_report(const ReportOptions& o) {
   std::cout << "teleop report: " << rd.runs.size() << " controller(s):";
   for (const ControllerRun& r : rd.runs) std::cout << " " << r.name;
   std::cout << "\nwrote " << script.string() << "  (gnuplot script; edit and re-run)\n";
-  for (const ReportFigure& f : report_figures())
+  for (const ReportFigure& f : figures_for(rd))
     std::cout << "wrote " << (rd.dir / f.file).string() << "  " << f.about << "\n";
   return 0;
 }

@@ -149,8 +149,18 @@ RunDirectory load_run_directory(const fs::path& dir) {
     const nlohmann::json& metrics = controllers[name];
     run.rms_tracking_error = number_at(metrics, "rms_tracking_error");
     run.final_energy_error = number_at(metrics, "final_energy_error");
+    if (metrics.contains("cut") && metrics["cut"].is_object()) {
+      const nlohmann::json& c = metrics["cut"];
+      run.fraction_cut = number_at(c, "fraction_cut");
+      run.longest_gap = number_at(c, "longest_gap");
+      if (c.contains("contact_losses") && c["contact_losses"].is_number_integer())
+        run.contact_losses = c["contact_losses"].get<int>();
+    }
     rd.runs.push_back(std::move(run));
   }
+  rd.cut = !rd.runs.empty();
+  for (const ControllerRun& r : rd.runs)
+    rd.cut = rd.cut && r.fraction_cut && fs::is_regular_file(dir / ("cut_" + r.name + ".csv"), ec);
   return rd;
 }
 

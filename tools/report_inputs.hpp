@@ -29,6 +29,9 @@ struct ControllerRun {
   // From summary.json, shown in the panel titles when present.
   std::optional<double> rms_tracking_error;
   std::optional<double> final_energy_error;
+  // The cutting task (docs/simulation.md §7), from summary.json's "cut" when present.
+  std::optional<double> fraction_cut, longest_gap;
+  std::optional<int> contact_losses;
 };
 
 struct RunDirectory {
@@ -36,6 +39,8 @@ struct RunDirectory {
   std::string scenario;             // empty when summary.json has none
   std::optional<double> duration;   // s
   std::vector<ControllerRun> runs;  // the paper's controller order, then any others by name
+  /// Every run has a cut_<name>.csv (a cutting task): the figure of the cut is drawn too.
+  bool cut = false;
 };
 
 /// Reads DIR/summary.json and the header of every listed DIR/<controller>.csv.

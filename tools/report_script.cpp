@@ -111,6 +111,64 @@ const std::vector<ReportFigure>& report_figures() {
   return figures;
 }
 
+const ReportFigure& cut_figure() {
+  static const ReportFigure f = {
+      "fig8_cut.png",
+      "the cut: tool path on the plate coloured by cutting, and F_e along it (paper Fig. 8)"};
+  return f;
+}
+
+std::vector<ReportFigure> figures_for(const RunDirectory& rd) {
+  std::vector<ReportFigure> v = report_figures();
+  if (rd.cut) v.push_back(cut_figure());
+  return v;
+}
+
+namespace {
+
+/// Fig. 8 as data: per controller (columns), the follower's tool path on the plate (top:
+/// along the line vs across it, green where cutting, red where not) and the contact force
+/// along the line (bottom). cut_<name>.csv columns: t, x, y, z, fe, cutting.
+void write_cut_figure(std::ostringstream& gp, const RunDirectory& rd, const std::string& about) {
+  const ReportFigure& f = cut_figure();
+  const size_t n = rd.runs.size();
+  gp << "\n# ---- " << f.file << ": " << f.about << "\n";
+  gp << "set terminal push\n"
+     << "if (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) {\n"
+     << "  set terminal pngcairo enhanced size " << 60 + 330 * n << ", 640 font ',9'\n"
+     << "} else {\n  set terminal png enhanced size " << 60 + 330 * n << ", 640\n}\n"
+     << "set output " << quoted(f.file) << "\n"
+     << "unset xzeroaxis\nset autoscale\nset key off\n"
+     << "set multiplot layout 2," << n << " title "
+     << quoted("Fig. 8  The cut: tool path on the plate (green cutting, red not) and contact "
+               "force, " + about)
+     << " noenhanced font ',11'\n";
+  // The path: y along the line (x axis of the plot), x across it in mm around its mean.
+  for (const ControllerRun& r : rd.runs) {
+    const std::string data = quoted("cut_" + r.name + ".csv") + " skip 1 every every_n";
+    std::string title = r.name;
+    if (r.fraction_cut) title += "  cut " + fmt("%.1f", 100.0 * *r.fraction_cut) + " %";
+    if (r.contact_losses) title += ", " + std::to_string(*r.contact_losses) + " losses";
+    if (r.longest_gap) title += ", gap " + fmt("%.1f", 1e3 * *r.longest_gap) + " mm";
+    gp << "set title " << quoted(title) << " noenhanced\n"
+       << "set xlabel 'y along the line (m)'\nset ylabel 'x across (m)'\n"
+       << "plot " << data << " using 3:($6 > 0.5 ? $2 : 1/0) with points pt 7 ps 0.25 "
+       << "lc rgb '#009E73', \\\n     " << data
+       << " using 3:($6 > 0.5 ? 1/0 : ($5 > 0 ? $2 : 1/0)) with points pt 7 ps 0.25 "
+          "lc rgb '#D55E00'\n";
+  }
+  gp << "set yrange [0:*]\n";
+  for (const ControllerRun& r : rd.runs) {
+    const std::string data = quoted("cut_" + r.name + ".csv") + " skip 1 every every_n";
+    gp << "set title " << quoted(r.name) << " noenhanced\n"
+       << "set xlabel 'y along the line (m)'\nset ylabel 'F_e (N)'\n"
+       << "plot " << data << " using 3:5 with lines lc rgb '#0072B2' lw 1\n";
+  }
+  gp << "unset multiplot\nset output\nset terminal pop\nset autoscale\n";
+}
+
+}  // namespace
+
 std::string gnuplot_script(const RunDirectory& rd, int every) {
   std::string about_run = rd.scenario.empty() ? std::string("run") : "scenario " + rd.scenario;
   if (rd.duration) about_run += ", " + fmt("%g", *rd.duration) + " s";
@@ -192,6 +250,7 @@ std::string gnuplot_script(const RunDirectory& rd, int every) {
        }},
   };
   for (const FigureSpec& f : specs) write_figure(gp, rd, f);
+  if (rd.cut) write_cut_figure(gp, rd, about_run);
   return gp.str();
 }
 

@@ -17,6 +17,10 @@ struct ReportFigure {
 /// The figures the script draws, in order: the paper's Figs. 4, 5 and 6.
 const std::vector<ReportFigure>& report_figures();
 
+/// The figure of a cutting task (the paper's Fig. 8 as data), drawn when rd.cut.
+const ReportFigure& cut_figure();
+/// report_figures(), and cut_figure() when the run directory has a cutting task.
+std::vector<ReportFigure> figures_for(const RunDirectory& rd);
 /// Name of the script inside the run directory.
 constexpr const char* kReportScriptName = "report.gp";
 
