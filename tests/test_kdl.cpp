@@ -40,24 +40,7 @@ using teleop::model::Vector3;
 
 constexpr double kPi = 3.141592653589793;
 
-Vector random_vector(std::mt19937& rng, int n, double lo, double hi) {
-  std::uniform_real_distribution<double> u(lo, hi);
-  Vector v(n);
-  for (int i = 0; i < n; ++i) v[i] = u(rng);
-  return v;
-}
-
-PlanarParams random_planar(int n, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> m(0.1, 1.0), l(0.2, 0.6), inertia(0.005, 0.05);
-  PlanarParams p;
-  p.m.resize(n);
-  p.l.resize(n);
-  p.I.resize(n);
-  for (int i = 0; i < n; ++i) p.m[i] = m(rng), p.l[i] = l(rng), p.I[i] = inertia(rng);
-  p.gravity = 9.81;
-  return p;
-}
+using teleop::testing::random_vector;
 
 UrdfParams planar_as_urdf(const PlanarParams& p, const std::string& stem) {
   UrdfParams u;
@@ -148,7 +131,7 @@ TEST(KdlPlanarEquivalence, PaperArmsEqualPlanar2) {
 TEST(KdlPlanarEquivalence, PlanarChainsEqualPlanar) {
   for (int n : {1, 3, 7}) {
     SCOPED_TRACE("n = " + std::to_string(n));
-    const PlanarParams p = random_planar(n, 40u + static_cast<unsigned>(n));
+    const PlanarParams p = teleop::testing::random_chain(n, 40u + static_cast<unsigned>(n));
     teleop::model::PlanarChain ref(p);
     KdlChain kdl(planar_as_urdf(p, "chain" + std::to_string(n)));
     cross_check(ref, kdl, 10u + static_cast<unsigned>(n));

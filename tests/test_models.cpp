@@ -61,23 +61,8 @@ PlanarParams paper_follower() {
   return p;
 }
 
-/// Random positive chain parameters: m ∈ [0.1, 1] kg, l ∈ [0.2, 0.6] m,
-/// I ∈ [0.005, 0.05] kg·m² (the order of the paper's arms).
-PlanarParams random_chain(int n, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> m(0.1, 1.0), l(0.2, 0.6), inertia(0.005, 0.05);
-  PlanarParams p;
-  p.m.resize(n);
-  p.l.resize(n);
-  p.I.resize(n);
-  for (int i = 0; i < n; ++i) {
-    p.m[i] = m(rng);
-    p.l[i] = l(rng);
-    p.I[i] = inertia(rng);
-  }
-  p.gravity = 9.81;
-  return p;
-}
+using teleop::testing::random_chain;
+using teleop::testing::random_vector;
 
 struct ModelCase {
   std::string name;
@@ -119,13 +104,6 @@ std::vector<ModelCase> model_cases() {
       {"UrdfChain7", [] { return kdl_planar(random_chain(7, 107), "chain7"); }},
       {"UrdfPanda", [] { return kdl_panda(); }, false},
   };
-}
-
-Vector random_vector(std::mt19937& rng, int n, double lo, double hi) {
-  std::uniform_real_distribution<double> u(lo, hi);
-  Vector v(n);
-  for (int i = 0; i < n; ++i) v[i] = u(rng);
-  return v;
 }
 
 double max_abs(const Matrix& m) { return m.cwiseAbs().maxCoeff(); }

@@ -1,10 +1,12 @@
 #pragma once
 // URDF documents for the tests: the planar arms of docs/models.md §1–3 written as URDF
-// (docs/models.md §8, "Planar arms as URDF"), and a writer to a temporary file.
+// (docs/models.md §8, "Planar arms as URDF"), a writer to a temporary file, and the
+// random arms and states of the model tests.
 
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <random>
 #include <sstream>
 #include <string>
 #include <unistd.h>
@@ -12,6 +14,32 @@
 #include "teleop/model/planar2.hpp"
 
 namespace teleop::testing {
+
+/// n uniform numbers in [lo, hi).
+inline Eigen::VectorXd random_vector(std::mt19937& rng, int n, double lo, double hi) {
+  std::uniform_real_distribution<double> u(lo, hi);
+  Eigen::VectorXd v(n);
+  for (int i = 0; i < n; ++i) v[i] = u(rng);
+  return v;
+}
+
+/// Random positive chain parameters: m ∈ [0.1, 1] kg, l ∈ [0.2, 0.6] m,
+/// I ∈ [0.005, 0.05] kg·m² (the order of the paper's arms).
+inline model::PlanarParams random_chain(int n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> m(0.1, 1.0), l(0.2, 0.6), inertia(0.005, 0.05);
+  model::PlanarParams p;
+  p.m.resize(n);
+  p.l.resize(n);
+  p.I.resize(n);
+  for (int i = 0; i < n; ++i) {
+    p.m[i] = m(rng);
+    p.l[i] = l(rng);
+    p.I[i] = inertia(rng);
+  }
+  p.gravity = 9.81;
+  return p;
+}
 
 /// The planar arm `p` as a URDF chain base → link1 … linkN → tool: joint i turns about −z
 /// (positive q clockwise seen from +z), link i points along +y of its frame, the point mass
