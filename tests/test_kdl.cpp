@@ -10,12 +10,11 @@
 // tests/test_models.cpp (cases UrdfPlanar2, UrdfChain7, UrdfPanda).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <string>
-
-#include <algorithm>
-#include <nlohmann/json.hpp>
 
 #include "alloc_counter.hpp"
 #include "teleop/config/scenario.hpp"
@@ -51,7 +50,9 @@ UrdfParams planar_as_urdf(const PlanarParams& p, const std::string& stem) {
   return u;
 }
 
-std::string panda_file() { return std::string(TELEOP_SOURCE_DIR) + "/config/robots/panda_cutting.urdf"; }
+std::string panda_file() {
+  return std::string(TELEOP_SOURCE_DIR) + "/config/robots/panda_cutting.urdf";
+}
 
 UrdfParams panda() {
   UrdfParams u;
@@ -68,7 +69,8 @@ double max_abs(const Matrix& m) { return m.cwiseAbs().maxCoeff(); }
 void expect_1e10(const Matrix& a, const Matrix& b, const char* what, const Vector& q) {
   ASSERT_EQ(a.rows(), b.rows()) << what;
   ASSERT_EQ(a.cols(), b.cols()) << what;
-  EXPECT_LE(max_abs(a - b), 1e-10 * std::max(1.0, max_abs(b))) << what << " at q = " << q.transpose();
+  EXPECT_LE(max_abs(a - b), 1e-10 * std::max(1.0, max_abs(b)))
+      << what << " at q = " << q.transpose();
 }
 
 /// Every term of both APIs of `ref` (a planar model) and `kdl` on 200 random states.
@@ -184,7 +186,8 @@ TEST(KdlGravityCompensation, HoldsPosture) {
 // path (plant_stepper.cpp, KdlRef) keeps a posture; 2 s of ticks move it by < 1e-9 rad.
 TEST(KdlGravityCompensation, EndpointSafeHoldKeepsPosture) {
   const teleop::config::Scenario s = teleop::config::load_scenario(
-      std::string(TELEOP_SOURCE_DIR) + "/config/experiment_panda.json", {"operator.K=0", "operator.B=0"});
+      std::string(TELEOP_SOURCE_DIR) + "/config/experiment_panda.json",
+      {"operator.K=0", "operator.B=0"});
   auto leader = teleop::config::make_endpoint(s, teleop::control::Role::kLeader, "pd_d");
   const Vector q0 = leader->q();
   for (int k = 0; k < 2000; ++k) {
@@ -288,8 +291,8 @@ TEST(KdlErrors, DampingFromUrdfOrConfig) {
   const Vector a0 = k.forward_dynamics_at(q, qd, Vector::Zero(7));
   const Vector a1 = c.forward_dynamics_at(q, qd, Vector::Zero(7));
   const Matrix m = c.mass_matrix(q);
-  EXPECT_NEAR(qd.dot(m * (a1 - a0)), -qd.dot((Vector::Constant(7, 2.0) - k.damping()).cwiseProduct(qd)),
-              1e-9);
+  EXPECT_NEAR(qd.dot(m * (a1 - a0)),
+              -qd.dot((Vector::Constant(7, 2.0) - k.damping()).cwiseProduct(qd)), 1e-9);
 }
 
 // ---- allocation-free tick ----------------------------------------------------------------
@@ -324,7 +327,9 @@ TEST(KdlAllocation, TickApiAllocatesNothing) {
 
 namespace {
 
-std::string experiment() { return std::string(TELEOP_SOURCE_DIR) + "/config/experiment_panda.json"; }
+std::string experiment() {
+  return std::string(TELEOP_SOURCE_DIR) + "/config/experiment_panda.json";
+}
 
 TEST(KdlScenario, UrdfErrorsExitTwoNamingElementAndKey) {
   using teleop::testing::run_teleop;
@@ -340,8 +345,7 @@ TEST(KdlScenario, UrdfErrorsExitTwoNamingElementAndKey) {
   r = run_teleop("check " + shell_quote(experiment()) + " --set leader.robot.damping=[1,2]");
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("leader.robot.damping"), std::string::npos) << r.output;
-  r = run_teleop("check " + shell_quote(experiment()) +
-                 " --set 'environment={\"type\":\"none\"}'");
+  r = run_teleop("check " + shell_quote(experiment()) + " --set 'environment={\"type\":\"none\"}'");
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("cut"), std::string::npos) << r.output;
   r = run_teleop("check " + shell_quote(experiment()) + " --set environment.normal=[0,0,0]");
@@ -364,19 +368,19 @@ TEST(KdlScenario, CheckRunsWithThePandasNumbers) {
 // summary.json and cut_<controller>.csv written with the tool path).
 TEST(KdlScenario, SimPrintsCutMetrics) {
   teleop::testing::TempDir dir;
-  const auto r = teleop::testing::run_teleop(
-      "sim " + teleop::testing::shell_quote(experiment()) + " --controller pd_d --duration 10 --out " +
-      teleop::testing::shell_quote(dir.path().string()));
+  const auto r = teleop::testing::run_teleop("sim " + teleop::testing::shell_quote(experiment()) +
+                                             " --controller pd_d --duration 10 --out " +
+                                             teleop::testing::shell_quote(dir.path().string()));
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("cut_%"), std::string::npos) << r.output;
-  const std::string summary = teleop::util::read_regular_file(dir.path().string() + "/summary.json", "summary",
-                                                              teleop::util::kMaxConfigFileBytes);
+  const std::string summary = teleop::util::read_regular_file(
+      dir.path().string() + "/summary.json", "summary", teleop::util::kMaxConfigFileBytes);
   const nlohmann::json j = nlohmann::json::parse(summary);
   const nlohmann::json& cut = j["controllers"]["pd_d"]["cut"];
   EXPECT_GT(cut["ticks_cutting"].get<long>(), 500) << cut.dump();  // on the line from ~8 s
   EXPECT_GT(cut["force_mean"].get<double>(), 1.0);
-  const std::string path = teleop::util::read_regular_file(dir.path().string() + "/cut_pd_d.csv", "cut",
-                                                           teleop::util::kMaxConfigFileBytes);
+  const std::string path = teleop::util::read_regular_file(
+      dir.path().string() + "/cut_pd_d.csv", "cut", teleop::util::kMaxConfigFileBytes);
   EXPECT_EQ(path.rfind("t,x,y,z,fe,cutting\n", 0), 0u);
   EXPECT_EQ(std::count(path.begin(), path.end(), '\n'), 10002);  // header + ticks 0..10000
 }

@@ -3,13 +3,14 @@
 // (docs/models.md §8, "Planar arms as URDF"), a writer to a temporary file, and the
 // random arms and states of the model tests.
 
+#include <unistd.h>
+
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <random>
 #include <sstream>
 #include <string>
-#include <unistd.h>
 
 #include "teleop/model/planar2.hpp"
 
@@ -53,16 +54,17 @@ inline std::string planar_urdf(const model::PlanarParams& p, const std::string& 
   const int n = static_cast<int>(p.m.size());
   for (int i = 0; i < n; ++i) {
     const double I = p.I[i];
-    u << "  <link name=\"link" << i + 1 << "\">\n    <inertial>\n      <origin xyz=\"0 "
-      << p.l[i] << " 0\"/>\n      <mass value=\"" << p.m[i] << "\"/>\n      <inertia ixx=\"" << I
+    u << "  <link name=\"link" << i + 1 << "\">\n    <inertial>\n      <origin xyz=\"0 " << p.l[i]
+      << " 0\"/>\n      <mass value=\"" << p.m[i] << "\"/>\n      <inertia ixx=\"" << I
       << "\" ixy=\"0\" ixz=\"0\" iyy=\"" << I << "\" iyz=\"0\" izz=\"" << I
       << "\"/>\n    </inertial>\n  </link>\n";
     u << "  <joint name=\"joint" << i + 1 << "\" type=\"continuous\">\n    <parent link=\""
-      << (i == 0 ? std::string("base") : "link" + std::to_string(i)) << "\"/>\n    <child link=\"link"
-      << i + 1 << "\"/>\n    <origin xyz=\"0 " << (i == 0 ? 0.0 : p.l[i - 1])
-      << " 0\"/>\n    <axis xyz=\"0 0 -1\"/>\n  </joint>\n";
+      << (i == 0 ? std::string("base") : "link" + std::to_string(i))
+      << "\"/>\n    <child link=\"link" << i + 1 << "\"/>\n    <origin xyz=\"0 "
+      << (i == 0 ? 0.0 : p.l[i - 1]) << " 0\"/>\n    <axis xyz=\"0 0 -1\"/>\n  </joint>\n";
   }
-  u << "  <link name=\"tool\"/>\n  <joint name=\"tool_joint\" type=\"fixed\">\n    <parent link=\"link"
+  u << "  <link name=\"tool\"/>\n  <joint name=\"tool_joint\" type=\"fixed\">\n    <parent "
+       "link=\"link"
     << n << "\"/>\n    <child link=\"tool\"/>\n    <origin xyz=\"0 " << p.l[n - 1]
     << " 0\"/>\n  </joint>\n</robot>\n";
   return u.str();
@@ -70,8 +72,8 @@ inline std::string planar_urdf(const model::PlanarParams& p, const std::string& 
 
 /// Writes `text` to a fresh file under the system's temporary folder and returns its path.
 inline std::string write_temp_file(const std::string& stem, const std::string& text) {
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
-                                    ("teleop_urdf_" + std::to_string(::getpid()));
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("teleop_urdf_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const std::filesystem::path f = dir / stem;
   std::ofstream(f) << text;

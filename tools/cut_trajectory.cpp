@@ -30,12 +30,12 @@ using teleop::model::Vector3;
 
 constexpr double kPi = 3.141592653589793;
 // The plate (the scenario's plane) and the line on it, base frame (m).
-constexpr double kPlateZ = 0.20;                   // the plate's top surface
-constexpr double kLineX = 0.50;                    // the line runs along y at this x
-constexpr double kLineStartY = -0.15;              // right (the robot's −y) …
-constexpr double kLineEndY = 0.15;                 // … to left
-constexpr double kHover = 0.02;                    // above the plate before and after
-constexpr double kPress = 0.004;                   // commanded depth below the surface
+constexpr double kPlateZ = 0.20;       // the plate's top surface
+constexpr double kLineX = 0.50;        // the line runs along y at this x
+constexpr double kLineStartY = -0.15;  // right (the robot's −y) …
+constexpr double kLineEndY = 0.15;     // … to left
+constexpr double kHover = 0.02;        // above the plate before and after
+constexpr double kPress = 0.004;       // commanded depth below the surface
 // Timeline (s): hold, descend, cut, lift, hold; 30 s in all.
 constexpr double kDescendAt = 2.0, kCutAt = 5.0, kLiftAt = 25.0, kHoldAt = 27.0, kEnd = 30.0;
 constexpr double kRate = 100.0;  // rows per second (the replay interpolates linearly)
@@ -59,9 +59,11 @@ double smooth(double s) {
 Vector3 nominal(double t) {
   const double up = kPlateZ + kHover, down = kPlateZ - kPress;
   double z = up;
-  if (t >= kDescendAt && t < kLiftAt) z = up + (down - up) * smooth((t - kDescendAt) / (kCutAt - kDescendAt));
+  if (t >= kDescendAt && t < kLiftAt)
+    z = up + (down - up) * smooth((t - kDescendAt) / (kCutAt - kDescendAt));
   if (t >= kLiftAt) z = down + (up - down) * smooth((t - kLiftAt) / (kHoldAt - kLiftAt));
-  const double y = kLineStartY + (kLineEndY - kLineStartY) * smooth((t - kCutAt) / (kLiftAt - kCutAt));
+  const double y =
+      kLineStartY + (kLineEndY - kLineStartY) * smooth((t - kCutAt) / (kLiftAt - kCutAt));
   return {kLineX, y, z};
 }
 

@@ -1,8 +1,11 @@
 #include "teleop/model/kdl_chain.hpp"
 
+#include <urdf_parser/urdf_parser.h>
+
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
+#include <cmath>
 #include <kdl/chain.hpp>
 #include <kdl/chaindynparam.hpp>
 #include <kdl/chainfksolverpos_recursive.hpp>
@@ -12,9 +15,6 @@
 #include <kdl/chainjnttojacsolver.hpp>
 #include <kdl/tree.hpp>
 #include <kdl_parser/kdl_parser.hpp>
-#include <urdf_parser/urdf_parser.h>
-
-#include <cmath>
 #include <sstream>
 
 #include "teleop/util/file_input.hpp"
@@ -32,8 +32,7 @@ std::string quoted(const std::string& kind, const std::string& name) {
 std::vector<urdf::JointConstSharedPtr> check_chain(const urdf::ModelInterface& m,
                                                    const UrdfParams& p) {
   for (const std::string* l : {&p.base_link, &p.tool_link})
-    if (!m.getLink(*l))
-      throw UrdfError(quoted("link", *l), "not in the URDF " + p.file);
+    if (!m.getLink(*l)) throw UrdfError(quoted("link", *l), "not in the URDF " + p.file);
   std::vector<urdf::JointConstSharedPtr> joints;
   urdf::LinkConstSharedPtr link = m.getLink(p.tool_link);
   while (link && link->name != p.base_link) {
@@ -52,15 +51,15 @@ std::vector<urdf::JointConstSharedPtr> check_chain(const urdf::ModelInterface& m
       const Eigen::Vector3d e = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(I).eigenvalues();
       if (!(e.minCoeff() > 0.0)) {
         std::ostringstream s;
-        s << "<inertial><inertia> must be positive definite, got principal moments " << e[0]
-          << ", " << e[1] << ", " << e[2] << " kg·m²";
+        s << "<inertial><inertia> must be positive definite, got principal moments " << e[0] << ", "
+          << e[1] << ", " << e[2] << " kg·m²";
         throw UrdfError(where, s.str());
       }
       // A rigid body's principal moments satisfy the triangle inequality.
       if (e[0] + e[1] < e[2] * (1.0 - 1e-9)) {
         std::ostringstream s;
-        s << "<inertial><inertia> is not a rigid body's (principal moments " << e[0] << ", "
-          << e[1] << ", " << e[2] << " break the triangle inequality)";
+        s << "<inertial><inertia> is not a rigid body's (principal moments " << e[0] << ", " << e[1]
+          << ", " << e[2] << " break the triangle inequality)";
         throw UrdfError(where, s.str());
       }
     }
@@ -80,9 +79,9 @@ std::vector<urdf::JointConstSharedPtr> check_chain(const urdf::ModelInterface& m
     link = m.getLink(j->parent_link_name);
   }
   if (!link || link->name != p.base_link)
-    throw UrdfError(quoted("link", p.tool_link),
-                    "no chain from link \"" + p.base_link + "\" to it (the tool link must "
-                    "descend from the base link)");
+    throw UrdfError(quoted("link", p.tool_link), "no chain from link \"" + p.base_link +
+                                                     "\" to it (the tool link must "
+                                                     "descend from the base link)");
   return joints;
 }
 
@@ -353,7 +352,7 @@ void KdlChain::tool_pose(const Vector& q, Vector3& position, Eigen::Matrix3d& ro
 }
 
 double KdlChain::inverse_kinematics(const Vector3& position, const Eigen::Matrix3d& rotation,
-                                   const Vector& seed, Vector& q, double* angle_error) const {
+                                    const Vector& seed, Vector& q, double* angle_error) const {
   Eigen::Matrix<double, 6, 1> weights;
   weights << 1.0, 1.0, 1.0, 0.1, 0.1, 0.1;
   KDL::ChainIkSolverPos_LMA ik(impl_->chain, weights, 1e-12, 1000);
@@ -368,8 +367,7 @@ double KdlChain::inverse_kinematics(const Vector3& position, const Eigen::Matrix
   Vector3 x;
   Eigen::Matrix3d rr;
   tool_pose(q, x, rr);
-  if (angle_error)
-    *angle_error = Eigen::AngleAxisd(rr.transpose() * rotation).angle();
+  if (angle_error) *angle_error = Eigen::AngleAxisd(rr.transpose() * rotation).angle();
   return (x - position).norm();
 }
 
