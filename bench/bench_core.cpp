@@ -161,11 +161,15 @@ config::Scenario panda_scenario(int substeps) {
 void BM_PandaTick(benchmark::State& state) {
   const auto t = control::all_controller_types()[static_cast<size_t>(state.range(0))];
   const int substeps = static_cast<int>(state.range(1));
-  state.SetLabel(std::string(control::controller_type_name(t)) + ", " +
-                 std::to_string(substeps) + " sub-step(s)");
+  state.SetLabel(std::string(control::controller_type_name(t)) + ", " + std::to_string(substeps) +
+                 " sub-step(s)");
   run_ticks(state, panda_scenario(substeps), t);
 }
-BENCHMARK(BM_PandaTick)->ArgsProduct({{0, 1, 2, 3, 4}, {1}})->Args({1, 2})->Args({4, 2})->Args({4, 5});
+BENCHMARK(BM_PandaTick)
+    ->ArgsProduct({{0, 1, 2, 3, 4}, {1}})
+    ->Args({1, 2})
+    ->Args({4, 2})
+    ->Args({4, 5});
 
 /// The whole 30 s cutting experiment as `teleop sim` runs it (log kept), per controller.
 void BM_PandaScenario(benchmark::State& state) {
@@ -195,8 +199,8 @@ void BM_PandaTerm(benchmark::State& state) {
   Eigen::VectorXd q = Eigen::VectorXd::Constant(7, 0.3), qd = Eigen::VectorXd::Constant(7, 0.2),
                   tau = Eigen::VectorXd::Constant(7, 1.0), out(7);
   const int term = static_cast<int>(state.range(0));
-  static const char* const kNames[] = {"update only",  "G(q)",         "tool x and v (FK)",
-                                       "J^T f",        "q'' full",     "q'' without G",
+  static const char* const kNames[] = {"update only",  "G(q)",           "tool x and v (FK)",
+                                       "J^T f",        "q'' full",       "q'' without G",
                                        "M (analysis)", "C q' (analysis)"};
   state.SetLabel(kNames[term]);
   double sink = 0.0;
@@ -204,14 +208,29 @@ void BM_PandaTerm(benchmark::State& state) {
     q[0] += 1e-9;  // a new state each time: no cached term
     arm.update(q, qd);
     switch (term) {
-      case 1: arm.gravity(out); break;
-      case 2: sink += arm.ee_position()[0] + arm.ee_velocity()[0]; break;
-      case 3: arm.jacobian_transpose_times(model::Vector3(1.0, 2.0, 3.0), out); break;
-      case 4: arm.forward_dynamics(tau, out); break;
-      case 5: arm.forward_dynamics_without_gravity_raw(tau.data(), out.data()); break;
-      case 6: sink += arm.mass_matrix(q)(0, 0); break;
-      case 7: sink += arm.coriolis_vector(q, qd)[0]; break;
-      default: break;
+      case 1:
+        arm.gravity(out);
+        break;
+      case 2:
+        sink += arm.ee_position()[0] + arm.ee_velocity()[0];
+        break;
+      case 3:
+        arm.jacobian_transpose_times(model::Vector3(1.0, 2.0, 3.0), out);
+        break;
+      case 4:
+        arm.forward_dynamics(tau, out);
+        break;
+      case 5:
+        arm.forward_dynamics_without_gravity_raw(tau.data(), out.data());
+        break;
+      case 6:
+        sink += arm.mass_matrix(q)(0, 0);
+        break;
+      case 7:
+        sink += arm.coriolis_vector(q, qd)[0];
+        break;
+      default:
+        break;
     }
     benchmark::DoNotOptimize(out.data());
     benchmark::DoNotOptimize(sink);

@@ -140,8 +140,10 @@ void write_cut_figure(std::ostringstream& gp, const RunDirectory& rd, const std:
      << "set output " << quoted(f.file) << "\n"
      << "unset xzeroaxis\nset autoscale\nset key off\n"
      << "set multiplot layout 2," << n << " title "
-     << quoted("Fig. 8  The cut: tool path on the plate (green cutting, red not) and contact "
-               "force, " + about)
+     << quoted(
+            "Fig. 8  The cut: tool path on the plate (green cutting, red not) and contact "
+            "force, " +
+            about)
      << " noenhanced font ',11'\n";
   // The path: y along the line (x axis of the plot), x across it in mm around its mean.
   for (const ControllerRun& r : rd.runs) {

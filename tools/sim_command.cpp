@@ -68,8 +68,8 @@ void print_table(const std::vector<sim::SimulationResult>& results, const config
   std::printf("units: rad (tracking), J (energies), N (force); wall_ms = tick loop only\n");
   if (results.empty() || !results.front().cut) return;
   // The cutting task (docs/simulation.md §7): what Fig. 8 of the paper shows.
-  std::printf("\n%-11s %8s %7s %10s %9s %9s %10s %10s\n", "controller", "cut_%", "losses",
-              "gap_mm", "F_mean", "F_std", "dev_rms_mm", "dev_max_mm");
+  std::printf("\n%-11s %8s %7s %10s %9s %9s %10s %10s\n", "controller", "cut_%", "losses", "gap_mm",
+              "F_mean", "F_std", "dev_rms_mm", "dev_max_mm");
   for (const auto& r : results) {
     if (!r.cut) continue;
     const sim::CutMetrics& c = *r.cut;

@@ -31,8 +31,7 @@ RobotSpec parse_urdf_robot(const JsonObject& o, double gravity, const std::strin
   r.urdf.file = resolve(o.string("file"), base_dir);
   r.urdf.base_link = o.string("base_link");
   r.urdf.tool_link = o.string("tool_link");
-  if (o.has("damping"))
-    r.urdf.damping = o.vector("damping", -1, in(0.0, limits::kMaxGain));
+  if (o.has("damping")) r.urdf.damping = o.vector("damping", -1, in(0.0, limits::kMaxGain));
   r.urdf.gravity = model::Vector3(0.0, 0.0, -gravity);
   try {
     r.kdl = std::make_shared<const model::KdlChain>(r.urdf);
@@ -40,17 +39,18 @@ RobotSpec parse_urdf_robot(const JsonObject& o, double gravity, const std::strin
     // The element (file, link or joint) leads the message; the path names the key.
     const bool link = e.element().rfind("link", 0) == 0;
     const bool names_tool = link && e.element() == "link \"" + r.urdf.tool_link + "\"";
-    const char* key = !link ? "file" : names_tool ? "tool_link"
-                      : e.element() == "link \"" + r.urdf.base_link + "\"" ? "base_link" : "file";
+    const char* key = !link                                                ? "file"
+                      : names_tool                                         ? "tool_link"
+                      : e.element() == "link \"" + r.urdf.base_link + "\"" ? "base_link"
+                                                                           : "file";
     throw ConfigError(o.path(key), e.what());
   } catch (const std::invalid_argument& e) {
     throw ConfigError(o.path("damping"), e.what());
   }
   if (r.kdl->dof() > limits::kMaxJoints)
-    throw ConfigError(o.path("tool_link"), "expected at most " +
-                                               std::to_string(limits::kMaxJoints) +
-                                               " moving joints (the wire's bound), got " +
-                                               std::to_string(r.kdl->dof()));
+    throw ConfigError(o.path("tool_link"),
+                      "expected at most " + std::to_string(limits::kMaxJoints) +
+                          " moving joints (the wire's bound), got " + std::to_string(r.kdl->dof()));
   o.done();
   return r;
 }

@@ -1,7 +1,6 @@
 #include "teleop/io/summary.hpp"
 
 #include <cmath>
-
 #include <cstdio>
 #include <fstream>
 #include <stdexcept>

@@ -219,8 +219,8 @@ std::unique_ptr<PlantStepper> make_plant_stepper(model::RobotModel& robot,
     return std::make_unique<Rk4Stepper<Ref<model::PlanarChain>, 0>>(
         Ref<model::PlanarChain>{pc}, op, environment, period, substeps, n);
   if (auto* kc = dynamic_cast<model::KdlChain*>(&robot))
-    return std::make_unique<Rk4Stepper<KdlRef, 0>>(KdlRef{kc, n}, op, environment, period,
-                                                   substeps, n);
+    return std::make_unique<Rk4Stepper<KdlRef, 0>>(KdlRef{kc, n}, op, environment, period, substeps,
+                                                   n);
   return std::make_unique<Rk4Stepper<VirtualModel, 0>>(VirtualModel(robot), op, environment, period,
                                                        substeps, n);
 }

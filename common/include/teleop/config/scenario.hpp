@@ -26,7 +26,7 @@ namespace teleop::config {
 using Vector = Eigen::VectorXd;
 
 struct RobotSpec {
-  std::string model;  // "planar2" | "planar" | "urdf"
+  std::string model;           // "planar2" | "planar" | "urdf"
   model::PlanarParams params;  // planar2, planar
   model::UrdfParams urdf;      // urdf: file (resolved), links, damping, gravity along −z
   /// urdf: the model as built and checked at load; make_robot clones it.

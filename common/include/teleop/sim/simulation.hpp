@@ -10,8 +10,8 @@
 #include "teleop/control/stability.hpp"
 #include "teleop/delay/delay_profile.hpp"
 #include "teleop/model/robot_model.hpp"
-#include "teleop/sim/endpoint.hpp"
 #include "teleop/sim/cut_metrics.hpp"
+#include "teleop/sim/endpoint.hpp"
 #include "teleop/sim/metrics.hpp"
 #include "teleop/sim/trajectory_log.hpp"
 
