@@ -15,6 +15,7 @@ RUN apt-get update \
       cyclonedds-dev cyclonedds-tools \
       libssl-dev openssl \
       gnuplot-nox python3 \
+      liborocos-kdl-dev libkdl-parser-dev liburdfdom-dev \
  && rm -rf /var/lib/apt/lists/*
 
 # Only what the build reads: a build folder of the host never enters the image.
