@@ -22,6 +22,7 @@ RUN apt-get update \
       g++ make cmake pkg-config \
       libeigen3-dev nlohmann-json3-dev libcli11-dev \
       cyclonedds-dev cyclonedds-tools libssl-dev \
+      liborocos-kdl-dev libkdl-parser-dev liburdfdom-dev \
  && rm -rf /var/lib/apt/lists/*
 
 # Only what the build reads (.dockerignore keeps build folders, out/ and .git out of the
@@ -50,11 +51,13 @@ RUN cmake -S /src/teleop -B /build -DCMAKE_BUILD_TYPE=Release \
 FROM ${BASE}
 ARG DEBIAN_FRONTEND=noninteractive
 # Runtime libraries only: Cyclone DDS (libddsc0debian, with its security plugins), libcrypto
-# (libssl3: teleop pki and the credential checks), and ddsperf (cyclonedds-tools) to measure
-# the DDS path between containers. libstdc++ is part of the base.
+# (libssl3: teleop pki and the credential checks), KDL, kdl_parser and urdfdom (URDF arms,
+# docs/models.md), and ddsperf (cyclonedds-tools) to measure the DDS path between
+# containers. libstdc++ is part of the base.
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
-      libddsc0debian libssl3 cyclonedds-tools \
+      libddsc0debian libssl3 liborocos-kdl1.5 libkdl-parser1d liburdfdom-model3.0 \
+      cyclonedds-tools \
  && rm -rf /var/lib/apt/lists/*
 COPY --from=build /opt/teleop /opt/teleop
 COPY deploy/docker/cyclonedds.xml /etc/teleop/cyclonedds.xml
