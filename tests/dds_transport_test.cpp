@@ -70,6 +70,16 @@ bool poll_until_seq(StateLink& link, std::int64_t want, WireState& newest,
   return false;
 }
 
+// Publishes s until `to` has received it (best effort may drop a sample legitimately),
+// at most 10 times; the sample received is in got.
+bool publish_until_received(StateLink& from, StateLink& to, const WireState& s, WireState& got) {
+  for (int attempt = 0; attempt < 10; ++attempt) {
+    from.publish(s);
+    if (poll_until_seq(to, s.seq, got, 500ms)) return true;
+  }
+  return false;
+}
+
 TEST(DdsTransport, RoundTripsEveryFieldBothWays) {
   const int domain = fresh_domain();
   auto leader = make_dds_state_link(leader_opts(domain, 7));
@@ -120,12 +130,7 @@ TEST(DdsTransport, FullCapacitySequencesRoundTrip) {
   s.n_force = teleop::transport::kMaxForce;
   for (int i = 0; i < s.n_force; ++i) s.force[static_cast<std::size_t>(i)] = -1.5 * i;
   WireState got;
-  bool ok = false;
-  for (int attempt = 0; attempt < 10 && !ok; ++attempt) {
-    leader->publish(s);
-    ok = poll_until_seq(*follower, s.seq, got, 500ms);
-  }
-  ASSERT_TRUE(ok);
+  ASSERT_TRUE(publish_until_received(*leader, *follower, s, got));
   expect_equal(got, s);
 }
 
@@ -148,12 +153,7 @@ TEST(DdsTransport, SamplesAfterAWriterLeftArriveWhole) {
     ASSERT_TRUE(follower->wait_matched(5s));
     WireState s = make_sample(4, 0, 10 * (round + 1), teleop::transport::kMaxJoints);
     s.n_force = teleop::transport::kMaxForce;
-    bool ok = false;
-    for (int attempt = 0; attempt < 10 && !ok; ++attempt) {
-      leader->publish(s);
-      ok = poll_until_seq(*follower, s.seq, got, 500ms);
-    }
-    ASSERT_TRUE(ok);
+    ASSERT_TRUE(publish_until_received(*leader, *follower, s, got));
     expect_equal(got, s);
     if (round == 2) break;
     leader.reset();  // unregisters pair 4's instance: an invalid sample at the follower
