@@ -16,6 +16,7 @@ if(TELEOP_BUILD_TESTS)
   find_package(Python3 REQUIRED COMPONENTS Interpreter)
   add_test(NAME runtime_bench_report_test
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_runtime_bench_report.py)
+  set_tests_properties(runtime_bench_report_test PROPERTIES LABELS unit)
   # The benchmark script end to end, shortest form (bench/smoke_test.sh): a broken script
   # or a missing figure fails; slow figures do not. Domains 100.. and 109..111: none of the
   # other DDS tests use them, and the lock keeps it away from those tests anyway.
@@ -23,6 +24,6 @@ if(TELEOP_BUILD_TESTS)
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/smoke_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
       ${CMAKE_BINARY_DIR}/bench-smoke)
   set_tests_properties(runtime_bench_smoke PROPERTIES
-    RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains TIMEOUT 180
+    RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains TIMEOUT 180 LABELS "realtime;dds"
     SKIP_RETURN_CODE 77)  # SCHED_FIFO refused here: smoke_test.sh says why
 endif()

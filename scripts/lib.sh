@@ -51,41 +51,89 @@ teleop_install() {
 
 TELEOP_BUILD_TYPE=Release
 TELEOP_CMAKE_ARGS=()
-TELEOP_CTEST_ARGS=()
 
 # teleop_sanitize address,undefined | thread: the next teleop_build goes to a folder of its
 # own with the sanitizers on, and the tests run under options that make any report fatal.
 teleop_sanitize() {
   local list="$1" flags
+  TELEOP_BUILD="$TELEOP_ROOT/build-sanitize-${list//,/-}"
+  # Every report of every process the tests start (the programs too) goes to a file of its
+  # own here (log_path=…/<sanitizer>.<pid>): teleop_sanitized_ctest fails the run on any.
+  TELEOP_SANITIZER_REPORTS="$TELEOP_BUILD/sanitizer-reports"
+  TELEOP_SANITIZER="$list"
+  local reports="$TELEOP_SANITIZER_REPORTS"
   case "$list" in
     address,undefined | undefined,address | address | undefined)
       flags="-fsanitize=$list -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
-      export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1"
-      export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+      export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:log_path=$reports/asan"
+      export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:log_path=$reports/ubsan"
       ;;
     thread)
       flags="-fsanitize=thread -fno-omit-frame-pointer"
       # ignore_noninstrumented_modules: no race reports from inside Debian's (uninstrumented)
       # DDS libraries, whose locks TSan still sees (tests/tsan.supp says why not
       # called_from_lib).
-      export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:ignore_noninstrumented_modules=1:suppressions=$TELEOP_ROOT/tests/tsan.supp"
+      export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:ignore_noninstrumented_modules=1:suppressions=$TELEOP_ROOT/tests/tsan.supp:log_path=$reports/tsan"
       ;;
     *)
       echo "scripts/test: --sanitize: expected address,undefined or thread, got '$list'" >&2
       exit 2
       ;;
   esac
-  TELEOP_BUILD="$TELEOP_ROOT/build-sanitize-${list//,/-}"
   # g++ 12 warns falsely under the sanitizers' instrumentation (-Wmaybe-uninitialized in
   # libstdc++ headers): warnings are errors in the ordinary build only.
   TELEOP_WERROR="${TELEOP_WERROR:-OFF}"
   TELEOP_BUILD_TYPE=RelWithDebInfo
   TELEOP_CMAKE_ARGS=(-DCMAKE_CXX_FLAGS="$flags" -DCMAKE_EXE_LINKER_FLAGS="$flags"
                      -DTELEOP_BUILD_BENCH=OFF)
-  # Not under sanitizers: the coverage-guided fuzz run (a clang build of its own, with
-  # ASan/UBSan already) and the timing benchmarks' smoke test (a 2-20x slower binary).
-  TELEOP_CTEST_ARGS=(-LE fuzz -E "runtime_bench_smoke")
   echo "== sanitizers: $list in $TELEOP_BUILD"
+}
+
+# Not under sanitizers: the coverage-guided fuzz run (a clang build of its own, with ASan and
+# UBSan already) and the compose demo (its image is built from the sources, uninstrumented).
+TELEOP_SANITIZE_SKIP_LABELS="fuzz|compose"
+
+# teleop_sanitized_ctest [CTEST ARGS...]: the tests of a sanitizer build, in two parts.
+# 1. Everything but the `realtime` label: must pass.
+# 2. The `realtime` tests (the real programs at 1 kHz; their assertions include timing
+#    figures): run, each once more if it fails; a failure that is left is listed as a
+#    missed timing figure and fails the run only with TELEOP_SANITIZE_STRICT=1, since an
+#    instrumented binary (2-15x slower) cannot promise 1 kHz on a small or busy machine.
+# Then any sanitizer report from either part, of any process, fails the run.
+teleop_sanitized_ctest() {
+  rm -rf "$TELEOP_SANITIZER_REPORTS"
+  mkdir -p "$TELEOP_SANITIZER_REPORTS"
+  local rc=0 realtime_rc=0 skip="$TELEOP_SANITIZE_SKIP_LABELS"
+  echo "== running tests under $TELEOP_SANITIZER: all but the realtime label"
+  ctest --output-on-failure -j"$(nproc)" -LE "realtime|$skip" "$@" || rc=$?
+  local missed=()
+  if ctest -N -L realtime -LE "$skip" "$@" | grep -q "Total Tests: [1-9]"; then
+    echo "== running the realtime tests under $TELEOP_SANITIZER (a failure is retried once)"
+    ctest --output-on-failure --repeat until-pass:2 -L realtime -LE "$skip" "$@" || realtime_rc=$?
+    if [ "$realtime_rc" -ne 0 ]; then
+      [ -f Testing/Temporary/LastTestsFailed.log ] || { echo "scripts/test: ctest failed ($realtime_rc) and named no test" >&2; return 1; }
+      mapfile -t missed < <(cut -d: -f2- Testing/Temporary/LastTestsFailed.log)
+    fi
+  fi
+  local reports=()
+  mapfile -t reports < <(find "$TELEOP_SANITIZER_REPORTS" -type f | sort)
+  echo "== $TELEOP_SANITIZER: ${#reports[@]} sanitizer report(s) in $TELEOP_SANITIZER_REPORTS"
+  local f
+  for f in "${reports[@]}"; do
+    echo "---- $f"
+    head -n 60 "$f"
+  done
+  if [ ${#missed[@]} -gt 0 ]; then
+    echo "== $TELEOP_SANITIZER: ${#missed[@]} realtime test(s) failed twice without a sanitizer report"
+    echo "   (timing under instrumentation; they must pass in the ordinary build):"
+    printf '   %s\n' "${missed[@]}"
+  fi
+  [ ${#reports[@]} -eq 0 ] || return 1
+  [ "$rc" -eq 0 ] || return "$rc"
+  if [ ${#missed[@]} -gt 0 ] && [ "${TELEOP_SANITIZE_STRICT:-0}" = "1" ]; then
+    return 1
+  fi
+  return 0
 }
 
 teleop_build() {

@@ -5,6 +5,8 @@ include(GoogleTest)
 # lower layer cannot include a higher one, as for the library). Tests that start programs
 # find them through TELEOP_BIN_DIR; data under tests/data through TELEOP_TEST_DATA.
 #   teleop_test(NAME LIBS lib... [PROGRAMS prog...] [SERIAL])
+# Labels (docs/testing.md, "Labels"): `unit` for the cases that assert no real-time figure
+# (CI runs them again under ASan/UBSan), `realtime` for the SERIAL ones, which do.
 function(teleop_test name)
   cmake_parse_arguments(T "SERIAL" "" "LIBS;PROGRAMS" ${ARGN})
   add_executable(${name} ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cpp)
@@ -22,9 +24,9 @@ function(teleop_test name)
     # End-to-end cases that start the real programs over DDS: one at a time with the other
     # DDS tests, and alone on the machine (timing).
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-      PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains)
+      PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains LABELS realtime)
   else()
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS unit)
   endif()
 endfunction()
 

@@ -11,7 +11,7 @@ set_target_properties(dds_transport_test PROPERTIES
 # concurrent cases could land on one domain and see each other's endpoints (the
 # no-peer timeout test would then fail). The lock keeps these cases one at a time.
 gtest_discover_tests(dds_transport_test DISCOVERY_TIMEOUT 60
-  PROPERTIES TIMEOUT 120 RESOURCE_LOCK teleop_dds_domains)
+  PROPERTIES TIMEOUT 120 RESOURCE_LOCK teleop_dds_domains LABELS "unit;dds")
 
 # Fast DDS and the two vendors on the wire (issue 12; docs/transport.md): cross-vendor round
 # trips, reports and partitions, the over-bound sample from a raw Fast DDS writer, and the
@@ -27,7 +27,7 @@ if(TELEOP_WITH_FASTDDS)
     RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   add_dependencies(fastdds_transport_test teleop_fastdds_generate)
   gtest_discover_tests(fastdds_transport_test DISCOVERY_TIMEOUT 60
-    PROPERTIES TIMEOUT 120 RESOURCE_LOCK teleop_dds_domains)
+    PROPERTIES TIMEOUT 120 RESOURCE_LOCK teleop_dds_domains LABELS "unit;dds")
 endif()
 
 # The forged-sample publisher of the fault suite and the security tests.
@@ -53,7 +53,7 @@ function(teleop_program_test name)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   add_dependencies(${name} teleop teleop-leader teleop-follower teleop-channel sample_injector)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-    PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains)
+    PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains LABELS "realtime;dds")
 endfunction()
 
 # The runtime's integration tests (issue 3, "Tests"): the real programs over loopback DDS,
@@ -75,7 +75,8 @@ add_test(NAME runtime_netns_three_hosts
   COMMAND ${PROJECT_SOURCE_DIR}/deploy/netns/run.sh --bin-dir ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
     --config ${PROJECT_SOURCE_DIR}/config/paper.json --domain 64 --duration 4 --delay 0.05)
 set_tests_properties(runtime_netns_three_hosts PROPERTIES
-  SKIP_RETURN_CODE 77 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains TIMEOUT 240)
+  SKIP_RETURN_CODE 77 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains TIMEOUT 240
+  LABELS "realtime;dds")
 
 # The three hosts with the vendors mixed on the wire (issue 12; docs/transport.md): leader and
 # follower on Fast DDS, the channel on Cyclone DDS, each with its own LAN profile. One case,
@@ -86,7 +87,8 @@ if(TELEOP_WITH_FASTDDS)
       --config ${PROJECT_SOURCE_DIR}/config/paper.json --domain 66 --duration 4 --delay 0.05
       --cases sync --transport fastdds:cyclonedds:fastdds)
   set_tests_properties(runtime_netns_three_hosts_mixed_vendors PROPERTIES
-    SKIP_RETURN_CODE 77 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains TIMEOUT 240)
+    SKIP_RETURN_CODE 77 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains TIMEOUT 240
+    LABELS "realtime;dds")
 endif()
 
 # The installed package as another project uses it (issue 11; docs/architecture.md,
@@ -102,7 +104,7 @@ add_test(NAME install_example
 # an instrumented program.
 set_tests_properties(install_example PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE
   ENVIRONMENT "CMAKE=${CMAKE_COMMAND};TELEOP_EXAMPLE_CXX_FLAGS=${CMAKE_CXX_FLAGS};TELEOP_EXAMPLE_LINKER_FLAGS=${CMAKE_EXE_LINKER_FLAGS}"
-  RESOURCE_LOCK teleop_dds_domains)
+  RESOURCE_LOCK teleop_dds_domains LABELS "realtime;dds")
 
 # DDS Security (issue 13; docs/security.md): the secure paper run against `teleop sim`, a
 # stranger without credentials, the leader's permissions, every bad credential (exit 3 with
@@ -119,4 +121,5 @@ add_test(NAME runtime_netns_three_hosts_secure
     --config ${PROJECT_SOURCE_DIR}/config/paper.json --domain 65 --duration 4 --delay 0.05
     --cases sync --secure)
 set_tests_properties(runtime_netns_three_hosts_secure PROPERTIES
-  SKIP_RETURN_CODE 77 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains TIMEOUT 240)
+  SKIP_RETURN_CODE 77 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains TIMEOUT 240
+  LABELS "realtime;dds")
