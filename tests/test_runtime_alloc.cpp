@@ -153,13 +153,16 @@ struct PairRun {
   std::thread leader, follower;
 };
 
-// A run whose set-up took longer than its lead time ends before the endpoints matched:
-// no tick ran, both exit 1 and write no <role>.json ("the run ... was over before the DDS
-// endpoints matched"). Only that case is retried; any other failure is reported.
+// A run whose set-up took longer than its lead time ends before an endpoint matched: no
+// tick of it ran, it exits 1 and writes no <role>.json ("the run ... was over before the
+// DDS endpoints matched"); its peer, if it got to run, heard nothing and exits 1 too. Only
+// that case is retried; any other failure is reported.
 bool set_up_too_late(const PairRun& run, const std::filesystem::path& dir) {
-  return run.rc_leader == 1 && run.rc_follower == 1 &&
-         !std::filesystem::exists(dir / "leader.json") &&
-         !std::filesystem::exists(dir / "follower.json");
+  const bool leader_never_ran =
+      run.rc_leader == 1 && !std::filesystem::exists(dir / "leader.json");
+  const bool follower_never_ran =
+      run.rc_follower == 1 && !std::filesystem::exists(dir / "follower.json");
+  return leader_never_ran || follower_never_ran;
 }
 
 class RuntimeAlloc : public ::testing::TestWithParam<const char*> {};
