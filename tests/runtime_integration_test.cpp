@@ -422,9 +422,11 @@ TEST_F(RuntimeTest, BadCommandLinesExit2AndMissingPeersExit3) {
       EXPECT_NE(r.output.find("DEFAULT_FASTRTPS_PROFILES.xml in the working directory"),
                 std::string::npos)
           << r.output;
+      // DDS Security on Fast DDS too: the credentials are checked first, as on Cyclone.
       r = run_command(p + base + " --transport fastdds --security " + shell_quote(out));
-      EXPECT_EQ(r.code, 2);
-      EXPECT_NE(r.output.find("cyclonedds only"), std::string::npos) << r.output;
+      EXPECT_EQ(r.code, 3) << r.output;
+      EXPECT_NE(r.output.find("DDS Security: " + out + "/"), std::string::npos) << r.output;
+      EXPECT_NE(r.output.find("missing"), std::string::npos) << r.output;
       // A Fast DDS program alone on its domain: exit 3 like a Cyclone one.
       r = run_command(p + base + " --transport fastdds --match-timeout 1");
       EXPECT_EQ(r.code, 3) << r.output;

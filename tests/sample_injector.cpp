@@ -23,7 +23,7 @@
 //                  "received N" (samples of any topic) and "sent N".
 //
 //   sample_injector --domain N --kind KIND [--pair P] [--dof n] [--count C]
-//                   [--delay-start S]
+//                   [--delay-start S] [--transport cyclonedds|fastdds]
 // Prints "<class> <sent>" per line. Exit 0, or 3 if no endpoint matched within 10 s.
 
 #include <CLI/CLI.hpp>
@@ -43,6 +43,7 @@
 #include <vector>
 
 #include "teleop/transport/dds_state_link.hpp"
+#include "teleop/transport/transport_factory.hpp"
 
 using namespace teleop::transport;
 
@@ -136,9 +137,9 @@ int malformed(StateWriter& to_follower, StateWriter& to_leader, std::uint32_t pa
 // Everything a participant without credentials could try: subscribe to every topic the
 // programs use and publish on every topic they read, each state sample a plausible leader or
 // follower state (the configured initial positions shifted by 1.4 rad on joint 1).
-int stranger(int domain, std::uint32_t pair, int dof, int ms) {
+int stranger(const std::string& transport, int domain, std::uint32_t pair, int dof, int ms) {
   try {
-    auto bus = make_dds_bus({domain, 8});
+    auto bus = make_bus(transport, {domain, 8});
     const std::string part = pair_partition(pair);
     // Its own samples come back to its own readers (one participant, the same topics): only
     // other sessions count, and each state reader's match with its own writer is taken off.
@@ -201,7 +202,7 @@ int main(int argc, char** argv) {
   int domain = -1, dof = 2, count = 20;
   unsigned pair = 0;
   double delay_start = 0.0;
-  std::string kind = "malformed";
+  std::string kind = "malformed", transport = kCycloneDds;
   app.add_option("--domain", domain)->required();
   app.add_option("--pair", pair);
   app.add_option("--dof", dof);
@@ -210,11 +211,13 @@ int main(int argc, char** argv) {
       ->check(
           CLI::IsMember({"malformed", "seq_max", "old_seq", "t_future", "t_past", "position_step",
                          "second_leader", "channel_future", "channel_min", "stranger"}));
+  app.add_option("--transport", transport, "cyclonedds or fastdds (its environment as the programs')")
+      ->check(CLI::IsMember(transport_names()));
   app.add_option("--delay-start", delay_start, "s to wait after matching before injecting");
   CLI11_PARSE(app, argc, argv);
-  if (kind == "stranger") return stranger(domain, pair, dof, count);
+  if (kind == "stranger") return stranger(transport, domain, pair, dof, count);
   try {
-    auto bus = make_dds_bus({domain, 8});
+    auto bus = make_bus(transport, {domain, 8});
     const std::string part = pair_partition(pair);
     // What the endpoints receive (the channel's output) and what the channel receives.
     Snoop leader_delayed, follower_delayed, leader_raw;

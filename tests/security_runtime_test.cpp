@@ -16,13 +16,16 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <thread>
 
 #include "runtime_test_support.hpp"
 #include "security_support.hpp"
 #include "teleop/security/pki.hpp"
 #include "teleop/transport/dds_state_link.hpp"
+#include "teleop/transport/transport_factory.hpp"
 
 namespace {
 
@@ -35,15 +38,55 @@ int own_domain() { return 160 + static_cast<int>(getpid() % 40); }
 
 std::string quote(const std::string& s) { return shell_quote(s); }
 
+// The vendors a test runs on (issue 12: DDS Security on Fast DDS too, with the same PKI). A
+// case on Fast DDS is skipped in a build without it.
+bool needs_missing_fastdds(const std::string& transports) {
+  return !kHaveFastDds && transports.find(tr::kFastDds) != std::string::npos;
+}
+// The two vendors, each program on the same one: ctest names .../CycloneDds, .../FastDds.
+const auto kVendors = ::testing::Values("cyclonedds", "fastdds");
+std::string vendor_name(const ::testing::TestParamInfo<const char*>& i) {
+  return std::string(i.param) == tr::kFastDds ? "FastDds" : "CycloneDds";
+}
+#define SKIP_WITHOUT_FASTDDS(t) \
+  if (needs_missing_fastdds(t)) GTEST_SKIP() << "built without TELEOP_WITH_FASTDDS"
+
 // --- 1. a secure run equals teleop sim ------------------------------------------------------
 
-TEST(SecureRun, PaperScenarioMatchesTeleopSimWithin3Percent) {
+struct RunCase {
+  const char* transport;  // teleop run --transport
+  const char* name;
+};
+void PrintTo(const RunCase& c, std::ostream* os) { *os << c.transport; }
+const std::vector<RunCase> kRunCases = {
+    {"cyclonedds", "CycloneDds"},
+    {"fastdds", "FastDds"},
+    {"leader=fastdds,channel=cyclonedds,follower=fastdds", "EndpointsFastDdsChannelCyclone"},
+    {"leader=cyclonedds,channel=fastdds,follower=cyclonedds", "EndpointsCycloneChannelFastDds"},
+};
+std::string run_case_name(const ::testing::TestParamInfo<RunCase>& i) { return i.param.name; }
+
+// The transport each program was given, as teleop run --transport names it.
+std::string transport_of(const std::string& spec, const std::string& role) {
+  if (spec.find('=') == std::string::npos) return spec;
+  const std::size_t at = spec.find(role + "=");
+  if (at == std::string::npos) return tr::kCycloneDds;
+  const std::size_t from = at + role.size() + 1;
+  return spec.substr(from, spec.find(',', from) - from);
+}
+
+class SecureRun : public ::testing::TestWithParam<RunCase> {};
+
+TEST_P(SecureRun, PaperScenarioMatchesTeleopSimWithin3Percent) {
+  const std::string transport = GetParam().transport;
+  SKIP_WITHOUT_FASTDDS(transport);
   TempDir tmp;
   const std::string out = tmp.path().string();
   const auto sim = run_teleop("sim " + kPaper + " --duration 8 --quiet --out " + out + "/sim");
   ASSERT_EQ(sim.code, 0) << sim.output;
   const auto run = run_teleop("run " + kPaper + " --secure --duration 8 --domain " +
-                              std::to_string(own_domain()) + " --out " + out + "/run");
+                              std::to_string(own_domain()) + " --transport " + transport +
+                              " --out " + out + "/run");
   ASSERT_EQ(run.code, 0) << run.output;
   const std::string tag = "DDS Security (throw-away PKI in ";
   const std::size_t at = run.output.find(tag);
@@ -59,10 +102,17 @@ TEST(SecureRun, PaperScenarioMatchesTeleopSimWithin3Percent) {
   const json rt = read_json(out + "/run/summary.json")["runtime"];
   EXPECT_EQ(rt["leader"]["safe_hold_entries"], 0);
   EXPECT_EQ(rt["follower"]["safe_hold_entries"], 0);
+  // Each program ran on the vendor it was given, and from the first tick.
+  for (const char* role : {"leader", "channel", "follower"})
+    EXPECT_EQ(rt["transport"][role], transport_of(transport, role)) << role;
+  for (const char* side : {"leader", "follower"})
+    EXPECT_EQ(read_json(out + "/run/" + side + ".json")["first_tick"], 0) << side;
   // The throw-away PKI is gone with the run.
   EXPECT_FALSE(pki.empty());
   EXPECT_FALSE(std::filesystem::exists(pki)) << pki;
 }
+
+INSTANTIATE_TEST_SUITE_P(Vendors, SecureRun, ::testing::ValuesIn(kRunCases), run_case_name);
 
 // --- 2. a stranger without credentials ------------------------------------------------------
 
@@ -84,38 +134,48 @@ StrangerResult parse_stranger(const std::string& text) {
   return r;
 }
 
-// teleop run (plain or --secure) with the stranger publishing on every topic for 3 s of it.
-StrangerResult run_with_stranger(const std::string& out, bool secure, CommandResult& run) {
+// teleop run (plain or --secure) on `transport` with the stranger, on the same vendor,
+// publishing on every topic for 3 s of it.
+StrangerResult run_with_stranger(const std::string& transport, const std::string& out, bool secure,
+                                 CommandResult& run) {
   const int domain = own_domain();
-  std::vector<std::string> argv{
-      kBin + "/teleop",       "run",     kPaper,  "--duration", "6", "--domain",
-      std::to_string(domain), "--quiet", "--out", out};
+  std::vector<std::string> argv{kBin + "/teleop", "run",       kPaper,  "--duration",
+                                "6",              "--domain",  std::to_string(domain),
+                                "--quiet",        "--out",     out,
+                                "--transport",    transport};
   if (secure) argv.push_back("--secure");
   std::filesystem::create_directories(out);
   Process p(argv, out + "/teleop-run.log");
-  std::this_thread::sleep_for(std::chrono::milliseconds(2500));  // into the run (t0 at 2 s)
+  // Into the run (t0 at 2 s after launch, 3 s with a Fast DDS program).
+  std::this_thread::sleep_for(std::chrono::milliseconds(transport == tr::kFastDds ? 3500 : 2500));
   const CommandResult s =
       run_command(quote(std::string(TELEOP_TEST_BIN_DIR) + "/sample_injector") + " --domain " +
-                  std::to_string(domain) + " --kind stranger --count 3000");
+                  std::to_string(domain) + " --kind stranger --count 3000 --transport " +
+                  transport);
   run.code = p.wait(60);
   run.output = p.log();
   EXPECT_EQ(s.code, 0) << s.output;
   return parse_stranger(s.output);
 }
 
-TEST(SecureRun, StrangerWithoutCredentialsMatchesNothingAndReachesNobody) {
+class Stranger : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(Stranger, WithoutCredentialsMatchesNothingAndReachesNobody) {
+  const std::string transport = GetParam();
+  SKIP_WITHOUT_FASTDDS(transport);
   TempDir tmp;
   // Control: without security the stranger sees the run and disturbs it (so this test can
   // tell the two apart).
   CommandResult plain;
-  const StrangerResult p = run_with_stranger(tmp.path().string() + "/plain", false, plain);
+  const StrangerResult p =
+      run_with_stranger(transport, tmp.path().string() + "/plain", false, plain);
   EXPECT_GT(p.matched_readers, 0);
   EXPECT_GT(p.matched_writers, 0);
   EXPECT_GT(p.received, 1000);
   // Secure: nothing matches, nothing arrives either way, the run is undisturbed.
   CommandResult secure;
   const std::string dir = tmp.path().string() + "/secure";
-  const StrangerResult s = run_with_stranger(dir, true, secure);
+  const StrangerResult s = run_with_stranger(transport, dir, true, secure);
   ASSERT_EQ(secure.code, 0) << secure.output;
   EXPECT_GT(s.sent, 10000);
   EXPECT_EQ(s.matched_readers, 0);
@@ -126,6 +186,7 @@ TEST(SecureRun, StrangerWithoutCredentialsMatchesNothingAndReachesNobody) {
     EXPECT_EQ(rt[side]["rejected"]["total"], 0) << side;
     EXPECT_EQ(rt[side]["safe_hold_entries"], 0) << side;
     EXPECT_EQ(rt[side]["fault"], "none") << side;
+    EXPECT_EQ(rt["transport"][side], transport) << side;
   }
   // Every sample the endpoints received is one the channel forwarded, and the channel
   // received exactly what the two endpoints sent (no stranger sample in its input).
@@ -138,7 +199,9 @@ TEST(SecureRun, StrangerWithoutCredentialsMatchesNothingAndReachesNobody) {
   EXPECT_EQ(ch["forward"]["out_of_bounds"], 0);
 }
 
-// --- 3. a valid identity with the leader's permissions --------------------------------------
+INSTANTIATE_TEST_SUITE_P(Vendors, Stranger, kVendors, vendor_name);
+
+// --- 3. valid identities that may not do what they try ---------------------------------------
 
 tr::DdsSecurityFiles files_of(const std::string& dir, const std::string& id) {
   const sec::IdentityFiles f = sec::identity_files(dir, id);
@@ -146,7 +209,11 @@ tr::DdsSecurityFiles files_of(const std::string& dir, const std::string& id) {
           f.permissions_ca, f.governance,           f.permissions};
 }
 
-TEST(SecureRun, LeaderPermissionsCannotWriteFollowerTopicsNorReadAnotherPair) {
+class LocalAccess : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(LocalAccess, LeaderPermissionsCannotWriteFollowerTopicsNorReadAnotherPair) {
+  const std::string transport = GetParam();
+  SKIP_WITHOUT_FASTDDS(transport);
   TempDir tmp;
   const std::string dir = (tmp.path() / "pki").string();
   sec::PkiOptions o;
@@ -154,7 +221,7 @@ TEST(SecureRun, LeaderPermissionsCannotWriteFollowerTopicsNorReadAnotherPair) {
   sec::init_pki(dir, o);
   tr::BusOptions bo(own_domain(), 8);
   bo.security = files_of(dir, "leader-0");
-  auto bus = tr::make_dds_bus(bo);
+  auto bus = tr::make_bus(transport, bo);
   const std::string p0 = tr::pair_partition(0), p1 = tr::pair_partition(1);
   // What the leader may do works (the identity is valid and the refusals below are not a
   // participant that can do nothing).
@@ -181,9 +248,92 @@ TEST(SecureRun, LeaderPermissionsCannotWriteFollowerTopicsNorReadAnotherPair) {
   EXPECT_THROW(bus->stats_writer(), tr::DdsError);
 }
 
+INSTANTIATE_TEST_SUITE_P(Vendors, LocalAccess, kVendors, vendor_name);
+
+// A writer of the delayed leader state (which the follower obeys) with some credentials, and the
+// genuine follower-0 reading it: each in a child process of its own (Cyclone's security plugins
+// are per domain and process; Fast DDS's threads must not be forked), the test process itself
+// never touching DDS.
+struct Heard {
+  int writer_matched = -1, follower_matched = -1, follower_got = -1;
+};
+
+struct PeerCase {
+  const char* writer;    // the transport of the participant under test
+  const char* follower;  // the transport of the genuine follower
+  const char* name;
+};
+void PrintTo(const PeerCase& c, std::ostream* os) { *os << c.name; }
+
+Heard follower_hears(const PeerCase& c, const tr::DdsSecurityFiles& follower_files,
+                     const tr::DdsSecurityFiles& writer_files, const std::filesystem::path& tmp) {
+  const int domain = own_domain();
+  const std::string follower_out = (tmp / "follower.txt").string();
+  const std::string writer_out = (tmp / "writer.txt").string();
+  std::filesystem::remove(follower_out);
+  std::filesystem::remove(writer_out);
+  const pid_t follower = fork();
+  if (follower == 0) {
+    int matched = 0, got_n = -1;
+    try {
+      tr::BusOptions good(domain, 8);
+      good.security = follower_files;
+      auto bus = tr::make_bus(c.follower, good);
+      std::atomic<int> got{0};
+      auto reader = bus->state_reader(tr::kLeaderDelayedTopic, tr::pair_partition(0),
+                                      [&](const tr::WireState&) { got.fetch_add(1); });
+      for (int i = 0; i < 600; ++i) {
+        matched = std::max(matched, reader->matched());
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
+      got_n = got.load();
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "follower: %s\n", e.what());
+    }
+    std::ofstream(follower_out) << matched << " " << got_n << "\n";
+    _exit(0);
+  }
+  const pid_t writer = fork();
+  if (writer == 0) {
+    int matched = -1;
+    try {
+      tr::BusOptions bo(domain, 8);
+      bo.security = writer_files;
+      auto bus = tr::make_bus(c.writer, bo);
+      auto w = bus->state_writer(tr::kLeaderDelayedTopic, tr::pair_partition(0));
+      tr::WireState s;
+      s.n_joints = 2;
+      matched = 0;
+      for (int i = 0; i < 500; ++i) {
+        s.seq = i;
+        w->publish(s);
+        matched = std::max(matched, w->matched());
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "writer: %s\n", e.what());
+    }
+    std::ofstream(writer_out) << matched << "\n";
+    _exit(0);
+  }
+  int st = 0;
+  EXPECT_EQ(waitpid(writer, &st, 0), writer);
+  EXPECT_EQ(waitpid(follower, &st, 0), follower);
+  Heard h;
+  std::istringstream(slurp(writer_out)) >> h.writer_matched;
+  std::istringstream(slurp(follower_out)) >> h.follower_matched >> h.follower_got;
+  std::printf("%s: writer matched %d, follower matched %d, received %d\n", c.name,
+              h.writer_matched, h.follower_matched, h.follower_got);
+  return h;
+}
+
+class PeerAccess : public ::testing::TestWithParam<PeerCase> {};
+
 // A participant that signs itself a grant for everything with its own permissions CA has a
 // valid identity, but the others do not accept its permissions: it matches nothing.
-TEST(SecureRun, SelfSignedPermissionsAreRefusedByThePeers) {
+TEST_P(PeerAccess, SelfSignedPermissionsAreRefusedByThePeers) {
+  const PeerCase& c = GetParam();
+  SKIP_WITHOUT_FASTDDS(std::string(c.writer) + c.follower);
   TempDir tmp;
   const std::string dir = (tmp.path() / "pki").string(), rogue = (tmp.path() / "rogue").string();
   sec::init_pki(dir, {});
@@ -204,72 +354,53 @@ TEST(SecureRun, SelfSignedPermissionsAreRefusedByThePeers) {
   for (const char* f : {"leader-0.cert.pem", "leader-0.key.pem", "identity_ca.pem"})
     fs::copy_file(fs::path(dir) / f, r / f, fs::copy_options::overwrite_existing);
   // The rogue's governance is its own CA's too (it must verify with the CA it names).
-  struct Heard {
-    int writer_matched = -1, follower_matched = -1, follower_got = -1;
-  };
-  const int domain = own_domain();
-  const auto follower_hears = [&](const tr::DdsSecurityFiles& writer_files) {
-    // The follower lives in a child process: Cyclone's security plugins are per domain and
-    // process, so the two participants must not share one.
-    const std::string result = (tmp.path() / "follower.txt").string();
-    const pid_t child = fork();
-    if (child == 0) {
-      tr::BusOptions good(domain, 8);
-      good.security = files_of(dir, "follower-0");
-      auto follower = tr::make_dds_bus(good);
-      std::atomic<int> got{0};
-      auto reader = follower->state_reader(tr::kLeaderDelayedTopic, tr::pair_partition(0),
-                                           [&](const tr::WireState&) { got.fetch_add(1); });
-      int matched = 0;
-      for (int i = 0; i < 500; ++i) {
-        matched = std::max(matched, reader->matched());
-        std::this_thread::sleep_for(std::chrono::milliseconds(10));
-      }
-      std::ofstream(result) << matched << " " << got.load() << "\n";
-      _exit(0);
-    }
-    Heard h;
-    {
-      tr::BusOptions bo(domain, 8);
-      bo.security = writer_files;
-      auto bus = tr::make_dds_bus(bo);
-      auto writer = bus->state_writer(tr::kLeaderDelayedTopic, tr::pair_partition(0));
-      tr::WireState s;
-      s.n_joints = 2;
-      h.writer_matched = 0;
-      for (int i = 0; i < 400; ++i) {
-        s.seq = i;
-        writer->publish(s);
-        h.writer_matched = std::max(h.writer_matched, writer->matched());
-        std::this_thread::sleep_for(std::chrono::milliseconds(10));
-      }
-    }
-    int st = 0;
-    EXPECT_EQ(waitpid(child, &st, 0), child);
-    std::istringstream in(slurp(result));
-    in >> h.follower_matched >> h.follower_got;
-    return h;
-  };
+  const tr::DdsSecurityFiles follower = files_of(dir, "follower-0");
   // Control: the channel, which may write the delayed leader state, is heard.
-  const Heard real = follower_hears(files_of(dir, "channel"));
+  const Heard real = follower_hears(c, follower, files_of(dir, "channel"), tmp.path());
   EXPECT_GT(real.writer_matched, 0);
   EXPECT_GT(real.follower_got, 0);
   // The rogue: its own permissions let it create the writer, and nobody matches it.
-  const Heard rogue_heard = follower_hears(files_of(rogue, "leader-0"));
+  const Heard rogue_heard = follower_hears(c, follower, files_of(rogue, "leader-0"), tmp.path());
   EXPECT_EQ(rogue_heard.writer_matched, 0);
   EXPECT_EQ(rogue_heard.follower_matched, 0);
   EXPECT_EQ(rogue_heard.follower_got, 0);
 }
 
+// An identity certificate issued by another identity CA (a forged "channel", with permissions
+// its CA signed as well): the participant is created with its own CA, and the peers, who trust
+// only theirs, refuse it in the handshake.
+TEST_P(PeerAccess, IdentityFromAnotherCaIsRefusedByThePeers) {
+  const PeerCase& c = GetParam();
+  SKIP_WITHOUT_FASTDDS(std::string(c.writer) + c.follower);
+  TempDir tmp;
+  const std::string dir = (tmp.path() / "pki").string(), rogue = (tmp.path() / "rogue").string();
+  sec::init_pki(dir, {});
+  sec::init_pki(rogue, {});
+  const tr::DdsSecurityFiles follower = files_of(dir, "follower-0");
+  const Heard real = follower_hears(c, follower, files_of(dir, "channel"), tmp.path());
+  EXPECT_GT(real.writer_matched, 0);
+  EXPECT_GT(real.follower_got, 0);
+  const Heard forged = follower_hears(c, follower, files_of(rogue, "channel"), tmp.path());
+  EXPECT_EQ(forged.writer_matched, 0);
+  EXPECT_EQ(forged.follower_matched, 0);
+  EXPECT_EQ(forged.follower_got, 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Vendors, PeerAccess,
+                         ::testing::Values(PeerCase{"cyclonedds", "cyclonedds", "CycloneDds"},
+                                           PeerCase{"fastdds", "fastdds", "FastDds"}),
+                         [](const auto& i) { return std::string(i.param.name); });
+
 // --- 4. bad credentials: exit 3, the file and the reason -----------------------------------
 
 class BadCredentials : public ::testing::TestWithParam<BadCredential> {};
 
-int run_leader(const std::string& pki, const std::string& out, std::string& log) {
+int run_leader(const std::string& pki, const std::string& out, std::string& log,
+               const std::string& transport = tr::kCycloneDds) {
   std::filesystem::create_directories(out);
   Process p({kBin + "/teleop-leader", "--config", kPaper, "--domain", std::to_string(own_domain()),
              "--security", pki, "--match-timeout", "1", "--duration", "1", "--out", out,
-             "--rt-priority", "0", "--quiet"},
+             "--rt-priority", "0", "--quiet", "--transport", transport},
             out + "/leader.log");
   const int rc = p.wait(30);
   log = p.log();
@@ -292,17 +423,25 @@ TEST_P(BadCredentials, ExitWith3NamingTheFileAndTheReason) {
 INSTANTIATE_TEST_SUITE_P(Cases, BadCredentials, ::testing::ValuesIn(bad_credentials()),
                          [](const auto& info) { return std::string(info.param.name); });
 
-// The control: good credentials get past the checks and the participant is created; with no
-// peer the leader then exits 3 for the match timeout, and says that instead.
-TEST(BadCredentialsControl, GoodCredentialsGetToTheMatchTimeout) {
+// The control: good credentials get past the checks and the participant is created (by either
+// vendor's plugins); with no peer the leader then exits 3 for the match timeout, and says that
+// instead.
+class BadCredentialsControl : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(BadCredentialsControl, GoodCredentialsGetToTheMatchTimeout) {
+  const std::string transport = GetParam();
+  SKIP_WITHOUT_FASTDDS(transport);
   TempDir tmp;
   const std::string pki = (tmp.path() / "pki").string();
   sec::init_pki(pki, {});
   std::string log;
-  EXPECT_EQ(run_leader(pki, (tmp.path() / "out").string(), log), 3) << log;
+  EXPECT_EQ(run_leader(pki, (tmp.path() / "out").string(), log, transport), 3) << log;
   EXPECT_EQ(log.find("DDS Security:"), std::string::npos) << log;
   EXPECT_NE(log.find("teleop/leader/state"), std::string::npos) << log;
+  EXPECT_NE(log.find("transport " + transport), std::string::npos) << log;
 }
+
+INSTANTIATE_TEST_SUITE_P(Vendors, BadCredentialsControl, kVendors, vendor_name);
 
 // --- 5. on the wire ----------------------------------------------------------------------------
 
@@ -382,7 +521,11 @@ bool bring_lo_up() {
   return ok;
 }
 
-TEST(OnTheWire, LeaderStateIsVisibleWithoutSecurityAndNeverWithIt) {
+class OnTheWire : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(OnTheWire, LeaderStateIsVisibleWithoutSecurityAndNeverWithIt) {
+  const std::string transport = GetParam();
+  SKIP_WITHOUT_FASTDDS(transport);
   if (geteuid() != 0) GTEST_SKIP() << "needs root: a network namespace of its own";
   // This process and the programs it starts get a network namespace of their own: only this
   // test's traffic is on its lo.
@@ -400,8 +543,9 @@ TEST(OnTheWire, LeaderStateIsVisibleWithoutSecurityAndNeverWithIt) {
     Capture cap(needle);
     ASSERT_TRUE(cap.ok()) << "AF_PACKET socket: " << std::strerror(errno);
     const std::string out = tmp.path().string() + (secure ? "/secure" : "/plain");
-    const auto run = run_teleop("run " + kPaper + " --duration 3 --quiet --set " + set + " --out " +
-                                out + (secure ? " --secure" : ""));
+    const auto run = run_teleop("run " + kPaper + " --duration 3 --quiet --set " + set +
+                                " --transport " + transport + " --out " + out +
+                                (secure ? " --secure" : ""));
     cap.stop();
     ASSERT_EQ(run.code, 0) << run.output;
     EXPECT_GT(cap.udp_packets(), 3000) << (secure ? "secure" : "plain");
@@ -417,5 +561,7 @@ TEST(OnTheWire, LeaderStateIsVisibleWithoutSecurityAndNeverWithIt) {
   EXPECT_GE(plain_hits, 1) << "the capture never saw the plain value in " << plain_udp
                            << " UDP packets: it proves nothing about the secure run";
 }
+
+INSTANTIATE_TEST_SUITE_P(Vendors, OnTheWire, kVendors, vendor_name);
 
 }  // namespace

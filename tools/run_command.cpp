@@ -497,12 +497,6 @@ int run_distributed(const RunOptions& o) {
       return 1;
     security_dir = throwaway.dir();
   }
-  if (any_fastdds && !security_dir.empty()) {
-    std::cerr << kCmd << ": --transport " << o.transport
-              << ": DDS Security (--secure, --security, security.dir) is implemented for "
-                 "cyclonedds only\n";
-    return kExitUsage;
-  }
   const std::string security_note =
       security_dir.empty()
           ? ""

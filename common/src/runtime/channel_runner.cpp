@@ -484,8 +484,7 @@ int channel_main(int argc, char** argv) {
   }
   config::Scenario sc;
   if (!load_program_scenario(kProgram, o, sc)) return kExitUsage;
-  if (!check_transport(kProgram, o.transport, security_dir(o.security, sc.security.dir)))
-    return kExitUsage;
+  if (!check_transport(kProgram, o.transport)) return kExitUsage;
   const std::atomic<bool>& stop = install_stop_signals();
   // One identity, "channel", serves every pair on its command line (docs/security.md).
   std::shared_ptr<transport::Bus> bus = make_program_bus(

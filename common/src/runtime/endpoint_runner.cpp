@@ -561,8 +561,7 @@ int endpoint_main(int argc, char** argv, control::Role role) {
   const std::atomic<bool>& stop = install_stop_signals();
   config::Scenario s;
   if (!load_program_scenario(program.c_str(), po, s)) return kExitUsage;
-  if (!check_transport(program.c_str(), po.transport, security_dir(po.security, s.security.dir)))
-    return kExitUsage;
+  if (!check_transport(program.c_str(), po.transport)) return kExitUsage;
   const std::uint32_t pair = po.pairs.front();
   std::shared_ptr<transport::Bus> bus = make_program_bus(
       program.c_str(), po.transport, security_dir(po.security, s.security.dir), po.domain,

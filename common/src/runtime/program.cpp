@@ -391,16 +391,10 @@ bool check_dds_environment(const char* program) {
   return true;
 }
 
-bool check_transport(const char* program, const std::string& transport,
-                     const std::string& security_dir) {
+bool check_transport(const char* program, const std::string& transport) {
   if (!transport::transport_built(transport)) {
     std::cerr << program << ": --transport " << transport
               << ": not in this build (configure with -DTELEOP_WITH_FASTDDS=ON)\n";
-    return false;
-  }
-  if (transport != transport::kCycloneDds && !security_dir.empty()) {
-    std::cerr << program << ": --transport " << transport
-              << ": DDS Security (--security, security.dir) is implemented for cyclonedds only\n";
     return false;
   }
   const std::string problem = transport::transport_environment_problem(transport);

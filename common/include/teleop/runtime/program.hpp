@@ -136,10 +136,9 @@ bool check_dds_environment(const char* program);
 
 /// The --transport check of the three programs (docs/transport.md): the transport is built in,
 /// its configuration is the project's own (transport_environment_problem: CYCLONEDDS_URI, or
-/// TELEOP_FASTDDS_PROFILES and no Fast DDS default profile), and DDS Security is asked only of
-/// Cyclone. Prints "<program>: transport T, configuration FILE" and returns true, or prints
-/// the reason naming the option or the variable and returns false (the caller exits 2).
-bool check_transport(const char* program, const std::string& transport,
-                     const std::string& security_dir);
+/// TELEOP_FASTDDS_PROFILES and no Fast DDS default profile). DDS Security works on both
+/// (docs/security.md). Prints "<program>: transport T, configuration FILE" and returns true, or
+/// prints the reason naming the option or the variable and returns false (the caller exits 2).
+bool check_transport(const char* program, const std::string& transport);
 
 }  // namespace teleop::runtime

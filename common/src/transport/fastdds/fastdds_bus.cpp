@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cstdlib>
+#include <filesystem>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -269,8 +270,9 @@ class FastStateWriter final : public StateWriter {
 
 class FastStatusWriter final : public StatusWriter {
  public:
-  FastStatusWriter(dds::Publisher* pub, dds::Topic* topic, const dds::DataWriterQos& qos)
-      : w_(pub, topic, qos, kStatusTopic) {}
+  FastStatusWriter(dds::Publisher* pub, dds::Topic* topic, const dds::DataWriterQos& qos,
+                   const std::string& name)
+      : w_(pub, topic, qos, name) {}
   bool publish(const StatusReport& r) noexcept override { return w_.write(r); }
 
  private:
@@ -279,8 +281,9 @@ class FastStatusWriter final : public StatusWriter {
 
 class FastStatsWriter final : public StatsWriter {
  public:
-  FastStatsWriter(dds::Publisher* pub, dds::Topic* topic, const dds::DataWriterQos& qos)
-      : w_(pub, topic, qos, kChannelStatsTopic) {}
+  FastStatsWriter(dds::Publisher* pub, dds::Topic* topic, const dds::DataWriterQos& qos,
+                  const std::string& name)
+      : w_(pub, topic, qos, name) {}
   bool publish(const ChannelStatsReport& r) noexcept override { return w_.write(r); }
 
  private:
@@ -419,18 +422,26 @@ class FastBus final : public Bus {
       throw DdsError("Fast DDS: domain_id must be >= 0, got " + std::to_string(o.domain_id));
     if (depth_ < 1)
       throw DdsError("Fast DDS: history_depth must be >= 1, got " + std::to_string(depth_));
-    if (o.security.enabled())
-      throw DdsError("Fast DDS: DDS Security is implemented for --transport cyclonedds only");
     const std::string problem = transport_environment_problem(kFastDds);
     if (!problem.empty()) throw DdsError("Fast DDS: " + problem);
     const std::string file = transport_config(kFastDds);
     load_profiles_once(file);
-    participant_ = dds::DomainParticipantFactory::get_instance()->create_participant_with_profile(
-        static_cast<dds::DomainId_t>(o.domain_id), kFastDdsParticipantProfile);
+    auto* factory = dds::DomainParticipantFactory::get_instance();
+    dds::DomainParticipantQos pq;
+    if (factory->get_participant_qos_from_profile(kFastDdsParticipantProfile, pq) !=
+        ReturnCode_t::RETCODE_OK)
+      throw DdsError(std::string("Fast DDS: no participant profile \"") +
+                     kFastDdsParticipantProfile + "\" in " + file);
+    secure_ = o.security.enabled();
+    if (secure_) add_security_properties(pq, o.security);
+    participant_ = factory->create_participant(static_cast<dds::DomainId_t>(o.domain_id), pq);
     if (participant_ == nullptr)
       throw DdsError(std::string("Fast DDS: cannot create the participant from profile \"") +
                      kFastDdsParticipantProfile + "\" of " + file + " on domain " +
-                     std::to_string(o.domain_id));
+                     std::to_string(o.domain_id) +
+                     (secure_ ? " with DDS Security (Fast DDS refused the credentials; its "
+                                "security messages above say why)"
+                              : ""));
     try {
       register_type(new teleop_idl::StateSamplePubSubType());
       register_type(new teleop_idl::ProcessStatusPubSubType());
@@ -442,43 +453,79 @@ class FastBus final : public Bus {
   }
   ~FastBus() override { destroy(); }
 
+  // The builtin plugins of OMG DDS Security 1.1 as Fast DDS 2.9 names them, and the same six
+  // files as the Cyclone participant gets (dds_state_link.cpp, security_qos), as file: URIs
+  // (docs/security.md, "How the programs use it"). Participant properties, so that the XML
+  // profile stays the user's network configuration only.
+  static void add_security_properties(dds::DomainParticipantQos& pq, const DdsSecurityFiles& f) {
+    auto& props = pq.properties().properties();
+    const auto prop = [&](const char* name, const std::string& value) {
+      props.emplace_back(name, value);
+    };
+    const auto file = [](const std::string& path) {
+      return "file:" + std::filesystem::absolute(path).lexically_normal().string();
+    };
+    prop("dds.sec.auth.plugin", "builtin.PKI-DH");
+    prop("dds.sec.auth.builtin.PKI-DH.identity_ca", file(f.identity_ca));
+    prop("dds.sec.auth.builtin.PKI-DH.identity_certificate", file(f.identity_certificate));
+    prop("dds.sec.auth.builtin.PKI-DH.private_key", file(f.private_key));
+    prop("dds.sec.access.plugin", "builtin.Access-Permissions");
+    prop("dds.sec.access.builtin.Access-Permissions.permissions_ca", file(f.permissions_ca));
+    prop("dds.sec.access.builtin.Access-Permissions.governance", file(f.governance));
+    prop("dds.sec.access.builtin.Access-Permissions.permissions", file(f.permissions));
+    prop("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+  }
+
   std::unique_ptr<StateWriter> state_writer(const std::string& name,
                                             const std::string& partition) override {
     return std::make_unique<FastStateWriter>(publisher(partition),
                                              topic(name, "teleop_idl::StateSample"),
-                                             writer_qos(false, depth_, kStateInstances), name);
+                                             writer_qos(false, depth_, kStateInstances),
+                                             where(name, partition));
   }
   std::unique_ptr<Subscription> state_reader(const std::string& name, const std::string& partition,
                                              StateHandler h) override {
     if (!h) throw DdsError("Fast DDS: state_reader on " + name + " needs a handler");
     return std::make_unique<FastStateReader>(
         subscriber(partition), topic(name, "teleop_idl::StateSample"),
-        reader_qos(false, depth_, kStateInstances), name, std::move(h));
+        reader_qos(false, depth_, kStateInstances), where(name, partition), std::move(h));
   }
   std::unique_ptr<StatusWriter> status_writer() override {
     return std::make_unique<FastStatusWriter>(publisher(""),
                                               topic(kStatusTopic, "teleop_idl::ProcessStatus"),
-                                              writer_qos(true, kReportDepth, kReportInstances));
+                                              writer_qos(true, kReportDepth, kReportInstances),
+                                              where(kStatusTopic, ""));
   }
   std::unique_ptr<Subscription> status_reader(StatusHandler h) override {
     if (!h) throw DdsError("Fast DDS: status_reader needs a handler");
     return std::make_unique<StatusReader>(
         subscriber(""), topic(kStatusTopic, "teleop_idl::ProcessStatus"),
-        reader_qos(true, kReportDepth, kReportInstances), kStatusTopic, std::move(h));
+        reader_qos(true, kReportDepth, kReportInstances), where(kStatusTopic, ""),
+        std::move(h));
   }
   std::unique_ptr<StatsWriter> stats_writer() override {
     return std::make_unique<FastStatsWriter>(publisher(""),
                                              topic(kChannelStatsTopic, "teleop_idl::ChannelStats"),
-                                             writer_qos(true, kReportDepth, kReportInstances));
+                                             writer_qos(true, kReportDepth, kReportInstances),
+                                             where(kChannelStatsTopic, ""));
   }
   std::unique_ptr<Subscription> stats_reader(StatsHandler h) override {
     if (!h) throw DdsError("Fast DDS: stats_reader needs a handler");
     return std::make_unique<StatsReader>(
         subscriber(""), topic(kChannelStatsTopic, "teleop_idl::ChannelStats"),
-        reader_qos(true, kReportDepth, kReportInstances), kChannelStatsTopic, std::move(h));
+        reader_qos(true, kReportDepth, kReportInstances), where(kChannelStatsTopic, ""),
+        std::move(h));
   }
 
  private:
+  // What an error about a reader or writer names. With DDS Security the QoS are the same as
+  // without, which Fast DDS accepts: a refusal is the access control plugin's (its own
+  // messages above say which rule), reported in Cyclone's words.
+  std::string where(const std::string& name, const std::string& partition) const {
+    std::string w = name + (partition.empty() ? "" : " in partition " + partition);
+    if (secure_) w += " (Not Allowed By Security: the permissions do not grant it)";
+    return w;
+  }
   void register_type(eprosima::fastdds::dds::TopicDataType* t) {
     dds::TypeSupport ts(t);
     if (ts.register_type(participant_) != ReturnCode_t::RETCODE_OK)
@@ -524,6 +571,7 @@ class FastBus final : public Bus {
   }
 
   int depth_;
+  bool secure_ = false;
   dds::DomainParticipant* participant_ = nullptr;
   std::map<std::string, dds::Topic*> topics_;
   std::map<std::string, dds::Publisher*> publishers_;
