@@ -109,7 +109,7 @@ set_tests_properties(install_example PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE
 # the file and the reason), and the wire seen through an AF_PACKET socket in a network
 # namespace the test makes for itself (skipped without root). Serial like the other runtime
 # tests; its own domains (160..199, under the lock).
-teleop_program_test(security_runtime_test LIBS teleop::security teleop::transport)
+teleop_program_test(security_runtime_test LIBS teleop::security teleop::transport OpenSSL::Crypto)
 
 # The same three hosts with DDS Security (issue 13, test 6): a PKI from `teleop pki init`, each
 # host with only its own key (`teleop pki export`; the rest hidden from its program by a tmpfs
@@ -120,3 +120,14 @@ add_test(NAME runtime_netns_three_hosts_secure
     --cases sync --secure)
 set_tests_properties(runtime_netns_three_hosts_secure PROPERTIES
   SKIP_RETURN_CODE 77 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains TIMEOUT 240)
+
+# The same on Fast DDS (issue 12): the three hosts with DDS Security, all on Fast DDS with its LAN
+# profile and the same PKI files. Domain 67.
+if(TELEOP_WITH_FASTDDS)
+  add_test(NAME runtime_netns_three_hosts_secure_fastdds
+    COMMAND ${PROJECT_SOURCE_DIR}/deploy/netns/run.sh --bin-dir ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+      --config ${PROJECT_SOURCE_DIR}/config/paper.json --domain 67 --duration 4 --delay 0.05
+      --cases sync --secure --transport fastdds:fastdds:fastdds)
+  set_tests_properties(runtime_netns_three_hosts_secure_fastdds PROPERTIES
+    SKIP_RETURN_CODE 77 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains TIMEOUT 240)
+endif()

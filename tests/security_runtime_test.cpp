@@ -4,6 +4,12 @@
 // credential exits 3 naming the file and the reason; and on the wire the leader's state is
 // visible without security and never with it.
 #include <arpa/inet.h>
+#include <fcntl.h>
+#include <openssl/bio.h>
+#include <openssl/evp.h>
+#include <openssl/pem.h>
+#include <openssl/sha.h>
+#include <openssl/x509.h>
 #include <linux/if_packet.h>
 #include <net/ethernet.h>
 #include <net/if.h>
@@ -16,6 +22,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <memory>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -61,8 +68,6 @@ void PrintTo(const RunCase& c, std::ostream* os) { *os << c.transport; }
 const std::vector<RunCase> kRunCases = {
     {"cyclonedds", "CycloneDds"},
     {"fastdds", "FastDds"},
-    {"leader=fastdds,channel=cyclonedds,follower=fastdds", "EndpointsFastDdsChannelCyclone"},
-    {"leader=cyclonedds,channel=fastdds,follower=cyclonedds", "EndpointsCycloneChannelFastDds"},
 };
 std::string run_case_name(const ::testing::TestParamInfo<RunCase>& i) { return i.param.name; }
 
@@ -194,8 +199,11 @@ TEST_P(Stranger, WithoutCredentialsMatchesNothingAndReachesNobody) {
   const json lj = read_json(dir + "/leader.json"), fj = read_json(dir + "/follower.json");
   EXPECT_LE(fj["samples_received"].get<double>(), ch["forward"]["forwarded"].get<double>());
   EXPECT_LE(lj["samples_received"].get<double>(), ch["backward"]["forwarded"].get<double>());
-  EXPECT_EQ(ch["forward"]["upstream_lost"], 0);
-  EXPECT_EQ(ch["backward"]["upstream_lost"], 0);
+  // A stranger sample among the real ones would break the sequence (its seq counts from 1):
+  // thousands lost. A few best-effort samples lost on a loaded machine are not its doing (seen
+  // on Fast DDS, plain runs as well: 15 of 4000 with a load average of 8 on two cores).
+  for (const char* d : {"forward", "backward"})
+    EXPECT_LE(ch[d]["upstream_lost"].get<double>(), 0.02 * ch[d]["received"].get<double>()) << d;
   EXPECT_EQ(ch["forward"]["out_of_bounds"], 0);
 }
 
@@ -272,8 +280,12 @@ Heard follower_hears(const PeerCase& c, const tr::DdsSecurityFiles& follower_fil
   const std::string writer_out = (tmp / "writer.txt").string();
   std::filesystem::remove(follower_out);
   std::filesystem::remove(writer_out);
+  std::fflush(stdout);  // or the children would print what the parent had not yet
   const pid_t follower = fork();
   if (follower == 0) {
+    // What the vendor's plugins say (CrossVendor.* reads it).
+    const int err = open((tmp / "follower.err").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (err >= 0) dup2(err, 2);
     int matched = 0, got_n = -1;
     try {
       tr::BusOptions good(domain, 8);
@@ -295,6 +307,8 @@ Heard follower_hears(const PeerCase& c, const tr::DdsSecurityFiles& follower_fil
   }
   const pid_t writer = fork();
   if (writer == 0) {
+    const int err = open((tmp / "writer.err").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (err >= 0) dup2(err, 2);
     int matched = -1;
     try {
       tr::BusOptions bo(domain, 8);
@@ -388,8 +402,104 @@ TEST_P(PeerAccess, IdentityFromAnotherCaIsRefusedByThePeers) {
 
 INSTANTIATE_TEST_SUITE_P(Vendors, PeerAccess,
                          ::testing::Values(PeerCase{"cyclonedds", "cyclonedds", "CycloneDds"},
-                                           PeerCase{"fastdds", "fastdds", "FastDds"}),
+                                           PeerCase{"fastdds", "fastdds", "FastDds"},
+                                           // A Cyclone participant under test and a Fast DDS
+                                           // follower: Cyclone starts these handshakes (below).
+                                           PeerCase{"cyclonedds", "fastdds", "CycloneToFastDds"}),
                          [](const auto& i) { return std::string(i.param.name); });
+
+// --- 3b. across vendors (issue 12) ------------------------------------------------------------
+//
+// The participant with the lower GUID starts the handshake (DDS Security 1.1, 9.3.2; both
+// vendors), and with credentials the GUID's first 47 bits are the SHA-256 of the certificate's
+// subject name. Fast DDS 2.9.1 starts a handshake with DH+MODP-2048-256 and its public key as
+// raw big-endian bytes (PKIDH.cpp, store_dh_public_key: BN_bn2bin), which Cyclone 0.10 reads
+// as an ASN.1 INTEGER and refuses; a handshake Cyclone starts it answers with Cyclone's choice
+// (ECDH, for EC keys) and that works. So across vendors a pair of participants authenticates
+// only if the Cyclone one has the lower GUID: "CN=channel,O=teleop" hashes below
+// "CN=follower-0,O=teleop", so the channel starts their handshake.
+
+// The first 6 bytes of the GUID prefix of a participant with this certificate, as both vendors
+// derive it (0x80 | the first 47 bits of SHA-256 over the DER subject name).
+std::string adjusted_guid_prefix(const std::string& cert_pem) {
+  std::unique_ptr<BIO, decltype(&BIO_free)> bio(BIO_new_mem_buf(cert_pem.data(),
+                                                                static_cast<int>(cert_pem.size())),
+                                                &BIO_free);
+  std::unique_ptr<X509, decltype(&X509_free)> cert(
+      PEM_read_bio_X509(bio.get(), nullptr, nullptr, nullptr), &X509_free);
+  if (!cert) return {};
+  unsigned char md[SHA256_DIGEST_LENGTH];
+  unsigned int n = 0;
+  if (X509_NAME_digest(X509_get_subject_name(cert.get()), EVP_sha256(), md, &n) != 1) return {};
+  char hex[13];
+  unsigned char p[6];
+  p[0] = static_cast<unsigned char>(0x80 | (md[0] >> 1));
+  for (int i = 1; i < 6; ++i) p[i] = static_cast<unsigned char>((md[i - 1] << 7) | (md[i] >> 1));
+  for (int i = 0; i < 6; ++i) std::snprintf(hex + 2 * i, 3, "%02x", p[i]);
+  return hex;
+}
+
+class CrossVendor : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (!kHaveFastDds) GTEST_SKIP() << "built without TELEOP_WITH_FASTDDS";
+    sec::init_pki(dir, {});
+    // The precondition of both tests: the channel starts its handshake with follower-0.
+    const std::string ch = adjusted_guid_prefix(slurp(std::filesystem::path(dir) / "channel.cert.pem"));
+    const std::string fo =
+        adjusted_guid_prefix(slurp(std::filesystem::path(dir) / "follower-0.cert.pem"));
+    ASSERT_FALSE(ch.empty());
+    ASSERT_LT(ch, fo) << "channel " << ch << ", follower-0 " << fo;
+  }
+  TempDir tmp;
+  const std::string dir = (tmp.path() / "pki").string();
+};
+
+TEST_F(CrossVendor, SecureHandshakeWorksWhenCycloneStartsIt) {
+  const Heard h = follower_hears({"cyclonedds", "fastdds", "CycloneChannelFastDdsFollower"},
+                                 files_of(dir, "follower-0"), files_of(dir, "channel"), tmp.path());
+  EXPECT_GT(h.writer_matched, 0);
+  EXPECT_GT(h.follower_matched, 0);
+  EXPECT_GT(h.follower_got, 100);  // of 500, one every 10 ms, after discovery and handshake
+}
+
+TEST_F(CrossVendor, SecureHandshakeFailsWhenFastDdsStartsIt) {
+  const PeerCase c{"fastdds", "cyclonedds", "FastDdsChannelCycloneFollower"};
+  // Control: the same two without DDS Security hear each other.
+  const Heard plain = follower_hears(c, {}, {}, tmp.path());
+  EXPECT_GT(plain.follower_got, 100);
+  // With it: nothing matches, nothing arrives, and Cyclone says why.
+  const Heard h = follower_hears(c, files_of(dir, "follower-0"), files_of(dir, "channel"),
+                                 tmp.path());
+  EXPECT_EQ(h.writer_matched, 0);
+  EXPECT_EQ(h.follower_matched, 0);
+  EXPECT_EQ(h.follower_got, 0);
+  const std::string err = slurp(tmp.path() / "follower.err");
+  EXPECT_NE(err.find("Begin handshake reply failed: Failed to convert octet sequence to ASN1 "
+                     "integer"),
+            std::string::npos)
+      << err;
+}
+
+// teleop run refuses DDS Security with the vendors mixed, before it starts anything.
+TEST(SecureRunMixedVendors, AreRefusedWithExit2AndTheReason) {
+  if (!kHaveFastDds) GTEST_SKIP() << "built without TELEOP_WITH_FASTDDS";
+  TempDir tmp;
+  for (const char* mix : {"leader=fastdds,channel=cyclonedds,follower=fastdds",
+                          "leader=cyclonedds,channel=fastdds,follower=cyclonedds"}) {
+    const auto run = run_teleop("run " + kPaper + " --secure --duration 2 --domain " +
+                                std::to_string(own_domain()) + " --transport " + mix + " --out " +
+                                tmp.path().string() + "/run");
+    EXPECT_EQ(run.code, 2) << run.output;
+    EXPECT_NE(run.output.find("DDS Security needs the three programs on one vendor"),
+              std::string::npos)
+        << run.output;
+    EXPECT_NE(run.output.find("Failed to convert octet sequence to ASN1 integer"),
+              std::string::npos)
+        << run.output;
+    EXPECT_FALSE(std::filesystem::exists(tmp.path() / "run" / "leader.log")) << mix;
+  }
+}
 
 // --- 4. bad credentials: exit 3, the file and the reason -----------------------------------
 

@@ -489,8 +489,23 @@ int run_distributed(const RunOptions& o) {
     std::cerr << kCmd << ": --secure and --security DIR exclude each other\n";
     return kExitUsage;
   }
-  ThrowAwayPki throwaway;
   std::string security_dir = o.security.empty() ? s.security.dir : o.security;
+  // DDS Security across vendors fails in the handshake whenever Fast DDS 2.9 starts it (a
+  // DH+MODP-2048-256 public key as raw bytes, where Cyclone 0.10 reads an ASN.1 integer), and
+  // which side starts depends on the certificates' subject names: refused for the whole run
+  // rather than leaving some pairs of programs deaf to each other (docs/security.md,
+  // "Interoperability"; measured by CrossVendor.SecureHandshake*).
+  if ((o.secure || !security_dir.empty()) &&
+      !(transports["leader"] == transports["channel"] &&
+        transports["channel"] == transports["follower"])) {
+    std::cerr << kCmd << ": --transport " << o.transport
+              << ": DDS Security needs the three programs on one vendor: between Fast DDS 2.9 "
+                 "and Cyclone DDS 0.10 the secure handshake fails whenever Fast DDS starts it "
+                 "(Cyclone: \"Begin handshake reply failed: Failed to convert octet sequence to "
+                 "ASN1 integer\"); see docs/security.md, \"Interoperability\"\n";
+    return kExitUsage;
+  }
+  ThrowAwayPki throwaway;
   if (o.secure) {
     if (!throwaway.make(o.pairs, o.data_protection == "sign" ? security::DataProtection::kSign
                                                              : security::DataProtection::kEncrypt))

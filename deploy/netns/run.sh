@@ -105,8 +105,10 @@ is_num() { [[ $1 =~ ^[0-9]+([.][0-9]+)?$ ]]; }
   die_usage "--transport must be leader:channel:follower of cyclonedds or fastdds, got '$TRANSPORT'"
 declare -A TRANSPORT_OF=()
 IFS=: read -r TRANSPORT_OF[leader] TRANSPORT_OF[channel] TRANSPORT_OF[follower] <<<"$TRANSPORT"
-[[ $SECURE -eq 0 || $TRANSPORT == cyclonedds:cyclonedds:cyclonedds ]] ||
-  die_usage "--secure: DDS Security is implemented for cyclonedds only (--transport $TRANSPORT)"
+# DDS Security across vendors fails whenever Fast DDS 2.9 starts the handshake (docs/security.md,
+# "Interoperability"): one vendor for the three, as `teleop run` requires.
+[[ $SECURE -eq 0 || ${TRANSPORT_OF[leader]} == "${TRANSPORT_OF[channel]}" && ${TRANSPORT_OF[channel]} == "${TRANSPORT_OF[follower]}" ]] ||
+  die_usage "--secure: DDS Security needs the three programs on one vendor (--transport $TRANSPORT; docs/security.md, \"Interoperability\")"
 [[ $DOMAIN =~ ^[0-9]+$ ]] && [ "$DOMAIN" -le 230 ] || die_usage "--domain must be 0..230"
 for v in DURATION DELAY TOL TRACK_TOL LEAD; do is_num "${!v}" || die_usage "bad number for $v: ${!v}"; done
 [[ $SUBNET =~ ^[0-9]{1,3}\.[0-9]{1,3}\.[0-9]{1,3}$ ]] || die_usage "--subnet must look like 10.213.0"

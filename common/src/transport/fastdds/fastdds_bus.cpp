@@ -454,7 +454,7 @@ class FastBus final : public Bus {
   ~FastBus() override { destroy(); }
 
   // The builtin plugins of OMG DDS Security 1.1 as Fast DDS 2.9 names them, and the same six
-  // files as the Cyclone participant gets (dds_state_link.cpp, security_qos), as file: URIs
+  // files as the Cyclone participant gets (dds_state_link.cpp, security_qos), as file:// URIs
   // (docs/security.md, "How the programs use it"). Participant properties, so that the XML
   // profile stays the user's network configuration only.
   static void add_security_properties(dds::DomainParticipantQos& pq, const DdsSecurityFiles& f) {
@@ -462,8 +462,9 @@ class FastBus final : public Bus {
     const auto prop = [&](const char* name, const std::string& value) {
       props.emplace_back(name, value);
     };
+    // Fast DDS 2.9 takes "file://" + path only ("file:/x" is an "Unsupported URI format").
     const auto file = [](const std::string& path) {
-      return "file:" + std::filesystem::absolute(path).lexically_normal().string();
+      return "file://" + std::filesystem::absolute(path).lexically_normal().string();
     };
     prop("dds.sec.auth.plugin", "builtin.PKI-DH");
     prop("dds.sec.auth.builtin.PKI-DH.identity_ca", file(f.identity_ca));
