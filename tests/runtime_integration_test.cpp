@@ -143,15 +143,32 @@ TEST_F(RuntimeTest, MixedVendorsStartOnTimeWithinTheStartMargin) {
   EXPECT_NE(log.find("transport fastdds, configuration"), std::string::npos) << log;
 }
 
+// The behaviour tests below, once with the three programs on Cyclone DDS and once on Fast DDS
+// (issue 12: several pairs, loss models and safe-hold work on either vendor).
+class OnEachVendor : public RuntimeTest, public ::testing::WithParamInterface<const char*> {
+ protected:
+  void SetUp() override {
+    if (vendor() != "cyclonedds" && !kHaveFastDds)
+      GTEST_SKIP() << "built without TELEOP_WITH_FASTDDS";
+  }
+  std::string vendor() const { return GetParam(); }
+  Transports all() const { return {vendor(), vendor(), vendor()}; }
+  // --transport for start(), plus any other arguments.
+  std::vector<std::string> on_vendor(std::vector<std::string> extra = {}) const {
+    extra.insert(extra.begin(), {"--transport", vendor()});
+    return extra;
+  }
+};
+
 // Channel killed at 2 s: safe-hold within watchdog_timeout + 50 ms, the follower comes to
 // rest; channel restarted: both re-engage, and torques change no faster than the ramp.
-TEST_F(RuntimeTest, ChannelLossSafeHoldAndRampedRearm) {
+TEST_P(OnEachVendor, ChannelLossSafeHoldAndRampedRearm) {
   const std::vector<std::string> sets{"delay.forward=" + kConst100, "delay.backward=" + kConst100};
   const double duration = 8.0;
   start_at = realtime_now_ns() + 1'500'000'000;
-  Process c = start("teleop-channel", out + "/c1", duration, sets);
-  Process l = start("teleop-leader", out, duration, sets);
-  Process f = start("teleop-follower", out, duration, sets);
+  Process c = start("teleop-channel", out + "/c1", duration, sets, on_vendor());
+  Process l = start("teleop-leader", out, duration, sets, on_vendor());
+  Process f = start("teleop-follower", out, duration, sets, on_vendor());
   auto sleep_until_run_time = [&](double t) {
     const std::int64_t target = start_at + static_cast<std::int64_t>(t * 1e9);
     const std::int64_t now = realtime_now_ns();
@@ -162,7 +179,7 @@ TEST_F(RuntimeTest, ChannelLossSafeHoldAndRampedRearm) {
   const double t_kill = static_cast<double>(realtime_now_ns() - start_at) * 1e-9;
   c.wait(5.0);
   sleep_until_run_time(4.0);
-  Process c2 = start("teleop-channel", out + "/c2", duration, sets);
+  Process c2 = start("teleop-channel", out + "/c2", duration, sets, on_vendor());
   EXPECT_EQ(l.wait(duration + 20), 0) << l.log();
   EXPECT_EQ(f.wait(duration + 20), 0) << f.log();
   EXPECT_EQ(c2.wait(duration + 20), 0) << c2.log();
@@ -307,21 +324,22 @@ TEST_F(RuntimeTest, SigtermKeepsEveryLogRowAndWritesTheSummary) {
   EXPECT_TRUE(std::filesystem::exists(out + "/channel.json"));
 }
 
-TEST_F(RuntimeTest, TwoPairsThroughOneChannelEachWithItsOwnDelay) {
+TEST_P(OnEachVendor, TwoPairsThroughOneChannelEachWithItsOwnDelay) {
   const std::string c60 = R"({"type":"constant","value":0.06})";
   const std::string c150 = R"({"type":"constant","value":0.15})";
   const double duration = 3.0;
   start_at = realtime_now_ns() + 1'500'000'000;
   const std::vector<std::string> none;
   Process ch = start("teleop-channel", out, duration, none,
-                     {"--pair", "0", "--pair", "1", "--pair-set", "0:delay.forward=" + c60,
-                      "--pair-set", "0:delay.backward=" + c60, "--pair-set",
-                      "1:delay.forward=" + c150, "--pair-set", "1:delay.backward=" + c150});
+                     on_vendor({"--pair", "0", "--pair", "1", "--pair-set",
+                                "0:delay.forward=" + c60, "--pair-set", "0:delay.backward=" + c60,
+                                "--pair-set", "1:delay.forward=" + c150, "--pair-set",
+                                "1:delay.backward=" + c150}));
   std::vector<Process> ps;
   for (int p = 0; p < 2; ++p)
     for (const char* prog : {"teleop-leader", "teleop-follower"})
       ps.push_back(start(prog, out + "/pair" + std::to_string(p), duration, none,
-                         {"--pair", std::to_string(p)}));
+                         on_vendor({"--pair", std::to_string(p)})));
   for (Process& p : ps) EXPECT_EQ(p.wait(duration + 20), 0) << p.log();
   EXPECT_EQ(ch.wait(duration + 20), 0) << ch.log();
   const double expect[2] = {0.06, 0.15};
@@ -338,7 +356,7 @@ TEST_F(RuntimeTest, TwoPairsThroughOneChannelEachWithItsOwnDelay) {
     }
 }
 
-TEST_F(RuntimeTest, LossyChannelStaysFiniteAndEngaged) {
+TEST_P(OnEachVendor, LossyChannelStaysFiniteAndEngaged) {
   const std::string bern =
       R"({"type":"constant","value":0.05,"loss":{"model":"bernoulli","p":0.2},"seed":3})";
   const std::string ge =
@@ -346,7 +364,7 @@ TEST_F(RuntimeTest, LossyChannelStaysFiniteAndEngaged) {
   for (const auto& [name, profile] : {std::pair{"bernoulli", bern}, std::pair{"ge", ge}}) {
     SCOPED_TRACE(name);
     const std::string dir = out + "/" + name;
-    run_three(3.0, {"delay.forward=" + profile, "delay.backward=" + profile}, dir);
+    run_three(3.0, {"delay.forward=" + profile, "delay.backward=" + profile}, dir, all());
     for (const char* side : {"leader", "follower"}) {
       const json j = read_json(dir + "/" + side + ".json");
       EXPECT_EQ(j["safe_hold_entries"], 0) << side;
@@ -366,6 +384,8 @@ TEST_F(RuntimeTest, LossyChannelStaysFiniteAndEngaged) {
     }
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Vendors, OnEachVendor, kVendors, vendor_name);
 
 TEST_F(RuntimeTest, BadCommandLinesExit2AndMissingPeersExit3) {
   using teleop::testing::run_command;

@@ -33,6 +33,13 @@ inline constexpr bool kHaveFastDds = true;
 inline constexpr bool kHaveFastDds = false;
 #endif
 
+// Tests parameterised by the vendor of all three programs (issue 12): the values and the
+// ctest names (.../CycloneDds, .../FastDds). A case on Fast DDS skips in a build without it.
+inline const auto kVendors = ::testing::Values("cyclonedds", "fastdds");
+inline std::string vendor_name(const ::testing::TestParamInfo<const char*>& i) {
+  return std::string(i.param) == "fastdds" ? "FastDds" : "CycloneDds";
+}
+
 // --transport of each program in RuntimeTest::run_three (all cyclonedds by default).
 struct Transports {
   std::string leader = "cyclonedds", channel = "cyclonedds", follower = "cyclonedds";

@@ -50,11 +50,6 @@ std::string quote(const std::string& s) { return shell_quote(s); }
 bool needs_missing_fastdds(const std::string& transports) {
   return !kHaveFastDds && transports.find(tr::kFastDds) != std::string::npos;
 }
-// The two vendors, each program on the same one: ctest names .../CycloneDds, .../FastDds.
-const auto kVendors = ::testing::Values("cyclonedds", "fastdds");
-std::string vendor_name(const ::testing::TestParamInfo<const char*>& i) {
-  return std::string(i.param) == tr::kFastDds ? "FastDds" : "CycloneDds";
-}
 #define SKIP_WITHOUT_FASTDDS(t) \
   if (needs_missing_fastdds(t)) GTEST_SKIP() << "built without TELEOP_WITH_FASTDDS"
 
