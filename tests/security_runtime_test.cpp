@@ -278,7 +278,7 @@ Heard follower_hears(const PeerCase& c, const tr::DdsSecurityFiles& follower_fil
   std::fflush(stdout);  // or the children would print what the parent had not yet
   const pid_t follower = fork();
   if (follower == 0) {
-    // What the vendor's plugins say (CrossVendor.* reads it).
+    // What the vendor's plugins say (SecureCrossVendor.* reads it).
     const int err = open((tmp / "follower.err").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     if (err >= 0) dup2(err, 2);
     int matched = 0, got_n = -1;
@@ -434,7 +434,7 @@ std::string adjusted_guid_prefix(const std::string& cert_pem) {
   return hex;
 }
 
-class CrossVendor : public ::testing::Test {
+class SecureCrossVendor : public ::testing::Test {
  protected:
   void SetUp() override {
     if (!kHaveFastDds) GTEST_SKIP() << "built without TELEOP_WITH_FASTDDS";
@@ -450,7 +450,7 @@ class CrossVendor : public ::testing::Test {
   const std::string dir = (tmp.path() / "pki").string();
 };
 
-TEST_F(CrossVendor, SecureHandshakeWorksWhenCycloneStartsIt) {
+TEST_F(SecureCrossVendor, SecureHandshakeWorksWhenCycloneStartsIt) {
   const Heard h = follower_hears({"cyclonedds", "fastdds", "CycloneChannelFastDdsFollower"},
                                  files_of(dir, "follower-0"), files_of(dir, "channel"), tmp.path());
   EXPECT_GT(h.writer_matched, 0);
@@ -458,7 +458,7 @@ TEST_F(CrossVendor, SecureHandshakeWorksWhenCycloneStartsIt) {
   EXPECT_GT(h.follower_got, 100);  // of 500, one every 10 ms, after discovery and handshake
 }
 
-TEST_F(CrossVendor, SecureHandshakeFailsWhenFastDdsStartsIt) {
+TEST_F(SecureCrossVendor, SecureHandshakeFailsWhenFastDdsStartsIt) {
   const PeerCase c{"fastdds", "cyclonedds", "FastDdsChannelCycloneFollower"};
   // Control: the same two without DDS Security hear each other.
   const Heard plain = follower_hears(c, {}, {}, tmp.path());

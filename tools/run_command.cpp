@@ -494,7 +494,7 @@ int run_distributed(const RunOptions& o) {
   // DH+MODP-2048-256 public key as raw bytes, where Cyclone 0.10 reads an ASN.1 integer), and
   // which side starts depends on the certificates' subject names: refused for the whole run
   // rather than leaving some pairs of programs deaf to each other (docs/security.md,
-  // "Interoperability"; measured by CrossVendor.SecureHandshake*).
+  // "Interoperability"; measured by SecureCrossVendor.SecureHandshake*).
   if ((o.secure || !security_dir.empty()) &&
       !(transports["leader"] == transports["channel"] &&
         transports["channel"] == transports["follower"])) {
