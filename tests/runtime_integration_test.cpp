@@ -330,11 +330,11 @@ TEST_P(OnEachVendor, TwoPairsThroughOneChannelEachWithItsOwnDelay) {
   const double duration = 3.0;
   start_at = realtime_now_ns() + 1'500'000'000;
   const std::vector<std::string> none;
-  Process ch = start("teleop-channel", out, duration, none,
-                     on_vendor({"--pair", "0", "--pair", "1", "--pair-set",
-                                "0:delay.forward=" + c60, "--pair-set", "0:delay.backward=" + c60,
-                                "--pair-set", "1:delay.forward=" + c150, "--pair-set",
-                                "1:delay.backward=" + c150}));
+  Process ch =
+      start("teleop-channel", out, duration, none,
+            on_vendor({"--pair", "0", "--pair", "1", "--pair-set", "0:delay.forward=" + c60,
+                       "--pair-set", "0:delay.backward=" + c60, "--pair-set",
+                       "1:delay.forward=" + c150, "--pair-set", "1:delay.backward=" + c150}));
   std::vector<Process> ps;
   for (int p = 0; p < 2; ++p)
     for (const char* prog : {"teleop-leader", "teleop-follower"})

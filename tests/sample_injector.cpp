@@ -211,7 +211,8 @@ int main(int argc, char** argv) {
       ->check(
           CLI::IsMember({"malformed", "seq_max", "old_seq", "t_future", "t_past", "position_step",
                          "second_leader", "channel_future", "channel_min", "stranger"}));
-  app.add_option("--transport", transport, "cyclonedds or fastdds (its environment as the programs')")
+  app.add_option("--transport", transport,
+                 "cyclonedds or fastdds (its environment as the programs')")
       ->check(CLI::IsMember(transport_names()));
   app.add_option("--delay-start", delay_start, "s to wait after matching before injecting");
   CLI11_PARSE(app, argc, argv);

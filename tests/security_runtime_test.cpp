@@ -5,16 +5,16 @@
 // visible without security and never with it.
 #include <arpa/inet.h>
 #include <fcntl.h>
-#include <openssl/bio.h>
-#include <openssl/evp.h>
-#include <openssl/pem.h>
-#include <openssl/sha.h>
-#include <openssl/x509.h>
 #include <linux/if_packet.h>
 #include <net/ethernet.h>
 #include <net/if.h>
 #include <netinet/ip.h>
 #include <netinet/udp.h>
+#include <openssl/bio.h>
+#include <openssl/evp.h>
+#include <openssl/pem.h>
+#include <openssl/sha.h>
+#include <openssl/x509.h>
 #include <sched.h>
 #include <sys/ioctl.h>
 #include <sys/socket.h>
@@ -22,10 +22,10 @@
 
 #include <algorithm>
 #include <atomic>
-#include <memory>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <memory>
 #include <thread>
 
 #include "runtime_test_support.hpp"
@@ -139,19 +139,17 @@ StrangerResult parse_stranger(const std::string& text) {
 StrangerResult run_with_stranger(const std::string& transport, const std::string& out, bool secure,
                                  CommandResult& run) {
   const int domain = own_domain();
-  std::vector<std::string> argv{kBin + "/teleop", "run",       kPaper,  "--duration",
-                                "6",              "--domain",  std::to_string(domain),
-                                "--quiet",        "--out",     out,
-                                "--transport",    transport};
+  std::vector<std::string> argv{
+      kBin + "/teleop",       "run",     kPaper,  "--duration", "6",           "--domain",
+      std::to_string(domain), "--quiet", "--out", out,          "--transport", transport};
   if (secure) argv.push_back("--secure");
   std::filesystem::create_directories(out);
   Process p(argv, out + "/teleop-run.log");
   // Into the run (t0 at 2 s after launch, 3 s with a Fast DDS program).
   std::this_thread::sleep_for(std::chrono::milliseconds(transport == tr::kFastDds ? 3500 : 2500));
-  const CommandResult s =
-      run_command(quote(std::string(TELEOP_TEST_BIN_DIR) + "/sample_injector") + " --domain " +
-                  std::to_string(domain) + " --kind stranger --count 3000 --transport " +
-                  transport);
+  const CommandResult s = run_command(quote(std::string(TELEOP_TEST_BIN_DIR) + "/sample_injector") +
+                                      " --domain " + std::to_string(domain) +
+                                      " --kind stranger --count 3000 --transport " + transport);
   run.code = p.wait(60);
   run.output = p.log();
   EXPECT_EQ(s.code, 0) << s.output;
@@ -331,22 +329,37 @@ Heard follower_hears(const PeerCase& c, const tr::DdsSecurityFiles& follower_fil
   Heard h;
   std::istringstream(slurp(writer_out)) >> h.writer_matched;
   std::istringstream(slurp(follower_out)) >> h.follower_matched >> h.follower_got;
-  std::printf("%s: writer matched %d, follower matched %d, received %d\n", c.name,
-              h.writer_matched, h.follower_matched, h.follower_got);
+  std::printf("%s: writer matched %d, follower matched %d, received %d\n", c.name, h.writer_matched,
+              h.follower_matched, h.follower_got);
   return h;
 }
 
-class PeerAccess : public ::testing::TestWithParam<PeerCase> {};
+class PeerAccess : public ::testing::TestWithParam<PeerCase> {
+ protected:
+  void SetUp() override {
+    SKIP_WITHOUT_FASTDDS(std::string(GetParam().writer) + GetParam().follower);
+    sec::init_pki(dir, {});
+    sec::init_pki(rogue, {});
+  }
+  // The genuine channel is heard by follower-0 (the control); the participant with the files
+  // of `rogue_id` in the rogue directory creates its writer, and nobody matches it.
+  void expect_only_the_genuine_heard(const std::string& rogue_id) {
+    const tr::DdsSecurityFiles follower = files_of(dir, "follower-0");
+    const Heard real = follower_hears(GetParam(), follower, files_of(dir, "channel"), tmp.path());
+    EXPECT_GT(real.writer_matched, 0);
+    EXPECT_GT(real.follower_got, 0);
+    const Heard r = follower_hears(GetParam(), follower, files_of(rogue, rogue_id), tmp.path());
+    EXPECT_EQ(r.writer_matched, 0);
+    EXPECT_EQ(r.follower_matched, 0);
+    EXPECT_EQ(r.follower_got, 0);
+  }
+  TempDir tmp;
+  const std::string dir = (tmp.path() / "pki").string(), rogue = (tmp.path() / "rogue").string();
+};
 
 // A participant that signs itself a grant for everything with its own permissions CA has a
 // valid identity, but the others do not accept its permissions: it matches nothing.
 TEST_P(PeerAccess, SelfSignedPermissionsAreRefusedByThePeers) {
-  const PeerCase& c = GetParam();
-  SKIP_WITHOUT_FASTDDS(std::string(c.writer) + c.follower);
-  TempDir tmp;
-  const std::string dir = (tmp.path() / "pki").string(), rogue = (tmp.path() / "rogue").string();
-  sec::init_pki(dir, {});
-  sec::init_pki(rogue, {});
   // leader-0's real identity, with rogue permissions: every topic of pair 0 both ways.
   std::vector<sec::TopicAccess> all;
   for (const char* t : {tr::kLeaderStateTopic, tr::kFollowerStateTopic, tr::kLeaderDelayedTopic,
@@ -363,36 +376,14 @@ TEST_P(PeerAccess, SelfSignedPermissionsAreRefusedByThePeers) {
   for (const char* f : {"leader-0.cert.pem", "leader-0.key.pem", "identity_ca.pem"})
     fs::copy_file(fs::path(dir) / f, r / f, fs::copy_options::overwrite_existing);
   // The rogue's governance is its own CA's too (it must verify with the CA it names).
-  const tr::DdsSecurityFiles follower = files_of(dir, "follower-0");
-  // Control: the channel, which may write the delayed leader state, is heard.
-  const Heard real = follower_hears(c, follower, files_of(dir, "channel"), tmp.path());
-  EXPECT_GT(real.writer_matched, 0);
-  EXPECT_GT(real.follower_got, 0);
-  // The rogue: its own permissions let it create the writer, and nobody matches it.
-  const Heard rogue_heard = follower_hears(c, follower, files_of(rogue, "leader-0"), tmp.path());
-  EXPECT_EQ(rogue_heard.writer_matched, 0);
-  EXPECT_EQ(rogue_heard.follower_matched, 0);
-  EXPECT_EQ(rogue_heard.follower_got, 0);
+  expect_only_the_genuine_heard("leader-0");
 }
 
-// An identity certificate issued by another identity CA (a forged "channel", with permissions
-// its CA signed as well): the participant is created with its own CA, and the peers, who trust
-// only theirs, refuse it in the handshake.
+// An identity certificate issued by another identity CA (a forged "channel": the real subject
+// name, with permissions its CA signed as well): the participant is created with its own CA,
+// and the peers, who trust only theirs, refuse it in the handshake.
 TEST_P(PeerAccess, IdentityFromAnotherCaIsRefusedByThePeers) {
-  const PeerCase& c = GetParam();
-  SKIP_WITHOUT_FASTDDS(std::string(c.writer) + c.follower);
-  TempDir tmp;
-  const std::string dir = (tmp.path() / "pki").string(), rogue = (tmp.path() / "rogue").string();
-  sec::init_pki(dir, {});
-  sec::init_pki(rogue, {});
-  const tr::DdsSecurityFiles follower = files_of(dir, "follower-0");
-  const Heard real = follower_hears(c, follower, files_of(dir, "channel"), tmp.path());
-  EXPECT_GT(real.writer_matched, 0);
-  EXPECT_GT(real.follower_got, 0);
-  const Heard forged = follower_hears(c, follower, files_of(rogue, "channel"), tmp.path());
-  EXPECT_EQ(forged.writer_matched, 0);
-  EXPECT_EQ(forged.follower_matched, 0);
-  EXPECT_EQ(forged.follower_got, 0);
+  expect_only_the_genuine_heard("channel");
 }
 
 INSTANTIATE_TEST_SUITE_P(Vendors, PeerAccess,
@@ -417,9 +408,8 @@ INSTANTIATE_TEST_SUITE_P(Vendors, PeerAccess,
 // The first 6 bytes of the GUID prefix of a participant with this certificate, as both vendors
 // derive it (0x80 | the first 47 bits of SHA-256 over the DER subject name).
 std::string adjusted_guid_prefix(const std::string& cert_pem) {
-  std::unique_ptr<BIO, decltype(&BIO_free)> bio(BIO_new_mem_buf(cert_pem.data(),
-                                                                static_cast<int>(cert_pem.size())),
-                                                &BIO_free);
+  std::unique_ptr<BIO, decltype(&BIO_free)> bio(
+      BIO_new_mem_buf(cert_pem.data(), static_cast<int>(cert_pem.size())), &BIO_free);
   std::unique_ptr<X509, decltype(&X509_free)> cert(
       PEM_read_bio_X509(bio.get(), nullptr, nullptr, nullptr), &X509_free);
   if (!cert) return {};
@@ -440,7 +430,8 @@ class SecureCrossVendor : public ::testing::Test {
     if (!kHaveFastDds) GTEST_SKIP() << "built without TELEOP_WITH_FASTDDS";
     sec::init_pki(dir, {});
     // The precondition of both tests: the channel starts its handshake with follower-0.
-    const std::string ch = adjusted_guid_prefix(slurp(std::filesystem::path(dir) / "channel.cert.pem"));
+    const std::string ch =
+        adjusted_guid_prefix(slurp(std::filesystem::path(dir) / "channel.cert.pem"));
     const std::string fo =
         adjusted_guid_prefix(slurp(std::filesystem::path(dir) / "follower-0.cert.pem"));
     ASSERT_FALSE(ch.empty());
@@ -464,8 +455,8 @@ TEST_F(SecureCrossVendor, SecureHandshakeFailsWhenFastDdsStartsIt) {
   const Heard plain = follower_hears(c, {}, {}, tmp.path());
   EXPECT_GT(plain.follower_got, 100);
   // With it: nothing matches, nothing arrives, and Cyclone says why.
-  const Heard h = follower_hears(c, files_of(dir, "follower-0"), files_of(dir, "channel"),
-                                 tmp.path());
+  const Heard h =
+      follower_hears(c, files_of(dir, "follower-0"), files_of(dir, "channel"), tmp.path());
   EXPECT_EQ(h.writer_matched, 0);
   EXPECT_EQ(h.follower_matched, 0);
   EXPECT_EQ(h.follower_got, 0);
@@ -648,9 +639,9 @@ TEST_P(OnTheWire, LeaderStateIsVisibleWithoutSecurityAndNeverWithIt) {
     Capture cap(needle);
     ASSERT_TRUE(cap.ok()) << "AF_PACKET socket: " << std::strerror(errno);
     const std::string out = tmp.path().string() + (secure ? "/secure" : "/plain");
-    const auto run = run_teleop("run " + kPaper + " --duration 3 --quiet --set " + set +
-                                " --transport " + transport + " --out " + out +
-                                (secure ? " --secure" : ""));
+    const auto run =
+        run_teleop("run " + kPaper + " --duration 3 --quiet --set " + set + " --transport " +
+                   transport + " --out " + out + (secure ? " --secure" : ""));
     cap.stop();
     ASSERT_EQ(run.code, 0) << run.output;
     EXPECT_GT(cap.udp_packets(), 3000) << (secure ? "secure" : "plain");

@@ -495,9 +495,8 @@ int run_distributed(const RunOptions& o) {
   // which side starts depends on the certificates' subject names: refused for the whole run
   // rather than leaving some pairs of programs deaf to each other (docs/security.md,
   // "Interoperability"; measured by SecureCrossVendor.SecureHandshake*).
-  if ((o.secure || !security_dir.empty()) &&
-      !(transports["leader"] == transports["channel"] &&
-        transports["channel"] == transports["follower"])) {
+  if ((o.secure || !security_dir.empty()) && !(transports["leader"] == transports["channel"] &&
+                                               transports["channel"] == transports["follower"])) {
     std::cerr << kCmd << ": --transport " << o.transport
               << ": DDS Security needs the three programs on one vendor: between Fast DDS 2.9 "
                  "and Cyclone DDS 0.10 the secure handshake fails whenever Fast DDS starts it "

@@ -17,7 +17,6 @@
 #include <algorithm>
 #include <atomic>
 #include <cstdlib>
-#include <filesystem>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -32,6 +31,7 @@
 #include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <filesystem>
 #include <map>
 #include <mutex>
 #include <set>
@@ -479,10 +479,9 @@ class FastBus final : public Bus {
 
   std::unique_ptr<StateWriter> state_writer(const std::string& name,
                                             const std::string& partition) override {
-    return std::make_unique<FastStateWriter>(publisher(partition),
-                                             topic(name, "teleop_idl::StateSample"),
-                                             writer_qos(false, depth_, kStateInstances),
-                                             where(name, partition));
+    return std::make_unique<FastStateWriter>(
+        publisher(partition), topic(name, "teleop_idl::StateSample"),
+        writer_qos(false, depth_, kStateInstances), where(name, partition));
   }
   std::unique_ptr<Subscription> state_reader(const std::string& name, const std::string& partition,
                                              StateHandler h) override {
@@ -492,30 +491,27 @@ class FastBus final : public Bus {
         reader_qos(false, depth_, kStateInstances), where(name, partition), std::move(h));
   }
   std::unique_ptr<StatusWriter> status_writer() override {
-    return std::make_unique<FastStatusWriter>(publisher(""),
-                                              topic(kStatusTopic, "teleop_idl::ProcessStatus"),
-                                              writer_qos(true, kReportDepth, kReportInstances),
-                                              where(kStatusTopic, ""));
+    return std::make_unique<FastStatusWriter>(
+        publisher(""), topic(kStatusTopic, "teleop_idl::ProcessStatus"),
+        writer_qos(true, kReportDepth, kReportInstances), where(kStatusTopic, ""));
   }
   std::unique_ptr<Subscription> status_reader(StatusHandler h) override {
     if (!h) throw DdsError("Fast DDS: status_reader needs a handler");
     return std::make_unique<StatusReader>(
         subscriber(""), topic(kStatusTopic, "teleop_idl::ProcessStatus"),
-        reader_qos(true, kReportDepth, kReportInstances), where(kStatusTopic, ""),
-        std::move(h));
+        reader_qos(true, kReportDepth, kReportInstances), where(kStatusTopic, ""), std::move(h));
   }
   std::unique_ptr<StatsWriter> stats_writer() override {
-    return std::make_unique<FastStatsWriter>(publisher(""),
-                                             topic(kChannelStatsTopic, "teleop_idl::ChannelStats"),
-                                             writer_qos(true, kReportDepth, kReportInstances),
-                                             where(kChannelStatsTopic, ""));
+    return std::make_unique<FastStatsWriter>(
+        publisher(""), topic(kChannelStatsTopic, "teleop_idl::ChannelStats"),
+        writer_qos(true, kReportDepth, kReportInstances), where(kChannelStatsTopic, ""));
   }
   std::unique_ptr<Subscription> stats_reader(StatsHandler h) override {
     if (!h) throw DdsError("Fast DDS: stats_reader needs a handler");
-    return std::make_unique<StatsReader>(
-        subscriber(""), topic(kChannelStatsTopic, "teleop_idl::ChannelStats"),
-        reader_qos(true, kReportDepth, kReportInstances), where(kChannelStatsTopic, ""),
-        std::move(h));
+    return std::make_unique<StatsReader>(subscriber(""),
+                                         topic(kChannelStatsTopic, "teleop_idl::ChannelStats"),
+                                         reader_qos(true, kReportDepth, kReportInstances),
+                                         where(kChannelStatsTopic, ""), std::move(h));
   }
 
  private:
