@@ -4,11 +4,17 @@
 // credential exits 3 naming the file and the reason; and on the wire the leader's state is
 // visible without security and never with it.
 #include <arpa/inet.h>
+#include <fcntl.h>
 #include <linux/if_packet.h>
 #include <net/ethernet.h>
 #include <net/if.h>
 #include <netinet/ip.h>
 #include <netinet/udp.h>
+#include <openssl/bio.h>
+#include <openssl/evp.h>
+#include <openssl/pem.h>
+#include <openssl/sha.h>
+#include <openssl/x509.h>
 #include <sched.h>
 #include <sys/ioctl.h>
 #include <sys/socket.h>
@@ -16,13 +22,17 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cstdio>
 #include <cstring>
+#include <fstream>
+#include <memory>
 #include <thread>
 
 #include "runtime_test_support.hpp"
 #include "security_support.hpp"
 #include "teleop/security/pki.hpp"
 #include "teleop/transport/dds_state_link.hpp"
+#include "teleop/transport/transport_factory.hpp"
 
 namespace {
 
@@ -35,15 +45,48 @@ int own_domain() { return 160 + static_cast<int>(getpid() % 40); }
 
 std::string quote(const std::string& s) { return shell_quote(s); }
 
+// The vendors a test runs on (issue 12: DDS Security on Fast DDS too, with the same PKI). A
+// case on Fast DDS is skipped in a build without it.
+bool needs_missing_fastdds(const std::string& transports) {
+  return !kHaveFastDds && transports.find(tr::kFastDds) != std::string::npos;
+}
+#define SKIP_WITHOUT_FASTDDS(t) \
+  if (needs_missing_fastdds(t)) GTEST_SKIP() << "built without TELEOP_WITH_FASTDDS"
+
 // --- 1. a secure run equals teleop sim ------------------------------------------------------
 
-TEST(SecureRun, PaperScenarioMatchesTeleopSimWithin3Percent) {
+struct RunCase {
+  const char* transport;  // teleop run --transport
+  const char* name;
+};
+void PrintTo(const RunCase& c, std::ostream* os) { *os << c.transport; }
+const std::vector<RunCase> kRunCases = {
+    {"cyclonedds", "CycloneDds"},
+    {"fastdds", "FastDds"},
+};
+std::string run_case_name(const ::testing::TestParamInfo<RunCase>& i) { return i.param.name; }
+
+// The transport each program was given, as teleop run --transport names it.
+std::string transport_of(const std::string& spec, const std::string& role) {
+  if (spec.find('=') == std::string::npos) return spec;
+  const std::size_t at = spec.find(role + "=");
+  if (at == std::string::npos) return tr::kCycloneDds;
+  const std::size_t from = at + role.size() + 1;
+  return spec.substr(from, spec.find(',', from) - from);
+}
+
+class SecureRun : public ::testing::TestWithParam<RunCase> {};
+
+TEST_P(SecureRun, PaperScenarioMatchesTeleopSimWithin3Percent) {
+  const std::string transport = GetParam().transport;
+  SKIP_WITHOUT_FASTDDS(transport);
   TempDir tmp;
   const std::string out = tmp.path().string();
   const auto sim = run_teleop("sim " + kPaper + " --duration 8 --quiet --out " + out + "/sim");
   ASSERT_EQ(sim.code, 0) << sim.output;
   const auto run = run_teleop("run " + kPaper + " --secure --duration 8 --domain " +
-                              std::to_string(own_domain()) + " --out " + out + "/run");
+                              std::to_string(own_domain()) + " --transport " + transport +
+                              " --out " + out + "/run");
   ASSERT_EQ(run.code, 0) << run.output;
   const std::string tag = "DDS Security (throw-away PKI in ";
   const std::size_t at = run.output.find(tag);
@@ -59,10 +102,17 @@ TEST(SecureRun, PaperScenarioMatchesTeleopSimWithin3Percent) {
   const json rt = read_json(out + "/run/summary.json")["runtime"];
   EXPECT_EQ(rt["leader"]["safe_hold_entries"], 0);
   EXPECT_EQ(rt["follower"]["safe_hold_entries"], 0);
+  // Each program ran on the vendor it was given, and from the first tick.
+  for (const char* role : {"leader", "channel", "follower"})
+    EXPECT_EQ(rt["transport"][role], transport_of(transport, role)) << role;
+  for (const char* side : {"leader", "follower"})
+    EXPECT_EQ(read_json(out + "/run/" + side + ".json")["first_tick"], 0) << side;
   // The throw-away PKI is gone with the run.
   EXPECT_FALSE(pki.empty());
   EXPECT_FALSE(std::filesystem::exists(pki)) << pki;
 }
+
+INSTANTIATE_TEST_SUITE_P(Vendors, SecureRun, ::testing::ValuesIn(kRunCases), run_case_name);
 
 // --- 2. a stranger without credentials ------------------------------------------------------
 
@@ -84,38 +134,46 @@ StrangerResult parse_stranger(const std::string& text) {
   return r;
 }
 
-// teleop run (plain or --secure) with the stranger publishing on every topic for 3 s of it.
-StrangerResult run_with_stranger(const std::string& out, bool secure, CommandResult& run) {
+// teleop run (plain or --secure) on `transport` with the stranger, on the same vendor,
+// publishing on every topic for 3 s of it.
+StrangerResult run_with_stranger(const std::string& transport, const std::string& out, bool secure,
+                                 CommandResult& run) {
   const int domain = own_domain();
   std::vector<std::string> argv{
-      kBin + "/teleop",       "run",     kPaper,  "--duration", "6", "--domain",
-      std::to_string(domain), "--quiet", "--out", out};
+      kBin + "/teleop",       "run",     kPaper,  "--duration", "6",           "--domain",
+      std::to_string(domain), "--quiet", "--out", out,          "--transport", transport};
   if (secure) argv.push_back("--secure");
   std::filesystem::create_directories(out);
   Process p(argv, out + "/teleop-run.log");
-  std::this_thread::sleep_for(std::chrono::milliseconds(2500));  // into the run (t0 at 2 s)
-  const CommandResult s =
-      run_command(quote(std::string(TELEOP_TEST_BIN_DIR) + "/sample_injector") + " --domain " +
-                  std::to_string(domain) + " --kind stranger --count 3000");
+  // Into the run (t0 at 2 s after launch, 3 s with a Fast DDS program).
+  std::this_thread::sleep_for(std::chrono::milliseconds(transport == tr::kFastDds ? 3500 : 2500));
+  const CommandResult s = run_command(quote(std::string(TELEOP_TEST_BIN_DIR) + "/sample_injector") +
+                                      " --domain " + std::to_string(domain) +
+                                      " --kind stranger --count 3000 --transport " + transport);
   run.code = p.wait(60);
   run.output = p.log();
   EXPECT_EQ(s.code, 0) << s.output;
   return parse_stranger(s.output);
 }
 
-TEST(SecureRun, StrangerWithoutCredentialsMatchesNothingAndReachesNobody) {
+class Stranger : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(Stranger, WithoutCredentialsMatchesNothingAndReachesNobody) {
+  const std::string transport = GetParam();
+  SKIP_WITHOUT_FASTDDS(transport);
   TempDir tmp;
   // Control: without security the stranger sees the run and disturbs it (so this test can
   // tell the two apart).
   CommandResult plain;
-  const StrangerResult p = run_with_stranger(tmp.path().string() + "/plain", false, plain);
+  const StrangerResult p =
+      run_with_stranger(transport, tmp.path().string() + "/plain", false, plain);
   EXPECT_GT(p.matched_readers, 0);
   EXPECT_GT(p.matched_writers, 0);
   EXPECT_GT(p.received, 1000);
   // Secure: nothing matches, nothing arrives either way, the run is undisturbed.
   CommandResult secure;
   const std::string dir = tmp.path().string() + "/secure";
-  const StrangerResult s = run_with_stranger(dir, true, secure);
+  const StrangerResult s = run_with_stranger(transport, dir, true, secure);
   ASSERT_EQ(secure.code, 0) << secure.output;
   EXPECT_GT(s.sent, 10000);
   EXPECT_EQ(s.matched_readers, 0);
@@ -126,6 +184,7 @@ TEST(SecureRun, StrangerWithoutCredentialsMatchesNothingAndReachesNobody) {
     EXPECT_EQ(rt[side]["rejected"]["total"], 0) << side;
     EXPECT_EQ(rt[side]["safe_hold_entries"], 0) << side;
     EXPECT_EQ(rt[side]["fault"], "none") << side;
+    EXPECT_EQ(rt["transport"][side], transport) << side;
   }
   // Every sample the endpoints received is one the channel forwarded, and the channel
   // received exactly what the two endpoints sent (no stranger sample in its input).
@@ -133,12 +192,17 @@ TEST(SecureRun, StrangerWithoutCredentialsMatchesNothingAndReachesNobody) {
   const json lj = read_json(dir + "/leader.json"), fj = read_json(dir + "/follower.json");
   EXPECT_LE(fj["samples_received"].get<double>(), ch["forward"]["forwarded"].get<double>());
   EXPECT_LE(lj["samples_received"].get<double>(), ch["backward"]["forwarded"].get<double>());
-  EXPECT_EQ(ch["forward"]["upstream_lost"], 0);
-  EXPECT_EQ(ch["backward"]["upstream_lost"], 0);
+  // A stranger sample among the real ones would break the sequence (its seq counts from 1):
+  // thousands lost. A few best-effort samples lost on a loaded machine are not its doing (seen
+  // on Fast DDS, plain runs as well: 15 of 4000 with a load average of 8 on two cores).
+  for (const char* d : {"forward", "backward"})
+    EXPECT_LE(ch[d]["upstream_lost"].get<double>(), 0.02 * ch[d]["received"].get<double>()) << d;
   EXPECT_EQ(ch["forward"]["out_of_bounds"], 0);
 }
 
-// --- 3. a valid identity with the leader's permissions --------------------------------------
+INSTANTIATE_TEST_SUITE_P(Vendors, Stranger, kVendors, vendor_name);
+
+// --- 3. valid identities that may not do what they try ---------------------------------------
 
 tr::DdsSecurityFiles files_of(const std::string& dir, const std::string& id) {
   const sec::IdentityFiles f = sec::identity_files(dir, id);
@@ -146,7 +210,11 @@ tr::DdsSecurityFiles files_of(const std::string& dir, const std::string& id) {
           f.permissions_ca, f.governance,           f.permissions};
 }
 
-TEST(SecureRun, LeaderPermissionsCannotWriteFollowerTopicsNorReadAnotherPair) {
+class LocalAccess : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(LocalAccess, LeaderPermissionsCannotWriteFollowerTopicsNorReadAnotherPair) {
+  const std::string transport = GetParam();
+  SKIP_WITHOUT_FASTDDS(transport);
   TempDir tmp;
   const std::string dir = (tmp.path() / "pki").string();
   sec::PkiOptions o;
@@ -154,7 +222,7 @@ TEST(SecureRun, LeaderPermissionsCannotWriteFollowerTopicsNorReadAnotherPair) {
   sec::init_pki(dir, o);
   tr::BusOptions bo(own_domain(), 8);
   bo.security = files_of(dir, "leader-0");
-  auto bus = tr::make_dds_bus(bo);
+  auto bus = tr::make_bus(transport, bo);
   const std::string p0 = tr::pair_partition(0), p1 = tr::pair_partition(1);
   // What the leader may do works (the identity is valid and the refusals below are not a
   // participant that can do nothing).
@@ -181,13 +249,117 @@ TEST(SecureRun, LeaderPermissionsCannotWriteFollowerTopicsNorReadAnotherPair) {
   EXPECT_THROW(bus->stats_writer(), tr::DdsError);
 }
 
-// A participant that signs itself a grant for everything with its own permissions CA has a
-// valid identity, but the others do not accept its permissions: it matches nothing.
-TEST(SecureRun, SelfSignedPermissionsAreRefusedByThePeers) {
+INSTANTIATE_TEST_SUITE_P(Vendors, LocalAccess, kVendors, vendor_name);
+
+// A writer of the delayed leader state (which the follower obeys) with some credentials, and the
+// genuine follower-0 reading it: each in a child process of its own (Cyclone's security plugins
+// are per domain and process; Fast DDS's threads must not be forked), the test process itself
+// never touching DDS.
+struct Heard {
+  int writer_matched = -1, follower_matched = -1, follower_got = -1;
+};
+
+struct PeerCase {
+  const char* writer;    // the transport of the participant under test
+  const char* follower;  // the transport of the genuine follower
+  const char* name;
+};
+void PrintTo(const PeerCase& c, std::ostream* os) { *os << c.name; }
+
+Heard follower_hears(const PeerCase& c, const tr::DdsSecurityFiles& follower_files,
+                     const tr::DdsSecurityFiles& writer_files, const std::filesystem::path& tmp) {
+  const int domain = own_domain();
+  const std::string follower_out = (tmp / "follower.txt").string();
+  const std::string writer_out = (tmp / "writer.txt").string();
+  std::filesystem::remove(follower_out);
+  std::filesystem::remove(writer_out);
+  std::fflush(stdout);  // or the children would print what the parent had not yet
+  const pid_t follower = fork();
+  if (follower == 0) {
+    // What the vendor's plugins say (SecureCrossVendor.* reads it).
+    const int err = open((tmp / "follower.err").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (err >= 0) dup2(err, 2);
+    int matched = 0, got_n = -1;
+    try {
+      tr::BusOptions good(domain, 8);
+      good.security = follower_files;
+      auto bus = tr::make_bus(c.follower, good);
+      std::atomic<int> got{0};
+      auto reader = bus->state_reader(tr::kLeaderDelayedTopic, tr::pair_partition(0),
+                                      [&](const tr::WireState&) { got.fetch_add(1); });
+      for (int i = 0; i < 600; ++i) {
+        matched = std::max(matched, reader->matched());
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
+      got_n = got.load();
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "follower: %s\n", e.what());
+    }
+    std::ofstream(follower_out) << matched << " " << got_n << "\n";
+    _exit(0);
+  }
+  const pid_t writer = fork();
+  if (writer == 0) {
+    const int err = open((tmp / "writer.err").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (err >= 0) dup2(err, 2);
+    int matched = -1;
+    try {
+      tr::BusOptions bo(domain, 8);
+      bo.security = writer_files;
+      auto bus = tr::make_bus(c.writer, bo);
+      auto w = bus->state_writer(tr::kLeaderDelayedTopic, tr::pair_partition(0));
+      tr::WireState s;
+      s.n_joints = 2;
+      matched = 0;
+      for (int i = 0; i < 500; ++i) {
+        s.seq = i;
+        w->publish(s);
+        matched = std::max(matched, w->matched());
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "writer: %s\n", e.what());
+    }
+    std::ofstream(writer_out) << matched << "\n";
+    _exit(0);
+  }
+  int st = 0;
+  EXPECT_EQ(waitpid(writer, &st, 0), writer);
+  EXPECT_EQ(waitpid(follower, &st, 0), follower);
+  Heard h;
+  std::istringstream(slurp(writer_out)) >> h.writer_matched;
+  std::istringstream(slurp(follower_out)) >> h.follower_matched >> h.follower_got;
+  std::printf("%s: writer matched %d, follower matched %d, received %d\n", c.name, h.writer_matched,
+              h.follower_matched, h.follower_got);
+  return h;
+}
+
+class PeerAccess : public ::testing::TestWithParam<PeerCase> {
+ protected:
+  void SetUp() override {
+    SKIP_WITHOUT_FASTDDS(std::string(GetParam().writer) + GetParam().follower);
+    sec::init_pki(dir, {});
+    sec::init_pki(rogue, {});
+  }
+  // The genuine channel is heard by follower-0 (the control); the participant with the files
+  // of `rogue_id` in the rogue directory creates its writer, and nobody matches it.
+  void expect_only_the_genuine_heard(const std::string& rogue_id) {
+    const tr::DdsSecurityFiles follower = files_of(dir, "follower-0");
+    const Heard real = follower_hears(GetParam(), follower, files_of(dir, "channel"), tmp.path());
+    EXPECT_GT(real.writer_matched, 0);
+    EXPECT_GT(real.follower_got, 0);
+    const Heard r = follower_hears(GetParam(), follower, files_of(rogue, rogue_id), tmp.path());
+    EXPECT_EQ(r.writer_matched, 0);
+    EXPECT_EQ(r.follower_matched, 0);
+    EXPECT_EQ(r.follower_got, 0);
+  }
   TempDir tmp;
   const std::string dir = (tmp.path() / "pki").string(), rogue = (tmp.path() / "rogue").string();
-  sec::init_pki(dir, {});
-  sec::init_pki(rogue, {});
+};
+
+// A participant that signs itself a grant for everything with its own permissions CA has a
+// valid identity, but the others do not accept its permissions: it matches nothing.
+TEST_P(PeerAccess, SelfSignedPermissionsAreRefusedByThePeers) {
   // leader-0's real identity, with rogue permissions: every topic of pair 0 both ways.
   std::vector<sec::TopicAccess> all;
   for (const char* t : {tr::kLeaderStateTopic, tr::kFollowerStateTopic, tr::kLeaderDelayedTopic,
@@ -204,72 +376,127 @@ TEST(SecureRun, SelfSignedPermissionsAreRefusedByThePeers) {
   for (const char* f : {"leader-0.cert.pem", "leader-0.key.pem", "identity_ca.pem"})
     fs::copy_file(fs::path(dir) / f, r / f, fs::copy_options::overwrite_existing);
   // The rogue's governance is its own CA's too (it must verify with the CA it names).
-  struct Heard {
-    int writer_matched = -1, follower_matched = -1, follower_got = -1;
-  };
-  const int domain = own_domain();
-  const auto follower_hears = [&](const tr::DdsSecurityFiles& writer_files) {
-    // The follower lives in a child process: Cyclone's security plugins are per domain and
-    // process, so the two participants must not share one.
-    const std::string result = (tmp.path() / "follower.txt").string();
-    const pid_t child = fork();
-    if (child == 0) {
-      tr::BusOptions good(domain, 8);
-      good.security = files_of(dir, "follower-0");
-      auto follower = tr::make_dds_bus(good);
-      std::atomic<int> got{0};
-      auto reader = follower->state_reader(tr::kLeaderDelayedTopic, tr::pair_partition(0),
-                                           [&](const tr::WireState&) { got.fetch_add(1); });
-      int matched = 0;
-      for (int i = 0; i < 500; ++i) {
-        matched = std::max(matched, reader->matched());
-        std::this_thread::sleep_for(std::chrono::milliseconds(10));
-      }
-      std::ofstream(result) << matched << " " << got.load() << "\n";
-      _exit(0);
-    }
-    Heard h;
-    {
-      tr::BusOptions bo(domain, 8);
-      bo.security = writer_files;
-      auto bus = tr::make_dds_bus(bo);
-      auto writer = bus->state_writer(tr::kLeaderDelayedTopic, tr::pair_partition(0));
-      tr::WireState s;
-      s.n_joints = 2;
-      h.writer_matched = 0;
-      for (int i = 0; i < 400; ++i) {
-        s.seq = i;
-        writer->publish(s);
-        h.writer_matched = std::max(h.writer_matched, writer->matched());
-        std::this_thread::sleep_for(std::chrono::milliseconds(10));
-      }
-    }
-    int st = 0;
-    EXPECT_EQ(waitpid(child, &st, 0), child);
-    std::istringstream in(slurp(result));
-    in >> h.follower_matched >> h.follower_got;
-    return h;
-  };
-  // Control: the channel, which may write the delayed leader state, is heard.
-  const Heard real = follower_hears(files_of(dir, "channel"));
-  EXPECT_GT(real.writer_matched, 0);
-  EXPECT_GT(real.follower_got, 0);
-  // The rogue: its own permissions let it create the writer, and nobody matches it.
-  const Heard rogue_heard = follower_hears(files_of(rogue, "leader-0"));
-  EXPECT_EQ(rogue_heard.writer_matched, 0);
-  EXPECT_EQ(rogue_heard.follower_matched, 0);
-  EXPECT_EQ(rogue_heard.follower_got, 0);
+  expect_only_the_genuine_heard("leader-0");
+}
+
+// An identity certificate issued by another identity CA (a forged "channel": the real subject
+// name, with permissions its CA signed as well): the participant is created with its own CA,
+// and the peers, who trust only theirs, refuse it in the handshake.
+TEST_P(PeerAccess, IdentityFromAnotherCaIsRefusedByThePeers) {
+  expect_only_the_genuine_heard("channel");
+}
+
+INSTANTIATE_TEST_SUITE_P(Vendors, PeerAccess,
+                         ::testing::Values(PeerCase{"cyclonedds", "cyclonedds", "CycloneDds"},
+                                           PeerCase{"fastdds", "fastdds", "FastDds"},
+                                           // A Cyclone participant under test and a Fast DDS
+                                           // follower: Cyclone starts these handshakes (below).
+                                           PeerCase{"cyclonedds", "fastdds", "CycloneToFastDds"}),
+                         [](const auto& i) { return std::string(i.param.name); });
+
+// --- 3b. across vendors (issue 12) ------------------------------------------------------------
+//
+// The participant with the lower GUID starts the handshake (DDS Security 1.1, 9.3.2; both
+// vendors), and with credentials the GUID's first 47 bits are the SHA-256 of the certificate's
+// subject name. Fast DDS 2.9.1 starts a handshake with DH+MODP-2048-256 and its public key as
+// raw big-endian bytes (PKIDH.cpp, store_dh_public_key: BN_bn2bin), which Cyclone 0.10 reads
+// as an ASN.1 INTEGER and refuses; a handshake Cyclone starts it answers with Cyclone's choice
+// (ECDH, for EC keys) and that works. So across vendors a pair of participants authenticates
+// only if the Cyclone one has the lower GUID: "CN=channel,O=teleop" hashes below
+// "CN=follower-0,O=teleop", so the channel starts their handshake.
+
+// The first 6 bytes of the GUID prefix of a participant with this certificate, as both vendors
+// derive it (0x80 | the first 47 bits of SHA-256 over the DER subject name).
+std::string adjusted_guid_prefix(const std::string& cert_pem) {
+  std::unique_ptr<BIO, decltype(&BIO_free)> bio(
+      BIO_new_mem_buf(cert_pem.data(), static_cast<int>(cert_pem.size())), &BIO_free);
+  std::unique_ptr<X509, decltype(&X509_free)> cert(
+      PEM_read_bio_X509(bio.get(), nullptr, nullptr, nullptr), &X509_free);
+  if (!cert) return {};
+  unsigned char md[SHA256_DIGEST_LENGTH];
+  unsigned int n = 0;
+  if (X509_NAME_digest(X509_get_subject_name(cert.get()), EVP_sha256(), md, &n) != 1) return {};
+  char hex[13];
+  unsigned char p[6];
+  p[0] = static_cast<unsigned char>(0x80 | (md[0] >> 1));
+  for (int i = 1; i < 6; ++i) p[i] = static_cast<unsigned char>((md[i - 1] << 7) | (md[i] >> 1));
+  for (int i = 0; i < 6; ++i) std::snprintf(hex + 2 * i, 3, "%02x", p[i]);
+  return hex;
+}
+
+class SecureCrossVendor : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (!kHaveFastDds) GTEST_SKIP() << "built without TELEOP_WITH_FASTDDS";
+    sec::init_pki(dir, {});
+    // The precondition of both tests: the channel starts its handshake with follower-0.
+    const std::string ch =
+        adjusted_guid_prefix(slurp(std::filesystem::path(dir) / "channel.cert.pem"));
+    const std::string fo =
+        adjusted_guid_prefix(slurp(std::filesystem::path(dir) / "follower-0.cert.pem"));
+    ASSERT_FALSE(ch.empty());
+    ASSERT_LT(ch, fo) << "channel " << ch << ", follower-0 " << fo;
+  }
+  TempDir tmp;
+  const std::string dir = (tmp.path() / "pki").string();
+};
+
+TEST_F(SecureCrossVendor, SecureHandshakeWorksWhenCycloneStartsIt) {
+  const Heard h = follower_hears({"cyclonedds", "fastdds", "CycloneChannelFastDdsFollower"},
+                                 files_of(dir, "follower-0"), files_of(dir, "channel"), tmp.path());
+  EXPECT_GT(h.writer_matched, 0);
+  EXPECT_GT(h.follower_matched, 0);
+  EXPECT_GT(h.follower_got, 100);  // of 500, one every 10 ms, after discovery and handshake
+}
+
+TEST_F(SecureCrossVendor, SecureHandshakeFailsWhenFastDdsStartsIt) {
+  const PeerCase c{"fastdds", "cyclonedds", "FastDdsChannelCycloneFollower"};
+  // Control: the same two without DDS Security hear each other.
+  const Heard plain = follower_hears(c, {}, {}, tmp.path());
+  EXPECT_GT(plain.follower_got, 100);
+  // With it: nothing matches, nothing arrives, and Cyclone says why.
+  const Heard h =
+      follower_hears(c, files_of(dir, "follower-0"), files_of(dir, "channel"), tmp.path());
+  EXPECT_EQ(h.writer_matched, 0);
+  EXPECT_EQ(h.follower_matched, 0);
+  EXPECT_EQ(h.follower_got, 0);
+  const std::string err = slurp(tmp.path() / "follower.err");
+  EXPECT_NE(err.find("Begin handshake reply failed: Failed to convert octet sequence to ASN1 "
+                     "integer"),
+            std::string::npos)
+      << err;
+}
+
+// teleop run refuses DDS Security with the vendors mixed, before it starts anything.
+TEST(SecureRunMixedVendors, AreRefusedWithExit2AndTheReason) {
+  if (!kHaveFastDds) GTEST_SKIP() << "built without TELEOP_WITH_FASTDDS";
+  TempDir tmp;
+  for (const char* mix : {"leader=fastdds,channel=cyclonedds,follower=fastdds",
+                          "leader=cyclonedds,channel=fastdds,follower=cyclonedds"}) {
+    const auto run = run_teleop("run " + kPaper + " --secure --duration 2 --domain " +
+                                std::to_string(own_domain()) + " --transport " + mix + " --out " +
+                                tmp.path().string() + "/run");
+    EXPECT_EQ(run.code, 2) << run.output;
+    EXPECT_NE(run.output.find("DDS Security needs the three programs on one vendor"),
+              std::string::npos)
+        << run.output;
+    EXPECT_NE(run.output.find("Failed to convert octet sequence to ASN1 integer"),
+              std::string::npos)
+        << run.output;
+    EXPECT_FALSE(std::filesystem::exists(tmp.path() / "run" / "leader.log")) << mix;
+  }
 }
 
 // --- 4. bad credentials: exit 3, the file and the reason -----------------------------------
 
 class BadCredentials : public ::testing::TestWithParam<BadCredential> {};
 
-int run_leader(const std::string& pki, const std::string& out, std::string& log) {
+int run_leader(const std::string& pki, const std::string& out, std::string& log,
+               const std::string& transport = tr::kCycloneDds) {
   std::filesystem::create_directories(out);
   Process p({kBin + "/teleop-leader", "--config", kPaper, "--domain", std::to_string(own_domain()),
              "--security", pki, "--match-timeout", "1", "--duration", "1", "--out", out,
-             "--rt-priority", "0", "--quiet"},
+             "--rt-priority", "0", "--quiet", "--transport", transport},
             out + "/leader.log");
   const int rc = p.wait(30);
   log = p.log();
@@ -292,17 +519,25 @@ TEST_P(BadCredentials, ExitWith3NamingTheFileAndTheReason) {
 INSTANTIATE_TEST_SUITE_P(Cases, BadCredentials, ::testing::ValuesIn(bad_credentials()),
                          [](const auto& info) { return std::string(info.param.name); });
 
-// The control: good credentials get past the checks and the participant is created; with no
-// peer the leader then exits 3 for the match timeout, and says that instead.
-TEST(BadCredentialsControl, GoodCredentialsGetToTheMatchTimeout) {
+// The control: good credentials get past the checks and the participant is created (by either
+// vendor's plugins); with no peer the leader then exits 3 for the match timeout, and says that
+// instead.
+class BadCredentialsControl : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(BadCredentialsControl, GoodCredentialsGetToTheMatchTimeout) {
+  const std::string transport = GetParam();
+  SKIP_WITHOUT_FASTDDS(transport);
   TempDir tmp;
   const std::string pki = (tmp.path() / "pki").string();
   sec::init_pki(pki, {});
   std::string log;
-  EXPECT_EQ(run_leader(pki, (tmp.path() / "out").string(), log), 3) << log;
+  EXPECT_EQ(run_leader(pki, (tmp.path() / "out").string(), log, transport), 3) << log;
   EXPECT_EQ(log.find("DDS Security:"), std::string::npos) << log;
   EXPECT_NE(log.find("teleop/leader/state"), std::string::npos) << log;
+  EXPECT_NE(log.find("transport " + transport), std::string::npos) << log;
 }
+
+INSTANTIATE_TEST_SUITE_P(Vendors, BadCredentialsControl, kVendors, vendor_name);
 
 // --- 5. on the wire ----------------------------------------------------------------------------
 
@@ -382,7 +617,11 @@ bool bring_lo_up() {
   return ok;
 }
 
-TEST(OnTheWire, LeaderStateIsVisibleWithoutSecurityAndNeverWithIt) {
+class OnTheWire : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(OnTheWire, LeaderStateIsVisibleWithoutSecurityAndNeverWithIt) {
+  const std::string transport = GetParam();
+  SKIP_WITHOUT_FASTDDS(transport);
   if (geteuid() != 0) GTEST_SKIP() << "needs root: a network namespace of its own";
   // This process and the programs it starts get a network namespace of their own: only this
   // test's traffic is on its lo.
@@ -400,8 +639,9 @@ TEST(OnTheWire, LeaderStateIsVisibleWithoutSecurityAndNeverWithIt) {
     Capture cap(needle);
     ASSERT_TRUE(cap.ok()) << "AF_PACKET socket: " << std::strerror(errno);
     const std::string out = tmp.path().string() + (secure ? "/secure" : "/plain");
-    const auto run = run_teleop("run " + kPaper + " --duration 3 --quiet --set " + set + " --out " +
-                                out + (secure ? " --secure" : ""));
+    const auto run =
+        run_teleop("run " + kPaper + " --duration 3 --quiet --set " + set + " --transport " +
+                   transport + " --out " + out + (secure ? " --secure" : ""));
     cap.stop();
     ASSERT_EQ(run.code, 0) << run.output;
     EXPECT_GT(cap.udp_packets(), 3000) << (secure ? "secure" : "plain");
@@ -417,5 +657,7 @@ TEST(OnTheWire, LeaderStateIsVisibleWithoutSecurityAndNeverWithIt) {
   EXPECT_GE(plain_hits, 1) << "the capture never saw the plain value in " << plain_udp
                            << " UDP packets: it proves nothing about the secure run";
 }
+
+INSTANTIATE_TEST_SUITE_P(Vendors, OnTheWire, kVendors, vendor_name);
 
 }  // namespace
