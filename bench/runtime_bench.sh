@@ -11,6 +11,9 @@
 #   zero-nN   the same with delay.forward = delay.backward = {"type":"constant","value":0},
 #             for the added latency leader → channel → follower (the follower's measured
 #             one-way delay, clock_sync synchronized).
+# With --panda, right after paper-n1: panda-n1, one pair of the Franka cutting experiment
+# (config/experiment_panda.json: 7 joints through KDL, the plate), for its overruns and tick
+# cost (the endpoints' tick_work_us) beside the 2-link arm's under the same conditions.
 # Then ddsperf (cyclonedds-tools) ping/pong on a domain of its own with the same
 # CYCLONEDDS_URI: the DDS round trip the latency is compared with (ddsperf prints half the
 # round trip, see below); build/bin/relay_probe, the same two hops as the runtime on the
@@ -27,6 +30,8 @@ PAIRS="1 4 10"
 OUT=""
 BIN="${TELEOP_BUILD:-$ROOT/build}/bin"
 CONFIG="$ROOT/config/paper.json"
+PANDA=0
+PANDA_CONFIG="$ROOT/config/experiment_panda.json"
 DOMAIN_BASE=90
 DDSPERF_DOMAIN=231
 DDSPERF_DURATION=20
@@ -72,6 +77,10 @@ Options:
   --spin-us N           passed to every program: busy-wait the last N us before each
                         tick / release deadline (default: the programs' own, 0)
   --no-zero             skip the zero-delay runs (no latency figure)
+  --panda               also one pair of the Franka cutting experiment (panda-n1, right
+                        after paper-n1, same --duration): overruns, jitter and tick cost
+                        (tick_work_us) of the Panda through KDL beside the 2-link arm's
+  --panda-config FILE   the Panda scenario of --panda (default config/experiment_panda.json)
   --cpus LIST           run every program, ddsperf and the relay probe under
                         taskset -c LIST (e.g. 0: a pair's whole chain on one CPU, so that no
                         sample has to wake a thread on another, idle CPU)
@@ -113,6 +122,8 @@ while [ $# -gt 0 ]; do
     --rx-priority) RX_PRIORITY="${2:?}"; shift 2 ;;
     --spin-us) SPIN_US="${2:?}"; shift 2 ;;
     --no-zero) SKIP_ZERO=1; shift ;;
+    --panda) PANDA=1; shift ;;
+    --panda-config) PANDA_CONFIG="${2:?}"; PANDA=1; shift 2 ;;
     --spin) SPIN=1; shift ;;
     --cpus) CPUS="${2:?}"; shift 2 ;;
     --transports) TRANSPORTS="${2:?}"; shift 2 ;;
@@ -135,7 +146,7 @@ is_num "$FLOOR_DURATION" || die "--floor-duration: a number"
 is_num "$WAIT_LOAD" || die "--wait-load: a number"
 is_num "$MAX_WAIT" || die "--max-wait: a number"
 [ -z "$RT_PRIORITY" ] || [[ "$RT_PRIORITY" =~ ^[0-9]+$ ]] || die "--rt-priority: 0..99"
-n_runs=$(( $(wc -w <<<"$PAIRS") * (2 - SKIP_ZERO) + $(wc -w <<<"$TRANSPORTS") ))
+n_runs=$(( $(wc -w <<<"$PAIRS") * (2 - SKIP_ZERO) + $(wc -w <<<"$TRANSPORTS") + PANDA ))
 (( DOMAIN_BASE + n_runs - 1 <= 230 )) || die "--domain: runs need domains $DOMAIN_BASE..$((DOMAIN_BASE + n_runs - 1)), the programs take 0..230"
 (( DDSPERF_DOMAIN + 1 <= 232 && DDSPERF_DOMAIN >= 1 )) || die "--ddsperf-domain: 1..231"
 [ -x "$BIN/relay_probe" ] || die "$BIN/relay_probe not found (build with the benchmarks)"
@@ -151,6 +162,8 @@ for p in teleop-leader teleop-follower teleop-channel; do
   [ -x "$BIN/$p" ] || die "$BIN/$p not found (build first, or --bin DIR)"
 done
 [ -f "$CONFIG" ] || die "no config $CONFIG"
+[ "$PANDA" -eq 0 ] || [ -f "$PANDA_CONFIG" ] || die "no config $PANDA_CONFIG"
+[ "$PANDA" -eq 0 ] || grep -qw 1 <<<"$PAIRS" || die "--panda runs beside paper-n1: --pairs must include 1"
 command -v python3 >/dev/null || die "python3 not found (apt-get install python3)"
 command -v ddsperf >/dev/null || die "ddsperf not found (apt-get install cyclonedds-tools)"
 
@@ -164,6 +177,7 @@ mkdir -p "$OUT"
 OUT="$(cd "$OUT" && pwd)"
 COMMAND_LINE="bench/runtime_bench.sh --duration $DURATION --pairs \"$PAIRS\" --out $OUT"
 [ "$SKIP_ZERO" -eq 0 ] || COMMAND_LINE+=" --no-zero"
+[ "$PANDA" -eq 0 ] || COMMAND_LINE+=" --panda"
 [ "$SPIN" -eq 0 ] || COMMAND_LINE+=" --spin"
 [ -z "$CPUS" ] || COMMAND_LINE+=" --cpus $CPUS"
 [ -z "$TRANSPORTS" ] || COMMAND_LINE+=" --transports \"$TRANSPORTS\""
@@ -246,7 +260,7 @@ echo "== runtime bench: $(basename "$CONFIG"), ${DURATION} s per run, pairs: $PA
 echo "== load average at start: $LOAD_START (before waiting: $LOAD_BEFORE)"
 
 # --- one run: N pairs through one channel ---------------------------------------------------
-# run_set KIND N DOMAIN [--set K=V]...
+# run_set KIND N DOMAIN [--set K=V]...   (RUN_CONFIG: the scenario, default --config)
 run_set() {
   local kind="$1" n="$2" domain="$3"
   shift 3
@@ -256,7 +270,7 @@ run_set() {
   # Discovery of 2N+1 participants on loopback takes well under a second; the margin is
   # generous so that every endpoint starts at tick 0 (first_tick is checked afterwards).
   local start_at=$(( $(now_ns) + (3000 + 300 * n) * 1000000 ))
-  local common=(--config "$CONFIG" "$@" --domain "$domain" --start-at "$start_at"
+  local common=(--config "${RUN_CONFIG:-$CONFIG}" "$@" --domain "$domain" --start-at "$start_at"
                 --duration "$DURATION" --quiet)
   [ -z "$RT_PRIORITY" ] || common+=(--rt-priority "$RT_PRIORITY")
   [ -z "$RX_PRIORITY" ] || common+=(--rx-priority "$RX_PRIORITY")
@@ -415,6 +429,10 @@ idx=0
 for n in $PAIRS; do
   run_set paper "$n" $((DOMAIN_BASE + idx)) || FAILED=1
   idx=$((idx + 1))
+  if [ "$PANDA" -eq 1 ] && [ "$n" -eq 1 ]; then
+    RUN_CONFIG="$PANDA_CONFIG" run_set panda 1 $((DOMAIN_BASE + idx)) || FAILED=1
+    idx=$((idx + 1))
+  fi
   if [ "$SKIP_ZERO" -eq 0 ]; then
     run_set zero "$n" $((DOMAIN_BASE + idx)) --set "delay.forward=$ZERO" --set "delay.backward=$ZERO" ||
       FAILED=1
@@ -436,7 +454,8 @@ LOAD_END="$(loadavg)"
 export RB_OUT="$OUT" RB_PAIRS="$PAIRS" RB_DURATION="$DURATION" RB_CONFIG="$CONFIG" \
   RB_COMMAND="$COMMAND_LINE" RB_LOAD_BEFORE="$LOAD_BEFORE" RB_LOAD_START="$LOAD_START" \
   RB_LOAD_END="$LOAD_END" RB_SKIP_ZERO="$SKIP_ZERO" RB_DDSPERF_DURATION="$DDSPERF_DURATION" \
-  RB_SPIN="$SPIN" RB_CPUS="$CPUS" RB_TRANSPORTS="$TRANSPORTS"
+  RB_SPIN="$SPIN" RB_CPUS="$CPUS" RB_TRANSPORTS="$TRANSPORTS" RB_PANDA="$PANDA" \
+  RB_PANDA_CONFIG="$PANDA_CONFIG"
 python3 "$ROOT/bench/runtime_bench_report.py"
 
 if [ "$FAILED" -ne 0 ]; then

@@ -108,7 +108,9 @@ def analyse(out, kind, n):
                  "ticks": j["ticks"],
                  "rejected": j["rejected"]["total"], "samples_received": j["samples_received"],
                  "safe_hold_entries": j["safe_hold_entries"], "mode_at_end": j["mode_at_end"],
-                 "one_way_s": j["measured_delay_s"]["one_way"], "cpu": procs.get(f"{role}-{i}")}
+                 "one_way_s": j["measured_delay_s"]["one_way"], "cpu": procs.get(f"{role}-{i}"),
+                 # µs from wake-up to the end of the tick (absent in older programs' files).
+                 "tick_work_us": j.get("tick_work_us")}
             eps.append(e)
         res["endpoints"][role] = eps
         jit = [e["period_jitter_us"] for e in eps]
@@ -121,6 +123,8 @@ def analyse(out, kind, n):
             "samples_received_share": mean(e["samples_received"] / e["ticks"] for e in eps if e["ticks"]),
             "cpu_mean": mean(e["cpu"] for e in eps),
             "cpu_max": max((e["cpu"] for e in eps if e["cpu"] is not None), default=None),
+            "tick_work_worst_us": ({k: max(e["tick_work_us"][k] for e in eps) for k in ("p50", "p99", "p999", "max")}
+                                   if eps and all(e["tick_work_us"] for e in eps) else None),
         }
     all_jit = [e["period_jitter_us"] for r in ("leader", "follower") for e in res["endpoints"][r]]
     if all_jit:
@@ -332,6 +336,35 @@ def main(env):
                            r["load_before"]])
 
 
+    # --panda: the Franka cutting experiment (KDL, 7 joints) beside the 2-link arm's paper-n1,
+    # one pair each, run one after the other: overruns, tick cost, jitter, CPU.
+    phead = ["run", "overruns L/F", "tick work p50/p99/p99.9/max µs L", "tick work F",
+             "jitter p99/p99.9 µs L/F", "CPU % L/F", "safe-holds", "load before"]
+    ptable, prows = [], []
+    if env.get("RB_PANDA") == "1":
+        runs["panda"] = {1: analyse(out, "panda", 1)}
+        for label, r in (("2-link paper (paper-n1)", runs["paper"].get(1)),
+                         ("Panda cutting (panda-n1)", runs["panda"][1])):
+            if r is None:
+                continue
+            tw = lambda role: r[role]["tick_work_worst_us"]
+            fw = lambda t: "-" if t is None else f'{f0(t["p50"])}/{f0(t["p99"])}/{f0(t["p999"])}/{f0(t["max"])}'
+            jl, jf = r["leader"]["jitter_worst_us"], r["follower"]["jitter_worst_us"]
+            pr = {"run": label, "overruns_leader": r["leader"]["overruns_total"],
+                  "overruns_follower": r["follower"]["overruns_total"],
+                  "tick_work_leader_us": tw("leader"), "tick_work_follower_us": tw("follower"),
+                  "jitter_leader_us": jl, "jitter_follower_us": jf,
+                  "cpu_leader": r["leader"]["cpu_mean"], "cpu_follower": r["follower"]["cpu_mean"],
+                  "safe_holds": r["leader"]["safe_hold_entries_total"] + r["follower"]["safe_hold_entries_total"],
+                  "load_before": r["load_before"]}
+            prows.append(pr)
+            ptable.append([label, f'{pr["overruns_leader"]}/{pr["overruns_follower"]}',
+                           fw(pr["tick_work_leader_us"]), fw(pr["tick_work_follower_us"]),
+                           "-" if jl is None or jf is None else
+                           f'{f0(jl["p99"])}/{f0(jl["p999"])} / {f0(jf["p99"])}/{f0(jf["p999"])}',
+                           f'{pct(pr["cpu_leader"])}/{pct(pr["cpu_follower"])}', str(pr["safe_holds"]),
+                           pr["load_before"]])
+
     # The transport mixes (--transports; docs/transport.md): one pair, zero delay each.
     xhead = ["leader:channel:follower", "latency p50 µs", "latency p99 µs", "p50 / ddsperf RTT p50",
              "CPU % leader/channel/follower", "overruns L+F", "safe-holds"]
@@ -363,6 +396,9 @@ def main(env):
     if xtable:
         print()
         print(text_table(xhead, xtable))
+    if ptable:
+        print()
+        print(text_table(phead, ptable))
     warnings = [f'{k}-n{n}: {w}' for k in runs for n, r in runs[k].items() if r for w in r["warnings"]]
     for w in warnings:
         print("warning:", w)
@@ -385,6 +421,7 @@ def main(env):
         "spin": env["RB_SPIN"] == "1", "cpus": env.get("RB_CPUS") or None,
         "latency_ratio_to_ddsperf": (lat1 / ref) if lat1 is not None and ref else None,
         "transports": xrows,
+        "panda": prows, "panda_config": env.get("RB_PANDA_CONFIG") if env.get("RB_PANDA") == "1" else None,
         "runs": {k: {str(n): r for n, r in v.items()} for k, v in runs.items()},
         "warnings": warnings,
     }
@@ -404,6 +441,10 @@ def main(env):
             f.write("\nTransports (one pair, zero delay; latency = the follower's measured one-way delay "
                     "leader → channel → follower; CPU over the steady part of the run):\n\n"
                     + md_table(xhead, xtable) + "\n")
+        if ptable:
+            f.write("\nThe Franka cutting experiment (KDL, 7 joints) beside the 2-link arm, one pair each "
+                    "(tick work: µs from the wake-up to the end of the tick's integration, worst endpoint):\n\n"
+                    + md_table(phead, ptable) + "\n")
         for w in warnings:
             f.write(f"\n- warning: {w}")
         f.write("\n")

@@ -136,6 +136,30 @@ class ReportOfASyntheticRun(unittest.TestCase):
         self.assertFalse(s["table"][0]["jitter_p99_pass"])
         self.assertTrue(any("leader-0 exited with 137 (signal 9)" in w for w in s["warnings"]))
 
+    def test_the_panda_run_beside_the_two_link_run(self):
+        # --panda: panda-n1 with tick costs in the programs' JSON, paper-n1 without (older
+        # programs): the table has both rows, the missing figure as "-".
+        d = os.path.join(self.out, "runs", "panda-n1")
+        write(os.path.join(d, "meta.json"), json.dumps(meta("panda")))
+        for role, work in (("leader", 40.0), ("follower", 60.0)):
+            e = endpoint(role, 90.0, 450.0)
+            e["overruns"] = 3 if role == "leader" else 5
+            e["tick_work_us"] = {"p50": work, "p99": 2 * work, "p999": 3 * work, "max": 4 * work}
+            write(os.path.join(d, f"{role}-0", f"{role}.json"), json.dumps(e))
+        write(os.path.join(d, "channel", "channel.json"), json.dumps(channel(100.0)))
+        env = dict(self.env, RB_PANDA="1", RB_PANDA_CONFIG="config/experiment_panda.json")
+        s = report.main(env)
+        self.assertEqual([r["run"] for r in s["panda"]],
+                         ["2-link paper (paper-n1)", "Panda cutting (panda-n1)"])
+        two, panda = s["panda"]
+        self.assertIsNone(two["tick_work_leader_us"])
+        self.assertEqual((panda["overruns_leader"], panda["overruns_follower"]), (3, 5))
+        self.assertEqual(panda["tick_work_follower_us"]["p99"], 120.0)
+        with open(os.path.join(self.out, "results.md")) as f:
+            md = f.read()
+        self.assertIn("| Panda cutting (panda-n1) | 3/5 | 40/80/120/160 | 60/120/180/240 |", md)
+        self.assertIn("| 2-link paper (paper-n1) | 1/1 | - | - |", md)
+
 
 if __name__ == "__main__":
     unittest.main()

@@ -115,6 +115,53 @@ INSTANTIATE_TEST_SUITE_P(
                                       "afpd_d_EndpointsCycloneChannelFastDds"}),
     [](const ::testing::TestParamInfo<EquivalenceCase>& i) { return std::string(i.param.name); });
 
+// The Franka cutting experiment (issue 14; docs/control.md) distributed: the Panda from URDF
+// through KDL in the three programs at 1 kHz, through `teleop run`, against `teleop sim` on
+// the same scenario. 12 s: the approach, the press (from about 4 s) and the first ~60 mm of
+// the line (the cut starts at about 8.4 s). The tracking errors within the 3 % of the paper scenario's test, the cut metrics
+// in the run's summary (computed from the follower's log by the batch simulator's code) and
+// their tool path for `teleop report`.
+TEST_F(RuntimeTest, PandaCuttingRunMatchesTeleopSim) {
+  const std::string cfg = kSource + "/config/experiment_panda.json";
+  const std::string c = "pd_d";
+  const auto sim = teleop::testing::run_teleop("sim " + cfg + " --controller " + c +
+                                               " --duration 12 --quiet --out " + out + "/sim");
+  ASSERT_EQ(sim.code, 0) << sim.output;
+  const auto run = teleop::testing::run_teleop("run " + cfg + " --controller " + c +
+                                               " --duration 12 --domain " +
+                                               std::to_string(domain) + " --out " + out + "/run");
+  ASSERT_EQ(run.code, 0) << run.output;
+  EXPECT_NE(run.output.find("cut_%"), std::string::npos) << "no cut table:\n" << run.output;
+  const json a = read_json(out + "/sim/summary.json")["controllers"][c];
+  const json b = read_json(out + "/run/summary.json")["controllers"][c];
+  for (const char* m : {"rms_tracking_error", "rms_delayed_tracking_error"}) {
+    const double x = a[m].get<double>(), y = b[m].get<double>();
+    EXPECT_NEAR(y, x, 0.03 * x) << m;
+  }
+  ASSERT_TRUE(a.contains("cut")) << a.dump(1);
+  ASSERT_TRUE(b.contains("cut")) << b.dump(1);
+  for (const char* k : {"length", "fraction_cut", "contact_losses", "longest_gap", "ticks_cutting",
+                        "force_mean", "force_std", "deviation_rms", "deviation_max"})
+    ASSERT_TRUE(b["cut"].contains(k) && b["cut"][k].is_number()) << k << ": " << b["cut"].dump(1);
+  // The tool cut in both, the same stretch of the line and with the same force (3 %).
+  const json& ca = a["cut"];
+  const json& cb = b["cut"];
+  EXPECT_GT(ca["fraction_cut"].get<double>(), 0.1) << ca.dump(1);
+  for (const char* k : {"fraction_cut", "force_mean", "ticks_cutting"}) {
+    const double x = ca[k].get<double>(), y = cb[k].get<double>();
+    EXPECT_NEAR(y, x, 0.03 * x) << k;
+  }
+  const json rt = read_json(out + "/run/summary.json")["runtime"];
+  EXPECT_EQ(rt["leader"]["safe_hold_entries"], 0);
+  EXPECT_EQ(rt["follower"]["safe_hold_entries"], 0);
+  // The tool path as teleop sim writes it, one row per tick, and teleop report draws Fig. 8.
+  const Csv path = read_csv(out + "/run/cut_" + c + ".csv");
+  EXPECT_EQ(path.rows.size(), 12001u);
+  const auto rep = teleop::testing::run_teleop("report " + out + "/run");
+  EXPECT_EQ(rep.code, 0) << rep.output;
+  EXPECT_TRUE(std::filesystem::is_regular_file(out + "/run/fig8_cut.png")) << rep.output;
+}
+
 // Discovery across vendors takes about 1 s (Cyclone with Cyclone: milliseconds). The programs
 // started directly with the fixture's 1.5 s margin, in an asymmetric mix (leader on Fast DDS,
 // channel and follower on Cyclone), still all start at tick 0, hear each other from the start

@@ -542,6 +542,45 @@ TEST_F(RunLogs, TeleopMergeWritesWhatTeleopRunWrites) {
   EXPECT_NE(r.output.find("follower.csv"), std::string::npos) << r.output;
 }
 
+// The cut metrics of a distributed run (runtime::add_cut_metrics) are the batch simulator's:
+// the same accumulator on the follower's tool point from the logged q, q̇ and the logged
+// true force. Fed the batch run's own log of the Panda experiment (12 s: the press and the
+// first ~60 mm of the line), they equal the batch run's metrics exactly, and the tool path is
+// the one `teleop sim` writes.
+TEST(RunLogsCut, CutMetricsOfTheMergedRowsAreTheSimulatorsOwn) {
+  const config::Scenario s =
+      config::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/config/experiment_panda.json",
+                            {"duration=12"});
+  sim::SimulationResult r = config::make_simulation(s, "pd_d").run(true);
+  ASSERT_TRUE(r.cut && r.log);
+  ASSERT_GT(r.cut->ticks_cutting, 100) << "the tool never cut: the test would prove nothing";
+  runtime::MergedLogs m(s.dof());
+  m.log = *r.log;
+  runtime::add_cut_metrics(s, m);
+  ASSERT_TRUE(m.cut);
+  const sim::CutMetrics &a = *r.cut, &b = *m.cut;
+  EXPECT_EQ(b.fraction_cut, a.fraction_cut);
+  EXPECT_EQ(b.contact_losses, a.contact_losses);
+  EXPECT_EQ(b.longest_gap, a.longest_gap);
+  EXPECT_EQ(b.ticks_cutting, a.ticks_cutting);
+  EXPECT_EQ(b.force_mean, a.force_mean);
+  EXPECT_EQ(b.force_std, a.force_std);
+  EXPECT_EQ(b.deviation_rms, a.deviation_rms);
+  EXPECT_EQ(b.deviation_max, a.deviation_max);
+  EXPECT_EQ(m.cut_path.values, r.cut_path.values);
+  // In the summary under "cut", as teleop sim has it.
+  const io::ControllerSummary c = runtime::run_controller_summary(s, "pd_d", m, 12.0);
+  const nlohmann::json run = runtime::run_summary_json(s, c, nlohmann::json::object());
+  EXPECT_EQ(run["controllers"]["pd_d"]["cut"], io::summary_json(s, {r})["controllers"]["pd_d"]["cut"]);
+  // Without a cutting task nothing is added.
+  config::Scenario no_cut = s;
+  no_cut.cut.reset();
+  runtime::MergedLogs none(s.dof());
+  none.log = *r.log;
+  runtime::add_cut_metrics(no_cut, none);
+  EXPECT_FALSE(none.cut);
+}
+
 }  // namespace
 
 // `teleop run` end to end: the three real programs over loopback DDS for a short run, on a

@@ -17,13 +17,16 @@
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <ostream>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "alloc_counter.hpp"
 #include "teleop/config/scenario.hpp"
 #include "teleop/runtime/endpoint_runner.hpp"
 #include "teleop/runtime/program.hpp"
+#include "teleop/runtime/run_logs.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -162,14 +165,25 @@ bool set_up_too_late(const PairRun& run, const std::filesystem::path& dir) {
          !std::filesystem::exists(dir / "follower.json");
 }
 
-class RuntimeAlloc : public ::testing::TestWithParam<const char*> {};
+// One case: a scenario file under config/, a controller, and overrides.
+struct AllocCase {
+  const char* name;  // the test's name suffix
+  const char* config;
+  const char* controller;
+  std::vector<std::string> sets;
+  bool in_contact = false;  // the follower's tool touches the plate in the window
+};
+void PrintTo(const AllocCase& c, std::ostream* os) { *os << c.name; }
+
+class RuntimeAlloc : public ::testing::TestWithParam<AllocCase> {};
 
 TEST_P(RuntimeAlloc, SteadyStateLoopsAllocateNothing) {
-  config::Scenario s =
-      config::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/config/paper.json",
-                            {std::string("controller.type=") + GetParam(),
-                             R"(delay.forward={"type":"constant","value":0.02})",
-                             R"(delay.backward={"type":"constant","value":0.02})"});
+  std::vector<std::string> sets{std::string("controller.type=") + GetParam().controller,
+                                R"(delay.forward={"type":"constant","value":0.02})",
+                                R"(delay.backward={"type":"constant","value":0.02})"};
+  sets.insert(sets.end(), GetParam().sets.begin(), GetParam().sets.end());
+  config::Scenario s = config::load_scenario(
+      std::string(TELEOP_SOURCE_DIR) + "/config/" + GetParam().config, sets);
   // Count from run time 0.15 s to 0.45 s: both loops are running, samples flow (the
   // in-memory channel has no delay), the log writer writes, the status thread reports.
   // The count proves something only if both loops had started before 0.15 s (their first
@@ -209,12 +223,41 @@ TEST_P(RuntimeAlloc, SteadyStateLoopsAllocateNothing) {
     // (at the very end it may hold: the leader's "stopped" sample can come first).
     EXPECT_GT(fj["accepted"].get<long>(), 300) << fj.dump(1);
     EXPECT_EQ(fj["safe_hold_entries"].get<long>(), 0) << fj.dump(1);
+    if (GetParam().in_contact) {
+      // The contact path really ran in the window: ticks with F_e > 0 and ticks without.
+      const runtime::CsvTable f = runtime::read_csv_table((dir.path() / "follower.csv").string());
+      const int t = f.column("t"), fe = f.column("fe");
+      ASSERT_GE(t, 0);
+      ASSERT_GE(fe, 0);
+      long rows = 0, touching = 0;
+      for (std::size_t r = 0; r < f.rows(); ++r) {
+        const double tr = f.row(r)[t];
+        if (tr < 0.15 || tr > 0.45) continue;
+        ++rows;
+        if (f.row(r)[fe] > 0.0) ++touching;
+      }
+      EXPECT_GT(rows, 250);
+      EXPECT_GT(touching, 50) << "the tool hardly touched the plate in the counted window";
+      EXPECT_LT(touching, rows) << "the tool never left the plate: no transition counted";
+    }
     return;
   }
   FAIL() << "the loops never started before the counting window in 4 attempts";
 }
 
-INSTANTIATE_TEST_SUITE_P(Controllers, RuntimeAlloc, ::testing::Values("afpd_d", "pd_d", "p_d"));
+// The paper's 2-link arm, and the Franka Panda of the cutting experiment through KDL
+// (docs/models.md §8–10): 7 joints, the plate raised 5 mm above the tool's start, so that
+// the follower bounces on it (plate force, friction, Jᵀ F, and the transitions in and out
+// of contact) throughout the counted window.
+const std::vector<std::string> kPandaInContact{R"(environment.point=[0,0,0.225])"};
+INSTANTIATE_TEST_SUITE_P(
+    Controllers, RuntimeAlloc,
+    ::testing::Values(AllocCase{"afpd_d", "paper.json", "afpd_d", {}},
+                      AllocCase{"pd_d", "paper.json", "pd_d", {}},
+                      AllocCase{"p_d", "paper.json", "p_d", {}},
+                      AllocCase{"Panda_afpd_d", "experiment_panda.json", "afpd_d", kPandaInContact, true},
+                      AllocCase{"Panda_pd_d", "experiment_panda.json", "pd_d", kPandaInContact, true}),
+    [](const ::testing::TestParamInfo<AllocCase>& i) { return std::string(i.param.name); });
 
 // A write the middleware refuses is counted, not lost silently: the leader's writer
 // refuses everything, so every sample it tried (each tick and the final "stopped" one) is a

@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <cstdio>
 #include <iostream>
 #include <sstream>
 #include <stdexcept>
@@ -41,6 +42,20 @@ std::vector<std::string> controller_list(const std::string& spec, const std::str
     if (std::find(out.begin(), out.end(), name) == out.end()) out.push_back(name);
   }
   return out;
+}
+
+void print_cut_table(const std::vector<std::pair<std::string, sim::CutMetrics>>& rows,
+                     const config::Scenario& s) {
+  if (rows.empty()) return;
+  // The cutting task (docs/simulation.md §7): what Fig. 8 of the paper shows.
+  std::printf("\n%-11s %8s %7s %10s %9s %9s %10s %10s\n", "controller", "cut_%", "losses", "gap_mm",
+              "F_mean", "F_std", "dev_rms_mm", "dev_max_mm");
+  for (const auto& [controller, c] : rows)
+    std::printf("%-11s %8.2f %7d %10.2f %9.3f %9.3f %10.3f %10.3f\n", controller.c_str(),
+                100.0 * c.fraction_cut, c.contact_losses, 1e3 * c.longest_gap, c.force_mean,
+                c.force_std, 1e3 * c.deviation_rms, 1e3 * c.deviation_max);
+  std::printf("cut: F_e above %.3g N on the line of %.3f m; losses: cutting stopped and resumed\n",
+              s.cut ? s.cut->force_threshold : 0.0, rows.front().second.length);
 }
 
 }  // namespace teleop::tools

@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "teleop/runtime/run_logs.hpp"
@@ -32,9 +33,14 @@ bool load_plugins(const char* command, const std::vector<std::string>& plugins);
 /// Throws config::ConfigError at "--controller" for an unknown name.
 std::vector<std::string> controller_list(const std::string& spec, const std::string& fallback);
 /// The result table of a distributed run (teleop run, teleop merge): the metrics, the
-/// loops' and the channel's counters of the "runtime" object, wall = real run time (s).
-void print_run_result(const std::string& controller, const runtime::MergedLogs& m,
-                      const nlohmann::json& rt, double wall);
+/// loops' and the channel's counters of the "runtime" object, wall = real run time (s), and
+/// the cut metrics when the scenario has a cutting task.
+void print_run_result(const config::Scenario& scenario, const std::string& controller,
+                      const runtime::MergedLogs& m, const nlohmann::json& rt, double wall);
+/// The cutting task's table (docs/simulation.md §7) below the metrics of teleop sim, teleop
+/// run and teleop merge: one row per (controller, metrics); nothing when `rows` is empty.
+void print_cut_table(const std::vector<std::pair<std::string, sim::CutMetrics>>& rows,
+                     const config::Scenario& s);
 /// teleop run --transport: "cyclonedds" or "fastdds" for the three programs, or
 /// "leader=fastdds,channel=cyclonedds,..." (a role not named: cyclonedds). The map has the
 /// keys leader, channel, follower. Throws std::invalid_argument with the reason.

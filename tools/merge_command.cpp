@@ -56,7 +56,7 @@ int run_merge(const MergeOptions& o) {
         runtime::write_run_results(s, dir.string(), channel, o.pair, wall, warnings);
     for (const std::string& w : warnings)
       std::fprintf(stderr, "%s: warning: %s\n", kCmd, w.c_str());
-    print_run_result(s.controller_type, r.merged, r.runtime, wall);
+    print_run_result(s, s.controller_type, r.merged, r.runtime, wall);
     std::printf("wrote %s/summary.json and %s.csv\n", dir.string().c_str(),
                 s.controller_type.c_str());
   } catch (const std::exception& e) {

@@ -752,7 +752,7 @@ int run_distributed(const RunOptions& o) {
       const io::ControllerSummary& cs = res.summary;
       pairs_summary[std::to_string(p)] = res.summary_json;
       if (o.pairs > 1) std::printf("pair %d (%s)\n", p, dir.string().c_str());
-      print_run_result(controller, res.merged, res.runtime, wall);
+      print_run_result(s, controller, res.merged, res.runtime, wall);
       if (cs.interrupted && !o.quiet)
         std::fprintf(stderr, "%s: %sthe logs end at t = %.3f s of %.3f s\n", kCmd, tag.c_str(),
                      static_cast<double>(cs.ticks) * s.control_period, s.duration);
@@ -785,8 +785,8 @@ int run_distributed(const RunOptions& o) {
 
 }  // namespace
 
-void print_run_result(const std::string& controller, const runtime::MergedLogs& m,
-                      const nlohmann::json& rt, double wall) {
+void print_run_result(const config::Scenario& scenario, const std::string& controller,
+                      const runtime::MergedLogs& m, const nlohmann::json& rt, double wall) {
   const sim::Metrics& x = m.metrics;
   std::printf("%-11s %10s %10s %10s %10s %10s %9s %9s\n", "controller", "rms_track", "rms_dtrack",
               "max|eE|", "final_eE", "rms_eE", "max_Fe", "wall_s");
@@ -834,6 +834,7 @@ void print_run_result(const std::string& controller, const runtime::MergedLogs& 
         num(s, "release_error_us", "max").c_str());
   }
   std::printf("units: rad (tracking), J (energies), N (force); wall_s = real run time\n");
+  if (m.cut) print_cut_table({{controller, *m.cut}}, scenario);
 }
 
 Action add_run_command(CLI::App& app) {

@@ -3,7 +3,6 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <mutex>
 #include <sstream>
@@ -31,28 +30,6 @@ struct SimOptions {
   bool quiet = false;
 };
 
-/// cut_<controller>.csv: the follower's tool path of a cutting task, one row per tick
-/// (t, x, y, z in m, F_e in N, cutting 0/1), for `teleop report` (docs/simulation.md §7).
-void write_cut_path(const std::string& path, const sim::SimulationResult& r, double h) {
-  std::ofstream f(path);
-  if (!f) throw std::runtime_error(path + ": cannot open for writing");
-  std::string line = "t,x,y,z,fe,cutting\n";
-  f << line;
-  const size_t w = sim::SimulationResult::kCutPathWidth;
-  for (size_t k = 0; k * w < r.cut_path.size(); ++k) {
-    line.clear();
-    sim::append_number(line, static_cast<double>(k) * h);
-    for (size_t c = 0; c < w; ++c) {
-      line += ',';
-      sim::append_number(line, r.cut_path[k * w + c]);
-    }
-    line += '\n';
-    f << line;
-  }
-  f.close();
-  if (!f) throw std::runtime_error(path + ": write failed (disk full?)");
-}
-
 void print_table(const std::vector<sim::SimulationResult>& results, const config::Scenario& s) {
   std::printf("%-11s %10s %10s %10s %10s %10s %10s %10s %9s %9s\n", "controller", "rms_track",
               "rms_dtrack", "max|eE|", "final_eE", "rms_eE", "E_follower", "E_leader", "max_Fe",
@@ -66,19 +43,10 @@ void print_table(const std::vector<sim::SimulationResult>& results, const config
                 m.final_leader_energy, m.max_contact_force, 1e3 * r.wall_time_s);
   }
   std::printf("units: rad (tracking), J (energies), N (force); wall_ms = tick loop only\n");
-  if (results.empty() || !results.front().cut) return;
-  // The cutting task (docs/simulation.md §7): what Fig. 8 of the paper shows.
-  std::printf("\n%-11s %8s %7s %10s %9s %9s %10s %10s\n", "controller", "cut_%", "losses", "gap_mm",
-              "F_mean", "F_std", "dev_rms_mm", "dev_max_mm");
-  for (const auto& r : results) {
-    if (!r.cut) continue;
-    const sim::CutMetrics& c = *r.cut;
-    std::printf("%-11s %8.2f %7d %10.2f %9.3f %9.3f %10.3f %10.3f\n", r.controller.c_str(),
-                100.0 * c.fraction_cut, c.contact_losses, 1e3 * c.longest_gap, c.force_mean,
-                c.force_std, 1e3 * c.deviation_rms, 1e3 * c.deviation_max);
-  }
-  std::printf("cut: F_e above %.3g N on the line of %.3f m; losses: cutting stopped and resumed\n",
-              s.cut ? s.cut->force_threshold : 0.0, results.front().cut->length);
+  std::vector<std::pair<std::string, sim::CutMetrics>> cuts;
+  for (const auto& r : results)
+    if (r.cut) cuts.emplace_back(r.controller, *r.cut);
+  print_cut_table(cuts, s);
 }
 
 int run_sim(const SimOptions& o) {
@@ -147,7 +115,7 @@ int run_sim(const SimOptions& o) {
   try {
     for (const auto& r : results) r.log->write_csv(out + "/" + r.controller + ".csv");
     for (const auto& r : results)
-      if (r.cut) write_cut_path(out + "/cut_" + r.controller + ".csv", r, s.control_period);
+      if (r.cut) r.cut_path.write_csv(out + "/cut_" + r.controller + ".csv", s.control_period);
     io::write_json(out + "/summary.json", io::summary_json(s, results));
     io::write_json(out + "/scenario.json", s.json);
   } catch (const std::exception& e) {

@@ -226,6 +226,9 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
   config::make_endpoint(s, is_leader ? Role::kFollower : Role::kLeader, type)
       ->measure(0, 0.0, remote.sample);
   LatencyHistogram wake_late(100'000, 1.0);  // µs, 1 µs bins up to 100 ms
+  // µs from the wake-up to the end of the tick's integration: what one tick costs (the
+  // Panda's KDL model beside the 2-link arm, bench/runtime_bench.sh --panda).
+  LatencyHistogram tick_work(100'000, 1.0);
   Eigen::VectorXd q_hold = ep->q();
 
   std::unique_ptr<transport::StateLink> link;
@@ -363,7 +366,8 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
     } else {
       sleep_until_monotonic(deadline);
     }
-    const double late_us = static_cast<double>(monotonic_ns() - deadline) * 1e-3;
+    const std::int64_t woke = monotonic_ns();
+    const double late_us = static_cast<double>(woke - deadline) * 1e-3;
     wake_late.add(late_us);
     const double t = static_cast<double>(k) * h;
     ep->measure(k, t, own);
@@ -434,7 +438,9 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
     }
     // 7. integrate the plant over [t_k, t_k + h].
     ep->integrate(t);
-    if (monotonic_ns() > deadline + h_ns) live.overruns.store(++overruns, std::memory_order_relaxed);
+    const std::int64_t done = monotonic_ns();
+    tick_work.add(static_cast<double>(done - woke) * 1e-3);
+    if (done > deadline + h_ns) live.overruns.store(++overruns, std::memory_order_relaxed);
   }
 
   // --- stop: tell the remote side, flush, summarize ------------------------------------------
@@ -476,6 +482,7 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
   j["diverged"] = diverged;
   j["clock_sync"] = s.runtime.clock_sync ? "synchronized" : "none";
   j["period_jitter_us"] = percentiles_us(wake_late, true);
+  j["tick_work_us"] = percentiles_us(tick_work, true);
   j["realtime"] = realtime_json(rt);
   j["overruns"] = overruns;
   j["publish_failures"] = publish_failures;  // own samples the middleware refused

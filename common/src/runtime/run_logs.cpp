@@ -6,11 +6,13 @@
 #include <cmath>
 #include <fstream>
 #include <iterator>
+#include <memory>
 #include <set>
 #include <sstream>
 #include <tuple>
 
 #include "teleop/delay/delay_profile.hpp"
+#include "teleop/model/robot_model.hpp"
 #include "teleop/util/file_input.hpp"
 
 namespace teleop::runtime {
@@ -405,6 +407,33 @@ MergedLogs merge_run_logs(const std::string& leader_csv, const std::string& foll
   return m;
 }
 
+void add_cut_metrics(const config::Scenario& s, MergedLogs& m) {
+  if (!s.cut) return;
+  const std::unique_ptr<model::RobotModel> robot = config::make_robot(s.follower.robot);
+  const int n = robot->dof();
+  const sim::Columns& cols = m.log.columns();
+  if (cols.dof != n)
+    throw RunLogError("the logs have " + std::to_string(cols.dof) + " joints, the follower's model " +
+                      std::to_string(n));
+  Eigen::VectorXd q(n), qd(n);
+  sim::CutMetricsAccumulator acc(*s.cut);
+  m.cut_path = sim::CutPath{};
+  m.cut_path.first_tick = m.first_tick;
+  m.cut_path.reserve(m.log.rows());
+  for (size_t r = 0; r < m.log.rows(); ++r) {
+    const double* row = m.log.row(r);
+    for (int i = 0; i < n; ++i) {
+      q[i] = row[cols.qf + i];
+      qd[i] = row[cols.dqf + i];
+    }
+    robot->update(q, qd);
+    const model::Vector3 x = robot->ee_position();
+    acc.add(x, row[cols.fe]);
+    m.cut_path.append(x, row[cols.fe], acc.cutting());
+  }
+  m.cut = acc.result();
+}
+
 json runtime_summary_json(const std::string& leader_json, const std::string& follower_json,
                           const std::string& channel_json, std::vector<std::string>& warnings,
                           long channel_pair) {
@@ -466,6 +495,7 @@ io::ControllerSummary run_controller_summary(const config::Scenario& s, const st
   c.wall_time_s = wall_time_s;
   c.ticks = merged.last_tick;
   c.interrupted = c.ticks < K;
+  c.cut = merged.cut;
   return c;
 }
 
@@ -483,11 +513,14 @@ RunResults write_run_results(const config::Scenario& s, const std::string& dir,
   r.merged = merge_run_logs(dir + "/leader.csv", dir + "/follower.csv", s.dof(), s.control_period,
                             s.duration);
   warnings.insert(warnings.end(), r.merged.warnings.begin(), r.merged.warnings.end());
+  add_cut_metrics(s, r.merged);
   r.runtime = runtime_summary_json(dir + "/leader.json", dir + "/follower.json", channel_json,
                                    warnings, channel_pair);
   r.summary = run_controller_summary(s, s.controller_type, r.merged, wall_time_s);
   r.summary_json = run_summary_json(s, r.summary, r.runtime);
   r.merged.log.write_csv(dir + "/" + s.controller_type + ".csv");
+  if (r.merged.cut)
+    r.merged.cut_path.write_csv(dir + "/cut_" + s.controller_type + ".csv", s.control_period);
   io::write_json(dir + "/summary.json", r.summary_json);
   return r;
 }

@@ -1,8 +1,11 @@
 #include "teleop/sim/cut_metrics.hpp"
 
 #include <cmath>
+#include <fstream>
 #include <limits>
 #include <stdexcept>
+
+#include "teleop/sim/trajectory_log.hpp"
 
 namespace teleop::sim {
 
@@ -69,6 +72,25 @@ CutMetrics CutMetricsAccumulator::result() const {
     m.force_mean = m.force_std = m.deviation_rms = m.deviation_max = nan;
   }
   return m;
+}
+
+void CutPath::write_csv(const std::string& path, double period) const {
+  std::ofstream f(path);
+  if (!f) throw std::runtime_error(path + ": cannot open for writing");
+  std::string line = "t,x,y,z,fe,cutting\n";
+  f << line;
+  for (std::size_t k = 0; k < ticks(); ++k) {
+    line.clear();
+    append_number(line, static_cast<double>(first_tick + static_cast<long>(k)) * period);
+    for (std::size_t c = 0; c < kWidth; ++c) {
+      line += ',';
+      append_number(line, values[k * kWidth + c]);
+    }
+    line += '\n';
+    f << line;
+  }
+  f.close();
+  if (!f) throw std::runtime_error(path + ": write failed (disk full?)");
 }
 
 }  // namespace teleop::sim

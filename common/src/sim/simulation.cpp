@@ -68,7 +68,7 @@ SimulationResult Simulation::run(bool keep_log, const std::function<void(long, l
   std::optional<CutMetricsAccumulator> cut;
   if (s_.cut) {
     cut.emplace(*s_.cut);
-    if (keep_log) r.cut_path.reserve(static_cast<size_t>(K + 1) * SimulationResult::kCutPathWidth);
+    if (keep_log) r.cut_path.reserve(static_cast<size_t>(K + 1));
   }
 
   const auto start = std::chrono::steady_clock::now();
@@ -95,9 +95,7 @@ SimulationResult Simulation::run(bool keep_log, const std::function<void(long, l
     if (cut) {
       const model::Vector3 x = follower->robot().ee_position();
       cut->add(x, follower->true_force());
-      if (keep_log)
-        r.cut_path.insert(r.cut_path.end(),
-                          {x[0], x[1], x[2], follower->true_force(), cut->cutting() ? 1.0 : 0.0});
+      if (keep_log) r.cut_path.append(x, follower->true_force(), cut->cutting());
     }
     energy.observe(follower->robot(), follower->q(), follower->qd(), follower->true_force(),
                    at_follower.q, at_follower.qd);

@@ -18,12 +18,14 @@
 #include <array>
 #include <cstddef>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "teleop/config/scenario.hpp"
 #include "teleop/io/summary.hpp"
+#include "teleop/sim/cut_metrics.hpp"
 #include "teleop/sim/metrics.hpp"
 #include "teleop/sim/trajectory_log.hpp"
 
@@ -68,6 +70,9 @@ struct MergedLogs {
   /// no `mode` column).
   std::array<long, 4> leader_modes{}, follower_modes{};
   std::vector<std::string> warnings;  // e.g. one file shorter than the other
+  /// The scenario's cutting task (add_cut_metrics): its metrics and the tool path.
+  std::optional<sim::CutMetrics> cut;
+  sim::CutPath cut_path;
 };
 
 /// Merges the two sides' logs row by row (row k of each is tick k; their t must agree to
@@ -80,6 +85,13 @@ struct MergedLogs {
 /// files, or no common row.
 MergedLogs merge_run_logs(const std::string& leader_csv, const std::string& follower_csv, int dof,
                           double period, double duration);
+
+/// The cutting task's metrics of a merged run, when the scenario has one (`cut`; docs/simulation.md
+/// §7): the batch simulator's sim::CutMetricsAccumulator over the merged rows, with the tool
+/// point from the follower's logged joint angles and velocities (the scenario's follower
+/// model, updated as sim::Simulation::run has it at the tick state) and the logged true contact
+/// force `fe`. Fills m.cut and m.cut_path; nothing without a cutting task.
+void add_cut_metrics(const config::Scenario& s, MergedLogs& m);
 
 /// The "runtime" object of summary.json from the programs' JSON summaries:
 /// {"leader"|"follower": {"period_jitter_us": {"p50","p99","p999","max"}, "overruns",
@@ -119,7 +131,8 @@ struct RunResults {
 /// What `teleop run` (after the programs end) and `teleop merge DIR` write: from
 /// DIR/leader.csv, DIR/follower.csv, DIR/leader.json, DIR/follower.json and `channel_json`
 /// (channel_pair as in runtime_summary_json), the merged DIR/<controller>.csv (the
-/// `teleop sim` columns) and DIR/summary.json (the `teleop sim` schema plus "runtime"), for
+/// `teleop sim` columns), DIR/summary.json (the `teleop sim` schema plus "runtime") and, with
+/// a cutting task, DIR/cut_<controller>.csv (the tool path, as `teleop sim` writes it), for
 /// the scenario `s` as the programs ran it. Warnings are appended to `warnings`. Throws
 /// RunLogError (logs) or std::runtime_error (writing).
 RunResults write_run_results(const config::Scenario& s, const std::string& dir,

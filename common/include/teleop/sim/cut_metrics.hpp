@@ -1,6 +1,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <string>
 #include <vector>
 
 namespace teleop::sim {
@@ -49,6 +50,25 @@ class CutMetricsAccumulator {
   int losses_ = 0;
   long n_ = 0;
   double f_sum_ = 0.0, f_sq_ = 0.0, dev_sq_ = 0.0, dev_max_ = 0.0;
+};
+
+/// The follower's tool path of a cutting task, as `teleop sim` records it from the tick
+/// state and `teleop run` / `teleop merge` from the follower's log (docs/simulation.md §7):
+/// kWidth values per tick, x, y, z (m), F_e (N), cutting (0/1), for `teleop report`.
+struct CutPath {
+  static constexpr int kWidth = 5;
+  long first_tick = 0;  // the tick of the first row (a distributed side may start late)
+  std::vector<double> values;
+
+  void reserve(std::size_t ticks) { values.reserve(ticks * kWidth); }
+  /// One tick, after CutMetricsAccumulator::add judged it (cutting = its cutting()).
+  void append(const Eigen::Vector3d& x, double force, bool cutting) {
+    values.insert(values.end(), {x[0], x[1], x[2], force, cutting ? 1.0 : 0.0});
+  }
+  std::size_t ticks() const { return values.size() / kWidth; }
+  /// cut_<controller>.csv: a header t,x,y,z,fe,cutting, then one row per tick,
+  /// t = (first_tick + row) · period. Throws std::runtime_error when the file cannot be written.
+  void write_csv(const std::string& path, double period) const;
 };
 
 }  // namespace teleop::sim

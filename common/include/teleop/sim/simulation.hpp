@@ -29,10 +29,9 @@ struct SimulationResult {
   bool diverged = false;
   std::optional<TrajectoryLog> log;
   /// The scenario's cutting task (SimulationSetup::cut): its metrics, and with the log the
-  /// follower's tool path, kCutPathWidth values per tick: x, y, z (m), F_e (N), cutting (0/1).
+  /// follower's tool path (CutPath: x, y, z, F_e, cutting per tick).
   std::optional<CutMetrics> cut;
-  std::vector<double> cut_path;
-  static constexpr int kCutPathWidth = 5;
+  CutPath cut_path;
 };
 
 /// Fixed-capacity store of one side's sent samples, indexed by sequence number: the
