@@ -572,6 +572,13 @@ TEST(RunLogsCut, CutMetricsOfTheMergedRowsAreTheSimulatorsOwn) {
   const io::ControllerSummary c = runtime::run_controller_summary(s, "pd_d", m, 12.0);
   const nlohmann::json run = runtime::run_summary_json(s, c, nlohmann::json::object());
   EXPECT_EQ(run["controllers"]["pd_d"]["cut"], io::summary_json(s, {r})["controllers"]["pd_d"]["cut"]);
+  // The scenario.json teleop run writes beside the logs loads from there (teleop merge DIR):
+  // its URDF and replay CSV paths are absolute.
+  teleop::testing::TempDir dir;
+  io::write_json((dir.path() / "scenario.json").string(), s.json);
+  const config::Scenario again = config::load_scenario((dir.path() / "scenario.json").string());
+  EXPECT_EQ(again.dof(), 7);
+  EXPECT_EQ(again.follower.robot.urdf.file, s.follower.robot.urdf.file);
   // Without a cutting task nothing is added.
   config::Scenario no_cut = s;
   no_cut.cut.reset();

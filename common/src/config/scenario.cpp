@@ -5,6 +5,7 @@
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include "teleop/config/limits.hpp"
 #include "teleop/env/operator_model.hpp"
@@ -431,6 +432,29 @@ Scenario parse_scenario(const json& j, const std::string& base_dir) {
   return s;
 }
 
+namespace {
+
+/// s.json with each file the scenario read (URDFs, the replay CSV, delay traces) as the
+/// absolute path it was read from: the scenario.json that `teleop sim` and `teleop run` write
+/// into their output directory then loads from there too (`teleop merge DIR` reads it).
+void absolute_files_in_json(Scenario& s) {
+  auto set = [](json& at, const char* a, const char* b, const std::string& file) {
+    if (!at.is_object() || !at.contains(a) || !at[a].is_object()) return;
+    json& o = b ? at[a][b] : at[a];
+    if (o.is_object() && o.contains("file"))
+      o["file"] = std::filesystem::absolute(file).lexically_normal().string();
+  };
+  for (const auto& [key, side] : {std::pair<const char*, const SideSpec*>{"leader", &s.leader},
+                                  {"follower", &s.follower}})
+    if (side->robot.model == "urdf") set(s.json, key, "robot", side->robot.urdf.file);
+  if (s.op.reference.type == "replay") set(s.json, "operator", "reference", s.op.reference.file);
+  for (const auto& [key, d] : {std::pair<const char*, const DelaySpec*>{"forward", &s.forward},
+                               {"backward", &s.backward}})
+    if (d->type == "trace" && s.json.contains("delay")) set(s.json["delay"], key, nullptr, d->file);
+}
+
+}  // namespace
+
 Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides) {
   std::string text;
   try {
@@ -446,6 +470,7 @@ Scenario load_scenario(const std::string& path, const std::vector<std::string>& 
     const std::string base = std::filesystem::path(path).parent_path().string();
     Scenario s = parse_scenario(j, base.empty() ? "." : base);
     s.source = path;
+    absolute_files_in_json(s);
     return s;
   } catch (const ConfigError& e) {
     throw e.in_file(path);
