@@ -125,6 +125,23 @@ TEST(TeleopCli, SimStopsAndSaysSoWhenTheIntegrationDiverges) {
   EXPECT_EQ(ok.code, 0) << ok.output;
 }
 
+// The Franka cutting experiment (docs/control.md, "Theorem 1 and the Panda"): with its gains
+// (k_d = 2, k_b = 400, B = 6) eq. (18)'s first term is (k_d + B − k_b)/k_b = −0.98 and every
+// bound negative; with (k_d + B)/k_b = 1.2 (k_b = 200, B = 238) the bounds are 0.152 s (P+d)
+// and 0.160 s, above the 0.1 s delay, and Theorem 1 holds for all five.
+TEST(TeleopCli, CheckOnThePandaExperimentFailsWithItsGainsAndHoldsWithSlowerOnes) {
+  const std::string panda = std::string(TELEOP_SOURCE_DIR) + "/config/experiment_panda.json";
+  const CommandResult a = run("check " + panda + " --controller all");
+  EXPECT_EQ(a.code, 1) << a.output;
+  EXPECT_NE(a.output.find("bound -0.7880 s"), std::string::npos) << a.output;  // p_d
+  EXPECT_NE(a.output.find("not positive"), std::string::npos) << a.output;
+  const CommandResult b =
+      run("check " + panda + " --controller all --set controller.kb=200 --set controller.B=238");
+  EXPECT_EQ(b.code, 0) << b.output;
+  EXPECT_NE(b.output.find("bound 0.1520 s"), std::string::npos) << b.output;  // p_d
+  EXPECT_NE(b.output.find("bound 0.1600 s"), std::string::npos) << b.output;  // the others
+}
+
 TEST(TeleopCli, CheckRejectsBadInputWithExitTwo) {
   EXPECT_EQ(run("check " + kPaper + " --controller nope").code, 2);
   EXPECT_EQ(run("check /nonexistent.json").code, 2);
