@@ -118,18 +118,18 @@ INSTANTIATE_TEST_SUITE_P(
 // The Franka cutting experiment (issue 14; docs/control.md) distributed: the Panda from URDF
 // through KDL in the three programs at 1 kHz, through `teleop run`, against `teleop sim` on
 // the same scenario. 12 s: the approach, the press (from about 4 s) and the first ~60 mm of
-// the line (the cut starts at about 8.4 s). The tracking errors within the 3 % of the paper scenario's test, the cut metrics
-// in the run's summary (computed from the follower's log by the batch simulator's code) and
-// their tool path for `teleop report`.
+// the line (the cut starts at about 8.4 s). The tracking errors within the 3 % of the paper
+// scenario's test, the cut metrics in the run's summary (computed from the follower's log by the
+// batch simulator's code) and their tool path for `teleop report`.
 TEST_F(RuntimeTest, PandaCuttingRunMatchesTeleopSim) {
   const std::string cfg = kSource + "/config/experiment_panda.json";
   const std::string c = "pd_d";
   const auto sim = teleop::testing::run_teleop("sim " + cfg + " --controller " + c +
                                                " --duration 12 --quiet --out " + out + "/sim");
   ASSERT_EQ(sim.code, 0) << sim.output;
-  const auto run = teleop::testing::run_teleop("run " + cfg + " --controller " + c +
-                                               " --duration 12 --domain " +
-                                               std::to_string(domain) + " --out " + out + "/run");
+  const auto run =
+      teleop::testing::run_teleop("run " + cfg + " --controller " + c + " --duration 12 --domain " +
+                                  std::to_string(domain) + " --out " + out + "/run");
   ASSERT_EQ(run.code, 0) << run.output;
   EXPECT_NE(run.output.find("cut_%"), std::string::npos) << "no cut table:\n" << run.output;
   const json a = read_json(out + "/sim/summary.json")["controllers"][c];

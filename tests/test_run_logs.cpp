@@ -548,9 +548,8 @@ TEST_F(RunLogs, TeleopMergeWritesWhatTeleopRunWrites) {
 // first ~60 mm of the line), they equal the batch run's metrics exactly, and the tool path is
 // the one `teleop sim` writes.
 TEST(RunLogsCut, CutMetricsOfTheMergedRowsAreTheSimulatorsOwn) {
-  const config::Scenario s =
-      config::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/config/experiment_panda.json",
-                            {"duration=12"});
+  const config::Scenario s = config::load_scenario(
+      std::string(TELEOP_SOURCE_DIR) + "/config/experiment_panda.json", {"duration=12"});
   sim::SimulationResult r = config::make_simulation(s, "pd_d").run(true);
   ASSERT_TRUE(r.cut && r.log);
   ASSERT_GT(r.cut->ticks_cutting, 100) << "the tool never cut: the test would prove nothing";
@@ -571,7 +570,8 @@ TEST(RunLogsCut, CutMetricsOfTheMergedRowsAreTheSimulatorsOwn) {
   // In the summary under "cut", as teleop sim has it.
   const io::ControllerSummary c = runtime::run_controller_summary(s, "pd_d", m, 12.0);
   const nlohmann::json run = runtime::run_summary_json(s, c, nlohmann::json::object());
-  EXPECT_EQ(run["controllers"]["pd_d"]["cut"], io::summary_json(s, {r})["controllers"]["pd_d"]["cut"]);
+  EXPECT_EQ(run["controllers"]["pd_d"]["cut"],
+            io::summary_json(s, {r})["controllers"]["pd_d"]["cut"]);
   // The scenario.json teleop run writes beside the logs loads from there (teleop merge DIR):
   // its URDF and replay CSV paths are absolute.
   teleop::testing::TempDir dir;

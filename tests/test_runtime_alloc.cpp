@@ -182,8 +182,8 @@ TEST_P(RuntimeAlloc, SteadyStateLoopsAllocateNothing) {
                                 R"(delay.forward={"type":"constant","value":0.02})",
                                 R"(delay.backward={"type":"constant","value":0.02})"};
   sets.insert(sets.end(), GetParam().sets.begin(), GetParam().sets.end());
-  config::Scenario s = config::load_scenario(
-      std::string(TELEOP_SOURCE_DIR) + "/config/" + GetParam().config, sets);
+  config::Scenario s =
+      config::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/config/" + GetParam().config, sets);
   // Count from run time 0.15 s to 0.45 s: both loops are running, samples flow (the
   // in-memory channel has no delay), the log writer writes, the status thread reports.
   // The count proves something only if both loops had started before 0.15 s (their first
@@ -250,14 +250,17 @@ TEST_P(RuntimeAlloc, SteadyStateLoopsAllocateNothing) {
 // the follower bounces on it (plate force, friction, Jᵀ F, and the transitions in and out
 // of contact) throughout the counted window.
 const std::vector<std::string> kPandaInContact{R"(environment.point=[0,0,0.225])"};
-INSTANTIATE_TEST_SUITE_P(
-    Controllers, RuntimeAlloc,
-    ::testing::Values(AllocCase{"afpd_d", "paper.json", "afpd_d", {}},
-                      AllocCase{"pd_d", "paper.json", "pd_d", {}},
-                      AllocCase{"p_d", "paper.json", "p_d", {}},
-                      AllocCase{"Panda_afpd_d", "experiment_panda.json", "afpd_d", kPandaInContact, true},
-                      AllocCase{"Panda_pd_d", "experiment_panda.json", "pd_d", kPandaInContact, true}),
-    [](const ::testing::TestParamInfo<AllocCase>& i) { return std::string(i.param.name); });
+INSTANTIATE_TEST_SUITE_P(Controllers, RuntimeAlloc,
+                         ::testing::Values(AllocCase{"afpd_d", "paper.json", "afpd_d", {}},
+                                           AllocCase{"pd_d", "paper.json", "pd_d", {}},
+                                           AllocCase{"p_d", "paper.json", "p_d", {}},
+                                           AllocCase{"Panda_afpd_d", "experiment_panda.json",
+                                                     "afpd_d", kPandaInContact, true},
+                                           AllocCase{"Panda_pd_d", "experiment_panda.json", "pd_d",
+                                                     kPandaInContact, true}),
+                         [](const ::testing::TestParamInfo<AllocCase>& i) {
+                           return std::string(i.param.name);
+                         });
 
 // A write the middleware refuses is counted, not lost silently: the leader's writer
 // refuses everything, so every sample it tried (each tick and the final "stopped" one) is a

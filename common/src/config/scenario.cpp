@@ -444,12 +444,12 @@ void absolute_files_in_json(Scenario& s) {
     if (o.is_object() && o.contains("file"))
       o["file"] = std::filesystem::absolute(file).lexically_normal().string();
   };
-  for (const auto& [key, side] : {std::pair<const char*, const SideSpec*>{"leader", &s.leader},
-                                  {"follower", &s.follower}})
+  for (const auto& [key, side] :
+       {std::pair<const char*, const SideSpec*>{"leader", &s.leader}, {"follower", &s.follower}})
     if (side->robot.model == "urdf") set(s.json, key, "robot", side->robot.urdf.file);
   if (s.op.reference.type == "replay") set(s.json, "operator", "reference", s.op.reference.file);
-  for (const auto& [key, d] : {std::pair<const char*, const DelaySpec*>{"forward", &s.forward},
-                               {"backward", &s.backward}})
+  for (const auto& [key, d] :
+       {std::pair<const char*, const DelaySpec*>{"forward", &s.forward}, {"backward", &s.backward}})
     if (d->type == "trace" && s.json.contains("delay")) set(s.json["delay"], key, nullptr, d->file);
 }
 

@@ -413,8 +413,8 @@ void add_cut_metrics(const config::Scenario& s, MergedLogs& m) {
   const int n = robot->dof();
   const sim::Columns& cols = m.log.columns();
   if (cols.dof != n)
-    throw RunLogError("the logs have " + std::to_string(cols.dof) + " joints, the follower's model " +
-                      std::to_string(n));
+    throw RunLogError("the logs have " + std::to_string(cols.dof) +
+                      " joints, the follower's model " + std::to_string(n));
   Eigen::VectorXd q(n), qd(n);
   sim::CutMetricsAccumulator acc(*s.cut);
   m.cut_path = sim::CutPath{};
