@@ -115,7 +115,7 @@ int run_sim(const SimOptions& o) {
   try {
     for (const auto& r : results) r.log->write_csv(out + "/" + r.controller + ".csv");
     for (const auto& r : results)
-      if (r.cut) r.cut_path.write_csv(out + "/cut_" + r.controller + ".csv", s.control_period);
+      if (r.cut) r.cut_path.write_csv(out + "/cut_" + r.controller + ".csv");
     io::write_json(out + "/summary.json", io::summary_json(s, results));
     io::write_json(out + "/scenario.json", s.json);
   } catch (const std::exception& e) {

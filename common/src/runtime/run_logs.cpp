@@ -418,7 +418,6 @@ void add_cut_metrics(const config::Scenario& s, MergedLogs& m) {
   Eigen::VectorXd q(n), qd(n);
   sim::CutMetricsAccumulator acc(*s.cut);
   m.cut_path = sim::CutPath{};
-  m.cut_path.first_tick = m.first_tick;
   m.cut_path.reserve(m.log.rows());
   for (size_t r = 0; r < m.log.rows(); ++r) {
     const double* row = m.log.row(r);
@@ -429,7 +428,7 @@ void add_cut_metrics(const config::Scenario& s, MergedLogs& m) {
     robot->update(q, qd);
     const model::Vector3 x = robot->ee_position();
     acc.add(x, row[cols.fe]);
-    m.cut_path.append(x, row[cols.fe], acc.cutting());
+    m.cut_path.append(row[cols.t], x, row[cols.fe], acc.cutting());
   }
   m.cut = acc.result();
 }
@@ -520,7 +519,7 @@ RunResults write_run_results(const config::Scenario& s, const std::string& dir,
   r.summary_json = run_summary_json(s, r.summary, r.runtime);
   r.merged.log.write_csv(dir + "/" + s.controller_type + ".csv");
   if (r.merged.cut)
-    r.merged.cut_path.write_csv(dir + "/cut_" + s.controller_type + ".csv", s.control_period);
+    r.merged.cut_path.write_csv(dir + "/cut_" + s.controller_type + ".csv");
   io::write_json(dir + "/summary.json", r.summary_json);
   return r;
 }

@@ -74,16 +74,15 @@ CutMetrics CutMetricsAccumulator::result() const {
   return m;
 }
 
-void CutPath::write_csv(const std::string& path, double period) const {
+void CutPath::write_csv(const std::string& path) const {
   std::ofstream f(path);
   if (!f) throw std::runtime_error(path + ": cannot open for writing");
   std::string line = "t,x,y,z,fe,cutting\n";
   f << line;
   for (std::size_t k = 0; k < ticks(); ++k) {
     line.clear();
-    append_number(line, static_cast<double>(first_tick + static_cast<long>(k)) * period);
     for (std::size_t c = 0; c < kWidth; ++c) {
-      line += ',';
+      if (c > 0) line += ',';
       append_number(line, values[k * kWidth + c]);
     }
     line += '\n';

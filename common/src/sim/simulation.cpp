@@ -95,7 +95,7 @@ SimulationResult Simulation::run(bool keep_log, const std::function<void(long, l
     if (cut) {
       const model::Vector3 x = follower->robot().ee_position();
       cut->add(x, follower->true_force());
-      if (keep_log) r.cut_path.append(x, follower->true_force(), cut->cutting());
+      if (keep_log) r.cut_path.append(t, x, follower->true_force(), cut->cutting());
     }
     energy.observe(follower->robot(), follower->q(), follower->qd(), follower->true_force(),
                    at_follower.q, at_follower.qd);

@@ -54,21 +54,22 @@ class CutMetricsAccumulator {
 
 /// The follower's tool path of a cutting task, as `teleop sim` records it from the tick
 /// state and `teleop run` / `teleop merge` from the follower's log (docs/simulation.md §7):
-/// kWidth values per tick, x, y, z (m), F_e (N), cutting (0/1), for `teleop report`.
+/// kWidth values per tick, t (s), x, y, z (m), F_e (N), cutting (0/1), for `teleop report`.
+/// The time is kept per row: a merged distributed run may lack ticks.
 struct CutPath {
-  static constexpr int kWidth = 5;
-  long first_tick = 0;  // the tick of the first row (a distributed side may start late)
+  static constexpr int kWidth = 6;
   std::vector<double> values;
 
   void reserve(std::size_t ticks) { values.reserve(ticks * kWidth); }
-  /// One tick, after CutMetricsAccumulator::add judged it (cutting = its cutting()).
-  void append(const Eigen::Vector3d& x, double force, bool cutting) {
-    values.insert(values.end(), {x[0], x[1], x[2], force, cutting ? 1.0 : 0.0});
+  /// One tick at run time t, after CutMetricsAccumulator::add judged it (cutting = its
+  /// cutting()). No allocation within the reserved size.
+  void append(double t, const Eigen::Vector3d& x, double force, bool cutting) {
+    values.insert(values.end(), {t, x[0], x[1], x[2], force, cutting ? 1.0 : 0.0});
   }
   std::size_t ticks() const { return values.size() / kWidth; }
-  /// cut_<controller>.csv: a header t,x,y,z,fe,cutting, then one row per tick,
-  /// t = (first_tick + row) · period. Throws std::runtime_error when the file cannot be written.
-  void write_csv(const std::string& path, double period) const;
+  /// cut_<controller>.csv: a header t,x,y,z,fe,cutting, then one row per tick. Throws
+  /// std::runtime_error when the file cannot be written.
+  void write_csv(const std::string& path) const;
 };
 
 }  // namespace teleop::sim

@@ -29,7 +29,7 @@ struct SimulationResult {
   bool diverged = false;
   std::optional<TrajectoryLog> log;
   /// The scenario's cutting task (SimulationSetup::cut): its metrics, and with the log the
-  /// follower's tool path (CutPath: x, y, z, F_e, cutting per tick).
+  /// follower's tool path (CutPath: t, x, y, z, F_e, cutting per tick).
   std::optional<CutMetrics> cut;
   CutPath cut_path;
 };
