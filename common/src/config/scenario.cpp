@@ -434,7 +434,7 @@ Scenario parse_scenario(const json& j, const std::string& base_dir) {
 
 namespace {
 
-/// s.json with each file the scenario read (URDFs, the replay CSV, delay traces) as the
+/// Scenario::json with each file the scenario read (URDFs, the replay CSV, delay traces) as the
 /// absolute path it was read from: the scenario.json that `teleop sim` and `teleop run` write
 /// into their output directory then loads from there too (`teleop merge DIR` reads it).
 void absolute_files_in_json(Scenario& s) {
