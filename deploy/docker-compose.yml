@@ -26,6 +26,11 @@
 #   TELEOP_ARGS      more options for all three, e.g.
 #                    "--set delay.forward=@config/profiles/lte.json"
 #   TELEOP_SECURITY  --security folder inside the containers (docker-compose.secure.yml sets it)
+#   TELEOP_LEADER_TRANSPORT, TELEOP_CHANNEL_TRANSPORT, TELEOP_FOLLOWER_TRANSPORT
+#                    each program's --transport, cyclonedds (default) or fastdds (demo
+#                    "mixed": fastdds, cyclonedds, fastdds); a program on fastdds reads
+#                    config/dds/fastdds-lan.xml filled in with the fixed addresses below
+#                    (TELEOP_DDS_SETUP). Not with TELEOP_SECURITY (Cyclone DDS only).
 #   TELEOP_OUT       host folder for the logs         (default ../out/docker)
 #   TELEOP_UID, TELEOP_GID  owner of the log files    (default 0:0, root)
 #   Real time: TELEOP_RT_RUNTIME, TELEOP_CHANNEL_RT_RUNTIME  SCHED_FIFO budget of each
@@ -80,13 +85,30 @@ x-teleop: &teleop
       TELEOP_START_AT=$$(cat "$$TELEOP_START_FILE"); fi;
     TELEOP_ARGS: "${TELEOP_ARGS:-}"
     TELEOP_SECURITY: "${TELEOP_SECURITY:-}"
+    # Each program's DDS implementation (docs/transport.md), cyclonedds or fastdds, in any mix.
+    TELEOP_LEADER_TRANSPORT: "${TELEOP_LEADER_TRANSPORT:-cyclonedds}"
+    TELEOP_CHANNEL_TRANSPORT: "${TELEOP_CHANNEL_TRANSPORT:-cyclonedds}"
+    TELEOP_FOLLOWER_TRANSPORT: "${TELEOP_FOLLOWER_TRANSPORT:-cyclonedds}"
+    # For a program on fastdds (TELEOP_TRANSPORT, set by each command below): Fast DDS's
+    # profile is config/dds/fastdds-lan.xml filled in as on separate machines (docs/deploy.md,
+    # step 3): OWN_IP is this container's address (its hostname's line in /etc/hosts, which
+    # Docker writes), the peers are the fixed addresses .11, .12, .13 of the services below.
+    TELEOP_DDS_SETUP: >-
+      if [ "$$TELEOP_TRANSPORT" = fastdds ]; then
+      own=$$(awk -v h="$$(cat /etc/hostname)" '$$2 == h { print $$1; exit }' /etc/hosts);
+      [ -n "$$own" ] || { echo "no address of $$(cat /etc/hostname) in /etc/hosts" >&2; exit 3; };
+      sed -e "s/OWN_IP/$$own/" -e "s/LEADER_IP/$$TELEOP_SUBNET.11/"
+      -e "s/CHANNEL_IP/$$TELEOP_SUBNET.12/" -e "s/FOLLOWER_IP/$$TELEOP_SUBNET.13/"
+      config/dds/fastdds-lan.xml >/tmp/teleop-fastdds.xml || exit 3;
+      export TELEOP_FASTDDS_PROFILES=/tmp/teleop-fastdds.xml; fi;
   volumes:
     - ../config:/srv/teleop/config:ro
     - ./docker/cyclonedds.xml:/etc/teleop/cyclonedds.xml:ro
     - "${TELEOP_OUT:-../out/docker}:/srv/teleop/out"
 
-# teleop-<role> --config FILE [--set K=V]... --domain N [--pair ID] [--start-at EPOCH_NS]
-#               [--duration S] [--security DIR] --out DIR       ($$ is a literal $ for the shell)
+# teleop-<role> --config FILE [--set K=V]... --domain N [--pair ID] [--transport T]
+#               [--start-at EPOCH_NS] [--duration S] [--security DIR] --out DIR
+#               ($$ is a literal $ for the shell)
 services:
   teleop-leader:
     <<: *teleop
@@ -96,7 +118,9 @@ services:
       - -c
       - >-
         eval "$$TELEOP_WAIT_START";
+        TELEOP_TRANSPORT=$$TELEOP_LEADER_TRANSPORT; eval "$$TELEOP_DDS_SETUP";
         exec teleop-leader --config "$$TELEOP_CONFIG" --domain "$$TELEOP_DOMAIN" --pair 0
+        --transport "$$TELEOP_TRANSPORT"
         $${TELEOP_START_AT:+--start-at "$$TELEOP_START_AT"}
         $${TELEOP_DURATION:+--duration "$$TELEOP_DURATION"}
         $${TELEOP_SECURITY:+--security "$$TELEOP_SECURITY"}
@@ -115,7 +139,9 @@ services:
       - -c
       - >-
         eval "$$TELEOP_WAIT_START";
+        TELEOP_TRANSPORT=$$TELEOP_CHANNEL_TRANSPORT; eval "$$TELEOP_DDS_SETUP";
         exec teleop-channel --config "$$TELEOP_CONFIG" --domain "$$TELEOP_DOMAIN" --pair 0
+        --transport "$$TELEOP_TRANSPORT"
         $${TELEOP_START_AT:+--start-at "$$TELEOP_START_AT"}
         $${TELEOP_DURATION:+--duration "$$TELEOP_DURATION"}
         $${TELEOP_SECURITY:+--security "$$TELEOP_SECURITY"}
@@ -132,7 +158,9 @@ services:
       - -c
       - >-
         eval "$$TELEOP_WAIT_START";
+        TELEOP_TRANSPORT=$$TELEOP_FOLLOWER_TRANSPORT; eval "$$TELEOP_DDS_SETUP";
         exec teleop-follower --config "$$TELEOP_CONFIG" --domain "$$TELEOP_DOMAIN" --pair 0
+        --transport "$$TELEOP_TRANSPORT"
         $${TELEOP_START_AT:+--start-at "$$TELEOP_START_AT"}
         $${TELEOP_DURATION:+--duration "$$TELEOP_DURATION"}
         $${TELEOP_SECURITY:+--security "$$TELEOP_SECURITY"}

@@ -16,13 +16,16 @@ ARG BASE=debian:bookworm
 FROM ${BASE} AS build
 ARG DEBIAN_FRONTEND=noninteractive
 # The build packages of TELEOP_PACKAGES in scripts/lib.sh (cyclonedds-tools for idlc; no test,
-# benchmark or plotting packages: the image builds neither tests nor benchmarks).
+# benchmark or plotting packages: the image builds neither tests nor benchmarks), with the
+# Fast DDS transport (docs/transport.md): libfastrtps-dev, and fastddsgen with the Java
+# runtime it runs on (it generates the types at build time; the image that runs has no Java).
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
       g++ make cmake pkg-config \
       libeigen3-dev nlohmann-json3-dev libcli11-dev \
       cyclonedds-dev cyclonedds-tools libssl-dev \
       liborocos-kdl-dev libkdl-parser-dev liburdfdom-dev \
+      libfastrtps-dev fastddsgen default-jre-headless \
  && rm -rf /var/lib/apt/lists/*
 
 # Only what the build reads (.dockerignore keeps build folders, out/ and .git out of the
@@ -39,7 +42,7 @@ COPY channel channel
 COPY fuzz fuzz
 COPY config config
 RUN cmake -S /src/teleop -B /build -DCMAKE_BUILD_TYPE=Release \
-      -DTELEOP_BUILD_TESTS=OFF -DTELEOP_BUILD_BENCH=OFF \
+      -DTELEOP_BUILD_TESTS=OFF -DTELEOP_BUILD_BENCH=OFF -DTELEOP_WITH_FASTDDS=ON \
  && cmake --build /build -j"$(nproc)" --target teleop teleop-leader teleop-follower teleop-channel \
  && mkdir -p /opt/teleop/bin \
  && cp /build/bin/teleop /build/bin/teleop-leader /build/bin/teleop-follower \
@@ -50,13 +53,15 @@ RUN cmake -S /src/teleop -B /build -DCMAKE_BUILD_TYPE=Release \
 # ---- run ------------------------------------------------------------------------------------
 FROM ${BASE}
 ARG DEBIAN_FRONTEND=noninteractive
-# Runtime libraries only: Cyclone DDS (libddsc0debian, with its security plugins), libcrypto
+# Runtime libraries only: Cyclone DDS (libddsc0debian, with its security plugins), Fast DDS
+# (libfastrtps2.9, which brings libfastcdr1, tinyxml2 and foonathan-memory), libcrypto
 # (libssl3: teleop pki and the credential checks), KDL, kdl_parser and urdfdom (URDF arms,
 # docs/models.md), and ddsperf (cyclonedds-tools) to measure the DDS path between
 # containers. libstdc++ is part of the base.
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
-      libddsc0debian libssl3 liborocos-kdl1.5 libkdl-parser1d liburdfdom-model3.0 \
+      libddsc0debian libfastrtps2.9 libfastcdr1 libssl3 \
+      liborocos-kdl1.5 libkdl-parser1d liburdfdom-model3.0 \
       cyclonedds-tools \
  && rm -rf /var/lib/apt/lists/*
 COPY --from=build /opt/teleop /opt/teleop
