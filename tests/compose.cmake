@@ -16,6 +16,17 @@ add_test(NAME compose_demo
 set_tests_properties(compose_demo PROPERTIES
   SKIP_RETURN_CODE 77 RUN_SERIAL TRUE TIMEOUT 2400 LABELS "compose;docker")
 
+# Demo "mixed" (issue 15, demo c): the same image (built by compose_demo, which runs first;
+# run alone it builds it), leader and follower on Fast DDS, the channel on Cyclone DDS, each
+# program's log and <role>.json naming its vendor, and the same checks. With the image cached
+# it takes well under a minute.
+add_test(NAME compose_demo_mixed
+  COMMAND ${PROJECT_SOURCE_DIR}/scripts/compose-demo mixed
+    --bin-dir ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} --out ${CMAKE_BINARY_DIR}/compose-demo-mixed
+    --project teleop-ctest-mixed --subnet 172.28.10 --duration 8)
+set_tests_properties(compose_demo_mixed PROPERTIES
+  SKIP_RETURN_CODE 77 RUN_SERIAL TRUE TIMEOUT 2400 DEPENDS compose_demo LABELS "compose;docker")
+
 # What scripts/compose-demo judges a run by (scripts/compose_results.py: the comparison with
 # teleop sim, the real-time report, the side-by-side table), on JSON files the test writes.
 find_package(Python3 COMPONENTS Interpreter REQUIRED)

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -75,11 +76,14 @@ class DockerCompose : public ::testing::Test {
         "env -u TELEOP_CONFIG -u TELEOP_DOMAIN -u TELEOP_DURATION "
         "-u TELEOP_START_AT -u TELEOP_ARGS -u TELEOP_OUT -u TELEOP_UID "
         "-u TELEOP_GID -u TELEOP_SUBNET -u TELEOP_BASE -u TELEOP_SECURITY -u TELEOP_KEYS "
-        "-u TELEOP_RT_RUNTIME -u TELEOP_MEMLOCK -u TELEOP_PAIR0_SETS -u TELEOP_PAIR1_SETS " +
+        "-u TELEOP_RT_RUNTIME -u TELEOP_MEMLOCK -u TELEOP_PAIR0_SETS -u TELEOP_PAIR1_SETS "
+        "-u TELEOP_LEADER_TRANSPORT -u TELEOP_CHANNEL_TRANSPORT -u TELEOP_FOLLOWER_TRANSPORT " +
+        env_ +
         shell_quote(bin_) + files + shell_quote(file.string()) + " --project-directory " +
         shell_quote(kDeploy.string()) + " config");
   }
   std::string bin_;
+  std::string env_;  ///< VAR=VALUE words for the interpolation, e.g. a transport per service
 };
 
 TEST_F(DockerCompose, ConfigAcceptsTheComposeFile) {
@@ -188,6 +192,57 @@ TEST_F(DockerCompose, SecureDemoMountsOnlyEachServicesOwnIdentity) {
     ++n;
   EXPECT_EQ(n, 3u) << r.output;
   EXPECT_EQ(r.output.find("ca/"), std::string::npos) << "no CA folder mounted\n" << r.output;
+}
+
+// Demo "mixed" (docs/deploy.md): each service's --transport from its own variable, cyclonedds
+// by default; a service on fastdds fills config/dds/fastdds-lan.xml's placeholders with its own
+// address and the fixed addresses .11/.12/.13, which must be the leader's, channel's and
+// follower's.
+TEST_F(DockerCompose, EachServiceChoosesItsTransport) {
+  const CommandResult defaults = config(kDeploy / "docker-compose.yml");
+  ASSERT_EQ(defaults.code, 0) << defaults.output;
+  for (const char* role : {"LEADER", "CHANNEL", "FOLLOWER"})
+    EXPECT_NE(defaults.output.find(std::string("TELEOP_") + role + "_TRANSPORT: cyclonedds"),
+              std::string::npos)
+        << role << "\n" << defaults.output;
+  env_ = "TELEOP_LEADER_TRANSPORT=fastdds TELEOP_FOLLOWER_TRANSPORT=fastdds ";
+  const CommandResult r = config(kDeploy / "docker-compose.yml");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("TELEOP_LEADER_TRANSPORT: fastdds"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("TELEOP_CHANNEL_TRANSPORT: cyclonedds"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("TELEOP_FOLLOWER_TRANSPORT: fastdds"), std::string::npos) << r.output;
+  // Each service's part of the output (services are printed in order, each "  NAME:").
+  auto service_text = [&](const std::string& service) {
+    const std::size_t at = r.output.find("\n  " + service + ":\n");
+    if (at == std::string::npos) return std::string();
+    const std::size_t end = r.output.find("\n  teleop-", at + 1);
+    return r.output.substr(at, end == std::string::npos ? std::string::npos : end - at);
+  };
+  const std::string xml = read(fs::path(TELEOP_SOURCE_DIR) / "config" / "dds" / "fastdds-lan.xml");
+  EXPECT_NE(xml.find("<address>OWN_IP</address>"), std::string::npos) << xml;
+  for (const auto& [role, placeholder, suffix] :
+       {std::tuple<const char*, const char*, const char*>{"leader", "LEADER_IP", ".11"},
+        {"channel", "CHANNEL_IP", ".12"},
+        {"follower", "FOLLOWER_IP", ".13"}}) {
+    const std::string text = service_text(std::string("teleop-") + role);
+    ASSERT_FALSE(text.empty()) << role << "\n" << r.output;
+    std::string upper(role);
+    for (char& c : upper) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+    const std::size_t chosen = text.find("TELEOP_TRANSPORT=$$TELEOP_" + upper + "_TRANSPORT;");
+    const std::size_t exec = text.find(std::string("exec teleop-") + role + " ");
+    const std::size_t option = text.find("--transport \"$$TELEOP_TRANSPORT\"");
+    EXPECT_TRUE(chosen != std::string::npos && exec != std::string::npos &&
+                option != std::string::npos && chosen < exec && exec < option)
+        << role << "\n" << text;
+    // The Fast DDS profile's peer placeholder of this role is this service's fixed address.
+    EXPECT_NE(xml.find(std::string("<address>") + placeholder + "</address>"), std::string::npos)
+        << placeholder;
+    EXPECT_NE(text.find(std::string("s/") + placeholder + "/$$TELEOP_SUBNET" + suffix + "/"),
+              std::string::npos)
+        << placeholder << "\n" << text;
+    EXPECT_NE(text.find(std::string("ipv4_address: 172.28.0") + suffix + "\n"), std::string::npos)
+        << role << " is not at " << suffix << "\n" << text;
+  }
 }
 
 TEST_F(DockerCompose, ConfigRejectsABrokenCopy) {

@@ -8,7 +8,8 @@
        export TELEOP_FASTDDS_PROFILES=/path/to/fastdds-lan.xml
      The programs create their participant from the profile "teleop". maxInitialPeersRange
      21 covers Cyclone's MaxAutoParticipantIndex 20 in lan.xml. Not used by the loopback
-     tests; deploy/netns/run.sh writes its own copies of it. -->
+     tests; deploy/netns/run.sh writes its own copies of it, and so does each Fast DDS container of
+     deploy/docker-compose.yml (TELEOP_DDS_SETUP, the addresses .11/.12/.13 of its subnet). -->
 <dds>
   <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
     <transport_descriptors>

@@ -40,15 +40,13 @@ COPY leader leader
 COPY follower follower
 COPY channel channel
 COPY fuzz fuzz
-COPY config config
 RUN cmake -S /src/teleop -B /build -DCMAKE_BUILD_TYPE=Release \
       -DTELEOP_BUILD_TESTS=OFF -DTELEOP_BUILD_BENCH=OFF -DTELEOP_WITH_FASTDDS=ON \
  && cmake --build /build -j"$(nproc)" --target teleop teleop-leader teleop-follower teleop-channel \
  && mkdir -p /opt/teleop/bin \
  && cp /build/bin/teleop /build/bin/teleop-leader /build/bin/teleop-follower \
        /build/bin/teleop-channel /opt/teleop/bin/ \
- && strip /opt/teleop/bin/* \
- && cp -r /src/teleop/config /opt/teleop/config
+ && strip /opt/teleop/bin/*
 
 # ---- run ------------------------------------------------------------------------------------
 FROM ${BASE}
@@ -65,6 +63,10 @@ RUN apt-get update \
       cyclonedds-tools \
  && rm -rf /var/lib/apt/lists/*
 COPY --from=build /opt/teleop /opt/teleop
+# The scenarios and DDS profiles, after the build: a change of config/ recompiles nothing
+# (the build reads none of it). The compose demos mount the repository's config/ over the
+# working folder's config/ in any case.
+COPY config /opt/teleop/config
 COPY deploy/docker/cyclonedds.xml /etc/teleop/cyclonedds.xml
 ENV PATH=/opt/teleop/bin:$PATH \
     CYCLONEDDS_URI=file:///etc/teleop/cyclonedds.xml
