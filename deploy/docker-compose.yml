@@ -30,7 +30,9 @@
 #                    each program's --transport, cyclonedds (default) or fastdds (demo
 #                    "mixed": fastdds, cyclonedds, fastdds); a program on fastdds reads
 #                    config/dds/fastdds-lan.xml filled in with the fixed addresses below
-#                    (TELEOP_DDS_SETUP). Not with TELEOP_SECURITY (Cyclone DDS only).
+#                    (TELEOP_DDS_SETUP). With TELEOP_SECURITY all three on one vendor (the
+#                    programs refuse a secure mix, docs/security.md); the demo "secure" runs
+#                    on cyclonedds.
 #   TELEOP_OUT       host folder for the logs         (default ../out/docker)
 #   TELEOP_UID, TELEOP_GID  owner of the log files    (default 0:0, root)
 #   Real time: TELEOP_RT_RUNTIME, TELEOP_CHANNEL_RT_RUNTIME  SCHED_FIFO budget of each
