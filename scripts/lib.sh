@@ -65,7 +65,19 @@ teleop_sanitize() {
   case "$list" in
     address,undefined | undefined,address | address | undefined)
       flags="-fsanitize=$list -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
-      export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:log_path=$reports/asan"
+      # Eigen assumes glibc's malloc is 16-byte aligned except under ASan, where it pads and
+      # frees by hand instead (Eigen/src/Core/util/Memory.h). Debian's KDL is built without
+      # ASan, and its Eigen template calls bind to our instrumented instantiations: KDL's
+      # plain-malloc'd vector was then freed as a hand-aligned one (a heap-buffer-overflow in
+      # ChainIkSolverPos_LMA under teleop-cut-trajectory). ASan's malloc is 16-byte aligned on
+      # x86-64, so Eigen's usual assumption holds and both sides agree.
+      [[ "$list" == *address* ]] && flags+=" -DEIGEN_MALLOC_ALREADY_ALIGNED=1"
+      # new_delete_type_mismatch=0: Debian's Fast DDS 2.9.1 deletes its statistics reader and
+      # writer parts through a base of another size (RTPSReader/RTPSWriter destructors; 64 or
+      # 88 bytes allocated, 56 deleted) every time an endpoint is deleted, inside the library.
+      # Our own code has that class of bug checked at compile time (-Wdelete-non-virtual-dtor,
+      # in -Wall, an error in the ordinary build).
+      export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:new_delete_type_mismatch=0:log_path=$reports/asan"
       export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:log_path=$reports/ubsan"
       ;;
     thread)
