@@ -121,6 +121,8 @@ teleop_sanitized_ctest() {
   local missed=()
   if ctest -N -L realtime -LE "$skip" "$@" | grep -q "Total Tests: [1-9]"; then
     echo "== running the realtime tests under $TELEOP_SANITIZER (a failure is retried once)"
+    # The list of failures must be this part's own, not left over from the first.
+    rm -f Testing/Temporary/LastTestsFailed.log
     ctest --output-on-failure --repeat until-pass:2 -L realtime -LE "$skip" "$@" || realtime_rc=$?
     if [ "$realtime_rc" -ne 0 ]; then
       [ -f Testing/Temporary/LastTestsFailed.log ] || { echo "scripts/test: ctest failed ($realtime_rc) and named no test" >&2; return 1; }
