@@ -9,3 +9,15 @@ add_test(NAME citations
 add_test(NAME citations_self_test
   COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check-citations --self-test)
 set_tests_properties(citations citations_self_test PROPERTIES TIMEOUT 120 LABELS docs)
+
+# Every XML file the project ships (DDS configurations and profiles) is well-formed XML:
+# Cyclone's and Fast DDS's parsers are lenient (both took comments with "--" in them, which
+# XML forbids), other tools that read them are not.
+file(GLOB_RECURSE teleop_xml_files CONFIGURE_DEPENDS
+  ${PROJECT_SOURCE_DIR}/config/*.xml ${PROJECT_SOURCE_DIR}/deploy/*.xml)
+add_test(NAME xml_well_formed
+  COMMAND ${Python3_EXECUTABLE} -c
+    "import sys, xml.dom.minidom as m\nfor f in sys.argv[1:]:\n    m.parse(f)\nprint(len(sys.argv) - 1, 'files')"
+    ${teleop_xml_files})
+set_tests_properties(xml_well_formed PROPERTIES TIMEOUT 60 LABELS docs
+  PASS_REGULAR_EXPRESSION "^[1-9][0-9]* files")

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- Template for --transport fastdds on separate machines, the counterpart of lan.xml
+<!-- Template for the option "transport fastdds" on separate machines, the counterpart of lan.xml
      (docs/transport.md, docs/deploy.md). Copy it per machine and replace:
        OWN_IP       this machine's address on the network that faces the other machines
        LEADER_IP, CHANNEL_IP, FOLLOWER_IP   the three machines' addresses on that network
@@ -8,8 +8,8 @@
        export TELEOP_FASTDDS_PROFILES=/path/to/fastdds-lan.xml
      The programs create their participant from the profile "teleop". maxInitialPeersRange
      21 covers Cyclone's MaxAutoParticipantIndex 20 in lan.xml. Not used by the loopback
-     tests; deploy/netns/run.sh writes its own copies of it, and so does each Fast DDS container of
-     deploy/docker-compose.yml (TELEOP_DDS_SETUP, the addresses .11/.12/.13 of its subnet). -->
+     tests; deploy/netns/run.sh writes its own copies of it, and so does each Fast DDS container of the
+     compose demos (deploy/docker/fastdds-profile.sh, the addresses .11/.12/.13 of its subnet). -->
 <dds>
   <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
     <transport_descriptors>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- Fast DDS on loopback only, the counterpart of loopback.xml for --transport fastdds
+<!-- Fast DDS on loopback only, the counterpart of loopback.xml for the option "transport fastdds"
      (docs/transport.md). The programs load this file themselves (TELEOP_FASTDDS_PROFILES, set
      by `teleop run`, scripts/lib.sh and the tests) and create their participant from the
      profile "teleop"; they refuse to start when Fast DDS would also read
@@ -12,7 +12,7 @@
        indices 0..60, as many as Cyclone's MaxAutoParticipantIndex 60 (the default 4 misses
        the fifth process on the machine);
      - maxMessageSize 65500, as Cyclone's MaxMessageSize.
-     The domain id is not here: it is the programs' --domain. -->
+     The domain id is not here: it is the programs' option "domain". -->
 <dds>
   <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
     <transport_descriptors>
