@@ -12,6 +12,9 @@
 #                    its leader and follower as --set K=V and to the channel as
 #                    --pair-set P:K=V (default: the transatlantic preset for pair 0, geo-satellite for pair 1,
 #                    the backward path with its own seed)
+#   TELEOP_LEADER_TRANSPORT, TELEOP_CHANNEL_TRANSPORT, TELEOP_FOLLOWER_TRANSPORT
+#                    as in docker-compose.yml: both leaders on the first, the channel on the
+#                    second, both followers on the third (cyclonedds by default)
 # The logs: channel.json/.csv in TELEOP_OUT, each pair's leader and follower in
 # TELEOP_OUT/pair-0/ and pair-1/ (what `teleop merge DIR --channel-json ... --pair P` reads).
 version: "2.4"
@@ -47,19 +50,27 @@ x-teleop: &teleop
       TELEOP_START_AT=$$(cat "$$TELEOP_START_FILE"); fi;
     TELEOP_ARGS: "${TELEOP_ARGS:-}"
     TELEOP_PAIR0_SETS: "${TELEOP_PAIR0_SETS:-delay.forward=@config/profiles/transatlantic.json delay.backward=@config/profiles/transatlantic.json delay.backward.seed=2}"
+    TELEOP_LEADER_TRANSPORT: "${TELEOP_LEADER_TRANSPORT:-cyclonedds}"
+    TELEOP_CHANNEL_TRANSPORT: "${TELEOP_CHANNEL_TRANSPORT:-cyclonedds}"
+    TELEOP_FOLLOWER_TRANSPORT: "${TELEOP_FOLLOWER_TRANSPORT:-cyclonedds}"
     TELEOP_PAIR1_SETS: "${TELEOP_PAIR1_SETS:-delay.forward=@config/profiles/geo-satellite.json delay.backward=@config/profiles/geo-satellite.json delay.backward.seed=2}"
   volumes:
     - ../config:/srv/teleop/config:ro
     - ./docker/cyclonedds.xml:/etc/teleop/cyclonedds.xml:ro
+    - ./docker/fastdds-profile.sh:/etc/teleop/fastdds-profile.sh:ro
     - "${TELEOP_OUT:-../out/docker}:/srv/teleop/out"
 
-# An endpoint of pair P: teleop-<role> ... --pair P --set K=V (each of TELEOP_PAIR<P>_SETS)
-#   --out out/pair-P. The channel: --pair 0 --pair 1 --pair-set P:K=V ... --out out.
+# An endpoint of pair P: teleop-<role> ... --pair P --transport T (TELEOP_<ROLE>_TRANSPORT)
+#   --set K=V (each of TELEOP_PAIR<P>_SETS) --out out/pair-P. The channel: --pair 0 --pair 1
+#   --pair-set P:K=V ... --out out.
 x-endpoint: &endpoint >-
   role=$$0; pair=$$1; eval "sets=\$$TELEOP_PAIR$${pair}_SETS"; set --;
   for kv in $$sets; do set -- "$$@" --set "$$kv"; done;
+  eval "TELEOP_TRANSPORT=\$$TELEOP_$$(echo "$$role" | tr a-z A-Z)_TRANSPORT";
+  . /etc/teleop/fastdds-profile.sh;
   mkdir -p out/pair-$$pair; eval "$$TELEOP_WAIT_START";
   exec teleop-$$role --config "$$TELEOP_CONFIG" --domain "$$TELEOP_DOMAIN" --pair $$pair
+  --transport "$$TELEOP_TRANSPORT"
   $${TELEOP_START_AT:+--start-at "$$TELEOP_START_AT"}
   $${TELEOP_DURATION:+--duration "$$TELEOP_DURATION"}
   --out out/pair-$$pair "$$@" $$TELEOP_ARGS
@@ -75,10 +86,11 @@ services:
       - -c
       - >-
         eval "$$TELEOP_WAIT_START"; set --;
+        TELEOP_TRANSPORT=$$TELEOP_CHANNEL_TRANSPORT; . /etc/teleop/fastdds-profile.sh;
         for kv in $$TELEOP_PAIR0_SETS; do set -- "$$@" --pair-set "0:$$kv"; done;
         for kv in $$TELEOP_PAIR1_SETS; do set -- "$$@" --pair-set "1:$$kv"; done;
         exec teleop-channel --config "$$TELEOP_CONFIG" --domain "$$TELEOP_DOMAIN"
-        --pair 0 --pair 1
+        --pair 0 --pair 1 --transport "$$TELEOP_TRANSPORT"
         $${TELEOP_START_AT:+--start-at "$$TELEOP_START_AT"}
         $${TELEOP_DURATION:+--duration "$$TELEOP_DURATION"}
         --out out "$$@" $$TELEOP_ARGS

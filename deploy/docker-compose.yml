@@ -30,9 +30,8 @@
 #                    each program's --transport, cyclonedds (default) or fastdds (demo
 #                    "mixed": fastdds, cyclonedds, fastdds); a program on fastdds reads
 #                    config/dds/fastdds-lan.xml filled in with the fixed addresses below
-#                    (TELEOP_DDS_SETUP). With TELEOP_SECURITY all three on one vendor (the
-#                    programs refuse a secure mix, docs/security.md); the demo "secure" runs
-#                    on cyclonedds.
+#                    (deploy/docker/fastdds-profile.sh). With TELEOP_SECURITY all three on
+#                    one vendor (the programs refuse a secure mix, docs/security.md).
 #   TELEOP_OUT       host folder for the logs         (default ../out/docker)
 #   TELEOP_UID, TELEOP_GID  owner of the log files    (default 0:0, root)
 #   Real time: TELEOP_RT_RUNTIME, TELEOP_CHANNEL_RT_RUNTIME  SCHED_FIFO budget of each
@@ -91,21 +90,11 @@ x-teleop: &teleop
     TELEOP_LEADER_TRANSPORT: "${TELEOP_LEADER_TRANSPORT:-cyclonedds}"
     TELEOP_CHANNEL_TRANSPORT: "${TELEOP_CHANNEL_TRANSPORT:-cyclonedds}"
     TELEOP_FOLLOWER_TRANSPORT: "${TELEOP_FOLLOWER_TRANSPORT:-cyclonedds}"
-    # For a program on fastdds (TELEOP_TRANSPORT, set by each command below): Fast DDS's
-    # profile is config/dds/fastdds-lan.xml filled in as on separate machines (docs/deploy.md,
-    # step 3): OWN_IP is this container's address (its hostname's line in /etc/hosts, which
-    # Docker writes), the peers are the fixed addresses .11, .12, .13 of the services below.
-    TELEOP_DDS_SETUP: >-
-      if [ "$$TELEOP_TRANSPORT" = fastdds ]; then
-      own=$$(awk -v h="$$(cat /etc/hostname)" '$$2 == h { print $$1; exit }' /etc/hosts);
-      [ -n "$$own" ] || { echo "no address of $$(cat /etc/hostname) in /etc/hosts" >&2; exit 3; };
-      sed -e "s/OWN_IP/$$own/" -e "s/LEADER_IP/$$TELEOP_SUBNET.11/"
-      -e "s/CHANNEL_IP/$$TELEOP_SUBNET.12/" -e "s/FOLLOWER_IP/$$TELEOP_SUBNET.13/"
-      config/dds/fastdds-lan.xml >/tmp/teleop-fastdds.xml || exit 3;
-      export TELEOP_FASTDDS_PROFILES=/tmp/teleop-fastdds.xml; fi;
   volumes:
     - ../config:/srv/teleop/config:ro
     - ./docker/cyclonedds.xml:/etc/teleop/cyclonedds.xml:ro
+    # For a program on fastdds: its Fast DDS profile, made at start (the file says how).
+    - ./docker/fastdds-profile.sh:/etc/teleop/fastdds-profile.sh:ro
     - "${TELEOP_OUT:-../out/docker}:/srv/teleop/out"
 
 # teleop-<role> --config FILE [--set K=V]... --domain N [--pair ID] [--transport T]
@@ -120,7 +109,7 @@ services:
       - -c
       - >-
         eval "$$TELEOP_WAIT_START";
-        TELEOP_TRANSPORT=$$TELEOP_LEADER_TRANSPORT; eval "$$TELEOP_DDS_SETUP";
+        TELEOP_TRANSPORT=$$TELEOP_LEADER_TRANSPORT; . /etc/teleop/fastdds-profile.sh;
         exec teleop-leader --config "$$TELEOP_CONFIG" --domain "$$TELEOP_DOMAIN" --pair 0
         --transport "$$TELEOP_TRANSPORT"
         $${TELEOP_START_AT:+--start-at "$$TELEOP_START_AT"}
@@ -141,7 +130,7 @@ services:
       - -c
       - >-
         eval "$$TELEOP_WAIT_START";
-        TELEOP_TRANSPORT=$$TELEOP_CHANNEL_TRANSPORT; eval "$$TELEOP_DDS_SETUP";
+        TELEOP_TRANSPORT=$$TELEOP_CHANNEL_TRANSPORT; . /etc/teleop/fastdds-profile.sh;
         exec teleop-channel --config "$$TELEOP_CONFIG" --domain "$$TELEOP_DOMAIN" --pair 0
         --transport "$$TELEOP_TRANSPORT"
         $${TELEOP_START_AT:+--start-at "$$TELEOP_START_AT"}
@@ -160,7 +149,7 @@ services:
       - -c
       - >-
         eval "$$TELEOP_WAIT_START";
-        TELEOP_TRANSPORT=$$TELEOP_FOLLOWER_TRANSPORT; eval "$$TELEOP_DDS_SETUP";
+        TELEOP_TRANSPORT=$$TELEOP_FOLLOWER_TRANSPORT; . /etc/teleop/fastdds-profile.sh;
         exec teleop-follower --config "$$TELEOP_CONFIG" --domain "$$TELEOP_DOMAIN" --pair 0
         --transport "$$TELEOP_TRANSPORT"
         $${TELEOP_START_AT:+--start-at "$$TELEOP_START_AT"}

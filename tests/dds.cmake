@@ -66,29 +66,28 @@ teleop_program_test(fault_suite_test LIBS teleop::util)
 
 # Three hosts on one machine (issue 4, item 3; docs/deploy.md): deploy/netns/run.sh puts the
 # three programs in network namespaces of their own, joined by a bridge, and runs the paper
-# scenario with constant 50 ms delays once with runtime.clock_sync synchronized and once with
-# none. It needs root and `ip netns`; without them it exits 77, which ctest reports as
-# skipped. Domain 64: the namespaces' network is isolated, the lock and RUN_SERIAL are for
-# the two cores, as for the loopback runtime tests. The script's own deadlines (about 50 s
-# per case at worst) stay inside the TIMEOUT, so it always gets to tear its network down.
-add_test(NAME runtime_netns_three_hosts
-  COMMAND ${PROJECT_SOURCE_DIR}/deploy/netns/run.sh --bin-dir ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
-    --config ${PROJECT_SOURCE_DIR}/config/paper.json --domain 64 --duration 4 --delay 0.05)
-set_tests_properties(runtime_netns_three_hosts PROPERTIES
-  SKIP_RETURN_CODE 77 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains TIMEOUT 240
-  LABELS "realtime;dds")
-
-# The three hosts with the vendors mixed on the wire (issue 12; docs/transport.md): leader and
-# follower on Fast DDS, the channel on Cyclone DDS, each with its own LAN profile. One case,
-# synchronized clocks; domain 66.
-if(TELEOP_WITH_FASTDDS)
-  add_test(NAME runtime_netns_three_hosts_mixed_vendors
+# scenario with constant 50 ms delays (4 s) on the given domain, with the given run.sh options.
+# It needs root and `ip netns`; without them it exits 77, which ctest reports as skipped. The
+# namespaces' network is isolated, the lock and RUN_SERIAL are for the two cores, as for the
+# loopback runtime tests. The script's own deadlines (about 50 s per case at worst) stay
+# inside the TIMEOUT, so it always gets to tear its network down.
+function(teleop_netns_test name domain)
+  add_test(NAME ${name}
     COMMAND ${PROJECT_SOURCE_DIR}/deploy/netns/run.sh --bin-dir ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
-      --config ${PROJECT_SOURCE_DIR}/config/paper.json --domain 66 --duration 4 --delay 0.05
-      --cases sync --transport fastdds:cyclonedds:fastdds)
-  set_tests_properties(runtime_netns_three_hosts_mixed_vendors PROPERTIES
+      --config ${PROJECT_SOURCE_DIR}/config/paper.json --domain ${domain} --duration 4
+      --delay 0.05 ${ARGN})
+  set_tests_properties(${name} PROPERTIES
     SKIP_RETURN_CODE 77 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains TIMEOUT 240
     LABELS "realtime;dds")
+endfunction()
+
+# Once with runtime.clock_sync synchronized and once with none; domain 64.
+teleop_netns_test(runtime_netns_three_hosts 64)
+# The vendors mixed on the wire (issue 12; docs/transport.md): leader and follower on Fast DDS,
+# the channel on Cyclone DDS, each with its own LAN profile. One case, synchronized clocks.
+if(TELEOP_WITH_FASTDDS)
+  teleop_netns_test(runtime_netns_three_hosts_mixed_vendors 66
+    --cases sync --transport fastdds:cyclonedds:fastdds)
 endif()
 
 # The installed package as another project uses it (issue 11; docs/architecture.md,
@@ -115,23 +114,10 @@ teleop_program_test(security_runtime_test LIBS teleop::security teleop::transpor
 
 # The same three hosts with DDS Security (issue 13, test 6): a PKI from `teleop pki init`, each
 # host with only its own key (`teleop pki export`; the rest hidden from its program by a tmpfs
-# in its mount namespace). One case, synchronized clocks; domain 65.
-add_test(NAME runtime_netns_three_hosts_secure
-  COMMAND ${PROJECT_SOURCE_DIR}/deploy/netns/run.sh --bin-dir ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
-    --config ${PROJECT_SOURCE_DIR}/config/paper.json --domain 65 --duration 4 --delay 0.05
-    --cases sync --secure)
-set_tests_properties(runtime_netns_three_hosts_secure PROPERTIES
-  SKIP_RETURN_CODE 77 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains TIMEOUT 240
-  LABELS "realtime;dds")
-
-# The same on Fast DDS (issue 12): the three hosts with DDS Security, all on Fast DDS with its LAN
-# profile and the same PKI files. Domain 67.
+# in its mount namespace). One case, synchronized clocks.
+teleop_netns_test(runtime_netns_three_hosts_secure 65 --cases sync --secure)
+# The same on Fast DDS (issue 12): all on Fast DDS with its LAN profile and the same PKI files.
 if(TELEOP_WITH_FASTDDS)
-  add_test(NAME runtime_netns_three_hosts_secure_fastdds
-    COMMAND ${PROJECT_SOURCE_DIR}/deploy/netns/run.sh --bin-dir ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
-      --config ${PROJECT_SOURCE_DIR}/config/paper.json --domain 67 --duration 4 --delay 0.05
-      --cases sync --secure --transport fastdds:fastdds:fastdds)
-  set_tests_properties(runtime_netns_three_hosts_secure_fastdds PROPERTIES
-    SKIP_RETURN_CODE 77 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains TIMEOUT 240
-    LABELS "realtime;dds")
+  teleop_netns_test(runtime_netns_three_hosts_secure_fastdds 67
+    --cases sync --secure --transport fastdds:fastdds:fastdds)
 endif()

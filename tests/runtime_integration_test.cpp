@@ -94,6 +94,10 @@ TEST_P(Equivalence, DistributedRunMatchesTeleopSim) {
       {"leader=cyclonedds,channel=fastdds,follower=cyclonedds",
        {{"leader", "cyclonedds"}, {"channel", "fastdds"}, {"follower", "cyclonedds"}}}};
   for (const auto& [role, t] : expected.at(transport)) EXPECT_EQ(rt["transport"][role], t) << role;
+  // Not secured: each program says so (null, not a missing key).
+  for (const char* role : {"leader", "channel", "follower"})
+    EXPECT_TRUE(rt["security"].contains(role) && rt["security"][role].is_null())
+        << role << "\n" << rt.dump();
   // Slow cross-vendor discovery still lets every program start at tick 0.
   for (const char* side : {"leader", "follower"})
     EXPECT_EQ(read_json(out + "/run/" + side + ".json")["first_tick"], 0) << side;

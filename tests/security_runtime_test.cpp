@@ -105,6 +105,11 @@ TEST_P(SecureRun, PaperScenarioMatchesTeleopSimWithin3Percent) {
   // Each program ran on the vendor it was given, and from the first tick.
   for (const char* role : {"leader", "channel", "follower"})
     EXPECT_EQ(rt["transport"][role], transport_of(transport, role)) << role;
+  // ... and secured, each as its own identity (<role>.json "security", merged).
+  for (const auto& [role, identity] : {std::pair<const char*, const char*>{"leader", "leader-0"},
+                                       {"channel", "channel"},
+                                       {"follower", "follower-0"}})
+    EXPECT_EQ(rt["security"][role], json({{"identity", identity}})) << role << "\n" << rt.dump();
   for (const char* side : {"leader", "follower"})
     EXPECT_EQ(read_json(out + "/run/" + side + ".json")["first_tick"], 0) << side;
   // The throw-away PKI is gone with the run.

@@ -178,6 +178,37 @@ TEST_F(DockerCompose, TwoPairsThroughOneChannel) {
   EXPECT_NE(r.output.find("config/profiles/geo-satellite.json"), std::string::npos) << r.output;
 }
 
+// Two pairs with a transport per role: both leaders take TELEOP_LEADER_TRANSPORT (the endpoint
+// command reads the variable of its own role, $0), the channel its own, and every program is
+// started with --transport after its Fast DDS profile was made.
+TEST_F(DockerCompose, TwoPairsChooseATransportPerRole) {
+  env_ = "TELEOP_LEADER_TRANSPORT=fastdds TELEOP_FOLLOWER_TRANSPORT=fastdds ";
+  const CommandResult r = config(kDeploy / "docker-compose.two-pairs.yml");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("TELEOP_LEADER_TRANSPORT: fastdds"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("TELEOP_CHANNEL_TRANSPORT: cyclonedds"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("TELEOP_FOLLOWER_TRANSPORT: fastdds"), std::string::npos) << r.output;
+  // `config` folds long commands over lines: compare with the white space collapsed.
+  const std::string text = std::regex_replace(r.output, std::regex("\\s+"), " ");
+  const auto count = [&](const std::string& what) {
+    std::size_t n = 0;
+    for (std::size_t p = text.find(what); p != std::string::npos; p = text.find(what, p + 1)) ++n;
+    return n;
+  };
+  EXPECT_EQ(count("eval \"TELEOP_TRANSPORT=\\$$TELEOP_$$(echo \"$$role\" | tr a-z A-Z)_TRANSPORT\"; "
+                  ". /etc/teleop/fastdds-profile.sh; mkdir -p out/pair-$$pair; "),
+            4u)
+      << "the four endpoint services\n" << text;
+  EXPECT_EQ(count("exec teleop-$$role --config \"$$TELEOP_CONFIG\" --domain \"$$TELEOP_DOMAIN\" "
+                  "--pair $$pair --transport \"$$TELEOP_TRANSPORT\""),
+            4u)
+      << text;
+  EXPECT_EQ(count("TELEOP_TRANSPORT=$$TELEOP_CHANNEL_TRANSPORT; . /etc/teleop/fastdds-profile.sh;"), 1u)
+      << text;
+  EXPECT_EQ(count("--pair 0 --pair 1 --transport \"$$TELEOP_TRANSPORT\""), 1u) << text;
+  EXPECT_EQ(count("fastdds-profile.sh:/etc/teleop/fastdds-profile.sh:ro"), 5u) << text;
+}
+
 // The secure demo: each service mounts one identity folder, its own, and nothing of the PKI.
 TEST_F(DockerCompose, SecureDemoMountsOnlyEachServicesOwnIdentity) {
   const CommandResult r = config(kDeploy / "docker-compose.yml", kDeploy / "docker-compose.secure.yml");
@@ -219,6 +250,12 @@ TEST_F(DockerCompose, EachServiceChoosesItsTransport) {
     return r.output.substr(at, end == std::string::npos ? std::string::npos : end - at);
   };
   const std::string xml = read(fs::path(TELEOP_SOURCE_DIR) / "config" / "dds" / "fastdds-lan.xml");
+  const std::string profile = read(kDeploy / "docker" / "fastdds-profile.sh");
+  EXPECT_NE(profile.find("config/dds/fastdds-lan.xml >/tmp/teleop-fastdds.xml"), std::string::npos)
+      << profile;
+  EXPECT_NE(profile.find("export TELEOP_FASTDDS_PROFILES=/tmp/teleop-fastdds.xml"),
+            std::string::npos)
+      << profile;
   EXPECT_NE(xml.find("<address>OWN_IP</address>"), std::string::npos) << xml;
   for (const auto& [role, placeholder, suffix] :
        {std::tuple<const char*, const char*, const char*>{"leader", "LEADER_IP", ".11"},
@@ -228,18 +265,25 @@ TEST_F(DockerCompose, EachServiceChoosesItsTransport) {
     ASSERT_FALSE(text.empty()) << role << "\n" << r.output;
     std::string upper(role);
     for (char& c : upper) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
-    const std::size_t chosen = text.find("TELEOP_TRANSPORT=$$TELEOP_" + upper + "_TRANSPORT;");
-    const std::size_t exec = text.find(std::string("exec teleop-") + role + " ");
-    const std::size_t option = text.find("--transport \"$$TELEOP_TRANSPORT\"");
-    EXPECT_TRUE(chosen != std::string::npos && exec != std::string::npos &&
-                option != std::string::npos && chosen < exec && exec < option)
+    // `config` folds long commands over lines: the order checked with white space collapsed.
+    const std::string command = std::regex_replace(text, std::regex("\\s+"), " ");
+    const std::size_t chosen = command.find("TELEOP_TRANSPORT=$$TELEOP_" + upper + "_TRANSPORT;");
+    const std::size_t made = command.find(". /etc/teleop/fastdds-profile.sh;");
+    const std::size_t exec = command.find(std::string("exec teleop-") + role + " ");
+    const std::size_t option = command.find("--transport \"$$TELEOP_TRANSPORT\"");
+    EXPECT_TRUE(chosen != std::string::npos && made != std::string::npos &&
+                exec != std::string::npos && option != std::string::npos && chosen < made &&
+                made < exec && exec < option)
+        << role << "\n" << text;
+    EXPECT_NE(text.find("fastdds-profile.sh:/etc/teleop/fastdds-profile.sh:ro"),
+              std::string::npos)
         << role << "\n" << text;
     // The Fast DDS profile's peer placeholder of this role is this service's fixed address.
     EXPECT_NE(xml.find(std::string("<address>") + placeholder + "</address>"), std::string::npos)
         << placeholder;
-    EXPECT_NE(text.find(std::string("s/") + placeholder + "/$$TELEOP_SUBNET" + suffix + "/"),
+    EXPECT_NE(profile.find(std::string("s/") + placeholder + "/$TELEOP_SUBNET" + suffix + "/"),
               std::string::npos)
-        << placeholder << "\n" << text;
+        << placeholder << "\n" << profile;
     EXPECT_NE(text.find(std::string("ipv4_address: 172.28.0") + suffix + "\n"), std::string::npos)
         << role << " is not at " << suffix << "\n" << text;
   }

@@ -68,6 +68,7 @@ COPY --from=build /opt/teleop /opt/teleop
 # working folder's config/ in any case.
 COPY config /opt/teleop/config
 COPY deploy/docker/cyclonedds.xml /etc/teleop/cyclonedds.xml
+COPY deploy/docker/fastdds-profile.sh /etc/teleop/fastdds-profile.sh
 ENV PATH=/opt/teleop/bin:$PATH \
     CYCLONEDDS_URI=file:///etc/teleop/cyclonedds.xml
 WORKDIR /srv/teleop

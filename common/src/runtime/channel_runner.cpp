@@ -414,6 +414,9 @@ int run_channel(const ProgramOptions& o, const config::Scenario& sc,
   j["role"] = "channel";
   j["transport"] = o.transport;
   j["transport_config"] = transport::transport_config(o.transport);
+  j["security"] = security_json(security_dir(o.security, sc.security.dir).empty()
+                                    ? std::string()
+                                    : std::string(security::kChannelIdentity));
   j["pairs"] = core.pairs();
   j["duration_s"] = static_cast<double>(stopped - relay.t0_mono_ns) * 1e-9;
   j["requested_duration_s"] = o.duration;

@@ -471,6 +471,7 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
   j["role"] = role;
   j["transport"] = o.transport;
   j["transport_config"] = transport::transport_config(o.transport);
+  j["security"] = security_json(o.security_identity);
   j["pair"] = o.pair;
   j["session"] = std::to_string(tx.session);  // a string: JSON numbers lose 64-bit ids
   j["controller"] = type;
@@ -570,13 +571,15 @@ int endpoint_main(int argc, char** argv, control::Role role) {
   if (!load_program_scenario(program.c_str(), po, s)) return kExitUsage;
   if (!check_transport(program.c_str(), po.transport)) return kExitUsage;
   const std::uint32_t pair = po.pairs.front();
+  const std::string pki = security_dir(po.security, s.security.dir);
+  const std::string identity =
+      is_leader ? security::leader_identity(pair) : security::follower_identity(pair);
   std::shared_ptr<transport::Bus> bus = make_program_bus(
-      program.c_str(), po.transport, security_dir(po.security, s.security.dir), po.domain,
-      s.runtime.history_depth,
-      is_leader ? security::leader_identity(pair) : security::follower_identity(pair),
+      program.c_str(), po.transport, pki, po.domain, s.runtime.history_depth, identity,
       is_leader ? security::leader_access(pair) : security::follower_access(pair));
   if (!bus) return kExitDds;
   EndpointRunOptions o;
+  if (!pki.empty()) o.security_identity = identity;
   o.role = role;
   o.pair = po.pairs.front();
   o.start_at_ns = po.start_at_ns;

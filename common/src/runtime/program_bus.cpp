@@ -1,6 +1,7 @@
 #include "teleop/runtime/program_bus.hpp"
 
 #include <iostream>
+#include <nlohmann/json.hpp>
 
 namespace teleop::runtime {
 
@@ -21,6 +22,9 @@ std::unique_ptr<transport::Bus> make_program_bus(const char* program, const std:
     }
     bo.security = {f.identity_ca,    f.identity_certificate, f.private_key,
                    f.permissions_ca, f.governance,           f.permissions};
+    // Always, --quiet or not: the logs of a run say whether it was secured, and as whom.
+    std::cerr << program << ": DDS Security on, identity " << identity << " (" << security_dir
+              << ")\n";
   }
   try {
     return transport::make_bus(transport, bo);
@@ -28,6 +32,11 @@ std::unique_ptr<transport::Bus> make_program_bus(const char* program, const std:
     std::cerr << program << ": " << e.what() << "\n";
     return nullptr;
   }
+}
+
+nlohmann::json security_json(const std::string& identity) {
+  if (identity.empty()) return nullptr;
+  return {{"identity", identity}};
 }
 
 }  // namespace teleop::runtime

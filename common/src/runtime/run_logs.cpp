@@ -464,9 +464,10 @@ json runtime_summary_json(const std::string& leader_json, const std::string& fol
     }
   }
   rt["channel"] = channel;
-  // Which DDS implementation each program ran on (docs/transport.md); missing files were
-  // warned about above.
+  // Which DDS implementation each program ran on (docs/transport.md), and with which DDS
+  // Security identity (null: none; docs/security.md); missing files were warned about above.
   json transports = json::object();
+  json security = json::object();
   std::vector<std::string> again;
   for (const auto& [role, file] :
        {std::pair<const char*, const std::string&>{"leader", leader_json},
@@ -475,8 +476,12 @@ json runtime_summary_json(const std::string& leader_json, const std::string& fol
     const json f = read_json_file(file, again);
     if (f.is_object() && f.contains("transport") && f["transport"].is_string())
       transports[role] = f["transport"];
+    if (f.is_object() && f.contains("security") &&
+        (f["security"].is_null() || f["security"].is_object()))
+      security[role] = f["security"];
   }
   rt["transport"] = transports;
+  rt["security"] = security;
   return rt;
 }
 

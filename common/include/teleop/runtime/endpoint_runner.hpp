@@ -27,6 +27,7 @@ struct EndpointRunOptions {
   int rx_priority = 80;  // of Cyclone's receive threads (receive_priority()), 0 = none
   int spin_us = 0;       // wake spin_us early and busy-wait to the deadline
   std::string transport = "cyclonedds";  // the bus's transport, for the logs and <role>.json
+  std::string security_identity;  // the bus's DDS Security identity ("" = none), for <role>.json
 };
 
 /// Runs one endpoint until the duration is over or *stop is set; writes the CSV (every

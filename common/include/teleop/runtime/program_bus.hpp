@@ -5,6 +5,7 @@
 // one is reported in plain words instead of Cyclone's bare refusal.
 
 #include <memory>
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,10 @@ std::unique_ptr<transport::Bus> make_program_bus(const char* program, const std:
                                                  const std::string& security_dir, int domain,
                                                  int history_depth, const std::string& identity,
                                                  const std::vector<security::TopicAccess>& needed);
+
+/// <role>.json "security": {"identity": ID} for a bus made with DDS Security as ID, null for
+/// "" (a plain bus). teleop merge copies each program's into summary.json runtime.security.
+nlohmann::json security_json(const std::string& identity);
 
 /// --security DIR if given, else the scenario's security.dir ("" = no security).
 inline std::string security_dir(const std::string& option, const std::string& config_dir) {
