@@ -49,7 +49,9 @@ Options:
   --track-tol F      allowed relative deviation of the rms tracking errors from
                      \`teleop sim\` of the same scenario (default: 0.03)
   --cases LIST       comma-separated subset of sync,none (default: sync,none)
-  --lead S           --start-at this many seconds after launch (default: 3)
+  --lead S           --start-at this many seconds after launch (default: 3, and 6 when a
+                     host is on Fast DDS: its secure discovery across the namespaces took
+                     3.02 s once, docs/results.md)
   --secure           DDS Security: each host holds only its own key (docs/security.md)
   --transport L:C:F  the DDS implementation of leader:channel:follower, each cyclonedds or
                      fastdds (default cyclonedds:cyclonedds:cyclonedds; docs/transport.md);
@@ -72,7 +74,7 @@ SUBNET=10.213.0
 TOL=0.005
 TRACK_TOL=0.03
 CASES="sync,none"
-LEAD=3
+LEAD=
 MATCH_TIMEOUT=15
 SECURE=0
 TRANSPORT=cyclonedds:cyclonedds:cyclonedds
@@ -110,6 +112,9 @@ IFS=: read -r TRANSPORT_OF[leader] TRANSPORT_OF[channel] TRANSPORT_OF[follower] 
 [[ $SECURE -eq 0 || ${TRANSPORT_OF[leader]} == "${TRANSPORT_OF[channel]}" && ${TRANSPORT_OF[channel]} == "${TRANSPORT_OF[follower]}" ]] ||
   die_usage "--secure: DDS Security needs the three programs on one vendor (--transport $TRANSPORT; docs/security.md, \"Interoperability\")"
 [[ $DOMAIN =~ ^[0-9]+$ ]] && [ "$DOMAIN" -le 230 ] || die_usage "--domain must be 0..230"
+# Fast DDS is slower to discover (docs/transport.md), with DDS Security the more so: an
+# all-Fast DDS secure run matched 3.023 s after launch, 23 ms late for a 3 s lead.
+if [ -z "$LEAD" ]; then LEAD=3; [[ $TRANSPORT == *fastdds* ]] && LEAD=6; fi
 for v in DURATION DELAY TOL TRACK_TOL LEAD; do is_num "${!v}" || die_usage "bad number for $v: ${!v}"; done
 [[ $SUBNET =~ ^[0-9]{1,3}\.[0-9]{1,3}\.[0-9]{1,3}$ ]] || die_usage "--subnet must look like 10.213.0"
 IFS=, read -r -a CASE_LIST <<<"$CASES"
