@@ -178,6 +178,14 @@ TEST_F(DockerCompose, TwoPairsThroughOneChannel) {
   EXPECT_NE(r.output.find("config/profiles/geo-satellite.json"), std::string::npos) << r.output;
 }
 
+/// The interpolated `config` of a compose file given TELEOP_LEADER_TRANSPORT=fastdds and
+/// TELEOP_FOLLOWER_TRANSPORT=fastdds: those two, and the channel on its default, cyclonedds.
+void expect_fast_endpoints_cyclone_channel(const std::string& output) {
+  EXPECT_NE(output.find("TELEOP_LEADER_TRANSPORT: fastdds"), std::string::npos) << output;
+  EXPECT_NE(output.find("TELEOP_CHANNEL_TRANSPORT: cyclonedds"), std::string::npos) << output;
+  EXPECT_NE(output.find("TELEOP_FOLLOWER_TRANSPORT: fastdds"), std::string::npos) << output;
+}
+
 // Two pairs with a transport per role: both leaders take TELEOP_LEADER_TRANSPORT (the endpoint
 // command reads the variable of its own role, $0), the channel its own, and every program is
 // started with --transport after its Fast DDS profile was made.
@@ -185,9 +193,7 @@ TEST_F(DockerCompose, TwoPairsChooseATransportPerRole) {
   env_ = "TELEOP_LEADER_TRANSPORT=fastdds TELEOP_FOLLOWER_TRANSPORT=fastdds ";
   const CommandResult r = config(kDeploy / "docker-compose.two-pairs.yml");
   ASSERT_EQ(r.code, 0) << r.output;
-  EXPECT_NE(r.output.find("TELEOP_LEADER_TRANSPORT: fastdds"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("TELEOP_CHANNEL_TRANSPORT: cyclonedds"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("TELEOP_FOLLOWER_TRANSPORT: fastdds"), std::string::npos) << r.output;
+  expect_fast_endpoints_cyclone_channel(r.output);
   // `config` folds long commands over lines: compare with the white space collapsed.
   const std::string text = std::regex_replace(r.output, std::regex("\\s+"), " ");
   const auto count = [&](const std::string& what) {
@@ -239,9 +245,7 @@ TEST_F(DockerCompose, EachServiceChoosesItsTransport) {
   env_ = "TELEOP_LEADER_TRANSPORT=fastdds TELEOP_FOLLOWER_TRANSPORT=fastdds ";
   const CommandResult r = config(kDeploy / "docker-compose.yml");
   ASSERT_EQ(r.code, 0) << r.output;
-  EXPECT_NE(r.output.find("TELEOP_LEADER_TRANSPORT: fastdds"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("TELEOP_CHANNEL_TRANSPORT: cyclonedds"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("TELEOP_FOLLOWER_TRANSPORT: fastdds"), std::string::npos) << r.output;
+  expect_fast_endpoints_cyclone_channel(r.output);
   // Each service's part of the output (services are printed in order, each "  NAME:").
   auto service_text = [&](const std::string& service) {
     const std::size_t at = r.output.find("\n  " + service + ":\n");

@@ -22,12 +22,15 @@ std::unique_ptr<transport::Bus> make_program_bus(const char* program, const std:
     }
     bo.security = {f.identity_ca,    f.identity_certificate, f.private_key,
                    f.permissions_ca, f.governance,           f.permissions};
-    // Always, --quiet or not: the logs of a run say whether it was secured, and as whom.
-    std::cerr << program << ": DDS Security on, identity " << identity << " (" << security_dir
-              << ")\n";
   }
   try {
-    return transport::make_bus(transport, bo);
+    std::unique_ptr<transport::Bus> bus = transport::make_bus(transport, bo);
+    // Always, --quiet or not: the logs of a run say whether it was secured, and as whom (once
+    // the participant exists with those credentials, not before).
+    if (!security_dir.empty())
+      std::cerr << program << ": DDS Security on, identity " << identity << " (" << security_dir
+                << ")\n";
+    return bus;
   } catch (const transport::DdsError& e) {
     std::cerr << program << ": " << e.what() << "\n";
     return nullptr;
