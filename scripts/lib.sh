@@ -15,6 +15,7 @@ TELEOP_PACKAGES=(
   libssl-dev openssl  # DDS Security: libcrypto for teleop pki and the credential checks (docs/security.md)
   gnuplot-nox
   python3  # scripts/check-citations (ctest citations)
+  universal-ctags  # scripts/check-function-lengths (ctest function_lengths)
   docker-compose  # tests/test_deploy.cpp validates deploy/docker-compose.yml with it
   liborocos-kdl-dev libkdl-parser-dev liburdfdom-dev  # spatial arms from URDF (docs/models.md §8)
 )

@@ -21,3 +21,15 @@ add_test(NAME xml_well_formed
     ${teleop_xml_files})
 set_tests_properties(xml_well_formed PROPERTIES TIMEOUT 60 LABELS docs
   PASS_REGULAR_EXPRESSION "^[1-9][0-9]* files")
+
+# No function outside tests over 80 lines unless docs/architecture.md names it ("Functions
+# over 80 lines"), and a named one does not grow (scripts/check-function-lengths; Universal
+# Ctags gives the line ranges). Its self-test plants each kind of problem in a scratch tree.
+find_program(TELEOP_CTAGS ctags REQUIRED)
+add_test(NAME function_lengths
+  COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check-function-lengths
+          --root ${PROJECT_SOURCE_DIR})
+add_test(NAME function_lengths_self_test
+  COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check-function-lengths --self-test)
+set_tests_properties(function_lengths function_lengths_self_test PROPERTIES TIMEOUT 120 LABELS docs
+  PASS_REGULAR_EXPRESSION " 0 problem\\(s\\)|self-test: [1-9]")
