@@ -19,26 +19,7 @@ if grep -l "no DDS receive thread found" "$OUT"/relay/*.log; then
   exit 1
 fi
 REFUSED=$(grep -h -m1 "refused for the DDS receive threads" "$OUT"/relay/*.log | head -1 || true)
-python3 - "$OUT/results.json" <<'PY'
-import json, sys
-r = json.load(open(sys.argv[1]))
-def need(cond, what):
-    if not cond:
-        sys.exit(f"runtime_bench smoke: {what}")
-row = r["table"][0]
-need(row["pairs"] == 1, "no 1-pair row")
-for k in ("p50", "p99", "p999", "max"):
-    need(row["jitter_worst_us"][k] >= 0, f"jitter {k}")
-need(row["release_worst_us"]["p99"] >= 0, "release error p99")
-need(row["latency_p50_us"] > 0, "latency p50")
-d = r["ddsperf"]["rate1k"]
-need(d and abs(d["rtt_p50_us"] - 2 * d["printed_half_rtt_p50_us"]) < 1e-9,
-     "ddsperf round trip is not twice the printed half round trip")
-p = r["relay_probe_us"]
-need(p and p["samples"] >= 1000 and 0 < p["p50_us"] <= p["p99_us"] <= p["max_us"], "relay probe figures")
-need(r["runs"]["zero"]["1"] is not None, "zero-delay run")
-print("runtime_bench smoke: ok")
-PY
+python3 "$ROOT/bench/check_results.py" "$OUT/results.json"
 if [ -n "$REFUSED" ]; then
   echo "runtime_bench smoke: skipped: SCHED_FIFO is refused here ($REFUSED); every figure was" \
        "checked, the real-time receive threads could not be"

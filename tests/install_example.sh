@@ -18,6 +18,7 @@ mkdir -p "$WORK"
 PREFIX=$WORK/prefix
 EX=$WORK/example
 EXSRC=$SRC/examples/custom_controller
+CHECKS=$SRC/tests/install_example_checks.py
 CMAKE=${CMAKE:-cmake}  # ctest passes the cmake that configured the build
 FAILS=0
 fail() { echo "FAIL: $*"; FAILS=$((FAILS + 1)); }
@@ -61,31 +62,7 @@ run "$WORK/sim.log" "$T" sim "$CFG" --plugin "$PLUGIN" --controller p_d,spring -
   "${TRI[@]}" --quiet --out "$WORK/sim"
 run "$WORK/sim20.log" "$T" sim "$CFG" --plugin "$PLUGIN" --controller spring --duration 4 \
   "${TRI[@]}" --set 'controller.spring={"stiffness": 20}' --quiet --out "$WORK/sim20"
-python3 - "$WORK" <<'PY' || FAILS=$((FAILS + 1))
-import json, math, sys
-w = sys.argv[1]
-s = json.load(open(w + "/sim/summary.json"))
-s20 = json.load(open(w + "/sim20/summary.json"))
-sc = json.load(open(w + "/sim/scenario.json"))
-bad = []
-c = s["controllers"]
-if set(c) != {"p_d", "spring"}: bad.append("controllers %s" % sorted(c))
-else:
-    for k, v in c["p_d"].items():
-        if k != "wall_time_s" and v != c["spring"][k]:
-            bad.append("spring %s %r != p_d %r" % (k, c["spring"][k], v))
-    r = s20["controllers"]["spring"]["rms_tracking_error"]
-    if not (math.isfinite(r) and abs(r - c["spring"]["rms_tracking_error"]) > 1e-3):
-        bad.append("stiffness 20 gives rms %r, the default %r" % (r, c["spring"]["rms_tracking_error"]))
-st = s["stability"]["spring"]["forward"]
-if st["satisfied"] or "no bound" not in st.get("reason", "") or st["d_max"] != 0.25:
-    bad.append("stability.spring.forward %r" % st)
-if sc["delay"]["forward"]["type"] != "triangle": bad.append("scenario delay %r" % sc["delay"])
-for b in bad: print("FAIL: teleop sim:", b)
-print("ok: spring == p_d at stiffness = kb; rms %.6f (default) vs %.6f (stiffness 20)" %
-      (c["spring"]["rms_tracking_error"], s20["controllers"]["spring"]["rms_tracking_error"]))
-sys.exit(1 if bad else 0)
-PY
+python3 "$CHECKS" sim "$WORK" || FAILS=$((FAILS + 1))
 
 step "errors: an unknown type without the plugin, a bad parameter, a missing plugin (exit 2)"
 expect_2() {  # expect_2 WHAT PATTERN command...
@@ -111,7 +88,7 @@ grep -q "spring .*FAILS: Theorem 1 gives no bound" <<<"$out" || fail "teleop che
 step "the linked program spring_sim (teleop::core) agrees with teleop sim"
 out=$("$EX/spring_sim" "$CFG" duration=4 "delay.forward=@$EXSRC/triangle.json" \
       "delay.backward=@$EXSRC/triangle.json" 2>&1) || fail "spring_sim: $out"
-want=$(python3 -c 'import json,sys; print("%.6f" % json.load(open(sys.argv[1]))["controllers"]["spring"]["rms_tracking_error"])' "$WORK/sim/summary.json")
+want=$(python3 "$CHECKS" rms "$WORK")
 grep -q "rms_tracking_error $want rad" <<<"$out" || fail "spring_sim says '$out', teleop sim $want"
 
 step "teleop run --plugin: the three installed programs with the plugin's types over DDS"
@@ -122,25 +99,7 @@ unset CYCLONEDDS_URI  # the installed teleop run must find <prefix>/share/teleop
   { fail "teleop run exited $?:"; tail -30 "$WORK/run.log"; }
 grep -q "DDS domain $DOMAIN, file://$PREFIX/share/teleop/config/dds/loopback.xml" "$WORK/run.log" ||
   fail "teleop run did not use the installed loopback.xml on domain $DOMAIN: $(head -3 "$WORK/run.log")"
-python3 - "$WORK" <<'PY' || FAILS=$((FAILS + 1))
-import json, sys
-w = sys.argv[1]
-try:
-    run = json.load(open(w + "/run/summary.json"))
-    lead = json.load(open(w + "/run/leader.json"))
-except Exception as e:
-    print("FAIL: teleop run: no results:", e); sys.exit(1)
-sim = json.load(open(w + "/sim/summary.json"))["controllers"]["spring"]
-bad = []
-if list(run["controllers"]) != ["spring"]: bad.append("controllers %s" % list(run["controllers"]))
-if lead.get("controller") != "spring": bad.append("leader.json controller %r" % lead.get("controller"))
-r, s = run["controllers"]["spring"]["rms_tracking_error"], sim["rms_tracking_error"]
-# The distributed run equals the batch run (docs/runtime.md); 3 %, as the paper-run test.
-if not abs(r - s) <= 0.03 * s: bad.append("rms_tracking_error %.6f vs teleop sim %.6f" % (r, s))
-for b in bad: print("FAIL: teleop run:", b)
-print("ok: teleop run spring rms %.6f, teleop sim %.6f" % (r, s))
-sys.exit(1 if bad else 0)
-PY
+python3 "$CHECKS" run "$WORK" || FAILS=$((FAILS + 1))
 
 if [ "$FAILS" -eq 0 ]; then echo PASS; exit 0; fi
 echo "FAIL: $FAILS check(s) failed (files in $WORK)"
