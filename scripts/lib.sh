@@ -6,7 +6,7 @@ set -euo pipefail
 TELEOP_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 TELEOP_BUILD="${TELEOP_BUILD:-$TELEOP_ROOT/build}"
 
-# Debian 12 packages the project builds and runs with (README "Dependencies").
+# Debian 12 packages the project builds and runs with (docs/usage.md, "Dependencies").
 TELEOP_PACKAGES=(
   build-essential cmake pkg-config
   libeigen3-dev nlohmann-json3-dev libcli11-dev
