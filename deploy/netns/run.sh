@@ -258,45 +258,17 @@ for r in "${ROLES[@]}"; do
   printf '  %-9s %-28s veth-%-9s %s/24\n' "$r" "${NS[$r]}" "$r" "${ADDR[$r]}"
 done
 
-# ---- Cyclone DDS configuration per host ------------------------------------------------
+# ---- DDS configuration per host: the LAN templates of docs/deploy.md, filled in ----------
+# config/dds/lan.xml (Cyclone) and config/dds/fastdds-lan.xml (Fast DDS) as a machine of its
+# own would use them: bound to the host's veth, unicast discovery to the three addresses.
+fill_dds_template() {  # fill_dds_template ROLE TEMPLATE OUT
+  sed -e "s/IFACE/veth-$1/g" -e "s/OWN_IP/${ADDR[$1]}/g" -e "s/LEADER_IP/${ADDR[leader]}/g" \
+    -e "s/CHANNEL_IP/${ADDR[channel]}/g" -e "s/FOLLOWER_IP/${ADDR[follower]}/g" "$2" >"$3"
+}
 mkdir -p "$OUT/dds"
 for r in "${ROLES[@]}"; do
-  cat >"$OUT/dds/$r.xml" <<EOF
-<?xml version="1.0" encoding="UTF-8"?>
-<!-- Written by deploy/netns/run.sh for the $r host (namespace ${NS[$r]}): bound to its veth,
-     multicast off, unicast discovery to the three hosts' addresses on the bridge. -->
-<CycloneDDS xmlns="https://cdds.io/config">
-  <Domain Id="any">
-    <General>
-      <Interfaces>
-        <NetworkInterface name="veth-$r"/>
-      </Interfaces>
-      <AllowMulticast>false</AllowMulticast>
-      <MaxMessageSize>65500B</MaxMessageSize>
-    </General>
-    <Discovery>
-      <ParticipantIndex>auto</ParticipantIndex>
-      <MaxAutoParticipantIndex>9</MaxAutoParticipantIndex>
-      <Peers>
-        <Peer address="${ADDR[leader]}"/>
-        <Peer address="${ADDR[channel]}"/>
-        <Peer address="${ADDR[follower]}"/>
-      </Peers>
-    </Discovery>
-    <Tracing>
-      <Verbosity>warning</Verbosity>
-      <OutputFile>stderr</OutputFile>
-    </Tracing>
-  </Domain>
-</CycloneDDS>
-EOF
-done
-
-# ---- Fast DDS profile per host (--transport): config/dds/fastdds-lan.xml, filled in --------
-for r in "${ROLES[@]}"; do
-  sed -e "s/OWN_IP/${ADDR[$r]}/g" -e "s/LEADER_IP/${ADDR[leader]}/g" \
-    -e "s/CHANNEL_IP/${ADDR[channel]}/g" -e "s/FOLLOWER_IP/${ADDR[follower]}/g" \
-    "$REPO/config/dds/fastdds-lan.xml" >"$OUT/dds/$r-fastdds.xml"
+  fill_dds_template "$r" "$REPO/config/dds/lan.xml" "$OUT/dds/$r.xml"
+  fill_dds_template "$r" "$REPO/config/dds/fastdds-lan.xml" "$OUT/dds/$r-fastdds.xml"
 done
 echo "transports: leader ${TRANSPORT_OF[leader]}, channel ${TRANSPORT_OF[channel]}, follower ${TRANSPORT_OF[follower]}"
 
@@ -329,24 +301,8 @@ in_host() {
     sh "$@"
 }
 
-# ---- helpers: JSON and CSV reading without jq ------------------------------------------
-# Flattens a pretty-printed JSON file (one key per line, as nlohmann::json::dump(n) writes
-# it) into "a.b.c<TAB>value" lines; string values without their quotes.
-jflat() {
-  awk '
-    { line = $0; sub(/^[ \t]+/, "", line); sub(/[ \t\r]+$/, "", line) }
-    line ~ /^[}\]],?$/ { if (d > 0) d--; next }
-    line == "{" || line == "[" { stack[++d] = ""; next }
-    match(line, /^"[^"]*": /) {
-      key = substr(line, 2, RLENGTH - 4); val = substr(line, RLENGTH + 1)
-      if (val == "{" || val == "[") { stack[++d] = key; next }
-      sub(/,$/, "", val)
-      if (val ~ /^".*"$/) val = substr(val, 2, length(val) - 2)
-      p = ""; for (i = 1; i <= d; i++) if (stack[i] != "") p = p stack[i] "."
-      print p key "\t" val
-    }' "$1" 2>/dev/null
-}
-jget() { jflat "$1" | awk -F'\t' -v k="$2" '$1 == k { print $2; exit }'; }
+# ---- helpers: JSON values through scripts/json-get, float tests ---------------------------
+jget() { python3 "$REPO/scripts/json-get" "$1" "$2" 2>/dev/null; }
 
 # Float tests via awk: fcmp EXPR (e.g. "0.05 < 0.1") → status 0 if true.
 fcmp() { awk "BEGIN { exit !($*) }"; }
