@@ -65,6 +65,13 @@ target_compile_definitions(test_registry PRIVATE
 teleop_test(test_cli LIBS nlohmann_json::nlohmann_json PROGRAMS teleop)
 # DDS Security's PKI without DDS (issue 13): make, check, spoil.
 teleop_test(test_pki LIBS teleop::security teleop::config PROGRAMS teleop)
+# The mode of every file and directory at the moment it is created (issue 22), by LD_PRELOAD.
+add_library(create_mode_probe MODULE ${CMAKE_CURRENT_SOURCE_DIR}/create_mode_probe.cpp)
+target_link_libraries(create_mode_probe PRIVATE ${CMAKE_DL_LIBS})
+set_target_properties(create_mode_probe PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+add_dependencies(test_pki create_mode_probe)
+target_compile_definitions(test_pki PRIVATE
+  TELEOP_CREATE_PROBE="$<TARGET_FILE:create_mode_probe>")
 teleop_test(test_report LIBS nlohmann_json::nlohmann_json PROGRAMS teleop)
 teleop_test(test_deploy LIBS nlohmann_json::nlohmann_json PROGRAMS ${TELEOP_ALL_PROGRAMS})
 teleop_test(test_threads LIBS teleop::runtime)

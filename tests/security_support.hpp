@@ -34,6 +34,9 @@ inline const std::vector<BadCredential>& bad_credentials() {
       {"permissions_miss_a_topic", "leader-0.permissions.p7s",
        "does not grant what the program needs: subscribe teleop/follower/state/delayed in "
        "partition teleop-pair-0"},
+      // Refused as OpenSSH refuses such a key (docs/security.md, "Key hygiene").
+      {"key_readable_by_others", "leader-0.key.pem",
+       "the private key is accessible by others (mode 0644); refused"},
   };
   return cases;
 }
@@ -82,6 +85,9 @@ inline void make_bad_pki(const std::string& dir, const std::string& other,
     spit(d / "leader-0.permissions.p7s",
          sec::smime_sign(slurp(d / "leader-0.permissions.xml"), (o / "permissions_ca.pem").string(),
                          (o / "ca" / "permissions_ca.key.pem").string()));
+  } else if (name == "key_readable_by_others") {
+    fs::permissions(d / "leader-0.key.pem", fs::perms::owner_read | fs::perms::owner_write |
+                                                fs::perms::group_read | fs::perms::others_read);
   } else if (name == "permissions_miss_a_topic") {
     std::vector<sec::TopicAccess> a = sec::leader_access(0);
     a.erase(a.begin() + 1);  // subscribe teleop/follower/state/delayed

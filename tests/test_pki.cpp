@@ -2,9 +2,11 @@
 // writes passes `teleop pki check`, each program's permissions are exactly what it uses, and
 // every spoiled credential is caught with the file and the reason.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <algorithm>
 #include <filesystem>
+#include <sstream>
 
 #include "security_support.hpp"
 #include "teleop/config/scenario.hpp"
@@ -153,6 +155,143 @@ TEST(PkiCli, InitKeepsAnExistingPkiAndExportCopiesOneKey) {
   EXPECT_EQ(teleop::testing::run_teleop("pki check " + dir).code, 0);
   const auto bad = teleop::testing::run_teleop("pki check " + (tmp.path() / "nothing").string());
   EXPECT_EQ(bad.code, 1) << bad.output;
+}
+
+// --- key hygiene (issue 22) ---------------------------------------------------------------
+
+struct Created {
+  unsigned mode;
+  std::string path;
+};
+
+// What `command` created under `dir`, each with its mode at the moment it existed (the
+// LD_PRELOAD probe create_mode_probe.cpp), run with umask `umask`.
+std::vector<Created> created_under(const std::string& dir, const std::string& command,
+                                   const char* umask, const fs::path& log) {
+  const auto r = teleop::testing::run_command(
+      std::string("umask ") + umask + " && TELEOP_CREATE_PROBE_LOG=" + log.string() +
+      " ASAN_OPTIONS=verify_asan_link_order=0 LD_PRELOAD=" TELEOP_CREATE_PROBE " " + command);
+  EXPECT_EQ(r.code, 0) << command << "\n" << r.output;
+  std::vector<Created> out;
+  std::istringstream in(teleop::testing::slurp(log));
+  std::string mode, path;
+  while (in >> mode >> path)
+    if (path.rfind(dir, 0) == 0)
+      out.push_back({static_cast<unsigned>(std::stoul(mode, nullptr, 8)), path});
+  return out;
+}
+
+bool is_key(const std::string& path) {
+  return path.size() > 8 && path.compare(path.size() - 8, 8, ".key.pem") == 0;
+}
+
+// Keys 0600, directories 0700, everything else 0644: at creation (`made`) and at the end (a walk
+// of dir), whatever the umask.
+void expect_hygienic(const std::string& dir, const std::vector<Created>& made,
+                     std::size_t keys_expected) {
+  std::size_t keys = 0;
+  for (const Created& c : made) {
+    const unsigned want = fs::is_directory(c.path) ? 0700u : is_key(c.path) ? 0600u : 0644u;
+    EXPECT_EQ(c.mode, want) << c.path << " was created with mode " << std::oct << c.mode;
+    keys += is_key(c.path) ? 1 : 0;
+  }
+  EXPECT_EQ(keys, keys_expected) << "the probe saw " << made.size() << " creations";
+  struct stat st {};
+  ASSERT_EQ(::stat(dir.c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 07777, 0700u) << dir;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    ASSERT_EQ(::stat(e.path().c_str(), &st), 0);
+    const unsigned want = e.is_directory() ? 0700u : is_key(e.path().string()) ? 0600u : 0644u;
+    EXPECT_EQ(st.st_mode & 07777, want) << e.path() << " ends with mode " << std::oct << st.st_mode;
+  }
+}
+
+// An unprivileged reader polling the directory got 11 of 30 keys over five runs while pki init
+// opened them 0666 and chmod-ed them afterwards: every file is now created with its final mode.
+TEST(PkiHygiene, InitAndExportCreateEveryKeyOwnerOnlyFromItsFirstByteWhateverTheUmask) {
+  for (const char* umask : {"000", "022"}) {
+    SCOPED_TRACE(std::string("umask ") + umask);
+    TempDir tmp;
+    const std::string dir = (tmp.path() / "pki").string();
+    const std::string teleop = std::string(TELEOP_BIN_DIR) + "/teleop";
+    // One pair: leader-0, follower-0, channel, monitor and the two CA keys.
+    expect_hygienic(
+        dir, created_under(dir, teleop + " pki init " + dir, umask, tmp.path() / "a.log"), 6);
+    const std::string out = (tmp.path() / "A").string();
+    expect_hygienic(out,
+                    created_under(out, teleop + " pki export " + dir + " leader-0 " + out, umask,
+                                  tmp.path() / "b.log"),
+                    1);
+    const auto chk = teleop::testing::run_teleop("pki check " + dir);
+    EXPECT_EQ(chk.code, 0) << chk.output;
+    EXPECT_NE(chk.output.find("all good"), std::string::npos) << chk.output;
+  }
+}
+
+// pki check refuses a key others can read and a directory others can write, naming the file and
+// the mode (a CA key, an identity key, the PKI directory, ca/); the programs' check refuses
+// the same (Cases/PkiBad.*/key_readable_by_others, Cases/BadCredentials.*).
+TEST(PkiHygiene, CheckRefusesKeysReadableAndDirectoriesWritableByOthers) {
+  struct Spoil {
+    const char* file;  // relative to the PKI directory ("" = the directory)
+    fs::perms perms;
+    const char* reason;
+  };
+  const fs::perms rw = fs::perms::owner_read | fs::perms::owner_write;
+  for (const Spoil& sp :
+       {Spoil{"leader-0.key.pem", rw | fs::perms::group_read | fs::perms::others_read,
+              "the private key is accessible by others (mode 0644)"},
+        Spoil{"ca/identity_ca.key.pem", rw | fs::perms::group_read,
+              "the private key is accessible by others (mode 0640)"},
+        Spoil{"", fs::perms::all, "the directory is writable by others (mode 0777)"},
+        Spoil{"ca", fs::perms::owner_all | fs::perms::group_all,
+              "the directory is writable by others (mode 0770)"}}) {
+    SCOPED_TRACE(sp.file);
+    TempDir tmp;
+    const std::string dir = (tmp.path() / "pki").string();
+    sec::init_pki(dir, {});
+    const std::string spoiled = *sp.file ? dir + "/" + sp.file : dir;
+    fs::permissions(spoiled, sp.perms);
+    const auto chk = teleop::testing::run_teleop("pki check " + dir);
+    EXPECT_EQ(chk.code, 1) << chk.output;
+    EXPECT_NE(chk.output.find("FAIL " + spoiled + ": " + sp.reason), std::string::npos)
+        << chk.output;
+  }
+  // The directory, as a program sees it: refused before the participant exists.
+  TempDir tmp;
+  const std::string dir = (tmp.path() / "pki").string();
+  sec::init_pki(dir, {});
+  fs::permissions(dir, fs::perms::all);
+  try {
+    sec::check_identity(sec::identity_files(dir, "leader-0"), "leader-0", sec::leader_access(0));
+    ADD_FAILURE() << "a world-writable credentials directory passed";
+  } catch (const sec::SecurityError& e) {
+    EXPECT_EQ(e.file(), dir);
+    EXPECT_NE(e.reason().find("writable by others (mode 0777)"), std::string::npos) << e.what();
+  }
+}
+
+// Credentials valid now that expire soon: a warning (exit 0) naming the file, or none when
+// they outlast the horizon.
+TEST(PkiHygiene, CheckWarnsAboutCredentialsThatExpireWithinTheHorizon) {
+  TempDir tmp;
+  const std::string dir = (tmp.path() / "pki").string();
+  sec::PkiOptions o;
+  o.valid_seconds = 1800;
+  sec::init_pki(dir, o);
+  const auto soon = teleop::testing::run_teleop("pki check " + dir);
+  EXPECT_EQ(soon.code, 0) << soon.output;
+  for (const char* id : {"leader-0", "follower-0", "channel", "monitor"})
+    EXPECT_NE(soon.output.find("WARN " + dir + "/" + id + ".cert.pem: expires at "),
+              std::string::npos)
+        << id << "\n"
+        << soon.output;
+  EXPECT_NE(soon.output.find("before the end of the next 24 h"), std::string::npos) << soon.output;
+  EXPECT_NE(soon.output.find("0 problem(s), 4 warning(s)"), std::string::npos) << soon.output;
+  const auto later = teleop::testing::run_teleop("pki check " + dir + " --warn-days 0.01");
+  EXPECT_EQ(later.code, 0) << later.output;
+  EXPECT_NE(later.output.find("all good"), std::string::npos) << later.output;
+  EXPECT_EQ(later.output.find("WARN"), std::string::npos) << later.output;
 }
 
 // The config's security block: a directory relative to the config file; nothing else in it.

@@ -1,7 +1,8 @@
 // `teleop pki`: the PKI of a secure deployment (docs/security.md, "Making and deploying the
 // PKI"; issue 13).
-//   teleop pki init DIR [--pairs N] [--days D] [--data-protection encrypt|sign] [--force]
-//   teleop pki check DIR
+//   teleop pki init DIR [--pairs N] [--days D | --valid-seconds S]
+//                       [--data-protection encrypt|sign] [--force]
+//   teleop pki check DIR [--warn-days D]
 //   teleop pki renew DIR IDENTITY [--days D]   rotation of one identity
 //   teleop pki export DIR IDENTITY OUT     the files one machine needs, and no other key
 #include <filesystem>
@@ -19,6 +20,8 @@ struct PkiArgs {
   std::string dir, identity, out, data = "encrypt";
   int pairs = 1;
   double days = 365;
+  std::int64_t valid_seconds = 0;  // > 0: instead of days (tests of expiry during a run)
+  double warn_days = 1;            // pki check: warn about what expires within this
   bool force = false;
 };
 
@@ -32,6 +35,7 @@ int pki_init(const PkiArgs& a) {
   security::PkiOptions o;
   o.pairs = a.pairs;
   o.days = a.days;
+  o.valid_seconds = a.valid_seconds;
   o.ca_days = std::max(o.ca_days, a.days);
   o.data = a.data == "sign" ? security::DataProtection::kSign : security::DataProtection::kEncrypt;
   try {
@@ -39,8 +43,12 @@ int pki_init(const PkiArgs& a) {
     std::cout << "teleop pki init: " << a.dir << ": identity CA, permissions CA, governance ("
               << a.data << "), " << ids.size() << " identities:";
     for (const std::string& id : ids) std::cout << " " << id;
-    std::cout << "\n  valid " << a.days << " days; the CA keys are in "
-              << (fs::path(a.dir) / "ca").string()
+    std::cout << "\n  valid ";
+    if (a.valid_seconds > 0)
+      std::cout << a.valid_seconds << " s";
+    else
+      std::cout << a.days << " days";
+    std::cout << "; the CA keys are in " << (fs::path(a.dir) / "ca").string()
               << " and never leave this machine.\n  Each machine gets `teleop pki export " << a.dir
               << " IDENTITY OUT` (docs/deploy.md §7).\n";
   } catch (const security::SecurityError& e) {
@@ -51,14 +59,18 @@ int pki_init(const PkiArgs& a) {
 }
 
 int pki_check(const PkiArgs& a) {
-  std::vector<std::string> ids;
-  const std::vector<std::string> problems = security::check_pki(a.dir, ids);
+  std::vector<std::string> ids, warnings;
+  const std::vector<std::string> problems = security::check_pki(
+      a.dir, ids, -1, &warnings, static_cast<std::int64_t>(a.warn_days * 86400.0));
   for (const std::string& p : problems) std::cout << "FAIL " << p << "\n";
+  for (const std::string& w : warnings) std::cout << "WARN " << w << "\n";
   std::cout << "teleop pki check: " << a.dir << ": " << ids.size() << " identities";
   for (const std::string& id : ids) std::cout << " " << id;
-  std::cout << "; "
-            << (problems.empty() ? "all good" : std::to_string(problems.size()) + " problem(s)")
-            << "\n";
+  std::cout << "; ";
+  if (problems.empty() && warnings.empty())
+    std::cout << "all good\n";
+  else
+    std::cout << problems.size() << " problem(s), " << warnings.size() << " warning(s)\n";
   return problems.empty() ? kExitOk : kExitFailure;
 }
 
@@ -76,24 +88,12 @@ int pki_renew(const PkiArgs& a) {
 }
 
 int pki_export(const PkiArgs& a) {
-  const security::IdentityFiles f = security::identity_files(a.dir, a.identity);
-  std::error_code ec;
-  fs::create_directories(a.out, ec);
-  if (ec) {
-    std::cerr << "teleop pki export: " << a.out << ": " << ec.message() << "\n";
-    return kExitUsage;
+  try {
+    security::export_identity(a.dir, a.identity, a.out);
+  } catch (const security::SecurityError& e) {
+    std::cerr << "teleop pki export: " << e.what() << "\n";
+    return kExitFailure;
   }
-  for (const std::string& file : {f.identity_ca, f.permissions_ca, f.governance,
-                                  f.identity_certificate, f.private_key, f.permissions}) {
-    const fs::path to = fs::path(a.out) / fs::path(file).filename();
-    fs::copy_file(file, to, fs::copy_options::overwrite_existing, ec);
-    if (ec) {
-      std::cerr << "teleop pki export: " << file << ": " << ec.message() << "\n";
-      return kExitFailure;
-    }
-  }
-  fs::permissions(fs::path(a.out) / fs::path(f.private_key).filename(),
-                  fs::perms::owner_read | fs::perms::owner_write, ec);
   std::cout << "teleop pki export: " << a.identity << " -> " << a.out
             << " (CA certificates, governance, its certificate, key and permissions)\n";
   return kExitOk;
@@ -111,8 +111,14 @@ Action add_pki_command(CLI::App& app) {
   init->add_option("DIR", a->dir, "output directory")->required();
   init->add_option("--pairs", a->pairs, "leader/follower pairs (default 1)")
       ->check(CLI::Range(1, 1000));
-  init->add_option("--days", a->days, "validity of the identities and permissions (default 365)")
-      ->check(CLI::Range(0.001, 36500.0));
+  CLI::Option* days = init->add_option("--days", a->days,
+                                       "validity of the identities and permissions (default 365)")
+                          ->check(CLI::Range(0.001, 36500.0));
+  init->add_option("--valid-seconds", a->valid_seconds,
+                   "validity of the identities and permissions in seconds, instead of --days "
+                   "(for tests of credentials that expire during a run)")
+      ->check(CLI::Range(std::int64_t{1}, std::int64_t{86400} * 36500))
+      ->excludes(days);
   init->add_option("--data-protection", a->data,
                    "payload protection of every topic: encrypt (the policy, default) or sign "
                    "(readable on the wire; for measuring the cost of encryption)")
@@ -123,6 +129,11 @@ Action add_pki_command(CLI::App& app) {
                          "verify a PKI: chains, validity, key matches, signatures, and that each "
                          "permissions document grants exactly what its program uses");
   check->add_option("DIR", a->dir, "PKI directory")->required();
+  check
+      ->add_option("--warn-days", a->warn_days,
+                   "warn about certificates and permissions that expire within D days "
+                   "(default 1)")
+      ->check(CLI::Range(0.0, 36500.0));
   CLI::App* renew = app.add_subcommand(
       "renew",
       "a new key, certificate and permissions for one identity (rotation; the CAs and "

@@ -148,7 +148,7 @@ bool covers(const Criteria& k, const TopicAccess& a) {
 
 std::string permissions_problem(const std::string& xml, const std::string& subject,
                                 const std::vector<TopicAccess>& needed, int domain, bool exact,
-                                std::int64_t now_s) {
+                                std::int64_t now_s, std::int64_t* not_after) {
   std::unique_ptr<XmlElement> root;
   try {
     root = parse_xml(xml);
@@ -168,6 +168,7 @@ std::string permissions_problem(const std::string& xml, const std::string& subje
   if (validity == nullptr || !parse_xml_time(validity->child_text("not_before"), nb) ||
       !parse_xml_time(validity->child_text("not_after"), na))
     return "the grant's <validity> is missing or malformed";
+  if (not_after != nullptr) *not_after = na;
   if (now_s < nb) return "the permissions are not valid yet (not before " + xml_time(nb) + ")";
   if (now_s >= na) return "the permissions have expired (not after " + xml_time(na) + ")";
 

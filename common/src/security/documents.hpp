@@ -20,10 +20,11 @@ bool parse_xml_time(const std::string& t, std::int64_t& unix_s);
 
 /// Why the permissions document does not give `subject` what it needs ("" if it does): no
 /// grant for the subject, a grant outside its validity window, a domain not covered, an
-/// entry of `needed` not allowed, or (exact) an entry allowed beyond `needed`.
+/// entry of `needed` not allowed, or (exact) an entry allowed beyond `needed`. not_after, if
+/// given, receives the grant's <not_after> (Unix s) once it is known.
 std::string permissions_problem(const std::string& xml, const std::string& subject,
                                 const std::vector<TopicAccess>& needed, int domain, bool exact,
-                                std::int64_t now_s);
+                                std::int64_t now_s, std::int64_t* not_after = nullptr);
 
 /// Why the governance document does not apply ("" if it does): malformed, or no domain rule
 /// for `domain` (-1: not checked). With policy, also what docs/security.md requires.

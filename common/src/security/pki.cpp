@@ -4,6 +4,7 @@
 // (PKCS7_verify with PKCS7_TEXT against the permissions CA).
 #include "teleop/security/pki.hpp"
 
+#include <fcntl.h>
 #include <openssl/bio.h>
 #include <openssl/err.h>
 #include <openssl/evp.h>
@@ -13,6 +14,7 @@
 #include <openssl/x509.h>
 #include <openssl/x509v3.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -77,15 +79,74 @@ std::string read_whole(const std::string& file) {
   }
 }
 
-void write_whole(const std::string& file, const std::string& data, bool secret = false) {
+// Modes of what pki init writes: a key is its owner's alone from the first byte; the
+// certificates and the signed documents are public, and nobody else may change them.
+constexpr mode_t kSecretMode = 0600, kPublicMode = 0644, kDirMode = 0700;
+
+// Creates `file` anew with `mode` from the first byte (docs/security.md, "Files"): the mode goes
+// to open(2), so a umask can only narrow it, never widen it, and no chmod afterwards leaves a
+// window in which another user opens the key (issue 22: 11 of 30 keys read that way). O_EXCL
+// and O_NOFOLLOW: never into an existing file or through a link planted in its place.
+void write_whole(const std::string& file, const std::string& data, mode_t mode) {
   std::error_code ec;
   fs::remove(file, ec);
-  std::ofstream out(file, std::ios::binary | std::ios::trunc);
-  if (!out) throw SecurityError(file, std::string("cannot be written: ") + std::strerror(errno));
-  if (secret) ::chmod(file.c_str(), 0600);  // before the key is in it
-  out << data;
-  out.close();
-  if (!out) throw SecurityError(file, "cannot be written");
+  const int fd = ::open(file.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, mode);
+  if (fd < 0) throw SecurityError(file, std::string("cannot be created: ") + std::strerror(errno));
+  std::size_t done = 0;
+  while (done < data.size()) {
+    const ssize_t n = ::write(fd, data.data() + done, data.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const int err = errno;
+      ::close(fd);
+      throw SecurityError(file, std::string("cannot be written: ") + std::strerror(err));
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  if (::close(fd) != 0)
+    throw SecurityError(file, std::string("cannot be written: ") + std::strerror(errno));
+}
+
+// `dir` as a directory only its owner can enter (kDirMode): made so by mkdir(2) if new (its
+// parents as the umask says), tightened with chmod if it exists (pki init and export own it).
+void make_private_dir(const fs::path& dir) {
+  std::error_code ec;
+  if (dir.has_parent_path()) fs::create_directories(dir.parent_path(), ec);
+  if (::mkdir(dir.c_str(), kDirMode) != 0 && errno != EEXIST)
+    throw SecurityError(dir.string(),
+                        std::string("cannot create the directory: ") + std::strerror(errno));
+  if (!fs::is_directory(dir, ec)) throw SecurityError(dir.string(), "not a directory");
+  if (::chmod(dir.c_str(), kDirMode) != 0)
+    throw SecurityError(dir.string(),
+                        std::string("cannot be made private (chmod 700): ") + std::strerror(errno));
+}
+
+std::string mode_text(mode_t m) {
+  char buf[8];
+  std::snprintf(buf, sizeof buf, "%04o", static_cast<unsigned>(m & 07777));
+  return buf;
+}
+
+// A private key any other user can read or change is refused, as OpenSSH refuses one ("UNPROTECTED
+// PRIVATE KEY FILE", sshkey_perm_ok: any group or other bit); docs/security.md, "Key hygiene".
+void check_key_mode(const std::string& file) {
+  struct stat st {};
+  if (::stat(file.c_str(), &st) != 0) return;  // reported as missing by whoever reads it
+  if ((st.st_mode & 077) == 0) return;
+  throw SecurityError(file, "the private key is accessible by others (mode " +
+                                mode_text(st.st_mode) +
+                                "); refused, as OpenSSH refuses such a key: chmod 600 " + file);
+}
+
+// A directory of credentials others can write is refused (as sshd's StrictModes refuses a
+// group- or world-writable ~/.ssh): whoever can write it can swap the CA certificates or the key.
+void check_dir_mode(const std::string& dir) {
+  struct stat st {};
+  if (::stat(dir.c_str(), &st) != 0 || (st.st_mode & 022) == 0) return;
+  throw SecurityError(dir, "the directory is writable by others (mode " + mode_text(st.st_mode) +
+                               "): anybody could replace the certificates or the key in it; "
+                               "chmod go-w " +
+                               dir + " (pki init makes it 0700)");
 }
 
 BioPtr mem_bio(const std::string& s) {
@@ -127,6 +188,16 @@ std::string asn1_time_string(const ASN1_TIME* t) {
   std::tm tm{};
   if (t == nullptr || ASN1_TIME_to_tm(t, &tm) != 1) return "?";
   return detail::xml_time(static_cast<std::int64_t>(timegm(&tm)));
+}
+
+// Keeps the earlier of e and (t, file): what expires first.
+void earliest(Expiry& e, std::int64_t t, const std::string& file) {
+  if (e.file.empty() || t < e.not_after_s) e = {t, file};
+}
+void earliest(Expiry& e, const ASN1_TIME* t, const std::string& file) {
+  std::tm tm{};
+  if (t != nullptr && ASN1_TIME_to_tm(t, &tm) == 1)
+    earliest(e, static_cast<std::int64_t>(timegm(&tm)), file);
 }
 
 // ---- making ---------------------------------------------------------------------------
@@ -323,27 +394,27 @@ void issue_identity(const std::string& dir, const std::string& identity,
   KeyPtr key = new_key();
   X509Ptr cert =
       new_cert(key.get(), identity, id_ca.get(), id_ca_key.get(), not_before_s, not_after_s, false);
-  write_whole(f.private_key, key_pem(key.get()), true);
-  write_whole(f.identity_certificate, cert_pem(cert.get()));
+  write_whole(f.private_key, key_pem(key.get()), kSecretMode);
+  write_whole(f.identity_certificate, cert_pem(cert.get()), kPublicMode);
   const std::string xml =
       permissions_xml(identity, access, not_before_s, not_after_s, domain_min, domain_max);
   const std::string xml_file = (fs::path(dir) / (identity + ".permissions.xml")).string();
-  write_whole(xml_file, xml);
-  write_whole(f.permissions, smime_sign(xml, ca.permissions_cert, ca.permissions_key));
+  write_whole(xml_file, xml, kPublicMode);
+  write_whole(f.permissions, smime_sign(xml, ca.permissions_cert, ca.permissions_key), kPublicMode);
 }
 
 std::vector<std::string> init_pki(const std::string& dir, const PkiOptions& o) {
   if (o.pairs < 1) throw SecurityError(dir, "--pairs must be at least 1");
   if (!(o.days > 0) || !(o.ca_days >= o.days))
     throw SecurityError(dir, "the validity must be positive, the CAs' at least the identities'");
-  std::error_code ec;
-  fs::create_directories(fs::path(dir) / "ca", ec);
-  if (ec) throw SecurityError(dir, "cannot create the directory: " + ec.message());
-  ::chmod((fs::path(dir) / "ca").c_str(), 0700);
+  make_private_dir(dir);
+  make_private_dir(fs::path(dir) / "ca");
   // Certificates start a minute early: a peer whose clock is slightly behind accepts them.
   const std::int64_t now = o.now_s >= 0 ? o.now_s : clock_s();
   const std::int64_t nb = now - 60;
   const auto secs = [](double days) { return static_cast<std::int64_t>(days * 86400.0); };
+  const std::int64_t valid = o.valid_seconds > 0 ? o.valid_seconds : secs(o.days);
+  if (valid > secs(o.ca_days)) throw SecurityError(dir, "the identities would outlive the CAs");
   const CaFiles ca = ca_files(dir);
   // A random tag in the CAs' names tells one PKI's CAs from another's in every message.
   std::uint32_t tag_bits = 0;
@@ -357,13 +428,13 @@ std::vector<std::string> init_pki(const std::string& dir, const PkiOptions& o) {
                    "teleop permissions CA" + std::string(tag)}}) {
     KeyPtr k = new_key();
     X509Ptr c = new_cert(k.get(), cn, nullptr, nullptr, nb, now + secs(o.ca_days), true);
-    write_whole(key_file, key_pem(k.get()), true);
-    write_whole(cert_file, cert_pem(c.get()));
+    write_whole(key_file, key_pem(k.get()), kSecretMode);
+    write_whole(cert_file, cert_pem(c.get()), kPublicMode);
   }
   const std::string gov = governance_xml(o.data, o.domain_min, o.domain_max);
-  write_whole((fs::path(dir) / "governance.xml").string(), gov);
+  write_whole((fs::path(dir) / "governance.xml").string(), gov, kPublicMode);
   write_whole((fs::path(dir) / "governance.p7s").string(),
-              smime_sign(gov, ca.permissions_cert, ca.permissions_key));
+              smime_sign(gov, ca.permissions_cert, ca.permissions_key), kPublicMode);
   std::vector<std::string> ids;
   for (int p = 0; p < o.pairs; ++p) {
     ids.push_back(leader_identity(static_cast<std::uint32_t>(p)));
@@ -372,21 +443,28 @@ std::vector<std::string> init_pki(const std::string& dir, const PkiOptions& o) {
   ids.push_back(kChannelIdentity);
   ids.push_back(kMonitorIdentity);
   for (const std::string& id : ids)
-    issue_identity(dir, id, access_of(id, o.pairs), nb, now + secs(o.days), o.domain_min,
-                   o.domain_max);
+    issue_identity(dir, id, access_of(id, o.pairs), nb, now + valid, o.domain_min, o.domain_max);
   return ids;
 }
 
-void check_identity(const IdentityFiles& f, const std::string& identity,
-                    const std::vector<TopicAccess>& needed, const CheckOptions& o) {
+Expiry check_identity(const IdentityFiles& f, const std::string& identity,
+                      const std::vector<TopicAccess>& needed, const CheckOptions& o) {
   const std::int64_t now = o.now_s >= 0 ? o.now_s : clock_s();
+  std::set<std::string> dirs;
   for (const std::string& file : {f.identity_ca, f.identity_certificate, f.private_key,
-                                  f.permissions_ca, f.governance, f.permissions})
+                                  f.permissions_ca, f.governance, f.permissions}) {
     (void)read_whole(file);  // missing files first, all named in the same way
+    dirs.insert(fs::absolute(file).parent_path().string());
+  }
+  for (const std::string& d : dirs) check_dir_mode(d);
+  check_key_mode(f.private_key);
+  Expiry expiry;
   X509Ptr id_ca = load_cert(f.identity_ca);
   check_ca(id_ca.get(), f.identity_ca, now);
   X509Ptr cert = load_cert(f.identity_certificate);
   check_chain(cert.get(), f.identity_certificate, id_ca.get(), f.identity_ca, now);
+  earliest(expiry, X509_get0_notAfter(id_ca.get()), f.identity_ca);
+  earliest(expiry, X509_get0_notAfter(cert.get()), f.identity_certificate);
   const std::string subject = subject_string(cert.get());
   if (subject != subject_of(identity))
     throw SecurityError(f.identity_certificate, "the certificate is for " + subject +
@@ -403,16 +481,32 @@ void check_identity(const IdentityFiles& f, const std::string& identity,
   }
   X509Ptr perm_ca = load_cert(f.permissions_ca);
   check_ca(perm_ca.get(), f.permissions_ca, now);
+  earliest(expiry, X509_get0_notAfter(perm_ca.get()), f.permissions_ca);
   const std::string gov =
       verified_content(f.governance, perm_ca.get(), f.permissions_ca, "governance");
   if (const std::string p = detail::governance_problem(gov, o.domain, false); !p.empty())
     throw SecurityError(f.governance, p);
   const std::string perms =
       verified_content(f.permissions, perm_ca.get(), f.permissions_ca, "permissions");
+  std::int64_t grant_end = 0;
   if (const std::string p =
-          detail::permissions_problem(perms, subject, needed, o.domain, o.exact, now);
+          detail::permissions_problem(perms, subject, needed, o.domain, o.exact, now, &grant_end);
       !p.empty())
     throw SecurityError(f.permissions, p);
+  earliest(expiry, grant_end, f.permissions);
+  return expiry;
+}
+
+std::string expiry_warning(const Expiry& e, double until_s, const std::string& what,
+                           std::int64_t now_s) {
+  if (e.file.empty() || static_cast<double>(e.not_after_s) >= until_s) return "";
+  const double now = static_cast<double>(now_s >= 0 ? now_s : clock_s());
+  char in[64];
+  std::snprintf(in, sizeof in, "%.0f s", static_cast<double>(e.not_after_s) - now);
+  return e.file + ": expires at " + detail::xml_time(e.not_after_s) + " (in " + in +
+         "), before the end of " + what +
+         ": no peer accepts it in a handshake after that, and Cyclone DDS ends every match "
+         "of the participant then (renew it: teleop pki renew)";
 }
 
 namespace {
@@ -455,7 +549,8 @@ void renew_identity(const std::string& dir, const std::string& identity, double 
 }
 
 std::vector<std::string> check_pki(const std::string& dir, std::vector<std::string>& checked,
-                                   std::int64_t now_s) {
+                                   std::int64_t now_s, std::vector<std::string>* warnings,
+                                   std::int64_t warn_within_s) {
   const std::int64_t now = now_s >= 0 ? now_s : clock_s();
   std::vector<std::string> problems;
   int pairs = 0;
@@ -467,6 +562,19 @@ std::vector<std::string> check_pki(const std::string& dir, std::vector<std::stri
     return problems;
   }
   if (ids.empty()) problems.push_back(dir + ": no identity certificates (*.cert.pem)");
+  // The directories and the CA keys (an identity's own key: check_identity).
+  const auto record = [&](auto&& check) {
+    try {
+      check();
+    } catch (const SecurityError& e) {
+      problems.push_back(e.what());
+    }
+  };
+  record([&] { check_dir_mode(dir); });
+  record([&] { check_dir_mode((fs::path(dir) / "ca").string()); });
+  const CaFiles ca = ca_files(dir);
+  for (const std::string& key : {ca.identity_key, ca.permissions_key})
+    record([&] { check_key_mode(key); });
   // The CAs and the governance, once.
   const IdentityFiles shared = identity_files(dir, "");
   try {
@@ -487,12 +595,29 @@ std::vector<std::string> check_pki(const std::string& dir, std::vector<std::stri
       CheckOptions co;
       co.exact = true;
       co.now_s = now;
-      check_identity(identity_files(dir, id), id, access_of(id, pairs), co);
+      const Expiry e = check_identity(identity_files(dir, id), id, access_of(id, pairs), co);
+      char horizon[48];
+      std::snprintf(horizon, sizeof horizon, "the next %.4g h", warn_within_s / 3600.0);
+      const std::string w =
+          expiry_warning(e, static_cast<double>(now + warn_within_s), horizon, now);
+      // A CA that expires first would be named once per identity: once is enough.
+      if (warnings != nullptr && !w.empty() &&
+          std::find(warnings->begin(), warnings->end(), w) == warnings->end())
+        warnings->push_back(w);
     } catch (const SecurityError& e) {
       problems.push_back(e.what());
     }
   }
   return problems;
+}
+
+void export_identity(const std::string& dir, const std::string& identity, const std::string& out) {
+  const IdentityFiles f = identity_files(dir, identity);
+  make_private_dir(out);
+  for (const std::string& file : {f.identity_ca, f.permissions_ca, f.governance,
+                                  f.identity_certificate, f.private_key, f.permissions})
+    write_whole((fs::path(out) / fs::path(file).filename()).string(), read_whole(file),
+                file == f.private_key ? kSecretMode : kPublicMode);
 }
 
 }  // namespace teleop::security

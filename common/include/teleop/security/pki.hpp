@@ -70,8 +70,11 @@ IdentityFiles identity_files(const std::string& dir, const std::string& identity
 enum class DataProtection { kSign, kEncrypt };
 
 struct PkiOptions {
-  int pairs = 1;            // leader-0..pairs-1, follower-0..pairs-1
-  double days = 365;        // validity of the identity certificates and permissions
+  int pairs = 1;      // leader-0..pairs-1, follower-0..pairs-1
+  double days = 365;  // validity of the identity certificates and permissions
+  /// > 0: the identities' validity in seconds instead of `days` (tests of a certificate that
+  /// expires during a run; `teleop pki init --valid-seconds`).
+  std::int64_t valid_seconds = 0;
   double ca_days = 3650;    // validity of the two CAs
   std::int64_t now_s = -1;  // "now" (Unix s), -1 = the clock; certificates start 1 min before
   DataProtection data = DataProtection::kEncrypt;
@@ -80,7 +83,8 @@ struct PkiOptions {
 
 /// Writes a complete PKI into dir (created if needed; existing files are replaced): the two
 /// CAs (keys under dir/ca/), the signed governance, and per identity its key, certificate and
-/// signed permissions. Returns the identity names. Throws SecurityError.
+/// signed permissions. Returns the identity names. Throws SecurityError. Every file is created
+/// with its final mode (keys 0600, the rest 0644, whatever the umask), dir and dir/ca are 0700.
 std::vector<std::string> init_pki(const std::string& dir, const PkiOptions& o);
 
 /// Issues (or re-issues) one identity in an existing PKI dir with the given validity window
@@ -94,6 +98,10 @@ void issue_identity(const std::string& dir, const std::string& identity,
 /// clock). The other machines need nothing new. Throws SecurityError.
 void renew_identity(const std::string& dir, const std::string& identity, double days,
                     std::int64_t now_s = -1);
+
+/// `teleop pki export`: the six files one machine needs (identity_files) copied into out (made
+/// 0700), the key 0600 from its first byte, no other key. Throws SecurityError.
+void export_identity(const std::string& dir, const std::string& identity, const std::string& out);
 
 /// The governance and permissions documents as pki init writes them (unsigned XML).
 std::string governance_xml(DataProtection data, int domain_min, int domain_max);
@@ -112,23 +120,43 @@ struct CheckOptions {
   std::int64_t now_s = -1;  // -1 = the clock
 };
 
+/// When a participant's credentials stop being valid: the earliest of the identity CA's, the
+/// certificate's and the permissions CA's notAfter and the grant's <not_after> (Unix s), and the
+/// file that sets it. The plugins end the participant's matches then (docs/security.md).
+struct Expiry {
+  std::int64_t not_after_s = 0;
+  std::string file;
+};
+
 /// Everything the middleware would check, checked first and reported in plain words: the
-/// files exist; the identity certificate chains to the identity CA and is inside its validity
-/// window; the private key matches it; the governance and permissions are S/MIME signed by
-/// the permissions CA and unchanged; the permissions hold a grant for the certificate's
-/// subject that is valid now, covers the domain and allows every entry of `needed` (and, with
-/// exact, nothing else). Throws SecurityError naming the file and the reason.
-void check_identity(const IdentityFiles& f, const std::string& identity,
-                    const std::vector<TopicAccess>& needed, const CheckOptions& o = {});
+/// files exist; the private key and the directories are not open to other users (the key
+/// neither readable nor writable by group or others, no directory writable by them:
+/// docs/security.md, "Key hygiene"); the identity certificate chains to the identity CA and is
+/// inside its validity window; the private key matches it; the governance and permissions are
+/// S/MIME signed by the permissions CA and unchanged; the permissions hold a grant for the
+/// certificate's subject that is valid now, covers the domain and allows every entry of
+/// `needed` (and, with exact, nothing else). Throws SecurityError naming the file and the
+/// reason; returns when the credentials expire.
+Expiry check_identity(const IdentityFiles& f, const std::string& identity,
+                      const std::vector<TopicAccess>& needed, const CheckOptions& o = {});
+
+/// "" if e outlasts until_s (Unix s); else a warning naming the file, when it expires and how
+/// long after now_s (-1: the clock) that is, for `what` ("the run", "the next day").
+std::string expiry_warning(const Expiry& e, double until_s, const std::string& what,
+                           std::int64_t now_s = -1);
 
 /// What `needed` is for identity `name` in a deployment of `pairs` pairs (the channel serves
 /// all of them); throws SecurityError for a name that is not an identity of teleop.
 std::vector<TopicAccess> access_of(const std::string& identity, int pairs);
 
-/// `teleop pki check DIR`: every identity in dir (any of its files) checked exactly, and
-/// the governance checked against docs/security.md's policy. Returns one line per problem
-/// (empty: all good); `checked` receives the identities looked at.
+/// `teleop pki check DIR`: every identity in dir (any of its files) checked exactly, the CA
+/// keys and the directories as check_identity checks an identity's, and the governance
+/// checked against docs/security.md's policy. Returns one line per problem (empty: all good);
+/// `checked` receives the identities looked at; `warnings`, if given, a line per file that is
+/// valid now but expires within warn_within_s.
 std::vector<std::string> check_pki(const std::string& dir, std::vector<std::string>& checked,
-                                   std::int64_t now_s = -1);
+                                   std::int64_t now_s = -1,
+                                   std::vector<std::string>* warnings = nullptr,
+                                   std::int64_t warn_within_s = 86400);
 
 }  // namespace teleop::security
