@@ -24,6 +24,7 @@
 #include <atomic>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <fstream>
 #include <memory>
 #include <thread>
@@ -543,6 +544,71 @@ TEST_P(BadCredentialsControl, GoodCredentialsGetToTheMatchTimeout) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Vendors, BadCredentialsControl, kVendors, vendor_name);
+
+// --- 4b. credentials that expire during a run (issue 22) -------------------------------------
+// A PKI valid 12 s from now and a 20 s run: every program warns at start, naming its file.
+// Cyclone DDS 0.10 ends the matches at the expiry: both endpoints lose their peer and report
+// credentials_expired (status, <role>.json, summary) and teleop run fails; without the fault they
+// sat in safe-hold to the end, fault none, exit 0. Fast DDS 2.9 checks the validity only in
+// the handshake: the samples keep flowing to the end and there is no fault to report.
+
+class ExpiryDuringRun : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(ExpiryDuringRun, CycloneEndsTheMatchesAndTheEndpointsReportItFastDdsKeepsThem) {
+  const std::string transport = GetParam();
+  SKIP_WITHOUT_FASTDDS(transport);
+  TempDir tmp;
+  const std::string pki = (tmp.path() / "pki").string(), out = (tmp.path() / "run").string();
+  sec::PkiOptions po;
+  po.now_s = static_cast<std::int64_t>(std::time(nullptr));
+  po.valid_seconds = 12;
+  sec::init_pki(pki, po);
+  const auto run =
+      run_teleop("run " + kPaper + " --security " + pki + " --duration 20 --domain " +
+                 std::to_string(own_domain()) + " --transport " + transport + " --out " + out);
+  const json summary = read_json(out + "/summary.json")["runtime"];
+  const json leader = read_json(out + "/leader.json");
+  const double expired_at =
+      static_cast<double>(po.now_s + po.valid_seconds) - leader["start_at_ns"].get<double>() * 1e-9;
+  ASSERT_GT(expired_at, 2.0) << "the run started too late to see the expiry\n" << run.output;
+  ASSERT_LT(expired_at, 17.0) << run.output;
+  for (const auto& [side, id] : {std::pair<std::string, std::string>{"leader", "leader-0"},
+                                 {"follower", "follower-0"},
+                                 {"channel", "channel"}}) {
+    const std::string log = read_file(out + "/" + side + ".log");
+    EXPECT_NE(log.find("DDS Security: warning: " + pki + "/" + id + ".cert.pem: expires at "),
+              std::string::npos)
+        << log;
+    EXPECT_NE(log.find("before the end of the run"), std::string::npos) << log;
+  }
+  const bool cyclone = transport == tr::kCycloneDds;
+  for (const std::string side : {"leader", "follower"}) {
+    const json j = read_json(out + "/" + side + ".json");
+    const Csv c = read_csv(out + "/" + side + ".csv");
+    ASSERT_FALSE(c.rows.empty()) << side;
+    // The newest sample of the remote side it accepted, in the remote's run time.
+    const double last_heard = c.at(c.rows.size() - 1, "rx_seq") * 1e-3;
+    if (cyclone) {
+      EXPECT_EQ(j["fault"], "credentials_expired") << side << "\n" << run.output;
+      EXPECT_EQ(summary[side]["fault"], "credentials_expired") << side;
+      EXPECT_EQ(j["mode_at_end"], "safe-hold") << side;
+      EXPECT_LT(last_heard, expired_at + 0.05) << side << ": heard after the expiry";
+      EXPECT_NE(read_file(out + "/" + side + ".log")
+                    .find("after the DDS Security credentials expired (" + pki + "/"),
+                std::string::npos)
+          << side;
+    } else {
+      EXPECT_EQ(j["fault"], "none") << side << "\n" << run.output;
+      EXPECT_GT(last_heard, expired_at + 3.0) << side << ": the samples stopped at the expiry";
+    }
+  }
+  if (cyclone)
+    EXPECT_NE(run.code, 0) << run.output;
+  else
+    EXPECT_EQ(run.code, 0) << run.output;
+}
+
+INSTANTIATE_TEST_SUITE_P(Vendors, ExpiryDuringRun, kVendors, vendor_name);
 
 // --- 5. on the wire ----------------------------------------------------------------------------
 

@@ -490,9 +490,10 @@ int channel_main(int argc, char** argv) {
   if (!check_transport(kProgram, o.transport)) return kExitUsage;
   const std::atomic<bool>& stop = install_stop_signals();
   // One identity, "channel", serves every pair on its command line (docs/security.md).
-  std::shared_ptr<transport::Bus> bus = make_program_bus(
-      kProgram, o.transport, security_dir(o.security, sc.security.dir), o.domain,
-      sc.runtime.history_depth, security::kChannelIdentity, security::channel_access(o.pairs));
+  std::shared_ptr<transport::Bus> bus =
+      make_program_bus(kProgram, o.transport, security_dir(o.security, sc.security.dir), o.domain,
+                       sc.runtime.history_depth, security::kChannelIdentity,
+                       security::channel_access(o.pairs), run_end_s(o.start_at_ns, o.duration));
   if (!bus) return kExitDds;
   try {
     return run_channel(o, sc, bus, stop);

@@ -31,6 +31,8 @@ const char* fault_name(std::uint8_t f) noexcept {
       return "duplicate_peer";
     case kFaultNoPeer:
       return "no_peer";
+    case kFaultCredentialsExpired:
+      return "credentials_expired";
     default:
       return "none";
   }
@@ -44,11 +46,11 @@ struct LiveStatus {
   std::atomic<std::uint64_t> ticks{0}, overruns{0}, rejected{0}, safe_holds{0}, lost{0};
 
   /// The loop's part, once a tick: relaxed stores the status thread reads.
-  void publish(const PeerProtocol& p, double t, double coupling_now, double delay_now,
-               double error, long ticks_run) noexcept {
+  void publish(const PeerProtocol& p, std::uint8_t fault_now, double t, double coupling_now,
+               double delay_now, double error, long ticks_run) noexcept {
     constexpr auto r = std::memory_order_relaxed;
     mode.store(p.mode(), r);
-    fault.store(p.fault(), r);
+    fault.store(fault_now, r);
     run_time.store(t, r);
     coupling.store(coupling_now, r);
     delay.store(delay_now, r);
@@ -59,6 +61,17 @@ struct LiveStatus {
     lost.store(p.lost(), r);
   }
 };
+
+// The fault to report (WireFault): the protocol's, except that a peer lost after the
+// credentials expired (the safe-hold entered at or after expired_at, run time s) is that:
+// the DDS Security plugins ended the matches then (docs/security.md, "Lifetime and rotation").
+// A second live peer stays the fault it is.
+std::uint8_t endpoint_fault(const PeerProtocol& p, double hold_since, double expired_at) noexcept {
+  const std::uint8_t f = p.fault();
+  if (f != kFaultDuplicatePeer && p.mode() == transport::kWireSafeHold && hold_since >= expired_at)
+    return kFaultCredentialsExpired;
+  return f;
+}
 
 // The CSV columns of one side (the `teleop sim` columns that side knows, then the runtime's
 // own): see docs/runtime.md.
@@ -293,6 +306,13 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
     return kExitFailure;
   }
   remote.real_t0 = real_t0;
+  // Run time at which the credentials expire; never without them.
+  const double expired_at =
+      o.credentials_not_after_s > 0
+          ? static_cast<double>(o.credentials_not_after_s * 1'000'000'000 - real_t0) * 1e-9
+          : std::numeric_limits<double>::infinity();
+  double hold_since = -1.0;  // run time of the last safe-hold entry
+  std::uint8_t fault = kFaultNone;
 
   // --- status thread: teleop/status at 10 Hz and a progress line a second ------------------
   LiveStatus live;
@@ -385,7 +405,11 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
 
     // 3. modes: watchdog, duplicate peer, restart → safe-hold; flowing again → ramped re-arm.
     const PeerProtocol::Step step = protocol.update(t);
-    if (step.entered_safe_hold) q_hold = ep->q();
+    if (step.entered_safe_hold) {
+      q_hold = ep->q();
+      hold_since = t;
+    }
+    fault = endpoint_fault(protocol, hold_since, expired_at);
     if (step.entered_safe_hold || step.session_changed) remote.estimator.reset();
     const double coupling = protocol.coupling();
 
@@ -424,7 +448,7 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
                       remote.sample.qd);
     write_log_row(*log, t, *ep, remote, energy.get(), protocol.mode(), coupling, late_us);
     if (energy) energy->advance(h);
-    live.publish(protocol, t, coupling, remote.measured_delay,
+    live.publish(protocol, fault, t, coupling, remote.measured_delay,
                  (ep->q() - remote.sample.q).norm(), k - k0 + 1);
 
     if (k == K) break;
@@ -453,7 +477,7 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
   {
     transport::StatusReport r;
     r.mode = transport::kWireStopped;
-    r.fault = protocol.fault();
+    r.fault = fault;
     r.run_time_s = static_cast<double>(k) * h;
     r.ticks = static_cast<std::uint64_t>(k - k0 + 1);
     r.overruns = overruns;
@@ -464,7 +488,8 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
   }
   const bool log_ok = log->close();
   protocol.set_count(RejectReason::kPair, link->other_pair());
-  const bool no_peer = protocol.fault() == kFaultNoPeer;
+  const bool expired = fault == kFaultCredentialsExpired;
+  const bool no_peer = fault == kFaultNoPeer;
   const bool duplicate = protocol.duplicate_episodes() > 0;
 
   nlohmann::json j;
@@ -510,7 +535,7 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
   j["duplicate_peer_episodes"] = protocol.duplicate_episodes();
   j["peer_heard"] = protocol.peer_heard();
   j["peer_stopped"] = protocol.peer_stopped();
-  j["fault"] = duplicate ? "duplicate_peer" : fault_name(protocol.fault());
+  j["fault"] = duplicate ? "duplicate_peer" : fault_name(fault);
   j["samples_received"] = link->received();
   j["mode_at_end"] = transport::wire_mode_name(protocol.mode());
   j["measured_delay_s"] = {{"one_way", delay_stats_s(remote.one_way)},
@@ -533,6 +558,12 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
     std::cerr << program << ": never heard from the " << (is_leader ? "follower" : "leader")
               << " (nothing on " << in_topic << " passed the checks); held since t = "
               << remote_profile->upper_bound() + s.runtime.watchdog_timeout << " s\n";
+  if (expired)
+    std::cerr << program << ": lost the " << (is_leader ? "follower" : "leader")
+              << " at t = " << hold_since << " s, after the DDS Security credentials expired ("
+              << o.credentials_file << ", t = " << expired_at
+              << " s): the plugins ended the matches; renew them "
+              << "(teleop pki renew) and start again\n";
   if (duplicate)
     std::cerr << program << ": a second " << (is_leader ? "follower" : "leader")
               << " is publishing for pair " << o.pair << " (" << protocol.duplicate_episodes()
@@ -547,7 +578,7 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
                  static_cast<unsigned long long>(protocol.lost()),
                  static_cast<unsigned long long>(protocol.safe_hold_entries()), csv_path.c_str(),
                  json_path.c_str());
-  return ok && !diverged && !no_peer && !duplicate ? kExitOk : kExitFailure;
+  return ok && !diverged && !no_peer && !duplicate && !expired ? kExitOk : kExitFailure;
 }
 
 int endpoint_main(int argc, char** argv, control::Role role) {
@@ -574,12 +605,21 @@ int endpoint_main(int argc, char** argv, control::Role role) {
   const std::string pki = security_dir(po.security, s.security.dir);
   const std::string identity =
       is_leader ? security::leader_identity(pair) : security::follower_identity(pair);
+  security::Expiry expiry;
   std::shared_ptr<transport::Bus> bus = make_program_bus(
       program.c_str(), po.transport, pki, po.domain, s.runtime.history_depth, identity,
-      is_leader ? security::leader_access(pair) : security::follower_access(pair));
+      is_leader ? security::leader_access(pair) : security::follower_access(pair),
+      run_end_s(po.start_at_ns, po.duration), &expiry);
   if (!bus) return kExitDds;
   EndpointRunOptions o;
   if (!pki.empty()) o.security_identity = identity;
+  // Cyclone DDS 0.10 ends the matches when credentials expire; Fast DDS 2.9 checks them only
+  // in the handshake and keeps the matches (both measured, docs/security.md, "Lifetime and
+  // rotation"): there a loss after the expiry has another cause.
+  if (po.transport == transport::kCycloneDds) {
+    o.credentials_not_after_s = expiry.not_after_s;
+    o.credentials_file = expiry.file;
+  }
   o.role = role;
   o.pair = po.pairs.front();
   o.start_at_ns = po.start_at_ns;

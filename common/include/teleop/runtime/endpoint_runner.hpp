@@ -28,11 +28,16 @@ struct EndpointRunOptions {
   int spin_us = 0;       // wake spin_us early and busy-wait to the deadline
   std::string transport = "cyclonedds";  // the bus's transport, for the logs and <role>.json
   std::string security_identity;  // the bus's DDS Security identity ("" = none), for <role>.json
+  /// When the bus's credentials expire (Unix s; 0 = none) and the file that sets it: a peer
+  /// lost after then is the fault credentials_expired (docs/security.md, "Lifetime").
+  std::int64_t credentials_not_after_s = 0;
+  std::string credentials_file;
 };
 
 /// Runs one endpoint until the duration is over or *stop is set; writes the CSV (every
 /// tick, by a writer thread) and the JSON summary. Returns the process exit code:
-/// 0 done or stopped by a signal, 1 failed (plant diverged, log I/O), 3 no DDS peer.
+/// 0 done or stopped by a signal, 1 failed (plant diverged, log I/O, a fault: no peer, a
+/// duplicate peer, credentials expired), 3 no DDS peer to match.
 int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
                  const std::shared_ptr<transport::Bus>& bus, const std::atomic<bool>& stop);
 

@@ -63,7 +63,12 @@ enum class HoldReason : int {
 const char* hold_reason_name(HoldReason r) noexcept;
 
 /// The wire value of ProcessStatus.fault.
-enum WireFault : std::uint8_t { kFaultNone = 0, kFaultDuplicatePeer = 1, kFaultNoPeer = 2 };
+enum WireFault : std::uint8_t {
+  kFaultNone = 0,
+  kFaultDuplicatePeer = 1,
+  kFaultNoPeer = 2,
+  kFaultCredentialsExpired = 3,  // set by the endpoint (the protocol knows no credentials)
+};
 
 struct PeerProtocolConfig {
   std::uint32_t pair = 0;

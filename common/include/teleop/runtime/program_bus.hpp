@@ -19,10 +19,19 @@ namespace teleop::runtime {
 /// credentials of `identity` from it, after security::check_identity confirmed they are valid now
 /// and allow `needed` on this domain. On any failure prints "<program>: ..." (for credentials:
 /// "<program>: DDS Security: <file>: <reason>") and returns nullptr: the caller exits kExitDds.
+/// Credentials that expire before run_end_s (Unix s, the run's end as far as the program knows
+/// it; 0: not checked) get a warning on stderr; `expiry`, if given, receives when they expire
+/// (unchanged without security).
 std::unique_ptr<transport::Bus> make_program_bus(const char* program, const std::string& transport,
                                                  const std::string& security_dir, int domain,
                                                  int history_depth, const std::string& identity,
-                                                 const std::vector<security::TopicAccess>& needed);
+                                                 const std::vector<security::TopicAccess>& needed,
+                                                 double run_end_s = 0,
+                                                 security::Expiry* expiry = nullptr);
+
+/// The end of a run (Unix s) of `duration` s from start_at_ns (CLOCK_REALTIME epoch ns), or from
+/// now if 0 (the run starts once the peers match: not earlier).
+double run_end_s(std::int64_t start_at_ns, double duration);
 
 /// <role>.json "security": {"identity": ID} for a bus made with DDS Security as ID, null for
 /// "" (a plain bus). teleop merge copies each program's into summary.json runtime.security.
