@@ -594,7 +594,7 @@ TEST_P(ExpiryDuringRun, CycloneEndsTheMatchesAndTheEndpointsReportItFastDdsKeeps
       EXPECT_EQ(j["mode_at_end"], "safe-hold") << side;
       EXPECT_LT(last_heard, expired_at + 0.05) << side << ": heard after the expiry";
       EXPECT_NE(read_file(out + "/" + side + ".log")
-                    .find("after the DDS Security credentials expired (" + pki + "/"),
+                    .find("was lost when the DDS Security credentials expired (" + pki + "/"),
                 std::string::npos)
           << side;
     } else {

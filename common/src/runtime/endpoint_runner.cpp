@@ -62,13 +62,16 @@ struct LiveStatus {
   }
 };
 
-// The fault to report (WireFault): the protocol's, except that a peer lost after the
-// credentials expired (the safe-hold entered at or after expired_at, run time s) is that:
-// the DDS Security plugins ended the matches then (docs/security.md, "Lifetime and rotation").
-// A second live peer stays the fault it is.
-std::uint8_t endpoint_fault(const PeerProtocol& p, double hold_since, double expired_at) noexcept {
+// The fault to report (WireFault) at run time t: the protocol's, except that a peer lost when
+// the credentials expired (at expired_at, run time s) is that: in safe-hold after the expiry,
+// the peer last heard (or, never heard, the hold entered) no earlier than `grace` s before it
+// (a hold of another cause just before the expiry still ends there). The DDS Security plugins
+// ended the matches (docs/security.md, "Lifetime and rotation"). A duplicate peer stays that.
+std::uint8_t endpoint_fault(const PeerProtocol& p, double t, double lost_at, double expired_at,
+                            double grace) noexcept {
   const std::uint8_t f = p.fault();
-  if (f != kFaultDuplicatePeer && p.mode() == transport::kWireSafeHold && hold_since >= expired_at)
+  if (f != kFaultDuplicatePeer && p.mode() == transport::kWireSafeHold && t >= expired_at &&
+      lost_at >= expired_at - grace)
     return kFaultCredentialsExpired;
   return f;
 }
@@ -311,7 +314,7 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
       o.credentials_not_after_s > 0
           ? static_cast<double>(o.credentials_not_after_s * 1'000'000'000 - real_t0) * 1e-9
           : std::numeric_limits<double>::infinity();
-  double hold_since = -1.0;  // run time of the last safe-hold entry
+  double hold_since = -1.0, last_heard = -1.0;  // run times of the last hold, the last sample
   std::uint8_t fault = kFaultNone;
 
   // --- status thread: teleop/status at 10 Hz and a progress line a second ------------------
@@ -401,7 +404,10 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
         got = true;
       }
     }
-    if (got) remote.take(best, t);
+    if (got) {
+      remote.take(best, t);
+      last_heard = t;
+    }
 
     // 3. modes: watchdog, duplicate peer, restart → safe-hold; flowing again → ramped re-arm.
     const PeerProtocol::Step step = protocol.update(t);
@@ -409,7 +415,8 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
       q_hold = ep->q();
       hold_since = t;
     }
-    fault = endpoint_fault(protocol, hold_since, expired_at);
+    fault = endpoint_fault(protocol, t, protocol.peer_heard() ? last_heard : hold_since, expired_at,
+                           s.runtime.watchdog_timeout);
     if (step.entered_safe_hold || step.session_changed) remote.estimator.reset();
     const double coupling = protocol.coupling();
 
@@ -559,11 +566,11 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
               << " (nothing on " << in_topic << " passed the checks); held since t = "
               << remote_profile->upper_bound() + s.runtime.watchdog_timeout << " s\n";
   if (expired)
-    std::cerr << program << ": lost the " << (is_leader ? "follower" : "leader")
-              << " at t = " << hold_since << " s, after the DDS Security credentials expired ("
-              << o.credentials_file << ", t = " << expired_at
-              << " s): the plugins ended the matches; renew them "
-              << "(teleop pki renew) and start again\n";
+    std::cerr << program << ": the " << (is_leader ? "follower" : "leader")
+              << " was lost when the DDS Security credentials expired (" << o.credentials_file
+              << ", t = " << expired_at << " s; last heard at t = " << last_heard
+              << " s): the plugins ended the matches; renew them (teleop pki renew) and start "
+                 "again\n";
   if (duplicate)
     std::cerr << program << ": a second " << (is_leader ? "follower" : "leader")
               << " is publishing for pair " << o.pair << " (" << protocol.duplicate_episodes()
