@@ -170,7 +170,9 @@ std::vector<Created> created_under(const std::string& dir, const std::string& co
                                    const char* umask, const fs::path& log) {
   const auto r = teleop::testing::run_command(
       std::string("umask ") + umask + " && TELEOP_CREATE_PROBE_LOG=" + log.string() +
-      " ASAN_OPTIONS=verify_asan_link_order=0 LD_PRELOAD=" TELEOP_CREATE_PROBE " " + command);
+      // ASan wants its runtime first; the probe only forwards to it.
+      " ASAN_OPTIONS=\"${ASAN_OPTIONS:+$ASAN_OPTIONS:}verify_asan_link_order=0\" LD_PRELOAD=" +
+      TELEOP_CREATE_PROBE + " " + command);
   EXPECT_EQ(r.code, 0) << command << "\n" << r.output;
   std::vector<Created> out;
   std::istringstream in(teleop::testing::slurp(log));
@@ -209,6 +211,9 @@ void expect_hygienic(const std::string& dir, const std::vector<Created>& made,
 // An unprivileged reader polling the directory got 11 of 30 keys over five runs while pki init
 // opened them 0666 and chmod-ed them afterwards: every file is now created with its final mode.
 TEST(PkiHygiene, InitAndExportCreateEveryKeyOwnerOnlyFromItsFirstByteWhateverTheUmask) {
+#if defined(__SANITIZE_THREAD__)
+  GTEST_SKIP() << "the LD_PRELOAD probe is for plain and ASan builds, not tried under TSan";
+#endif
   for (const char* umask : {"000", "022"}) {
     SCOPED_TRACE(std::string("umask ") + umask);
     TempDir tmp;
