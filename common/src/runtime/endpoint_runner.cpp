@@ -31,6 +31,8 @@ const char* fault_name(std::uint8_t f) noexcept {
       return "duplicate_peer";
     case kFaultNoPeer:
       return "no_peer";
+    case kFaultCredentialsExpired:
+      return "credentials_expired";
     default:
       return "none";
   }
@@ -44,11 +46,11 @@ struct LiveStatus {
   std::atomic<std::uint64_t> ticks{0}, overruns{0}, rejected{0}, safe_holds{0}, lost{0};
 
   /// The loop's part, once a tick: relaxed stores the status thread reads.
-  void publish(const PeerProtocol& p, double t, double coupling_now, double delay_now,
-               double error, long ticks_run) noexcept {
+  void publish(const PeerProtocol& p, std::uint8_t fault_now, double t, double coupling_now,
+               double delay_now, double error, long ticks_run) noexcept {
     constexpr auto r = std::memory_order_relaxed;
     mode.store(p.mode(), r);
-    fault.store(p.fault(), r);
+    fault.store(fault_now, r);
     run_time.store(t, r);
     coupling.store(coupling_now, r);
     delay.store(delay_now, r);
@@ -59,6 +61,20 @@ struct LiveStatus {
     lost.store(p.lost(), r);
   }
 };
+
+// The fault to report (WireFault) at run time t: the protocol's, except that a peer lost when
+// the credentials expired (at expired_at, run time s) is that: in safe-hold after the expiry,
+// the peer last heard (or, never heard, the hold entered) no earlier than `grace` s before it
+// (a hold of another cause just before the expiry still ends there). The DDS Security plugins
+// ended the matches (docs/security.md, "Lifetime and rotation"). A duplicate peer stays that.
+std::uint8_t endpoint_fault(const PeerProtocol& p, double t, double lost_at, double expired_at,
+                            double grace) noexcept {
+  const std::uint8_t f = p.fault();
+  if (f != kFaultDuplicatePeer && p.mode() == transport::kWireSafeHold && t >= expired_at &&
+      lost_at >= expired_at - grace)
+    return kFaultCredentialsExpired;
+  return f;
+}
 
 // The CSV columns of one side (the `teleop sim` columns that side knows, then the runtime's
 // own): see docs/runtime.md.
@@ -293,6 +309,13 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
     return kExitFailure;
   }
   remote.real_t0 = real_t0;
+  // Run time at which the credentials expire; never without them.
+  const double expired_at =
+      o.credentials_not_after_s > 0
+          ? static_cast<double>(o.credentials_not_after_s * 1'000'000'000 - real_t0) * 1e-9
+          : std::numeric_limits<double>::infinity();
+  double hold_since = -1.0, last_heard = -1.0;  // run times of the last hold, the last sample
+  std::uint8_t fault = kFaultNone;
 
   // --- status thread: teleop/status at 10 Hz and a progress line a second ------------------
   LiveStatus live;
@@ -381,11 +404,19 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
         got = true;
       }
     }
-    if (got) remote.take(best, t);
+    if (got) {
+      remote.take(best, t);
+      last_heard = t;
+    }
 
     // 3. modes: watchdog, duplicate peer, restart → safe-hold; flowing again → ramped re-arm.
     const PeerProtocol::Step step = protocol.update(t);
-    if (step.entered_safe_hold) q_hold = ep->q();
+    if (step.entered_safe_hold) {
+      q_hold = ep->q();
+      hold_since = t;
+    }
+    fault = endpoint_fault(protocol, t, protocol.peer_heard() ? last_heard : hold_since, expired_at,
+                           s.runtime.watchdog_timeout);
     if (step.entered_safe_hold || step.session_changed) remote.estimator.reset();
     const double coupling = protocol.coupling();
 
@@ -424,7 +455,7 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
                       remote.sample.qd);
     write_log_row(*log, t, *ep, remote, energy.get(), protocol.mode(), coupling, late_us);
     if (energy) energy->advance(h);
-    live.publish(protocol, t, coupling, remote.measured_delay,
+    live.publish(protocol, fault, t, coupling, remote.measured_delay,
                  (ep->q() - remote.sample.q).norm(), k - k0 + 1);
 
     if (k == K) break;
@@ -453,7 +484,7 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
   {
     transport::StatusReport r;
     r.mode = transport::kWireStopped;
-    r.fault = protocol.fault();
+    r.fault = fault;
     r.run_time_s = static_cast<double>(k) * h;
     r.ticks = static_cast<std::uint64_t>(k - k0 + 1);
     r.overruns = overruns;
@@ -464,7 +495,8 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
   }
   const bool log_ok = log->close();
   protocol.set_count(RejectReason::kPair, link->other_pair());
-  const bool no_peer = protocol.fault() == kFaultNoPeer;
+  const bool expired = fault == kFaultCredentialsExpired;
+  const bool no_peer = fault == kFaultNoPeer;
   const bool duplicate = protocol.duplicate_episodes() > 0;
 
   nlohmann::json j;
@@ -510,7 +542,7 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
   j["duplicate_peer_episodes"] = protocol.duplicate_episodes();
   j["peer_heard"] = protocol.peer_heard();
   j["peer_stopped"] = protocol.peer_stopped();
-  j["fault"] = duplicate ? "duplicate_peer" : fault_name(protocol.fault());
+  j["fault"] = duplicate ? "duplicate_peer" : fault_name(fault);
   j["samples_received"] = link->received();
   j["mode_at_end"] = transport::wire_mode_name(protocol.mode());
   j["measured_delay_s"] = {{"one_way", delay_stats_s(remote.one_way)},
@@ -533,6 +565,12 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
     std::cerr << program << ": never heard from the " << (is_leader ? "follower" : "leader")
               << " (nothing on " << in_topic << " passed the checks); held since t = "
               << remote_profile->upper_bound() + s.runtime.watchdog_timeout << " s\n";
+  if (expired)
+    std::cerr << program << ": the " << (is_leader ? "follower" : "leader")
+              << " was lost when the DDS Security credentials expired (" << o.credentials_file
+              << ", t = " << expired_at << " s; last heard at t = " << last_heard
+              << " s): the plugins ended the matches; renew them (teleop pki renew) and start "
+                 "again\n";
   if (duplicate)
     std::cerr << program << ": a second " << (is_leader ? "follower" : "leader")
               << " is publishing for pair " << o.pair << " (" << protocol.duplicate_episodes()
@@ -547,7 +585,7 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
                  static_cast<unsigned long long>(protocol.lost()),
                  static_cast<unsigned long long>(protocol.safe_hold_entries()), csv_path.c_str(),
                  json_path.c_str());
-  return ok && !diverged && !no_peer && !duplicate ? kExitOk : kExitFailure;
+  return ok && !diverged && !no_peer && !duplicate && !expired ? kExitOk : kExitFailure;
 }
 
 int endpoint_main(int argc, char** argv, control::Role role) {
@@ -574,12 +612,21 @@ int endpoint_main(int argc, char** argv, control::Role role) {
   const std::string pki = security_dir(po.security, s.security.dir);
   const std::string identity =
       is_leader ? security::leader_identity(pair) : security::follower_identity(pair);
+  security::Expiry expiry;
   std::shared_ptr<transport::Bus> bus = make_program_bus(
       program.c_str(), po.transport, pki, po.domain, s.runtime.history_depth, identity,
-      is_leader ? security::leader_access(pair) : security::follower_access(pair));
+      is_leader ? security::leader_access(pair) : security::follower_access(pair),
+      run_end_s(po.start_at_ns, po.duration), &expiry);
   if (!bus) return kExitDds;
   EndpointRunOptions o;
   if (!pki.empty()) o.security_identity = identity;
+  // Cyclone DDS 0.10 ends the matches when credentials expire; Fast DDS 2.9 checks them only
+  // in the handshake and keeps the matches (both measured, docs/security.md, "Lifetime and
+  // rotation"): there a loss after the expiry has another cause.
+  if (po.transport == transport::kCycloneDds) {
+    o.credentials_not_after_s = expiry.not_after_s;
+    o.credentials_file = expiry.file;
+  }
   o.role = role;
   o.pair = po.pairs.front();
   o.start_at_ns = po.start_at_ns;
