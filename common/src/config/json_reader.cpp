@@ -1,11 +1,12 @@
 #include "teleop/config/json_reader.hpp"
 
-#include "teleop/util/file_input.hpp"
-
 #include <cctype>
 #include <cmath>
 #include <sstream>
 #include <vector>
+
+#include "teleop/util/file_input.hpp"
+#include "teleop/util/number_text.hpp"
 
 namespace teleop::config {
 
@@ -25,17 +26,14 @@ bool Range::contains(double v) const noexcept {
 }
 
 std::string Range::phrase() const {
-  std::ostringstream s;
-  s << "a number in " << (lo_open ? '(' : '[') << lo << ", " << hi << (hi_open ? ')' : ']');
-  return s.str();
+  return std::string("a number in ") + (lo_open ? '(' : '[') + util::number_text(lo) + ", " +
+         util::number_text(hi) + (hi_open ? ')' : ']');
 }
 
 void check_value(double v, Range r, const std::string& path) {
-  if (!r.contains(v)) {
-    std::ostringstream s;
-    s << "expected " << r.phrase() << ", got " << v;
-    throw ConfigError(path, s.str());
-  }
+  // The value in full: 100.0000001 outside [0, 100] must not read "got 100".
+  if (!r.contains(v))
+    throw ConfigError(path, "expected " + r.phrase() + ", got " + util::number_text(v));
 }
 
 json parse_config_json(const std::string& text, const std::string& where) {

@@ -11,6 +11,7 @@
 #include "teleop/env/operator_model.hpp"
 #include "teleop/model/planar_chain.hpp"
 #include "teleop/util/file_input.hpp"
+#include "teleop/util/number_text.hpp"
 
 namespace teleop::config {
 
@@ -89,7 +90,8 @@ control::FlsParams parse_fls(const JsonObject& o) {
     const Vector r = o.vector(key, 2, in(-1e6, 1e6));
     if (!(r[1] > r[0]))
       throw ConfigError(o.path(key), "expected [lo, hi] with hi > lo, got [" +
-                                         std::to_string(r[0]) + ", " + std::to_string(r[1]) + "]");
+                                         util::number_text(r[0]) + ", " + util::number_text(r[1]) +
+                                         "]");
     lo = r[0];
     hi = r[1];
   };
@@ -256,11 +258,7 @@ void parse_ou(const JsonObject& o, DelaySpec& d) {
   p.min = o.number_or("min", 0.0, in(0.0, limits::kMaxDelay));
   p.max = o.number("max", in(0.0, limits::kMaxDelay));
   p.dt = o.number_or("dt", 1e-3, in(limits::kMinOuDt, limits::kMaxPeriod));
-  auto num = [](double v) {
-    std::ostringstream s;
-    s << v;
-    return s.str();
-  };
+  const auto num = util::number_text;
   if (p.min > p.mean)
     throw ConfigError(o.path("min"),
                       "expected min <= mean, got min " + num(p.min) + " and mean " + num(p.mean));
@@ -308,7 +306,8 @@ DelaySpec parse_delay(const JsonObject& o, const std::string& base_dir) {
       throw ConfigError(o.path("mean"),
                         "expected mean >= sum of |amplitude| (a delay is never "
                         "negative), got mean " +
-                            std::to_string(d.mean) + " and sum " + std::to_string(amplitude_sum));
+                            util::number_text(d.mean) + " and sum " +
+                            util::number_text(amplitude_sum));
   }
   if (o.has("loss")) d.loss = parse_loss(o.object("loss"));
   d.duplicate = o.number_or("duplicate", 0.0, kUnit);
@@ -320,7 +319,7 @@ DelaySpec parse_delay(const JsonObject& o, const std::string& base_dir) {
   const double reach = make_delay(d)->upper_bound();
   if (!(reach <= limits::kMaxDelay)) {
     std::ostringstream m;
-    m << "the profile reaches a delay of " << reach << " s; expected at most "
+    m << "the profile reaches a delay of " << util::number_text(reach) << " s; expected at most "
       << limits::kMaxDelay << " s";
     throw ConfigError(o.path("type"), m.str());
   }
