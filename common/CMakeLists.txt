@@ -45,13 +45,14 @@ endfunction()
 teleop_layer(util AREAS util)
 # Spatial arms from URDF (model/kdl_chain.hpp): Orocos KDL, kdl_parser and urdfdom, Debian's
 # liborocos-kdl-dev, libkdl-parser-dev and liburdfdom-dev, linked by name (their CMake
-# packages pull in ROS's catkin configuration).
+# packages pull in ROS's catkin configuration); tinyxml2 (libtinyxml2-dev) for the checks of
+# the document before urdfdom reads it (model/urdf_check.hpp).
 set(TELEOP_KDL_LIBS)
-foreach(lib kdl_parser orocos-kdl urdfdom_model)
+foreach(lib kdl_parser orocos-kdl urdfdom_model tinyxml2)
   find_library(TELEOP_LIB_${lib} ${lib})
   if(NOT TELEOP_LIB_${lib})
     message(FATAL_ERROR "lib${lib} not found: install liborocos-kdl-dev libkdl-parser-dev "
-                        "liburdfdom-dev (scripts/lib.sh installs them)")
+                        "liburdfdom-dev libtinyxml2-dev (scripts/lib.sh installs them)")
   endif()
   list(APPEND TELEOP_KDL_LIBS ${lib})
 endforeach()

@@ -38,6 +38,8 @@ teleop_test(test_controllers LIBS teleop::control)
 teleop_test(test_models LIBS teleop::config)
 # Spatial arms from URDF through KDL (docs/models.md §8).
 teleop_test(test_kdl LIBS teleop::config PROGRAMS teleop teleop-cut-trajectory)
+# The URDF document checked before urdfdom and kdl_parser read it (docs/models.md §8).
+teleop_test(test_urdf_check LIBS teleop::model PROGRAMS teleop)
 teleop_test(test_cut_metrics LIBS teleop::sim)
 teleop_test(test_integrator LIBS teleop::config)
 teleop_test(test_alloc LIBS teleop::config)

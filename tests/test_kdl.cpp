@@ -244,7 +244,7 @@ TEST(KdlErrors, NameTheElement) {
   EXPECT_EQ(element, "link \"panda_link2\"");
 
   u = edited_panda("mass.urdf", "<mass value=\"3.228604\"/>", "<mass value=\"0\"/>");
-  EXPECT_NE(error_of(u, &element).find("mass value> must be > 0"), std::string::npos);
+  EXPECT_NE(error_of(u, &element).find("mass value> must be in (0, "), std::string::npos);
   EXPECT_EQ(element, "link \"panda_link3\"");
 
   u = edited_panda("inertia.urdf", "izz=\"1.0830e-02\"", "izz=\"-1.0830e-02\"");

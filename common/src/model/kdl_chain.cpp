@@ -3,7 +3,6 @@
 #include <urdf_parser/urdf_parser.h>
 
 #include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <cmath>
 #include <kdl/chain.hpp>
@@ -15,8 +14,8 @@
 #include <kdl/chainjnttojacsolver.hpp>
 #include <kdl/tree.hpp>
 #include <kdl_parser/kdl_parser.hpp>
-#include <sstream>
 
+#include "teleop/model/urdf_check.hpp"
 #include "teleop/util/file_input.hpp"
 
 namespace teleop::model {
@@ -26,43 +25,14 @@ std::string quoted(const std::string& kind, const std::string& name) {
   return kind + " \"" + name + "\"";
 }
 
-/// The URDF document, parsed and checked for what KDL needs: the base and tool links exist,
-/// the tool descends from the base, every link on the way has a physical inertia and every
-/// joint a type KDL models. Returns the joints of the chain, base to tool.
+/// The joints of the chain, base to tool, each of a type KDL models. The document passed
+/// check_urdf_document (urdf_check.hpp): the links exist, the tool descends from the base
+/// and the chain's inertials are physical.
 std::vector<urdf::JointConstSharedPtr> check_chain(const urdf::ModelInterface& m,
                                                    const UrdfParams& p) {
-  for (const std::string* l : {&p.base_link, &p.tool_link})
-    if (!m.getLink(*l)) throw UrdfError(quoted("link", *l), "not in the URDF " + p.file);
   std::vector<urdf::JointConstSharedPtr> joints;
   urdf::LinkConstSharedPtr link = m.getLink(p.tool_link);
   while (link && link->name != p.base_link) {
-    const urdf::Inertial* in = link->inertial.get();
-    if (in) {
-      const std::string where = quoted("link", link->name);
-      if (!(in->mass > 0.0) || !std::isfinite(in->mass)) {
-        std::ostringstream s;
-        s << "<inertial><mass value> must be > 0, got " << in->mass;
-        throw UrdfError(where, s.str());
-      }
-      Eigen::Matrix3d I;
-      I << in->ixx, in->ixy, in->ixz, in->ixy, in->iyy, in->iyz, in->ixz, in->iyz, in->izz;
-      if (!I.allFinite())
-        throw UrdfError(where, "<inertial><inertia> has a value that is not a finite number");
-      const Eigen::Vector3d e = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(I).eigenvalues();
-      if (!(e.minCoeff() > 0.0)) {
-        std::ostringstream s;
-        s << "<inertial><inertia> must be positive definite, got principal moments " << e[0] << ", "
-          << e[1] << ", " << e[2] << " kg·m²";
-        throw UrdfError(where, s.str());
-      }
-      // A rigid body's principal moments satisfy the triangle inequality.
-      if (e[0] + e[1] < e[2] * (1.0 - 1e-9)) {
-        std::ostringstream s;
-        s << "<inertial><inertia> is not a rigid body's (principal moments " << e[0] << ", " << e[1]
-          << ", " << e[2] << " break the triangle inequality)";
-        throw UrdfError(where, s.str());
-      }
-    }
     const urdf::JointConstSharedPtr j = link->parent_joint;
     if (!j) break;
     switch (j->type) {
@@ -168,11 +138,12 @@ struct KdlChain::Impl {
 KdlChain::KdlChain(const UrdfParams& p) : p_(p) {
   const std::string text = [&] {
     try {
-      return util::read_regular_file(p.file, "URDF file", util::kMaxConfigFileBytes);
+      return util::read_regular_file(p.file, "URDF file", kMaxUrdfBytes);
     } catch (const std::runtime_error& e) {
       throw UrdfError(quoted("file", p.file), e.what());
     }
   }();
+  check_urdf_document(text, p);  // before urdfdom and kdl_parser: a tree, physical masses
   const urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(text);
   if (!model)
     throw UrdfError(quoted("file", p.file),

@@ -44,9 +44,9 @@ class UrdfError : public std::runtime_error {
 /// ee_position, ee_velocity and the Jacobian).
 ///
 /// The model checks the URDF when built: it throws UrdfError naming the file (unreadable,
-/// not a URDF), a link (missing, mass ≤ 0, rotational inertia not positive definite, no
-/// chain from base to tool) or a joint (a type other than revolute, continuous, prismatic or
-/// fixed).
+/// larger than kMaxUrdfBytes, not a URDF, not a tree), a link (missing, an <inertial> out of
+/// its ranges, no chain from base to tool) or a joint (closing a loop, moving no mass, a type
+/// other than revolute, continuous, prismatic or fixed); urdf_check.hpp lists the checks.
 class KdlChain final : public RobotModel {
  public:
   explicit KdlChain(const UrdfParams& p);
