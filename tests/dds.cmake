@@ -112,6 +112,11 @@ set_tests_properties(install_example PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE
 # tests; its own domains (160..199, under the lock).
 teleop_program_test(security_runtime_test LIBS teleop::security teleop::transport OpenSSL::Crypto)
 
+# teleop run stopped from outside (issue 22): SIGINT during its start exits 130 with nothing
+# left running; --secure's throw-away PKI has no CA key during the run, and the one a run
+# killed by SIGKILL leaves is removed by the next --secure run. Domains 20..99 like the others.
+teleop_program_test(run_signals_test LIBS nlohmann_json::nlohmann_json)
+
 # The same three hosts with DDS Security (issue 13, test 6): a PKI from `teleop pki init`, each
 # host with only its own key (`teleop pki export`; the rest hidden from its program by a tmpfs
 # in its mount namespace). One case, synchronized clocks.

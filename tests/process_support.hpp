@@ -77,6 +77,7 @@ class Process {
       int st = 0;
       const pid_t r = waitpid(pid_, &st, WNOHANG);
       if (r == pid_) {
+        raw_status_ = st;
         status_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
         return status_;
       }
@@ -85,11 +86,14 @@ class Process {
     }
   }
   std::string log() const { return read_file(log_); }
+  /// The waitpid status once wait() has seen it end: whether it exited or was killed.
+  int raw_status() const { return raw_status_; }
 
  private:
   static constexpr int kRunning = -1000;
   pid_t pid_ = -1;
   int status_ = kRunning;
+  int raw_status_ = 0;
   std::string log_;
 };
 

@@ -5,7 +5,9 @@
 // `teleop sim` outputs (runtime/run_logs.hpp): <controller>.csv, summary.json (with the
 // "runtime" counters), scenario.json. `teleop report DIR` works on the result.
 #include <fcntl.h>
+#include <sys/file.h>
 #include <sys/prctl.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -68,6 +70,15 @@ constexpr double kKillGraceS = 10.0;
 std::atomic<int> g_signals{0};
 extern "C" void on_run_signal(int) { g_signals.fetch_add(1); }
 
+// SIGINT and SIGTERM counted by on_run_signal (on), or their default action again (off).
+void count_run_signals(bool on) {
+  struct sigaction sa {};
+  sa.sa_handler = on ? on_run_signal : SIG_DFL;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
 struct RunOptions {
   std::string config;
   std::string controller;
@@ -88,21 +99,32 @@ struct RunOptions {
   bool quiet = false;
 };
 
-// --secure: a PKI made for one run in a private temporary directory, removed afterwards
-// (docs/security.md, "How the programs use it").
+// --secure: a PKI made for one run in a private temporary directory (docs/security.md, "How
+// the programs use it"). The CA keys (init_pki's dir/ca/) are deleted as soon as the run's
+// credentials are issued: the run needs only each identity's key and certificate. The rest
+// is removed when the run ends; a run killed by SIGKILL cannot do that, so the directory
+// holds a lock file the run keeps flock()ed while it lives (the kernel drops the lock when
+// the process dies, however it dies), and each later --secure run first removes the
+// directories whose lock it can take.
 class ThrowAwayPki {
  public:
+  static constexpr const char* kPrefix = "teleop-pki-";
+  static constexpr const char* kLock = ".lock";
+
   ~ThrowAwayPki() {
     std::error_code ec;
     if (!dir_.empty()) fs::remove_all(dir_, ec);
+    if (lock_fd_ >= 0) ::close(lock_fd_);
   }
   bool make(int pairs, security::DataProtection data) {
-    std::string tmpl = (fs::temp_directory_path() / "teleop-pki-XXXXXX").string();
+    remove_abandoned(fs::temp_directory_path());
+    std::string tmpl = (fs::temp_directory_path() / (std::string(kPrefix) + "XXXXXX")).string();
     if (mkdtemp(tmpl.data()) == nullptr) {
       std::fprintf(stderr, "%s: --secure: mkdtemp: %s\n", kCmd, std::strerror(errno));
       return false;
     }
     dir_ = tmpl;
+    if (!lock()) return false;
     security::PkiOptions po;
     po.pairs = pairs;
     po.days = 1;
@@ -114,12 +136,60 @@ class ThrowAwayPki {
       std::fprintf(stderr, "%s: --secure: %s\n", kCmd, e.what());
       return false;
     }
+    std::error_code ec;
+    fs::remove_all(fs::path(dir_) / "ca", ec);
+    if (ec) {
+      std::fprintf(stderr, "%s: --secure: cannot delete the CA keys in %s/ca: %s\n", kCmd,
+                   dir_.c_str(), ec.message().c_str());
+      return false;
+    }
     return true;
   }
   const std::string& dir() const { return dir_; }
 
  private:
+  /// Removes the throw-away PKIs under `tmp` that no living run holds: this user's
+  /// directories named kPrefix… whose lock file can be locked.
+  static void remove_abandoned(const fs::path& tmp) {
+    std::error_code ec;
+    for (fs::directory_iterator it(tmp, ec), end; !ec && it != end; it.increment(ec)) {
+      const fs::path d = it->path();
+      struct stat st {};
+      if (d.filename().string().rfind(kPrefix, 0) != 0 || ::lstat(d.c_str(), &st) != 0 ||
+          !S_ISDIR(st.st_mode) || st.st_uid != ::geteuid())
+        continue;
+      const int fd = ::open((d / kLock).c_str(), O_RDWR | O_NOFOLLOW | O_CLOEXEC);
+      // No lock: its run is between mkdtemp and lock() and has no keys yet, or an older
+      // teleop made it (left alone: whether its run lives cannot be told).
+      if (fd < 0) continue;
+      if (::flock(fd, LOCK_EX | LOCK_NB) == 0) {  // its run is gone
+        std::error_code rm;
+        fs::remove_all(d, rm);
+        if (rm)
+          std::fprintf(stderr,
+                       "%s: warning: --secure: cannot remove %s, left by a run that is "
+                       "gone: %s\n",
+                       kCmd, d.c_str(), rm.message().c_str());
+      }
+      ::close(fd);
+    }
+  }
+
+  // The lock is taken under another name and renamed into place: whenever kLock exists, its
+  // run holds it (or is gone).
+  bool lock() {
+    const fs::path fresh = fs::path(dir_) / ".lock-new";
+    lock_fd_ = ::open(fresh.c_str(), O_RDWR | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0600);
+    if (lock_fd_ < 0 || ::flock(lock_fd_, LOCK_EX) != 0 ||
+        ::rename(fresh.c_str(), (fs::path(dir_) / kLock).c_str()) != 0) {
+      std::fprintf(stderr, "%s: --secure: the lock file in %s: %s\n", kCmd, dir_.c_str(),
+                   std::strerror(errno));
+      return false;
+    }
+    return true;
+  }
   std::string dir_;
+  int lock_fd_ = -1;
 };
 
 struct Child {
@@ -214,7 +284,17 @@ bool spawn(Child& c, const fs::path& program, const std::vector<std::string>& ar
   }
   const int null_fd = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
   const pid_t parent = getpid();
+  // SIGINT and SIGTERM blocked across fork: the child sets their default action before it
+  // unblocks them, so a stop sent to it before its exec ends it (with our handler it would
+  // only count the signal and exec the program, which then ran its whole course); one sent
+  // to us meanwhile is delivered once they are unblocked.
+  sigset_t stop_signals, before;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  sigprocmask(SIG_BLOCK, &stop_signals, &before);
   const pid_t pid = fork();
+  if (pid != 0) sigprocmask(SIG_SETMASK, &before, nullptr);
   if (pid < 0) {
     std::fprintf(stderr, "%s: fork: %s\n", kCmd, std::strerror(errno));
     ::close(log_fd);
@@ -230,6 +310,11 @@ bool spawn(Child& c, const fs::path& program, const std::vector<std::string>& ar
     if (null_fd >= 0) dup2(null_fd, STDIN_FILENO);
     dup2(log_fd, STDOUT_FILENO);
     dup2(log_fd, STDERR_FILENO);
+    struct sigaction dfl {};
+    dfl.sa_handler = SIG_DFL;
+    sigemptyset(&dfl.sa_mask);
+    sigaction(SIGINT, &dfl, nullptr);
+    sigaction(SIGTERM, &dfl, nullptr);
     sigset_t none;
     sigemptyset(&none);
     sigprocmask(SIG_SETMASK, &none, nullptr);
@@ -359,6 +444,9 @@ std::map<std::string, std::string> parse_transport_spec(const std::string& spec)
 namespace {
 
 int run_distributed(const RunOptions& o) {
+  // Ctrl-C is counted from here on: before the launch it ends the run with nothing started,
+  // after it it stops the programs; either way the exit code is 130.
+  count_run_signals(true);
   // --- configuration: the scenario exactly as the three programs will see it -------------
   std::vector<std::string> sets = o.sets;
   if (!load_plugins(kCmd, o.plugins)) return kExitUsage;
@@ -565,12 +653,10 @@ int run_distributed(const RunOptions& o) {
   if (!bus) std::cerr << kCmd << ": warning: no progress lines (no status reader)\n";
 
   // --- launch ----------------------------------------------------------------------------
-  struct sigaction sa {};
-  sa.sa_handler = on_run_signal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-
+  if (g_signals.load() > 0) {
+    std::fprintf(stderr, "%s: interrupted before the programs were started\n", kCmd);
+    return kExitInterrupted;
+  }
   const std::int64_t start_at =
       realtime_ns() + (any_fastdds ? kStartDelayFastDdsNs : kStartDelayNs);
   std::vector<std::string> common{"--config", o.config};
@@ -723,8 +809,7 @@ int run_distributed(const RunOptions& o) {
   const double wall = std::max(0.0, static_cast<double>(endpoints_done_ns - start_at) * 1e-9);
   status_sub.reset();
   bus.reset();
-  signal(SIGINT, SIG_DFL);
-  signal(SIGTERM, SIG_DFL);
+  count_run_signals(false);
 
   int code = 0;
   if (failure != nullptr) {
@@ -783,11 +868,14 @@ int run_distributed(const RunOptions& o) {
   if (merged_all)
     std::printf("wrote %s/summary.json, %s.csv and scenario.json%s\n", out.string().c_str(),
                 controller.c_str(), o.pairs > 1 ? " (per pair under pair-<P>/)" : "");
-  if (code == 0 && !merged_all) code = 1;
+  // Stopped by the user: 130, also when the programs were stopped before they wrote a log
+  // (a Ctrl-C within their start-up) and so there are no results.
   if (code == 0 && user_stop) {
-    std::fprintf(stderr, "%s: interrupted; partial results written\n", kCmd);
+    std::fprintf(stderr, "%s: interrupted; %s\n", kCmd,
+                 merged_all ? "partial results written" : "no complete results");
     code = kExitInterrupted;
   }
+  if (code == 0 && !merged_all) code = 1;
   return code;
 }
 
