@@ -38,12 +38,16 @@ teleop_test(test_controllers LIBS teleop::control)
 teleop_test(test_models LIBS teleop::config)
 # Spatial arms from URDF through KDL (docs/models.md §8).
 teleop_test(test_kdl LIBS teleop::config PROGRAMS teleop teleop-cut-trajectory)
+# The URDF document checked before urdfdom and kdl_parser read it (docs/models.md §8).
+teleop_test(test_urdf_check LIBS teleop::model PROGRAMS teleop)
 teleop_test(test_cut_metrics LIBS teleop::sim)
 teleop_test(test_integrator LIBS teleop::config)
 teleop_test(test_alloc LIBS teleop::config)
 teleop_test(test_profiles LIBS teleop::config PROGRAMS teleop)
 teleop_test(test_config LIBS teleop::config PROGRAMS teleop teleop-leader)
 teleop_test(test_golden LIBS teleop::io)
+# Values in configuration errors shown in full (issue 22).
+teleop_test(test_error_values LIBS teleop::config)
 # The registry of controller and delay types, and plugins: four small plugins built from
 # registry_test_plugin.cpp (a good one, another ABI version, no entry points, one whose
 # registration throws), as teleop_add_plugin() builds them for an installed package.
