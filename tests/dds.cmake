@@ -34,6 +34,11 @@ endif()
 add_executable(sample_injector ${CMAKE_CURRENT_SOURCE_DIR}/sample_injector.cpp)
 target_link_libraries(sample_injector PRIVATE teleop::transport CLI11::CLI11 teleop_warnings)
 set_target_properties(sample_injector PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+# The participant that floods the state topics with ever new keys (issue 22; flood_test).
+add_executable(instance_flooder ${CMAKE_CURRENT_SOURCE_DIR}/instance_flooder.cpp)
+target_link_libraries(instance_flooder PRIVATE teleop::transport teleop::security CLI11::CLI11
+  teleop_warnings)
+set_target_properties(instance_flooder PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 
 # teleop_program_test(NAME LIBS lib...): a GoogleTest binary that starts the real programs
 # (and sample_injector), each case a ctest of its own. RUN_SERIAL: three 1 kHz processes
@@ -63,6 +68,10 @@ teleop_program_test(runtime_integration_test LIBS teleop::core)
 # The fault suite (issue 10): one fault per case against the real programs, forged samples
 # from sample_injector. Serial for the same reasons as the integration tests.
 teleop_program_test(fault_suite_test LIBS teleop::util)
+# Instance floods (issue 22): a participant publishing ever new keys at a high rate, plain and
+# with the leader-0 key; memory, lateness and the drop counters of the real programs.
+teleop_program_test(flood_test LIBS teleop::security teleop::transport)
+add_dependencies(flood_test instance_flooder)
 
 # Three hosts on one machine (issue 4, item 3; docs/deploy.md): deploy/netns/run.sh puts the
 # three programs in network namespaces of their own, joined by a bridge, and runs the paper

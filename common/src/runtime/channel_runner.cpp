@@ -253,10 +253,10 @@ int run_channel(const ProgramOptions& o, const config::Scenario& sc,
   try {
     for (const std::uint32_t pair : o.pairs) {
       const std::string part = transport::pair_partition(pair);
-      leader_in.push_back(
-          bus->state_reader(transport::kLeaderStateTopic, part, make_handler(Direction::kForward)));
-      follower_in.push_back(bus->state_reader(transport::kFollowerStateTopic, part,
-                                              make_handler(Direction::kBackward)));
+      leader_in.push_back(bus->pair_state_reader(transport::kLeaderStateTopic, part, pair,
+                                                 make_handler(Direction::kForward)));
+      follower_in.push_back(bus->pair_state_reader(transport::kFollowerStateTopic, part, pair,
+                                                   make_handler(Direction::kBackward)));
     }
   } catch (const transport::DdsError& e) {
     leader_in.clear();
@@ -394,8 +394,13 @@ int run_channel(const ProgramOptions& o, const config::Scenario& sc,
   // Stop: no new samples, then no new releases.
   const std::int64_t stopped = monotonic_ns();
   std::uint64_t over_bound = 0;  // dropped by the transport (Fast DDS: sequence over its bound)
+  std::uint64_t foreign_key = 0, over_limits = 0;  // ... and for a key of no pair, at its limits
   for (const auto* v : {&leader_in, &follower_in})
-    for (const auto& r : *v) over_bound += r->malformed();
+    for (const auto& r : *v) {
+      over_bound += r->malformed();
+      foreign_key += r->foreign_keys();
+      over_limits += r->over_limits();
+    }
   leader_in.clear();
   follower_in.clear();
   releaser.stop();
@@ -426,6 +431,8 @@ int run_channel(const ProgramOptions& o, const config::Scenario& sc,
   j["clock_sync"] = sc.runtime.clock_sync ? "synchronized" : "none";
   j["ignored_other_pairs"] = core.ignored();
   j["rejected_over_bound"] = over_bound;
+  j["rejected_foreign_key"] = foreign_key;
+  j["rejected_resource_limits"] = over_limits;
   j["overruns"] = relay.overruns;
   j["publish_failures"] = relay.publish_failures;
   j["report_failures"] = report_failures;

@@ -496,6 +496,9 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
   rej["mailbox_overflow"] = link->overflowed();
   // Dropped by the transport before any check (a sequence over its IDL bound, Fast DDS only).
   rej["over_bound"] = link->malformed();
+  // Dropped by the transport for a key of another pair, or at its resource limits (issue 22).
+  rej["foreign_key"] = link->foreign_keys();
+  rej["resource_limits"] = link->over_limits();
   j["rejected"] = rej;
   j["accepted"] = protocol.accepted();
   j["lost"] = protocol.lost();

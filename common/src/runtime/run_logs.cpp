@@ -441,6 +441,7 @@ json runtime_summary_json(const std::string& leader_json, const std::string& fol
   rt["follower"] =
       endpoint_runtime(read_json_file(follower_json, warnings), follower_json, warnings);
   json ch = read_json_file(channel_json, warnings);
+  const json whole = ch;  // the totals of every pair (the transport's drops are per process)
   std::string where = channel_json;
   if (!ch.is_null() && channel_pair >= 0) {
     const std::string key = std::to_string(channel_pair);
@@ -462,6 +463,10 @@ json runtime_summary_json(const std::string& leader_json, const std::string& fol
         warnings.push_back(where + ": no object \"" + std::string(dir) +
                            "\"; left out of the summary");
     }
+    // Samples the transport dropped before the channel saw them (issue 22); absent in the
+    // channel.json of older runs, so copied only when there.
+    for (const char* k : {"rejected_foreign_key", "rejected_resource_limits"})
+      if (whole.contains(k)) channel[k] = whole[k];
   }
   rt["channel"] = channel;
   // Which DDS implementation each program ran on (docs/transport.md), and with which DDS

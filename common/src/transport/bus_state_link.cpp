@@ -22,7 +22,8 @@ class BusStateLink final : public StateLink {
       : bus_(std::move(bus)), pair_(pair), mailbox_(kMailbox) {
     const std::string partition = pair_partition(pair);
     writer_ = bus_->state_writer(out_topic, partition);
-    reader_ = bus_->state_reader(in_topic, partition, [this](const WireState& s) { on_sample(s); });
+    reader_ = bus_->pair_state_reader(in_topic, partition, pair,
+                                      [this](const WireState& s) { on_sample(s); });
   }
   ~BusStateLink() override {
     reader_.reset();  // no handler call after this
@@ -65,6 +66,8 @@ class BusStateLink final : public StateLink {
     return overflowed_.load(std::memory_order_relaxed);
   }
   std::uint64_t malformed() const noexcept override { return reader_->malformed(); }
+  std::uint64_t foreign_keys() const noexcept override { return reader_->foreign_keys(); }
+  std::uint64_t over_limits() const noexcept override { return reader_->over_limits(); }
 
  private:
   // On the transport's receive thread: the only producer of the mailbox.

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cstring>
 #include <filesystem>
 #include <map>
@@ -28,6 +29,16 @@ constexpr std::uint32_t kForceBound = 6;
 static_assert(kMaxJoints == static_cast<int>(kSeqBound));
 static_assert(kMaxForce == static_cast<int>(kForceBound));
 constexpr std::size_t kRoleChars = sizeof(teleop_idl_ProcessStatus{}.role);  // 16 + NUL
+
+// Resource limits of the readers (instances; samples = instances × depth): a pair reader keeps
+// its one key (the filter drops the others before they cost an instance), a reader of every
+// key (tests, tools) as many as Fast DDS's, a report reader every (role, pair) and (pair,
+// direction) of a large run. Cyclone's default is unlimited: every new key of a flooder was
+// an instance kept until the flooder left (docs/transport.md, "Floods").
+constexpr std::int32_t kPairInstances = 1;
+constexpr std::int32_t kStateInstances = 16;
+constexpr std::int32_t kReportInstances = 256;
+constexpr std::int32_t kReportDepth = 4;
 
 // Samples taken per dds_take call: the reader holds at most history_depth samples per
 // pair instance, so a few calls drain it; 16 keeps the preallocated buffers small.
@@ -64,8 +75,16 @@ detail::Qos make_state_qos(int history_depth) {
 detail::Qos make_report_qos() {
   detail::Qos qos = detail::make_qos();
   dds_qset_reliability(qos.get(), DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
-  dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, 4);
+  dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, kReportDepth);
   dds_qset_durability(qos.get(), DDS_DURABILITY_VOLATILE);
+  return qos;
+}
+
+// A reader's QoS: base with resource limits for `instances` keys of `depth` samples each.
+detail::Qos reader_qos(const dds_qos_t* base, std::int32_t depth, std::int32_t instances) {
+  detail::Qos qos = detail::make_qos();
+  if (dds_copy_qos(qos.get(), base) != DDS_RETCODE_OK) throw DdsError("DDS: cannot copy a QoS");
+  dds_qset_resource_limits(qos.get(), depth * instances, instances, depth);
   return qos;
 }
 
@@ -204,6 +223,11 @@ class ListenerReader : public Subscription {
     if (dds_get_subscription_matched_status(reader_.get(), &st) != DDS_RETCODE_OK) return 0;
     return static_cast<int>(st.current_count);
   }
+  std::uint64_t over_limits() const noexcept override {
+    dds_sample_rejected_status_t st{};
+    if (dds_get_sample_rejected_status(reader_.get(), &st) != DDS_RETCODE_OK) return 0;
+    return st.total_count;
+  }
   ~ListenerReader() override { reader_.reset(); }
 
  protected:
@@ -228,18 +252,55 @@ class ListenerReader : public Subscription {
   Entity reader_;
 };
 
+// The key filter of a pair reader: Cyclone 0.10 runs a topic's filter in the reader history
+// before it looks up or creates the sample's instance and before the resource limits, so a
+// sample of another key costs its deserialization and is gone (docs/transport.md, "Floods").
+// It runs on the receive thread, one call per sample, for one reader at a time.
+struct KeyFilter {
+  std::uint32_t pair = 0;
+  std::atomic<std::uint64_t> dropped{0};
+  static bool accept(const void* sample, void* arg) {
+    auto* f = static_cast<KeyFilter*>(arg);
+    if (static_cast<const teleop_idl_StateSample*>(sample)->pair == f->pair) return true;
+    f->dropped.fetch_add(1, std::memory_order_relaxed);
+    return false;
+  }
+};
+
 class DdsStateReader final : public ListenerReader<DdsStateReader> {
  public:
-  DdsStateReader(dds_entity_t participant, dds_entity_t topic, const dds_qos_t* qos,
+  DdsStateReader(dds_entity_t group, dds_entity_t topic, const dds_qos_t* qos,
                  const std::string& name, StateHandler h)
       : handler_(std::move(h)), rx_(kTakeBatch) {
     for (std::size_t i = 0; i < kTakeBatch; ++i) {
       rx_[i].bind();
       rx_ptrs_[i] = &rx_[i].sample;
     }
-    create(participant, topic, qos, name);  // last: the listener may fire at once
+    create(group, topic, qos, name);  // last: the listener may fire at once
+  }
+  // A reader of `pair` only, on a topic entity of its own: Cyclone's filters belong to a topic
+  // entity, and one shared by the readers of several pairs would filter them all alike.
+  DdsStateReader(dds_entity_t participant, dds_entity_t group, const std::string& name,
+                 const dds_qos_t* topic_qos, const dds_qos_t* qos, std::uint32_t pair,
+                 StateHandler h)
+      : handler_(std::move(h)), rx_(kTakeBatch) {
+    for (std::size_t i = 0; i < kTakeBatch; ++i) {
+      rx_[i].bind();
+      rx_ptrs_[i] = &rx_[i].sample;
+    }
+    filter_.pair = pair;
+    own_topic_ = Entity(check_entity(dds_create_topic(participant, &teleop_idl_StateSample_desc,
+                                                      name.c_str(), topic_qos, nullptr),
+                                     ("topic " + name).c_str()));
+    if (dds_set_topic_filter_and_arg(own_topic_.get(), &KeyFilter::accept, &filter_) !=
+        DDS_RETCODE_OK)
+      throw DdsError("DDS: cannot set the key filter on " + name);
+    create(group, own_topic_.get(), qos, name);  // last: the listener may fire at once
   }
   ~DdsStateReader() override { delete_reader(); }
+  std::uint64_t foreign_keys() const noexcept override {
+    return filter_.dropped.load(std::memory_order_relaxed);
+  }
 
   // dds_take into our preallocated slots (not loans): the slots keep their buffers across
   // calls, so a steady-state take allocates nothing. Listener calls for one reader are
@@ -266,6 +327,8 @@ class DdsStateReader final : public ListenerReader<DdsStateReader> {
 
  private:
   StateHandler handler_;
+  KeyFilter filter_;
+  Entity own_topic_;        // the filtered topic entity of a pair reader, else none
   std::vector<RxSlot> rx_;  // sized once; the sequences point into its elements
   std::array<void*, kTakeBatch> rx_ptrs_{};
   std::array<dds_sample_info_t, kTakeBatch> infos_{};
@@ -400,7 +463,9 @@ class DdsStatsWriter final : public StatsWriter {
 class DdsBus final : public Bus {
  public:
   explicit DdsBus(const BusOptions& o)
-      : state_qos_(make_state_qos(check_depth(o.history_depth))), report_qos_(make_report_qos()) {
+      : depth_(check_depth(o.history_depth)),
+        state_qos_(make_state_qos(depth_)),
+        report_qos_(make_report_qos()) {
     if (o.domain_id < 0) {
       // Negative would wrap to DDS_DOMAIN_DEFAULT (UINT32_MAX) and silently pick the
       // configured default domain. Too large ids are rejected by Cyclone's port mapping.
@@ -427,17 +492,29 @@ class DdsBus final : public Bus {
   std::unique_ptr<Subscription> state_reader(const std::string& name, const std::string& partition,
                                              StateHandler h) override {
     if (!h) throw DdsError("DDS: state_reader on " + name + " needs a handler");
+    const detail::Qos qos = reader_qos(state_qos_.get(), depth_, kStateInstances);
     return std::make_unique<DdsStateReader>(
         group(subscribers_, partition, false),
-        topic(name, &teleop_idl_StateSample_desc, state_qos_.get()), state_qos_.get(), name,
+        topic(name, &teleop_idl_StateSample_desc, state_qos_.get()), qos.get(), name,
         std::move(h));
+  }
+  std::unique_ptr<Subscription> pair_state_reader(const std::string& name,
+                                                  const std::string& partition, std::uint32_t pair,
+                                                  StateHandler h) override {
+    if (!h) throw DdsError("DDS: state_reader on " + name + " needs a handler");
+    if (name.empty()) throw DdsError("DDS: empty topic name");
+    const detail::Qos qos = reader_qos(state_qos_.get(), depth_, kPairInstances);
+    return std::make_unique<DdsStateReader>(participant_.get(),
+                                            group(subscribers_, partition, false), name,
+                                            state_qos_.get(), qos.get(), pair, std::move(h));
   }
   std::unique_ptr<StatusWriter> status_writer() override {
     return std::make_unique<DdsStatusWriter>(participant_.get(), status_topic(), report_qos_.get());
   }
   std::unique_ptr<Subscription> status_reader(StatusHandler h) override {
     if (!h) throw DdsError("DDS: status_reader needs a handler");
-    return std::make_unique<StatusReader>(participant_.get(), status_topic(), report_qos_.get(),
+    const detail::Qos qos = reader_qos(report_qos_.get(), kReportDepth, kReportInstances);
+    return std::make_unique<StatusReader>(participant_.get(), status_topic(), qos.get(),
                                           kStatusTopic, std::move(h));
   }
   std::unique_ptr<StatsWriter> stats_writer() override {
@@ -445,7 +522,8 @@ class DdsBus final : public Bus {
   }
   std::unique_ptr<Subscription> stats_reader(StatsHandler h) override {
     if (!h) throw DdsError("DDS: stats_reader needs a handler");
-    return std::make_unique<StatsReader>(participant_.get(), stats_topic(), report_qos_.get(),
+    const detail::Qos qos = reader_qos(report_qos_.get(), kReportDepth, kReportInstances);
+    return std::make_unique<StatsReader>(participant_.get(), stats_topic(), qos.get(),
                                          kChannelStatsTopic, std::move(h));
   }
 
@@ -518,6 +596,7 @@ class DdsBus final : public Bus {
     return t;
   }
 
+  std::int32_t depth_;
   detail::Qos state_qos_, report_qos_;
   Entity participant_;
   std::map<std::string, dds_entity_t> topics_, publishers_, subscribers_;

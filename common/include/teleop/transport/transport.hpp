@@ -12,6 +12,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 
 namespace teleop::transport {
 
@@ -138,6 +139,11 @@ class Subscription {
   /// bound (Fast DDS does not enforce bounds; Cyclone drops such samples before any reader
   /// code sees them, so its readers report 0).
   virtual std::uint64_t malformed() const noexcept { return 0; }
+  /// Samples of a key other than the reader's pair (pair_state_reader), dropped by the
+  /// middleware before they became an instance (docs/transport.md, "Floods").
+  virtual std::uint64_t foreign_keys() const noexcept { return 0; }
+  /// Samples the middleware rejected at the reader's resource limits (instances, samples).
+  virtual std::uint64_t over_limits() const noexcept { return 0; }
 };
 
 /// Low-rate reliable writers (status at 10 Hz, channel stats at 10 Hz). publish() never
@@ -168,6 +174,17 @@ class Bus {
   virtual std::unique_ptr<Subscription> state_reader(const std::string& topic,
                                                      const std::string& partition,
                                                      StateHandler on_sample) = 0;
+  /// A state reader of one pair only: samples of any other key are dropped before they
+  /// cost an instance and counted (Subscription::foreign_keys), so a participant
+  /// publishing ever new keys cannot grow the reader (docs/transport.md, "Floods"). A bus
+  /// that cannot filter returns state_reader(); the callers still ignore other pairs.
+  virtual std::unique_ptr<Subscription> pair_state_reader(const std::string& topic,
+                                                          const std::string& partition,
+                                                          std::uint32_t pair,
+                                                          StateHandler on_sample) {
+    (void)pair;
+    return state_reader(topic, partition, std::move(on_sample));
+  }
   virtual std::unique_ptr<StatusWriter> status_writer() = 0;                 // kStatusTopic
   virtual std::unique_ptr<Subscription> status_reader(StatusHandler h) = 0;  // kStatusTopic
   virtual std::unique_ptr<StatsWriter> stats_writer() = 0;                   // kChannelStatsTopic
@@ -215,6 +232,10 @@ class StateLink {
   virtual std::uint64_t overflowed() const noexcept = 0;
   /// Samples the transport dropped as over its IDL bounds (Subscription::malformed()).
   virtual std::uint64_t malformed() const noexcept = 0;
+  /// Samples of other keys the transport dropped before delivery (Subscription::foreign_keys).
+  virtual std::uint64_t foreign_keys() const noexcept = 0;
+  /// Samples the transport rejected at its resource limits (Subscription::over_limits).
+  virtual std::uint64_t over_limits() const noexcept = 0;
 };
 
 /// The endpoint's StateLink over any Bus, in the pair's partition: a writer on out_topic, and a

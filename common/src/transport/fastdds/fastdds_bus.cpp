@@ -13,6 +13,7 @@
 // - The network configuration is the project's XML profile only (transport_factory.hpp).
 
 #include <time.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -29,6 +30,9 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
+#include <fastdds/dds/topic/ContentFilteredTopic.hpp>
+#include <fastdds/dds/topic/IContentFilter.hpp>
+#include <fastdds/dds/topic/IContentFilterFactory.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <filesystem>
@@ -50,8 +54,10 @@ constexpr std::size_t kForceBound = 6;
 // string<16> (a fixed_string<16> here, char[17] in Cyclone's C): up to 16 characters.
 static_assert(kMaxJoints == static_cast<int>(kSeqBound));
 static_assert(kMaxForce == static_cast<int>(kForceBound));
-// Instances (pairs) a state reader keeps: one partition per pair, so one is normal; a few
-// more for samples of other pairs on the same partition (they are counted and ignored).
+// Instances (pairs) a state reader keeps: a pair reader its one key (the key filter drops the
+// others before they become an instance); a reader of every key (tests, tools) a few more for
+// samples of other pairs on the same partition (they are counted and ignored).
+constexpr std::int32_t kPairInstances = 1;
 constexpr std::int32_t kStateInstances = 16;
 // Report instances: (role, pair) and (pair, direction) of every pair of a run.
 constexpr std::int32_t kReportInstances = 256;
@@ -153,6 +159,78 @@ bool copy_out(const teleop_idl::StateSample& m, WireState& out) noexcept {
   out.n_force = static_cast<int>(m.force().size());
   return true;
 }
+
+// The key filter of a pair reader (docs/transport.md, "Floods"): Fast DDS 2.9 evaluates a
+// reader's content filter on the serialized sample when it arrives, before the reader history
+// looks up or creates its instance, so a sample of another key costs four bytes read and is
+// gone. The key `pair` is the first member: after the 4-byte encapsulation header, in the
+// byte order the header names (XCDR1 as both vendors write, CDR_BE 0x0000 or CDR_LE 0x0001).
+// Runs on the receive thread, one call per sample.
+class PairKeyFilter final : public dds::IContentFilter {
+ public:
+  explicit PairKeyFilter(std::uint32_t pair) : pair_(pair) {}
+  bool evaluate(const SerializedPayload& p, const FilterSampleInfo&,
+                const GUID_t&) const override {
+    if (p.data != nullptr && p.length >= 8) {
+      const bool little = (p.data[1] & 1) != 0;
+      std::uint32_t key = 0;
+      for (int i = 0; i < 4; ++i)
+        key |= static_cast<std::uint32_t>(p.data[4 + (little ? i : 3 - i)]) << (8 * i);
+      if (key == pair_) return true;
+    }
+    dropped_.fetch_add(1, std::memory_order_relaxed);
+    return false;
+  }
+  std::uint64_t dropped() const noexcept { return dropped_.load(std::memory_order_relaxed); }
+
+ private:
+  std::uint32_t pair_;
+  mutable std::atomic<std::uint64_t> dropped_{0};
+};
+
+// Makes the PairKeyFilter of a ContentFilteredTopic whose expression is "<pair> <tag>", and
+// finds it again by that expression (the reader asks it for the dropped count). The tag makes
+// the expression unique per reader of this bus: Fast DDS also asks the factory for a filter when
+// a remote reader announces one of this class (to filter on the writer's side), and those must
+// not be taken for our own readers'. Called by Fast DDS at set-up and discovery, not per sample.
+class PairKeyFilterFactory final : public dds::IContentFilterFactory {
+ public:
+  static constexpr const char* kClass = "TELEOP_PAIR_KEY";
+  ReturnCode_t create_content_filter(const char*, const char*, const dds::TopicDataType*,
+                                     const char* expression, const ParameterSeq&,
+                                     dds::IContentFilter*& filter) override {
+    char* end = nullptr;
+    const unsigned long pair = std::strtoul(expression, &end, 10);
+    if (end == expression || pair > UINT32_MAX) return ReturnCode_t::RETCODE_BAD_PARAMETER;
+    std::lock_guard<std::mutex> lock(mu_);
+    if (filter != nullptr) forget(filter);
+    auto f = std::make_unique<PairKeyFilter>(static_cast<std::uint32_t>(pair));
+    filter = f.get();
+    filters_[expression] = std::move(f);
+    return ReturnCode_t::RETCODE_OK;
+  }
+  ReturnCode_t delete_content_filter(const char*, dds::IContentFilter* filter) override {
+    std::lock_guard<std::mutex> lock(mu_);
+    forget(filter);
+    return ReturnCode_t::RETCODE_OK;
+  }
+  const PairKeyFilter* find(const std::string& expression) {
+    std::lock_guard<std::mutex> lock(mu_);
+    const auto it = filters_.find(expression);
+    return it == filters_.end() ? nullptr : it->second.get();
+  }
+
+ private:
+  void forget(const dds::IContentFilter* filter) {
+    for (auto it = filters_.begin(); it != filters_.end(); ++it)
+      if (it->second.get() == filter) {
+        filters_.erase(it);
+        return;
+      }
+  }
+  std::mutex mu_;
+  std::map<std::string, std::unique_ptr<PairKeyFilter>> filters_;
+};
 
 void status_to_msg(const StatusReport& r, teleop_idl::ProcessStatus& m) {
   m.role() = r.role.c_str();  // fixed_string: truncated to 16 characters, no allocation
@@ -306,6 +384,11 @@ class FastReader : public Subscription, public dds::DataReaderListener {
   std::uint64_t malformed() const noexcept override {
     return malformed_.load(std::memory_order_relaxed);
   }
+  std::uint64_t over_limits() const noexcept override {
+    dds::SampleRejectedStatus st;
+    if (reader_->get_sample_rejected_status(st) != ReturnCode_t::RETCODE_OK) return 0;
+    return static_cast<std::uint64_t>(st.total_count);
+  }
   void on_data_available(dds::DataReader* r) override {
     dds::SampleInfo info;
     while (static_cast<Derived*>(this)->next(r, info) == ReturnCode_t::RETCODE_OK) {
@@ -317,7 +400,7 @@ class FastReader : public Subscription, public dds::DataReaderListener {
   }
 
  protected:
-  void create(dds::Subscriber* sub, dds::Topic* topic, const dds::DataReaderQos& qos,
+  void create(dds::Subscriber* sub, dds::TopicDescription* topic, const dds::DataReaderQos& qos,
               const std::string& name) {
     sub_ = sub;
     reader_ = sub->create_datareader(topic, qos, this, dds::StatusMask::data_available());
@@ -340,13 +423,17 @@ class FastReader : public Subscription, public dds::DataReaderListener {
 
 class FastStateReader final : public FastReader<FastStateReader> {
  public:
-  FastStateReader(dds::Subscriber* sub, dds::Topic* topic, const dds::DataReaderQos& qos,
-                  const std::string& name, StateHandler h)
-      : handler_(std::move(h)) {
+  // filter: the pair reader's key filter (topic is then its ContentFilteredTopic), else null.
+  FastStateReader(dds::Subscriber* sub, dds::TopicDescription* topic, const dds::DataReaderQos& qos,
+                  const std::string& name, StateHandler h, const PairKeyFilter* filter = nullptr)
+      : handler_(std::move(h)), filter_(filter) {
     reserve_sample(msg_);
     create(sub, topic, qos, name);  // last: the listener may fire at once
   }
   ~FastStateReader() override { delete_reader(); }
+  std::uint64_t foreign_keys() const noexcept override {
+    return filter_ == nullptr ? 0 : filter_->dropped();
+  }
   // read, not take: Fast DDS 2.9 drops an instance from its map of instances with data when a
   // take empties it and inserts it again (a heap node) with the next sample, one allocation
   // per sample. Read samples stay until KEEP_LAST(depth) replaces them, the instance never
@@ -367,6 +454,7 @@ class FastStateReader final : public FastReader<FastStateReader> {
 
  private:
   StateHandler handler_;
+  const PairKeyFilter* filter_;
   WireState ws_;
 };
 
@@ -490,6 +578,28 @@ class FastBus final : public Bus {
         subscriber(partition), topic(name, "teleop_idl::StateSample"),
         reader_qos(false, depth_, kStateInstances), where(name, partition), std::move(h));
   }
+  // On a ContentFilteredTopic of its own with the pair's key filter (PairKeyFilter).
+  std::unique_ptr<Subscription> pair_state_reader(const std::string& name,
+                                                  const std::string& partition, std::uint32_t pair,
+                                                  StateHandler h) override {
+    if (!h) throw DdsError("Fast DDS: state_reader on " + name + " needs a handler");
+    dds::Topic* t = topic(name, "teleop_idl::StateSample");
+    if (!filter_registered_) {
+      if (participant_->register_content_filter_factory(PairKeyFilterFactory::kClass,
+                                                        &filters_) != ReturnCode_t::RETCODE_OK)
+        throw DdsError("Fast DDS: cannot register the key filter");
+      filter_registered_ = true;
+    }
+    const std::string expression = std::to_string(pair) + " " + std::to_string(getpid()) + "-" +
+                                   std::to_string(reinterpret_cast<std::uintptr_t>(this)) + "-" +
+                                   std::to_string(++filtered_readers_);
+    dds::ContentFilteredTopic* cft = participant_->create_contentfilteredtopic(
+        name + "|" + expression, t, expression, {}, PairKeyFilterFactory::kClass);
+    if (cft == nullptr) throw DdsError("Fast DDS: cannot create the key filter on " + name);
+    return std::make_unique<FastStateReader>(
+        subscriber(partition), cft, reader_qos(false, depth_, kPairInstances),
+        where(name, partition), std::move(h), filters_.find(expression));
+  }
   std::unique_ptr<StatusWriter> status_writer() override {
     return std::make_unique<FastStatusWriter>(
         publisher(""), topic(kStatusTopic, "teleop_idl::ProcessStatus"),
@@ -569,6 +679,9 @@ class FastBus final : public Bus {
 
   int depth_;
   bool secure_ = false;
+  PairKeyFilterFactory filters_;  // outlives the participant's filtered topics (destroy())
+  bool filter_registered_ = false;
+  int filtered_readers_ = 0;
   dds::DomainParticipant* participant_ = nullptr;
   std::map<std::string, dds::Topic*> topics_;
   std::map<std::string, dds::Publisher*> publishers_;
