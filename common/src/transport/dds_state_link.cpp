@@ -252,6 +252,16 @@ class ListenerReader : public Subscription {
   Entity reader_;
 };
 
+// The receive thread's budget for a flood (docs/transport.md, "Floods"): after every
+// kDropsPerPause dropped samples in a row it sleeps kPause. A dropped sample still costs
+// Cyclone's receive path 7–15 µs here; without the pause a flood of 130 000 samples a second
+// kept the thread (at the loops' SCHED_FIFO priority) on its CPU, the loop sharing it was
+// late by up to 19 ms, and Cyclone's gc thread (normal policy, which frees what each dropped
+// sample allocated) never ran: 173 MB grown in 4 s. The pause gives the CPU to everyone else
+// at least 100 µs in every ~200 µs of flood; real samples arriving meanwhile wait for it.
+constexpr std::uint32_t kDropsPerPause = 16;
+constexpr long kPauseNs = 100'000;
+
 // The key filter of a pair reader: Cyclone 0.10 runs a topic's filter in the reader history
 // before it looks up or creates the sample's instance and before the resource limits, so a
 // sample of another key costs its deserialization and is gone (docs/transport.md, "Floods").
@@ -260,9 +270,19 @@ struct KeyFilter {
   std::uint32_t pair = 0;
   std::atomic<std::uint64_t> dropped{0};
   static bool accept(const void* sample, void* arg) {
+    // Per receive thread, over all its readers: the run of drops since its last pause.
+    thread_local std::uint32_t drops_in_a_row = 0;
     auto* f = static_cast<KeyFilter*>(arg);
-    if (static_cast<const teleop_idl_StateSample*>(sample)->pair == f->pair) return true;
+    if (static_cast<const teleop_idl_StateSample*>(sample)->pair == f->pair) {
+      drops_in_a_row = 0;
+      return true;
+    }
     f->dropped.fetch_add(1, std::memory_order_relaxed);
+    if (++drops_in_a_row >= kDropsPerPause) {
+      drops_in_a_row = 0;
+      const timespec pause{0, kPauseNs};
+      nanosleep(&pause, nullptr);
+    }
     return false;
   }
 };
