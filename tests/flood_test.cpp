@@ -63,11 +63,11 @@ class Flood : public RuntimeTest, public ::testing::WithParamInterface<const cha
   std::string vendor() const { return GetParam(); }
   // The three programs on vendor() for `duration` s; the flooder (its extra arguments) from
   // run time 1 s for `flood_s` s; the programs' memory sampled every 20 ms until they exit.
+  // Fast DDS discovery and the DDS Security handshakes (extra with --security) take longer.
   Memory run_flooded(double duration, double flood_s, const std::vector<std::string>& flooder,
                      const std::vector<std::string>& extra = {}) {
-    const bool fast = vendor() == "fastdds";
-    if (fast && !kHaveFastDds) return {};
-    start_at = realtime_now_ns() + (fast ? 3'000'000'000 : 1'500'000'000);
+    const bool slow = vendor() == "fastdds" || !extra.empty();
+    start_at = realtime_now_ns() + (slow ? 3'000'000'000 : 1'500'000'000);
     std::vector<std::string> args{"--transport", vendor()};
     args.insert(args.end(), extra.begin(), extra.end());
     std::vector<Process> p;
@@ -162,6 +162,28 @@ TEST_P(Flood, NewKeysOnEveryStateTopicLeaveMemoryAndLoopsAlone) {
   EXPECT_EQ(f["rejected"]["pair"], 0);
   EXPECT_EQ(c["ignored_other_pairs"], 0);
   EXPECT_LE(l["rejected"]["foreign_key"].get<long>(), per_topic + 1);
+}
+
+// With DDS Security: a participant with the leader-0 key (it may publish teleop/leader/state in
+// pair 0's partition, so the channel accepts its writer) floods that topic with new keys.
+// Found: the channel grew to 209 MB and stalled. Cyclone only: a Cyclone flooder cannot
+// handshake with Fast DDS programs (docs/transport.md, "DDS Security across vendors"), and a
+// Fast DDS writer of this project stops at 16 keys.
+TEST_P(Flood, TheLeaderKeyFloodingItsOwnTopicIsBoundedTheSameWay) {
+  if (vendor() == "fastdds") GTEST_SKIP() << "the flooder is on Cyclone DDS (see above)";
+  const std::string pki = out + "/pki";
+  teleop::security::init_pki(pki, {});
+  const Memory m = run_flooded(8.0, 4.0,
+                               {"--rate", "20000", "--topics", "teleop/leader/state", "--pki", pki,
+                                "--identity", "leader-0"},
+                               {"--security", pki});
+  expect_unharmed(m);
+  const json c = read_json(out + "/channel.json");
+  EXPECT_GT(c["rejected_foreign_key"].get<long>(), flooded / 2);
+  EXPECT_LE(c["rejected_foreign_key"].get<long>(), flooded);
+  EXPECT_EQ(c["ignored_other_pairs"], 0);
+  for (const char* r : {"leader", "follower"})
+    EXPECT_EQ(read_json(out + "/" + r + ".json")["rejected"]["foreign_key"], 0) << r;
 }
 
 INSTANTIATE_TEST_SUITE_P(Vendors, Flood, kVendors, vendor_name);

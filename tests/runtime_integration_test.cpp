@@ -317,10 +317,14 @@ void InjectedBadSamples::run_case(const Transports& tr) {
     const json j = read_json(out + "/" + std::string(side) + ".json");
     const json& r = j["rejected"];
     // Best effort over loopback: essentially nothing is lost, but allow a few.
-    for (const char* reason : {"non_finite", "dof", "pair", "joint_limits", "role", "session"}) {
+    // A wrong pair id is dropped by the transport's key filter before the protocol sees it
+    // (issue 22, docs/transport.md "Floods"): counted as foreign_key, never as pair.
+    for (const char* reason :
+         {"non_finite", "dof", "foreign_key", "joint_limits", "role", "session"}) {
       EXPECT_GE(r[reason].get<int>(), count - 3) << reason;
       EXPECT_LE(r[reason].get<int>(), count) << reason;
     }
+    EXPECT_EQ(r["pair"], 0);
     EXPECT_EQ(j["safe_hold_entries"], 0);
     EXPECT_EQ(j["transport"], std::string(side) == "leader" ? tr.leader : tr.follower);
     // No injected value (3.33 rad, 10 rad) ever reached the controller.
