@@ -70,7 +70,7 @@ teleop_program_test(runtime_integration_test LIBS teleop::core)
 teleop_program_test(fault_suite_test LIBS teleop::util)
 # Instance floods (issue 22): a participant publishing ever new keys at a high rate, plain and
 # with the leader-0 key; memory, lateness and the drop counters of the real programs.
-teleop_program_test(flood_test LIBS teleop::security teleop::transport)
+teleop_program_test(flood_test LIBS teleop::runtime teleop::security teleop::transport)
 add_dependencies(flood_test instance_flooder)
 
 # Three hosts on one machine (issue 4, item 3; docs/deploy.md): deploy/netns/run.sh puts the

@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cstdio>
 #include <fstream>
 #include <map>
 #include <string>
@@ -18,6 +19,7 @@
 
 #include "runtime_test_support.hpp"
 #include "security_support.hpp"
+#include "teleop/runtime/run_logs.hpp"
 #include "teleop/transport/transport_factory.hpp"
 
 namespace {
@@ -122,12 +124,20 @@ class Flood : public RuntimeTest, public ::testing::WithParamInterface<const cha
       EXPECT_GT(m.before.at(r), 0.0);
       EXPECT_LT(m.peak.at(r) - m.before.at(r), kMaxGrowthMb)
           << r << " grew from " << m.before.at(r) << " to " << m.peak.at(r) << " MB";
+      std::printf("%s: VmRSS %.1f -> at most %.1f MB\n", r.c_str(), m.before.at(r), m.peak.at(r));
     }
+    std::printf("flooder: sent %ld\n", flooded);
+    const json c = read_json(out + "/channel.json");
+    std::printf("channel: rejected_foreign_key %s, rejected_resource_limits %s\n",
+                c["rejected_foreign_key"].dump().c_str(),
+                c["rejected_resource_limits"].dump().c_str());
     for (const char* r : {"leader", "follower"}) {
       SCOPED_TRACE(r);
       const json j = read_json(out + "/" + r + ".json");
       EXPECT_EQ(j["safe_hold_entries"], 0);
       EXPECT_EQ(j["mode_at_end"], "engaged");
+      std::printf("%s: period_jitter_us %s, rejected %s\n", r, j["period_jitter_us"].dump().c_str(),
+                  j["rejected"].dump().c_str());
       EXPECT_LT(j["period_jitter_us"]["max"].get<double>(), kMaxLatenessUs);
       EXPECT_LT(j["period_jitter_us"]["p99"].get<double>(),
                 vendor() == "fastdds" ? kMaxP99LatenessFastUs : kMaxP99LatenessUs);
@@ -242,5 +252,43 @@ TEST_P(FloodFirst, TheRealPairIsStillDeliveredAndTheOthersCounted) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Vendors, FloodFirst, kVendors, vendor_name);
+
+// The counters reach the summary of a run (runtime.<role>.rejected, runtime.channel).
+TEST(FloodCounters, ReachTheRunSummary) {
+  TempDir tmp;
+  const auto p = [&](const char* f) { return (tmp.path() / f).string(); };
+  const json jitter = {{"p50", 20.0}, {"p99", 80.0}, {"p999", 300.0}, {"max", 900.0}};
+  const json endpoint = {
+      {"period_jitter_us", jitter},
+      {"overruns", 0},
+      {"rejected", {{"total", 0}, {"foreign_key", 19980}, {"resource_limits", 2}}},
+      {"safe_hold_entries", 0},
+      {"samples_received", 7990},
+      {"lost", 0},
+      {"duplicate_peer_episodes", 0},
+      {"fault", "none"}};
+  std::ofstream(p("leader.json")) << endpoint.dump();
+  std::ofstream(p("follower.json")) << endpoint.dump();
+  const json dir = {{"received", 1},
+                    {"forwarded", 1},
+                    {"dropped", 0},
+                    {"duplicated", 0},
+                    {"out_of_bounds", 0},
+                    {"upstream_lost", 0},
+                    {"release_error_us", {{"p50", 1.0}, {"p99", 2.0}, {"max", 3.0}}}};
+  std::ofstream(p("channel.json")) << json{
+      {"forward", dir},
+      {"backward", dir},
+      {"rejected_foreign_key", 39960},
+      {"rejected_resource_limits", 0}}.dump();
+  std::vector<std::string> warnings;
+  const json rt = teleop::runtime::runtime_summary_json(p("leader.json"), p("follower.json"),
+                                                        p("channel.json"), warnings);
+  EXPECT_TRUE(warnings.empty()) << warnings.front();
+  EXPECT_EQ(rt["follower"]["rejected"]["foreign_key"], 19980);
+  EXPECT_EQ(rt["leader"]["rejected"]["resource_limits"], 2);
+  EXPECT_EQ(rt["channel"]["rejected_foreign_key"], 39960);
+  EXPECT_EQ(rt["channel"]["rejected_resource_limits"], 0);
+}
 
 }  // namespace
