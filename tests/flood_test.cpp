@@ -144,12 +144,14 @@ class Flood : public RuntimeTest, public ::testing::WithParamInterface<const cha
     }
   }
   long flooded = 0;
-  // The bounds (docs/transport.md, "Floods"): a clean 8 s run grows by under 1 MB; a reader
-  // that kept every key grew by 20–40 MB in the 4 s of this flood. The lateness: well below
-  // the 200 ms watchdog, and the p99 of a clean run on this shared 2-vCPU machine with room
-  // to spare (Cyclone 85 µs, Fast DDS 230–270 µs, under a load of 20 from other builds).
-  static constexpr double kMaxGrowthMb = 10.0;
-  static constexpr double kMaxLatenessUs = 50'000.0;
+  // The bounds (docs/transport.md, "Floods"): a clean 8 s run grows by under 1 MB, a flooded
+  // one here by under 0.5 MB (once 13 MB, under a load of 20 from other builds: what Cyclone's
+  // gc thread had not freed yet); a reader that kept every key grew by 20–90 MB in the 4 s of
+  // this flood. The lateness: the largest well below the 200 ms watchdog (the stall found was
+  // 270 ms), the p99 that of a clean run on this shared 2-vCPU machine with room to spare
+  // (70–90 µs, Fast DDS up to 270 µs).
+  static constexpr double kMaxGrowthMb = 15.0;
+  static constexpr double kMaxLatenessUs = 100'000.0;
   static constexpr double kMaxP99LatenessUs = 1'000.0;
   static constexpr double kMaxP99LatenessFastUs = 5'000.0;
 };
