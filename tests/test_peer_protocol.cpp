@@ -217,10 +217,97 @@ TEST(PeerProtocol, APositionStepFasterThanTheVelocityLimitIsRejected) {
   EXPECT_FALSE(r.p.offer(edge, r.t()));
   edge.q[1] = s.at_tick(449).q[1] + 0.0999;
   EXPECT_TRUE(r.p.offer(edge, r.t()));
-  // After a gap of 10 ticks the allowance is ten times larger.
+  // After a gap of 11 ticks the velocity allows 1.1 rad, but no sample moves a joint
+  // further than position_step_limit (0.2 rad).
   WireState later = s.at_tick(461);
-  later.q[0] += 0.9;
-  EXPECT_TRUE(r.p.offer(later, r.t()));
+  later.q[0] += 0.25;
+  EXPECT_FALSE(r.p.offer(later, r.t()));
+  later.q[0] = s.at_tick(461).q[0] + 0.15;
+  EXPECT_TRUE(r.p.offer(later, r.t())) << "more than one tick's 0.1 rad after a gap";
+}
+
+// Issue 22: the allowance grew with the sample's own seq gap, up to the whole seq window;
+// one forged sample with the session id and a seq 200 ahead moved the received q by
+// 1.54 rad in one tick. Now no seq gap buys more than position_step_limit.
+TEST(PeerProtocol, APositionStepIsBoundedByAFixedStepWhateverTheSeqGap) {
+  Receiver r;
+  Sender s;
+  r.run_flowing(s, 0.5);                    // last accepted: seq 449, received at 0.499 s
+  WireState forged = s.at_tick(449 + 200);  // inside the seq window (212 ticks here)
+  forged.t_receive_ns = at(0.5);
+  forged.t_send_ns = at(0.5 - kDelay);
+  forged.q[1] += 1.54;
+  EXPECT_FALSE(r.p.offer(forged, r.t())) << "1.54 rad: 200 ticks at 100 rad/s would allow 20";
+  forged.q[1] = s.at_tick(449).q[1] + 0.2 + 1e-6;
+  EXPECT_FALSE(r.p.offer(forged, r.t()));
+  EXPECT_EQ(r.p.count(RejectReason::kPositionStep), 2u);
+  EXPECT_EQ(r.p.count(RejectReason::kSeqWindow), 0u) << "refused for its step, not its seq";
+  r.run_flowing(s, 1.0);
+  EXPECT_EQ(r.p.last_seq(), 949) << "the real stream went on";
+  EXPECT_EQ(r.p.safe_hold_entries(), 0u);
+  EXPECT_EQ(r.p.mode(), tp::kWireEngaged);
+}
+
+// A real stream that comes back further away than the step (the peer moved fast during a
+// loss burst) is refused until the lock is stale, then re-anchors through safe-hold and the
+// ramped re-arm: it is never coupled to at once.
+TEST(PeerProtocol, ARealJumpBeyondTheStepReanchorsThroughSafeHold) {
+  Receiver r;
+  Sender s;
+  r.run_flowing(s, 1.0);
+  r.run_silent(1.1);  // 100 ms lost
+  double t_hold = -1.0;
+  while (r.t() < 3.0) {
+    const std::int64_t k = static_cast<std::int64_t>(std::llround((r.t() - kDelay) / kH));
+    WireState w = s.at_tick(k);
+    w.q[0] += 0.5;  // from now on 0.5 rad away from where it was
+    if (r.tick({w}).entered_safe_hold && t_hold < 0.0) t_hold = r.t() - kH;
+  }
+  EXPECT_GE(r.p.count(RejectReason::kPositionStep), 90u);
+  EXPECT_EQ(r.p.resyncs(), 1u);
+  EXPECT_EQ(r.p.holds(HoldReason::kWatchdog), 1u);
+  EXPECT_NEAR(t_hold, 1.2, 0.002) << "the watchdog time after the last accepted sample";
+  EXPECT_EQ(r.p.mode(), tp::kWireEngaged);
+  EXPECT_DOUBLE_EQ(r.p.coupling(), 1.0);
+}
+
+// Issue 22: a first sample up to velocity_limit·(seq + 1)·h from the configured initial
+// state (24 rad at seq 240) was taken for the peer's start and coupled to at once.
+TEST(PeerProtocol, AFirstSampleBeyondTheStepFromTheInitialStateIsRampedIn) {
+  Receiver r;
+  Sender s;
+  r.run_silent(0.29);
+  ASSERT_EQ(r.p.mode(), tp::kWireStarting);
+  WireState first = s.at_tick(240);  // sent at 0.24 s, arrives at 0.29 s: still the start
+  first.q[0] += 1.0;
+  EXPECT_TRUE(r.tick({first}).entered_safe_hold);
+  EXPECT_EQ(r.p.holds(HoldReason::kPeerRunning), 1u);
+  EXPECT_DOUBLE_EQ(r.p.coupling(), 0.0);
+}
+
+// Issue 22: one follower sample with a finite contact force of 1e5 N drove the leader to
+// 28 kN·m. Every force entry is bounded by force_limit (200 N by default).
+TEST(PeerProtocol, AForceBeyondTheLimitIsRejectedAndCounted) {
+  Receiver r;
+  Sender s;
+  r.run_flowing(s, 0.5);
+  for (const double f : {1e5, -1e5, 200.001, 1e300}) {
+    WireState w = s.at_tick(450);
+    w.force[0] = f;
+    EXPECT_FALSE(r.p.offer(w, r.t())) << f;
+  }
+  WireState wrench = s.at_tick(450);
+  wrench.n_force = 3;
+  wrench.force[2] = -250.0;  // every entry, not only the first
+  EXPECT_FALSE(r.p.offer(wrench, r.t()));
+  EXPECT_EQ(r.p.count(RejectReason::kForceLimit), 5u);
+  WireState ok = s.at_tick(450);
+  ok.force[0] = -199.9;
+  EXPECT_TRUE(r.p.offer(ok, r.t()));
+  r.run_flowing(s, 1.0);
+  EXPECT_EQ(r.p.safe_hold_entries(), 0u);
+  EXPECT_EQ(r.p.last_seq(), 949);
+  EXPECT_EQ(r.p.count(RejectReason::kForceLimit), 5u) << "the real samples are within it";
 }
 
 TEST(PeerProtocol, WatchdogSafeHoldThenRampedRearmIsContinuous) {
@@ -333,6 +420,79 @@ TEST(PeerProtocol, ASecondLiveSenderIsADuplicatePeerAndHoldsUntilItIsGone) {
   EXPECT_DOUBLE_EQ(r.p.coupling(), 1.0);
   EXPECT_EQ(r.p.session(), real.session);
   EXPECT_EQ(r.p.duplicate_episodes(), 1u);
+}
+
+// Issue 22: one sample of a random session (seq = tick, t_send = now: no sniffing needed)
+// was taken for a second live leader: safe-hold, fault duplicate_peer, exit 1.
+TEST(PeerProtocol, OneStrangerSampleIsRejectedAndNothingElse) {
+  Receiver r;
+  Sender real, stranger;
+  stranger.session = 0x0bad'5eed'0000'0001ULL;
+  r.run_flowing(real, 1.0);
+  r.tick({stranger.at_tick(1000, 0.0), real.at_tick(950)});
+  r.run_flowing(real, 2.0);
+  EXPECT_EQ(r.p.count(RejectReason::kOtherSession), 1u);
+  EXPECT_EQ(r.p.rejected(), 1u);
+  EXPECT_EQ(r.p.duplicate_episodes(), 0u);
+  EXPECT_EQ(r.p.fault(), rt::kFaultNone);
+  EXPECT_EQ(r.p.safe_hold_entries(), 0u);
+  EXPECT_EQ(r.p.mode(), tp::kWireEngaged);
+}
+
+// Samples of other sessions that do not show one live sender are rejected, nothing else:
+// a fresh session each time, one sample repeated, two samples, samples further apart than
+// the watchdog.
+TEST(PeerProtocol, StraySamplesAreNoEvidenceOfASecondSender) {
+  Receiver r;
+  Sender real;
+  r.run_flowing(real, 1.0);
+  Sender other;
+  other.session = 1000;
+  while (r.t() < 5.0) {
+    const std::int64_t k = static_cast<std::int64_t>(std::llround((r.t() - kDelay) / kH));
+    std::vector<WireState> w{real.at_tick(k)};
+    const double t = r.t();
+    if (t < 2.0 && r.k % 10 == 0) {  // a stranger trying random session ids
+      ++other.session;
+      w.push_back(other.at_tick(k));
+    } else if (t >= 2.0 && t < 3.0 && r.k % 10 == 0) {  // one sample, replayed
+      other.session = 2;
+      w.push_back(other.at_tick(1000));
+    } else if (t >= 3.0 && t < 3.1 && r.k % 50 == 0) {  // two samples, then silence
+      other.session = 3;
+      w.push_back(other.at_tick(k + 7));
+    } else if (t >= 3.5 && r.k % 250 == 0) {  // one sender, seldom: never live
+      other.session = 4;
+      w.push_back(other.at_tick(k + 11));
+    }
+    r.tick(w);
+  }
+  EXPECT_GT(r.p.count(RejectReason::kOtherSession), 200u);
+  EXPECT_EQ(r.p.duplicate_episodes(), 0u);
+  EXPECT_EQ(r.p.fault(), rt::kFaultNone);
+  EXPECT_EQ(r.p.safe_hold_entries(), 0u);
+  EXPECT_EQ(r.p.session(), real.session);
+}
+
+// A second sender is live after kLiveSamples samples with rising seq over a quarter of the
+// watchdog time; the next sample of the locked session makes it a duplicate peer.
+TEST(PeerProtocol, ASecondSenderIsLiveAfterThreeSamplesOverAQuarterOfTheWatchdog) {
+  Receiver r;
+  Sender real, second;
+  second.session = 77;
+  r.run_flowing(real, 1.0);
+  double t_hold = -1.0;
+  while (r.t() < 1.2) {
+    const std::int64_t k = static_cast<std::int64_t>(std::llround((r.t() - kDelay) / kH));
+    std::vector<WireState> w;
+    if (r.k % 25 == 0) w.push_back(second.at_tick(k));  // 1.0, 1.025, 1.05 s
+    w.push_back(real.at_tick(k));
+    if (r.tick(w).entered_safe_hold && t_hold < 0.0) t_hold = r.t() - kH;
+  }
+  EXPECT_NEAR(t_hold, 1.05, 1e-9) << "its third sample, 50 ms after its first";
+  EXPECT_EQ(r.p.holds(HoldReason::kDuplicatePeer), 1u);
+  EXPECT_EQ(r.p.fault(), rt::kFaultDuplicatePeer);
+  EXPECT_EQ(r.p.session(), real.session);
 }
 
 TEST(PeerProtocol, APeerThatStopsEndsItsSessionAndARestartNeedsNoWatchdogWait) {
@@ -551,6 +711,12 @@ TEST(PeerProtocol, ABadConfigurationIsRefused) {
   EXPECT_THROW(PeerProtocol{c}, std::invalid_argument);
   c = config();
   c.watchdog_timeout = std::nan("");
+  EXPECT_THROW(PeerProtocol{c}, std::invalid_argument);
+  c = config();
+  c.position_step_limit = 0.0;
+  EXPECT_THROW(PeerProtocol{c}, std::invalid_argument);
+  c = config();
+  c.force_limit = -1.0;
   EXPECT_THROW(PeerProtocol{c}, std::invalid_argument);
 }
 

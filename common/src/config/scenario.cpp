@@ -338,6 +338,9 @@ RuntimeSpec parse_runtime(const JsonObject& o) {
   r.history_depth = static_cast<int>(o.integer_or("history_depth", r.history_depth, 1, 10000));
   r.joint_limit = o.number_or("joint_limit", r.joint_limit, above(0.0, limits::kMaxAngle));
   r.velocity_limit = o.number_or("velocity_limit", r.velocity_limit, above(0.0, 1e4));
+  r.position_step_limit =
+      o.number_or("position_step_limit", r.position_step_limit, above(0.0, limits::kMaxAngle));
+  r.force_limit = o.number_or("force_limit", r.force_limit, above(0.0, 1e6));
   r.max_clock_offset =
       o.number_or("max_clock_offset", r.max_clock_offset, in(0.0, limits::kMaxRuntimeTime));
   o.done();

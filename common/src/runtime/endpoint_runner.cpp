@@ -182,6 +182,8 @@ PeerProtocolConfig protocol_config(const config::Scenario& s, const EndpointRunO
   c.period = s.control_period;
   c.joint_limit = rt.joint_limit;
   c.velocity_limit = rt.velocity_limit;
+  c.position_step_limit = rt.position_step_limit;
+  c.force_limit = rt.force_limit;
   c.max_delay = max_delay;
   c.max_clock_offset = rt.max_clock_offset;
   c.clock_sync = rt.clock_sync;

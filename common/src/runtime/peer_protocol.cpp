@@ -36,6 +36,8 @@ const char* reject_reason_name(RejectReason r) noexcept {
       return "non_finite";
     case RejectReason::kJointLimits:
       return "joint_limits";
+    case RejectReason::kForceLimit:
+      return "force_limit";
     case RejectReason::kSession:
       return "session";
     case RejectReason::kOtherSession:
@@ -85,7 +87,7 @@ PeerProtocol::PeerProtocol(const PeerProtocolConfig& c)
     throw std::invalid_argument("PeerProtocol: dof " + std::to_string(c.dof) + " not in 1.." +
                                 std::to_string(transport::kMaxJoints));
   if (!positive(c.period) || !positive(c.joint_limit) || !positive(c.velocity_limit) ||
-      !positive(c.watchdog_timeout))
+      !positive(c.position_step_limit) || !positive(c.force_limit) || !positive(c.watchdog_timeout))
     throw std::invalid_argument(
         "PeerProtocol: period, limits and watchdog_timeout must be positive");
   if (!non_negative(c.max_delay) || !non_negative(c.max_clock_offset) ||
@@ -111,6 +113,9 @@ bool PeerProtocol::well_formed(const WireState& s) noexcept {
     if (std::fabs(s.q[j]) > c_.joint_limit || std::fabs(s.qd[j]) > c_.velocity_limit)
       return reject(RejectReason::kJointLimits);
   }
+  for (int i = 0; i < s.n_force; ++i)
+    if (std::fabs(s.force[static_cast<std::size_t>(i)]) > c_.force_limit)
+      return reject(RejectReason::kForceLimit);
   return true;
 }
 
@@ -134,9 +139,9 @@ bool PeerProtocol::first_sample_in_window(const WireState& s) noexcept {
   return true;
 }
 
-double PeerProtocol::max_seq_step(const WireState& s) const noexcept {
+double PeerProtocol::max_seq_step(const WireState& s, std::int64_t last_rx_ns) const noexcept {
   std::int64_t elapsed = 0;
-  if (!difference(s.t_receive_ns, last_rx_ns_, elapsed)) elapsed = 0;
+  if (!difference(s.t_receive_ns, last_rx_ns, elapsed)) elapsed = 0;
   elapsed = std::max<std::int64_t>(elapsed, 0);  // the receiver's clock stepped back
   return std::floor((static_cast<double>(elapsed) + static_cast<double>(seq_slack_ns_)) /
                     kNsPerS / c_.period) +
@@ -151,7 +156,8 @@ bool PeerProtocol::next_sample_in_window(const WireState& s) noexcept {
   // watchdog_timeout / 2 late): its seq cannot be further ahead than that. last_seq_ >= 0
   // here, so no overflow.
   const std::int64_t seq_step = s.seq - last_seq_;
-  if (static_cast<double>(seq_step) > max_seq_step(s)) return reject(RejectReason::kSeqWindow);
+  if (static_cast<double>(seq_step) > max_seq_step(s, last_rx_ns_))
+    return reject(RejectReason::kSeqWindow);
 
   std::int64_t lag = 0;
   if (!difference(s.t_receive_ns, s.t_send_ns, lag)) return reject(RejectReason::kTimeWindow);
@@ -165,9 +171,12 @@ bool PeerProtocol::next_sample_in_window(const WireState& s) noexcept {
       return reject(RejectReason::kTimeWindow);
   }
 
-  // No joint faster than the velocity limit over the seq interval (the 1e-9 absorbs
-  // rounding of a sample that moved exactly at the limit).
-  const double max_move = c_.velocity_limit * static_cast<double>(seq_step) * c_.period + 1e-9;
+  // No joint faster than the velocity limit over the seq interval, and never further than
+  // the fixed step: the seq interval is the sender's word, up to the whole seq window (the
+  // 1e-9 absorbs rounding of a sample that moved exactly at the limit).
+  const double max_move = std::min(c_.velocity_limit * static_cast<double>(seq_step) * c_.period,
+                                   c_.position_step_limit) +
+                          1e-9;
   for (int i = 0; i < c_.dof; ++i) {
     const auto j = static_cast<std::size_t>(i);
     if (std::fabs(s.q[j] - last_q_[j]) > max_move) return reject(RejectReason::kPositionStep);
@@ -179,7 +188,9 @@ bool PeerProtocol::looks_like_start(const WireState& s) const noexcept {
   if (s.mode == transport::kWireSafeHold || s.mode == transport::kWireStopped) return false;
   const double sent_at = static_cast<double>(s.seq) * c_.period;  // the peer's run time
   if (!(sent_at <= c_.max_delay + c_.watchdog_timeout + c_.max_clock_offset)) return false;
-  const double reach = c_.velocity_limit * static_cast<double>(s.seq + 1) * c_.period + 1e-9;
+  const double reach = std::min(c_.velocity_limit * static_cast<double>(s.seq + 1) * c_.period,
+                                c_.position_step_limit) +
+                       1e-9;
   for (int i = 0; i < c_.dof; ++i) {
     const auto j = static_cast<std::size_t>(i);
     if (std::fabs(s.q[j] - c_.initial_q[j]) > reach) return false;
@@ -194,7 +205,8 @@ void PeerProtocol::lock(const WireState& s, double t) noexcept {
   // The lag was computed without overflow by first_sample_in_window.
   base_lag_ns_ = s.t_receive_ns - s.t_send_ns;
   flowing_since_ = t;
-  other_seen_t_ = -1.0;
+  other_ = OtherSession{};
+  other_live_t_ = -1.0;
   duplicate_t_ = -1.0;
   stopped_ = false;
 }
@@ -227,7 +239,7 @@ bool PeerProtocol::offer(const WireState& s, double t) noexcept {
   if (s.session != session_ || !locked_alive) {
     if (!first_sample_in_window(s)) return false;
     if (locked_alive) {
-      other_seen_t_ = t;
+      note_other_session(s, t);
       return reject(RejectReason::kOtherSession);
     }
     if (s.session == session_) {
@@ -236,7 +248,8 @@ bool PeerProtocol::offer(const WireState& s, double t) noexcept {
       // holds it back. The endpoint is in safe-hold by now (watchdog) and re-arms.
       // Its gap counts as lost only if the elapsed time explains it (not a forged seq).
       ++resyncs_;
-      if (s.seq > last_seq_ && static_cast<double>(s.seq - last_seq_) <= max_seq_step(s))
+      if (s.seq > last_seq_ &&
+          static_cast<double>(s.seq - last_seq_) <= max_seq_step(s, last_rx_ns_))
         lost_ += static_cast<std::uint64_t>(s.seq - last_seq_ - 1);
       flowing_since_ = t;
       resync_pending_ = true;
@@ -248,11 +261,33 @@ bool PeerProtocol::offer(const WireState& s, double t) noexcept {
   }
   if (!next_sample_in_window(s)) return false;
   lost_ += static_cast<std::uint64_t>(s.seq - last_seq_ - 1);
-  // The locked session speaks after another one did, both within the watchdog time: two
-  // live senders, not a restart.
-  if (other_seen_t_ >= 0.0 && t - other_seen_t_ <= c_.watchdog_timeout) duplicate_t_ = t;
+  // The locked session speaks after a live other one did, both within the watchdog time:
+  // two live senders, not a restart.
+  if (other_live_t_ >= 0.0 && t - other_live_t_ <= c_.watchdog_timeout) duplicate_t_ = t;
   accept(s, t);
   return true;
+}
+
+void PeerProtocol::note_other_session(const WireState& s, double t) noexcept {
+  // The same sender again: its session, no gap longer than the watchdog, and a newer seq its
+  // own elapsed time explains; a seq not newer (the channel's duplicate, a replay) adds
+  // nothing. Anything else starts the evidence afresh (a stray sample, a stranger trying
+  // random sessions, a seq jump).
+  const bool same = s.session == other_.session && t - other_.last_t <= c_.watchdog_timeout;
+  if (same && s.seq <= other_.last_seq) return;
+  const bool continues =
+      same && static_cast<double>(s.seq - other_.last_seq) <= max_seq_step(s, other_.last_rx_ns);
+  if (!continues) {
+    other_ = OtherSession{};
+    other_.session = s.session;
+    other_.first_t = t;
+  }
+  other_.last_seq = s.seq;
+  other_.last_rx_ns = s.t_receive_ns;
+  other_.last_t = t;
+  ++other_.samples;
+  if (other_.samples >= kLiveSamples && t - other_.first_t >= 0.25 * c_.watchdog_timeout)
+    other_live_t_ = t;
 }
 
 bool PeerProtocol::duplicate_alive(double t) const noexcept {

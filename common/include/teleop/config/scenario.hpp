@@ -93,6 +93,11 @@ struct RuntimeSpec {
   // beyond them is rejected as "joint_limits" and never reaches the controller.
   double joint_limit = 6.283185307179586;  // |q_i| ≤ 2π
   double velocity_limit = 100.0;           // |q̇_i| ≤ 100 rad/s
+  // The most a received joint position may move from one accepted sample to the next
+  // (rad), and the largest |force_i| a received sample may carry (N); beyond them:
+  // "position_step", "force_limit".
+  double position_step_limit = 0.2;
+  double force_limit = 200.0;
   // The largest offset between two machines' clocks plus the network transit the delay
   // profiles do not model (s): the tolerance of the receive-side time windows (a sample's
   // t_send, its seq) and of the channel's release-time bounds (docs/runtime.md).

@@ -8,12 +8,14 @@
 //
 // A sample is accepted when, in this order:
 //   1. it is well formed: this pair, the remote role, the scenario's DOF, finite values,
-//      within the joint and velocity limits;
+//      within the joint, velocity and force limits;
 //   2. it has a session id (never 0);
 //   3. it belongs to the locked session; a sample of another session takes the lock only
 //      when none is held (start, or the locked session said "stopped") or the locked one
-//      has been silent for the watchdog time (a restarted sender). A second live session
-//      is a duplicate peer. A lock with nothing accepted for the watchdog time is stale:
+//      has been silent for the watchdog time (a restarted sender). A second session that
+//      is live (kLiveSamples samples with rising seq over at least watchdog_timeout / 4)
+//      while the locked one keeps speaking is a duplicate peer; a stray sample of another
+//      session is only rejected. A lock with nothing accepted for the watchdog time is stale:
 //      the next sample in its time window re-anchors it, whatever its seq, so no sample
 //      accepted once can shut the real stream out for longer than that;
 //   4. its seq is newer than the last accepted one and not further ahead than the time
@@ -22,7 +24,8 @@
 //   5. its t_send is inside the window the delay bound and the clock-offset bound allow
 //      (synchronized clocks: against the receiver's clock; none: against the session's
 //      first sample);
-//   6. no joint moved further than the velocity limit allows over the seq interval.
+//   6. no joint moved further than the velocity limit allows over the seq interval, nor
+//      further than position_step_limit, however large the seq interval.
 // Everything is sized at construction; offer() and update() never allocate, lock or
 // throw, so they run inside the control tick.
 
@@ -40,12 +43,14 @@ enum class RejectReason : int {
   kDof,           // n_joints differs from the scenario's, or q/qd/tau lengths disagree
   kNonFinite,     // NaN or ±inf in q, q̇, τ or force
   kJointLimits,   // |q_i| > joint_limit or |q̇_i| > velocity_limit
+  kForceLimit,    // |force_i| > force_limit
   kSession,       // session id 0: no sender picks it
   kOtherSession,  // a session other than the locked one while that one is alive
   kOldSeq,        // seq not newer than the last accepted (duplicate, reordered, replayed)
   kSeqWindow,     // seq negative, or further ahead than elapsed time can explain
   kTimeWindow,    // t_send outside the delay bound and clock-offset window
-  kPositionStep,  // a joint moved faster than velocity_limit over the seq interval
+  kPositionStep,  // a joint moved faster than velocity_limit over the seq interval, or
+                  // further than position_step_limit
   kCount
 };
 const char* reject_reason_name(RejectReason r) noexcept;
@@ -72,6 +77,8 @@ struct PeerProtocolConfig {
   double period = 1e-3;             // s: h, the sender's tick (its seq counts ticks)
   double joint_limit = 6.283185307179586;  // rad, |q_i|
   double velocity_limit = 100.0;    // rad/s, |q̇_i| and the position step per second
+  double position_step_limit = 0.2;  // rad: the most a joint moves from one accepted sample
+  double force_limit = 200.0;        // N, |force_i|
   double max_delay = 0.0;           // s: the remote data's delay bound (its profile's)
   double max_clock_offset = 0.1;    // s: clock offset and untimed transit tolerated
   bool clock_sync = true;           // t_send is in the receiver's clock (± the offset)
@@ -88,6 +95,10 @@ struct PeerProtocolConfig {
 
 class PeerProtocol {
  public:
+  /// A second session is live (a duplicate peer once the locked one speaks again) after
+  /// this many samples with rising seq, spread over at least watchdog_timeout / 4.
+  static constexpr int kLiveSamples = 3;
+
   /// What update() did at this tick.
   struct Step {
     bool entered_safe_hold = false;  // latch the hold position, reset the delay estimator
@@ -106,11 +117,12 @@ class PeerProtocol {
 
   /// The mode machine at the tick of run time t, after this tick's offers:
   ///   starting  → engaged    on the first accepted sample (the watchdog arms) if it is
-///                          the peer's start: not in safe-hold, seq·h within max_delay +
-///                          watchdog + offset, q within velocity_limit·(seq + 1)·h of the
-///                          configured initial_q. Otherwise (a peer running for a while, one
-///                          that lost its previous partner, a forgery) the state is not the
-///                          one coupled to while starting: safe-hold, then the re-arm;
+  ///                          the peer's start: not in safe-hold, seq·h within max_delay +
+  ///                          watchdog + offset, q within velocity_limit·(seq + 1)·h and
+  ///                          position_step_limit of the configured initial_q. Otherwise (a
+  ///                          peer running for a while, one that lost its previous partner, a
+  ///                          forgery) the state is not the one coupled to while starting:
+  ///                          safe-hold, then the re-arm;
   ///   starting  → safe-hold  nothing accepted by max_delay + watchdog_timeout;
   ///   engaged   → safe-hold  watchdog, duplicate peer, new session, peer stopped;
   ///   safe-hold → engaged    samples of the locked session flowed (no gap longer than the
@@ -161,8 +173,10 @@ class PeerProtocol {
   // Windows for a session's first sample, and for the following ones.
   bool first_sample_in_window(const transport::WireState& s) noexcept;
   bool next_sample_in_window(const transport::WireState& s) noexcept;
-  // The largest seq step since the last accepted sample that elapsed time explains.
-  double max_seq_step(const transport::WireState& s) const noexcept;
+  // The largest seq step since a sample received at last_rx_ns that elapsed time explains.
+  double max_seq_step(const transport::WireState& s, std::int64_t last_rx_ns) const noexcept;
+  // A sample of another session while the locked one is alive: evidence of a second sender.
+  void note_other_session(const transport::WireState& s, double t) noexcept;
   void lock(const transport::WireState& s, double t) noexcept;
   void accept(const transport::WireState& s, double t) noexcept;
   bool duplicate_alive(double t) const noexcept;
@@ -185,9 +199,19 @@ class PeerProtocol {
   double last_accept_t_ = -1.0;  // run time of the last accepted sample (s), any session
   double flowing_since_ = -1.0;  // start of the current run of samples without a gap
 
-  // Another session seen while the locked one was alive.
-  double other_seen_t_ = -1.0;
-  double duplicate_t_ = -1.0;  // last time both sessions were seen alive together
+  // Another session heard while the locked one was alive: the one candidate for a second
+  // live sender, and the evidence so far (samples with rising seq, none further apart than
+  // the watchdog time).
+  struct OtherSession {
+    std::uint64_t session = 0;
+    std::int64_t last_seq = -1;
+    std::int64_t last_rx_ns = 0;
+    double first_t = -1.0, last_t = -1.0;  // run times of its first and last sample
+    int samples = 0;
+  };
+  OtherSession other_;
+  double other_live_t_ = -1.0;  // last sample of another session that was live
+  double duplicate_t_ = -1.0;   // last time both sessions were seen alive together
   bool duplicate_was_alive_ = false;
 
   bool first_is_start_ = true;  // the first accepted sample looked like the peer's start
