@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -25,11 +26,12 @@ const std::vector<std::string> kSets{"delay.forward=" + kConst50, "delay.backwar
 class FaultSuite : public RuntimeTest {
  protected:
   // Runs the injector against this test's domain; returns its exit code.
-  int inject(const std::string& kind, int count, double delay_start) {
+  int inject(const std::string& kind, int count, double delay_start,
+             const std::string& extra = "") {
     const auto r = run_command(shell_quote(std::string(TELEOP_TEST_BIN_DIR) + "/sample_injector") +
                                " --domain " + std::to_string(domain) + " --kind " + kind +
                                " --count " + std::to_string(count) + " --delay-start " +
-                               std::to_string(delay_start));
+                               std::to_string(delay_start) + " " + extra);
     EXPECT_EQ(r.code, 0) << kind << ": " << r.output;
     return r.code;
   }
@@ -126,6 +128,53 @@ TEST_F(FaultSuite, AForgedPositionStepNeverReachesTheController) {
   // (100 rad/s over 1 ms), and the torque stays as smooth as in a clean run.
   EXPECT_LT(max_step(fl, "ql_rx_", 2), 0.1);
   EXPECT_LT(max_step(fl, "tauf_", 2), 1.5 * batch_torque_step(4.0) + 0.05);
+}
+
+// Issue 22: one forged sample with the session id and a seq 200 ahead (the step allowance
+// grew with the seq gap: 20 rad) moved the received q by 1.54 rad in one tick; 27 of them in
+// 4 s took the follower 2.1 rad off while it stayed engaged.
+TEST_F(FaultSuite, AForgedSeqGapBuysNoLargerPositionStep) {
+  run_with(5.0, [&](Three&) { inject("position_jump", 27, 0.5, "--interval 150"); });
+  const json f = read_json(out + "/follower.json");
+  EXPECT_GE(f["rejected"]["position_step"].get<int>(), 25) << f["rejected"].dump();
+  EXPECT_EQ(f["safe_hold_entries"], 0) << "the real stream was never shut out";
+  EXPECT_EQ(f["mode_at_end"], "engaged");
+  const Csv fl = read_csv(out + "/follower.csv");
+  EXPECT_LT(max_step(fl, "ql_rx_", 2), 0.1);
+  EXPECT_LT(max_step(fl, "tauf_", 2), 1.5 * batch_torque_step(5.0) + 0.05);
+}
+
+// Issue 22: one follower sample with a finite contact force of 1e5 N drove the leader to
+// 28 kN·m and 574 rad/s, and the leader reported nothing unusual.
+TEST_F(FaultSuite, AForceBeyondTheLimitNeverReachesTheLeader) {
+  run_with(4.0, [&](Three&) { inject("force_spike", 3, 0.5, "--force 1e5"); });
+  const json l = read_json(out + "/leader.json");
+  EXPECT_EQ(l["rejected"].value("force_limit", -1), 3) << "counted, whatever its seq";
+  EXPECT_EQ(l["safe_hold_entries"], 0);
+  EXPECT_EQ(l["mode_at_end"], "engaged");
+  const Csv ll = read_csv(out + "/leader.csv");
+  double fe = 0.0, dq = 0.0;
+  for (size_t k = 0; k < ll.rows.size(); ++k) {
+    fe = std::max(fe, std::fabs(ll.at(k, "fe_rx")));
+    for (int i = 1; i <= 2; ++i) dq = std::max(dq, std::fabs(ll.at(k, "dql_" + std::to_string(i))));
+  }
+  EXPECT_LT(fe, 5.0) << "the paper scenario's contact force stays below 1 N";
+  EXPECT_LT(dq, 1.0) << "the operator's hand moves at its own pace (0.16 rad/s at most)";
+  EXPECT_LT(max_step(ll, "taul_", 2), 1.5 * batch_torque_step(4.0, "taul_") + 0.05);
+}
+
+// Issue 22: one sample of a random session with seq = tick and t_send = now (nothing
+// sniffed) was taken for a second live leader: safe-hold for 0.9 s, duplicate_peer, exit 1.
+TEST_F(FaultSuite, OneStrangerSampleStopsNothing) {
+  run_with(4.0, [&](Three&) {
+    inject("one_stranger", 1, 1.0, "--start-at " + std::to_string(start_at));
+  });
+  const json f = read_json(out + "/follower.json");
+  EXPECT_EQ(f["rejected"]["other_session"], 1) << "the sample arrived, and was refused";
+  EXPECT_EQ(f["duplicate_peer_episodes"], 0);
+  EXPECT_EQ(f["safe_hold_entries"], 0);
+  EXPECT_EQ(f["fault"], "none");
+  EXPECT_EQ(f["mode_at_end"], "engaged");
 }
 
 TEST_F(FaultSuite, AReplayedOldSeqIsRejected) {

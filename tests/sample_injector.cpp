@@ -12,6 +12,13 @@
 //   t_future       to the follower: the real session, the next seq, t_send 1 h ahead
 //   t_past         to the follower: the real session, the next seq, t_send 1 h back
 //   position_step  to the follower: the real session, the next seq, q_2 moved by 2 rad
+//   position_jump  to the follower: the real session, a seq 200 ahead (inside the seq
+//                  window), q_2 moved by 1.54 rad (issue 22)
+//   force_spike    to the leader: the follower's real session, a seq 3 ahead, a finite
+//                  contact force of `--force` N (issue 22)
+//   one_stranger   to the follower: `--count` samples of a random session with
+//                  seq = the current tick (from `--start-at`), t_send = now; nothing
+//                  learnt from the traffic (issue 22)
 //   second_leader  to the follower: a second session of plausible samples at 1 kHz for
 //                  `--count` ms (the real q plus 1.4 rad on joint 1), as a second leader
 //   channel_future to the channel: the leader's real session, the next seq, t_send 1 h ahead
@@ -23,7 +30,8 @@
 //                  "received N" (samples of any topic) and "sent N".
 //
 //   sample_injector --domain N --kind KIND [--pair P] [--dof n] [--count C]
-//                   [--delay-start S] [--transport cyclonedds|fastdds]
+//                   [--delay-start S] [--interval MS] [--force N] [--start-at NS]
+//                   [--transport cyclonedds|fastdds]
 // Prints "<class> <sent>" per line. Exit 0, or 3 if no endpoint matched within 10 s.
 
 #include <CLI/CLI.hpp>
@@ -38,8 +46,10 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <random>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "teleop/transport/dds_state_link.hpp"
@@ -55,15 +65,25 @@ std::int64_t realtime_now() {
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 
-// The newest real sample seen on one topic.
+// The newest real sample seen on one topic. The injector's readers also receive what its
+// own writers publish: a sample with a (session, seq) marked as forged is not taken for
+// real (position_jump and force_spike mark theirs, or each forgery would build on the last
+// one).
 struct Snoop {
   std::mutex mu;
   WireState last;
   bool have = false;
+  std::vector<std::pair<std::uint64_t, std::int64_t>> forged;  // (session, seq)
   void on(const WireState& s) {
     std::lock_guard<std::mutex> lock(mu);
+    if (std::find(forged.begin(), forged.end(), std::make_pair(s.session, s.seq)) != forged.end())
+      return;
     if (!have || s.seq > last.seq || s.session != last.session) last = s;
     have = true;
+  }
+  void forging(const WireState& s) {
+    std::lock_guard<std::mutex> lock(mu);
+    forged.emplace_back(s.session, s.seq);
   }
   bool get(WireState& out) {
     std::lock_guard<std::mutex> lock(mu);
@@ -195,26 +215,58 @@ int stranger(const std::string& transport, int domain, std::uint32_t pair, int d
   }
 }
 
+// A participant that knows only the run's time origin: a session of its own, seq = the
+// sender's current tick, t_send = now, the configured-looking positions.
+int one_stranger(StateWriter& to_follower, std::uint32_t pair, int dof, int count,
+                 std::int64_t start_at, int interval_ms) {
+  std::random_device rd;
+  std::uint64_t session = 0;
+  while (session == 0) session = (static_cast<std::uint64_t>(rd()) << 32) | rd();
+  for (int i = 0; i < count; ++i) {
+    WireState s;
+    s.pair = pair;
+    s.role = kWireLeader;
+    s.session = session;
+    s.t_send_ns = realtime_now();
+    s.seq = std::max<std::int64_t>(0, (s.t_send_ns - start_at) / 1'000'000);  // h = 1 ms
+    s.echo_seq = -1;
+    s.mode = kWireEngaged;
+    s.n_joints = dof;
+    s.n_force = 1;
+    for (int j = 0; j < dof; ++j) s.q[static_cast<std::size_t>(j)] = 0.5;
+    to_follower.publish(s);
+    std::this_thread::sleep_for(std::chrono::milliseconds(interval_ms));
+  }
+  std::printf("one_stranger %d\n", count);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app("sample_injector: publishes forged state samples for the fault suite");
   int domain = -1, dof = 2, count = 20;
   unsigned pair = 0;
-  double delay_start = 0.0;
+  double delay_start = 0.0, force = 1e5;
+  int interval_ms = 10;
+  std::int64_t start_at = 0;
   std::string kind = "malformed", transport = kCycloneDds;
   app.add_option("--domain", domain)->required();
   app.add_option("--pair", pair);
   app.add_option("--dof", dof);
   app.add_option("--count", count, "samples of each class (second_leader: ms of publishing)");
   app.add_option("--kind", kind, "what to forge")
-      ->check(
-          CLI::IsMember({"malformed", "seq_max", "old_seq", "t_future", "t_past", "position_step",
-                         "second_leader", "channel_future", "channel_min", "stranger"}));
+      ->check(CLI::IsMember({"malformed", "seq_max", "old_seq", "t_future", "t_past",
+                             "position_step", "second_leader", "channel_future", "channel_min",
+                             "stranger", "position_jump", "force_spike", "one_stranger"}));
   app.add_option("--transport", transport,
                  "cyclonedds or fastdds (its environment as the programs')")
       ->check(CLI::IsMember(transport_names()));
   app.add_option("--delay-start", delay_start, "s to wait after matching before injecting");
+  app.add_option("--interval", interval_ms, "ms between forged samples (not second_leader)")
+      ->check(CLI::Range(1, 10000));
+  app.add_option("--force", force, "N: the force_spike's contact force");
+  app.add_option("--start-at", start_at, "epoch ns of the run's t = 0 (one_stranger)");
   CLI11_PARSE(app, argc, argv);
   if (kind == "stranger") return stranger(transport, domain, pair, dof, count);
   try {
@@ -243,6 +295,8 @@ int main(int argc, char** argv) {
     if (kind == "malformed")
       return malformed(*to_follower, *to_leader, pair, dof, count, leader_delayed,
                        follower_delayed);
+    if (kind == "one_stranger")
+      return one_stranger(*to_follower, pair, dof, count, start_at, interval_ms);
 
     int sent = 0;
     if (kind == "second_leader") {
@@ -262,10 +316,12 @@ int main(int argc, char** argv) {
         std::this_thread::sleep_until(next);
       }
     } else {
-      // One forged sample every 10 ms, each from the newest real one.
+      // One forged sample every `interval` ms, each from the newest real one.
+      const bool to_leader_side = kind == "force_spike";
+      Snoop& real = to_channel ? leader_raw : to_leader_side ? follower_delayed : leader_delayed;
       for (int i = 0; i < count; ++i) {
         WireState s;
-        (to_channel ? leader_raw : leader_delayed).get(s);
+        real.get(s);
         const std::int64_t hour = 3'600'000'000'000;
         if (kind == "seq_max") {
           s.seq = std::numeric_limits<std::int64_t>::max() - i;
@@ -283,10 +339,17 @@ int main(int argc, char** argv) {
         } else if (kind == "position_step") {
           s.seq += 1;
           s.q[1] += 2.0;
+        } else if (kind == "position_jump") {
+          s.seq += 200;
+          s.q[1] += 1.54;
+        } else if (kind == "force_spike") {
+          s.seq += 3;
+          s.force[0] = force;
         }
-        to_follower->publish(s);
+        if (kind == "position_jump" || to_leader_side) real.forging(s);  // each from a real one
+        (to_leader_side ? to_leader : to_follower)->publish(s);
         ++sent;
-        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        std::this_thread::sleep_for(std::chrono::milliseconds(interval_ms));
       }
     }
     std::printf("%s %d\n", kind.c_str(), sent);
