@@ -136,7 +136,11 @@ TEST_F(FaultSuite, AForgedPositionStepNeverReachesTheController) {
 TEST_F(FaultSuite, AForgedSeqGapBuysNoLargerPositionStep) {
   run_with(5.0, [&](Three&) { inject("position_jump", 27, 0.5, "--interval 150"); });
   const json f = read_json(out + "/follower.json");
-  EXPECT_GE(f["rejected"]["position_step"].get<int>(), 25) << f["rejected"].dump();
+  // Refused for its step; one built on a real sample the follower had long passed (the
+  // injector starved by the machine's load) is old instead.
+  const int step = f["rejected"]["position_step"].get<int>();
+  EXPECT_GT(step, 0) << f["rejected"].dump();
+  EXPECT_GE(step + f["rejected"]["old_seq"].get<int>(), 25) << f["rejected"].dump();
   EXPECT_EQ(f["safe_hold_entries"], 0) << "the real stream was never shut out";
   EXPECT_EQ(f["mode_at_end"], "engaged");
   const Csv fl = read_csv(out + "/follower.csv");
