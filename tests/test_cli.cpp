@@ -107,7 +107,9 @@ TEST(TeleopCli, SimStopsAndSaysSoWhenTheIntegrationDiverges) {
     const std::string p = std::string(" --set ") + side;
     sets += p + ".robot.model=planar" + p + ".robot.m=[0.075,0.075,0.075,0.075]" + p +
             ".robot.l=[0.15,0.15,0.15,0.15]" + p + ".robot.I=[0.005,0.005,0.005,0.005]" + p +
-            ".q0=[0.2,0.2,0.2,0.2]";
+            ".q0=[0.2,0.2,0.2,0.2]" + p +
+            // Motors at the default 50 N·m limit would hold the oscillation bounded.
+            ".robot.max_torque=1e6";
   }
   sets +=
       " --set operator.reference.offset=[0.2,0.2,0.2,0.2] --set "

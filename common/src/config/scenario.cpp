@@ -26,7 +26,30 @@ std::string resolve(const std::string& file, const std::string& base_dir) {
   return f.is_absolute() ? f.string() : (std::filesystem::path(base_dir) / f).string();
 }
 
-RobotSpec parse_urdf_robot(const JsonObject& o, double gravity, const std::string& base_dir) {
+/// robot.max_torque: N·m, one number for every joint or one per joint; absent: `fallback`.
+Vector parse_max_torque(const JsonObject& o, int dof, const Vector& fallback) {
+  const Range r = above(0.0, limits::kMaxActuatorLimit);
+  if (!o.has("max_torque")) return fallback;
+  if (o.raw("max_torque").is_number()) return Vector::Constant(dof, o.number("max_torque", r));
+  return o.vector("max_torque", dof, r);
+}
+
+/// The actuators' limits of a side (docs/models.md §9): the joint torques, robot.max_torque
+/// (`fallback` without it) within the model's own `model_limit`, and, at the leader,
+/// robot.max_force.
+sim::ActuatorLimits parse_actuator_limits(const JsonObject& o, const Vector& model_limit,
+                                          const Vector& fallback, bool leader) {
+  sim::ActuatorLimits a;
+  a.torque =
+      model_limit.cwiseMin(parse_max_torque(o, static_cast<int>(model_limit.size()), fallback));
+  if (leader)
+    a.force = o.number_or("max_force", RobotSpec::kDefaultMaxForce,
+                          above(0.0, limits::kMaxActuatorLimit));
+  return a;
+}
+
+RobotSpec parse_urdf_robot(const JsonObject& o, double gravity, const std::string& base_dir,
+                           bool leader) {
   RobotSpec r;
   r.model = "urdf";
   r.urdf.file = resolve(o.string("file"), base_dir);
@@ -52,14 +75,16 @@ RobotSpec parse_urdf_robot(const JsonObject& o, double gravity, const std::strin
     throw ConfigError(o.path("tool_link"),
                       "expected at most " + std::to_string(limits::kMaxJoints) +
                           " moving joints (the wire's bound), got " + std::to_string(r.kdl->dof()));
+  r.limits = parse_actuator_limits(o, r.kdl->effort_limits(), r.kdl->effort_limits(), leader);
   o.done();
   return r;
 }
 
-RobotSpec parse_robot(const JsonObject& o, double gravity, const std::string& base_dir) {
+RobotSpec parse_robot(const JsonObject& o, double gravity, const std::string& base_dir,
+                      bool leader) {
   RobotSpec r;
   r.model = o.choice("model", {"planar2", "planar", "urdf"});
-  if (r.model == "urdf") return parse_urdf_robot(o, gravity, base_dir);
+  if (r.model == "urdf") return parse_urdf_robot(o, gravity, base_dir, leader);
   const int n = r.model == "planar2" ? 2 : -1;
   r.params.m = o.vector("m", n, above(0.0, limits::kMaxMass));
   const int len = static_cast<int>(r.params.m.size());
@@ -69,13 +94,16 @@ RobotSpec parse_robot(const JsonObject& o, double gravity, const std::string& ba
   r.params.l = o.vector("l", len, above(0.0, limits::kMaxLength));
   r.params.I = o.vector("I", len, in(0.0, limits::kMaxInertia));
   r.params.gravity = gravity;
+  r.limits =
+      parse_actuator_limits(o, Vector::Constant(len, std::numeric_limits<double>::infinity()),
+                            Vector::Constant(len, RobotSpec::kDefaultPlanarMaxTorque), leader);
   o.done();
   return r;
 }
 
-SideSpec parse_side(const JsonObject& o, double gravity, const std::string& base_dir) {
+SideSpec parse_side(const JsonObject& o, double gravity, const std::string& base_dir, bool leader) {
   SideSpec s;
-  s.robot = parse_robot(o.object("robot"), gravity, base_dir);
+  s.robot = parse_robot(o.object("robot"), gravity, base_dir, leader);
   s.q0 = o.vector("q0", s.robot.dof(), in(-limits::kMaxAngle, limits::kMaxAngle));
   o.done();
   return s;
@@ -364,8 +392,8 @@ Scenario parse_scenario(const json& j, const std::string& base_dir) {
   s.physics_substeps =
       static_cast<int>(top.integer_or("physics_substeps", 5, 1, limits::kMaxSubsteps));
   s.gravity = top.number_or("gravity", 9.81, in(0.0, 100.0));
-  s.leader = parse_side(top.object("leader"), s.gravity, base_dir);
-  s.follower = parse_side(top.object("follower"), s.gravity, base_dir);
+  s.leader = parse_side(top.object("leader"), s.gravity, base_dir, true);
+  s.follower = parse_side(top.object("follower"), s.gravity, base_dir, false);
   if (s.leader.robot.dof() != s.follower.robot.dof())
     throw ConfigError(s.follower.robot.kdl ? "follower.robot.tool_link" : "follower.robot.m",
                       "expected the same number of joints as the leader (" +
@@ -510,6 +538,7 @@ std::unique_ptr<sim::Endpoint> make_endpoint(const Scenario& s, control::Role ro
   const SideSpec& side = leader ? s.leader : s.follower;
   sim::PlantParts parts;
   parts.robot = make_robot(side.robot);
+  parts.limits = side.robot.limits;
   if (leader) {
     std::unique_ptr<env::Reference> ref;
     const ReferenceSpec& r = s.op.reference;

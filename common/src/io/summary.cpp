@@ -54,6 +54,17 @@ json cut_json(const sim::CutMetrics& c) {
           {"deviation_max", num(c.deviation_max)}};
 }
 
+json saturation_json(const sim::SaturationCounts& c, bool leader) {
+  json j = {{"torque_ticks", c.torque_ticks}};
+  if (leader) j["force_ticks"] = c.force_ticks;
+  return j;
+}
+
+json saturation_json(const sim::RunSaturation& s) {
+  return {{"leader", saturation_json(s.leader, true)},
+          {"follower", saturation_json(s.follower, false)}};
+}
+
 json summary_json(const config::Scenario& s, const std::vector<ControllerSummary>& runs) {
   json controllers = json::object(), stability = json::object();
   bool interrupted = false;
@@ -68,6 +79,7 @@ json summary_json(const config::Scenario& s, const std::vector<ControllerSummary
     }
     if (r.diverged) m["diverged_at"] = static_cast<double>(r.ticks) * s.control_period;
     if (r.cut) m["cut"] = cut_json(*r.cut);
+    if (r.saturation) m["saturation"] = saturation_json(*r.saturation);
     controllers[name] = m;
     stability[name] = {{"forward", stability_json(r.forward)},
                        {"backward", stability_json(r.backward)}};
@@ -94,6 +106,7 @@ json summary_json(const config::Scenario& s, const std::vector<sim::SimulationRe
     c.interrupted = r.interrupted;
     c.diverged = r.diverged;
     c.cut = r.cut;
+    c.saturation = r.saturation;
     runs.push_back(c);
   }
   return summary_json(s, runs);

@@ -15,6 +15,7 @@
 #include <kdl/chainjnttojacsolver.hpp>
 #include <kdl/tree.hpp>
 #include <kdl_parser/kdl_parser.hpp>
+#include <limits>
 #include <sstream>
 
 #include "teleop/util/file_input.hpp"
@@ -83,6 +84,28 @@ std::vector<urdf::JointConstSharedPtr> check_chain(const urdf::ModelInterface& m
                                                      "\" to it (the tool link must "
                                                      "descend from the base link)");
   return joints;
+}
+
+/// The moving joints' <limit effort> (base to tool): the actuators' torque limits
+/// (docs/models.md §9); +inf for a joint without <limit>. An effort that is not a finite
+/// number > 0 cannot bound a torque: the joint is named.
+Vector read_effort_limits(const std::vector<urdf::JointConstSharedPtr>& joints) {
+  std::vector<double> effort;
+  for (const urdf::JointConstSharedPtr& j : joints) {
+    if (j->type == urdf::Joint::FIXED) continue;
+    if (!j->limits) {
+      effort.push_back(std::numeric_limits<double>::infinity());
+      continue;
+    }
+    const double e = j->limits->effort;
+    if (!(e > 0.0) || !std::isfinite(e)) {
+      std::ostringstream s;
+      s << "<limit effort> must be a finite number > 0 (the actuator's torque limit), got " << e;
+      throw UrdfError(quoted("joint", j->name), s.str());
+    }
+    effort.push_back(e);
+  }
+  return Eigen::Map<const Vector>(effort.data(), static_cast<Eigen::Index>(effort.size()));
 }
 
 }  // namespace
@@ -205,6 +228,7 @@ KdlChain::KdlChain(const UrdfParams& p) : p_(p) {
   } else {
     damping_ = p.damping;
   }
+  effort_ = read_effort_limits(joints);
   for (int i = 0; i < n_; ++i)
     if (!(damping_[i] >= 0.0) || !std::isfinite(damping_[i]))
       throw UrdfError(quoted("joint", joint_names_[static_cast<size_t>(i)]),
@@ -220,6 +244,7 @@ KdlChain::KdlChain(const KdlChain& o)
                                    KDL::Vector(o.p_.gravity[0], o.p_.gravity[1], o.p_.gravity[2]))),
       n_(o.n_),
       damping_(o.damping_),
+      effort_(o.effort_),
       joint_names_(o.joint_names_) {}
 
 std::unique_ptr<RobotModel> KdlChain::clone() const {
@@ -283,6 +308,42 @@ void KdlChain::forward_dynamics_raw(const double* tau, double* qdd) noexcept {
     m.rhs[i] = tau[i] - m.grav_out(u) - m.out(u) - damping_[i] * m.state.qdot(u);
   }
   m.solve(qdd);
+}
+
+Vector KdlChain::gravity_bound() const {
+  // Joint i's axis passes through its origin o_i; a joint's motion is a rotation about a line
+  // through its origin (it leaves the distances within a segment unchanged), so the distance
+  // from o_i to body j's centre of mass is at most |tip of i's segment − o_i| + the length
+  // bound of each later segment (|o_s| + |f_tip − o_s|) + |c_j| (c_j in j's tip frame).
+  const KDL::Chain& ch = impl_->chain;
+  auto prismatic = [](const KDL::Joint& j) {
+    return j.getType() >= KDL::Joint::TransAxis && j.getType() <= KDL::Joint::TransZ;
+  };
+  const double g = p_.gravity.norm();
+  const unsigned ns = ch.getNrOfSegments();
+  Vector bound = Vector::Zero(n_);
+  int i = -1;
+  for (unsigned si = 0; si < ns; ++si) {
+    const KDL::Joint& ji = ch.getSegment(si).getJoint();
+    if (ji.getType() == KDL::Joint::None) continue;
+    ++i;
+    const bool prismatic_i = prismatic(ji);
+    double reach = (ch.getSegment(si).getFrameToTip().p - ji.JointOrigin()).Norm();
+    for (unsigned sj = si; sj < ns && std::isfinite(bound[i]); ++sj) {
+      const KDL::Segment& seg = ch.getSegment(sj);
+      const KDL::Joint& jj = seg.getJoint();
+      if (sj > si) {
+        if (prismatic(jj))
+          reach = std::numeric_limits<double>::infinity();
+        else
+          reach += jj.JointOrigin().Norm() + (seg.getFrameToTip().p - jj.JointOrigin()).Norm();
+      }
+      const double m = seg.getInertia().getMass();
+      if (m == 0.0) continue;
+      bound[i] += g * m * (prismatic_i ? 1.0 : reach + seg.getInertia().getCOG().Norm());
+    }
+  }
+  return bound;
 }
 
 Matrix KdlChain::mass_matrix(const Vector& q) const {

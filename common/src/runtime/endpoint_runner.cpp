@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "teleop/io/summary.hpp"
 #include "teleop/runtime/csv_log_writer.hpp"
 #include "teleop/runtime/latency_histogram.hpp"
 #include "teleop/runtime/peer_protocol.hpp"
@@ -505,6 +506,8 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
     holds[hold_reason_name(static_cast<HoldReason>(r))] =
         protocol.holds(static_cast<HoldReason>(r));
   j["safe_hold"] = holds;
+  // The ticks this side's actuator limits acted (docs/models.md §9).
+  j["saturation"] = io::saturation_json(ep->saturation(), is_leader);
   j["sessions"] = protocol.sessions();
   j["resyncs"] = protocol.resyncs();
   j["duplicate_peer_episodes"] = protocol.duplicate_episodes();

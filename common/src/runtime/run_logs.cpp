@@ -485,6 +485,35 @@ json runtime_summary_json(const std::string& leader_json, const std::string& fol
   return rt;
 }
 
+namespace {
+
+// The endpoints' "saturation" counts ({"torque_ticks", "force_ticks"}); none (and a warning)
+// when a file or a count is missing.
+std::optional<sim::RunSaturation> read_saturation(const std::string& leader_json,
+                                                  const std::string& follower_json,
+                                                  std::vector<std::string>& warnings) {
+  sim::RunSaturation out;
+  for (const auto& [path, counts, leader] :
+       {std::tuple{&leader_json, &out.leader, true}, {&follower_json, &out.follower, false}}) {
+    std::vector<std::string> ignored;  // an unreadable file is already reported
+    const json f = read_json_file(*path, ignored);
+    const json* c = f.is_object() && f.contains("saturation") ? &f["saturation"] : nullptr;
+    const bool ok =
+        c && c->is_object() && c->contains("torque_ticks") &&
+        (*c)["torque_ticks"].is_number_integer() &&
+        (!leader || (c->contains("force_ticks") && (*c)["force_ticks"].is_number_integer()));
+    if (!ok) {
+      warnings.push_back(*path + ": no \"saturation\" counts; left out of the summary");
+      return std::nullopt;
+    }
+    counts->torque_ticks = (*c)["torque_ticks"].get<long>();
+    if (leader) counts->force_ticks = (*c)["force_ticks"].get<long>();
+  }
+  return out;
+}
+
+}  // namespace
+
 io::ControllerSummary run_controller_summary(const config::Scenario& s, const std::string& type,
                                              const MergedLogs& merged, double wall_time_s) {
   io::ControllerSummary c;
@@ -521,6 +550,7 @@ RunResults write_run_results(const config::Scenario& s, const std::string& dir,
   r.runtime = runtime_summary_json(dir + "/leader.json", dir + "/follower.json", channel_json,
                                    warnings, channel_pair);
   r.summary = run_controller_summary(s, s.controller_type, r.merged, wall_time_s);
+  r.summary.saturation = read_saturation(dir + "/leader.json", dir + "/follower.json", warnings);
   r.summary_json = run_summary_json(s, r.summary, r.runtime);
   r.merged.log.write_csv(dir + "/" + s.controller_type + ".csv");
   if (r.merged.cut)

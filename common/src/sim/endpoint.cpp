@@ -1,10 +1,15 @@
 #include "teleop/sim/endpoint.hpp"
 
+#include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "plant_stepper.hpp"
 
 namespace teleop::sim {
+namespace {
+constexpr double kUnlimited = std::numeric_limits<double>::infinity();
+}  // namespace
 
 Endpoint::Endpoint(Role role, PlantParts parts, std::unique_ptr<control::Controller> controller,
                    const Vector& q0, double period, int substeps)
@@ -19,12 +24,19 @@ Endpoint::Endpoint(Role role, PlantParts parts, std::unique_ptr<control::Control
     throw std::invalid_argument("the leader needs an operator model");
   if (role == Role::kFollower && (!parts_.environment || !parts_.sensor))
     throw std::invalid_argument("the follower needs an environment and a force sensor");
+  const ActuatorLimits& lim = parts_.limits;
+  if (lim.torque.size() != 0 && lim.torque.size() != n_)
+    throw std::invalid_argument("the torque limits do not match the robot's dof");
+  for (Eigen::Index i = 0; i < lim.torque.size(); ++i)
+    if (!(lim.torque[i] > 0.0)) throw std::invalid_argument("a torque limit is not > 0");
+  if (!(lim.force > 0.0)) throw std::invalid_argument("the force limit is not > 0");
+  torque_limited_ = lim.torque.size() == n_ && (lim.torque.array() < kUnlimited).any();
   q_ = q0;
   qd_ = Vector::Zero(n_);
   out_.resize(n_);
   for (Vector* v : {&jt_force_, &tau_tick_, &g_}) *v = Vector::Zero(n_);
   stepper_ = detail::make_plant_stepper(*parts_.robot, parts_.op.get(), parts_.environment.get(),
-                                        h_, substeps_);
+                                        h_, substeps_, lim.torque);
   in_.q = &q_;
   in_.qd = &qd_;
   in_.jt_measured_force = &jt_force_;
@@ -32,6 +44,10 @@ Endpoint::Endpoint(Role role, PlantParts parts, std::unique_ptr<control::Control
 }
 
 void Endpoint::measure(long k, double t, StateSample& out) noexcept {
+  // A new tick: the last one's saturation is counted.
+  counts_.torque_ticks += torque_clipped_ ? 1 : 0;
+  counts_.force_ticks += force_clipped_ ? 1 : 0;
+  torque_clipped_ = force_clipped_ = false;
   model::RobotModel& robot = *parts_.robot;
   robot.update(q_, qd_);
   if (role_ == Role::kFollower) {
@@ -54,7 +70,7 @@ void Endpoint::control(const StateSample& remote, double delay_rate_true,
   robot.update(q_, qd_);  // tick state (measure() may have been called for another state)
   // Force terms: the follower compensates its own measured force, the leader renders the
   // follower's measured force as received (docs/controllers.md §1).
-  const double f = role_ == Role::kFollower ? fe_meas_ : remote.force;
+  const double f = role_ == Role::kFollower ? fe_meas_ : bounded_remote_force(remote.force);
   const env::Environment* envm = parts_.environment.get();
   const model::Vector3 normal = envm ? envm->direction() : parts_.force_direction;
   robot.jacobian_transpose_times(f * normal, jt_force_);
@@ -69,7 +85,23 @@ void Endpoint::control(const StateSample& remote, double delay_rate_true,
     rendered_force_ =
         controller_->force_terms_on() ? -controller_->params().force_feedback_gain * f : 0.0;
   robot.gravity(g_);
+  set_tick_torque();
+}
+
+double Endpoint::bounded_remote_force(double f) noexcept {
+  // The leader renders F_h* = −α f (docs/controllers.md §1); its device saturates |F_h*| at
+  // limits().force, so the f it renders is scaled back to that.
+  const double alpha = controller_->params().force_feedback_gain;
+  const double rendered = alpha * f;
+  if (!controller_->force_terms_on() || !(std::abs(rendered) > parts_.limits.force)) return f;
+  force_clipped_ = true;
+  return std::copysign(parts_.limits.force, rendered) / alpha;
+}
+
+void Endpoint::set_tick_torque() noexcept {
   tau_tick_ = out_.tau_held - out_.kv * qd_ - out_.kp * q_ + g_;
+  if (torque_limited_ && detail::clip_torque(tau_tick_.data(), parts_.limits.torque.data(), n_))
+    torque_clipped_ = true;
 }
 
 void Endpoint::hold(double coupling, const Vector& q_hold) noexcept {
@@ -93,11 +125,12 @@ void Endpoint::hold(double coupling, const Vector& q_hold) noexcept {
   model::RobotModel& robot = *parts_.robot;
   robot.update(q_, qd_);
   robot.gravity(g_);
-  tau_tick_ = out_.tau_held - out_.kv * qd_ - out_.kp * q_ + g_;
+  set_tick_torque();
 }
 
 void Endpoint::integrate(double t) noexcept {
   stepper_->integrate(t, out_.tau_held.data(), out_.kv, out_.kp, q_.data(), qd_.data());
+  if (stepper_->take_saturated()) torque_clipped_ = true;
 }
 
 void Endpoint::integrate_pair(Endpoint& a, Endpoint& b, double t) noexcept {
@@ -108,7 +141,10 @@ void Endpoint::integrate_pair(Endpoint& a, Endpoint& b, double t) noexcept {
   if (!a.stepper_->integrate_pair(*b.stepper_, t, ia, ib)) {
     a.integrate(t);
     b.integrate(t);
+    return;
   }
+  if (a.stepper_->take_saturated()) a.torque_clipped_ = true;
+  if (b.stepper_->take_saturated()) b.torque_clipped_ = true;
 }
 
 Endpoint::~Endpoint() = default;

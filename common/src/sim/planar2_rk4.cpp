@@ -11,6 +11,7 @@
 // docs/results.md has the measurements.
 
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "plant_stepper.hpp"
@@ -26,6 +27,7 @@ typedef double v2 __attribute__((vector_size(16)));
 typedef long long v2i __attribute__((vector_size(16)));
 
 constexpr long long kAbsMask = 0x7fffffffffffffffLL;
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
 inline v2 splat(double x) noexcept { return v2{x, x}; }
 
@@ -71,13 +73,31 @@ struct LaneConstants {
   model::Planar2::Constants m;
   double kh = 0.0, bh = 0.0;                                  // operator impedance K_h, B_h
   double wk = 0.0, wb = 0.0, wpos = 0.0, nx = 1.0, ny = 0.0;  // wall K, B, position, normal
+  double lim0 = kInf, lim1 = kInf;                            // the joints' torque limits
 };
 
 /// Two lanes' constants and this period's held torque and local gains.
 struct Lanes {
-  v2 a, b, c, det0, b2, l1, l2, kh, bh, wk, wb, wpos, nx, ny;  // no gravity: it cancels
+  v2 a, b, c, det0, b2, l1, l2, kh, bh, wk, wb, wpos, nx, ny;
+  v2 g1, g2, lim0, lim1;  // gravity (it cancels but for the torque limits) and the limits
   v2 held0, held1, kv, kp;
 };
+
+/// The motors' torque held − k_v q̇ − k_p q + G of both joints, clipped to ±lim (docs/models.md
+/// §9): the change clipping makes to τ (0 in a lane where it does not act), added to rr0, rr1
+/// of acceleration(); `clipped` marks a lane where it acted. Rarely taken: out of line.
+__attribute__((noinline)) void clip_lanes(const Lanes& P, v2 m0, v2 m1, v2& rr0, v2& rr1,
+                                          v2i& clipped) noexcept {
+  for (int l = 0; l < 2; ++l) {
+    double tau[2] = {m0[l], m1[l]};
+    const double limit[2] = {P.lim0[l], P.lim1[l]};
+    if (clip_torque(tau, limit, 2)) {
+      rr0[l] += tau[0] - m0[l];
+      rr1[l] += tau[1] - m1[l];
+      clipped[l] = -1;
+    }
+  }
+}
 
 /// q̈ of both lanes at a stage state; r0, r1 = the operator's reference at the stage time.
 ///
@@ -88,7 +108,7 @@ struct Lanes {
 /// through terms linear in q̇ and the Coriolis term, so the chain from one stage's q̈ to the
 /// next stage's is a few multiply-adds long (the RK4 is latency-bound: docs/results.md).
 inline void acceleration(const Lanes& P, TrigLanes& t1, TrigLanes& t12, v2 q1, v2 q2, v2 w1, v2 w2,
-                         v2 r0, v2 r1, v2& a1, v2& a2) noexcept {
+                         v2 r0, v2 r1, v2& a1, v2& a2, v2i& clipped) noexcept {
   v2 s1, c1, s12, c12;
   t1.eval(q1, s1, c1);
   t12.eval(q1 + q2, s12, c12);
@@ -112,8 +132,14 @@ inline void acceleration(const Lanes& P, TrigLanes& t1, TrigLanes& t12, v2 q1, v
   const v2 damp = P.kv + P.bh, bs = P.b * s2;
   const v2 bu0 = bw * u0, bu1 = bw * u1;
   const v2 L00 = -damp - bu0 * u0, L01 = -(bu0 * u1), L11 = -damp - bu1 * u1;
-  const v2 rr0 = b0 + (L00 * w1 + L01 * w2) + bs * (w2 * (2.0 * w1 + w2));
-  const v2 rr1 = b1 + (L01 * w1 + L11 * w2) - bs * (w1 * w1);
+  v2 rr0 = b0 + (L00 * w1 + L01 * w2) + bs * (w2 * (2.0 * w1 + w2));
+  v2 rr1 = b1 + (L01 * w1 + L11 * w2) - bs * (w1 * w1);
+  // The motors' torque against the limits: off the chain to q̈ unless a limit acts.
+  const v2 m0 = P.held0 - P.kv * w1 - P.kp * q1 - P.g1 * s1 - P.g2 * s12;
+  const v2 m1 = P.held1 - P.kv * w2 - P.kp * q2 - P.g2 * s12;
+  const v2i abs_mask{kAbsMask, kAbsMask};
+  const v2i over = ((v2)((v2i)m0 & abs_mask) > P.lim0) | ((v2)((v2i)m1 & abs_mask) > P.lim1);
+  if (__builtin_expect(over[0] | over[1], 0)) clip_lanes(P, m0, m1, rr0, rr1, clipped);
   a1 = i11 * rr0 + i12 * rr1;
   a2 = i12 * rr0 + i22 * rr1;
 }
@@ -164,12 +190,13 @@ class Planar2Rk4 final : public PlantStepper {
   static void run(Planar2Rk4& A, Planar2Rk4& B, double t, const Inputs& ia, const Inputs& ib,
                   TrigLanes& t1, TrigLanes& t12, bool store_b) noexcept {
     const LaneConstants &ka = A.k_, &kb = B.k_;
-    const Lanes P{{ka.m.a, kb.m.a},         {ka.m.b, kb.m.b},   {ka.m.c, kb.m.c},
-                  {ka.m.det0, kb.m.det0},   {ka.m.b2, kb.m.b2}, {ka.m.l1, kb.m.l1},
-                  {ka.m.l2, kb.m.l2},       {ka.kh, kb.kh},     {ka.bh, kb.bh},
-                  {ka.wk, kb.wk},           {ka.wb, kb.wb},     {ka.wpos, kb.wpos},
-                  {ka.nx, kb.nx},           {ka.ny, kb.ny},     {ia.held[0], ib.held[0]},
-                  {ia.held[1], ib.held[1]}, {ia.kv, ib.kv},     {ia.kp, ib.kp}};
+    const Lanes P{
+        {ka.m.a, kb.m.a},   {ka.m.b, kb.m.b},   {ka.m.c, kb.m.c},         {ka.m.det0, kb.m.det0},
+        {ka.m.b2, kb.m.b2}, {ka.m.l1, kb.m.l1}, {ka.m.l2, kb.m.l2},       {ka.kh, kb.kh},
+        {ka.bh, kb.bh},     {ka.wk, kb.wk},     {ka.wb, kb.wb},           {ka.wpos, kb.wpos},
+        {ka.nx, kb.nx},     {ka.ny, kb.ny},     {ka.m.g1, kb.m.g1},       {ka.m.g2, kb.m.g2},
+        {ka.lim0, kb.lim0}, {ka.lim1, kb.lim1}, {ia.held[0], ib.held[0]}, {ia.held[1], ib.held[1]},
+        {ia.kv, ib.kv},     {ia.kp, ib.kp}};
     const double* ga = A.reference_grid(t);
     const double* gb = &A == &B ? ga : B.reference_grid(t);
     auto ref = [&](int j, v2& r0, v2& r1) {
@@ -178,6 +205,7 @@ class Planar2Rk4 final : public PlantStepper {
     };
     v2 q1{ia.q[0], ib.q[0]}, q2{ia.q[1], ib.q[1]};
     v2 w1{ia.qd[0], ib.qd[0]}, w2{ia.qd[1], ib.qd[1]};
+    v2i clipped{0, 0};  // a lane whose torque limits acted at a stage
     const double dt = A.h_ / A.substeps_;
     const double half = 0.5 * dt, w = dt / 6.0;
     for (int s = 0; s < A.substeps_; ++s) {
@@ -186,23 +214,23 @@ class Planar2Rk4 final : public PlantStepper {
       v2 r0, r1, a1, a2;
       // k1 at (q, q̇), t_s
       ref(2 * s, r0, r1);
-      acceleration(P, t1, t12, q1, q2, w1, w2, r0, r1, a1, a2);
+      acceleration(P, t1, t12, q1, q2, w1, w2, r0, r1, a1, a2, clipped);
       v2 sq1 = w1, sq2 = w2, sw1 = a1, sw2 = a2;
       // k2 at t_s + dt/2
       ref(2 * s + 1, r0, r1);
       v2 v1 = w1 + half * a1, v2_ = w2 + half * a2;
-      acceleration(P, t1, t12, q1 + half * sq1, q2 + half * sq2, v1, v2_, r0, r1, a1, a2);
+      acceleration(P, t1, t12, q1 + half * sq1, q2 + half * sq2, v1, v2_, r0, r1, a1, a2, clipped);
       sq1 += 2.0 * v1, sq2 += 2.0 * v2_, sw1 += 2.0 * a1, sw2 += 2.0 * a2;
       // k3 at t_s + dt/2
       const v2 p1 = q1 + half * v1, p2 = q2 + half * v2_;
       v1 = w1 + half * a1, v2_ = w2 + half * a2;
-      acceleration(P, t1, t12, p1, p2, v1, v2_, r0, r1, a1, a2);
+      acceleration(P, t1, t12, p1, p2, v1, v2_, r0, r1, a1, a2, clipped);
       sq1 += 2.0 * v1, sq2 += 2.0 * v2_, sw1 += 2.0 * a1, sw2 += 2.0 * a2;
       // k4 at t_s + dt
       ref(2 * s + 2, r0, r1);
       const v2 e1 = q1 + dt * v1, e2 = q2 + dt * v2_;
       v1 = w1 + dt * a1, v2_ = w2 + dt * a2;
-      acceleration(P, t1, t12, e1, e2, v1, v2_, r0, r1, a1, a2);
+      acceleration(P, t1, t12, e1, e2, v1, v2_, r0, r1, a1, a2, clipped);
       sq1 += v1, sq2 += v2_, sw1 += a1, sw2 += a2;
       q1 += w * sq1;
       q2 += w * sq2;
@@ -211,6 +239,8 @@ class Planar2Rk4 final : public PlantStepper {
     }
     ia.q[0] = q1[0], ia.q[1] = q2[0], ia.qd[0] = w1[0], ia.qd[1] = w2[0];
     if (store_b) ib.q[0] = q1[1], ib.q[1] = q2[1], ib.qd[0] = w1[1], ib.qd[1] = w2[1];
+    if (clipped[0]) A.saturated_ = true;
+    if (store_b && clipped[1]) B.saturated_ = true;
   }
 
   LaneConstants k_;
@@ -226,9 +256,11 @@ class Planar2Rk4 final : public PlantStepper {
 std::unique_ptr<PlantStepper> make_planar2_stepper(model::Planar2& robot,
                                                    env::ImpedanceOperator* op,
                                                    const env::Environment* environment,
-                                                   double period, int substeps) {
+                                                   double period, int substeps,
+                                                   const model::Vector& torque_limit) {
   LaneConstants k;
   k.m = robot.constants();
+  if (torque_limit.size() == 2) k.lim0 = torque_limit[0], k.lim1 = torque_limit[1];
   if (op) {
     if (op->reference().dof() != 2) return nullptr;
     k.kh = op->params().K;

@@ -1,6 +1,8 @@
 #include "plant_stepper.hpp"
 
 #include <Eigen/Core>
+#include <cmath>
+#include <limits>
 
 #include "teleop/model/kdl_chain.hpp"
 #include "teleop/model/planar2.hpp"
@@ -8,6 +10,8 @@
 
 namespace teleop::sim::detail {
 namespace {
+
+constexpr double kUnlimited = std::numeric_limits<double>::infinity();
 
 /// Any RobotModel through its virtual API (models other than the two built in).
 class VirtualModel {
@@ -33,6 +37,10 @@ class VirtualModel {
     v_ = Eigen::Map<const model::Vector>(tau, v_.size());
     m_.forward_dynamics(v_, w_);
     Eigen::Map<model::Vector>(qdd, w_.size()) = w_;
+  }
+  /// The motors' torque τ (gravity_raw is the model's G) clipped to ±limit.
+  bool saturate(double* tau, const double* limit) noexcept {
+    return clip_torque(tau, limit, static_cast<int>(v_.size()));
   }
 
  private:
@@ -60,7 +68,7 @@ template <class Model, int N>
 class Rk4Stepper final : public PlantStepper {
  public:
   Rk4Stepper(Model model, env::ImpedanceOperator* op, const env::Environment* environment,
-             double period, int substeps, int n)
+             double period, int substeps, int n, const model::Vector& torque_limit)
       : m_(std::move(model)),
         op_(op),
         env_(environment),
@@ -71,8 +79,14 @@ class Rk4Stepper final : public PlantStepper {
         tau_(n),
         qs_(n),
         vs_(n),
+        limit_(n),
         kq_{Joints<N>(n), Joints<N>(n), Joints<N>(n), Joints<N>(n)},
-        kv_{Joints<N>(n), Joints<N>(n), Joints<N>(n), Joints<N>(n)} {}
+        kv_{Joints<N>(n), Joints<N>(n), Joints<N>(n), Joints<N>(n)} {
+    for (int i = 0; i < n; ++i) {
+      limit_.data()[i] = torque_limit.size() == n ? torque_limit[i] : kUnlimited;
+      limited_ = limited_ || limit_.data()[i] < kUnlimited;
+    }
+  }
 
   void integrate(double t, const double* held, double kv, double kp, double* q,
                  double* qd) noexcept override {
@@ -142,6 +156,7 @@ class Rk4Stepper final : public PlantStepper {
     double* tau = tau_.data();
     m_.gravity_raw(g);
     for (int i = 0; i < n; ++i) tau[i] = held[i] - kv * qd[i] - kp * q[i] + g[i];
+    if (limited_ && m_.saturate(tau, limit_.data())) saturated_ = true;
     if (op_) {
       op_->add_torque(t, q, qd, tau);  // τ_h
     } else {
@@ -159,6 +174,8 @@ class Rk4Stepper final : public PlantStepper {
   double h_;
   int substeps_;
   Joints<N> k_, g_, tau_, qs_, vs_;
+  Joints<N> limit_;       // the joints' torque limits (N·m)
+  bool limited_ = false;  // one of them is finite
   Joints<N> kq_[4], kv_[4];
 };
 
@@ -174,6 +191,9 @@ struct Ref {
   void forward_dynamics_raw(const double* tau, double* qdd) noexcept {
     m->forward_dynamics_raw(tau, qdd);
   }
+  bool saturate(double* tau, const double* limit) noexcept {
+    return clip_torque(tau, limit, m->dof());
+  }
 };
 
 /// A KdlChain without the terms a stage does not need (docs/models.md §8, "Cost"). The
@@ -182,9 +202,25 @@ struct Ref {
 /// gravity_raw gives 0 and the forward dynamics leaves G out, q̈ = M⁻¹(τ − G − C q̇ − D q̇)
 /// with two Newton–Euler passes fewer. Jᵀ F is computed only when F ≠ 0 (in contact), and
 /// the tool's kinematics only when asked for (the follower's contact force).
+///
+/// The motors' torque is then τ_c + G(q), τ_c the stage's torque without gravity. Clipped
+/// to ±limit it is clip(τ_c + G) − G in the same terms, which needs G: it is evaluated only
+/// when some |τ_c,i| exceeds margin_i = limit_i − max_q |G_i(q)| (KdlChain::gravity_bound),
+/// below which no joint can reach its limit.
 struct KdlRef {
+  KdlRef(model::KdlChain* chain, const model::Vector& torque_limit)
+      : m(chain),
+        n(chain->dof()),
+        margin(static_cast<size_t>(n), kUnlimited),
+        g(static_cast<size_t>(n), 0.0) {
+    if (torque_limit.size() != n) return;
+    const model::Vector bound = chain->gravity_bound();
+    for (int i = 0; i < n; ++i)
+      if (torque_limit[i] < kUnlimited) margin[static_cast<size_t>(i)] = torque_limit[i] - bound[i];
+  }
   model::KdlChain* m;
   int n;
+  std::vector<double> margin, g;  // N·m; g: G(q) when it is needed
   void update_raw(const double* q, const double* qd) noexcept { m->update_raw(q, qd); }
   void gravity_raw(double* g) noexcept {
     for (int i = 0; i < n; ++i) g[i] = 0.0;
@@ -201,6 +237,25 @@ struct KdlRef {
   void forward_dynamics_raw(const double* tau_c, double* qdd) noexcept {
     m->forward_dynamics_without_gravity_raw(tau_c, qdd);
   }
+  bool saturate(double* tau_c, const double* limit) noexcept {
+    bool near = false;
+    for (int i = 0; i < n; ++i) near = near || std::abs(tau_c[i]) > margin[static_cast<size_t>(i)];
+    if (!near) return false;
+    double* gq = g.data();
+    m->gravity_raw(gq);
+    bool clipped = false;
+    for (int i = 0; i < n; ++i) {
+      const double motor = tau_c[i] + gq[i];
+      if (motor > limit[i]) {
+        tau_c[i] = limit[i] - gq[i];
+        clipped = true;
+      } else if (motor < -limit[i]) {
+        tau_c[i] = -limit[i] - gq[i];
+        clipped = true;
+      }
+    }
+    return clipped;
+  }
 };
 
 }  // namespace
@@ -208,21 +263,22 @@ struct KdlRef {
 std::unique_ptr<PlantStepper> make_plant_stepper(model::RobotModel& robot,
                                                  env::ImpedanceOperator* op,
                                                  const env::Environment* environment, double period,
-                                                 int substeps) {
+                                                 int substeps, const model::Vector& torque_limit) {
   const int n = robot.dof();
+  const model::Vector& lim = torque_limit;
   if (auto* p2 = dynamic_cast<model::Planar2*>(&robot)) {
-    if (auto fast = make_planar2_stepper(*p2, op, environment, period, substeps)) return fast;
-    return std::make_unique<Rk4Stepper<Ref<model::Planar2>, 2>>(Ref<model::Planar2>{p2}, op,
-                                                                environment, period, substeps, n);
+    if (auto fast = make_planar2_stepper(*p2, op, environment, period, substeps, lim)) return fast;
+    return std::make_unique<Rk4Stepper<Ref<model::Planar2>, 2>>(
+        Ref<model::Planar2>{p2}, op, environment, period, substeps, n, lim);
   }
   if (auto* pc = dynamic_cast<model::PlanarChain*>(&robot))
     return std::make_unique<Rk4Stepper<Ref<model::PlanarChain>, 0>>(
-        Ref<model::PlanarChain>{pc}, op, environment, period, substeps, n);
+        Ref<model::PlanarChain>{pc}, op, environment, period, substeps, n, lim);
   if (auto* kc = dynamic_cast<model::KdlChain*>(&robot))
-    return std::make_unique<Rk4Stepper<KdlRef, 0>>(KdlRef{kc, n}, op, environment, period, substeps,
-                                                   n);
+    return std::make_unique<Rk4Stepper<KdlRef, 0>>(KdlRef(kc, lim), op, environment, period,
+                                                   substeps, n, lim);
   return std::make_unique<Rk4Stepper<VirtualModel, 0>>(VirtualModel(robot), op, environment, period,
-                                                       substeps, n);
+                                                       substeps, n, lim);
 }
 
 }  // namespace teleop::sim::detail

@@ -14,8 +14,9 @@
 
 namespace teleop::sim::detail {
 
-/// τ = held − kv q̇ − kp q + G(q) + τ_ext(t, q, q̇) with τ_ext the operator's torque
-/// (leader) or −Jᵀ F_e (follower), integrated over [t, t + h] in `substeps` RK4 steps.
+/// τ = clip(held − kv q̇ − kp q + G(q)) + τ_ext(t, q, q̇) with τ_ext the operator's torque
+/// (leader) or −Jᵀ F_e (follower), integrated over [t, t + h] in `substeps` RK4 steps;
+/// clip bounds each joint's motor torque to ±limit_i (docs/models.md §9).
 class PlantStepper {
  public:
   virtual ~PlantStepper() = default;
@@ -33,19 +34,45 @@ class PlantStepper {
   /// as two integrate() calls.
   virtual bool integrate_pair(PlantStepper& other, double t, const Inputs& a,
                               const Inputs& b) noexcept = 0;
+
+  /// Whether a stage clipped a joint torque since the last call.
+  bool take_saturated() noexcept {
+    const bool s = saturated_;
+    saturated_ = false;
+    return s;
+  }
+
+ protected:
+  bool saturated_ = false;
 };
 
-/// Exactly one of op / environment is set.
+/// τ_i clipped to ±limit_i, i < n; true if one was clipped (a NaN passes unchanged).
+inline bool clip_torque(double* tau, const double* limit, int n) noexcept {
+  bool clipped = false;
+  for (int i = 0; i < n; ++i) {
+    if (tau[i] > limit[i]) {
+      tau[i] = limit[i];
+      clipped = true;
+    } else if (tau[i] < -limit[i]) {
+      tau[i] = -limit[i];
+      clipped = true;
+    }
+  }
+  return clipped;
+}
+
+/// Exactly one of op / environment is set. torque_limit: N·m per joint (+inf: none).
 std::unique_ptr<PlantStepper> make_plant_stepper(model::RobotModel& robot,
                                                  env::ImpedanceOperator* op,
                                                  const env::Environment* environment, double period,
-                                                 int substeps);
+                                                 int substeps, const model::Vector& torque_limit);
 
 /// planar2 driven by an operator, or touching a Wall or FreeSpace: the two-lane RK4 of
 /// planar2_rk4.cpp (the same numbers as the generic stepper). Null for other parts.
 std::unique_ptr<PlantStepper> make_planar2_stepper(model::Planar2& robot,
                                                    env::ImpedanceOperator* op,
                                                    const env::Environment* environment,
-                                                   double period, int substeps);
+                                                   double period, int substeps,
+                                                   const model::Vector& torque_limit);
 
 }  // namespace teleop::sim::detail

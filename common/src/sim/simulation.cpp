@@ -144,6 +144,7 @@ SimulationResult Simulation::run(bool keep_log, const std::function<void(long, l
   r.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   r.metrics = metrics.result();
   if (cut) r.cut = cut->result();
+  r.saturation = {leader->saturation(), follower->saturation()};
   return r;
 }
 

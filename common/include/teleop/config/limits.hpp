@@ -38,6 +38,9 @@ inline constexpr double kMaxLength = 100.0;
 inline constexpr double kMaxAngle = 100.0;
 /// Gains: stiffness-like (N·m/rad, N/m) and damping-like (N·m·s/rad, N·s/m).
 inline constexpr double kMaxGain = 1e9;
+/// Actuator limits: joint torques (N·m, robot.max_torque) and the leader's rendered force
+/// (N, robot.max_force).
+inline constexpr double kMaxActuatorLimit = 1e6;
 /// Times of the runtime's watchdog, re-arm and clock-offset bounds (s).
 inline constexpr double kMaxRuntimeTime = 60.0;
 

@@ -28,12 +28,20 @@ struct ControllerSummary {
   bool interrupted = false;  // stopped before the scenario's end: "interrupted_at"
   bool diverged = false;     // the plant blew up: "diverged_at"
   std::optional<sim::CutMetrics> cut;  // the cutting task's metrics: "cut"
+  /// The ticks each side's actuator limits acted: "saturation" (a distributed run: from the
+  /// endpoints' <role>.json, absent if one lacks it).
+  std::optional<sim::RunSaturation> saturation;
 };
+/// One side's saturation counts as the endpoints' <role>.json and summary.json have them:
+/// {"torque_ticks", "force_ticks" (the leader only)} (docs/models.md §9).
+nlohmann::json saturation_json(const sim::SaturationCounts& c, bool leader);
+/// The "saturation" object of a controller's summary: {"leader": …, "follower": …}.
+nlohmann::json saturation_json(const sim::RunSaturation& s);
 /// The "cut" object of a controller's summary (docs/simulation.md §7).
 nlohmann::json cut_json(const sim::CutMetrics& c);
 
 /// The summary.json of `teleop sim` (and of `teleop run`):
-/// {"scenario", "duration", "controllers": {NAME: {metrics…, "wall_time_s"}},
+/// {"scenario", "duration", "controllers": {NAME: {metrics…, "wall_time_s", "saturation"}},
 ///  "stability": {NAME: {"forward"|"backward": {"bound","d_max","ddot_max","satisfied"}}}}
 nlohmann::json summary_json(const config::Scenario& s, const std::vector<ControllerSummary>& runs);
 nlohmann::json summary_json(const config::Scenario& s,

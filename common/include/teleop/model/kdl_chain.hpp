@@ -60,6 +60,15 @@ class KdlChain final : public RobotModel {
   const Vector& damping() const noexcept { return damping_; }
   /// The moving joints' names, base to tool.
   const std::vector<std::string>& joint_names() const noexcept { return joint_names_; }
+  /// Each moving joint's <limit effort> (N·m; N for a prismatic joint): its actuator's
+  /// torque limit (docs/models.md §9); +inf where the URDF gives none (a continuous joint
+  /// without <limit>).
+  const Vector& effort_limits() const noexcept { return effort_; }
+  /// An upper bound of |G_i(q)| over every q (N·m): |g| Σ_j m_j r_ij, r_ij a bound of body
+  /// j's centre of mass's distance from joint i's axis along the chain (the segments'
+  /// lengths added); |g| Σ_j m_j for a prismatic joint, +inf for a joint with a prismatic
+  /// joint beyond it. For the integrator's torque limits (sim/plant_stepper.cpp).
+  Vector gravity_bound() const;
 
   void update(const Vector& q, const Vector& qd) noexcept override {
     update_raw(q.data(), qd.data());
@@ -111,6 +120,7 @@ class KdlChain final : public RobotModel {
   std::unique_ptr<Impl> impl_;
   int n_ = 0;
   Vector damping_;
+  Vector effort_;
   std::vector<std::string> joint_names_;
 };
 

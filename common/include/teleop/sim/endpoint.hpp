@@ -1,6 +1,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <limits>
 #include <memory>
 
 #include "teleop/control/controller.hpp"
@@ -32,6 +33,24 @@ struct StateSample {
   }
 };
 
+/// The bounds of what one side's actuators can apply (docs/models.md §9): every torque the
+/// side's motors apply is clipped to ±torque_i, and the leader's device renders at most
+/// `force` (N) to the operator's hand.
+struct ActuatorLimits {
+  /// N·m per joint, each > 0 (+inf: that joint unbounded); empty: no joint bounded.
+  Vector torque;
+  /// Leader: the largest |F_h*| its device renders (N); +inf: unbounded. Unused at the follower.
+  double force = std::numeric_limits<double>::infinity();
+};
+
+/// How often one side's limits acted: the ticks in which a joint torque was clipped (at the
+/// tick state or at any RK4 stage of the tick's integration) and, at the leader, the ticks
+/// whose rendered force was clipped.
+struct SaturationCounts {
+  long torque_ticks = 0;
+  long force_ticks = 0;
+};
+
 /// What the physical side of an endpoint is made of: the leader's device is driven by
 /// the operator model, the follower's robot touches an environment through a sensor.
 struct PlantParts {
@@ -42,11 +61,13 @@ struct PlantParts {
   /// Leader: the line of action n̂ of the follower's environment, along which it renders
   /// the received force (docs/controllers.md §1); the follower uses its environment's.
   model::Vector3 force_direction = model::Vector3::UnitX();
+  ActuatorLimits limits;
 };
 
 /// One endpoint = plant + controller + the port to the remote side (docs/simulation.md §2).
 /// The batch simulator and the distributed programs run this same step code:
 ///   measure(t_k) → control(remote sample) → integrate(t_k, h).
+/// Every torque the plant receives passes the side's ActuatorLimits (docs/models.md §9).
 /// Everything is sized at construction; the three steps do not allocate.
 class Endpoint {
  public:
@@ -58,7 +79,8 @@ class Endpoint {
 
   /// Step 1: sample the local state at t (and, at the follower, the force sensor).
   void measure(long k, double t, StateSample& out) noexcept;
-  /// Steps 2–3: the held torque from the remote sample as received.
+  /// Steps 2–3: the held torque from the remote sample as received. The leader renders
+  /// the received force clipped to its device's limit (limits().force).
   /// delay_rate_true: ḋ of the remote data's channel if known (NaN otherwise);
   /// delay_rate_estimated: the estimate from measured delays.
   /// sent: this tick's own sample, to hand this side's FLS memberships over with it (the
@@ -74,7 +96,8 @@ class Endpoint {
   /// this without control() in safe-hold, so the controller's adaptation stays frozen).
   void hold(double coupling, const Vector& q_hold) noexcept;
   /// Step 5: integrate the plant over [t, t + h] with `substeps` RK4 sub-steps; the held
-  /// part is constant, the local part and the interaction re-evaluated at each stage.
+  /// part is constant, the local part and the interaction re-evaluated at each stage, and
+  /// the motors' torque (held + local part) clipped to the joints' limits at each stage.
   void integrate(double t) noexcept;
   /// a.integrate(t) and b.integrate(t) with the same numbers, interleaved when both plants
   /// are of one model type (the batch simulator: about 1.7× faster on this machine).
@@ -84,11 +107,17 @@ class Endpoint {
   int dof() const noexcept { return n_; }
   const Vector& q() const noexcept { return q_; }
   const Vector& qd() const noexcept { return qd_; }
-  /// Torque applied at the tick state: held + local part (N·m).
+  /// Torque applied at the tick state: held + local part, clipped to the limits (N·m).
   const Vector& tau() const noexcept { return tau_tick_; }
   const control::ControlOutputs& outputs() const noexcept { return out_; }
   /// Leader: the force rendered at the last control()/hold() (N), sent to the follower.
   double rendered_force() const noexcept { return rendered_force_; }
+  /// The ticks so far in which this side's limits acted (the current tick included).
+  SaturationCounts saturation() const noexcept {
+    return {counts_.torque_ticks + (torque_clipped_ ? 1 : 0),
+            counts_.force_ticks + (force_clipped_ ? 1 : 0)};
+  }
+  const ActuatorLimits& limits() const noexcept { return parts_.limits; }
   /// Follower: the true contact force F_e and the sensor's reading at the last measure().
   double true_force() const noexcept { return fe_true_; }
   double measured_force() const noexcept { return fe_meas_; }
@@ -109,6 +138,14 @@ class Endpoint {
   Vector jt_force_, tau_tick_, g_;
   std::unique_ptr<detail::PlantStepper> stepper_;  // RK4 over the plant, per model type
   double fe_true_ = 0.0, fe_meas_ = 0.0, rendered_force_ = 0.0;
+  /// The received force the leader renders, within the device's limit (docs/models.md §9).
+  double bounded_remote_force(double f) noexcept;
+  /// tau_tick_ from out_ and g_ at the tick state, clipped to the joints' limits.
+  void set_tick_torque() noexcept;
+  bool torque_limited_ = false;  // some joint has a finite limit
+  // This tick's saturation, counted into counts_ when the next tick begins (measure()).
+  bool torque_clipped_ = false, force_clipped_ = false;
+  SaturationCounts counts_;
 };
 
 }  // namespace teleop::sim

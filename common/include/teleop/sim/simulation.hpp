@@ -17,6 +17,11 @@
 
 namespace teleop::sim {
 
+/// How often each side's actuator limits acted in a run (docs/models.md §9).
+struct RunSaturation {
+  SaturationCounts leader, follower;
+};
+
 struct SimulationResult {
   std::string controller;  // the controller type's name (teleop/config/registry.hpp)
   Metrics metrics;
@@ -32,6 +37,7 @@ struct SimulationResult {
   /// follower's tool path (CutPath: t, x, y, z, F_e, cutting per tick).
   std::optional<CutMetrics> cut;
   CutPath cut_path;
+  RunSaturation saturation;
 };
 
 /// Fixed-capacity store of one side's sent samples, indexed by sequence number: the
