@@ -41,7 +41,7 @@ teleop_test(test_kdl LIBS teleop::config PROGRAMS teleop teleop-cut-trajectory)
 teleop_test(test_cut_metrics LIBS teleop::sim)
 teleop_test(test_integrator LIBS teleop::config)
 teleop_test(test_alloc LIBS teleop::config)
-# The actuators' torque and force limits (docs/models.md §9).
+# The actuators' torque and force limits (docs/models.md §7).
 teleop_test(test_actuator_limits LIBS teleop::config PROGRAMS teleop)
 teleop_test(test_profiles LIBS teleop::config PROGRAMS teleop)
 teleop_test(test_config LIBS teleop::config PROGRAMS teleop teleop-leader)

@@ -1,4 +1,4 @@
-// The actuators' bounds (docs/models.md §9): every joint torque an endpoint applies is
+// The actuators' bounds (docs/models.md §7): every joint torque an endpoint applies is
 // clipped at its limit (the Panda's published per-joint limits from the URDF, a configurable
 // one for the planar arms), the leader's rendered force at its device's limit, and each tick
 // in which a limit acted is counted.
@@ -96,6 +96,8 @@ struct Case {
   // damps, the operator's B_h does (planar2: about 50 N·m / 2 N·m·s/rad).
   double saturated_speed;
 };
+
+void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
 
 class HugeForceAtLeader : public ::testing::TestWithParam<Case> {};
 

@@ -34,7 +34,7 @@ Vector parse_max_torque(const JsonObject& o, int dof, const Vector& fallback) {
   return o.vector("max_torque", dof, r);
 }
 
-/// The actuators' limits of a side (docs/models.md §9): the joint torques, robot.max_torque
+/// The actuators' limits of a side (docs/models.md §7): the joint torques, robot.max_torque
 /// (`fallback` without it) within the model's own `model_limit`, and, at the leader,
 /// robot.max_force.
 sim::ActuatorLimits parse_actuator_limits(const JsonObject& o, const Vector& model_limit,

@@ -87,7 +87,7 @@ std::vector<urdf::JointConstSharedPtr> check_chain(const urdf::ModelInterface& m
 }
 
 /// The moving joints' <limit effort> (base to tool): the actuators' torque limits
-/// (docs/models.md §9); +inf for a joint without <limit>. An effort that is not a finite
+/// (docs/models.md §7); +inf for a joint without <limit>. An effort that is not a finite
 /// number > 0 cannot bound a torque: the joint is named.
 Vector read_effort_limits(const std::vector<urdf::JointConstSharedPtr>& joints) {
   std::vector<double> effort;

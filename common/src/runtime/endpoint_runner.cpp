@@ -506,7 +506,7 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
     holds[hold_reason_name(static_cast<HoldReason>(r))] =
         protocol.holds(static_cast<HoldReason>(r));
   j["safe_hold"] = holds;
-  // The ticks this side's actuator limits acted (docs/models.md §9).
+  // The ticks this side's actuator limits acted (docs/models.md §7).
   j["saturation"] = io::saturation_json(ep->saturation(), is_leader);
   j["sessions"] = protocol.sessions();
   j["resyncs"] = protocol.resyncs();

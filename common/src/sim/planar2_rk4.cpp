@@ -84,7 +84,7 @@ struct Lanes {
 };
 
 /// The motors' torque held − k_v q̇ − k_p q + G of both joints, clipped to ±lim (docs/models.md
-/// §9): the change clipping makes to τ (0 in a lane where it does not act), added to rr0, rr1
+/// §7): the change clipping makes to τ (0 in a lane where it does not act), added to rr0, rr1
 /// of acceleration(); `clipped` marks a lane where it acted. Rarely taken: out of line.
 __attribute__((noinline)) void clip_lanes(const Lanes& P, v2 m0, v2 m1, v2& rr0, v2& rr1,
                                           v2i& clipped) noexcept {

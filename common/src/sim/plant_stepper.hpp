@@ -16,7 +16,7 @@ namespace teleop::sim::detail {
 
 /// τ = clip(held − kv q̇ − kp q + G(q)) + τ_ext(t, q, q̇) with τ_ext the operator's torque
 /// (leader) or −Jᵀ F_e (follower), integrated over [t, t + h] in `substeps` RK4 steps;
-/// clip bounds each joint's motor torque to ±limit_i (docs/models.md §9).
+/// clip bounds each joint's motor torque to ±limit_i (docs/models.md §7).
 class PlantStepper {
  public:
   virtual ~PlantStepper() = default;

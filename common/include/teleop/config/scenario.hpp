@@ -31,11 +31,11 @@ struct RobotSpec {
   model::UrdfParams urdf;      // urdf: file (resolved), links, damping, gravity along −z
   /// urdf: the model as built and checked at load; make_robot clones it.
   std::shared_ptr<const model::KdlChain> kdl;
-  /// The actuators' bounds (docs/models.md §9, docs/config.md "`leader`, `follower`"): the
+  /// The actuators' bounds (docs/models.md §7, docs/config.md "`leader`, `follower`"): the
   /// joints' torque limits (urdf: the URDF's <limit effort>; planar: kDefaultPlanarMaxTorque;
   /// robot.max_torque tightens either) and the leader's rendered-force limit.
   sim::ActuatorLimits limits;
-  /// N·m: over 5× the largest joint torque of the paper scenario (9.3 N·m, docs/models.md §9).
+  /// N·m: over 5× the largest joint torque of the paper scenario (9.3 N·m, docs/models.md §7).
   static constexpr double kDefaultPlanarMaxTorque = 50.0;
   /// N: over 2.5× the largest force rendered in the project's scenarios (38.5 N, the Panda).
   static constexpr double kDefaultMaxForce = 100.0;

@@ -33,7 +33,7 @@ struct ControllerSummary {
   std::optional<sim::RunSaturation> saturation;
 };
 /// One side's saturation counts as the endpoints' <role>.json and summary.json have them:
-/// {"torque_ticks", "force_ticks" (the leader only)} (docs/models.md §9).
+/// {"torque_ticks", "force_ticks" (the leader only)} (docs/models.md §7).
 nlohmann::json saturation_json(const sim::SaturationCounts& c, bool leader);
 /// The "saturation" object of a controller's summary: {"leader": …, "follower": …}.
 nlohmann::json saturation_json(const sim::RunSaturation& s);

@@ -61,7 +61,7 @@ class KdlChain final : public RobotModel {
   /// The moving joints' names, base to tool.
   const std::vector<std::string>& joint_names() const noexcept { return joint_names_; }
   /// Each moving joint's <limit effort> (N·m; N for a prismatic joint): its actuator's
-  /// torque limit (docs/models.md §9); +inf where the URDF gives none (a continuous joint
+  /// torque limit (docs/models.md §7); +inf where the URDF gives none (a continuous joint
   /// without <limit>).
   const Vector& effort_limits() const noexcept { return effort_; }
   /// An upper bound of |G_i(q)| over every q (N·m): |g| Σ_j m_j r_ij, r_ij a bound of body

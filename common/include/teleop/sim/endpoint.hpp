@@ -33,7 +33,7 @@ struct StateSample {
   }
 };
 
-/// The bounds of what one side's actuators can apply (docs/models.md §9): every torque the
+/// The bounds of what one side's actuators can apply (docs/models.md §7): every torque the
 /// side's motors apply is clipped to ±torque_i, and the leader's device renders at most
 /// `force` (N) to the operator's hand.
 struct ActuatorLimits {
@@ -67,7 +67,7 @@ struct PlantParts {
 /// One endpoint = plant + controller + the port to the remote side (docs/simulation.md §2).
 /// The batch simulator and the distributed programs run this same step code:
 ///   measure(t_k) → control(remote sample) → integrate(t_k, h).
-/// Every torque the plant receives passes the side's ActuatorLimits (docs/models.md §9).
+/// Every torque the plant receives passes the side's ActuatorLimits (docs/models.md §7).
 /// Everything is sized at construction; the three steps do not allocate.
 class Endpoint {
  public:
@@ -138,7 +138,7 @@ class Endpoint {
   Vector jt_force_, tau_tick_, g_;
   std::unique_ptr<detail::PlantStepper> stepper_;  // RK4 over the plant, per model type
   double fe_true_ = 0.0, fe_meas_ = 0.0, rendered_force_ = 0.0;
-  /// The received force the leader renders, within the device's limit (docs/models.md §9).
+  /// The received force the leader renders, within the device's limit (docs/models.md §7).
   double bounded_remote_force(double f) noexcept;
   /// tau_tick_ from out_ and g_ at the tick state, clipped to the joints' limits.
   void set_tick_torque() noexcept;

@@ -17,7 +17,7 @@
 
 namespace teleop::sim {
 
-/// How often each side's actuator limits acted in a run (docs/models.md §9).
+/// How often each side's actuator limits acted in a run (docs/models.md §7).
 struct RunSaturation {
   SaturationCounts leader, follower;
 };
