@@ -74,6 +74,8 @@ teleop_test(test_channel_core LIBS teleop::runtime)
 teleop_test(test_peer_protocol LIBS teleop::runtime)
 teleop_test(test_runtime_alloc LIBS teleop::runtime)
 teleop_test(test_run_logs LIBS teleop::runtime PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)
+teleop_test(test_actuator_limits_run LIBS nlohmann_json::nlohmann_json
+  PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)
 
 # A test_*.cpp file that is not listed above is a mistake: say so at configure time.
 file(GLOB TELEOP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
