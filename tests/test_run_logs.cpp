@@ -498,8 +498,10 @@ TEST_F(RunLogs, RunEndingBeforeSettleHasNullTrackingError) {
 TEST_F(RunLogs, SummaryHasTheSimSchemaPlusRuntime) {
   write_logs(rows_, rows_);
   const runtime::MergedLogs m = merge();
-  const io::ControllerSummary c = runtime::run_controller_summary(*scenario_, "afpd_d", m, 2.5);
+  io::ControllerSummary c = runtime::run_controller_summary(*scenario_, "afpd_d", m, 2.5);
   EXPECT_FALSE(c.interrupted);
+  // write_run_results adds the endpoints' saturation counts from their <role>.json.
+  c.saturation = result_->saturation;
   const nlohmann::json rt = {{"leader", nlohmann::json::object()}};
   const nlohmann::json run = runtime::run_summary_json(*scenario_, c, rt);
   const nlohmann::json batch = io::summary_json(*scenario_, {*result_});
