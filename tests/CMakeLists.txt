@@ -43,6 +43,8 @@ teleop_test(test_urdf_check LIBS teleop::model PROGRAMS teleop)
 teleop_test(test_cut_metrics LIBS teleop::sim)
 teleop_test(test_integrator LIBS teleop::config)
 teleop_test(test_alloc LIBS teleop::config)
+# The actuators' torque and force limits (docs/models.md §7).
+teleop_test(test_actuator_limits LIBS teleop::config PROGRAMS teleop)
 teleop_test(test_profiles LIBS teleop::config PROGRAMS teleop)
 teleop_test(test_config LIBS teleop::config PROGRAMS teleop teleop-leader)
 teleop_test(test_golden LIBS teleop::io)
@@ -83,6 +85,8 @@ teleop_test(test_channel_core LIBS teleop::runtime)
 teleop_test(test_peer_protocol LIBS teleop::runtime)
 teleop_test(test_runtime_alloc LIBS teleop::runtime)
 teleop_test(test_run_logs LIBS teleop::runtime PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)
+teleop_test(test_actuator_limits_run LIBS nlohmann_json::nlohmann_json
+  PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)
 
 # A test_*.cpp file that is not listed above is a mistake: say so at configure time.
 file(GLOB TELEOP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
