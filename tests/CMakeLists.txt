@@ -35,6 +35,8 @@ set(TELEOP_ALL_PROGRAMS teleop teleop-leader teleop-follower teleop-channel)
 teleop_test(test_release_time LIBS teleop::delay)
 teleop_test(test_fls LIBS teleop::control)
 teleop_test(test_controllers LIBS teleop::control)
+# The exact delay boundary of the linear one-joint loop (docs/sweep.md).
+teleop_test(test_delay_boundary LIBS teleop::control)
 teleop_test(test_models LIBS teleop::config)
 # Spatial arms from URDF through KDL (docs/models.md §8).
 teleop_test(test_kdl LIBS teleop::config PROGRAMS teleop teleop-cut-trajectory)

@@ -2,6 +2,7 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "exact_boundary.hpp"
 #include "teleop/config/scenario.hpp"
 #include "teleop/delay/piecewise_linear_delay.hpp"
 #include "teleop/sim/metrics.hpp"
@@ -15,6 +16,25 @@ struct CheckOptions {
   std::vector<std::string> sets;
   std::vector<std::string> plugins;
 };
+
+/// The exact boundary beside Theorem 1 when the scenario is the linear one-joint loop
+/// (docs/sweep.md, "The exact boundary"); one line saying why not otherwise.
+void print_exact_boundaries(const config::Scenario& s, const std::vector<std::string>& types) {
+  std::string why_not;
+  for (const std::string& t : types) {
+    const auto c = exact_case(s, t, why_not);
+    if (!c) {
+      std::printf("%-11s exact    no exact boundary known for this scenario: %s\n", t.c_str(),
+                  why_not.c_str());
+      continue;
+    }
+    std::printf("%-11s exact    J %.6g kg m^2, kd %g, kb %g, B %g, eta %g: %s\n", t.c_str(),
+                c->loop.J, c->loop.kd, c->loop.kb, c->loop.B, c->loop.eta,
+                c->boundary.text.c_str());
+    std::printf("%-11s exact    this scenario's round trip %.6f s: %s\n", t.c_str(),
+                c->round_trip, c->stable() ? "stable" : "UNSTABLE");
+  }
+}
 
 int run_check(const CheckOptions& o) {
   if (!load_plugins("teleop check", o.plugins)) return kExitUsage;
@@ -67,6 +87,7 @@ int run_check(const CheckOptions& o) {
   }
   std::printf("%s\n", all_ok ? "all conditions hold"
                              : "some condition fails: stability is not guaranteed by Theorem 1");
+  print_exact_boundaries(s, types);
   return all_ok ? 0 : 1;
 }
 
