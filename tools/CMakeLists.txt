@@ -1,6 +1,7 @@
 add_executable(teleop teleop_main.cpp command_support.cpp sim_command.cpp run_command.cpp
-  merge_command.cpp check_command.cpp report_command.cpp report_inputs.cpp report_script.cpp report_process.cpp
-  pki_command.cpp)
+  merge_command.cpp check_command.cpp exact_boundary.cpp report_command.cpp report_inputs.cpp report_script.cpp report_process.cpp
+  pki_command.cpp sweep_command.cpp sweep_spec.cpp sweep_verdict.cpp sweep_table.cpp sweep_run.cpp
+  sweep_merge.cpp)
 # teleop::runtime brings teleop::core, the DDS transport (the status reader of `teleop run`),
 # CLI11 and Threads.
 target_link_libraries(teleop PRIVATE teleop::runtime teleop::core CLI11::CLI11 Threads::Threads
@@ -8,7 +9,8 @@ target_link_libraries(teleop PRIVATE teleop::runtime teleop::core CLI11::CLI11 T
 # `teleop run` falls back to this tree's config/dds/loopback.xml when it is not found beside
 # the build tree.
 # Installed, it finds the one under share/teleop/config/dds/ first.
-target_compile_definitions(teleop PRIVATE TELEOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+target_compile_definitions(teleop PRIVATE TELEOP_VERSION="${PROJECT_VERSION}"
+  TELEOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   TELEOP_INSTALL_DATADIR="${CMAKE_INSTALL_DATADIR}/teleop")
 
 # The Franka cutting experiment's operator trajectory (config/experiment_panda_operator.csv;

@@ -29,6 +29,10 @@ int main(int argc, char** argv) {
       "the results of a distributed run (summary.json, the merged CSV) from the programs' "
       "files in a run directory",
       teleop::tools::add_merge_command);
+  add("sweep",
+      "parameter studies: run a base scenario over axes of values on all cores, with a "
+      "stability verdict per point (docs/sweep.md)",
+      teleop::tools::add_sweep_command);
   add("pki", "make and check the PKI of a secure deployment (DDS Security, docs/security.md)",
       teleop::tools::add_pki_command);
   try {

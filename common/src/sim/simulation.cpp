@@ -124,6 +124,11 @@ SimulationResult Simulation::run(bool keep_log, const std::function<void(long, l
       row[cols.e_leader] = energy.e_leader();
     }
     energy.advance(h);
+    if (monitor_ && !monitor_->observe(k, t, *leader, *follower)) {
+      r.stopped_by_monitor = true;
+      r.ticks = k;
+      break;
+    }
     if (k == K) break;
     const double vmax =
         std::max(leader->qd().cwiseAbs().maxCoeff(), follower->qd().cwiseAbs().maxCoeff());

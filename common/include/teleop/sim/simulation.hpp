@@ -27,6 +27,8 @@ struct SimulationResult {
   /// The integration blew up (a joint velocity not finite or above kDivergedVelocity);
   /// the run stopped there: rows 0..ticks are valid, the last one shows the blow-up.
   bool diverged = false;
+  /// The run's TickMonitor ended it (a sweep's verdict: docs/sweep.md); rows 0..ticks valid.
+  bool stopped_by_monitor = false;
   std::optional<TrajectoryLog> log;
   /// The scenario's cutting task (SimulationSetup::cut): its metrics, and with the log the
   /// follower's tool path (CutPath: t, x, y, z, F_e, cutting per tick).
@@ -54,6 +56,15 @@ class DelayLine {
   long cap_;
   std::vector<StateSample> ring_;
   long newest_ = -1;
+};
+
+/// Watches each tick's state after its metrics (a sweep's stability verdict, docs/sweep.md);
+/// returning false ends the run there. Called in the tick loop: must not allocate or throw.
+class TickMonitor {
+ public:
+  virtual ~TickMonitor() = default;
+  virtual bool observe(long k, double t, const Endpoint& leader,
+                       const Endpoint& follower) noexcept = 0;
 };
 
 /// The parts of one batch run, built from a scenario by config::make_simulation (the
@@ -89,9 +100,12 @@ class Simulation {
   /// Throws std::logic_error when called a second time.
   SimulationResult run(bool keep_log, const std::function<void(long, long)>& progress = nullptr,
                        const std::atomic<bool>* stop = nullptr);
+  /// Called at every tick of run() from now on; nullptr: none. Not owned.
+  void set_monitor(TickMonitor* monitor) noexcept { monitor_ = monitor; }
 
  private:
   SimulationSetup s_;
+  TickMonitor* monitor_ = nullptr;
   bool ran_ = false;
 };
 

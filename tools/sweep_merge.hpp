@@ -1,0 +1,13 @@
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace teleop::tools::sweep {
+
+/// Joins the results.csv of the shard directories into out/results.csv (index order) and
+/// out/sweep.json. Exit 2 when a directory comes from another spec, two disagree on a point,
+/// or points are missing (the message says which).
+int merge_sweeps(const std::string& out, const std::vector<std::string>& dirs);
+
+}  // namespace teleop::tools::sweep
