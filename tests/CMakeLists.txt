@@ -68,6 +68,8 @@ teleop_test(test_cli LIBS nlohmann_json::nlohmann_json PROGRAMS teleop)
 # DDS Security's PKI without DDS (issue 13): make, check, spoil.
 teleop_test(test_pki LIBS teleop::security teleop::config PROGRAMS teleop)
 teleop_test(test_report LIBS nlohmann_json::nlohmann_json PROGRAMS teleop)
+# teleop sweep (docs/sweep.md): the exact boundary by sweep, --resume, shards, GNU parallel.
+teleop_test(test_sweep LIBS nlohmann_json::nlohmann_json PROGRAMS teleop)
 teleop_test(test_deploy LIBS nlohmann_json::nlohmann_json PROGRAMS ${TELEOP_ALL_PROGRAMS})
 teleop_test(test_threads LIBS teleop::runtime)
 teleop_test(test_channel_core LIBS teleop::runtime)

@@ -31,8 +31,8 @@ void print_exact_boundaries(const config::Scenario& s, const std::vector<std::st
     std::printf("%-11s exact    J %.6g kg m^2, kd %g, kb %g, B %g, eta %g: %s\n", t.c_str(),
                 c->loop.J, c->loop.kd, c->loop.kb, c->loop.B, c->loop.eta,
                 c->boundary.text.c_str());
-    std::printf("%-11s exact    this scenario's round trip %.6f s: %s\n", t.c_str(),
-                c->round_trip, c->stable() ? "stable" : "UNSTABLE");
+    std::printf("%-11s exact    this scenario's round trip %.6f s: %s\n", t.c_str(), c->round_trip,
+                c->stable() ? "stable" : "UNSTABLE");
   }
 }
 
