@@ -97,6 +97,13 @@ TEST(ExactBoundarySweep, PdFindsTheBoundaryWithinOneGridStep) {
                             " --quiet --out " + shell_quote(tmp.path().string()));
   ASSERT_EQ(r.code, 0) << r.output;
   expect_boundary_within_one_step(tmp.path(), 0.0, 0.04);
+  // The map: teleop report draws it with the exact boundary over the verdicts.
+  const auto rep = run_teleop("report " + shell_quote(tmp.path().string()));
+  ASSERT_EQ(rep.code, 0) << rep.output;
+  EXPECT_GT(fs::file_size(tmp.path() / "sweep_map.png"), 10000u);
+  EXPECT_GT(fs::file_size(tmp.path() / "sweep_map_rms.png"), 10000u);
+  EXPECT_NE(read(tmp.path() / "sweep_report.gp").find("exact boundary (teleop check)"),
+            std::string::npos);
   // The table's exact_round_trip is `teleop check`'s number: 2 T_c.
   for (auto& row : table(tmp.path() / "results.csv"))
     EXPECT_NEAR(std::stod(row["exact_round_trip"]),

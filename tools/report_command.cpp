@@ -11,6 +11,7 @@
 #include "report_inputs.hpp"
 #include "report_process.hpp"
 #include "report_script.hpp"
+#include "sweep_report.hpp"
 
 namespace teleop::tools {
 namespace {
@@ -24,6 +25,7 @@ struct ReportOptions {
 };
 
 int run_report(const ReportOptions& o) {
+  if (is_sweep_directory(o.dir)) return run_sweep_report(o.dir, o.gnuplot);  // docs/sweep.md
   RunDirectory rd;
   try {
     rd = load_run_directory(o.dir);
@@ -95,7 +97,8 @@ Action add_report_command(CLI::App& app) {
   auto o = std::make_shared<ReportOptions>();
   app.add_option("dir", o->dir,
                  "run directory with summary.json and <controller>.csv "
-                 "(the --out of `teleop sim`)")
+                 "(the --out of `teleop sim`), or a sweep directory (`teleop sweep`: "
+                 "stability maps)")
       ->required();
   app.add_option("--every", o->every, "plot every N-th row of the CSVs (default 10)")
       ->check(CLI::Range(1, 1000000));

@@ -167,6 +167,7 @@ nlohmann::json sweep_json(const Spec& spec, const RunOptions& o) {
   j["points"] = spec.points();
   j["shard"] = std::to_string(o.shard_k) + "/" + std::to_string(o.shard_n);
   j["header"] = header(spec);
+  j["controllers"] = spec.controllers;
   j["versions"] = {{"teleop", TELEOP_VERSION},
                    {"compiler", __VERSION__},
                    {"json", std::to_string(NLOHMANN_JSON_VERSION_MAJOR) + "." +
