@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # teleop sweep throughput (docs/results.md, "Sweep throughput"): 1000 points of the 30 s
 # paper scenario with afpd_d (bench/sweep_paper_afpd_d.json) with --jobs 1 and --jobs 2, and
-# the peak memory of a 100-point and the 1000-point sweep (flat: no growth per point).
+# the peak memory of a 100-point and the 1000-point sweep (flat: no growth per point). The
+# CPU time per point (user + system) says what the wall time would be on idle cores.
 #   bench/sweep_bench.sh [BUILD_DIR]     (default: build)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -14,14 +15,16 @@ trap 'rm -rf "$work"' EXIT
 run() {
   local name=$1 jobs=$2
   shift 2
-  /usr/bin/time -f "%e %M" -o "$work/$name.time" \
+  /usr/bin/time -f "%e %M %U %S" -o "$work/$name.time" \
     "$teleop" sweep "$spec" --quiet --jobs "$jobs" --out "$work/$name" "$@"
-  read -r wall rss <"$work/$name.time"
+  read -r wall rss user sys <"$work/$name.time"
   local points rate
   points=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['points_run'])" "$work/$name/sweep.json")
   rate=$(python3 -c "import json,sys; print('%.1f' % json.load(open(sys.argv[1]))['points_per_s'])" "$work/$name/sweep.json")
-  printf '%-10s jobs %d  points %5d  wall %7.2f s  %7s points/s  peak RSS %6d KiB\n' \
-    "$name" "$jobs" "$points" "$wall" "$rate" "$rss"
+  local cpu_ms
+  cpu_ms=$(python3 -c "import sys; print('%.1f' % (1e3 * (float(sys.argv[1]) + float(sys.argv[2])) / int(sys.argv[3])))" "$user" "$sys" "$points")
+  printf '%-8s jobs %d  points %5d  wall %7.2f s  %6s points/s  CPU %5s ms/point  peak RSS %6d KiB\n' \
+    "$name" "$jobs" "$points" "$wall" "$rate" "$cpu_ms" "$rss"
 }
 
 echo "== $(nproc) cores, load average $(cut -d' ' -f1-3 /proc/loadavg) at start"

@@ -281,8 +281,9 @@ Spec load_spec(const std::string& path) {
   if (top.has("controllers")) {
     const json& c = top.raw("controllers");
     controllers = c.is_string() ? c.get<std::string>() : "";
-    for (const std::string& t : parse_strings(top, "controllers"))
-      controllers += (controllers.empty() ? "" : ",") + t;
+    if (!c.is_string())
+      for (const std::string& t : parse_strings(top, "controllers"))
+        controllers += (controllers.empty() ? "" : ",") + t;
   }
   s.controllers = controller_list(controllers, controllers);
   s.axes = parse_axes(top);

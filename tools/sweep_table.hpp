@@ -6,7 +6,7 @@
 
 #include "sweep_spec.hpp"
 
-// results.csv of a sweep (docs/sweep.md, "results.csv"): one row per point, in index order
+// results.csv of a sweep (docs/sweep.md §2): one row per point, in index order
 // once the sweep is complete.
 namespace teleop::tools::sweep {
 
