@@ -29,6 +29,9 @@ TELEOP_CMAKE_FASTDDS=(-DTELEOP_WITH_FASTDDS=ON)
 # engine and debootstrap for the compose_demo test (scripts/compose-demo), GNU parallel for
 # the sharded sweep test (Sweep.GnuParallelShardsMatchTheSingleProcessTable, docs/sweep.md).
 TELEOP_TEST_PACKAGES=(clang libclang-rt-14-dev iproute2 docker.io debootstrap parallel)
+# deploy/slurm/run-single-node.sh only: a one-node Slurm (slurmctld, slurmd, munge) to run
+# the sweep job array of deploy/slurm/sweep.sbatch against (docs/sweep.md §5).
+TELEOP_SLURM_PACKAGES=(slurm-wlm)
 
 # teleop_install [PACKAGE...]: installs those of TELEOP_PACKAGES (or of the given list)
 # that are missing.

@@ -14,7 +14,7 @@
 # shard (--resume keeps the rows it wrote). The array may start at any index: the shard
 # number is the task's place in the array.
 #
-# Not run against a real Slurm in this repository's tests (docs/sweep.md §5).
+# deploy/slurm/run-single-node.sh runs it against a one-node Slurm on this machine.
 #SBATCH --job-name=teleop-sweep
 #SBATCH --cpus-per-task=2
 #SBATCH --output=teleop-sweep_%A_%a.log
