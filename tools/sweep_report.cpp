@@ -149,18 +149,22 @@ std::string multiplot(const Layout& l, const std::string& file, const std::strin
   return s + "unset multiplot\n";
 }
 
+/// One colour per controller (the points' verdict colours would otherwise shift gnuplot's).
+constexpr const char* kLineColours[8] = {"#1b9e77", "#d95f02", "#7570b3", "#e7298a",
+                                         "#000000", "#e6ab02", "#a6761d", "#666666"};
+
 std::string lines_figure(const Layout& l) {
   const std::string X = "$" + std::to_string(l.col.at(l.axes[0].name));
   std::string s =
       "set terminal pngcairo size 1000,700 font \",10\"\nset output \"sweep_lines.png\"\n";
   s += axes_setup(l) + "set ylabel \"rms tracking error (rad)\"\nset logscale y\n";
   s += "set title \"rms tracking error and verdict per controller (teleop sweep)\"\nplot ";
-  int i = 0;
-  for (const std::string& c : l.controllers) {
-    s += std::string(i++ ? ", " : "") + "\"results.csv\" skip 1 using " + only(c, X) + ":" +
-         std::to_string(l.col.at("rms_track")) + " with lines lw 2 title " + quoted(c) +
-         " noenhanced, \"\" skip 1 using " + only(c, X) + ":" +
-         std::to_string(l.col.at("rms_track")) + ":(verdict_colour(strcol(" +
+  for (size_t i = 0; i < l.controllers.size(); ++i) {
+    const std::string& c = l.controllers[i];
+    s += std::string(i ? ", " : "") + "\"results.csv\" skip 1 using " + only(c, X) + ":" +
+         std::to_string(l.col.at("rms_track")) + " with lines lw 2 lc rgb " +
+         quoted(kLineColours[i % 8]) + " title " + quoted(c) + " noenhanced, \"\" skip 1 using " +
+         only(c, X) + ":" + std::to_string(l.col.at("rms_track")) + ":(verdict_colour(strcol(" +
          std::to_string(l.col.at("verdict")) +
          "))) with points pt 7 ps 1.2 lc rgb variable notitle";
   }
