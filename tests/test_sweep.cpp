@@ -300,6 +300,35 @@ TEST(Sweep, GnuParallelShardsMatchTheSingleProcessTable) {
   EXPECT_EQ(read(tmp.path() / "m/results.csv"), read(tmp.path() / "one/results.csv"));
 }
 
+TEST(Sweep, ValuesBadOnlyTogetherAreInvalidRowsAndOneAxisDrawsLines) {
+  // Each mean and amplitude is valid alone with the base's other value; together mean <
+  // |amplitude| is not: that point is a row with the verdict "invalid", the others run.
+  TempDir tmp;
+  const fs::path spec = tmp.path() / "sines.json";
+  write(spec, R"({"base": ")" + kSource + R"(/config/exact_one_link.json",
+    "set": ["duration=2", "delay.forward={\"type\": \"sines\", \"mean\": 0.3, \"terms\": [{\"amplitude\": 0.1, \"omega\": 1}]}"],
+    "axes": [{"name": "amp", "path": "delay.forward.terms.0.amplitude", "values": [0.1, 0.25]},
+             {"name": "mean", "path": "delay.forward.mean", "values": [0.2, 0.3]}],
+    "verdict": {"window": 0.5}})");
+  const auto r = run_teleop(sweep(spec, tmp.path() / "out"));
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto rows = table(tmp.path() / "out/results.csv");
+  ASSERT_EQ(rows.size(), 4u);
+  EXPECT_EQ(rows[2].at("verdict"), "invalid");  // amp 0.25, mean 0.2
+  EXPECT_NE(rows[2].at("reason").find("delay.forward.mean"), std::string::npos);
+  for (size_t i : {0u, 1u, 3u}) EXPECT_EQ(rows[i].at("verdict"), "stable") << i;
+  // One axis: teleop report draws sweep_lines.png.
+  const fs::path one = tmp.path() / "one.json";
+  write(one, R"({"base": ")" + kSource + R"(/config/exact_one_link.json", "set": ["duration=2"],
+    "controllers": "all", "axes": [{"path": "controller.kb", "values": [1, 2, 4]}],
+    "verdict": {"window": 0.5}})");
+  ASSERT_EQ(run_teleop(sweep(one, tmp.path() / "lines")).code, 0);
+  const auto rep = run_teleop("report " + shell_quote((tmp.path() / "lines").string()));
+  ASSERT_EQ(rep.code, 0) << rep.output;
+  EXPECT_GT(fs::file_size(tmp.path() / "lines/sweep_lines.png"), 10000u);
+  EXPECT_EQ(table(tmp.path() / "lines/results.csv").size(), 15u);  // "all": the five types
+}
+
 TEST(Sweep, RandomAndLatinHypercubeSamplesFollowTheSeed) {
   TempDir tmp;
   const std::string lhs = R"(, "sampling": {"mode": "lhs", "samples": 10, "seed": 7})";
