@@ -35,6 +35,8 @@ set(TELEOP_ALL_PROGRAMS teleop teleop-leader teleop-follower teleop-channel)
 teleop_test(test_release_time LIBS teleop::delay)
 teleop_test(test_fls LIBS teleop::control)
 teleop_test(test_controllers LIBS teleop::control)
+# The exact delay boundary of the linear one-joint loop (docs/sweep.md).
+teleop_test(test_delay_boundary LIBS teleop::control)
 teleop_test(test_models LIBS teleop::config)
 # Spatial arms from URDF through KDL (docs/models.md §8).
 teleop_test(test_kdl LIBS teleop::config PROGRAMS teleop teleop-cut-trajectory)
@@ -79,6 +81,8 @@ add_dependencies(test_pki create_mode_probe)
 target_compile_definitions(test_pki PRIVATE
   TELEOP_CREATE_PROBE="$<TARGET_FILE:create_mode_probe>")
 teleop_test(test_report LIBS nlohmann_json::nlohmann_json PROGRAMS teleop)
+# teleop sweep (docs/sweep.md): the exact boundary by sweep, --resume, shards, GNU parallel.
+teleop_test(test_sweep LIBS nlohmann_json::nlohmann_json PROGRAMS teleop)
 teleop_test(test_deploy LIBS nlohmann_json::nlohmann_json PROGRAMS ${TELEOP_ALL_PROGRAMS})
 teleop_test(test_threads LIBS teleop::runtime)
 teleop_test(test_channel_core LIBS teleop::runtime)
