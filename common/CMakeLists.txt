@@ -63,7 +63,12 @@ teleop_layer(sim AREAS sim DEPS teleop::model teleop::control teleop::delay)
 # dlopen for --plugin (teleop/config/registry.hpp).
 teleop_layer(config AREAS config DEPS teleop::sim PUBLIC_LIBS nlohmann_json::nlohmann_json
   PRIVATE_LIBS ${CMAKE_DL_LIBS})
-teleop_layer(io AREAS io DEPS teleop::config PUBLIC_LIBS nlohmann_json::nlohmann_json)
+# The MCAP recording format (mcap/): zstd from Debian's libzstd-dev through pkg-config, linked
+# by name and private (no public header includes zstd.h).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TELEOP_ZSTD REQUIRED libzstd)
+teleop_layer(io AREAS io mcap DEPS teleop::config PUBLIC_LIBS nlohmann_json::nlohmann_json
+  PRIVATE_LIBS ${TELEOP_ZSTD_LIBRARIES})
 
 # teleop::core: everything a batch simulation needs, from the models to the summaries.
 add_library(teleop_core INTERFACE)
@@ -74,6 +79,7 @@ add_library(teleop::core ALIAS teleop_core)
 include(${CMAKE_CURRENT_SOURCE_DIR}/transport.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/security.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/runtime.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/recording.cmake)
 
 # ---- install and export (docs/architecture.md, "Installing") ------------------------------
 # One header tree (the build tree's per-layer roots are links into it), the layer archives,

@@ -2,10 +2,11 @@
 # - TELEOP_FUZZ=ON with clang (scripts/fuzz): libFuzzer with ASan and UBSan, coverage-guided.
 # - otherwise (the ordinary g++ build): each target with replay_main.cpp, which runs the
 #   seed corpus once; the ctests fuzz_<target>_corpus keep the corpora passing.
-set(TELEOP_FUZZ_TARGETS fuzz_config fuzz_csv fuzz_peer_protocol)
+set(TELEOP_FUZZ_TARGETS fuzz_config fuzz_csv fuzz_peer_protocol fuzz_mcap)
 set(fuzz_config_LIBS teleop::config)
 set(fuzz_csv_LIBS teleop::runtime)
 set(fuzz_peer_protocol_LIBS teleop::runtime)
+set(fuzz_mcap_LIBS teleop::io)
 
 foreach(target IN LISTS TELEOP_FUZZ_TARGETS)
   add_executable(${target} ${CMAKE_CURRENT_SOURCE_DIR}/${target}.cpp)

@@ -9,6 +9,7 @@ TELEOP_BUILD="${TELEOP_BUILD:-$TELEOP_ROOT/build}"
 # Debian 12 packages the project builds and runs with (docs/usage.md, "Dependencies").
 TELEOP_PACKAGES=(
   build-essential cmake pkg-config
+  libzstd-dev  # the MCAP recordings' chunk compression (docs/recording.md)
   libeigen3-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libbenchmark-dev
   cyclonedds-dev cyclonedds-tools

@@ -44,6 +44,7 @@ teleop_test(test_alloc LIBS teleop::config)
 teleop_test(test_profiles LIBS teleop::config PROGRAMS teleop)
 teleop_test(test_config LIBS teleop::config PROGRAMS teleop teleop-leader)
 teleop_test(test_golden LIBS teleop::io)
+teleop_test(test_mcap LIBS teleop::io)
 # The registry of controller and delay types, and plugins: four small plugins built from
 # registry_test_plugin.cpp (a good one, another ABI version, no entry points, one whose
 # registration throws), as teleop_add_plugin() builds them for an installed package.
