@@ -30,6 +30,11 @@ TELEOP_CMAKE_FASTDDS=(-DTELEOP_WITH_FASTDDS=ON)
 # (scripts/fuzz), iproute2 for the three-namespace test (deploy/netns/run.sh), the Docker
 # engine and debootstrap for the compose_demo test (scripts/compose-demo).
 TELEOP_TEST_PACKAGES=(clang libclang-rt-14-dev iproute2 docker.io debootstrap)
+# node and npm for the MCAP checks with others' readers (ctest mcap_clients, tests/js/; npm ci
+# fetches the pinned packages). NodeSource's nodejs brings its own npm, which Debian's npm
+# package would conflict with: npm only where it is missing.
+TELEOP_TEST_PACKAGES+=(nodejs)
+command -v npm >/dev/null 2>&1 || TELEOP_TEST_PACKAGES+=(npm)
 
 # teleop_install [PACKAGE...]: installs those of TELEOP_PACKAGES (or of the given list)
 # that are missing.

@@ -84,5 +84,6 @@ foreach(src ${TELEOP_TEST_SOURCES})
 endforeach()
 
 include(${CMAKE_CURRENT_SOURCE_DIR}/dds.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/recording.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/citations.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/compose.cmake)

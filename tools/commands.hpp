@@ -21,6 +21,7 @@ Action add_report_command(CLI::App& app);
 Action add_run_command(CLI::App& app);
 Action add_merge_command(CLI::App& app);
 Action add_pki_command(CLI::App& app);
+Action add_record_command(CLI::App& app);
 
 // Shared by the subcommands (command_support.cpp).
 /// --plugin PATH, repeatable: libraries that add controller and delay types.

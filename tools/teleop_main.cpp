@@ -31,6 +31,8 @@ int main(int argc, char** argv) {
       teleop::tools::add_merge_command);
   add("pki", "make and check the PKI of a secure deployment (DDS Security, docs/security.md)",
       teleop::tools::add_pki_command);
+  add("record", "record a running deployment's topics to an MCAP file (docs/recording.md)",
+      teleop::tools::add_record_command);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,0 +1,222 @@
+// Reads a recording of `teleop record` with clients written by others (docs/testing.md,
+// "Recording"): @mcap/core (McapIndexedReader and McapStreamReader, CRCs checked, zstd through
+// fzstd) finds the summary, the chunk indexes and every message; @foxglove/rosmsg parses the
+// recording's own ros2msg schemas and @foxglove/rosmsg2-serialization decodes every message
+// with them. The decoded values are compared with the programs' CSV logs and JSON summaries.
+//
+//   node check_recording.js REC.mcap RUN_DIR RECORDER_LOG
+//   node check_recording.js --killed REC.mcap N   (a killed recorder's file: N messages readable)
+// Exits 1 with the reason on the first failed check.
+"use strict";
+const fs = require("fs");
+const path = require("path");
+const { McapIndexedReader, McapStreamReader } = require("@mcap/core");
+const { crc32 } = require("@foxglove/crc");
+const fzstd = require("fzstd");
+const { parse } = require("@foxglove/rosmsg");
+const { MessageReader } = require("@foxglove/rosmsg2-serialization");
+
+const decompressHandlers = {
+  zstd: (buffer, size) => fzstd.decompress(buffer, new Uint8Array(Number(size))),
+};
+
+function check(ok, what) {
+  if (!ok) {
+    console.error(`check_recording: FAILED: ${what}`);
+    process.exit(1);
+  }
+}
+
+function readCsv(file) {
+  const lines = fs.readFileSync(file, "utf8").trim().split("\n");
+  const header = lines[0].split(",");
+  return lines.slice(1).map((l) => {
+    const v = l.split(",").map(Number);
+    return Object.fromEntries(header.map((h, i) => [h, v[i]]));
+  });
+}
+
+// "teleop record: /topic   received   written   dropped" rows of the recorder's report.
+function recorderReport(file) {
+  const rows = {};
+  for (const line of fs.readFileSync(file, "utf8").split("\n")) {
+    const m = /^teleop record: (\/\S+)\s+(\d+)\s+(\d+)\s+(\d+)$/.exec(line);
+    if (m) rows[m[1]] = { received: +m[2], written: +m[3], dropped: +m[4] };
+  }
+  return rows;
+}
+
+function near(a, b) {
+  return Math.abs(a - b) <= 1e-9 * Math.max(1, Math.abs(a), Math.abs(b));
+}
+
+async function openIndexed(bytes) {
+  const readable = {
+    size: async () => BigInt(bytes.length),
+    read: async (offset, size) => bytes.subarray(Number(offset), Number(offset + size)),
+  };
+  return McapIndexedReader.Initialize({ readable, decompressHandlers });
+}
+
+function streamCounts(bytes) {
+  const reader = new McapStreamReader({ decompressHandlers, validateCrcs: true });
+  reader.append(bytes);
+  const counts = new Map();
+  let dataEnd;
+  for (let rec; (rec = reader.nextRecord()); ) {
+    if (rec.type === "Message") counts.set(rec.channelId, (counts.get(rec.channelId) ?? 0) + 1);
+    if (rec.type === "DataEnd") dataEnd = rec;
+  }
+  check(reader.done(), "McapStreamReader reached the end of the file");
+  check(dataEnd !== undefined, "McapStreamReader found a DataEnd record");
+  return counts;
+}
+
+// Every message through the index, decoded with the recording's own schema.
+async function readAll(reader) {
+  const decoders = new Map();
+  for (const [id, ch] of reader.channelsById) {
+    const schema = reader.schemasById.get(ch.schemaId);
+    check(schema && schema.encoding === "ros2msg", `channel ${ch.topic}: a ros2msg schema`);
+    check(ch.messageEncoding === "cdr", `channel ${ch.topic}: message encoding cdr`);
+    const text = new TextDecoder().decode(schema.data);
+    decoders.set(id, new MessageReader(parse(text, { ros2: true })));
+  }
+  const byTopic = new Map();
+  for (const ch of reader.channelsById.values()) byTopic.set(ch.topic, []);
+  for await (const m of reader.readMessages({ validateCrcs: true })) {
+    const ch = reader.channelsById.get(m.channelId);
+    const msg = decoders.get(m.channelId).readMessage(m.data);
+    byTopic.get(ch.topic).push({ log: m.logTime, pub: m.publishTime, msg });
+  }
+  return byTopic;
+}
+
+function checkSummary(reader, bytes, byTopic, report) {
+  check(reader.header.profile === "ros2", `Header.profile ros2, found ${reader.header.profile}`);
+  const stats = reader.statistics;
+  check(stats !== undefined, "a Statistics record in the summary");
+  check(stats.chunkCount > 0 && reader.chunkIndexes.length === stats.chunkCount,
+        `one ChunkIndex per chunk (${reader.chunkIndexes.length} for ${stats.chunkCount})`);
+  const dataCrc = crc32(bytes.subarray(0, Number(reader.dataEndOffset)));
+  check(reader.dataSectionCrc === dataCrc,
+        `DataEnd's data section CRC ${reader.dataSectionCrc} equals ${dataCrc}`);
+  const streamed = streamCounts(bytes);
+  let total = 0;
+  for (const [id, ch] of reader.channelsById) {
+    const n = byTopic.get(ch.topic).length;
+    total += n;
+    check(BigInt(n) === stats.channelMessageCounts.get(id),
+          `${ch.topic}: ${n} messages read, Statistics says ${stats.channelMessageCounts.get(id)}`);
+    check((streamed.get(id) ?? 0) === n, `${ch.topic}: the stream reader read ${streamed.get(id)}`);
+    check(report[ch.topic] && report[ch.topic].written === n,
+          `${ch.topic}: ${n} messages, the recorder reported ${JSON.stringify(report[ch.topic])}`);
+    console.log(`${ch.topic}: ${n} messages (Statistics, index, stream, recorder agree)`);
+  }
+  check(BigInt(total) === stats.messageCount, "Statistics.message_count");
+}
+
+// A state topic: seqs strictly increasing, each log_time >= publish_time (one host's clock);
+// returns the number of seqs missing between the first and the last.
+function checkStateOrder(topic, recs) {
+  check(recs.length > 0, `${topic}: messages`);
+  let gaps = 0;
+  for (let i = 0; i < recs.length; ++i) {
+    const { log, pub, msg } = recs[i];
+    check(log >= pub, `${topic} seq ${msg.seq}: log_time ${log} >= publish_time ${pub}`);
+    check(pub === msg.t_send_ns, `${topic} seq ${msg.seq}: publish_time is t_send_ns`);
+    if (i > 0) {
+      check(msg.seq > recs[i - 1].msg.seq, `${topic}: seq increasing at ${msg.seq}`);
+      gaps += Number(msg.seq - recs[i - 1].msg.seq) - 1;
+    }
+  }
+  return gaps;
+}
+
+// q of the state at seq k is the CSV row k (leader: ql_*, follower: qf_*).
+function checkValues(topic, recs, rows, prefix) {
+  let beyond = 0;
+  for (const { msg } of recs) {
+    const row = rows[Number(msg.seq)];
+    if (row === undefined) { ++beyond; continue; }
+    check(msg.q.length === 2, `${topic}: 2 joints`);
+    for (let j = 0; j < msg.q.length; ++j)
+      check(near(msg.q[j], row[`${prefix}_${j + 1}`]),
+            `${topic} seq ${msg.seq}: q[${j}] ${msg.q[j]} equals the CSV's ${row[`${prefix}_${j + 1}`]}`);
+  }
+  check(beyond <= 2, `${topic}: ${beyond} samples after the last CSV row (the final ones only)`);
+}
+
+// The recorder received what DDS delivered to it: every count within loss of the channel's.
+function checkCounts(topic, recorded, program, what) {
+  const lost = program - recorded;
+  check(lost >= 0 && lost <= Math.max(5, 0.01 * program),
+        `${topic}: ${recorded} recorded, ${what} ${program}`);
+  console.log(`${topic}: ${recorded} recorded, ${what} ${program}${lost === 0 ? " (exact)" : ""}`);
+}
+
+function checkRun(byTopic, runDir) {
+  const leader = readCsv(path.join(runDir, "leader.csv"));
+  const follower = readCsv(path.join(runDir, "follower.csv"));
+  const channel = JSON.parse(fs.readFileSync(path.join(runDir, "channel.json"), "utf8"));
+  const p = "/teleop-pair-0/teleop/";
+  const sides = [["leader", leader, "ql", channel.forward], ["follower", follower, "qf", channel.backward]];
+  for (const [side, rows, prefix, dir] of sides) {
+    const own = byTopic.get(`${p}${side}/state`), delayed = byTopic.get(`${p}${side}/state/delayed`);
+    const gaps = checkStateOrder(`${side}/state`, own);
+    checkStateOrder(`${side}/state/delayed`, delayed);
+    checkValues(`${side}/state`, own, rows, prefix);
+    checkValues(`${side}/state/delayed`, delayed, rows, prefix);
+    checkCounts(`${side}/state`, own.length, dir.received + dir.upstream_lost,
+                "sent as the channel counted them (received + upstream_lost)");
+    checkCounts(`${side}/state/delayed`, delayed.length, dir.forwarded, "forwarded by the channel");
+    console.log(`${side}/state: ${gaps} seqs missing in the recording`);
+  }
+  const status = byTopic.get("/teleop/status");
+  check(status.length > 0, "status messages");
+  for (const { msg } of status)
+    check(["leader", "follower", "channel"].includes(msg.role), `status role ${msg.role}`);
+  const stats = byTopic.get("/teleop/channel/stats");
+  check(stats.length > 0, "channel stats messages");
+  const fwd = stats.filter((s) => s.msg.direction === 0).map((s) => Number(s.msg.forwarded));
+  check(Math.max(...fwd) <= channel.forward.forwarded, "stats forwarded <= channel.json's");
+}
+
+// A file without its summary: the indexed reader refuses it, the stream reader reads the
+// complete chunks (as many messages as the project's reader found) and then runs out of bytes.
+async function checkKilled(file, expected) {
+  const bytes = new Uint8Array(fs.readFileSync(file));
+  let refused = false;
+  try {
+    await openIndexed(bytes);
+  } catch (e) {
+    refused = true;
+    console.log(`McapIndexedReader refuses it: ${e.message}`);
+  }
+  check(refused, "McapIndexedReader refuses a file without its footer");
+  const reader = new McapStreamReader({ decompressHandlers, validateCrcs: true });
+  reader.append(bytes);
+  let n = 0;
+  for (let rec; (rec = reader.nextRecord()); ) if (rec.type === "Message") ++n;
+  check(!reader.done(), "McapStreamReader sees the file is incomplete");
+  check(n === expected, `McapStreamReader read ${n} messages, the project's reader ${expected}`);
+  console.log(`check_recording: the killed recording has ${n} readable messages`);
+}
+
+async function main() {
+  if (process.argv[2] === "--killed") return checkKilled(process.argv[3], Number(process.argv[4]));
+  const [recFile, runDir, recLog] = process.argv.slice(2);
+  check(recLog !== undefined, "usage: check_recording.js REC.mcap RUN_DIR RECORDER_LOG");
+  const bytes = new Uint8Array(fs.readFileSync(recFile));
+  const reader = await openIndexed(bytes);
+  const byTopic = await readAll(reader);
+  checkSummary(reader, bytes, byTopic, recorderReport(recLog));
+  checkRun(byTopic, runDir);
+  console.log("check_recording: all checks passed");
+}
+
+if (require.main === module)
+  main().catch((e) => {
+    console.error(`check_recording: FAILED: ${e.stack || e}`);
+    process.exit(1);
+  });

@@ -1,0 +1,64 @@
+#!/usr/bin/env bash
+# The recording checked by clients nobody here wrote (docs/testing.md, "Recording"): a short
+# `teleop run` on a domain of its own, recorded by `teleop record` and stopped with SIGINT, read
+# by @mcap/core and decoded by @foxglove/rosmsg2-serialization (tests/js/check_recording.js);
+# then a recorder killed with SIGKILL mid-run: its file is read by the project's reader and by
+# @mcap/core's stream reader up to the last complete chunk; and an --out that is a directory.
+#   mcap_clients.sh BIN_DIR NODE_MODULES
+set -euo pipefail
+bin=$1
+modules=$2
+src=$(cd "$(dirname "$0")/.." && pwd)
+command -v node >/dev/null || { echo "mcap_clients: node not installed: skipped"; exit 77; }
+[ -d "$modules/@mcap/core" ] || { echo "mcap_clients: $modules lacks @mcap/core (npm ci)"; exit 1; }
+export CYCLONEDDS_URI="file://$src/config/dds/loopback.xml"
+export TELEOP_FASTDDS_PROFILES="$src/config/dds/fastdds-loopback.xml"
+export NODE_PATH=$modules
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+domain=$((200 + $$ % 30))  # under the teleop_dds_domains lock: the DDS tests run one at a time
+fail() { echo "mcap_clients: FAILED: $*"; exit 1; }
+
+echo "== a 3 s run on domain $domain, recorded until SIGINT"
+"$bin/teleop" record --domain "$domain" --out "$tmp/rec.mcap" 2>"$tmp/rec.log" &
+rec=$!
+sleep 1  # the recorder's readers exist before the programs start
+"$bin/teleop" run "$src/config/paper.json" --domain "$domain" --duration 3 --out "$tmp/run" \
+  >"$tmp/run.log" 2>&1 || { cat "$tmp/run.log"; fail "teleop run"; }
+kill -INT "$rec"
+wait "$rec" || { cat "$tmp/rec.log"; fail "teleop record exited $?"; }
+cat "$tmp/rec.log"
+"$bin/teleop" record --check "$tmp/rec.mcap" || fail "teleop record --check of a closed file"
+node "$src/tests/js/check_recording.js" "$tmp/rec.mcap" "$tmp/run" "$tmp/rec.log"
+
+echo "== a recorder killed with SIGKILL during a run"
+"$bin/teleop" record --domain "$domain" --chunk-ms 100 --out "$tmp/killed.mcap" 2>/dev/null &
+rec=$!
+sleep 1
+"$bin/teleop" run "$src/config/paper.json" --domain "$domain" --duration 3 --out "$tmp/run2" \
+  >"$tmp/run2.log" 2>&1 &
+run=$!
+sleep 3.5
+kill -KILL "$rec"
+wait "$rec" 2>/dev/null || true
+wait "$run" || fail "teleop run (second)"
+set +e
+"$bin/teleop" record --check "$tmp/killed.mcap" >"$tmp/check.out" 2>"$tmp/check.err"
+rc=$?
+set -e
+cat "$tmp/check.out" "$tmp/check.err"
+[ "$rc" = 2 ] || fail "--check of a killed recording exited $rc, expected 2"
+grep -q "truncated" "$tmp/check.err" || fail "--check did not say truncated"
+n=$(sed -n 's/.*profile ros2, \([0-9]*\) messages in.*/\1/p' "$tmp/check.out")
+[ "${n:-0}" -gt 1000 ] || fail "only ${n:-0} messages readable from the killed recording"
+node "$src/tests/js/check_recording.js" --killed "$tmp/killed.mcap" "$n"
+
+echo "== --out a directory"
+set +e
+"$bin/teleop" record --domain "$domain" --duration 1 --out "$tmp" 2>"$tmp/dir.err"
+rc=$?
+set -e
+cat "$tmp/dir.err"
+[ "$rc" = 2 ] || fail "--out DIR exited $rc, expected 2"
+grep -q -- "$tmp" "$tmp/dir.err" || fail "the error does not name $tmp"
+echo "mcap_clients: passed"

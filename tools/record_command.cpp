@@ -1,0 +1,180 @@
+// `teleop record`: joins a running deployment on its DDS domain and writes every sample of
+// every topic to an MCAP file (docs/recording.md). `teleop record --check FILE` reads a
+// recording back with the project's reader.
+#include <signal.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <thread>
+
+#include "commands.hpp"
+#include "teleop/mcap/mcap_reader.hpp"
+#include "teleop/runtime/program_bus.hpp"
+#include "teleop/runtime/recorder.hpp"
+
+namespace teleop::tools {
+namespace {
+
+namespace fs = std::filesystem;
+constexpr const char* kCmd = "teleop record";
+
+struct RecordOptions {
+  int domain = -1;
+  std::string transport = "cyclonedds";
+  std::string security;
+  std::string identity = "recorder";
+  std::vector<std::uint32_t> pairs;
+  double duration = 0.0;  // s; 0 = until SIGINT/SIGTERM
+  std::string out;
+  int chunk_ms = 500;
+  std::size_t queue = 16384;
+  std::string check;  // --check FILE
+};
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_record_signal(int) { g_stop.store(true); }
+
+/// Subscribe to each state topic of each pair and to status and stats: what --security's
+/// identity must be allowed (docs/recording.md, "With DDS Security").
+std::vector<security::TopicAccess> recorder_access(const std::vector<std::uint32_t>& pairs) {
+  std::vector<security::TopicAccess> v;
+  for (const std::uint32_t p : pairs)
+    for (const char* t : {transport::kLeaderStateTopic, transport::kFollowerStateTopic,
+                          transport::kLeaderDelayedTopic, transport::kFollowerDelayedTopic})
+      v.push_back({security::Access::kSubscribe, t, transport::pair_partition(p)});
+  v.push_back({security::Access::kSubscribe, transport::kStatusTopic, ""});
+  v.push_back({security::Access::kSubscribe, transport::kChannelStatsTopic, ""});
+  return v;
+}
+
+int run_check(const std::string& path) {
+  const mcap::ReadResult r = mcap::read_mcap_file(path, {});
+  for (const auto& [id, c] : r.channels) {
+    const auto it = r.counts.find(id);
+    std::printf("%8llu  %s\n",
+                static_cast<unsigned long long>(it == r.counts.end() ? 0 : it->second),
+                c.topic.c_str());
+  }
+  std::printf("%s: profile %s, %llu messages in %u chunks, %s\n", path.c_str(), r.profile.c_str(),
+              static_cast<unsigned long long>(r.messages), r.chunks,
+              r.summary ? "summary and CRCs verified" : "no summary");
+  if (r.ok()) return kExitOk;
+  std::cerr << kCmd << ": " << path << ": " << r.error << "\n";
+  return kExitUsage;
+}
+
+void print_report(const runtime::RecorderReport& r, const std::string& out) {
+  std::uint64_t received = 0, dropped = 0;
+  std::fprintf(stderr, "%s: %-44s %10s %10s %8s\n", kCmd, "channel", "received", "written",
+               "dropped");
+  for (const runtime::RecordedChannel& c : r.channels) {
+    std::fprintf(stderr, "%s: %-44s %10llu %10llu %8llu\n", kCmd, c.topic.c_str(),
+                 static_cast<unsigned long long>(c.received),
+                 static_cast<unsigned long long>(c.written),
+                 static_cast<unsigned long long>(c.dropped));
+    received += c.received;
+    dropped += c.dropped;
+  }
+  std::fprintf(stderr,
+               "%s: wrote %s: %llu messages in %llu chunks, %llu bytes; %llu of %llu "
+               "received samples lost (queue full or file error)\n",
+               kCmd, out.c_str(), static_cast<unsigned long long>(r.messages),
+               static_cast<unsigned long long>(r.chunks), static_cast<unsigned long long>(r.bytes),
+               static_cast<unsigned long long>(dropped), static_cast<unsigned long long>(received));
+}
+
+/// A path the recording cannot be written to, checked before joining the domain: "" if
+/// none found (the writer still reports what open(2) says).
+std::string out_problem(const std::string& out) {
+  std::error_code ec;
+  if (fs::is_directory(out, ec)) return out + ": is a directory (expected a file path)";
+  const fs::path parent = fs::path(out).parent_path();
+  if (!parent.empty() && !fs::is_directory(parent, ec))
+    return out + ": its folder " + parent.string() + " does not exist";
+  return {};
+}
+
+void wait_until_stopped(double duration) {
+  struct sigaction sa {};
+  sa.sa_handler = on_record_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(duration);
+  while (!g_stop.load() && (duration <= 0 || std::chrono::steady_clock::now() < end))
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+}
+
+int run_record(RecordOptions o) {
+  if (!o.check.empty()) return run_check(o.check);
+  if (o.domain < 0 || o.out.empty()) {
+    std::cerr << kCmd << ": --domain N and --out FILE.mcap are required (or --check FILE)\n";
+    return kExitUsage;
+  }
+  if (const std::string p = out_problem(o.out); !p.empty()) {
+    std::cerr << kCmd << ": --out " << p << "\n";
+    return kExitUsage;
+  }
+  if (o.pairs.empty()) o.pairs.push_back(0);
+  std::unique_ptr<transport::Bus> bus;
+  try {
+    bus = runtime::make_program_bus(kCmd, o.transport, o.security, o.domain, 64, o.identity,
+                                    recorder_access(o.pairs));
+  } catch (const std::exception& e) {
+    std::cerr << kCmd << ": " << e.what() << "\n";
+    return kExitDds;
+  }
+  if (!bus) return kExitDds;
+  runtime::RecorderOptions ro;
+  ro.out = o.out;
+  ro.pairs = o.pairs;
+  ro.queue_capacity = o.queue;
+  ro.chunk_period = std::chrono::milliseconds(o.chunk_ms);
+  std::unique_ptr<runtime::Recorder> rec;
+  try {
+    rec = std::make_unique<runtime::Recorder>(*bus, ro);
+  } catch (const mcap::McapError& e) {
+    std::cerr << kCmd << ": --out " << e.what() << "\n";
+    return kExitUsage;
+  } catch (const std::exception& e) {
+    std::cerr << kCmd << ": " << e.what() << "\n";
+    return kExitDds;
+  }
+  std::fprintf(stderr, "%s: recording DDS domain %d (%s) to %s\n", kCmd, o.domain,
+               o.transport.c_str(), o.out.c_str());
+  wait_until_stopped(o.duration);
+  rec->stop();
+  const runtime::RecorderReport r = rec->report();
+  print_report(r, o.out);
+  if (r.error.empty()) return kExitOk;
+  std::cerr << kCmd << ": " << r.error << "; the file is readable up to its last chunk\n";
+  return kExitFailure;
+}
+
+}  // namespace
+
+Action add_record_command(CLI::App& app) {
+  auto o = std::make_shared<RecordOptions>();
+  app.add_option("--domain", o->domain, "DDS domain id of the deployment")
+      ->check(CLI::Range(0, 232));
+  app.add_option("--transport", o->transport, "cyclonedds or fastdds")
+      ->check(CLI::IsMember({"cyclonedds", "fastdds"}));
+  app.add_option("--security", o->security, "DDS Security: the PKI directory (docs/security.md)");
+  app.add_option("--identity", o->identity, "with --security: the identity to join as");
+  app.add_option("--pair", o->pairs, "a pair whose state topics to record (repeatable; default 0)");
+  app.add_option("--duration", o->duration, "seconds to record (default: until SIGINT/SIGTERM)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--out", o->out, "the MCAP file to write");
+  app.add_option("--chunk-ms", o->chunk_ms, "close a chunk (write it to disk) every so many ms")
+      ->check(CLI::Range(10, 60000));
+  app.add_option("--queue", o->queue, "samples queued between the DDS threads and the writer")
+      ->check(CLI::Range(16, 1 << 22));
+  app.add_option("--check", o->check, "read FILE.mcap back and verify it (exit 2 if invalid)");
+  return [o] { return run_record(*o); };
+}
+
+}  // namespace teleop::tools
