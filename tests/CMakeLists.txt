@@ -72,6 +72,7 @@ teleop_test(test_threads LIBS teleop::runtime)
 teleop_test(test_channel_core LIBS teleop::runtime)
 teleop_test(test_peer_protocol LIBS teleop::runtime)
 teleop_test(test_runtime_alloc LIBS teleop::runtime)
+teleop_test(test_recorder LIBS teleop::runtime)
 teleop_test(test_run_logs LIBS teleop::runtime PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)
 
 # A test_*.cpp file that is not listed above is a mistake: say so at configure time.

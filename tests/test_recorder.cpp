@@ -1,0 +1,127 @@
+// runtime::Recorder over a fake transport::Bus (docs/recording.md): every sample a handler
+// delivers is written or counted as dropped, the file reads back with what was written, and
+// the CDR of a state sample has Fast CDR's layout.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstring>
+#include <filesystem>
+
+#include "teleop/mcap/mcap_reader.hpp"
+#include "teleop/runtime/recorder.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace teleop;
+
+class NoSub : public transport::Subscription {
+ public:
+  int matched() const override { return 1; }
+};
+
+/// Keeps the handlers the recorder registers, so the test can call them as the transport would.
+class FakeBus : public transport::Bus {
+ public:
+  std::vector<std::pair<std::string, transport::StateHandler>> state;
+  transport::StatusHandler status;
+  transport::StatsHandler stats;
+  std::unique_ptr<transport::StateWriter> state_writer(const std::string&,
+                                                       const std::string&) override {
+    return nullptr;
+  }
+  std::unique_ptr<transport::Subscription> state_reader(const std::string& topic,
+                                                        const std::string& partition,
+                                                        transport::StateHandler h) override {
+    state.emplace_back(partition + "/" + topic, std::move(h));
+    return std::make_unique<NoSub>();
+  }
+  std::unique_ptr<transport::StatusWriter> status_writer() override { return nullptr; }
+  std::unique_ptr<transport::Subscription> status_reader(transport::StatusHandler h) override {
+    status = std::move(h);
+    return std::make_unique<NoSub>();
+  }
+  std::unique_ptr<transport::StatsWriter> stats_writer() override { return nullptr; }
+  std::unique_ptr<transport::Subscription> stats_reader(transport::StatsHandler h) override {
+    stats = std::move(h);
+    return std::make_unique<NoSub>();
+  }
+};
+
+transport::WireState sample(std::int64_t seq) {
+  transport::WireState s;
+  s.seq = seq;
+  s.t_send_ns = 1000 + seq;
+  s.t_receive_ns = 2000 + seq;
+  s.n_joints = 2;
+  s.n_force = 1;
+  s.q[0] = 0.5 * static_cast<double>(seq);
+  return s;
+}
+
+TEST(Recorder, EverySampleIsWrittenOrCountedAsDroppedAndReadsBack) {
+  const std::string path =
+      (fs::temp_directory_path() / ("teleop_recorder_" + std::to_string(getpid()) + ".mcap"))
+          .string();
+  FakeBus bus;
+  runtime::RecorderOptions o;
+  o.out = path;
+  o.pairs = {0, 3};
+  o.queue_capacity = 16;  // small: a burst overflows it
+  runtime::Recorder rec(bus, o);
+  ASSERT_EQ(bus.state.size(), 8u);  // four state topics per pair
+  EXPECT_EQ(bus.state[4].first, "teleop-pair-3/teleop/leader/state");
+  for (std::int64_t i = 0; i < 5000; ++i) bus.state[0].second(sample(i));
+  bus.status(transport::StatusReport{"leader", 0, 1, 0.5, 1.0, 0.01, 0.0, 7});
+  bus.stats(transport::ChannelStatsReport{});
+  rec.stop();
+  const runtime::RecorderReport r = rec.report();
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  const runtime::RecordedChannel& leader = r.channels[0];
+  EXPECT_EQ(leader.topic, "/teleop-pair-0/teleop/leader/state");
+  EXPECT_EQ(leader.received, 5000u);
+  EXPECT_EQ(leader.written + leader.dropped, 5000u);
+  EXPECT_GT(leader.written, 0u);
+  std::int64_t last_seq = -1;
+  std::uint64_t log0 = 0, pub0 = 0;
+  const mcap::ReadResult back = mcap::read_mcap_file(path, [&](const mcap::MessageView& m) {
+    if (m.channel != 1) return;
+    std::memcpy(&last_seq, m.data + 4 + 16, 8);  // seq after pair, role and session
+    if (log0 == 0) log0 = m.log_time, pub0 = m.publish_time;
+  });
+  ASSERT_TRUE(back.ok()) << back.error;
+  EXPECT_TRUE(back.summary);
+  EXPECT_EQ(back.counts.at(1), leader.written);
+  EXPECT_EQ(back.messages, r.messages);
+  EXPECT_EQ(back.channels.size(), 10u);
+  EXPECT_EQ(back.channels.rbegin()->second.topic, "/teleop/channel/stats");
+  EXPECT_EQ(log0 - pub0, 1000u);  // log_time the receive time, publish_time t_send_ns
+  EXPECT_GE(last_seq, 0);
+  fs::remove(path);
+}
+
+TEST(Recorder, StateSampleCdrHasFastCdrAlignment) {
+  std::uint8_t buf[runtime::kMaxCdrBytes];
+  transport::WireState s = sample(9);
+  s.force[0] = -2.5;
+  const std::size_t n = runtime::encode_cdr(s, buf, sizeof buf);
+  // pair 0..4, role 4, session 8, seq 16 ... echo_hold 48, mode 56, q: count 60, values 64;
+  // qd: count 80, values 88; tau: count 104, values 112; force: count 128, value 136.
+  ASSERT_EQ(n, 4u + 144u);
+  std::int64_t seq = 0;
+  std::memcpy(&seq, buf + 4 + 16, 8);
+  EXPECT_EQ(seq, 9);
+  std::uint32_t count = 0;
+  std::memcpy(&count, buf + 4 + 128, 4);
+  EXPECT_EQ(count, 1u);
+  double f = 0;
+  std::memcpy(&f, buf + 4 + 136, 8);
+  EXPECT_EQ(f, -2.5);
+  transport::WireState big = sample(1);
+  big.n_joints = transport::kMaxJoints;
+  big.n_force = transport::kMaxForce;
+  EXPECT_LE(runtime::encode_cdr(big, buf, sizeof buf), sizeof buf);
+  EXPECT_GT(runtime::encode_cdr(big, buf, sizeof buf), 0u);
+}
+
+}  // namespace
