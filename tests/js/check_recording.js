@@ -133,16 +133,22 @@ function checkStateOrder(topic, recs) {
   return gaps;
 }
 
-// q of the state at seq k is the CSV row k (leader: ql_*, follower: qf_*).
-function checkValues(topic, recs, rows, prefix) {
+// The state at seq k is the CSV row k: q, qd and tau (leader: ql_*, dql_*, taul_*; follower:
+// qf_*, dqf_*, tauf_*).
+function checkValues(topic, recs, rows, side) {
+  const fields = [["q", `q${side}`], ["qd", `dq${side}`], ["tau", `tau${side}`]];
   let beyond = 0;
   for (const { msg } of recs) {
     const row = rows[Number(msg.seq)];
     if (row === undefined) { ++beyond; continue; }
-    check(msg.q.length === 2, `${topic}: 2 joints`);
-    for (let j = 0; j < msg.q.length; ++j)
-      check(near(msg.q[j], row[`${prefix}_${j + 1}`]),
-            `${topic} seq ${msg.seq}: q[${j}] ${msg.q[j]} equals the CSV's ${row[`${prefix}_${j + 1}`]}`);
+    for (const [field, column] of fields) {
+      check(msg[field].length === 2, `${topic}: 2 joints in ${field}`);
+      for (let j = 0; j < 2; ++j) {
+        const want = row[`${column}_${j + 1}`];
+        check(near(msg[field][j], want),
+              `${topic} seq ${msg.seq}: ${field}[${j}] ${msg[field][j]} equals the CSV's ${want}`);
+      }
+    }
   }
   check(beyond <= 2, `${topic}: ${beyond} samples after the last CSV row (the final ones only)`);
 }
@@ -160,7 +166,7 @@ function checkRun(byTopic, runDir) {
   const follower = readCsv(path.join(runDir, "follower.csv"));
   const channel = JSON.parse(fs.readFileSync(path.join(runDir, "channel.json"), "utf8"));
   const p = "/teleop-pair-0/teleop/";
-  const sides = [["leader", leader, "ql", channel.forward], ["follower", follower, "qf", channel.backward]];
+  const sides = [["leader", leader, "l", channel.forward], ["follower", follower, "f", channel.backward]];
   for (const [side, rows, prefix, dir] of sides) {
     const own = byTopic.get(`${p}${side}/state`), delayed = byTopic.get(`${p}${side}/state/delayed`);
     const gaps = checkStateOrder(`${side}/state`, own);
@@ -176,6 +182,14 @@ function checkRun(byTopic, runDir) {
   check(status.length > 0, "status messages");
   for (const { msg } of status)
     check(["leader", "follower", "channel"].includes(msg.role), `status role ${msg.role}`);
+  for (const side of ["leader", "follower"]) {
+    const json = JSON.parse(fs.readFileSync(path.join(runDir, `${side}.json`), "utf8"));
+    const ticks = status.filter((s) => s.msg.role === side).map((s) => Number(s.msg.ticks));
+    check(ticks.length > 0, `status of the ${side}`);
+    // 10 Hz reports: the last one at most a few reports before the end of the ticks.
+    check(Math.max(...ticks) <= json.ticks && Math.max(...ticks) >= json.ticks - 500,
+          `${side} status ticks ${Math.max(...ticks)} near ${side}.json's ${json.ticks}`);
+  }
   const stats = byTopic.get("/teleop/channel/stats");
   check(stats.length > 0, "channel stats messages");
   const fwd = stats.filter((s) => s.msg.direction === 0).map((s) => Number(s.msg.forwarded));

@@ -234,8 +234,10 @@ class Reader {
                             " uncompressed bytes, found " + std::to_string(size));
     const std::uint8_t* records = p;
     if (compression == "zstd") {
+      // A frame that states its size (this writer's do) must state the chunk's; one written
+      // by a streaming compressor may leave it unknown, and is then bounded by the buffer.
       const unsigned long long declared = ZSTD_getFrameContentSize(p, len);
-      if (declared != size)
+      if (declared != ZSTD_CONTENTSIZE_UNKNOWN && declared != size)
         b.fail(at, "a zstd frame of " + std::to_string(size) + " bytes (Chunk.uncompressed_size)");
       buf_.resize(size);
       const std::size_t got = ZSTD_decompress(buf_.data(), size, p, len);
