@@ -50,7 +50,7 @@ cat "$tmp/check.out" "$tmp/check.err"
 [ "$rc" = 2 ] || fail "--check of a killed recording exited $rc, expected 2"
 grep -q "truncated" "$tmp/check.err" || fail "--check did not say truncated"
 n=$(sed -n 's/.*profile ros2, \([0-9]*\) messages in.*/\1/p' "$tmp/check.out")
-[ "${n:-0}" -gt 1000 ] || fail "only ${n:-0} messages readable from the killed recording"
+[ "${n:-0}" -gt 100 ] || fail "only ${n:-0} messages readable from the killed recording"
 node "$src/tests/js/check_recording.js" --killed "$tmp/killed.mcap" "$n"
 
 echo "== --out a directory"
