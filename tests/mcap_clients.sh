@@ -4,10 +4,11 @@
 # by @mcap/core and decoded by @foxglove/rosmsg2-serialization (tests/js/check_recording.js);
 # then a recorder killed with SIGKILL mid-run: its file is read by the project's reader and by
 # @mcap/core's stream reader up to the last complete chunk; and an --out that is a directory.
-#   mcap_clients.sh BIN_DIR NODE_MODULES
+#   mcap_clients.sh BIN_DIR NODE_MODULES [TRANSPORT]   (cyclonedds, the default, or fastdds)
 set -euo pipefail
 bin=$1
 modules=$2
+transport=${3:-cyclonedds}
 src=$(cd "$(dirname "$0")/.." && pwd)
 command -v node >/dev/null || { echo "mcap_clients: node not installed: skipped"; exit 77; }
 [ -d "$modules/@mcap/core" ] || { echo "mcap_clients: $modules lacks @mcap/core (npm ci)"; exit 1; }
@@ -19,11 +20,11 @@ trap 'rm -rf "$tmp"' EXIT
 domain=$((200 + $$ % 30))  # under the teleop_dds_domains lock: the DDS tests run one at a time
 fail() { echo "mcap_clients: FAILED: $*"; exit 1; }
 
-echo "== a 3 s run on domain $domain, recorded until SIGINT"
-"$bin/teleop" record --domain "$domain" --out "$tmp/rec.mcap" 2>"$tmp/rec.log" &
+echo "== a 3 s run on domain $domain over $transport, recorded until SIGINT"
+"$bin/teleop" record --domain "$domain" --transport "$transport" --out "$tmp/rec.mcap" 2>"$tmp/rec.log" &
 rec=$!
 sleep 1  # the recorder's readers exist before the programs start
-"$bin/teleop" run "$src/config/paper.json" --domain "$domain" --duration 3 --out "$tmp/run" \
+"$bin/teleop" run "$src/config/paper.json" --domain "$domain" --duration 3 --transport "$transport" --out "$tmp/run" \
   >"$tmp/run.log" 2>&1 || { cat "$tmp/run.log"; fail "teleop run"; }
 kill -INT "$rec"
 wait "$rec" || { cat "$tmp/rec.log"; fail "teleop record exited $?"; }
@@ -32,10 +33,10 @@ cat "$tmp/rec.log"
 node "$src/tests/js/check_recording.js" "$tmp/rec.mcap" "$tmp/run" "$tmp/rec.log"
 
 echo "== a recorder killed with SIGKILL during a run"
-"$bin/teleop" record --domain "$domain" --chunk-ms 100 --out "$tmp/killed.mcap" 2>/dev/null &
+"$bin/teleop" record --domain "$domain" --transport "$transport" --chunk-ms 100 --out "$tmp/killed.mcap" 2>/dev/null &
 rec=$!
 sleep 1
-"$bin/teleop" run "$src/config/paper.json" --domain "$domain" --duration 3 --out "$tmp/run2" \
+"$bin/teleop" run "$src/config/paper.json" --domain "$domain" --duration 3 --transport "$transport" --out "$tmp/run2" \
   >"$tmp/run2.log" 2>&1 &
 run=$!
 sleep 3.5
