@@ -44,7 +44,6 @@ teleop_test(test_alloc LIBS teleop::config)
 teleop_test(test_profiles LIBS teleop::config PROGRAMS teleop)
 teleop_test(test_config LIBS teleop::config PROGRAMS teleop teleop-leader)
 teleop_test(test_golden LIBS teleop::io)
-teleop_test(test_mcap LIBS teleop::io)
 # The registry of controller and delay types, and plugins: four small plugins built from
 # registry_test_plugin.cpp (a good one, another ABI version, no entry points, one whose
 # registration throws), as teleop_add_plugin() builds them for an installed package.
@@ -73,6 +72,8 @@ teleop_test(test_channel_core LIBS teleop::runtime)
 teleop_test(test_peer_protocol LIBS teleop::runtime)
 teleop_test(test_runtime_alloc LIBS teleop::runtime)
 teleop_test(test_recorder LIBS teleop::runtime)
+# The MCAP writer and reader (issue 25; docs/recording.md).
+teleop_test(test_mcap LIBS teleop::io)
 teleop_test(test_run_logs LIBS teleop::runtime PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)
 
 # A test_*.cpp file that is not listed above is a mistake: say so at configure time.
