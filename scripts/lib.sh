@@ -9,6 +9,7 @@ TELEOP_BUILD="${TELEOP_BUILD:-$TELEOP_ROOT/build}"
 # Debian 12 packages the project builds and runs with (docs/usage.md, "Dependencies").
 TELEOP_PACKAGES=(
   build-essential cmake pkg-config
+  libzstd-dev  # the MCAP recordings' chunk compression (docs/recording.md)
   libeigen3-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libbenchmark-dev
   cyclonedds-dev cyclonedds-tools
@@ -31,6 +32,11 @@ TELEOP_CMAKE_FASTDDS=(-DTELEOP_WITH_FASTDDS=ON)
 # engine and debootstrap for the compose_demo test (scripts/compose-demo), GNU parallel for
 # the sharded sweep test (Sweep.GnuParallelShardsMatchTheSingleProcessTable, docs/sweep.md).
 TELEOP_TEST_PACKAGES=(clang libclang-rt-14-dev iproute2 docker.io debootstrap parallel)
+# node and npm for the MCAP checks with others' readers (ctest mcap_clients, tests/js/; npm ci
+# fetches the pinned packages). NodeSource's nodejs brings its own npm, which Debian's npm
+# package would conflict with: npm only where it is missing.
+TELEOP_TEST_PACKAGES+=(nodejs)
+command -v npm >/dev/null 2>&1 || TELEOP_TEST_PACKAGES+=(npm)
 # deploy/slurm/run-single-node.sh only: a one-node Slurm (slurmctld, slurmd, munge) to run
 # the sweep job array of deploy/slurm/sweep.sbatch against (docs/sweep.md §5).
 TELEOP_SLURM_PACKAGES=(slurm-wlm)

@@ -88,6 +88,9 @@ teleop_test(test_threads LIBS teleop::runtime)
 teleop_test(test_channel_core LIBS teleop::runtime)
 teleop_test(test_peer_protocol LIBS teleop::runtime)
 teleop_test(test_runtime_alloc LIBS teleop::runtime)
+teleop_test(test_recorder LIBS teleop::runtime)
+# The MCAP writer and reader (issue 25; docs/recording.md).
+teleop_test(test_mcap LIBS teleop::io)
 teleop_test(test_run_logs LIBS teleop::runtime PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)
 teleop_test(test_actuator_limits_run LIBS nlohmann_json::nlohmann_json
   PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)
@@ -102,5 +105,6 @@ foreach(src ${TELEOP_TEST_SOURCES})
 endforeach()
 
 include(${CMAKE_CURRENT_SOURCE_DIR}/dds.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/recording.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/citations.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/compose.cmake)
