@@ -443,6 +443,31 @@ std::map<std::string, std::string> parse_transport_spec(const std::string& spec)
 
 namespace {
 
+// What went wrong with the programs, on stderr, and the exit code it makes (0 if nothing):
+// the first failure's own code where it is a usage or DDS error, else 1.
+int report_children(const std::vector<Child>& children, const Child* failure, bool not_run,
+                    int pairs) {
+  int code = 0;
+  if (failure != nullptr) {
+    std::fprintf(stderr, "%s: %s %s; last lines of %s:\n%s", kCmd, failure->label(pairs).c_str(),
+                 failure->how().c_str(), failure->log.string().c_str(),
+                 tail_of(failure->log, 15).c_str());
+    for (const Child& c : children)
+      if (&c != failure && c.failed() && !c.stopped_by_us)
+        std::fprintf(stderr, "%s: %s %s too (see %s)\n", kCmd, c.label(pairs).c_str(),
+                     c.how().c_str(), c.log.string().c_str());
+    const int rc = WIFEXITED(failure->status) ? WEXITSTATUS(failure->status) : 1;
+    code = rc == kExitUsage ? kExitUsage : rc == kExitDds ? kExitDds : 1;
+  } else if (not_run) {
+    code = 1;
+  }
+  for (const Child& c : children)
+    if (c.kill_sent)
+      std::fprintf(stderr, "%s: %s had to be killed; its log may be incomplete\n", kCmd,
+                   c.label(pairs).c_str());
+  return code;
+}
+
 int run_distributed(const RunOptions& o) {
   // Ctrl-C is counted from here on: before the launch it ends the run with nothing started,
   // after it it stops the programs; either way the exit code is 130.
@@ -811,24 +836,7 @@ int run_distributed(const RunOptions& o) {
   bus.reset();
   count_run_signals(false);
 
-  int code = 0;
-  if (failure != nullptr) {
-    std::fprintf(stderr, "%s: %s %s; last lines of %s:\n%s", kCmd, failure->label(o.pairs).c_str(),
-                 failure->how().c_str(), failure->log.string().c_str(),
-                 tail_of(failure->log, 15).c_str());
-    for (const Child& c : children)
-      if (&c != failure && c.failed() && !c.stopped_by_us)
-        std::fprintf(stderr, "%s: %s %s too (see %s)\n", kCmd, c.label(o.pairs).c_str(),
-                     c.how().c_str(), c.log.string().c_str());
-    const int rc = WIFEXITED(failure->status) ? WEXITSTATUS(failure->status) : 1;
-    code = rc == kExitUsage ? kExitUsage : rc == kExitDds ? kExitDds : 1;
-  } else if (launch_failed || timed_out) {
-    code = 1;
-  }
-  for (const Child& c : children)
-    if (c.kill_sent)
-      std::fprintf(stderr, "%s: %s had to be killed; its log may be incomplete\n", kCmd,
-                   c.label(o.pairs).c_str());
+  int code = report_children(children, failure, launch_failed || timed_out, o.pairs);
 
   // --- results from what is on disk --------------------------------------------------------
   nlohmann::json pairs_summary = nlohmann::json::object();

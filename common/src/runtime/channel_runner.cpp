@@ -19,6 +19,7 @@
 #include <cstdio>
 #include <exception>
 #include <fstream>
+#include <initializer_list>
 #include <iostream>
 #include <memory>
 #include <mutex>
@@ -155,6 +156,23 @@ nlohmann::json direction_json(const StreamCounters& c,
 std::string topic_hint(const char* topic, const char* program, int domain) {
   return std::string(topic) + " (is " + program + " running on domain " + std::to_string(domain) +
          " with a matching CYCLONEDDS_URI / TELEOP_FASTDDS_PROFILES?)";
+}
+
+// What the transport dropped before any check, over all the channel's state readers
+// (channel.json, docs/channel.md): a sequence over its IDL bound (Fast DDS), a key of no pair
+// of this channel, a reader at its resource limits (docs/transport.md, "Floods").
+nlohmann::json transport_drops_json(
+    std::initializer_list<const std::vector<std::unique_ptr<transport::Subscription>>*> readers) {
+  std::uint64_t over_bound = 0, foreign_key = 0, over_limits = 0;
+  for (const auto* v : readers)
+    for (const auto& r : *v) {
+      over_bound += r->malformed();
+      foreign_key += r->foreign_keys();
+      over_limits += r->over_limits();
+    }
+  return {{"rejected_over_bound", over_bound},
+          {"rejected_foreign_key", foreign_key},
+          {"rejected_resource_limits", over_limits}};
 }
 
 }  // namespace
@@ -393,14 +411,7 @@ int run_channel(const ProgramOptions& o, const config::Scenario& sc,
 
   // Stop: no new samples, then no new releases.
   const std::int64_t stopped = monotonic_ns();
-  std::uint64_t over_bound = 0;  // dropped by the transport (Fast DDS: sequence over its bound)
-  std::uint64_t foreign_key = 0, over_limits = 0;  // ... and for a key of no pair, at its limits
-  for (const auto* v : {&leader_in, &follower_in})
-    for (const auto& r : *v) {
-      over_bound += r->malformed();
-      foreign_key += r->foreign_keys();
-      over_limits += r->over_limits();
-    }
+  const nlohmann::json drops = transport_drops_json({&leader_in, &follower_in});
   leader_in.clear();
   follower_in.clear();
   releaser.stop();
@@ -430,9 +441,7 @@ int run_channel(const ProgramOptions& o, const config::Scenario& sc,
   j["start_at_ns"] = t0_real;
   j["clock_sync"] = sc.runtime.clock_sync ? "synchronized" : "none";
   j["ignored_other_pairs"] = core.ignored();
-  j["rejected_over_bound"] = over_bound;
-  j["rejected_foreign_key"] = foreign_key;
-  j["rejected_resource_limits"] = over_limits;
+  j.update(drops);
   j["overruns"] = relay.overruns;
   j["publish_failures"] = relay.publish_failures;
   j["report_failures"] = report_failures;

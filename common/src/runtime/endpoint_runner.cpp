@@ -46,6 +46,21 @@ struct LiveStatus {
   std::atomic<double> run_time{0.0}, coupling{1.0}, delay{0.0}, tracking_error{0.0};
   std::atomic<std::uint64_t> ticks{0}, overruns{0}, rejected{0}, safe_holds{0}, lost{0};
 
+  /// The status thread's part: the newest values into a report.
+  void fill(transport::StatusReport& r) const noexcept {
+    r.mode = mode.load();
+    r.fault = fault.load();
+    r.run_time_s = run_time.load();
+    r.coupling = coupling.load();
+    r.measured_delay_s = delay.load();
+    r.tracking_error = tracking_error.load();
+    r.ticks = ticks.load();
+    r.overruns = overruns.load();
+    r.rejected = rejected.load();
+    r.safe_hold_entries = safe_holds.load();
+    r.lost = lost.load();
+  }
+
   /// The loop's part, once a tick: relaxed stores the status thread reads.
   void publish(const PeerProtocol& p, std::uint8_t fault_now, double t, double coupling_now,
                double delay_now, double error, long ticks_run) noexcept {
@@ -212,6 +227,37 @@ PeerProtocolConfig protocol_config(const config::Scenario& s, const EndpointRunO
   return c;
 }
 
+// What the receive side saw, for <role>.json (docs/runtime.md, "Files"): the protocol's
+// counters by reason and the transport's drops before any check.
+nlohmann::json receive_side_json(const PeerProtocol& protocol, const transport::StateLink& link) {
+  nlohmann::json rej{{"total", protocol.rejected()}};
+  for (int r = 0; r < static_cast<int>(RejectReason::kCount); ++r)
+    rej[reject_reason_name(static_cast<RejectReason>(r))] =
+        protocol.count(static_cast<RejectReason>(r));
+  rej["mailbox_overflow"] = link.overflowed();
+  // Dropped by the transport before any check (a sequence over its IDL bound, Fast DDS only).
+  rej["over_bound"] = link.malformed();
+  // Dropped by the transport for a key of another pair, or at its resource limits (issue 22).
+  rej["foreign_key"] = link.foreign_keys();
+  rej["resource_limits"] = link.over_limits();
+  nlohmann::json holds = nlohmann::json::object();
+  for (int r = 0; r < static_cast<int>(HoldReason::kCount); ++r)
+    holds[hold_reason_name(static_cast<HoldReason>(r))] =
+        protocol.holds(static_cast<HoldReason>(r));
+  return {{"rejected", rej},
+          {"accepted", protocol.accepted()},
+          {"lost", protocol.lost()},
+          {"safe_hold_entries", protocol.safe_hold_entries()},
+          {"safe_hold", holds},
+          {"sessions", protocol.sessions()},
+          {"resyncs", protocol.resyncs()},
+          {"duplicate_peer_episodes", protocol.duplicate_episodes()},
+          {"peer_heard", protocol.peer_heard()},
+          {"peer_stopped", protocol.peer_stopped()},
+          {"samples_received", link.received()},
+          {"mode_at_end", transport::wire_mode_name(protocol.mode())}};
+}
+
 }  // namespace
 
 int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
@@ -334,17 +380,7 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
     transport::StatusReport r;
     for (int tick = 1; !status_stop.load(); ++tick) {
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
-      r.mode = live.mode.load();
-      r.fault = live.fault.load();
-      r.run_time_s = live.run_time.load();
-      r.coupling = live.coupling.load();
-      r.measured_delay_s = live.delay.load();
-      r.tracking_error = live.tracking_error.load();
-      r.ticks = live.ticks.load();
-      r.overruns = live.overruns.load();
-      r.rejected = live.rejected.load();
-      r.safe_hold_entries = live.safe_holds.load();
-      r.lost = live.lost.load();
+      live.fill(r);
       status_report(r);
       if (!o.quiet && tick % 10 == 0) {
         std::fprintf(stderr,
@@ -524,35 +560,10 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
   j["publish_failures"] = publish_failures;  // own samples the middleware refused
   j["late_unpublished"] = late_unpublished;  // ticks too late to be worth sending
   j["report_failures"] = report_failures.load();  // status reports it refused
-  nlohmann::json rej{{"total", protocol.rejected()}};
-  for (int r = 0; r < static_cast<int>(RejectReason::kCount); ++r)
-    rej[reject_reason_name(static_cast<RejectReason>(r))] =
-        protocol.count(static_cast<RejectReason>(r));
-  rej["mailbox_overflow"] = link->overflowed();
-  // Dropped by the transport before any check (a sequence over its IDL bound, Fast DDS only).
-  rej["over_bound"] = link->malformed();
-  // Dropped by the transport for a key of another pair, or at its resource limits (issue 22).
-  rej["foreign_key"] = link->foreign_keys();
-  rej["resource_limits"] = link->over_limits();
-  j["rejected"] = rej;
-  j["accepted"] = protocol.accepted();
-  j["lost"] = protocol.lost();
-  j["safe_hold_entries"] = protocol.safe_hold_entries();
-  nlohmann::json holds = nlohmann::json::object();
-  for (int r = 0; r < static_cast<int>(HoldReason::kCount); ++r)
-    holds[hold_reason_name(static_cast<HoldReason>(r))] =
-        protocol.holds(static_cast<HoldReason>(r));
-  j["safe_hold"] = holds;
+  j.update(receive_side_json(protocol, *link));
   // The ticks this side's actuator limits acted (docs/models.md §7).
   j["saturation"] = io::saturation_json(ep->saturation(), is_leader);
-  j["sessions"] = protocol.sessions();
-  j["resyncs"] = protocol.resyncs();
-  j["duplicate_peer_episodes"] = protocol.duplicate_episodes();
-  j["peer_heard"] = protocol.peer_heard();
-  j["peer_stopped"] = protocol.peer_stopped();
   j["fault"] = duplicate ? "duplicate_peer" : fault_name(fault);
-  j["samples_received"] = link->received();
-  j["mode_at_end"] = transport::wire_mode_name(protocol.mode());
   j["measured_delay_s"] = {{"one_way", delay_stats_s(remote.one_way)},
                            {"round_trip_half", delay_stats_s(remote.rtt_half)}};
   j["log"] = {{"file", std::string(role) + ".csv"},

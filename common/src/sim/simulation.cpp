@@ -31,6 +31,35 @@ Simulation::Simulation(SimulationSetup setup) : s_(std::move(setup)) {
     throw std::invalid_argument("sim::Simulation: leader and follower have different DOF");
 }
 
+namespace {
+
+// One row of the `teleop sim` CSV (docs/simulation.md §5) at tick time t.
+void fill_row(double* row, const Columns& cols, double t, const Endpoint& leader,
+              const Endpoint& follower, const StateSample& at_follower,
+              const StateSample& at_leader, double d_f, double d_b, const EnergyMonitor& energy) {
+  row[cols.t] = t;
+  for (int i = 0; i < leader.dof(); ++i) {
+    row[cols.ql + i] = leader.q()[i];
+    row[cols.dql + i] = leader.qd()[i];
+    row[cols.qf + i] = follower.q()[i];
+    row[cols.dqf + i] = follower.qd()[i];
+    row[cols.ql_rx + i] = at_follower.q[i];
+    row[cols.qf_rx + i] = at_leader.q[i];
+    row[cols.taul + i] = leader.tau()[i];
+    row[cols.tauf + i] = follower.tau()[i];
+    row[cols.xil + i] = leader.outputs().xi[i];
+    row[cols.xif + i] = follower.outputs().xi[i];
+  }
+  row[cols.fe] = follower.true_force();
+  row[cols.fe_meas] = follower.measured_force();
+  row[cols.d_fwd] = d_f;
+  row[cols.d_bwd] = d_b;
+  row[cols.e_follower] = energy.e_follower();
+  row[cols.e_leader] = energy.e_leader();
+}
+
+}  // namespace
+
 SimulationResult Simulation::run(bool keep_log, const std::function<void(long, long)>& progress,
                                  const std::atomic<bool>* stop) {
   if (ran_) throw std::logic_error("sim::Simulation::run: one run per instance");
@@ -101,28 +130,9 @@ SimulationResult Simulation::run(bool keep_log, const std::function<void(long, l
                    at_follower.q, at_follower.qd);
     metrics.add(k, (leader->q() - follower->q()).norm(), (at_follower.q - follower->q()).norm(),
                 energy.e_follower(), energy.e_leader(), follower->true_force());
-    if (keep_log) {
-      double* row = r.log->append();
-      row[cols.t] = t;
-      for (int i = 0; i < n; ++i) {
-        row[cols.ql + i] = leader->q()[i];
-        row[cols.dql + i] = leader->qd()[i];
-        row[cols.qf + i] = follower->q()[i];
-        row[cols.dqf + i] = follower->qd()[i];
-        row[cols.ql_rx + i] = at_follower.q[i];
-        row[cols.qf_rx + i] = at_leader.q[i];
-        row[cols.taul + i] = leader->tau()[i];
-        row[cols.tauf + i] = follower->tau()[i];
-        row[cols.xil + i] = leader->outputs().xi[i];
-        row[cols.xif + i] = follower->outputs().xi[i];
-      }
-      row[cols.fe] = follower->true_force();
-      row[cols.fe_meas] = follower->measured_force();
-      row[cols.d_fwd] = d_f;
-      row[cols.d_bwd] = d_b;
-      row[cols.e_follower] = energy.e_follower();
-      row[cols.e_leader] = energy.e_leader();
-    }
+    if (keep_log)
+      fill_row(r.log->append(), cols, t, *leader, *follower, at_follower, at_leader, d_f, d_b,
+               energy);
     energy.advance(h);
     if (monitor_ && !monitor_->observe(k, t, *leader, *follower)) {
       r.stopped_by_monitor = true;
