@@ -105,17 +105,67 @@ docker_daemon_stop() {
   kill -KILL "$1" 2>/dev/null
 }
 
-# The Debian mirror apt uses here (deb822 .sources or one-line .list), for debootstrap.
+# debian_mirror [APT_DIR] [SUITE]: the Debian mirror apt uses for SUITE (default bookworm; for
+# debootstrap), from
+# APT_DIR (default /etc/apt): sources.list and sources.list.d/*.list (one-line "deb [OPTIONS]
+# URI SUITE COMPONENTS..." entries) and sources.list.d/*.sources (deb822 stanzas: Types with
+# deb, URIs, Suites; Enabled: no skipped; field names in any case), the first entry whose
+# suite is exactly SUITE, its first URI. Only files that exist are read: mawk (Debian's
+# awk) stops at the first one that does not, and official Debian 12 images have no
+# sources.list, only sources.list.d/debian.sources. POSIX awk (no gawk extension). Prints
+# nothing and returns 1 when there is none.
 debian_mirror() {
-  awk '
-    FNR == 1 { uri = ""; suites = "" }
-    /^deb / { for (i = 2; i <= NF; i++) if ($i !~ /^\[/ && $i !~ /\]$/) { u = $i; s = $(i + 1); break }
-              if (s == "bookworm") { print u; exit } }
-    /^URIs:/ { uri = $2 }
-    /^Suites:/ { suites = $0 }
-    /^$/ { if (uri != "" && suites ~ /[ \t]bookworm([ \t]|$)/) { print uri; exit } uri = ""; suites = "" }
-    ENDFILE { if (uri != "" && suites ~ /[ \t]bookworm([ \t]|$)/) { print uri; exit } }
-  ' /etc/apt/sources.list /etc/apt/sources.list.d/*.list /etc/apt/sources.list.d/*.sources 2>/dev/null | head -1
+  local dir=${1:-/etc/apt} suite=${2:-bookworm} files=() f
+  for f in "$dir/sources.list" "$dir"/sources.list.d/*.list "$dir"/sources.list.d/*.sources; do
+    [ -f "$f" ] && [ -r "$f" ] && files+=("$f")
+  done
+  [ ${#files[@]} -gt 0 ] || return 1
+  awk -v suite="$suite" '
+    function flush() {
+      if (deb822 && types ~ /(^| )deb( |$)/ && enabled != "no" && uri != "" && uri !~ /^cdrom:/ &&
+          index(" " suites " ", " " suite " ")) { print uri; found = 1; exit }
+      types = ""; uri = ""; suites = ""; enabled = ""
+    }
+    function value(line) { sub(/^[^:]*:[ \t]*/, "", line); gsub(/[ \t]+/, " ", line); sub(/ $/, "", line); return line }
+    FNR == 1 { flush(); deb822 = FILENAME ~ /\.sources$/ }
+    { sub(/\r$/, "") }
+    /^[ \t]*#/ { next }
+    !deb822 && $1 == "deb" {
+      i = 2
+      if ($i ~ /^\[/) { while (i <= NF && $i !~ /\]$/) i++; i++ }
+      if ($(i + 1) == suite && $i !~ /^cdrom:/) { print $i; found = 1; exit }
+      next
+    }
+    !deb822 { next }
+    /^[ \t]*$/ { flush(); next }
+    /^[ \t]/ { next }  # a continuation line (e.g. of an inline Signed-By key)
+    { key = $0; sub(/:.*/, "", key); key = tolower(key) }
+    key == "types" { types = value($0) }
+    key == "uris" { uri = value($0); sub(/ .*/, "", uri) }
+    key == "suites" { suites = value($0) }
+    key == "enabled" { enabled = tolower(value($0)) }
+    END { if (!found) flush(); exit !found }
+  ' "${files[@]}"
+}
+
+# bootstrap_mirror [APT_DIR]: the mirror debootstrap uses: TELEOP_DEBIAN_MIRROR if set, else
+# debian_mirror's; fail (saying what was looked for) when there is none.
+bootstrap_mirror() {
+  local dir=${1:-/etc/apt}
+  [ -n "${TELEOP_DEBIAN_MIRROR:-}" ] && { echo "$TELEOP_DEBIAN_MIRROR"; return 0; }
+  debian_mirror "$dir" && return 0
+  fail "no bookworm mirror found in $dir: neither a 'deb URI bookworm ...' line in sources.list or sources.list.d/*.list nor an enabled deb stanza with 'Suites: bookworm' in sources.list.d/*.sources; set TELEOP_DEBIAN_MIRROR=URI (e.g. http://deb.debian.org/debian)"
+}
+
+# official_apt_sources MIRROR [SECURITY_MIRROR]: the deb822 sources.list.d/debian.sources of
+# the official Debian 12 image (which has no sources.list), on MIRROR; the bookworm-security
+# stanza only with SECURITY_MIRROR.
+official_apt_sources() {
+  printf 'Types: deb\nURIs: %s\nSuites: bookworm bookworm-updates\nComponents: main\nSigned-By: %s\n' \
+    "$1" /usr/share/keyrings/debian-archive-keyring.gpg
+  [ -n "${2:-}" ] || return 0
+  printf '\nTypes: deb\nURIs: %s\nSuites: bookworm-security\nComponents: main\nSigned-By: %s\n' \
+    "$2" /usr/share/keyrings/debian-archive-keyring.gpg
 }
 
 # docker_base_image IMAGE LOGDIR: IMAGE present; local/debian:bookworm is made here from a
@@ -136,8 +186,7 @@ docker_base_image() {
   tarball=$cache/debian-bookworm-minbase.tar
   mkdir -p "$cache" || fail "cannot create the cache folder $cache"
   if [ ! -s "$tarball" ]; then
-    mirror=$(debian_mirror)
-    [ -n "$mirror" ] || fail "no bookworm mirror found in /etc/apt/sources.list*"
+    mirror=$(bootstrap_mirror) || exit 1
     rootfs=$(mktemp -d "$cache/rootfs.XXXXXX")
     step "base image: debootstrap --variant=minbase bookworm from $mirror (minutes on a busy machine)"
     debootstrap --variant=minbase bookworm "$rootfs" "$mirror" >"$2/debootstrap.log" 2>&1 ||

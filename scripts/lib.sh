@@ -26,8 +26,9 @@ TELEOP_CMAKE_FASTDDS=(-DTELEOP_WITH_FASTDDS=ON)
 
 # What only the tests add (scripts/test): libFuzzer and its runtimes for the fuzz ctests
 # (scripts/fuzz), iproute2 for the three-namespace test (deploy/netns/run.sh), the Docker
-# engine and debootstrap for the compose_demo test (scripts/compose-demo).
-TELEOP_TEST_PACKAGES=(clang libclang-rt-14-dev iproute2 docker.io debootstrap)
+# engine and debootstrap for the compose_demo test (scripts/compose-demo), mawk (Debian's
+# default awk) for the debian_mirror test, which runs the scripts' awk with it.
+TELEOP_TEST_PACKAGES=(clang libclang-rt-14-dev iproute2 docker.io debootstrap mawk)
 
 # teleop_install [PACKAGE...]: installs those of TELEOP_PACKAGES (or of the given list)
 # that are missing.

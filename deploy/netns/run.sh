@@ -406,7 +406,7 @@ run_case() {
     tx0[$r]=$(counter "$r" "veth-$r" tx); lo0[$r]=$(counter "$r" lo tx)
     sw0[$r]=$(ip netns exec "$NS_SW" cat "/sys/class/net/sw-$r/statistics/tx_packets" 2>/dev/null || echo 0)
   done
-  start_at=$(( $(date +%s%N) + $(awk -v l="$LEAD" 'BEGIN { printf "%d", l * 1e9 }') ))
+  start_at=$(( $(date +%s%N) + $(awk -v l="$LEAD" 'BEGIN { printf "%.0f", l * 1e9 }') ))  # %.0f: mawk clamps %d to 2^31-1
   echo
   echo "case $name: runtime.clock_sync=$clock, --start-at $start_at, --duration $DURATION, domain $DOMAIN"
   PIDS=()
