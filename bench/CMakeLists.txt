@@ -26,4 +26,14 @@ if(TELEOP_BUILD_TESTS)
   set_tests_properties(runtime_bench_smoke PROPERTIES
     RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains TIMEOUT 180 LABELS "realtime;dds"
     SKIP_RETURN_CODE 77)  # SCHED_FIFO refused here: smoke_test.sh says why
+  # The soak benchmark's analysis on synthetic samples (bench/soak_report.py), and the
+  # benchmark itself in its short form (bench/soak_smoke.sh, 20 s on domain 113).
+  add_test(NAME soak_report_test
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_soak_report.py)
+  set_tests_properties(soak_report_test PROPERTIES LABELS unit)
+  add_test(NAME soak_smoke
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/soak_smoke.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+      ${CMAKE_BINARY_DIR}/soak-smoke)
+  set_tests_properties(soak_smoke PROPERTIES
+    RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains TIMEOUT 120 LABELS "realtime;dds")
 endif()
