@@ -13,7 +13,7 @@ for role in leader follower channel; do
   # samples in 0..20 s of the run: at least 15 (one a second, some lost to a loaded machine)
   n=$(awk -F, -v r="$role" '$2 == r && $1 <= 20 && $4 > 0 && $5 > 0 { n++ } END { print n + 0 }' "$OUT/rss.csv")
   [ "$n" -ge 15 ] || { echo "soak smoke: $n samples of $role in $OUT/rss.csv, expected >= 15" >&2; exit 1; }
-  grep -Eq "^$role +[0-9]+ +[0-9]+ +[0-9]+ +-?[0-9]+\.[0-9]+ .*(FLAT|GROWS)$" "$OUT/report.txt" ||
+  grep -Eq "^$role( +[0-9]+){4} +-?[0-9]+\.[0-9]+( +[0-9]+){2} +-?[0-9]+\.[0-9]+  (FLAT|GROWS)$" "$OUT/report.txt" ||
     { echo "soak smoke: no figures of $role in $OUT/report.txt" >&2; exit 1; }
 done
 python3 -m json.tool "$OUT/report.json" >/dev/null || { echo "soak smoke: report.json is not JSON" >&2; exit 1; }
