@@ -186,7 +186,7 @@ docker_base_image() {
   tarball=$cache/debian-bookworm-minbase.tar
   mkdir -p "$cache" || fail "cannot create the cache folder $cache"
   if [ ! -s "$tarball" ]; then
-    mirror=$(bootstrap_mirror) || exit 1
+    mirror=$(bootstrap_mirror /etc/apt) || exit 1
     rootfs=$(mktemp -d "$cache/rootfs.XXXXXX")
     step "base image: debootstrap --variant=minbase bookworm from $mirror (minutes on a busy machine)"
     debootstrap --variant=minbase bookworm "$rootfs" "$mirror" >"$2/debootstrap.log" 2>&1 ||
