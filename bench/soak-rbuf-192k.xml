@@ -1,9 +1,9 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- bench/soak.sh's second deployment (docs/results.md, "Memory over a long run"):
      config/dds/loopback.xml with Cyclone's receive buffer (Sizing/ReceiveBufferSize, 1 MiB
-     by default, one per receive thread) at 192 KiB. The resident memory a receive buffer
-     adds as Cyclone's receive thread moves through it is then reached within minutes
-     instead of about an hour. -->
+     by default, one per receive thread) at 192 KiB. The resident memory the receive
+     buffers add as Cyclone's receive thread moves through them then stops growing within
+     about 10 minutes, instead of a sawtooth of about 0.9 MB every 27 minutes. -->
 <CycloneDDS xmlns="https://cdds.io/config">
   <Domain Id="any">
     <General>

@@ -46,7 +46,8 @@ Arguments after -- go to teleop run as they are (e.g. --transport fastdds).
 
 Output: OUT/rss.csv (t_s,role,pid,vm_rss_kb,rss_anon_kb,rss_file_kb,vm_size_kb,threads),
 OUT/report.txt, OUT/report.json, OUT/run/ (teleop run's directory, its logs).
-Exit codes: 0 done, 1 the run or the report failed, 2 bad command line.
+Exit codes: 0 done, 1 the run (teleop run's exit code; the report is still written) or the
+report failed, 2 bad command line.
 EOF
 }
 
@@ -110,11 +111,12 @@ done
 RC=0
 wait "$RUN_PID" || RC=$?
 trap - INT TERM
+# The memory figures also when the run failed (e.g. a duplicate peer on the domain): the
+# samples are what they are; the exit code says the run failed.
+python3 "$ROOT/bench/soak_report.py" "$OUT/rss.csv" --warmup "$WARMUP" --end "$DURATION" \
+  --max-slope "$MAX_SLOPE" --json "$OUT/report.json" | tee "$OUT/report.txt"
 if [ "$RC" -ne 0 ]; then
   tail -5 "$OUT/run.log" >&2
   echo "soak: teleop run exited $RC (log: $OUT/run.log)" >&2
   exit 1
 fi
-python3 "$ROOT/bench/soak_report.py" "$OUT/rss.csv" --warmup "$WARMUP" --end "$DURATION" \
-  --max-slope "$MAX_SLOPE" \
-  --json "$OUT/report.json" | tee "$OUT/report.txt"
