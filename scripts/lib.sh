@@ -29,9 +29,10 @@ TELEOP_CMAKE_FASTDDS=(-DTELEOP_WITH_FASTDDS=ON)
 
 # What only the tests add (scripts/test): libFuzzer and its runtimes for the fuzz ctests
 # (scripts/fuzz), iproute2 for the three-namespace test (deploy/netns/run.sh), the Docker
-# engine and debootstrap for the compose_demo test (scripts/compose-demo), GNU parallel for
-# the sharded sweep test (Sweep.GnuParallelShardsMatchTheSingleProcessTable, docs/sweep.md).
-TELEOP_TEST_PACKAGES=(clang libclang-rt-14-dev iproute2 docker.io debootstrap parallel)
+# engine and debootstrap for the compose_demo test (scripts/compose-demo), mawk (Debian's
+# default awk) for the debian_mirror test, which runs the scripts' awk with it, GNU parallel
+# for the sharded sweep test (Sweep.GnuParallelShardsMatchTheSingleProcessTable, docs/sweep.md).
+TELEOP_TEST_PACKAGES=(clang libclang-rt-14-dev iproute2 docker.io debootstrap mawk parallel)
 # node and npm for the MCAP checks with others' readers (ctest mcap_clients, tests/js/; npm ci
 # fetches the pinned packages). NodeSource's nodejs brings its own npm, which Debian's npm
 # package would conflict with: npm only where it is missing.
