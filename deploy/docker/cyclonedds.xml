@@ -30,6 +30,13 @@
         <Peer address="${TELEOP_SUBNET}.15"/>  <!-- teleop-follower-1 (two-pairs demo) -->
       </Peers>
     </Discovery>
+    <!-- Cyclone's receive buffer at 192 KiB instead of its 1 MiB default: the resident
+         memory its receive threads add as they move through the buffer then stops growing
+         within about 10 minutes of a run instead of rising for half an hour (docs/results.md,
+         "Memory over a long run"). A state sample is well under 1 KiB. -->
+    <Sizing>
+      <ReceiveBufferSize>192KiB</ReceiveBufferSize>
+    </Sizing>
     <Tracing>
       <Verbosity>warning</Verbosity>
       <OutputFile>stderr</OutputFile>
