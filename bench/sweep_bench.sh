@@ -19,10 +19,10 @@ run() {
     "$teleop" sweep "$spec" --quiet --jobs "$jobs" --out "$work/$name" "$@"
   read -r wall rss user sys <"$work/$name.time"
   local points rate
-  points=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['points_run'])" "$work/$name/sweep.json")
-  rate=$(python3 -c "import json,sys; print('%.1f' % json.load(open(sys.argv[1]))['points_per_s'])" "$work/$name/sweep.json")
+  points=$("$root/scripts/json-get" "$work/$name/sweep.json" points_run)
+  rate=$(LC_ALL=C printf '%.1f' "$("$root/scripts/json-get" "$work/$name/sweep.json" points_per_s)")
   local cpu_ms
-  cpu_ms=$(python3 -c "import sys; print('%.1f' % (1e3 * (float(sys.argv[1]) + float(sys.argv[2])) / int(sys.argv[3])))" "$user" "$sys" "$points")
+  cpu_ms=$(LC_ALL=C awk -v u="$user" -v s="$sys" -v n="$points" 'BEGIN { printf "%.1f", 1e3 * (u + s) / n }')
   printf '%-8s jobs %d  points %5d  wall %7.2f s  %6s points/s  CPU %5s ms/point  peak RSS %6d KiB\n' \
     "$name" "$jobs" "$points" "$wall" "$rate" "$cpu_ms" "$rss"
 }
