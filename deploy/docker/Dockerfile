@@ -24,7 +24,8 @@ RUN apt-get update \
       g++ make cmake pkg-config \
       libeigen3-dev nlohmann-json3-dev libcli11-dev \
       cyclonedds-dev cyclonedds-tools libssl-dev \
-      liborocos-kdl-dev libkdl-parser-dev liburdfdom-dev \
+      liborocos-kdl-dev libkdl-parser-dev liburdfdom-dev libtinyxml2-dev \
+      libzstd-dev \
       libfastrtps-dev fastddsgen default-jre-headless \
  && rm -rf /var/lib/apt/lists/*
 
@@ -40,6 +41,7 @@ COPY leader leader
 COPY follower follower
 COPY channel channel
 COPY fuzz fuzz
+COPY msg msg
 RUN cmake -S /src/teleop -B /build -DCMAKE_BUILD_TYPE=Release \
       -DTELEOP_BUILD_TESTS=OFF -DTELEOP_BUILD_BENCH=OFF -DTELEOP_WITH_FASTDDS=ON \
  && cmake --build /build -j"$(nproc)" --target teleop teleop-leader teleop-follower teleop-channel \
@@ -53,13 +55,14 @@ FROM ${BASE}
 ARG DEBIAN_FRONTEND=noninteractive
 # Runtime libraries only: Cyclone DDS (libddsc0debian, with its security plugins), Fast DDS
 # (libfastrtps2.9, which brings libfastcdr1, tinyxml2 and foonathan-memory), libcrypto
-# (libssl3: teleop pki and the credential checks), KDL, kdl_parser and urdfdom (URDF arms,
-# docs/models.md), and ddsperf (cyclonedds-tools) to measure the DDS path between
+# (libssl3: teleop pki and the credential checks), KDL, kdl_parser, urdfdom and tinyxml2
+# (URDF arms and their checks, docs/models.md), zstd (MCAP recordings, docs/recording.md),
+# and ddsperf (cyclonedds-tools) to measure the DDS path between
 # containers. libstdc++ is part of the base.
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
       libddsc0debian libfastrtps2.9 libfastcdr1 libssl3 \
-      liborocos-kdl1.5 libkdl-parser1d liburdfdom-model3.0 \
+      liborocos-kdl1.5 libkdl-parser1d liburdfdom-model3.0 libtinyxml2-9 libzstd1 \
       cyclonedds-tools \
  && rm -rf /var/lib/apt/lists/*
 COPY --from=build /opt/teleop /opt/teleop
