@@ -168,11 +168,9 @@ struct Created {
 // LD_PRELOAD probe create_mode_probe.cpp), run with umask `umask`.
 std::vector<Created> created_under(const std::string& dir, const std::string& command,
                                    const char* umask, const fs::path& log) {
-  const auto r = teleop::testing::run_command(
-      std::string("umask ") + umask + " && TELEOP_CREATE_PROBE_LOG=" + log.string() +
-      // ASan wants its runtime first; the probe only forwards to it.
-      " ASAN_OPTIONS=\"${ASAN_OPTIONS:+$ASAN_OPTIONS:}verify_asan_link_order=0\" LD_PRELOAD=" +
-      TELEOP_CREATE_PROBE + " " + command);
+  const auto r = teleop::testing::run_command(std::string("umask ") + umask +
+                                              " && TELEOP_CREATE_PROBE_LOG=" + log.string() +
+                                              " LD_PRELOAD=" + TELEOP_CREATE_PROBE + " " + command);
   EXPECT_EQ(r.code, 0) << command << "\n" << r.output;
   std::vector<Created> out;
   std::istringstream in(teleop::testing::slurp(log));
@@ -211,8 +209,11 @@ void expect_hygienic(const std::string& dir, const std::vector<Created>& made,
 // An unprivileged reader polling the directory got 11 of 30 keys over five runs while pki init
 // opened them 0666 and chmod-ed them afterwards: every file is now created with its final mode.
 TEST(PkiHygiene, InitAndExportCreateEveryKeyOwnerOnlyFromItsFirstByteWhateverTheUmask) {
-#if defined(__SANITIZE_THREAD__)
-  GTEST_SKIP() << "the LD_PRELOAD probe is for plain and ASan builds, not tried under TSan";
+#if defined(__SANITIZE_THREAD__) || defined(__SANITIZE_ADDRESS__)
+  // Preloaded ahead of the sanitizer's runtime, the probe's dlsym() runs before that runtime
+  // is initialised: `teleop pki init` died with SIGSEGV under ASan in CI's sanitizer phase. The
+  // ordinary build runs this test.
+  GTEST_SKIP() << "the LD_PRELOAD probe runs in the ordinary build only, not under a sanitizer";
 #endif
   for (const char* umask : {"000", "022"}) {
     SCOPED_TRACE(std::string("umask ") + umask);

@@ -308,14 +308,20 @@ TEST(UrdfCheck, OversizeFileRefusedBeforeItCostsMemory) {
   }
   ASSERT_GT(std::filesystem::file_size(file), std::size_t{45} << 20);
   const std::string log = (dir.path() / "check.log").string();
-  const auto [code, rss_kib] =
-      check_with_rss(std::string(TELEOP_SOURCE_DIR) + "/config/experiment_panda.json",
-                     "follower.robot.file=\"" + file + "\"", log);
+  const std::string panda = std::string(TELEOP_SOURCE_DIR) + "/config/experiment_panda.json";
+  // The same program on the experiment's own URDF first: the peak RSS to hold the refusal
+  // against (a sanitizer's shadow memory alone is some 300 MB). getrusage reports the largest
+  // child waited for, so the second figure is at least the first.
+  // (It exits 1: Theorem 1 fails for the experiment's gains, docs/control.md.)
+  const auto [base_code, base_kib] = check_with_rss(panda, "duration=1", log);
+  ASSERT_TRUE(base_code == 0 || base_code == 1) << teleop::testing::read_file(log);
+  const auto [code, rss_kib] = check_with_rss(panda, "follower.robot.file=\"" + file + "\"", log);
   const std::string out = teleop::testing::read_file(log);
   EXPECT_EQ(code, 2) << out;
   EXPECT_NE(out.find("follower.robot.file"), std::string::npos) << out;
   EXPECT_NE(out.find("the URDF file is larger than 4 MiB"), std::string::npos) << out;
-  EXPECT_LT(rss_kib, 100L * 1024) << "peak RSS of teleop check (KiB)";
+  EXPECT_LT(rss_kib, base_kib + 64L * 1024)
+      << "peak RSS of teleop check (KiB), against " << base_kib << " KiB on the Panda's URDF";
 }
 
 }  // namespace
