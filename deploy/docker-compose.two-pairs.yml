@@ -58,6 +58,7 @@ x-teleop: &teleop
     - ../config:/srv/teleop/config:ro
     - ./docker/cyclonedds.xml:/etc/teleop/cyclonedds.xml:ro
     - ./docker/fastdds-profile.sh:/etc/teleop/fastdds-profile.sh:ro
+    - ../scripts/dds-profile:/etc/teleop/dds-profile:ro
     - "${TELEOP_OUT:-../out/docker}:/srv/teleop/out"
 
 # An endpoint of pair P: teleop-<role> ... --pair P --transport T (TELEOP_<ROLE>_TRANSPORT)

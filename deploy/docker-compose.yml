@@ -95,6 +95,7 @@ x-teleop: &teleop
     - ./docker/cyclonedds.xml:/etc/teleop/cyclonedds.xml:ro
     # For a program on fastdds: its Fast DDS profile, made at start (the file says how).
     - ./docker/fastdds-profile.sh:/etc/teleop/fastdds-profile.sh:ro
+    - ../scripts/dds-profile:/etc/teleop/dds-profile:ro
     - "${TELEOP_OUT:-../out/docker}:/srv/teleop/out"
 
 # teleop-<role> --config FILE [--set K=V]... --domain N [--pair ID] [--transport T]

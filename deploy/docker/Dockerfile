@@ -72,6 +72,7 @@ COPY --from=build /opt/teleop /opt/teleop
 COPY config /opt/teleop/config
 COPY deploy/docker/cyclonedds.xml /etc/teleop/cyclonedds.xml
 COPY deploy/docker/fastdds-profile.sh /etc/teleop/fastdds-profile.sh
+COPY scripts/dds-profile /etc/teleop/dds-profile
 ENV PATH=/opt/teleop/bin:$PATH \
     CYCLONEDDS_URI=file:///etc/teleop/cyclonedds.xml
 WORKDIR /srv/teleop

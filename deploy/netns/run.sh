@@ -262,8 +262,9 @@ done
 # config/dds/lan.xml (Cyclone) and config/dds/fastdds-lan.xml (Fast DDS) as a machine of its
 # own would use them: bound to the host's veth, unicast discovery to the three addresses.
 fill_dds_template() {  # fill_dds_template ROLE TEMPLATE OUT
-  sed -e "s/IFACE/veth-$1/g" -e "s/OWN_IP/${ADDR[$1]}/g" -e "s/LEADER_IP/${ADDR[leader]}/g" \
-    -e "s/CHANNEL_IP/${ADDR[channel]}/g" -e "s/FOLLOWER_IP/${ADDR[follower]}/g" "$2" >"$3"
+  "$REPO/scripts/dds-profile" "$2" "$3" "IFACE=veth-$1" "OWN_IP=${ADDR[$1]}" \
+    "LEADER_IP=${ADDR[leader]}" "CHANNEL_IP=${ADDR[channel]}" "FOLLOWER_IP=${ADDR[follower]}" ||
+    setup_fail "cannot fill $2 for $1"
 }
 mkdir -p "$OUT/dds"
 for r in "${ROLES[@]}"; do
