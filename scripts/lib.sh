@@ -17,7 +17,7 @@ TELEOP_PACKAGES=(
   gnuplot-nox
   python3  # scripts/check-citations (ctest citations)
   universal-ctags  # scripts/check-function-lengths (ctest function_lengths)
-  docker-compose  # tests/test_deploy.cpp validates deploy/docker-compose.yml with it
+  docker-compose  # tests/system/test_deploy.cpp validates deploy/docker-compose.yml with it
   liborocos-kdl-dev libkdl-parser-dev liburdfdom-dev  # spatial arms from URDF (docs/models.md §8)
   libtinyxml2-dev  # the URDF's structure checked before urdfdom reads it (docs/models.md §8)
 )

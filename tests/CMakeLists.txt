@@ -1,21 +1,28 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# One test binary per test_*.cpp file, linked with only the layers it tests (a test of a
-# lower layer cannot include a higher one, as for the library). Tests that start programs
-# find them through TELEOP_BIN_DIR; data under tests/data through TELEOP_TEST_DATA.
-#   teleop_test(NAME LIBS lib... [PROGRAMS prog...] [SERIAL])
+# The folders (docs/testing.md, "Layout"): unit/<layer>/ holds the tests of one library
+# layer that start no program, system/ the tests that start the programs, scripts/ the
+# tests of the project's scripts, support/ what tests share (headers, the forged-sample
+# and flooding participants, test plugins). One test binary per test_*.cpp file, named
+# after it, linked with only the layers it tests (a test of a lower layer cannot include a
+# higher one, as for the library). Tests that start programs find them through
+# TELEOP_BIN_DIR; data under tests/data through TELEOP_TEST_DATA.
+#   teleop_test(DIR/NAME LIBS lib... [PROGRAMS prog...] [SERIAL])   (the source DIR/NAME.cpp)
 # Labels (docs/testing.md, "Labels"): `unit` for the cases that assert no real-time figure
 # (CI runs them again under ASan/UBSan), `realtime` for the SERIAL ones, which do.
-function(teleop_test name)
+set(TELEOP_TESTS_DIR ${CMAKE_CURRENT_SOURCE_DIR})
+function(teleop_test path)
   cmake_parse_arguments(T "SERIAL" "" "LIBS;PROGRAMS" ${ARGN})
-  add_executable(${name} ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cpp)
+  get_filename_component(name ${path} NAME)
+  add_executable(${name} ${TELEOP_TESTS_DIR}/${path}.cpp)
+  target_include_directories(${name} PRIVATE ${TELEOP_TESTS_DIR}/support)
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main
     Threads::Threads teleop_warnings)
   target_compile_definitions(${name} PRIVATE
     TELEOP_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
     TELEOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    TELEOP_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+    TELEOP_TEST_DATA="${TELEOP_TESTS_DIR}/data")
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   if(T_PROGRAMS)
     add_dependencies(${name} ${T_PROGRAMS})
@@ -32,34 +39,34 @@ endfunction()
 
 set(TELEOP_ALL_PROGRAMS teleop teleop-leader teleop-follower teleop-channel)
 
-teleop_test(test_release_time LIBS teleop::delay)
-teleop_test(test_fls LIBS teleop::control)
-teleop_test(test_controllers LIBS teleop::control)
+teleop_test(unit/delay/test_release_time LIBS teleop::delay)
+teleop_test(unit/control/test_fls LIBS teleop::control)
+teleop_test(unit/control/test_controllers LIBS teleop::control)
 # The exact delay boundary of the linear one-joint loop (docs/sweep.md).
-teleop_test(test_delay_boundary LIBS teleop::control)
-teleop_test(test_models LIBS teleop::config)
+teleop_test(unit/control/test_delay_boundary LIBS teleop::control)
+teleop_test(unit/model/test_models LIBS teleop::config)
 # Spatial arms from URDF through KDL (docs/models.md §8).
-teleop_test(test_kdl LIBS teleop::config PROGRAMS teleop teleop-cut-trajectory)
+teleop_test(system/test_kdl LIBS teleop::config PROGRAMS teleop teleop-cut-trajectory)
 # The URDF document checked before urdfdom and kdl_parser read it (docs/models.md §8).
-teleop_test(test_urdf_check LIBS teleop::model PROGRAMS teleop)
-teleop_test(test_cut_metrics LIBS teleop::sim)
-teleop_test(test_integrator LIBS teleop::config)
-teleop_test(test_alloc LIBS teleop::config)
+teleop_test(system/test_urdf_check LIBS teleop::model PROGRAMS teleop)
+teleop_test(unit/sim/test_cut_metrics LIBS teleop::sim)
+teleop_test(unit/sim/test_integrator LIBS teleop::config)
+teleop_test(unit/sim/test_alloc LIBS teleop::config)
 # The actuators' torque and force limits (docs/models.md §7).
-teleop_test(test_actuator_limits LIBS teleop::config PROGRAMS teleop)
-teleop_test(test_profiles LIBS teleop::config PROGRAMS teleop)
-teleop_test(test_config LIBS teleop::config PROGRAMS teleop teleop-leader)
-teleop_test(test_golden LIBS teleop::io)
+teleop_test(system/test_actuator_limits LIBS teleop::config PROGRAMS teleop)
+teleop_test(system/test_profiles LIBS teleop::config PROGRAMS teleop)
+teleop_test(system/test_config LIBS teleop::config PROGRAMS teleop teleop-leader)
+teleop_test(unit/io/test_golden LIBS teleop::io)
 # Values in configuration errors shown in full (issue 22).
-teleop_test(test_error_values LIBS teleop::config)
+teleop_test(unit/config/test_error_values LIBS teleop::config)
 # The registry of controller and delay types, and plugins: four small plugins built from
 # registry_test_plugin.cpp (a good one, another ABI version, no entry points, one whose
 # registration throws), as teleop_add_plugin() builds them for an installed package.
-teleop_test(test_registry LIBS teleop::config)
+teleop_test(unit/config/test_registry LIBS teleop::config)
 include(${PROJECT_SOURCE_DIR}/cmake/teleopPlugin.cmake)
 foreach(variant IN ITEMS 1 2 3 4)
   set(plugin registry_test_plugin_${variant})
-  teleop_add_plugin(${plugin} ${CMAKE_CURRENT_SOURCE_DIR}/registry_test_plugin.cpp)
+  teleop_add_plugin(${plugin} ${TELEOP_TESTS_DIR}/support/registry_test_plugin.cpp)
   target_compile_definitions(${plugin} PRIVATE TELEOP_TEST_PLUGIN=${variant})
   target_link_libraries(${plugin} PRIVATE teleop_warnings)
   set_target_properties(${plugin} PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
@@ -70,41 +77,49 @@ target_compile_definitions(test_registry PRIVATE
   TELEOP_TEST_PLUGIN_WRONG_ABI="$<TARGET_FILE:registry_test_plugin_2>"
   TELEOP_TEST_PLUGIN_NONE="$<TARGET_FILE:registry_test_plugin_3>"
   TELEOP_TEST_PLUGIN_THROWS="$<TARGET_FILE:registry_test_plugin_4>")
-teleop_test(test_cli LIBS nlohmann_json::nlohmann_json PROGRAMS teleop)
+teleop_test(system/test_cli LIBS nlohmann_json::nlohmann_json PROGRAMS teleop)
 # DDS Security's PKI without DDS (issue 13): make, check, spoil.
-teleop_test(test_pki LIBS teleop::security teleop::config PROGRAMS teleop)
+teleop_test(system/test_pki LIBS teleop::security teleop::config PROGRAMS teleop)
 # The mode of every file and directory at the moment it is created (issue 22), by LD_PRELOAD.
-add_library(create_mode_probe MODULE ${CMAKE_CURRENT_SOURCE_DIR}/create_mode_probe.cpp)
+add_library(create_mode_probe MODULE ${TELEOP_TESTS_DIR}/support/create_mode_probe.cpp)
 target_link_libraries(create_mode_probe PRIVATE ${CMAKE_DL_LIBS})
 set_target_properties(create_mode_probe PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 add_dependencies(test_pki create_mode_probe)
 target_compile_definitions(test_pki PRIVATE
   TELEOP_CREATE_PROBE="$<TARGET_FILE:create_mode_probe>")
-teleop_test(test_report LIBS nlohmann_json::nlohmann_json PROGRAMS teleop)
+teleop_test(system/test_report LIBS nlohmann_json::nlohmann_json PROGRAMS teleop)
 # teleop sweep (docs/sweep.md): the exact boundary by sweep, --resume, shards, GNU parallel.
-teleop_test(test_sweep LIBS nlohmann_json::nlohmann_json PROGRAMS teleop)
-teleop_test(test_deploy LIBS nlohmann_json::nlohmann_json PROGRAMS ${TELEOP_ALL_PROGRAMS})
-teleop_test(test_threads LIBS teleop::runtime)
-teleop_test(test_channel_core LIBS teleop::runtime)
-teleop_test(test_peer_protocol LIBS teleop::runtime)
-teleop_test(test_runtime_alloc LIBS teleop::runtime)
-teleop_test(test_recorder LIBS teleop::runtime)
+teleop_test(system/test_sweep LIBS nlohmann_json::nlohmann_json PROGRAMS teleop)
+teleop_test(system/test_deploy LIBS nlohmann_json::nlohmann_json PROGRAMS ${TELEOP_ALL_PROGRAMS})
+teleop_test(unit/runtime/test_threads LIBS teleop::runtime)
+teleop_test(unit/runtime/test_channel_core LIBS teleop::runtime)
+teleop_test(unit/runtime/test_peer_protocol LIBS teleop::runtime)
+teleop_test(unit/runtime/test_runtime_alloc LIBS teleop::runtime)
+teleop_test(unit/runtime/test_recorder LIBS teleop::runtime)
 # The MCAP writer and reader (issue 25; docs/recording.md).
-teleop_test(test_mcap LIBS teleop::io)
-teleop_test(test_run_logs LIBS teleop::runtime PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)
-teleop_test(test_actuator_limits_run LIBS nlohmann_json::nlohmann_json
+teleop_test(unit/io/test_mcap LIBS teleop::io)
+teleop_test(system/test_run_logs LIBS teleop::runtime PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)
+teleop_test(system/test_actuator_limits_run LIBS nlohmann_json::nlohmann_json
   PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)
-
-# A test_*.cpp file that is not listed above is a mistake: say so at configure time.
-file(GLOB TELEOP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
-foreach(src ${TELEOP_TEST_SOURCES})
-  get_filename_component(name ${src} NAME_WE)
-  if(NOT TARGET ${name})
-    message(FATAL_ERROR "tests/${name}.cpp is not registered in tests/CMakeLists.txt")
-  endif()
-endforeach()
 
 include(${CMAKE_CURRENT_SOURCE_DIR}/dds.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/recording.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/citations.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/compose.cmake)
+
+# A test_*.cpp file that is not registered here or in the .cmake files above is a mistake:
+# say so at configure time.
+file(GLOB_RECURSE TELEOP_TEST_SOURCES CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/system/test_*.cpp)
+# (test_fastdds_transport exists only with TELEOP_WITH_FASTDDS.)
+foreach(src ${TELEOP_TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  if(NOT TARGET ${name} AND NOT (name STREQUAL "test_fastdds_transport" AND NOT TELEOP_WITH_FASTDDS))
+    file(RELATIVE_PATH rel ${CMAKE_CURRENT_SOURCE_DIR} ${src})
+    message(FATAL_ERROR "tests/${rel} is not registered in tests/CMakeLists.txt")
+  endif()
+endforeach()
+file(GLOB TELEOP_TESTS_LOOSE ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/*.hpp)
+if(TELEOP_TESTS_LOOSE)
+  message(FATAL_ERROR "tests/: sources belong in unit/<layer>/, system/ or support/: ${TELEOP_TESTS_LOOSE}")
+endif()

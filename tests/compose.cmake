@@ -31,12 +31,12 @@ set_tests_properties(compose_demo_mixed PROPERTIES
 # teleop sim, the real-time report, the side-by-side table), on JSON files the test writes.
 find_package(Python3 COMPONENTS Interpreter REQUIRED)
 add_test(NAME compose_results
-  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_compose_results.py)
+  COMMAND ${Python3_EXECUTABLE} ${TELEOP_TESTS_DIR}/scripts/test_compose_results.py)
 set_tests_properties(compose_results PROPERTIES TIMEOUT 60 LABELS "compose")
 
 # The Debian mirror the base image is made from (scripts/docker-lib.sh, debian_mirror and
 # bootstrap_mirror) on the apt source layouts of tests/data/apt/ (deb822 only as in the
 # official Debian 12 image, one-line .list only, both, neither, none), with mawk (Debian's
 # awk) and every other awk installed. No Docker needed.
-add_test(NAME debian_mirror COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_debian_mirror.sh)
+add_test(NAME debian_mirror COMMAND ${TELEOP_TESTS_DIR}/scripts/test_debian_mirror.sh)
 set_tests_properties(debian_mirror PROPERTIES TIMEOUT 60 LABELS "compose")

@@ -1,16 +1,17 @@
 # The Cyclone DDS transport test.
-add_executable(dds_transport_test ${CMAKE_CURRENT_SOURCE_DIR}/dds_transport_test.cpp)
-target_link_libraries(dds_transport_test PRIVATE teleop::transport GTest::gtest
+add_executable(test_dds_transport ${TELEOP_TESTS_DIR}/unit/transport/test_dds_transport.cpp)
+target_link_libraries(test_dds_transport PRIVATE teleop::transport GTest::gtest
   GTest::gtest_main Threads::Threads teleop_warnings)
+target_include_directories(test_dds_transport PRIVATE ${TELEOP_TESTS_DIR}/support)
 # The test points CYCLONEDDS_URI at config/dds/loopback.xml under the source tree.
-target_compile_definitions(dds_transport_test PRIVATE
+target_compile_definitions(test_dds_transport PRIVATE
   TELEOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-set_target_properties(dds_transport_test PROPERTIES
+set_target_properties(test_dds_transport PROPERTIES
   RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 # ctest -j runs each test case as its own process; domain ids come from the pid, so two
 # concurrent cases could land on one domain and see each other's endpoints (the
 # no-peer timeout test would then fail). The lock keeps these cases one at a time.
-gtest_discover_tests(dds_transport_test DISCOVERY_TIMEOUT 60
+gtest_discover_tests(test_dds_transport DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 120 RESOURCE_LOCK teleop_dds_domains LABELS "unit;dds")
 
 # Fast DDS and the two vendors on the wire (issue 12; docs/transport.md): cross-vendor round
@@ -18,36 +19,39 @@ gtest_discover_tests(dds_transport_test DISCOVERY_TIMEOUT 60
 # allocation-free publish/receive path. It uses fastddsgen's generated header for the raw
 # writer; the types' code is in teleop::transport. Domains 200..229, under the lock.
 if(TELEOP_WITH_FASTDDS)
-  add_executable(fastdds_transport_test ${CMAKE_CURRENT_SOURCE_DIR}/fastdds_transport_test.cpp)
-  target_link_libraries(fastdds_transport_test PRIVATE teleop::transport fastrtps fastcdr
+  add_executable(test_fastdds_transport ${TELEOP_TESTS_DIR}/unit/transport/test_fastdds_transport.cpp)
+  target_link_libraries(test_fastdds_transport PRIVATE teleop::transport fastrtps fastcdr
     GTest::gtest GTest::gtest_main Threads::Threads teleop_warnings)
-  target_include_directories(fastdds_transport_test PRIVATE ${CMAKE_BINARY_DIR}/common/fastdds_idl)
-  target_compile_definitions(fastdds_transport_test PRIVATE TELEOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  set_target_properties(fastdds_transport_test PROPERTIES
+  target_include_directories(test_fastdds_transport PRIVATE ${CMAKE_BINARY_DIR}/common/fastdds_idl
+    ${TELEOP_TESTS_DIR}/support)
+  target_compile_definitions(test_fastdds_transport PRIVATE TELEOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  set_target_properties(test_fastdds_transport PROPERTIES
     RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-  add_dependencies(fastdds_transport_test teleop_fastdds_generate)
-  gtest_discover_tests(fastdds_transport_test DISCOVERY_TIMEOUT 60
+  add_dependencies(test_fastdds_transport teleop_fastdds_generate)
+  gtest_discover_tests(test_fastdds_transport DISCOVERY_TIMEOUT 60
     PROPERTIES TIMEOUT 120 RESOURCE_LOCK teleop_dds_domains LABELS "unit;dds")
 endif()
 
 # The forged-sample publisher of the fault suite and the security tests.
-add_executable(sample_injector ${CMAKE_CURRENT_SOURCE_DIR}/sample_injector.cpp)
+add_executable(sample_injector ${TELEOP_TESTS_DIR}/support/sample_injector.cpp)
 target_link_libraries(sample_injector PRIVATE teleop::transport CLI11::CLI11 teleop_warnings)
 set_target_properties(sample_injector PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-# The participant that floods the state topics with ever new keys (issue 22; flood_test).
-add_executable(instance_flooder ${CMAKE_CURRENT_SOURCE_DIR}/instance_flooder.cpp)
+# The participant that floods the state topics with ever new keys (issue 22; system/test_flood.cpp).
+add_executable(instance_flooder ${TELEOP_TESTS_DIR}/support/instance_flooder.cpp)
 target_link_libraries(instance_flooder PRIVATE teleop::transport teleop::security CLI11::CLI11
   teleop_warnings)
 set_target_properties(instance_flooder PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 
-# teleop_program_test(NAME LIBS lib...): a GoogleTest binary that starts the real programs
+# teleop_program_test(system/NAME LIBS lib...): a GoogleTest binary that starts the real programs
 # (and sample_injector), each case a ctest of its own. RUN_SERIAL: three 1 kHz processes
 # need the two cores to themselves, or timing-based assertions (measured delays, watchdog)
 # would depend on whatever else ctest runs at the same moment; the lock keeps the DDS
 # domains of concurrent cases apart.
-function(teleop_program_test name)
+function(teleop_program_test path)
   cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
-  add_executable(${name} ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cpp)
+  get_filename_component(name ${path} NAME)
+  add_executable(${name} ${TELEOP_TESTS_DIR}/${path}.cpp)
+  target_include_directories(${name} PRIVATE ${TELEOP_TESTS_DIR}/support)
   target_link_libraries(${name} PRIVATE ${T_LIBS} nlohmann_json::nlohmann_json GTest::gtest
     GTest::gtest_main Threads::Threads teleop_warnings)
   target_compile_definitions(${name} PRIVATE
@@ -63,15 +67,15 @@ endfunction()
 
 # The runtime's integration tests (issue 3, "Tests"): the real programs over loopback DDS,
 # each test on a domain of its own.
-teleop_program_test(runtime_integration_test LIBS teleop::core)
+teleop_program_test(system/test_runtime_integration LIBS teleop::core)
 
 # The fault suite (issue 10): one fault per case against the real programs, forged samples
 # from sample_injector. Serial for the same reasons as the integration tests.
-teleop_program_test(fault_suite_test LIBS teleop::util)
+teleop_program_test(system/test_fault_suite LIBS teleop::util)
 # Instance floods (issue 22): a participant publishing ever new keys at a high rate, plain and
 # with the leader-0 key; memory, lateness and the drop counters of the real programs.
-teleop_program_test(flood_test LIBS teleop::runtime teleop::security teleop::transport)
-add_dependencies(flood_test instance_flooder)
+teleop_program_test(system/test_flood LIBS teleop::runtime teleop::security teleop::transport)
+add_dependencies(test_flood instance_flooder)
 
 # Three hosts on one machine (issue 4, item 3; docs/deploy.md): deploy/netns/run.sh puts the
 # three programs in network namespaces of their own, joined by a bridge, and runs the paper
@@ -100,13 +104,13 @@ if(TELEOP_WITH_FASTDDS)
 endif()
 
 # The installed package as another project uses it (issue 11; docs/architecture.md,
-# "Installing"): tests/install_example.sh installs this build to a temporary prefix, builds
+# "Installing"): tests/system/install_example.sh installs this build to a temporary prefix, builds
 # examples/custom_controller/ against it with find_package(teleop CONFIG), and runs the
 # example's plugin through the installed teleop sim, check and a 4 s teleop run (its own
 # domain, 100..199, from the pid). Serial: the run is three 1 kHz processes, and the
 # example's build uses both cores.
 add_test(NAME install_example
-  COMMAND ${PROJECT_SOURCE_DIR}/tests/install_example.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  COMMAND ${TELEOP_TESTS_DIR}/system/install_example.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 # The example is compiled and linked with this build's flags: a sanitizer build
 # (scripts/test --sanitize) installs instrumented static libraries, which link only into
 # an instrumented program.
@@ -119,12 +123,12 @@ set_tests_properties(install_example PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE
 # the file and the reason), and the wire seen through an AF_PACKET socket in a network
 # namespace the test makes for itself (skipped without root). Serial like the other runtime
 # tests; its own domains (160..199, under the lock).
-teleop_program_test(security_runtime_test LIBS teleop::security teleop::transport OpenSSL::Crypto)
+teleop_program_test(system/test_security_runtime LIBS teleop::security teleop::transport OpenSSL::Crypto)
 
 # teleop run stopped from outside (issue 22): SIGINT during its start exits 130 with nothing
 # left running; --secure's throw-away PKI has no CA key during the run, and the one a run
 # killed by SIGKILL leaves is removed by the next --secure run. Domains 20..99 like the others.
-teleop_program_test(run_signals_test LIBS nlohmann_json::nlohmann_json)
+teleop_program_test(system/test_run_signals LIBS nlohmann_json::nlohmann_json)
 
 # The same three hosts with DDS Security (issue 13, test 6): a PKI from `teleop pki init`, each
 # host with only its own key (`teleop pki export`; the rest hidden from its program by a tmpfs

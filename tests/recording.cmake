@@ -7,13 +7,13 @@ set(TELEOP_JS_DIR ${CMAKE_BINARY_DIR}/js)
 add_test(NAME mcap_npm_ci COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/js/npm_ci.sh ${TELEOP_JS_DIR})
 set_tests_properties(mcap_npm_ci PROPERTIES FIXTURES_SETUP teleop_npm SKIP_RETURN_CODE 77
   TIMEOUT 600 LABELS "realtime;dds")
-add_test(NAME mcap_clients COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mcap_clients.sh
+add_test(NAME mcap_clients COMMAND ${TELEOP_TESTS_DIR}/system/mcap_clients.sh
   ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${TELEOP_JS_DIR}/node_modules)
 set_tests_properties(mcap_clients PROPERTIES FIXTURES_REQUIRED teleop_npm SKIP_RETURN_CODE 77
   TIMEOUT 240 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains LABELS "realtime;dds")
 # The same over Fast DDS (recorder and programs), where the build has it.
 if(TELEOP_WITH_FASTDDS)
-  add_test(NAME mcap_clients_fastdds COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mcap_clients.sh
+  add_test(NAME mcap_clients_fastdds COMMAND ${TELEOP_TESTS_DIR}/system/mcap_clients.sh
     ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${TELEOP_JS_DIR}/node_modules fastdds)
   set_tests_properties(mcap_clients_fastdds PROPERTIES FIXTURES_REQUIRED teleop_npm
     SKIP_RETURN_CODE 77 TIMEOUT 240 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains

@@ -9,7 +9,7 @@
 //   teleop-cut-trajectory URDF OUT.csv
 //
 // Every number of the path is a named constant below; the tremor's phases come from a
-// seeded std::mt19937, so the output is the same on every run (tests/test_kdl.cpp checks
+// seeded std::mt19937, so the output is the same on every run (tests/system/test_kdl.cpp checks
 // that the shipped CSV is this program's output).
 #include <Eigen/Geometry>
 #include <cmath>

@@ -6,7 +6,7 @@
 //
 // The equations are those of the generic stepper (plant_stepper.cpp with Planar2::*_raw
 // and AngleTrig), regrouped so that the velocity enters last (see acceleration()); the
-// results agree with it to round-off (tests/test_integrator.cpp). The operator's reference
+// results agree with it to round-off (tests/unit/sim/test_integrator.cpp). The operator's reference
 // is evaluated once per control period on the stage-time grid (Reference::eval_grid).
 // docs/results.md has the measurements.
 

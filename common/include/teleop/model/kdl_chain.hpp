@@ -39,7 +39,7 @@ class UrdfError : public std::runtime_error {
 /// q̈ = M⁻¹(τ − C q̇ − G − D q̇) with a Cholesky factorisation of M and D the joint damping.
 ///
 /// Every KDL solver, joint array and matrix is allocated at construction: the tick API does
-/// not allocate (tests/test_kdl.cpp counts). `update()` only stores the state; each term is
+/// not allocate (tests/system/test_kdl.cpp counts). `update()` only stores the state; each term is
 /// computed when first asked for at that state and cached (kinematics are shared between
 /// ee_position, ee_velocity and the Jacobian).
 ///

@@ -437,7 +437,7 @@ class FastStateReader final : public FastReader<FastStateReader> {
   // read, not take: Fast DDS 2.9 drops an instance from its map of instances with data when a
   // take empties it and inserts it again (a heap node) with the next sample, one allocation
   // per sample. Read samples stay until KEEP_LAST(depth) replaces them, the instance never
-  // empties, and the steady state allocates nothing (fastdds_transport_test).
+  // empties, and the steady state allocates nothing (test_fastdds_transport).
   ReturnCode_t next(dds::DataReader* r, dds::SampleInfo& info) {
     return r->read_next_sample(&msg_, &info);
   }

@@ -9,7 +9,7 @@ set -euo pipefail
 bin=$1
 modules=$2
 transport=${3:-cyclonedds}
-src=$(cd "$(dirname "$0")/.." && pwd)
+src=$(cd "$(dirname "$0")/../.." && pwd)
 command -v node >/dev/null || { echo "mcap_clients: node not installed: skipped"; exit 77; }
 [ -d "$modules/@mcap/core" ] || { echo "mcap_clients: $modules lacks @mcap/core (npm ci)"; exit 1; }
 export CYCLONEDDS_URI="file://$src/config/dds/loopback.xml"

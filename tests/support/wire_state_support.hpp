@@ -1,5 +1,5 @@
 #pragma once
-// What the transport tests share (dds_transport_test, fastdds_transport_test): a state
+// What the transport tests share (test_dds_transport, test_fastdds_transport): a state
 // sample with distinct values per field and per sample, so that a swapped, stale or
 // truncated field shows, and a field-by-field comparison.
 

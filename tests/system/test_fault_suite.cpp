@@ -2,7 +2,7 @@
 // loopback DDS, one fault per case, each asserting what the programs observably did —
 // rejections by reason, lost counts, safe-hold entries by reason, the largest torque step per
 // tick, the exit codes — never just that nothing crashed. The forged samples come from
-// tests/sample_injector.cpp, which learns the real session, seq and position from the
+// tests/support/sample_injector.cpp, which learns the real session, seq and position from the
 // traffic first, so every forgery is as plausible as it can be.
 
 #include <gtest/gtest.h>

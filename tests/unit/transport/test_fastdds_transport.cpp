@@ -50,7 +50,7 @@ class LoopbackEnv : public ::testing::Environment {
 };
 const auto* const kEnv = ::testing::AddGlobalTestEnvironment(new LoopbackEnv);
 
-// Domains 200..229 for this binary (dds_transport_test: 100..199, the program tests 20..99);
+// Domains 200..229 for this binary (test_dds_transport: 100..199, the program tests 20..99);
 // each case takes the next one, under the ctest lock of the DDS tests.
 int fresh_domain() {
   static std::atomic<int> next{0};

@@ -30,7 +30,7 @@ using teleop::testing::Process;
 using teleop::testing::read_file;
 using teleop::testing::TempDir;
 
-// The serial program tests' domains, 20..99 (tests/runtime_test_support.hpp, RuntimeTest).
+// The serial program tests' domains, 20..99 (tests/support/runtime_test_support.hpp, RuntimeTest).
 int own_domain(int k = 0) { return 20 + static_cast<int>((getpid() + k) % 80); }
 
 std::string describe(int status) {

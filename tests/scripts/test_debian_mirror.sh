@@ -6,9 +6,9 @@
 # deb-src, cdrom), neither (deb-src, Enabled: no, other suites) and no file at all, the last
 # two with bootstrap_mirror's error. Run with mawk (Debian's default awk, which stops at the
 # first input file that does not exist), and with every other awk installed (gawk, busybox).
-# Usage: tests/test_debian_mirror.sh
+# Usage: tests/scripts/test_debian_mirror.sh
 set -u -o pipefail
-ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 SHIM=$(mktemp -d)
 trap 'rm -rf "$SHIM"' EXIT
 # The fixtures of tests/data/apt and, beside them, the one made here (a copy: the source tree

@@ -1,4 +1,4 @@
-// Plugins for tests/test_registry.cpp, one per TELEOP_TEST_PLUGIN variant: a good one
+// Plugins for tests/unit/config/test_registry.cpp, one per TELEOP_TEST_PLUGIN variant: a good one
 // (controller "plug_hold"), one built for another interface version, one without the entry
 // points, and one whose registration throws (a name that is taken).
 #include <memory>

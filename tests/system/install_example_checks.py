@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The checks of tests/install_example.sh on what the installed programs wrote.
+"""The checks of tests/system/install_example.sh on what the installed programs wrote.
 
   install_example_checks.py sim WORK    teleop sim --plugin: spring at its defaults equals
                                         p_d, another stiffness does not, the triangle delay

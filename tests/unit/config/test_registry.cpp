@@ -1,6 +1,6 @@
 // The registry of controller and delay types (teleop/config/registry.hpp): names, the
 // linking route (types registered by the test itself, used through a scenario), and
-// plugins loaded by path, good and bad (tests/registry_test_plugin.cpp).
+// plugins loaded by path, good and bad (tests/support/registry_test_plugin.cpp).
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -7,7 +7,7 @@
 //  - every URDF error is reported with the element it is about;
 //  - the tick API and the endpoint's tick allocate nothing.
 // The Ṁ − 2C, G = ∇U, J, energy and M = Mᵀ > 0 properties of these models are in
-// tests/test_models.cpp (cases UrdfPlanar2, UrdfChain7, UrdfPanda).
+// tests/unit/model/test_models.cpp (cases UrdfPlanar2, UrdfChain7, UrdfPanda).
 #include <gtest/gtest.h>
 
 #include <algorithm>

@@ -70,7 +70,7 @@ struct ModelCase {
   bool planar = true;  // the planar conventions (q = 0 up, +q towards +x) apply
 };
 
-/// The planar arm p as a URDF (tests/urdf_support.hpp) through KDL, gravity along −y.
+/// The planar arm p as a URDF (tests/support/urdf_support.hpp) through KDL, gravity along −y.
 std::unique_ptr<RobotModel> kdl_planar(const PlanarParams& p, const std::string& stem) {
   teleop::model::UrdfParams u;
   u.file = teleop::testing::write_temp_file(stem + ".urdf", teleop::testing::planar_urdf(p));

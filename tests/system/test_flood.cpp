@@ -1,5 +1,5 @@
 // Instance floods (issue 22, part 2): a participant publishes state samples with ever new `pair`
-// keys at a high rate into the real run's partition (tests/instance_flooder.cpp), on the topics
+// keys at a high rate into the real run's partition (tests/support/instance_flooder.cpp), on the topics
 // the channel and the endpoints read. Each case asserts what the programs observably did: their
 // resident memory while the flood lasts and after it stops (VmRSS from /proc), the loops'
 // lateness, no safe-hold, and the dropped samples counted in <role>.json and channel.json.

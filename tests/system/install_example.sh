@@ -5,7 +5,7 @@
 # `teleop sim`, `teleop check` and a short distributed `teleop run` (the three installed
 # programs over loopback DDS), and its linked program spring_sim. Asserts on what they
 # print and write. Exit 0 pass, 1 a check failed.
-#   tests/install_example.sh BUILD_DIR SOURCE_DIR [WORK_DIR]
+#   tests/system/install_example.sh BUILD_DIR SOURCE_DIR [WORK_DIR]
 set -u -o pipefail
 BUILD=$1
 SRC=$2
@@ -18,7 +18,7 @@ mkdir -p "$WORK"
 PREFIX=$WORK/prefix
 EX=$WORK/example
 EXSRC=$SRC/examples/custom_controller
-CHECKS=$SRC/tests/install_example_checks.py
+CHECKS=$SRC/tests/system/install_example_checks.py
 CMAKE=${CMAKE:-cmake}  # ctest passes the cmake that configured the build
 FAILS=0
 fail() { echo "FAIL: $*"; FAILS=$((FAILS + 1)); }
