@@ -8,7 +8,7 @@
      are the paper demo's leader, channel and follower, .14 and .15 the second pair of the
      two-pairs demo (in the paper demo no container has them, and nothing answers there).
      One program per container, so participant index 0 in each; the automatic index leaves
-     room for a `ddsperf` beside it. tests/test_deploy.cpp checks that every static address
+     room for a `ddsperf` beside it. tests/system/test_deploy.cpp checks that every static address
      of the compose files is a peer here. -->
 <CycloneDDS xmlns="https://cdds.io/config">
   <Domain Id="any">
