@@ -70,6 +70,17 @@ target_compile_definitions(test_registry PRIVATE
   TELEOP_TEST_PLUGIN_WRONG_ABI="$<TARGET_FILE:registry_test_plugin_2>"
   TELEOP_TEST_PLUGIN_NONE="$<TARGET_FILE:registry_test_plugin_3>"
   TELEOP_TEST_PLUGIN_THROWS="$<TARGET_FILE:registry_test_plugin_4>")
+# teleop-channel's configuration, read before any DDS participant (docs/channel.md, "Code"):
+# a bad --pair-set refused with DDS unusable, and the plugins loaded once (plugin variant 5).
+teleop_test(test_channel_config LIBS teleop::runtime ${CMAKE_DL_LIBS} PROGRAMS teleop-channel)
+teleop_add_plugin(registry_test_plugin_5 ${CMAKE_CURRENT_SOURCE_DIR}/registry_test_plugin.cpp)
+target_compile_definitions(registry_test_plugin_5 PRIVATE TELEOP_TEST_PLUGIN=5)
+target_link_libraries(registry_test_plugin_5 PRIVATE teleop_warnings)
+set_target_properties(registry_test_plugin_5 PROPERTIES
+  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+add_dependencies(test_channel_config registry_test_plugin_5)
+target_compile_definitions(test_channel_config PRIVATE
+  TELEOP_TEST_PLUGIN_COUNTING="$<TARGET_FILE:registry_test_plugin_5>")
 teleop_test(test_cli LIBS nlohmann_json::nlohmann_json PROGRAMS teleop)
 # DDS Security's PKI without DDS (issue 13): make, check, spoil.
 teleop_test(test_pki LIBS teleop::security teleop::config PROGRAMS teleop)

@@ -4,24 +4,33 @@
 // one or several pairs' state topics through runtime::ChannelCore, its release thread, the
 // 10 Hz stats/status loop, channel.csv and channel.json.
 
-#include <atomic>
-#include <memory>
+#include <vector>
 
 #include "teleop/config/scenario.hpp"
 #include "teleop/runtime/program.hpp"
-#include "teleop/transport/transport.hpp"
 
 namespace teleop::runtime {
 
-/// Relays the pairs of o.pairs over `bus` until the run is over (the scenario's duration
-/// after the endpoints matched, plus the largest delay bound) or `stop` is set; writes
-/// DIR/channel.csv and DIR/channel.json. Returns the process exit code: 0 done or stopped
-/// by a signal, 1 a file could not be written, 2 a bad --pair-set, 3 DDS failure or no
-/// peer within o.match_timeout.
-int run_channel(const ProgramOptions& o, const config::Scenario& sc,
-                const std::shared_ptr<transport::Bus>& bus, const std::atomic<bool>& stop);
+/// What teleop-channel reads from its files before it creates any DDS entity.
+struct ChannelConfig {
+  config::Scenario scenario;  // --config with --set and --duration
+  /// With --pair-set: one scenario per entry of o.pairs, in order, each with that pair's
+  /// overrides after the common ones (load_pair_scenarios). Empty without --pair-set.
+  std::vector<config::Scenario> pair_scenarios;
+};
 
-/// The whole program: teleop-channel's main.
+/// Loads the --plugin libraries (once), the scenario and, with --pair-set, every pair's
+/// scenario; applies --cpus and creates --out (load_program_scenario). Prints
+/// "teleop-channel: <reason>" and returns kExitUsage on bad input, else kExitOk.
+int load_channel_config(ProgramOptions& o, ChannelConfig& c);
+
+/// The whole program: teleop-channel's main. In order: the command line, load_channel_config,
+/// the channel core of every pair and channel.csv (a setup the core refuses exits 2), the DDS
+/// participant, writers and readers, the 10 Hz loop until the run is over (the scenario's
+/// duration after the endpoints matched, plus the largest delay bound) or SIGINT/SIGTERM,
+/// then channel.json. Returns the process exit code: 0 done or stopped by a signal, 1 a file
+/// could not be written, 2 a bad command line, scenario or --pair-set, 3 DDS failure or no
+/// peer within --match-timeout.
 int channel_main(int argc, char** argv);
 
 }  // namespace teleop::runtime
