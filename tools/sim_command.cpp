@@ -49,7 +49,18 @@ void print_table(const std::vector<sim::SimulationResult>& results, const config
   print_cut_table(cuts, s);
 }
 
-int run_sim(const SimOptions& o) {
+// What `teleop sim` runs, loaded before any run starts.
+struct SimPlan {
+  config::Scenario s;
+  std::vector<std::string> types;
+  // Built here, not in the workers: a registered type's parameters may still be refused.
+  std::vector<sim::Simulation> sims;
+  std::string out;
+};
+
+// The plugins, the scenario with --set and --duration, one simulation per controller, the
+// output directory. Returns kExitUsage (with the reason on stderr) or 0.
+int load_sim(const SimOptions& o, SimPlan& p) {
   std::vector<std::string> sets = o.sets;
   if (o.duration > 0) {
     char buf[48];
@@ -57,28 +68,29 @@ int run_sim(const SimOptions& o) {
     sets.emplace_back(buf);
   }
   if (!load_plugins("teleop sim", o.plugins)) return kExitUsage;
-  config::Scenario s;
-  std::vector<std::string> types;
-  // Built here, not in the workers: a registered type's parameters may still be refused.
-  std::vector<sim::Simulation> sims;
   try {
-    s = config::load_scenario(o.config, sets);
-    types = controller_list(o.controllers, s.controller_type);
-    for (const std::string& t : types) sims.push_back(config::make_simulation(s, t));
+    p.s = config::load_scenario(o.config, sets);
+    p.types = controller_list(o.controllers, p.s.controller_type);
+    for (const std::string& t : p.types) p.sims.push_back(config::make_simulation(p.s, t));
   } catch (const config::ConfigError& e) {
     std::cerr << "teleop sim: " << e.what() << "\n";
     return kExitUsage;
   }
-  const std::string out = o.out.empty() ? "out/" + s.name : o.out;
+  p.out = o.out.empty() ? "out/" + p.s.name : o.out;
   try {
-    std::filesystem::create_directories(out);
+    std::filesystem::create_directories(p.out);
   } catch (const std::exception& e) {
-    std::cerr << "teleop sim: --out " << out << ": " << e.what() << "\n";
+    std::cerr << "teleop sim: --out " << p.out << ": " << e.what() << "\n";
     return kExitUsage;
   }
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  return 0;
+}
 
+// Every simulation of the plan on --jobs threads (one per core by default), with the
+// progress lines; stops early on SIGINT/SIGTERM.
+std::vector<sim::SimulationResult> run_all(const SimOptions& o, SimPlan& p) {
+  const config::Scenario& s = p.s;
+  const std::vector<std::string>& types = p.types;
   const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
   const size_t jobs = std::min<size_t>(types.size(), o.jobs > 0 ? static_cast<size_t>(o.jobs) : hw);
   std::vector<sim::SimulationResult> results(types.size());
@@ -87,7 +99,7 @@ int run_sim(const SimOptions& o) {
   auto worker = [&] {
     for (size_t i; (i = next.fetch_add(1)) < types.size();) {
       const char* name = types[i].c_str();
-      sim::Simulation& sim = sims[i];
+      sim::Simulation& sim = p.sims[i];
       auto progress = [&](long k, long K) {
         if (o.quiet || k == 0) return;
         std::lock_guard<std::mutex> lock(print_mutex);
@@ -111,19 +123,11 @@ int run_sim(const SimOptions& o) {
   for (size_t j = 1; j < jobs; ++j) pool.emplace_back(worker);
   worker();
   for (auto& t : pool) t.join();
+  return results;
+}
 
-  try {
-    for (const auto& r : results) r.log->write_csv(out + "/" + r.controller + ".csv");
-    for (const auto& r : results)
-      if (r.cut) r.cut_path.write_csv(out + "/cut_" + r.controller + ".csv");
-    io::write_json(out + "/summary.json", io::summary_json(s, results));
-    io::write_json(out + "/scenario.json", s.json);
-  } catch (const std::exception& e) {
-    std::cerr << "teleop sim: " << e.what() << "\n";
-    return 1;
-  }
-  print_table(results, s);
-  std::printf("wrote %s/summary.json and %zu CSV file(s)\n", out.c_str(), results.size());
+// The exit code of the finished runs: interrupted, or 1 when one diverged (with the reason).
+int end_code(const std::vector<sim::SimulationResult>& results, const config::Scenario& s) {
   if (g_stop.load()) {
     std::fprintf(stderr, "teleop sim: interrupted; partial results written\n");
     return kExitInterrupted;
@@ -140,6 +144,27 @@ int run_sim(const SimOptions& o) {
       code = 1;
     }
   return code;
+}
+
+int run_sim(const SimOptions& o) {
+  SimPlan p;
+  if (const int rc = load_sim(o, p); rc != 0) return rc;
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  const std::vector<sim::SimulationResult> results = run_all(o, p);
+  try {
+    for (const auto& r : results) r.log->write_csv(p.out + "/" + r.controller + ".csv");
+    for (const auto& r : results)
+      if (r.cut) r.cut_path.write_csv(p.out + "/cut_" + r.controller + ".csv");
+    io::write_json(p.out + "/summary.json", io::summary_json(p.s, results));
+    io::write_json(p.out + "/scenario.json", p.s.json);
+  } catch (const std::exception& e) {
+    std::cerr << "teleop sim: " << e.what() << "\n";
+    return 1;
+  }
+  print_table(results, p.s);
+  std::printf("wrote %s/summary.json and %zu CSV file(s)\n", p.out.c_str(), results.size());
+  return end_code(results, p.s);
 }
 
 }  // namespace

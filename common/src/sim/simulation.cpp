@@ -58,6 +58,42 @@ void fill_row(double* row, const Columns& cols, double t, const Endpoint& leader
   row[cols.e_leader] = energy.e_leader();
 }
 
+// The result before the first tick: the controller, the planned ticks, the channel checks
+// of Theorem 1, and room for the log and the cut path when they are kept.
+SimulationResult begin_result(const SimulationSetup& s, long K, bool keep_log) {
+  SimulationResult r;
+  r.controller = s.controller;
+  r.ticks = K;
+  const double bound = s.theorem1_bound;
+  r.forward = control::check_channel(*s.forward, bound, s.stability_mu, K, s.period);
+  r.backward = control::check_channel(*s.backward, bound, s.stability_mu, K, s.period);
+  if (keep_log) {
+    r.log.emplace(s.leader->dof());
+    r.log->reserve(static_cast<size_t>(K + 1));
+    if (s.cut) r.cut_path.reserve(static_cast<size_t>(K + 1));
+  }
+  return r;
+}
+
+// After the row of tick k < K: false, with the reason and the ticks run in r, when the run
+// diverged (or went NaN) or *stop was set.
+bool keep_going(long k, const Endpoint& leader, const Endpoint& follower,
+                const std::atomic<bool>* stop, SimulationResult& r) {
+  const double vmax =
+      std::max(leader.qd().cwiseAbs().maxCoeff(), follower.qd().cwiseAbs().maxCoeff());
+  if (!(vmax < Simulation::kDivergedVelocity)) {  // NaN compares false too
+    r.diverged = true;
+    r.ticks = k;
+    return false;
+  }
+  if (stop && stop->load(std::memory_order_relaxed)) {
+    r.interrupted = true;
+    r.ticks = k;
+    return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 SimulationResult Simulation::run(bool keep_log, const std::function<void(long, long)>& progress,
@@ -80,25 +116,13 @@ SimulationResult Simulation::run(bool keep_log, const std::function<void(long, l
   }
   EnergyMonitor energy(std::move(s_.leader_kinematics), *follower->environment());
 
-  SimulationResult r;
-  r.controller = s_.controller;
-  r.ticks = K;
-  const double bound = s_.theorem1_bound;
-  r.forward = control::check_channel(*fwd, bound, s_.stability_mu, K, h);
-  r.backward = control::check_channel(*bwd, bound, s_.stability_mu, K, h);
-  if (keep_log) {
-    r.log.emplace(n);
-    r.log->reserve(static_cast<size_t>(K + 1));
-  }
+  SimulationResult r = begin_result(s_, K, keep_log);
   const Columns cols(n);
   MetricsAccumulator metrics(MetricsAccumulator::settle_tick(s_.duration, h));
   control::DelayRateEstimator est_l(s_.params.eta_cutoff_hz), est_f(s_.params.eta_cutoff_hz);
   const long progress_every = std::max(1L, K / 20);
   std::optional<CutMetricsAccumulator> cut;
-  if (s_.cut) {
-    cut.emplace(*s_.cut);
-    if (keep_log) r.cut_path.reserve(static_cast<size_t>(K + 1));
-  }
+  if (s_.cut) cut.emplace(*s_.cut);
 
   const auto start = std::chrono::steady_clock::now();
   for (long k = 0; k <= K; ++k) {
@@ -139,19 +163,7 @@ SimulationResult Simulation::run(bool keep_log, const std::function<void(long, l
       r.ticks = k;
       break;
     }
-    if (k == K) break;
-    const double vmax =
-        std::max(leader->qd().cwiseAbs().maxCoeff(), follower->qd().cwiseAbs().maxCoeff());
-    if (!(vmax < Simulation::kDivergedVelocity)) {  // NaN compares false too
-      r.diverged = true;
-      r.ticks = k;
-      break;
-    }
-    if (stop && stop->load(std::memory_order_relaxed)) {
-      r.interrupted = true;
-      r.ticks = k;
-      break;
-    }
+    if (k == K || !keep_going(k, *leader, *follower, stop, r)) break;
     // 5. integrate both plants over [t_k, t_k + h].
     Endpoint::integrate_pair(*leader, *follower, t);
     if (progress && k % progress_every == 0) progress(k, K);
