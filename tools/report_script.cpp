@@ -169,13 +169,10 @@ void write_cut_figure(std::ostringstream& gp, const RunDirectory& rd, const std:
   gp << "unset multiplot\nset output\nset terminal pop\nset autoscale\n";
 }
 
-}  // namespace
-
-std::string gnuplot_script(const RunDirectory& rd, int every) {
-  std::string about_run = rd.scenario.empty() ? std::string("run") : "scenario " + rd.scenario;
-  if (rd.duration) about_run += ", " + fmt("%g", *rd.duration) + " s";
-
-  std::ostringstream gp;
+/// The script's head: what the run is, the CSVs' column numbers, and the settings the
+/// figures share (every_n, shared_y, the terminal).
+void write_preamble(std::ostringstream& gp, const RunDirectory& rd, const std::string& about_run,
+                    int every) {
   gp << "# Figures of `teleop report` for " << about_run << ".\n"
      << "# Paths are relative to the run directory; edit and re-run there with\n"
      << "#   gnuplot " << kReportScriptName << "\n"
@@ -204,8 +201,11 @@ std::string gnuplot_script(const RunDirectory& rd, int every) {
      << "set key outside right top vertical Left reverse\n"
      << "min(a, b) = a < b ? a : b\n"
      << "max(a, b) = a > b ? a : b\n";
+}
 
-  const FigureSpec specs[] = {
+/// Figs. 4–6: what each panel plots of one controller's run.
+std::vector<FigureSpec> figure_specs(const std::string& about_run) {
+  return {
       {&report_figures()[0],
        "Fig. 4  Joint angles: leader (solid) and follower (dashed), " + about_run,
        "joint angle (rad)", false, [](const ControllerRun& r) { return r.name; },
@@ -251,7 +251,16 @@ std::string gnuplot_script(const RunDirectory& rd, int every) {
              {col(r.e_leader), "lc rgb '#0072B2' lw 1.5 dt 2", "e_{leader}"}};
        }},
   };
-  for (const FigureSpec& f : specs) write_figure(gp, rd, f);
+}
+
+}  // namespace
+
+std::string gnuplot_script(const RunDirectory& rd, int every) {
+  std::string about_run = rd.scenario.empty() ? std::string("run") : "scenario " + rd.scenario;
+  if (rd.duration) about_run += ", " + fmt("%g", *rd.duration) + " s";
+  std::ostringstream gp;
+  write_preamble(gp, rd, about_run, every);
+  for (const FigureSpec& f : figure_specs(about_run)) write_figure(gp, rd, f);
   if (rd.cut) write_cut_figure(gp, rd, about_run);
   return gp.str();
 }

@@ -374,13 +374,8 @@ RuntimeSpec parse_runtime(const JsonObject& o) {
   return r;
 }
 
-}  // namespace
-
-Scenario parse_scenario(const json& j, const std::string& base_dir) {
-  const JsonObject top(j, "");
-  Scenario s;
-  s.json = j;
-  s.name = top.has("name") ? top.string("name") : std::string("scenario");
+// duration and control_period, and the ticks they make.
+void parse_timing(const JsonObject& top, Scenario& s) {
   s.duration = top.number("duration", above(0.0, limits::kMaxDuration));
   s.control_period = top.number("control_period", in(limits::kMinPeriod, limits::kMaxPeriod));
   if (s.control_period > s.duration)
@@ -391,28 +386,21 @@ Scenario parse_scenario(const json& j, const std::string& base_dir) {
       << s.ticks() << "; shorten the run or lengthen the period";
     throw ConfigError("duration", m.str());
   }
-  s.physics_substeps =
-      static_cast<int>(top.integer_or("physics_substeps", 5, 1, limits::kMaxSubsteps));
-  s.gravity = top.number_or("gravity", 9.81, in(0.0, 100.0));
-  s.leader = parse_side(top.object("leader"), s.gravity, base_dir, true);
-  s.follower = parse_side(top.object("follower"), s.gravity, base_dir, false);
-  if (s.leader.robot.dof() != s.follower.robot.dof())
-    throw ConfigError(s.follower.robot.kdl ? "follower.robot.tool_link" : "follower.robot.m",
-                      "expected the same number of joints as the leader (" +
-                          std::to_string(s.leader.robot.dof()) + ")");
-  s.controller = parse_controller(top.object("controller"), s.controller_type);
-  s.op = parse_operator(top.object("operator"), s.dof(), base_dir);
-  s.environment = parse_environment(top.object("environment"));
-  if (top.has("force_sensor")) {
-    const JsonObject f = top.object("force_sensor");
-    s.force_sensor.gain_error = f.number("gain_error", in(-10.0, 10.0));
-    s.force_sensor.offset = f.number("offset", in(-1e6, 1e6));
-    s.force_sensor.noise_std = f.number("noise_std", in(0.0, 1e6));
-    s.force_sensor.seed =
-        static_cast<std::uint64_t>(f.integer_or("seed", 1, 0, std::numeric_limits<long>::max()));
-    f.done();
-  }
-  const JsonObject d = top.object("delay");
+}
+
+env::ForceSensorParams parse_force_sensor(const JsonObject& f) {
+  env::ForceSensorParams fs;
+  fs.gain_error = f.number("gain_error", in(-10.0, 10.0));
+  fs.offset = f.number("offset", in(-1e6, 1e6));
+  fs.noise_std = f.number("noise_std", in(0.0, 1e6));
+  fs.seed =
+      static_cast<std::uint64_t>(f.integer_or("seed", 1, 0, std::numeric_limits<long>::max()));
+  f.done();
+  return fs;
+}
+
+// delay.forward and delay.backward (after duration).
+void parse_delays(const JsonObject& d, const std::string& base_dir, Scenario& s) {
   s.forward = parse_delay(d.object("forward"), base_dir);
   s.backward = parse_delay(d.object("backward"), base_dir);
   // An OU path is evaluated segment by segment over the run (the exact |d'| of Theorem 1):
@@ -427,37 +415,64 @@ Scenario parse_scenario(const json& j, const std::string& base_dir) {
     throw ConfigError(key, m.str());
   }
   d.done();
+}
+
+// The cut task on the environment's plane (after environment).
+sim::CutTask parse_cut(const JsonObject& c, const Scenario& s) {
+  if (s.environment.type != "plane")
+    throw ConfigError("cut", "expected environment.type \"plane\" (the line lies on the plane)");
+  sim::CutTask t;
+  t.start = c.vector("start", 3, in(-limits::kMaxLength, limits::kMaxLength));
+  t.end = c.vector("end", 3, in(-limits::kMaxLength, limits::kMaxLength));
+  if (!((t.end - t.start).norm() > 1e-6))
+    throw ConfigError(c.path("end"), "expected an end at least 1 µm from start");
+  t.normal = s.environment.plane.normal;
+  t.force_threshold = c.number("force_threshold", in(0.0, 1e6));
+  t.bin = c.number_or("bin", t.bin, above(1e-6, 1.0));
+  if ((t.end - t.start).norm() / t.bin > 1e7)
+    throw ConfigError(c.path("bin"), "expected at most 1e7 bins along the line");
+  c.done();
+  return t;
+}
+
+// security.dir, relative to the scenario's folder.
+std::string parse_security_dir(const JsonObject& sec, const std::string& base_dir) {
+  const std::filesystem::path dir = sec.string("dir");
+  sec.done();
+  return dir.empty() || dir.is_absolute() ? dir.string()
+                                          : (std::filesystem::path(base_dir) / dir).string();
+}
+
+}  // namespace
+
+Scenario parse_scenario(const json& j, const std::string& base_dir) {
+  const JsonObject top(j, "");
+  Scenario s;
+  s.json = j;
+  s.name = top.has("name") ? top.string("name") : std::string("scenario");
+  parse_timing(top, s);
+  s.physics_substeps =
+      static_cast<int>(top.integer_or("physics_substeps", 5, 1, limits::kMaxSubsteps));
+  s.gravity = top.number_or("gravity", 9.81, in(0.0, 100.0));
+  s.leader = parse_side(top.object("leader"), s.gravity, base_dir, true);
+  s.follower = parse_side(top.object("follower"), s.gravity, base_dir, false);
+  if (s.leader.robot.dof() != s.follower.robot.dof())
+    throw ConfigError(s.follower.robot.kdl ? "follower.robot.tool_link" : "follower.robot.m",
+                      "expected the same number of joints as the leader (" +
+                          std::to_string(s.leader.robot.dof()) + ")");
+  s.controller = parse_controller(top.object("controller"), s.controller_type);
+  s.op = parse_operator(top.object("operator"), s.dof(), base_dir);
+  s.environment = parse_environment(top.object("environment"));
+  if (top.has("force_sensor")) s.force_sensor = parse_force_sensor(top.object("force_sensor"));
+  parse_delays(top.object("delay"), base_dir, s);
   if (top.has("stability")) {
     const JsonObject st = top.object("stability");
     s.stability_mu = st.number("mu", kUnitOpen);
     st.done();
   }
   if (top.has("runtime")) s.runtime = parse_runtime(top.object("runtime"));
-  if (top.has("cut")) {
-    const JsonObject c = top.object("cut");
-    if (s.environment.type != "plane")
-      throw ConfigError("cut", "expected environment.type \"plane\" (the line lies on the plane)");
-    sim::CutTask t;
-    t.start = c.vector("start", 3, in(-limits::kMaxLength, limits::kMaxLength));
-    t.end = c.vector("end", 3, in(-limits::kMaxLength, limits::kMaxLength));
-    if (!((t.end - t.start).norm() > 1e-6))
-      throw ConfigError(c.path("end"), "expected an end at least 1 µm from start");
-    t.normal = s.environment.plane.normal;
-    t.force_threshold = c.number("force_threshold", in(0.0, 1e6));
-    t.bin = c.number_or("bin", t.bin, above(1e-6, 1.0));
-    if ((t.end - t.start).norm() / t.bin > 1e7)
-      throw ConfigError(c.path("bin"), "expected at most 1e7 bins along the line");
-    c.done();
-    s.cut = t;
-  }
-  if (top.has("security")) {
-    const JsonObject sec = top.object("security");
-    const std::filesystem::path dir = sec.string("dir");
-    s.security.dir = dir.empty() || dir.is_absolute()
-                         ? dir.string()
-                         : (std::filesystem::path(base_dir) / dir).string();
-    sec.done();
-  }
+  if (top.has("cut")) s.cut = parse_cut(top.object("cut"), s);
+  if (top.has("security")) s.security.dir = parse_security_dir(top.object("security"), base_dir);
   top.done();
   return s;
 }
