@@ -1,7 +1,7 @@
 // Plugins for tests/unit/config/test_registry.cpp, one per TELEOP_TEST_PLUGIN variant: a good one
 // (controller "plug_hold"), one built for another interface version, one without the entry
 // points, one whose registration throws (a name that is taken); and for
-// tests/test_channel_config.cpp one that counts its registrations.
+// tests/system/test_channel_config.cpp one that counts its registrations.
 #include <memory>
 
 #include "teleop/config/registry.hpp"
@@ -51,7 +51,7 @@ extern "C" __attribute__((visibility("default"))) void teleop_register(
 #elif TELEOP_TEST_PLUGIN == 3
 extern "C" __attribute__((visibility("default"))) int not_a_plugin() { return 0; }
 #elif TELEOP_TEST_PLUGIN == 5
-// Counts its registrations (tests/test_channel_config.cpp: the channel loads it once).
+// Counts its registrations (tests/system/test_channel_config.cpp: the channel loads it once).
 namespace {
 int registrations = 0;
 }
