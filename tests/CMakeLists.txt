@@ -91,6 +91,8 @@ teleop_test(test_runtime_alloc LIBS teleop::runtime)
 teleop_test(test_recorder LIBS teleop::runtime)
 # The MCAP writer and reader (issue 25; docs/recording.md).
 teleop_test(test_mcap LIBS teleop::io)
+# `teleop run`'s plan: the command lines of a run, without starting it (tools/run_plan.hpp).
+teleop_test(test_run_plan LIBS teleop_run_plan)
 teleop_test(test_run_logs LIBS teleop::runtime PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)
 teleop_test(test_actuator_limits_run LIBS nlohmann_json::nlohmann_json
   PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)

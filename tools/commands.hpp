@@ -43,9 +43,5 @@ void print_run_result(const config::Scenario& scenario, const std::string& contr
 /// run and teleop merge: one row per (controller, metrics); nothing when `rows` is empty.
 void print_cut_table(const std::vector<std::pair<std::string, sim::CutMetrics>>& rows,
                      const config::Scenario& s);
-/// teleop run --transport: "cyclonedds" or "fastdds" for the three programs, or
-/// "leader=fastdds,channel=cyclonedds,..." (a role not named: cyclonedds). The map has the
-/// keys leader, channel, follower. Throws std::invalid_argument with the reason.
-std::map<std::string, std::string> parse_transport_spec(const std::string& spec);
 
 }  // namespace teleop::tools

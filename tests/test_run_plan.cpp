@@ -1,0 +1,155 @@
+// `teleop run`'s plan (tools/run_plan.hpp): the scenario as the programs will see it, the
+// folders and files of a run, and each process's command line, without starting anything.
+// The argument lists are the ones the programs parse (docs/usage.md, "By hand").
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "run_plan.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using teleop::tools::make_run_plan;
+using teleop::tools::parse_transport_spec;
+using teleop::tools::ProcessSpec;
+using teleop::tools::RunContext;
+using teleop::tools::RunOptions;
+using teleop::tools::RunPlan;
+
+const std::string kPaper = std::string(TELEOP_SOURCE_DIR) + "/config/paper.json";
+using Args = std::vector<std::string>;
+
+RunContext context(const std::string& transport) {
+  RunContext ctx;
+  ctx.bin = "/opt/teleop/bin";
+  ctx.domain = 42;
+  ctx.start_at_ns = 1'700'000'000'123'456'789;
+  ctx.transports = parse_transport_spec(transport);
+  return ctx;
+}
+
+RunPlan plan_for(const RunOptions& o, const RunContext& ctx) {
+  const teleop::config::Scenario s =
+      teleop::config::load_scenario(o.config, teleop::tools::scenario_overrides(o));
+  return make_run_plan(o, s, ctx);
+}
+
+// Two pairs, a mixed run (leader on Fast DDS), --controller, --duration, --set, --cpus,
+// --rx-priority: every process's program, log and arguments.
+TEST(RunPlan, TwoPairsOfAMixedRunGetTheirOwnTransportFoldersAndPairs) {
+  RunOptions o;
+  o.config = kPaper;
+  o.controller = "pd_d";
+  o.duration = 3;
+  o.sets = {"delay.forward.mean=0.5"};
+  o.pairs = 2;
+  o.out = "/tmp/r";
+  o.cpus = "0";
+  o.rx_priority = 81;
+  const RunPlan plan = plan_for(o, context("leader=fastdds,channel=cyclonedds"));
+  EXPECT_EQ(plan.scenario.controller_type, "pd_d");
+  EXPECT_EQ(plan.scenario.duration, 3.0);
+  const Args common{"--config",   kPaper,
+                    "--set",      "delay.forward.mean=0.5",
+                    "--set",      "controller.type=pd_d",
+                    "--domain",   "42",
+                    "--start-at", "1700000000123456789",
+                    "--duration", "3",
+                    "--quiet",    "--cpus",
+                    "0",          "--rx-priority",
+                    "81"};
+  auto with = [&](Args tail) {
+    Args a = common;
+    a.insert(a.end(), tail.begin(), tail.end());
+    return a;
+  };
+  const std::vector<ProcessSpec>& p = plan.processes;
+  ASSERT_EQ(p.size(), 5u);
+  EXPECT_EQ(p[0].role, "channel");
+  EXPECT_EQ(p[0].program, fs::path("/opt/teleop/bin/teleop-channel"));
+  EXPECT_EQ(p[0].log, fs::path("/tmp/r/channel.log"));
+  EXPECT_EQ(p[0].args,
+            with({"--transport", "cyclonedds", "--out", "/tmp/r", "--pair", "0", "--pair", "1"}));
+  const char* roles[] = {"follower", "leader"};
+  for (std::uint32_t pair = 0; pair < 2; ++pair)
+    for (int r = 0; r < 2; ++r) {
+      const ProcessSpec& s = p[1 + 2 * pair + static_cast<std::uint32_t>(r)];
+      const std::string role = roles[r];
+      SCOPED_TRACE(role + " " + std::to_string(pair));
+      EXPECT_EQ(s.role, role);
+      EXPECT_EQ(s.pair, pair);
+      EXPECT_EQ(s.program, fs::path("/opt/teleop/bin/teleop-" + role));
+      EXPECT_EQ(s.log, fs::path("/tmp/r/" + role + "-" + std::to_string(pair) + ".log"));
+      EXPECT_EQ(s.args,
+                with({"--transport", role == "leader" ? "fastdds" : "cyclonedds", "--out",
+                      "/tmp/r/pair-" + std::to_string(pair), "--pair", std::to_string(pair)}));
+    }
+  EXPECT_EQ(plan.layout.scenario_files(),
+            (std::vector<fs::path>{"/tmp/r/scenario.json", "/tmp/r/pair-0/scenario.json",
+                                   "/tmp/r/pair-1/scenario.json"}));
+  const std::vector<fs::path> stale = plan.layout.stale_files("pd_d");
+  for (const fs::path& f : {fs::path("/tmp/r/pair-1/pd_d.csv"), fs::path("/tmp/r/channel.json"),
+                            fs::path("/tmp/r/pair-0/leader.csv"), fs::path("/tmp/r/summary.json")})
+    EXPECT_NE(std::find(stale.begin(), stale.end(), f), stale.end()) << f;
+}
+
+// One pair, the defaults: DIR = out/<scenario>-run, logs <role>.log, no --cpus/--rx-priority,
+// the config's duration and controller; a PKI directory reaches every program.
+TEST(RunPlan, OnePairWithSecurityAndTheConfigsOwnDuration) {
+  RunOptions o;
+  o.config = kPaper;
+  RunContext ctx = context("fastdds");
+  ctx.security_dir = "/tmp/pki";
+  const RunPlan plan = plan_for(o, ctx);
+  const fs::path out = fs::path("out") / (plan.scenario.name + "-run");
+  EXPECT_EQ(plan.layout.out, out);
+  EXPECT_EQ(plan.layout.pair_dirs, std::vector<fs::path>{out});
+  EXPECT_EQ(plan.layout.scenario_files(), std::vector<fs::path>{out / "scenario.json"});
+  ASSERT_EQ(plan.processes.size(), 3u);
+  char duration[64];
+  std::snprintf(duration, sizeof duration, "%.17g", plan.scenario.duration);
+  const Args common{
+      "--config",   kPaper,   "--domain",  "42",         "--start-at", "1700000000123456789",
+      "--duration", duration, "--quiet",   "--security", "/tmp/pki",   "--transport",
+      "fastdds",    "--out",  out.string()};
+  Args channel = common;
+  channel.insert(channel.end(), {"--pair", "0"});
+  EXPECT_EQ(plan.processes[0].args, channel);
+  EXPECT_EQ(plan.processes[0].log, out / "channel.log");
+  for (int i : {1, 2}) {
+    Args a = common;
+    a.insert(a.end(), {"--pair", "0"});
+    EXPECT_EQ(plan.processes[i].args, a) << plan.processes[i].role;
+    EXPECT_EQ(plan.processes[i].log, out / (plan.processes[i].role + ".log"));
+  }
+}
+
+// --duration and --controller become --set overrides for the scenario; the programs get the
+// duration as --duration only, with every digit.
+TEST(RunPlan, OverridesCarryControllerAndDurationExactly) {
+  RunOptions o;
+  o.sets = {"a=1"};
+  o.controller = "afpd_d";
+  o.duration = 0.1;
+  EXPECT_EQ(teleop::tools::scenario_overrides(o),
+            (Args{"a=1", "controller.type=afpd_d", "duration=0.10000000000000001"}));
+}
+
+TEST(RunPlan, TransportSpecNamesEachRoleOrAll) {
+  const auto all = parse_transport_spec("fastdds");
+  EXPECT_EQ(all.at("leader"), "fastdds");
+  EXPECT_EQ(all.at("channel"), "fastdds");
+  EXPECT_EQ(all.at("follower"), "fastdds");
+  const auto mixed = parse_transport_spec("follower=fastdds");
+  EXPECT_EQ(mixed.at("leader"), "cyclonedds");
+  EXPECT_EQ(mixed.at("follower"), "fastdds");
+  for (const char* bad : {"opensplice", "robot=fastdds", "leader=fastdds,leader=cyclonedds",
+                          "leader=zenoh", "leader"})
+    EXPECT_THROW(parse_transport_spec(bad), std::invalid_argument) << bad;
+}
+
+}  // namespace
