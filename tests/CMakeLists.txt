@@ -93,6 +93,8 @@ teleop_test(test_recorder LIBS teleop::runtime)
 teleop_test(test_mcap LIBS teleop::io)
 # `teleop run`'s plan: the command lines of a run, without starting it (tools/run_plan.hpp).
 teleop_test(test_run_plan LIBS teleop_run_plan)
+# `teleop run --record`: DIR/run.mcap read back with the programs' counts (issue 25).
+teleop_test(test_run_record LIBS teleop::io PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)
 teleop_test(test_run_logs LIBS teleop::runtime PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)
 teleop_test(test_actuator_limits_run LIBS nlohmann_json::nlohmann_json
   PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)

@@ -3,7 +3,8 @@
 # `teleop run` on a domain of its own, recorded by `teleop record` and stopped with SIGINT, read
 # by @mcap/core and decoded by @foxglove/rosmsg2-serialization (tests/js/check_recording.js);
 # then a recorder killed with SIGKILL mid-run: its file is read by the project's reader and by
-# @mcap/core's stream reader up to the last complete chunk; and an --out that is a directory.
+# @mcap/core's stream reader up to the last complete chunk; an --out that is a directory; and
+# `teleop run --record`'s DIR/run.mcap read by the same checks.
 #   mcap_clients.sh BIN_DIR NODE_MODULES [TRANSPORT]   (cyclonedds, the default, or fastdds)
 set -euo pipefail
 bin=$1
@@ -62,4 +63,10 @@ set -e
 cat "$tmp/dir.err"
 [ "$rc" = 2 ] || fail "--out DIR exited $rc, expected 2"
 grep -q -- "$tmp" "$tmp/dir.err" || fail "the error does not name $tmp"
+echo "== teleop run --record: the recorder as one more process of the run"
+"$bin/teleop" run "$src/config/paper.json" --domain "$domain" --duration 3 --transport "$transport" --record \
+  --out "$tmp/run3" >"$tmp/run3.log" 2>&1 || { cat "$tmp/run3.log"; fail "teleop run --record"; }
+grep -q "wrote $tmp/run3/run.mcap: " "$tmp/run3.log" || { cat "$tmp/run3.log"; fail "no run.mcap reported"; }
+"$bin/teleop" record --check "$tmp/run3/run.mcap" || fail "teleop record --check of run.mcap"
+node "$src/tests/js/check_recording.js" "$tmp/run3/run.mcap" "$tmp/run3" "$tmp/run3/recorder.log"
 echo "mcap_clients: passed"

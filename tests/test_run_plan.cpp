@@ -3,6 +3,7 @@
 // The argument lists are the ones the programs parse (docs/usage.md, "By hand").
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <stdexcept>
 #include <string>
@@ -137,6 +138,37 @@ TEST(RunPlan, OverridesCarryControllerAndDurationExactly) {
   o.duration = 0.1;
   EXPECT_EQ(teleop::tools::scenario_overrides(o),
             (Args{"a=1", "controller.type=afpd_d", "duration=0.10000000000000001"}));
+}
+
+// --record: `teleop record` first (its readers match before t = 0), on the domain and the
+// channel's transport, every pair, the run's PKI, into DIR/run.mcap; the programs unchanged.
+TEST(RunPlan, RecordStartsTheRecorderFirstOnTheChannelsTransport) {
+  RunOptions o;
+  o.config = kPaper;
+  o.pairs = 2;
+  o.out = "/tmp/r";
+  RunContext ctx = context("leader=fastdds,channel=fastdds");
+  ctx.security_dir = "/tmp/pki";
+  const RunPlan without = plan_for(o, ctx);
+  o.record = true;
+  const RunPlan plan = plan_for(o, ctx);
+  ASSERT_EQ(plan.processes.size(), 6u);
+  const ProcessSpec& rec = plan.processes[0];
+  EXPECT_EQ(rec.role, "recorder");
+  EXPECT_TRUE(rec.auxiliary);
+  EXPECT_EQ(rec.program, fs::path("/opt/teleop/bin/teleop"));
+  EXPECT_EQ(rec.log, fs::path("/tmp/r/recorder.log"));
+  EXPECT_EQ(rec.args,
+            (Args{"record", "--domain", "42", "--transport", "fastdds", "--out", "/tmp/r/run.mcap",
+                  "--pair", "0", "--pair", "1", "--security", "/tmp/pki"}));
+  for (std::size_t i = 0; i < without.processes.size(); ++i) {
+    EXPECT_EQ(plan.processes[i + 1].args, without.processes[i].args);
+    EXPECT_FALSE(plan.processes[i + 1].auxiliary);
+  }
+  const auto stale = plan.layout.stale_files("afpd_d", true);
+  EXPECT_NE(std::find(stale.begin(), stale.end(), fs::path("/tmp/r/run.mcap")), stale.end());
+  const auto kept = plan.layout.stale_files("afpd_d");
+  EXPECT_EQ(std::find(kept.begin(), kept.end(), fs::path("/tmp/r/run.mcap")), kept.end());
 }
 
 TEST(RunPlan, TransportSpecNamesEachRoleOrAll) {

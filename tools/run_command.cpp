@@ -20,6 +20,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -340,9 +341,10 @@ int resolve_security(const RunOptions& o, const config::Scenario& s,
 
 // A previous run's files in DIR must not pass for this run's if a program fails early; the
 // scenario the programs load is written beside their logs. 0, or 1.
-int prepare_out(const RunLayout& layout, const config::Scenario& s) {
+int prepare_out(const RunLayout& layout, const config::Scenario& s, bool record) {
   std::error_code ec;
-  for (const fs::path& f : layout.stale_files(s.controller_type)) fs::remove(f, ec);
+  for (const fs::path& f : layout.stale_files(s.controller_type, record))
+    if (!fs::is_directory(f, ec)) fs::remove(f, ec);
   try {
     for (const fs::path& f : layout.scenario_files()) io::write_json(f.string(), s.json);
   } catch (const std::exception& e) {
@@ -370,9 +372,33 @@ void print_banner(const RunOptions& o, const config::Scenario& s, const RunLayou
                kCmd, s.name.c_str(), s.controller_type.c_str(), s.duration, o.pairs, ctx.domain,
                uri.c_str(), security_note.c_str(), transport_note.c_str(),
                layout.out.string().c_str());
+  if (o.record)
+    std::fprintf(stderr, "%s: recording to %s (teleop record, its output in %s)\n", kCmd,
+                 layout.recording().string().c_str(),
+                 (layout.out / "recorder.log").string().c_str());
 }
 
 // --- launch, wait, results -----------------------------------------------------------------
+// --record's outcome: the recorder's own "wrote FILE: N messages ..." line, or that the
+// recording stopped early (which ends nothing: the run's exit code is the programs').
+void report_recording(const Child& rec, const RunLayout& layout) {
+  const fs::path file = layout.recording();
+  if (rec.pid < 0 || rec.failed()) {
+    std::fprintf(stderr,
+                 "%s: warning: the recording stopped early (%s %s); %s is incomplete or "
+                 "missing, see %s\n",
+                 kCmd, rec.label(0).c_str(), rec.pid < 0 ? "did not start" : rec.how().c_str(),
+                 file.string().c_str(), rec.spec.log.string().c_str());
+    return;
+  }
+  std::ifstream in(rec.spec.log);
+  std::string line, wrote;
+  const std::string tag = "teleop record: wrote ";
+  while (std::getline(in, line))
+    if (line.rfind(tag, 0) == 0) wrote = line.substr(tag.size());
+  std::printf("wrote %s\n", wrote.empty() ? file.string().c_str() : wrote.c_str());
+}
+
 int run_group(const RunOptions& o, const RunPlan& plan, StatusWatch& watch) {
   const config::Scenario& s = plan.scenario;
   const std::int64_t start_at = plan.context.start_at_ns;
@@ -392,6 +418,7 @@ int run_group(const RunOptions& o, const RunPlan& plan, StatusWatch& watch) {
 
   int code = group.report(group.launch_failed() || w.timed_out, o.pairs);
   const bool merged_all = write_run_outputs(plan, o.quiet, wall);
+  if (const Child* rec = group.find("recorder")) report_recording(*rec, plan.layout);
   // Stopped by the user: 130, also when the programs were stopped before they wrote a log
   // (a Ctrl-C within their start-up) and so there are no results.
   if (code == 0 && w.user_stop) {
@@ -426,7 +453,7 @@ int run_distributed(const RunOptions& o) {
   if (const int rc = resolve_transports(o, ctx.bin, ctx.transports, any_fastdds)) return rc;
   ThrowAwayPki throwaway;
   if (const int rc = resolve_security(o, s, ctx.transports, throwaway, ctx.security_dir)) return rc;
-  if (const int rc = prepare_out(layout, s)) return rc;
+  if (const int rc = prepare_out(layout, s, o.record)) return rc;
   if (!o.quiet) print_banner(o, s, layout, ctx, uri, any_fastdds);
 
   StatusWatch watch(ctx.transports.at("channel"), ctx.security_dir, ctx.domain,
@@ -493,6 +520,10 @@ Action add_run_command(CLI::App& app) {
                  "with --secure: encrypt (default, the policy) or sign the state samples' "
                  "payload (to measure what encryption costs)")
       ->check(CLI::IsMember({"encrypt", "sign"}));
+  app.add_flag("--record", o->record,
+               "also record every topic to DIR/run.mcap with `teleop record` (MCAP, ros2 "
+               "profile; docs/recording.md); its output in DIR/recorder.log. A recording that "
+               "fails stops alone: the run goes on");
   app.add_flag("--quiet", o->quiet, "no progress output");
   app.footer(
       "Starts teleop-leader, teleop-follower and teleop-channel (next to this executable) on "

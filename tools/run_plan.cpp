@@ -62,6 +62,28 @@ ProcessSpec program(const std::string& role, std::uint32_t pair, const RunLayout
   return p;
 }
 
+// `teleop record` beside the programs (docs/recording.md): the channel's transport, since
+// every program talks to the channel whatever the mix.
+ProcessSpec recorder(const RunLayout& layout, const RunContext& ctx) {
+  ProcessSpec p;
+  p.role = "recorder";
+  p.program = ctx.bin / "teleop";
+  p.log = layout.out / "recorder.log";
+  p.auxiliary = true;
+  const auto t = ctx.transports.find("channel");
+  p.args = {"record",
+            "--domain",
+            std::to_string(ctx.domain),
+            "--transport",
+            t == ctx.transports.end() ? transport::kCycloneDds : t->second,
+            "--out",
+            layout.recording().string()};
+  for (std::size_t q = 0; q < layout.pair_dirs.size(); ++q)
+    p.args.insert(p.args.end(), {"--pair", std::to_string(q)});
+  if (!ctx.security_dir.empty()) p.args.insert(p.args.end(), {"--security", ctx.security_dir});
+  return p;
+}
+
 }  // namespace
 
 std::vector<std::string> scenario_overrides(const RunOptions& o) {
@@ -77,7 +99,7 @@ fs::path RunLayout::log(const std::string& role, int pair) const {
                     : role + ".log");
 }
 
-std::vector<fs::path> RunLayout::stale_files(const std::string& controller) const {
+std::vector<fs::path> RunLayout::stale_files(const std::string& controller, bool record) const {
   std::vector<fs::path> v;
   for (const fs::path& d : pair_dirs)
     for (const char* f : {"leader.csv", "follower.csv", "leader.json", "follower.json",
@@ -85,6 +107,7 @@ std::vector<fs::path> RunLayout::stale_files(const std::string& controller) cons
       v.push_back(d / f);
   for (const char* f : {"channel.csv", "channel.json", "summary.json"}) v.push_back(out / f);
   for (const fs::path& d : pair_dirs) v.push_back(d / (controller + ".csv"));
+  if (record) v.push_back(recording());
   return v;
 }
 
@@ -109,6 +132,7 @@ RunPlan make_run_plan(const RunOptions& o, const config::Scenario& s, const RunC
   plan.layout = run_layout(o, s);
   plan.context = ctx;
   const std::vector<std::string> common = common_args(o, s, ctx);
+  if (o.record) plan.processes.push_back(recorder(plan.layout, ctx));
   plan.processes.push_back(program("channel", 0, plan.layout, ctx, common));
   for (int p = 0; p < o.pairs; ++p)
     for (const char* role : {"follower", "leader"})

@@ -32,6 +32,7 @@ struct RunOptions {
   std::string security;                     // --security DIR: an existing PKI, passed on
   bool secure = false;                      // --secure: a throw-away PKI for this run
   std::string data_protection = "encrypt";  // --secure's governance: encrypt | sign
+  bool record = false;                      // --record: DIR/run.mcap by `teleop record`
   bool quiet = false;
 };
 
@@ -48,8 +49,11 @@ struct RunLayout {
   /// DIR/<role>.log; with several pairs an endpoint's is DIR/<role>-<P>.log.
   std::filesystem::path log(const std::string& role, int pair) const;
   /// The files a previous run left that must not pass for this run's if a program fails
-  /// early (the programs' logs and the merged results).
-  std::vector<std::filesystem::path> stale_files(const std::string& controller) const;
+  /// early (the programs' logs and the merged results; with `record` DIR/run.mcap).
+  std::vector<std::filesystem::path> stale_files(const std::string& controller,
+                                                 bool record = false) const;
+  /// DIR/run.mcap, where --record writes.
+  std::filesystem::path recording() const { return out / "run.mcap"; }
   /// Where the scenario the programs load is written: DIR/scenario.json, and with several
   /// pairs each pair-<P>/scenario.json too.
   std::vector<std::filesystem::path> scenario_files() const;
@@ -67,24 +71,30 @@ struct RunContext {
 
 /// One process of the run.
 struct ProcessSpec {
-  std::string role;  // "channel", "follower", "leader"
+  std::string role;  // "channel", "follower", "leader", "recorder"
   std::uint32_t pair = 0;
   std::filesystem::path program;
   std::vector<std::string> args;  // without the program itself
   std::filesystem::path log;      // its stdout and stderr
+  /// The recorder: stopped (SIGINT) only once the programs have ended, and its failure is
+  /// reported ("the recording stopped") but ends nothing.
+  bool auxiliary = false;
 };
 
 struct RunPlan {
   config::Scenario scenario;
   RunLayout layout;
   RunContext context;
-  /// Start order: the channel, then per pair follower and leader.
+  /// Start order: the recorder (with --record: its readers exist before t = 0), the channel,
+  /// then per pair follower and leader.
   std::vector<ProcessSpec> processes;
 };
 
 /// The processes of the run: each program gets the config, plugins (absolute paths), the
 /// --set overrides but duration (as --duration), --domain, --start-at, --quiet, --cpus,
 /// --rx-priority, --security, its own --transport and --out/--pair (the channel every pair).
+/// With --record, `teleop record` (ctx.bin/teleop) on the domain and the channel's transport,
+/// every pair, --security as the programs, --out DIR/run.mcap, its output in recorder.log.
 RunPlan make_run_plan(const RunOptions& o, const config::Scenario& s, const RunContext& ctx);
 
 /// teleop run --transport: "cyclonedds" or "fastdds" for the three programs, or

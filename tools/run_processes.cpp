@@ -126,6 +126,7 @@ void count_run_signals(bool on) {
 int run_signals_seen() { return g_signals.load(); }
 
 std::string Child::label(int pairs) const {
+  if (spec.auxiliary) return "teleop " + spec.args.front();  // "teleop record"
   std::string s = "teleop-" + spec.role;
   if (spec.role != "channel" && pairs > 1) s += " (pair " + std::to_string(spec.pair) + ")";
   return s;
@@ -147,6 +148,11 @@ bool ProcessGroup::launch(const std::vector<ProcessSpec>& specs) {
   for (const ProcessSpec& s : specs) children_.push_back(Child{s});
   for (Child& c : children_) {
     if (!spawn(c)) {
+      if (c.spec.auxiliary) {
+        std::fprintf(stderr, "%s: warning: %s not started: the run goes on without it\n", kCmd,
+                     c.label(0).c_str());
+        continue;
+      }
       launch_failed_ = true;
       stop_all();
       return false;
@@ -155,16 +161,17 @@ bool ProcessGroup::launch(const std::vector<ProcessSpec>& specs) {
   return true;
 }
 
-void ProcessGroup::forward(int sig) {
-  for (Child& c : children_)
-    if (c.running) ::kill(c.pid, sig);
-  if (sig == SIGKILL)
-    for (Child& c : children_) c.kill_sent = c.kill_sent || c.running;
+void ProcessGroup::forward(int sig, bool auxiliaries) {
+  for (Child& c : children_) {
+    if (!c.running || (c.spec.auxiliary && !auxiliaries)) continue;
+    ::kill(c.pid, sig);
+    if (sig == SIGKILL) c.kill_sent = true;
+  }
 }
 
 void ProcessGroup::stop_all() {
   if (stop_sent_ns_ != 0) return;
-  forward(SIGINT);
+  forward(SIGINT, false);
   stop_sent_ns_ = realtime_ns();
 }
 
@@ -176,24 +183,31 @@ void ProcessGroup::reap(WaitOutcome& w) {
     if (::waitpid(c.pid, &st, WNOHANG) != c.pid) continue;
     c.running = false;
     c.status = st;
-    if (c.spec.role != "channel") w.endpoints_done_ns = realtime_ns();
+    if (c.spec.role != "channel" && !c.spec.auxiliary) w.endpoints_done_ns = realtime_ns();
     // Our SIGINT can arrive before a program has installed its handler: that is our
     // stop, not its failure.
-    c.stopped_by_us = stop_sent_ns_ != 0 && WIFSIGNALED(st) &&
+    const bool told = c.spec.auxiliary ? auxiliary_stop_sent_ : stop_sent_ns_ != 0;
+    c.stopped_by_us = told && WIFSIGNALED(st) &&
                       (WTERMSIG(st) == SIGINT || (c.kill_sent && WTERMSIG(st) == SIGKILL));
-    if (c.failed() && !c.stopped_by_us && failure_ < 0) failure_ = static_cast<int>(i);
+    if (!c.failed() || c.stopped_by_us) continue;
+    if (c.spec.auxiliary)
+      std::fprintf(stderr, "%s: the recording stopped: %s %s; last lines of %s:\n%s", kCmd,
+                   c.label(0).c_str(), c.how().c_str(), c.spec.log.string().c_str(),
+                   tail_of(c.spec.log, 5).c_str());
+    else if (failure_ < 0)
+      failure_ = static_cast<int>(i);
   }
 }
 
-bool ProcessGroup::any_running() const {
+bool ProcessGroup::programs_running() const {
   for (const Child& c : children_)
-    if (c.running) return true;
+    if (c.running && !c.spec.auxiliary) return true;
   return false;
 }
 
 bool ProcessGroup::endpoints_running() const {
   for (const Child& c : children_)
-    if (c.running && c.spec.role != "channel") return true;
+    if (c.running && c.spec.role != "channel" && !c.spec.auxiliary) return true;
   return false;
 }
 
@@ -208,7 +222,7 @@ void ProcessGroup::handle_signals() {
     stop_all();
   } else if (sig >= 2) {
     std::fprintf(stderr, "%s: killing the programs\n", kCmd);
-    forward(SIGKILL);
+    forward(SIGKILL, true);
   }
 }
 
@@ -224,11 +238,12 @@ void ProcessGroup::enforce_deadlines(std::int64_t now, std::int64_t run_end_ns, 
   if (stop_sent_ns_ == 0 || now <= stop_sent_ns_ + static_cast<std::int64_t>(kKillGraceS * 1e9))
     return;
   bool any_unkilled = false;
-  for (const Child& c : children_) any_unkilled = any_unkilled || (c.running && !c.kill_sent);
+  for (const Child& c : children_)
+    any_unkilled = any_unkilled || (c.running && !c.kill_sent && !c.spec.auxiliary);
   if (any_unkilled) {
     std::fprintf(stderr, "%s: the programs did not stop within %.0f s of SIGINT; killing them\n",
                  kCmd, kKillGraceS);
-    forward(SIGKILL);
+    forward(SIGKILL, false);
   }
 }
 
@@ -238,7 +253,7 @@ WaitOutcome ProcessGroup::wait(std::int64_t run_end_ns, bool quiet,
   WaitOutcome w;
   for (;;) {
     reap(w);
-    if (!any_running()) break;
+    if (!programs_running()) break;
     if (failure_ >= 0) stop_all();
     handle_signals();
     const std::int64_t now = realtime_ns();
@@ -246,8 +261,41 @@ WaitOutcome ProcessGroup::wait(std::int64_t run_end_ns, bool quiet,
     if (tick) tick(now, stop_sent_ns_ != 0, endpoints_running());
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
+  stop_auxiliaries(w);
   w.user_stop = user_stop_;
   return w;
+}
+
+// The recorder, once the programs have ended (it has their last samples): SIGINT, which
+// makes it write its summary; SIGKILL after kKillGraceS or on another Ctrl-C.
+void ProcessGroup::stop_auxiliaries(WaitOutcome& w) {
+  bool any = false;
+  for (const Child& c : children_) any = any || (c.running && c.spec.auxiliary);
+  if (!any) return;
+  auxiliary_stop_sent_ = true;
+  forward(SIGINT, true);
+  const std::int64_t kill_at = realtime_ns() + static_cast<std::int64_t>(kKillGraceS * 1e9);
+  bool killed = false;
+  for (;;) {
+    reap(w);
+    any = false;
+    for (const Child& c : children_) any = any || c.running;
+    if (!any) return;
+    const int sig = g_signals.load();
+    if (!killed && (realtime_ns() > kill_at || sig > signals_seen_)) {
+      signals_seen_ = sig;
+      std::fprintf(stderr, "%s: killing teleop record; the recording may lack its summary\n", kCmd);
+      forward(SIGKILL, true);
+      killed = true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+}
+
+const Child* ProcessGroup::find(const std::string& role) const {
+  for (const Child& c : children_)
+    if (c.spec.role == role) return &c;
+  return nullptr;
 }
 
 int ProcessGroup::report(bool not_run, int pairs) const {
@@ -257,7 +305,7 @@ int ProcessGroup::report(bool not_run, int pairs) const {
     std::fprintf(stderr, "%s: %s %s; last lines of %s:\n%s", kCmd, f.label(pairs).c_str(),
                  f.how().c_str(), f.spec.log.string().c_str(), tail_of(f.spec.log, 15).c_str());
     for (const Child& c : children_)
-      if (&c != &f && c.failed() && !c.stopped_by_us)
+      if (&c != &f && c.failed() && !c.stopped_by_us && !c.spec.auxiliary)
         std::fprintf(stderr, "%s: %s %s too (see %s)\n", kCmd, c.label(pairs).c_str(),
                      c.how().c_str(), c.spec.log.string().c_str());
     const int rc = WIFEXITED(f.status) ? WEXITSTATUS(f.status) : 1;

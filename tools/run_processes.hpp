@@ -48,10 +48,12 @@ class ProcessGroup {
   /// Starts the processes in order, each with its own process group and its output to its
   /// log; false (and the ones started are told to stop) when one cannot be started.
   bool launch(const std::vector<ProcessSpec>& specs);
-  /// Until every process has exited: reaps them, stops all on the first failure, on
+  /// Until every program has exited: reaps them, stops all on the first failure, on
   /// Ctrl-C (again: SIGKILL), or 20 s after `run_end_ns` (t = 0 + duration; the programs'
   /// match timeout is 10 s); SIGKILL 10 s after a SIGINT that was not obeyed. `tick(now_ns,
-  /// stopping, endpoints_running)` is called every 20 ms for the status lines.
+  /// stopping, endpoints_running)` is called every 20 ms for the status lines. Then the
+  /// auxiliary processes (the recorder) get SIGINT, and SIGKILL 10 s later or on another
+  /// Ctrl-C.
   WaitOutcome wait(std::int64_t run_end_ns, bool quiet,
                    const std::function<void(std::int64_t, bool, bool)>& tick);
   /// What went wrong on stderr and the exit code it makes (0 if nothing): the first
@@ -60,14 +62,18 @@ class ProcessGroup {
   int report(bool not_run, int pairs) const;
   bool launch_failed() const { return launch_failed_; }
   const std::vector<Child>& children() const { return children_; }
+  /// The process of `role` (e.g. "recorder"), or nullptr.
+  const Child* find(const std::string& role) const;
 
  private:
   void reap(WaitOutcome& w);
-  void forward(int sig);
+  /// `sig` to the running programs, and to the recorder too if `auxiliaries`.
+  void forward(int sig, bool auxiliaries);
+  void stop_auxiliaries(WaitOutcome& w);
   void stop_all();
   void handle_signals();
   void enforce_deadlines(std::int64_t now, std::int64_t run_end_ns, WaitOutcome& w);
-  bool any_running() const;
+  bool programs_running() const;
   bool endpoints_running() const;
 
   std::vector<Child> children_;
@@ -77,6 +83,7 @@ class ProcessGroup {
   std::int64_t stop_sent_ns_ = 0;  // when SIGINT was forwarded, 0 = not yet
   bool quiet_ = false;
   bool user_stop_ = false;
+  bool auxiliary_stop_sent_ = false;
 };
 
 }  // namespace teleop::tools
