@@ -3,13 +3,16 @@
 // (mcap/mcap_reader.hpp) with every channel's count held to the programs' own; a recording
 // that cannot be written stops alone and the run goes on.
 #include <gtest/gtest.h>
+#include <signal.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <thread>
 
 #include "teleop/mcap/mcap_reader.hpp"
 #include "test_support.hpp"
@@ -25,13 +28,13 @@ const std::string kPaper = std::string(TELEOP_SOURCE_DIR) + "/config/paper.json"
 int test_domain(int offset) { return 200 + (static_cast<int>(getpid()) + offset) % 31; }
 
 teleop::testing::CommandResult teleop_run(const fs::path& out, int domain,
-                                          const std::string& extra) {
+                                          const std::string& duration = "1.5") {
   return teleop::testing::run_command(
       "CYCLONEDDS_URI=" +
       shell_quote(std::string("file://") + TELEOP_SOURCE_DIR + "/config/dds/loopback.xml") + " " +
       shell_quote(std::string(TELEOP_BIN_DIR) + "/teleop") + " run " + shell_quote(kPaper) +
-      " --duration 1.5 --quiet --record --domain " + std::to_string(domain) + " --out " +
-      shell_quote(out.string()) + " " + extra);
+      " --duration " + duration + " --quiet --record --domain " + std::to_string(domain) +
+      " --out " + shell_quote(out.string()));
 }
 
 nlohmann::json read_json(const fs::path& p) {
@@ -49,7 +52,7 @@ void expect_near_count(std::uint64_t recorded, double program, const std::string
 TEST(TeleopRunRecord, RunMcapHoldsEveryChannelWithTheProgramsCounts) {
   teleop::testing::TempDir dir;
   const fs::path out = dir.path() / "run";
-  const auto r = teleop_run(out, test_domain(11), "");
+  const auto r = teleop_run(out, test_domain(11));
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("wrote " + (out / "run.mcap").string() + ": "), std::string::npos)
       << r.output;
@@ -85,12 +88,56 @@ TEST(TeleopRunRecord, AnUnwritableRecordingStopsAloneAndTheRunGoesOn) {
   teleop::testing::TempDir dir;
   const fs::path out = dir.path() / "run";
   fs::create_directories(out / "run.mcap" / "occupied");  // a directory where the file goes
-  const auto r = teleop_run(out, test_domain(12), "");
+  const auto r = teleop_run(out, test_domain(12));
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("the recording stopped"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("is a directory"), std::string::npos) << r.output;
   EXPECT_TRUE(fs::exists(out / "summary.json")) << r.output;
   EXPECT_TRUE(fs::exists(out / "afpd_d.csv")) << r.output;
+}
+
+// The pid of the `teleop record` whose command line names `out`, or -1.
+pid_t recorder_of(const fs::path& out) {
+  const std::string want = (out / "run.mcap").string();
+  for (const fs::directory_entry& e : fs::directory_iterator("/proc")) {
+    const std::string name = e.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream in(e.path() / "cmdline");
+    std::string cmdline((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    for (char& c : cmdline) c = c == '\0' ? ' ' : c;
+    if (cmdline.find(" record ") != std::string::npos && cmdline.find(want) != std::string::npos)
+      return static_cast<pid_t>(std::stoi(name));
+  }
+  return -1;
+}
+
+// A recorder that dies during the run (SIGKILL at about t = 1 s): the run ends as it would
+// have, says the recording stopped, and what the recorder had closed is still readable.
+TEST(TeleopRunRecord, ARecorderKilledMidRunDoesNotStopTheRun) {
+  teleop::testing::TempDir dir;
+  const fs::path out = dir.path() / "run";
+  teleop::testing::CommandResult r;
+  std::thread run([&] { r = teleop_run(out, test_domain(13), "4"); });
+  pid_t rec = -1;
+  for (int i = 0; i < 200 && rec < 0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    rec = recorder_of(out);
+  }
+  if (rec > 0) {
+    std::this_thread::sleep_for(std::chrono::seconds(3));
+    ::kill(rec, SIGKILL);
+  }
+  run.join();
+  ASSERT_GT(rec, 0) << "no teleop record for " << out << "\n" << r.output;
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("the recording stopped: teleop record was killed by signal 9"),
+            std::string::npos)
+      << r.output;
+  EXPECT_TRUE(fs::exists(out / "summary.json")) << r.output;
+  const teleop::mcap::ReadResult cut =
+      teleop::mcap::read_mcap_file((out / "run.mcap").string(), {});
+  EXPECT_FALSE(cut.ok());  // no summary: cut by the kill
+  EXPECT_GT(cut.messages, 100u) << cut.error;
 }
 
 }  // namespace
