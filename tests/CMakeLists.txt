@@ -109,6 +109,10 @@ teleop_test(unit/runtime/test_runtime_alloc LIBS teleop::runtime)
 teleop_test(unit/runtime/test_recorder LIBS teleop::runtime)
 # The MCAP writer and reader (issue 25; docs/recording.md).
 teleop_test(unit/io/test_mcap LIBS teleop::io)
+# `teleop run`'s plan: the command lines of a run, without starting it (tools/run_plan.hpp).
+teleop_test(unit/tools/test_run_plan LIBS teleop_run_plan)
+# `teleop run --record`: DIR/run.mcap read back with the programs' counts (issue 25).
+teleop_test(system/test_run_record LIBS teleop::io PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)
 teleop_test(system/test_run_logs LIBS teleop::runtime PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)
 teleop_test(system/test_actuator_limits_run LIBS nlohmann_json::nlohmann_json
   PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)

@@ -189,7 +189,7 @@ class ChannelCsv {
   }
   bool ok() const { return static_cast<bool>(csv_); }
   const std::string& path() const { return path_; }
-  // One row per pair and direction at run time t (docs/channel.md, "channel.csv").
+  // One row per pair and direction at run time t (docs/channel.md, "Outputs").
   void write(double t, const std::vector<transport::ChannelStatsReport>& reports) {
     char line[256];
     for (const auto& r : reports) {
