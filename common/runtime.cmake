@@ -4,3 +4,13 @@
 # teleop-channel. Its headers include no DDS header.
 teleop_layer(runtime AREAS runtime DEPS teleop::io teleop::transport teleop::security
   PUBLIC_LIBS CLI11::CLI11 Threads::Threads)
+# teleop view's Foxglove WebSocket server (runtime/foxglove_server.cpp): websocketpp over
+# standalone asio, both header-only (Debian's libwebsocketpp-dev, libasio-dev).
+find_path(TELEOP_WEBSOCKETPP_INCLUDE websocketpp/server.hpp)
+find_path(TELEOP_ASIO_INCLUDE asio.hpp)
+if(NOT TELEOP_WEBSOCKETPP_INCLUDE OR NOT TELEOP_ASIO_INCLUDE)
+  message(FATAL_ERROR "websocketpp or asio not found: install libwebsocketpp-dev libasio-dev "
+                      "(scripts/lib.sh installs them)")
+endif()
+target_include_directories(teleop_runtime SYSTEM PRIVATE ${TELEOP_WEBSOCKETPP_INCLUDE}
+  ${TELEOP_ASIO_INCLUDE})

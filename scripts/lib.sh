@@ -20,6 +20,7 @@ TELEOP_PACKAGES=(
   docker-compose  # tests/test_deploy.cpp validates deploy/docker-compose.yml with it
   liborocos-kdl-dev libkdl-parser-dev liburdfdom-dev  # spatial arms from URDF (docs/models.md §8)
   libtinyxml2-dev  # the URDF's structure checked before urdfdom reads it (docs/models.md §8)
+  libwebsocketpp-dev libasio-dev  # teleop view's Foxglove WebSocket server (docs/view.md)
 )
 
 # Fast DDS, the second transport (docs/transport.md; TELEOP_WITH_FASTDDS): the library, the

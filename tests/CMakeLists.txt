@@ -89,6 +89,8 @@ teleop_test(test_channel_core LIBS teleop::runtime)
 teleop_test(test_peer_protocol LIBS teleop::runtime)
 teleop_test(test_runtime_alloc LIBS teleop::runtime)
 teleop_test(test_recorder LIBS teleop::runtime)
+# teleop view's Foxglove protocol pieces (docs/view.md).
+teleop_test(test_foxglove LIBS teleop::runtime)
 # The MCAP writer and reader (issue 25; docs/recording.md).
 teleop_test(test_mcap LIBS teleop::io)
 teleop_test(test_run_logs LIBS teleop::runtime PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)

@@ -19,3 +19,8 @@ if(TELEOP_WITH_FASTDDS)
     SKIP_RETURN_CODE 77 TIMEOUT 240 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains
     LABELS "realtime;dds")
 endif()
+# `teleop view` checked by @foxglove/ws-protocol's client during a short run (docs/view.md).
+add_test(NAME view_clients COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/view_clients.sh
+  ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${TELEOP_JS_DIR}/node_modules)
+set_tests_properties(view_clients PROPERTIES FIXTURES_REQUIRED teleop_npm SKIP_RETURN_CODE 77
+  TIMEOUT 240 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains LABELS "realtime;dds")

@@ -58,4 +58,18 @@ void print_cut_table(const std::vector<std::pair<std::string, sim::CutMetrics>>&
               s.cut ? s.cut->force_threshold : 0.0, rows.front().second.length);
 }
 
+void add_join_options(CLI::App& app, JoinOptions& o, const std::string& verb) {
+  app.add_option("--domain", o.domain, "DDS domain id of the deployment")
+      ->check(CLI::Range(0, 232));
+  app.add_option("--transport", o.transport, "cyclonedds or fastdds")
+      ->check(CLI::IsMember({"cyclonedds", "fastdds"}));
+  app.add_option("--security", o.security, "DDS Security: the PKI directory (docs/security.md)");
+  app.add_option("--identity", o.identity, "with --security: the identity to join as");
+  app.add_option("--pair", o.pairs,
+                 "a pair whose state topics to " + verb + " (repeatable; default 0)");
+  app.add_option("--duration", o.duration,
+                 "seconds to " + verb + " (default: until SIGINT/SIGTERM)")
+      ->check(CLI::NonNegativeNumber);
+}
+
 }  // namespace teleop::tools

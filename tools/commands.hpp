@@ -23,8 +23,21 @@ Action add_merge_command(CLI::App& app);
 Action add_pki_command(CLI::App& app);
 Action add_sweep_command(CLI::App& app);
 Action add_record_command(CLI::App& app);
+Action add_view_command(CLI::App& app);
 
 // Shared by the subcommands (command_support.cpp).
+/// How `teleop record` and `teleop view` join a running deployment.
+struct JoinOptions {
+  int domain = -1;
+  std::string transport = "cyclonedds";
+  std::string security;
+  std::string identity = "recorder";
+  std::vector<std::uint32_t> pairs;
+  double duration = 0.0;  // s; 0 = until SIGINT/SIGTERM
+};
+/// --domain, --transport, --security, --identity, --pair, --duration; `verb` says what is done
+/// with the topics ("record", "serve").
+void add_join_options(CLI::App& app, JoinOptions& o, const std::string& verb);
 /// --plugin PATH, repeatable: libraries that add controller and delay types.
 void add_plugin_option(CLI::App& app, std::vector<std::string>& plugins);
 /// Loads the plugins into config::Registry::global(); prints "<command>: --plugin: reason"

@@ -22,13 +22,7 @@ namespace {
 namespace fs = std::filesystem;
 constexpr const char* kCmd = "teleop record";
 
-struct RecordOptions {
-  int domain = -1;
-  std::string transport = "cyclonedds";
-  std::string security;
-  std::string identity = "recorder";
-  std::vector<std::uint32_t> pairs;
-  double duration = 0.0;  // s; 0 = until SIGINT/SIGTERM
+struct RecordOptions : JoinOptions {
   std::string out;
   int chunk_ms = 500;
   std::size_t queue = 16384;
@@ -159,15 +153,7 @@ int run_record(RecordOptions o) {
 
 Action add_record_command(CLI::App& app) {
   auto o = std::make_shared<RecordOptions>();
-  app.add_option("--domain", o->domain, "DDS domain id of the deployment")
-      ->check(CLI::Range(0, 232));
-  app.add_option("--transport", o->transport, "cyclonedds or fastdds")
-      ->check(CLI::IsMember({"cyclonedds", "fastdds"}));
-  app.add_option("--security", o->security, "DDS Security: the PKI directory (docs/security.md)");
-  app.add_option("--identity", o->identity, "with --security: the identity to join as");
-  app.add_option("--pair", o->pairs, "a pair whose state topics to record (repeatable; default 0)");
-  app.add_option("--duration", o->duration, "seconds to record (default: until SIGINT/SIGTERM)")
-      ->check(CLI::NonNegativeNumber);
+  add_join_options(app, *o, "record");
   app.add_option("--out", o->out, "the MCAP file to write");
   app.add_option("--chunk-ms", o->chunk_ms, "close a chunk (write it to disk) every so many ms")
       ->check(CLI::Range(10, 60000));

@@ -37,6 +37,8 @@ int main(int argc, char** argv) {
       teleop::tools::add_pki_command);
   add("record", "record a running deployment's topics to an MCAP file (docs/recording.md)",
       teleop::tools::add_record_command);
+  add("view", "serve a running deployment live to Foxglove over WebSocket (docs/view.md)",
+      teleop::tools::add_view_command);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

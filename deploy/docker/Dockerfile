@@ -25,7 +25,7 @@ RUN apt-get update \
       libeigen3-dev nlohmann-json3-dev libcli11-dev \
       cyclonedds-dev cyclonedds-tools libssl-dev \
       liborocos-kdl-dev libkdl-parser-dev liburdfdom-dev libtinyxml2-dev \
-      libzstd-dev \
+      libzstd-dev libwebsocketpp-dev libasio-dev \
       libfastrtps-dev fastddsgen default-jre-headless \
  && rm -rf /var/lib/apt/lists/*
 

@@ -1,0 +1,83 @@
+#!/usr/bin/env bash
+# `teleop view` checked by a client nobody here wrote (docs/testing.md, "Live view"): two
+# servers on a domain of their own, one at the default 100 Hz, one at 1000 Hz with a 64 KiB
+# client buffer; a port in use is refused (exit 2 naming it); during a short `teleop run`,
+# tests/js/view_client.mjs (@foxglove/ws-protocol's FoxgloveClient) measures the decimated
+# rate and decodes every message, a client vanishes mid-run, and a client that never reads
+# sits on the second server. Then the run has exited 0, both servers exit 0 on SIGINT, and
+# the second one's drop counter rose while the stalled client's queue stayed within its bound.
+# VIEW_TEST_CLIENT_BUFFER=BYTES sets that bound (a huge one shows the RSS check failing).
+#   view_clients.sh BIN_DIR NODE_MODULES
+set -euo pipefail
+bin=$1
+modules=$2
+src=$(cd "$(dirname "$0")/.." && pwd)
+command -v node >/dev/null || { echo "view_clients: node not installed: skipped"; exit 77; }
+[ -d "$modules/@foxglove/ws-protocol" ] || { echo "view_clients: $modules lacks @foxglove/ws-protocol (npm ci)"; exit 1; }
+export CYCLONEDDS_URI="file://$src/config/dds/loopback.xml"
+export NODE_PATH=$modules
+tmp=$(mktemp -d)
+pids=()
+trap 'for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; rm -rf "$tmp"' EXIT
+domain=$((200 + $$ % 30))  # under the teleop_dds_domains lock: the DDS tests run one at a time
+fail() { echo "view_clients: FAILED: $*"; exit 1; }
+bound=${VIEW_TEST_CLIENT_BUFFER:-65536}  # the stalled server's --client-buffer
+
+# Starts `teleop view` on a free port (--port 0) and prints the port it reports.
+start_view() {
+  local log=$1
+  shift
+  "$bin/teleop" view --domain "$domain" --port 0 --stats-every 0.5 "$@" 2>"$log" &
+  pids+=($!)
+  for _ in $(seq 100); do
+    port=$(sed -n 's|.*at ws://127.0.0.1:\([0-9]*\) .*|\1|p' "$log")
+    [ -n "$port" ] && return 0
+    sleep 0.1
+  done
+  cat "$log"
+  fail "teleop view did not say where it serves"
+}
+
+start_view "$tmp/view1.log"
+port1=$port
+view1=${pids[-1]}
+start_view "$tmp/view2.log" --rate 1000 --client-buffer "$bound"
+port2=$port
+view2=${pids[-1]}
+echo "== servers on ports $port1 (100 Hz) and $port2 (1000 Hz, $bound-byte client buffer), domain $domain"
+
+echo "== a port in use"
+set +e
+"$bin/teleop" view --domain "$domain" --port "$port1" --duration 1 2>"$tmp/inuse.err"
+rc=$?
+set -e
+cat "$tmp/inuse.err"
+[ "$rc" = 2 ] || fail "--port $port1 in use exited $rc, expected 2"
+grep -q "127.0.0.1:$port1" "$tmp/inuse.err" || fail "the error does not name 127.0.0.1:$port1"
+
+echo "== a 9 s run with FoxgloveClient, a vanishing client and a stalled one"
+node "$src/tests/js/view_client.mjs" "ws://127.0.0.1:$port1" 100 "ws://127.0.0.1:$port2" \
+  "$view2" "$tmp/client.json" "$src/deploy/foxglove/teleop-layout.json" >"$tmp/client.log" 2>&1 &
+client=$!
+sleep 1  # subscribed before the programs start
+"$bin/teleop" run "$src/config/paper.json" --domain "$domain" --duration 9 --out "$tmp/run" \
+  >"$tmp/run.log" 2>&1 || { cat "$tmp/run.log"; fail "teleop run exited $? beside the view clients"; }
+client_rc=0
+wait "$client" || client_rc=$?
+cat "$tmp/client.log"
+[ "$client_rc" = 0 ] || fail "view_client.mjs (see above)"
+for v in "$view1" "$view2"; do kill -INT "$v"; done
+wait "$view1" || { cat "$tmp/view1.log"; fail "teleop view (100 Hz) exited $?"; }
+wait "$view2" || { cat "$tmp/view2.log"; fail "teleop view (stalled client) exited $?"; }
+tail -n 12 "$tmp/view1.log"
+tail -n 12 "$tmp/view2.log"
+
+echo "== the stalled client: drops counted and rising, its queue within $bound bytes"
+drops=$(sed -n 's/.*connections (.* refused), sent [0-9]*, dropped \([0-9]*\)$/\1/p' "$tmp/view2.log")
+first=$(echo "$drops" | awk '$1 > 0 {print; exit}')
+last=$(echo "$drops" | tail -n 1)
+[ -n "$first" ] && [ "$last" -gt "$first" ] || fail "drop counter did not rise: $(echo $drops)"
+peak=$(sed -n 's/.*client .* gone: .*dropped [1-9][0-9]*, peak queue \([0-9]*\) bytes$/\1/p' "$tmp/view2.log" | sort -n | tail -n 1)
+[ -n "$peak" ] && [ "$peak" -le "$bound" ] || fail "stalled client's peak queue ${peak:-?} bytes (bound $bound)"
+grep -q "received [1-9]" "$tmp/view1.log" || fail "view1 received nothing"
+echo "view_clients: passed (drops $first -> $last, peak queue $peak bytes)"
