@@ -7,8 +7,8 @@
 // reads, while the server's RSS is sampled.
 // The layout deploy/foxglove/teleop-layout.json is checked against the advertised channels:
 // each plotted path names a served topic and fields of its schema.
-//   node view_client.mjs URL RATE_HZ STALL_URL STALL_PID OUT.json LAYOUT.json
-// Exits 1 naming the first failed check; OUT.json gets the measured numbers.
+//   node view_client.mjs URL RATE_HZ STALL_URL STALL_PID RESULT_FILE LAYOUT_FILE
+// Exits 1 naming the failed checks; RESULT_FILE gets the measured numbers (JSON).
 import { createRequire } from "module";
 import fs from "fs";
 import net from "net";
