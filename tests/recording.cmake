@@ -24,3 +24,10 @@ add_test(NAME view_clients COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/view_clients.sh
   ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${TELEOP_JS_DIR}/node_modules)
 set_tests_properties(view_clients PROPERTIES FIXTURES_REQUIRED teleop_npm SKIP_RETURN_CODE 77
   TIMEOUT 240 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains LABELS "realtime;dds")
+if(TELEOP_WITH_FASTDDS)
+  add_test(NAME view_clients_fastdds COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/view_clients.sh
+    ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${TELEOP_JS_DIR}/node_modules fastdds)
+  set_tests_properties(view_clients_fastdds PROPERTIES FIXTURES_REQUIRED teleop_npm
+    SKIP_RETURN_CODE 77 TIMEOUT 240 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains
+    LABELS "realtime;dds")
+endif()

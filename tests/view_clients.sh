@@ -7,14 +7,16 @@
 # sits on the second server. Then the run has exited 0, both servers exit 0 on SIGINT, and
 # the second one's drop counter rose while the stalled client's queue stayed within its bound.
 # VIEW_TEST_CLIENT_BUFFER=BYTES sets that bound (a huge one shows the RSS check failing).
-#   view_clients.sh BIN_DIR NODE_MODULES
+#   view_clients.sh BIN_DIR NODE_MODULES [TRANSPORT]   (cyclonedds, the default, or fastdds)
 set -euo pipefail
 bin=$1
 modules=$2
+transport=${3:-cyclonedds}
 src=$(cd "$(dirname "$0")/.." && pwd)
 command -v node >/dev/null || { echo "view_clients: node not installed: skipped"; exit 77; }
 [ -d "$modules/@foxglove/ws-protocol" ] || { echo "view_clients: $modules lacks @foxglove/ws-protocol (npm ci)"; exit 1; }
 export CYCLONEDDS_URI="file://$src/config/dds/loopback.xml"
+export TELEOP_FASTDDS_PROFILES="$src/config/dds/fastdds-loopback.xml"
 export NODE_PATH=$modules
 tmp=$(mktemp -d)
 pids=()
@@ -27,7 +29,8 @@ bound=${VIEW_TEST_CLIENT_BUFFER:-65536}  # the stalled server's --client-buffer
 start_view() {
   local log=$1
   shift
-  "$bin/teleop" view --domain "$domain" --port 0 --stats-every 0.5 "$@" 2>"$log" &
+  "$bin/teleop" view --domain "$domain" --transport "$transport" --port 0 --stats-every 0.5 "$@" \
+    2>"$log" &
   pids+=($!)
   for _ in $(seq 100); do
     port=$(sed -n 's|.*at ws://127.0.0.1:\([0-9]*\) .*|\1|p' "$log")
@@ -44,7 +47,7 @@ view1=${pids[-1]}
 start_view "$tmp/view2.log" --rate 1000 --client-buffer "$bound"
 port2=$port
 view2=${pids[-1]}
-echo "== servers on ports $port1 (100 Hz) and $port2 (1000 Hz, $bound-byte client buffer), domain $domain"
+echo "== servers on ports $port1 (100 Hz) and $port2 (1000 Hz, $bound-byte client buffer), domain $domain over $transport"
 
 echo "== a port in use"
 set +e
@@ -60,7 +63,7 @@ node "$src/tests/js/view_client.mjs" "ws://127.0.0.1:$port1" 100 "ws://127.0.0.1
   "$view2" "$tmp/client.json" "$src/deploy/foxglove/teleop-layout.json" >"$tmp/client.log" 2>&1 &
 client=$!
 sleep 1  # subscribed before the programs start
-"$bin/teleop" run "$src/config/paper.json" --domain "$domain" --duration 9 --out "$tmp/run" \
+"$bin/teleop" run "$src/config/paper.json" --domain "$domain" --duration 9 --transport "$transport" --out "$tmp/run" \
   >"$tmp/run.log" 2>&1 || { cat "$tmp/run.log"; fail "teleop run exited $? beside the view clients"; }
 client_rc=0
 wait "$client" || client_rc=$?
