@@ -73,6 +73,19 @@ function rawSubscriber(wsUrl, nChannels) {
   });
 }
 
+// A WebSocket that does not ask for foxglove.websocket.v1: the server refuses the upgrade.
+function withoutSubprotocol() {
+  return new Promise((resolve) => {
+    const ws = new WebSocket(url);
+    ws.on("unexpected-response", (req, res) => resolve(res.statusCode));
+    ws.on("open", () => {
+      ws.close();
+      resolve("accepted");
+    });
+    ws.on("error", () => resolve("error"));
+  });
+}
+
 function rssKiB(pid) {
   const m = /VmRSS:\s+(\d+) kB/.exec(fs.readFileSync(`/proc/${pid}/status`, "utf8"));
   return m ? Number(m[1]) : NaN;
@@ -164,6 +177,8 @@ async function main() {
   const stall = await rawSubscriber(stallUrl, state.channels.length);
   const subs = new Map(); // subscription id → channel id
   for (const c of state.channels) subs.set(state.client.subscribe(c.id), c.id);
+  state.client.subscribe(999); // no such channel: a warning, and nothing else changes
+  const refusal = await withoutSubprotocol();
 
   const counts = new Map(); // "topic|sender" → messages in the window
   let first = 0, windowStart = Infinity, windowEnd = Infinity, decodeErrors = 0, badValues = 0;
@@ -221,7 +236,8 @@ async function main() {
   const othersGoOn = (arrivals.get("/teleop-pair-0/teleop/leader/state") ?? 0) > cut;
   stall.destroy();
   state.client.close();
-  finish({ counts, decodeErrors, badValues, stampsBack, stampsOff, rss, afterUnsub, othersGoOn });
+  const warned = state.statuses.some((x) => x.level === 1 && x.message.includes("no channel 999"));
+  finish({ counts, decodeErrors, badValues, stampsBack, stampsOff, rss, afterUnsub, othersGoOn, refusal, warned });
 }
 
 function finish(r) {
@@ -244,6 +260,8 @@ function finish(r) {
     check(r.badValues === 0, `${r.badValues} decoded messages with values out of place`);
     check(r.stampsBack === 0 && r.stampsOff === 0, `receive times: ${r.stampsBack} backwards, ${r.stampsOff} off the clock`);
     check(!r.afterUnsub, "messages after unsubscribe");
+    check(r.refusal === 400, `a client without the subprotocol: ${r.refusal}, expected HTTP 400`);
+    check(r.warned, "no status warning for a subscription to channel 999");
     check(r.othersGoOn, "the other channels stopped after one unsubscribe");
     const growth = Math.max(...r.rss) - r.rss[0];
     // At 1000 Hz the stalled client is owed ~0.6 MB/s: unbounded, the server grows by megabytes.
