@@ -107,6 +107,8 @@ teleop_test(unit/runtime/test_channel_core LIBS teleop::runtime)
 teleop_test(unit/runtime/test_peer_protocol LIBS teleop::runtime)
 teleop_test(unit/runtime/test_runtime_alloc LIBS teleop::runtime)
 teleop_test(unit/runtime/test_recorder LIBS teleop::runtime)
+# teleop view's Foxglove protocol pieces (docs/view.md).
+teleop_test(unit/runtime/test_foxglove LIBS teleop::runtime)
 # The MCAP writer and reader (issue 25; docs/recording.md).
 teleop_test(unit/io/test_mcap LIBS teleop::io)
 # `teleop run`'s plan: the command lines of a run, without starting it (tools/run_plan.hpp).
