@@ -88,6 +88,7 @@ teleop_test(test_threads LIBS teleop::runtime)
 teleop_test(test_channel_core LIBS teleop::runtime)
 teleop_test(test_peer_protocol LIBS teleop::runtime)
 teleop_test(test_runtime_alloc LIBS teleop::runtime)
+teleop_test(test_endpoint_loop LIBS teleop::runtime)
 teleop_test(test_recorder LIBS teleop::runtime)
 # The MCAP writer and reader (issue 25; docs/recording.md).
 teleop_test(test_mcap LIBS teleop::io)

@@ -5,7 +5,7 @@
 // teleop/<role>/state/delayed), and every call of the global operator new in the whole
 // process is counted while both loops are running. The in-memory bus itself allocates
 // nothing after set-up, so any count is the loop's, the log writer's or the status
-// thread's.
+// thread's. TickAllocatesNothing counts the same over EndpointLoop::tick() called directly.
 
 #include <gtest/gtest.h>
 
@@ -13,9 +13,6 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
-#include <list>
-#include <map>
-#include <mutex>
 #include <nlohmann/json.hpp>
 #include <ostream>
 #include <string>
@@ -23,11 +20,14 @@
 #include <vector>
 
 #include "alloc_counter.hpp"
+#include "memory_bus.hpp"
 #include "teleop/config/scenario.hpp"
+#include "teleop/runtime/endpoint_loop.hpp"
 #include "teleop/runtime/endpoint_runner.hpp"
 #include "teleop/runtime/program.hpp"
 #include "teleop/runtime/run_logs.hpp"
 #include "test_support.hpp"
+#include "ticked_endpoint.hpp"
 
 namespace {
 
@@ -35,89 +35,7 @@ using namespace teleop;
 using teleop::testing::g_allocations;
 using teleop::testing::g_counting;
 
-struct Topic {
-  std::mutex mu;                                // set-up only: registration, never taken by publish
-  std::list<transport::StateHandler> handlers;  // stable addresses
-  std::atomic<int> readers{0}, writers{0};
-};
-
-class MemoryBus final : public transport::Bus {
- public:
-  class Writer final : public transport::StateWriter {
-   public:
-    Writer(Topic& own, Topic& target, bool refuse) : own_(own), target_(target), refuse_(refuse) {
-      ++own_.writers;
-    }
-    bool publish(const transport::WireState& s) noexcept override {
-      if (refuse_) return false;  // as a middleware that refuses the sample
-      transport::WireState rx = s;
-      rx.t_receive_ns = runtime::realtime_ns();
-      const int n = target_.readers.load();
-      int i = 0;
-      for (auto it = target_.handlers.begin(); i < n; ++it, ++i) (*it)(rx);
-      return true;
-    }
-    int matched() const override { return target_.readers.load(); }
-
-   private:
-    Topic& own_;
-    Topic& target_;
-    bool refuse_;
-  };
-  class Reader final : public transport::Subscription {
-   public:
-    explicit Reader(Topic& source) : source_(source) {}
-    int matched() const override { return source_.writers.load(); }
-
-   private:
-    Topic& source_;
-  };
-  struct NullStatus final : transport::StatusWriter {
-    bool publish(const transport::StatusReport&) noexcept override { return true; }
-  };
-  struct NullStats final : transport::StatsWriter {
-    bool publish(const transport::ChannelStatsReport&) noexcept override { return true; }
-  };
-
-  // One pair only here: the partition is ignored.
-  std::unique_ptr<transport::StateWriter> state_writer(const std::string& topic,
-                                                       const std::string&) override {
-    return std::make_unique<Writer>(get(topic), get(topic + "/delayed"), topic == refused_topic);
-  }
-  std::unique_ptr<transport::Subscription> state_reader(const std::string& topic,
-                                                        const std::string&,
-                                                        transport::StateHandler h) override {
-    Topic& t = get(topic);
-    {
-      std::lock_guard<std::mutex> lock(t.mu);
-      t.handlers.push_back(std::move(h));
-    }
-    ++t.readers;
-    const std::string source = topic.substr(0, topic.size() - std::string("/delayed").size());
-    return std::make_unique<Reader>(get(source));
-  }
-  std::unique_ptr<transport::StatusWriter> status_writer() override {
-    return std::make_unique<NullStatus>();
-  }
-  std::unique_ptr<transport::Subscription> status_reader(transport::StatusHandler) override {
-    return nullptr;
-  }
-  std::unique_ptr<transport::StatsWriter> stats_writer() override {
-    return std::make_unique<NullStats>();
-  }
-  std::unique_ptr<transport::Subscription> stats_reader(transport::StatsHandler) override {
-    return nullptr;
-  }
-  std::string refused_topic;  // writers created on this topic refuse every sample
-
- private:
-  Topic& get(const std::string& name) {
-    std::lock_guard<std::mutex> lock(mu_);
-    return topics_[name];
-  }
-  std::mutex mu_;
-  std::map<std::string, Topic> topics_;
-};
+using teleop::testing::MemoryBus;
 
 // Options of an in-process endpoint for these tests: no real-time set-up, quiet.
 runtime::EndpointRunOptions test_options(const std::string& out_dir, double start_in_s,
@@ -161,8 +79,7 @@ struct PairRun {
 // DDS endpoints matched"); its peer, if it got to run, heard nothing and exits 1 too. Only
 // that case is retried; any other failure is reported.
 bool set_up_too_late(const PairRun& run, const std::filesystem::path& dir) {
-  const bool leader_never_ran =
-      run.rc_leader == 1 && !std::filesystem::exists(dir / "leader.json");
+  const bool leader_never_ran = run.rc_leader == 1 && !std::filesystem::exists(dir / "leader.json");
   const bool follower_never_ran =
       run.rc_follower == 1 && !std::filesystem::exists(dir / "follower.json");
   return leader_never_ran || follower_never_ran;
@@ -180,13 +97,17 @@ void PrintTo(const AllocCase& c, std::ostream* os) { *os << c.name; }
 
 class RuntimeAlloc : public ::testing::TestWithParam<AllocCase> {};
 
-TEST_P(RuntimeAlloc, SteadyStateLoopsAllocateNothing) {
-  std::vector<std::string> sets{std::string("controller.type=") + GetParam().controller,
+// The case's scenario, with 20 ms of constant delay each way (the in-memory bus adds none).
+config::Scenario alloc_scenario(const AllocCase& c) {
+  std::vector<std::string> sets{std::string("controller.type=") + c.controller,
                                 R"(delay.forward={"type":"constant","value":0.02})",
                                 R"(delay.backward={"type":"constant","value":0.02})"};
-  sets.insert(sets.end(), GetParam().sets.begin(), GetParam().sets.end());
-  config::Scenario s =
-      config::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/config/" + GetParam().config, sets);
+  sets.insert(sets.end(), c.sets.begin(), c.sets.end());
+  return config::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/config/" + c.config, sets);
+}
+
+TEST_P(RuntimeAlloc, SteadyStateLoopsAllocateNothing) {
+  const config::Scenario s = alloc_scenario(GetParam());
   // Count from run time 0.15 s to 0.45 s: both loops are running, samples flow (the
   // in-memory channel has no delay), the log writer writes, the status thread reports.
   // The count proves something only if both loops had started before 0.15 s (their first
@@ -246,6 +167,57 @@ TEST_P(RuntimeAlloc, SteadyStateLoopsAllocateNothing) {
     return;
   }
   FAIL() << "the loops never started before the counting window in 4 attempts";
+}
+
+// Until the log's writer thread wrote its first row (at most 10 s).
+void wait_until_writing(const runtime::CsvLogWriter& log) {
+  for (int i = 0; i < 10'000 && log.rows_written() == 0; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  ASSERT_GT(log.rows_written(), 0u) << "the log writer never wrote";
+}
+
+// The same for EndpointLoop::tick() itself, without threads or clocks in the way: a leader
+// and a follower ticked in turn on this thread (each tick at its own deadline) over the
+// in-memory bus. Every allocation of the process is counted from run time 0.15 s to 0.45 s,
+// the CSV writer threads' included; the ticks are the same whatever the machine's load.
+TEST_P(RuntimeAlloc, TickAllocatesNothing) {
+  const config::Scenario s = alloc_scenario(GetParam());
+  teleop::testing::TempDir dir;
+  auto bus = std::make_shared<MemoryBus>();
+  const teleop::testing::SharedOrigin origin;
+  teleop::testing::TickedEndpoint leader(s, control::Role::kLeader, dir.path().string(), bus,
+                                         origin.origin, 0.6);
+  teleop::testing::TickedEndpoint follower(s, control::Role::kFollower, dir.path().string(), bus,
+                                           origin.origin, 0.6);
+  const long begin = std::lround(0.15 / s.control_period);
+  const long end = std::lround(0.45 / s.control_period);
+  long touching = 0;
+  bool ran = true;
+  for (long k = 0; k < end && ran; ++k) {
+    if (k == begin) {
+      // The CSV writer threads' own set-up (their row buffer) is not the ticks': as in a
+      // real run, they are running by now.
+      wait_until_writing(*leader.parts.log);
+      wait_until_writing(*follower.parts.log);
+      g_allocations = 0;
+      g_counting = true;
+    }
+    ran = leader.tick() && follower.tick();
+    if (k >= begin && follower.parts.plant->true_force() > 0.0) ++touching;
+  }
+  g_counting = false;
+  ASSERT_TRUE(ran) << "a loop ended before run time 0.45 s";
+  EXPECT_EQ(g_allocations.load(), 0) << "allocations in the ticks";
+  // The ticks really exchanged samples and stayed engaged (else the count proves little).
+  const runtime::PeerProtocol& fp = follower.parts.protocol;
+  EXPECT_EQ(fp.accepted(), static_cast<std::uint64_t>(end));
+  EXPECT_EQ(fp.safe_hold_entries(), 0u);
+  EXPECT_EQ(fp.mode(), transport::kWireEngaged);
+  if (GetParam().in_contact) {
+    // The contact path ran in the window: ticks with F_e > 0 and ticks without.
+    EXPECT_GT(touching, 50) << "the tool hardly touched the plate in the counted window";
+    EXPECT_LT(touching, end - begin) << "the tool never left the plate: no transition counted";
+  }
 }
 
 // The paper's 2-link arm, and the Franka Panda of the cutting experiment through KDL

@@ -76,6 +76,19 @@ const char* hold_reason_name(HoldReason r) noexcept {
   return "?";
 }
 
+const char* fault_name(std::uint8_t f) noexcept {
+  switch (f) {
+    case kFaultDuplicatePeer:
+      return "duplicate_peer";
+    case kFaultNoPeer:
+      return "no_peer";
+    case kFaultCredentialsExpired:
+      return "credentials_expired";
+    default:
+      return "none";
+  }
+}
+
 PeerProtocol::PeerProtocol(const PeerProtocolConfig& c)
     : c_(c),
       window_ns_(to_ns(c.max_delay + c.max_clock_offset)),

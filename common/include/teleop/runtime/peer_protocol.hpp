@@ -74,6 +74,9 @@ enum WireFault : std::uint8_t {
   kFaultNoPeer = 2,
   kFaultCredentialsExpired = 3,  // set by the endpoint (the protocol knows no credentials)
 };
+/// "none", "duplicate_peer", "no_peer", "credentials_expired" (a value of no fault: "none"):
+/// the names of the faults in status lines and <role>.json "fault".
+const char* fault_name(std::uint8_t f) noexcept;
 
 struct PeerProtocolConfig {
   std::uint32_t pair = 0;

@@ -1,0 +1,121 @@
+#include "teleop/runtime/endpoint_parts.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include "teleop/transport/transport.hpp"
+
+namespace teleop::runtime {
+namespace {
+
+using control::Role;
+
+PeerProtocolConfig protocol_config(const config::Scenario& s, const EndpointRunOptions& o,
+                                   double max_delay) {
+  const config::RuntimeSpec& rt = s.runtime;
+  const Eigen::VectorXd& remote_q0 = o.role == Role::kLeader ? s.follower.q0 : s.leader.q0;
+  PeerProtocolConfig c;
+  c.pair = o.pair;
+  c.remote_role = o.role == Role::kLeader ? transport::kWireFollower : transport::kWireLeader;
+  c.dof = s.dof();
+  c.period = s.control_period;
+  c.joint_limit = rt.joint_limit;
+  c.velocity_limit = rt.velocity_limit;
+  c.position_step_limit = rt.position_step_limit;
+  c.force_limit = rt.force_limit;
+  c.max_delay = max_delay;
+  c.max_clock_offset = rt.max_clock_offset;
+  c.clock_sync = rt.clock_sync;
+  c.watchdog_timeout = rt.watchdog_timeout;
+  c.rearm_time = rt.rearm_time;
+  c.rearm_ramp = rt.rearm_ramp;
+  c.t0_realtime_ns = o.start_at_ns;
+  for (int i = 0; i < c.dof; ++i) c.initial_q[static_cast<std::size_t>(i)] = remote_q0[i];
+  return c;
+}
+
+// The remote side's configured initial state, as the batch simulator's sample 0: q0 at rest
+// and, from the follower, the force its sensor reads there (system.md): the remote endpoint
+// built once and measured at t = 0.
+RemoteView initial_remote_view(const config::Scenario& s, Role role) {
+  RemoteView remote(s.dof(), s.runtime.clock_sync, s.controller.eta_cutoff_hz);
+  const Role remote_role = role == Role::kLeader ? Role::kFollower : Role::kLeader;
+  config::make_endpoint(s, remote_role, s.controller_type)->measure(0, 0.0, remote.sample);
+  return remote;
+}
+
+std::unique_ptr<sim::EnergyMonitor> energy_monitor(const config::Scenario& s,
+                                                   const sim::Endpoint& follower) {
+  if (follower.role() != Role::kFollower) return nullptr;
+  return std::make_unique<sim::EnergyMonitor>(config::make_robot(s.leader.robot),
+                                              *follower.environment());
+}
+
+}  // namespace
+
+RemoteView::RemoteView(int n, bool clock_sync, double cutoff_hz)
+    : clock_sync(clock_sync), estimator(cutoff_hz) {
+  sample.resize(n);
+}
+
+void RemoteView::take(const transport::WireState& s, double t) noexcept {
+  const int n = static_cast<int>(sample.q.size());
+  sample.seq = static_cast<long>(s.seq);
+  sample.t = static_cast<double>(s.t_send_ns - real_t0) * 1e-9;
+  sample.q = Eigen::Map<const Eigen::VectorXd>(s.q.data(), n);
+  sample.qd = Eigen::Map<const Eigen::VectorXd>(s.qd.data(), n);
+  sample.force = s.n_force > 0 ? s.force[0] : 0.0;
+  echo_seq = s.seq;
+  echo_t_send = s.t_send_ns;
+  echo_t_receive = s.t_receive_ns;
+  const double d_one_way = static_cast<double>(s.t_receive_ns - s.t_send_ns) * 1e-9;
+  one_way.add(d_one_way * 1e6);
+  double d_rtt = std::numeric_limits<double>::quiet_NaN();
+  if (s.echo_seq >= 0 && s.echo_t_send_ns > 0) {
+    d_rtt = 0.5 * static_cast<double>(s.t_receive_ns - s.echo_t_send_ns - s.echo_hold_ns) * 1e-9;
+    rtt_half.add(d_rtt * 1e6);
+  }
+  const double d = clock_sync ? d_one_way : d_rtt;
+  if (std::isfinite(d)) {
+    measured_delay = d;
+    estimator.update(t, d);
+  }
+}
+
+std::vector<std::string> side_columns(Role role, int n) {
+  std::vector<std::string> c{"t"};
+  auto group = [&](const char* name) {
+    for (int i = 1; i <= n; ++i) c.push_back(std::string(name) + "_" + std::to_string(i));
+  };
+  if (role == Role::kLeader) {
+    for (const char* g : {"ql", "dql", "qf_rx", "taul", "xil"}) group(g);
+    for (const char* x : {"fe_rx", "d_bwd"}) c.emplace_back(x);
+  } else {
+    for (const char* g : {"qf", "dqf", "ql_rx", "tauf", "xif"}) group(g);
+    for (const char* x : {"fe", "fe_meas", "d_fwd", "e_follower", "e_leader"}) c.emplace_back(x);
+  }
+  for (const char* x : {"mode", "coupling", "rx_seq", "wake_late_us"}) c.emplace_back(x);
+  return c;
+}
+
+EndpointParts::EndpointParts(const config::Scenario& s, const EndpointRunOptions& o,
+                             const std::shared_ptr<transport::Bus>& bus)
+    : role(o.role),
+      role_name(o.role == Role::kLeader ? "leader" : "follower"),
+      program(std::string("teleop-") + role_name),
+      out_topic(o.role == Role::kLeader ? transport::kLeaderStateTopic
+                                        : transport::kFollowerStateTopic),
+      in_topic(o.role == Role::kLeader ? transport::kFollowerDelayedTopic
+                                       : transport::kLeaderDelayedTopic),
+      csv_path(o.out_dir + "/" + role_name + ".csv"),
+      json_path(o.out_dir + "/" + role_name + ".json"),
+      plant(config::make_endpoint(s, o.role, s.controller_type)),
+      energy(energy_monitor(s, *plant)),
+      remote_profile(config::make_delay(o.role == Role::kLeader ? s.backward : s.forward)),
+      protocol(protocol_config(s, o, remote_profile->upper_bound())),
+      remote(initial_remote_view(s, o.role)),
+      link(transport::make_state_link(bus, out_topic, in_topic, o.pair)),
+      status_out(bus->status_writer()),
+      log(std::make_unique<CsvLogWriter>(csv_path, side_columns(o.role, s.dof()))) {}
+
+}  // namespace teleop::runtime

@@ -1,0 +1,170 @@
+#include "endpoint_summary.hpp"
+
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "teleop/io/summary.hpp"
+#include "teleop/runtime/program.hpp"
+#include "teleop/runtime/program_bus.hpp"
+#include "teleop/transport/transport_factory.hpp"
+#include "teleop/util/exit_codes.hpp"
+
+namespace teleop::runtime {
+namespace {
+
+using control::Role;
+
+nlohmann::json percentiles_us(const LatencyHistogram& h, bool p999) {
+  nlohmann::json j{{"p50", h.percentile(0.5)}, {"p99", h.percentile(0.99)}};
+  if (p999) j["p999"] = h.percentile(0.999);
+  j["max"] = h.max();
+  j["count"] = h.count();
+  return j;
+}
+
+// Delays in seconds from a histogram in µs.
+nlohmann::json delay_stats_s(const LatencyHistogram& h) {
+  if (h.count() == 0) return nlohmann::json{{"count", 0}};
+  return {{"p1", h.percentile(0.01) * 1e-6},
+          {"p50", h.percentile(0.5) * 1e-6},
+          {"p99", h.percentile(0.99) * 1e-6},
+          {"max", h.max() * 1e-6},
+          {"count", h.count()}};
+}
+
+// What the receive side saw: the protocol's counters by reason and the transport's drops
+// before any check.
+nlohmann::json receive_side_json(const PeerProtocol& protocol, const transport::StateLink& link) {
+  nlohmann::json rej{{"total", protocol.rejected()}};
+  for (int r = 0; r < static_cast<int>(RejectReason::kCount); ++r)
+    rej[reject_reason_name(static_cast<RejectReason>(r))] =
+        protocol.count(static_cast<RejectReason>(r));
+  rej["mailbox_overflow"] = link.overflowed();
+  // Dropped by the transport before any check (a sequence over its IDL bound, Fast DDS only).
+  rej["over_bound"] = link.malformed();
+  // Dropped by the transport for a key of another pair, or at its resource limits (issue 22).
+  rej["foreign_key"] = link.foreign_keys();
+  rej["resource_limits"] = link.over_limits();
+  nlohmann::json holds = nlohmann::json::object();
+  for (int r = 0; r < static_cast<int>(HoldReason::kCount); ++r)
+    holds[hold_reason_name(static_cast<HoldReason>(r))] =
+        protocol.holds(static_cast<HoldReason>(r));
+  return {{"rejected", rej},
+          {"accepted", protocol.accepted()},
+          {"lost", protocol.lost()},
+          {"safe_hold_entries", protocol.safe_hold_entries()},
+          {"safe_hold", holds},
+          {"sessions", protocol.sessions()},
+          {"resyncs", protocol.resyncs()},
+          {"duplicate_peer_episodes", protocol.duplicate_episodes()},
+          {"peer_heard", protocol.peer_heard()},
+          {"peer_stopped", protocol.peer_stopped()},
+          {"samples_received", link.received()},
+          {"mode_at_end", transport::wire_mode_name(protocol.mode())}};
+}
+
+// A duplicate peer outlives its episode: it is the run's fault even if it ended.
+const char* run_fault(const EndpointParts& parts, const EndpointLoop& loop) {
+  return parts.protocol.duplicate_episodes() > 0 ? "duplicate_peer" : fault_name(loop.fault());
+}
+
+// <role>.json (docs/runtime.md, "Files").
+nlohmann::json summary_json(const EndpointParts& parts, const EndpointLoop& loop,
+                            const config::Scenario& s, const EndpointRunOptions& o,
+                            const EndpointEnd& end) {
+  nlohmann::json j;
+  j["role"] = parts.role_name;
+  j["transport"] = o.transport;
+  j["transport_config"] = transport::transport_config(o.transport);
+  j["security"] = security_json(o.security_identity);
+  j["pair"] = o.pair;
+  j["session"] = std::to_string(loop.session());  // a string: JSON numbers lose 64-bit ids
+  j["controller"] = s.controller_type;
+  j["start_at_ns"] = loop.origin().real_t0;
+  j["first_tick"] = loop.origin().first_tick;
+  j["ticks"] = loop.ticks_run();
+  j["duration_s"] = loop.run_time();
+  j["interrupted"] = loop.interrupted();
+  j["diverged"] = loop.diverged();
+  j["clock_sync"] = s.runtime.clock_sync ? "synchronized" : "none";
+  j["period_jitter_us"] = percentiles_us(parts.wake_late, true);
+  j["tick_work_us"] = percentiles_us(parts.tick_work, true);
+  j["realtime"] = realtime_json(end.realtime);
+  j["overruns"] = loop.overruns();
+  j["publish_failures"] = loop.publish_failures();  // own samples the middleware refused
+  j["late_unpublished"] = loop.late_unpublished();  // ticks too late to be worth sending
+  j["report_failures"] = end.report_failures;       // status reports it refused
+  j.update(receive_side_json(parts.protocol, *parts.link));
+  // The ticks this side's actuator limits acted (docs/models.md §7).
+  j["saturation"] = io::saturation_json(parts.plant->saturation(), parts.role == Role::kLeader);
+  j["fault"] = run_fault(parts, loop);
+  j["measured_delay_s"] = {{"one_way", delay_stats_s(parts.remote.one_way)},
+                           {"round_trip_half", delay_stats_s(parts.remote.rtt_half)}};
+  j["log"] = {{"file", std::string(parts.role_name) + ".csv"},
+              {"rows", parts.log->rows_written()},
+              {"dropped_rows", parts.log->rows_dropped()}};
+  return j;
+}
+
+// The faults that fail the run, in plain words. True if there was none.
+bool report_faults(const EndpointParts& parts, const EndpointLoop& loop, const config::Scenario& s,
+                   const EndpointRunOptions& o) {
+  const std::string& program = parts.program;
+  const char* remote = parts.role == Role::kLeader ? "follower" : "leader";
+  const bool no_peer = loop.fault() == kFaultNoPeer;
+  const bool expired = loop.fault() == kFaultCredentialsExpired;
+  const bool duplicate = parts.protocol.duplicate_episodes() > 0;
+  if (loop.diverged())
+    std::cerr << program << ": the plant diverged at t = " << loop.run_time() << " s\n";
+  if (no_peer)
+    std::cerr << program << ": never heard from the " << remote << " (nothing on " << parts.in_topic
+              << " passed the checks); held since t = "
+              << parts.remote_profile->upper_bound() + s.runtime.watchdog_timeout << " s\n";
+  if (expired)
+    std::cerr << program << ": the " << remote
+              << " was lost when the DDS Security credentials expired (" << o.credentials_file
+              << ", t = " << loop.expired_at() << " s; last heard at t = " << loop.last_heard()
+              << " s): the plugins ended the matches; renew them (teleop pki renew) and start "
+                 "again\n";
+  if (duplicate)
+    std::cerr << program << ": a second " << remote << " is publishing for pair " << o.pair << " ("
+              << parts.protocol.duplicate_episodes()
+              << " episode(s); held in safe-hold while both were alive)\n";
+  return !loop.diverged() && !no_peer && !expired && !duplicate;
+}
+
+void print_done(const EndpointParts& parts, const EndpointLoop& loop) {
+  const PeerProtocol& protocol = parts.protocol;
+  std::fprintf(stderr,
+               "%s: %s after %ld ticks; jitter p99 %.1f us, overruns %llu, rejected %llu, "
+               "lost %llu, safe-holds %llu; wrote %s and %s\n",
+               parts.program.c_str(), loop.interrupted() ? "stopped" : "done", loop.ticks_run(),
+               parts.wake_late.percentile(0.99), static_cast<unsigned long long>(loop.overruns()),
+               static_cast<unsigned long long>(protocol.rejected()),
+               static_cast<unsigned long long>(protocol.lost()),
+               static_cast<unsigned long long>(protocol.safe_hold_entries()),
+               parts.csv_path.c_str(), parts.json_path.c_str());
+}
+
+}  // namespace
+
+int write_endpoint_summary(const EndpointParts& parts, const EndpointLoop& loop,
+                           const config::Scenario& s, const EndpointRunOptions& o,
+                           const EndpointEnd& end) {
+  std::ofstream out(parts.json_path);
+  out << summary_json(parts, loop, s, o, end).dump(2) << "\n";
+  out.close();
+  const std::string& program = parts.program;
+  if (!end.log_ok) std::cerr << program << ": " << parts.log->error() << "\n";
+  if (!out) std::cerr << program << ": cannot write " << parts.json_path << "\n";
+  if (parts.log->rows_dropped() > 0)
+    std::cerr << program << ": " << parts.log->rows_dropped()
+              << " log rows dropped (writer too slow)\n";
+  const bool no_fault = report_faults(parts, loop, s, o);
+  if (!o.quiet) print_done(parts, loop);
+  return end.log_ok && out && no_fault ? kExitOk : kExitFailure;
+}
+
+}  // namespace teleop::runtime
