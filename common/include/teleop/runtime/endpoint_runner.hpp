@@ -34,10 +34,12 @@ struct EndpointRunOptions {
   std::string credentials_file;
 };
 
-/// Runs one endpoint until the duration is over or *stop is set; writes the CSV (every
-/// tick, by a writer thread) and the JSON summary. Returns the process exit code:
-/// 0 done or stopped by a signal, 1 failed (plant diverged, log I/O, a fault: no peer, a
-/// duplicate peer, credentials expired), 3 no DDS peer to match.
+/// Runs one endpoint until the duration is over or *stop is set: builds its parts
+/// (EndpointParts), waits for the channel, runs the loop (EndpointLoop), writes the CSV
+/// (every tick, by a writer thread) and the JSON summary. Returns the process exit code:
+/// 0 done or stopped by a signal, 1 failed (a part that cannot be built, plant diverged,
+/// log I/O, a fault: no peer, a duplicate peer, credentials expired), 3 a DDS set-up
+/// failure or no DDS peer to match.
 int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
                  const std::shared_ptr<transport::Bus>& bus, const std::atomic<bool>& stop);
 
