@@ -57,7 +57,8 @@ class EndpointLoop {
   /// integrate), woken at `woke_ns` (CLOCK_MONOTONIC; deadline() for a caller with its own
   /// clock: no lateness). Returns true when the next tick follows, false when the run ends
   /// at this one: the last tick, the plant diverged, or stop was set (then the plant is not
-  /// integrated). Never allocates, locks or throws.
+  /// integrated). Never allocates, locks or throws (the middleware's own publish call aside:
+  /// docs/runtime.md, "One tick").
   bool tick(std::int64_t woke_ns) noexcept;
 
   /// The final sample with mode "stopped" that tells the remote side the run ended: the last
@@ -80,8 +81,6 @@ class EndpointLoop {
   std::uint64_t late_unpublished() const noexcept { return late_unpublished_; }
   bool diverged() const noexcept { return diverged_; }
   bool interrupted() const noexcept { return interrupted_; }
-  /// The own sample published last (or being built): seq, mode, q, q̇, τ, force, echo.
-  const transport::WireState& last_sent() const noexcept { return tx_; }
 
  private:
   void measure_plant(long k, double t) noexcept;     // 2: the local state at t_k
