@@ -106,6 +106,7 @@ teleop_test(unit/runtime/test_threads LIBS teleop::runtime)
 teleop_test(unit/runtime/test_channel_core LIBS teleop::runtime)
 teleop_test(unit/runtime/test_peer_protocol LIBS teleop::runtime)
 teleop_test(unit/runtime/test_runtime_alloc LIBS teleop::runtime)
+teleop_test(unit/runtime/test_endpoint_loop LIBS teleop::runtime)
 teleop_test(unit/runtime/test_recorder LIBS teleop::runtime)
 # teleop view's Foxglove protocol pieces (docs/view.md).
 teleop_test(unit/runtime/test_foxglove LIBS teleop::runtime)
