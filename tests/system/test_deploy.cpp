@@ -255,7 +255,9 @@ TEST_F(DockerCompose, EachServiceChoosesItsTransport) {
   };
   const std::string xml = read(fs::path(TELEOP_SOURCE_DIR) / "config" / "dds" / "fastdds-lan.xml");
   const std::string profile = read(kDeploy / "docker" / "fastdds-profile.sh");
-  EXPECT_NE(profile.find("config/dds/fastdds-lan.xml >/tmp/teleop-fastdds.xml"), std::string::npos)
+  // Filled by scripts/dds-profile, mounted beside it (the one way a profile is filled).
+  EXPECT_NE(profile.find("/etc/teleop/dds-profile config/dds/fastdds-lan.xml /tmp/teleop-fastdds.xml"),
+            std::string::npos)
       << profile;
   EXPECT_NE(profile.find("export TELEOP_FASTDDS_PROFILES=/tmp/teleop-fastdds.xml"),
             std::string::npos)
@@ -282,10 +284,12 @@ TEST_F(DockerCompose, EachServiceChoosesItsTransport) {
     EXPECT_NE(text.find("fastdds-profile.sh:/etc/teleop/fastdds-profile.sh:ro"),
               std::string::npos)
         << role << "\n" << text;
+    EXPECT_NE(text.find("scripts/dds-profile:/etc/teleop/dds-profile:ro"), std::string::npos)
+        << role << "\n" << text;
     // The Fast DDS profile's peer placeholder of this role is this service's fixed address.
     EXPECT_NE(xml.find(std::string("<address>") + placeholder + "</address>"), std::string::npos)
         << placeholder;
-    EXPECT_NE(profile.find(std::string("s/") + placeholder + "/$TELEOP_SUBNET" + suffix + "/"),
+    EXPECT_NE(profile.find(std::string("\"") + placeholder + "=$TELEOP_SUBNET" + suffix + "\""),
               std::string::npos)
         << placeholder << "\n" << profile;
     EXPECT_NE(text.find(std::string("ipv4_address: 172.28.0") + suffix + "\n"), std::string::npos)
