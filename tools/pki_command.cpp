@@ -139,13 +139,13 @@ Action add_pki_command(CLI::App& app) {
       "a new key, certificate and permissions for one identity (rotation; the CAs and "
       "the other machines' files stay)");
   renew->add_option("DIR", a->dir, "PKI directory (with ca/)")->required();
-  renew->add_option("IDENTITY", a->identity, "leader-N, follower-N, channel or monitor")
+  renew->add_option("IDENTITY", a->identity, "leader-N, follower-N, channel, monitor or recorder")
       ->required();
   renew->add_option("--days", a->days, "validity (default 365)")->check(CLI::Range(0.001, 36500.0));
   CLI::App* exp = app.add_subcommand(
       "export", "copy the files one machine needs (no other identity's key, no CA key)");
   exp->add_option("DIR", a->dir, "PKI directory")->required();
-  exp->add_option("IDENTITY", a->identity, "leader-N, follower-N, channel or monitor")->required();
+  exp->add_option("IDENTITY", a->identity, "leader-N, follower-N, channel, monitor or recorder")->required();
   exp->add_option("OUT", a->out, "output directory")->required();
   return [a, init, check, renew, exp]() {
     if (init->parsed()) return pki_init(*a);

@@ -32,19 +32,6 @@ struct RecordOptions : JoinOptions {
 std::atomic<bool> g_stop{false};
 extern "C" void on_record_signal(int) { g_stop.store(true); }
 
-/// Subscribe to each state topic of each pair and to status and stats: what --security's
-/// identity must be allowed (docs/recording.md, "With DDS Security").
-std::vector<security::TopicAccess> recorder_access(const std::vector<std::uint32_t>& pairs) {
-  std::vector<security::TopicAccess> v;
-  for (const std::uint32_t p : pairs)
-    for (const char* t : {transport::kLeaderStateTopic, transport::kFollowerStateTopic,
-                          transport::kLeaderDelayedTopic, transport::kFollowerDelayedTopic})
-      v.push_back({security::Access::kSubscribe, t, transport::pair_partition(p)});
-  v.push_back({security::Access::kSubscribe, transport::kStatusTopic, ""});
-  v.push_back({security::Access::kSubscribe, transport::kChannelStatsTopic, ""});
-  return v;
-}
-
 int run_check(const std::string& path) {
   const mcap::ReadResult r = mcap::read_mcap_file(path, {});
   for (const auto& [id, c] : r.channels) {
@@ -117,7 +104,7 @@ int run_record(RecordOptions o) {
   std::unique_ptr<transport::Bus> bus;
   try {
     bus = runtime::make_program_bus(kCmd, o.transport, o.security, o.domain, 64, o.identity,
-                                    recorder_access(o.pairs));
+                                    security::recorder_access(o.pairs));
   } catch (const std::exception& e) {
     std::cerr << kCmd << ": " << e.what() << "\n";
     return kExitDds;

@@ -26,10 +26,10 @@ TEST(Pki, InitThenCheckFindsNothingAndTheCliAgrees) {
   o.pairs = 2;
   const auto ids = sec::init_pki(dir, o);
   EXPECT_EQ(ids, (std::vector<std::string>{"leader-0", "follower-0", "leader-1", "follower-1",
-                                           "channel", "monitor"}));
+                                           "channel", "monitor", "recorder"}));
   std::vector<std::string> checked;
   EXPECT_EQ(sec::check_pki(dir, checked), std::vector<std::string>{});
-  EXPECT_EQ(checked.size(), 6u);
+  EXPECT_EQ(checked.size(), 7u);
   // The CA keys are kept apart from what a machine receives, and no key is world-readable.
   EXPECT_TRUE(fs::exists(fs::path(dir) / "ca" / "identity_ca.key.pem"));
   const auto perms = fs::status(fs::path(dir) / "leader-0.key.pem").permissions();
@@ -99,6 +99,14 @@ TEST(Pki, EachProgramIsGrantedExactlyWhatItUses) {
   EXPECT_EQ(xml.find('*'), std::string::npos);
   // The channel serves both pairs: four state topics per pair plus stats and status.
   EXPECT_EQ(sec::channel_access({0, 1}).size(), 10u);
+  // The recorder reads the four state topics of both pairs, status and stats, exactly, and
+  // may publish nothing: its permissions have no <publish> at all.
+  EXPECT_NO_THROW(sec::check_identity(sec::identity_files(dir, "recorder"), "recorder",
+                                      sec::recorder_access({0, 1}), exact));
+  EXPECT_EQ(sec::recorder_access({0, 1}).size(), 10u);
+  const std::string rec = teleop::testing::slurp(fs::path(dir) / "recorder.permissions.xml");
+  EXPECT_NE(rec.find("<subscribe>"), std::string::npos) << rec;
+  EXPECT_EQ(rec.find("<publish>"), std::string::npos) << rec;
   // A domain outside the documents' range.
   sec::CheckOptions far = exact;
   far.domain = 231;
@@ -220,9 +228,9 @@ TEST(PkiHygiene, InitAndExportCreateEveryKeyOwnerOnlyFromItsFirstByteWhateverThe
     TempDir tmp;
     const std::string dir = (tmp.path() / "pki").string();
     const std::string teleop = std::string(TELEOP_BIN_DIR) + "/teleop";
-    // One pair: leader-0, follower-0, channel, monitor and the two CA keys.
+    // One pair: leader-0, follower-0, channel, monitor, recorder and the two CA keys.
     expect_hygienic(
-        dir, created_under(dir, teleop + " pki init " + dir, umask, tmp.path() / "a.log"), 6);
+        dir, created_under(dir, teleop + " pki init " + dir, umask, tmp.path() / "a.log"), 7);
     const std::string out = (tmp.path() / "A").string();
     expect_hygienic(out,
                     created_under(out, teleop + " pki export " + dir + " leader-0 " + out, umask,
@@ -287,13 +295,13 @@ TEST(PkiHygiene, CheckWarnsAboutCredentialsThatExpireWithinTheHorizon) {
   sec::init_pki(dir, o);
   const auto soon = teleop::testing::run_teleop("pki check " + dir);
   EXPECT_EQ(soon.code, 0) << soon.output;
-  for (const char* id : {"leader-0", "follower-0", "channel", "monitor"})
+  for (const char* id : {"leader-0", "follower-0", "channel", "monitor", "recorder"})
     EXPECT_NE(soon.output.find("WARN " + dir + "/" + id + ".cert.pem: expires at "),
               std::string::npos)
         << id << "\n"
         << soon.output;
   EXPECT_NE(soon.output.find("before the end of the next 24 h"), std::string::npos) << soon.output;
-  EXPECT_NE(soon.output.find("0 problem(s), 4 warning(s)"), std::string::npos) << soon.output;
+  EXPECT_NE(soon.output.find("0 problem(s), 5 warning(s)"), std::string::npos) << soon.output;
   const auto later = teleop::testing::run_teleop("pki check " + dir + " --warn-days 0.01");
   EXPECT_EQ(later.code, 0) << later.output;
   EXPECT_NE(later.output.find("all good"), std::string::npos) << later.output;

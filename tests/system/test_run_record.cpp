@@ -28,13 +28,14 @@ const std::string kPaper = std::string(TELEOP_SOURCE_DIR) + "/config/paper.json"
 int test_domain(int offset) { return 200 + (static_cast<int>(getpid()) + offset) % 31; }
 
 teleop::testing::CommandResult teleop_run(const fs::path& out, int domain,
-                                          const std::string& duration = "1.5") {
+                                          const std::string& duration = "1.5",
+                                          const std::string& extra = "") {
   return teleop::testing::run_command(
       "CYCLONEDDS_URI=" +
       shell_quote(std::string("file://") + TELEOP_SOURCE_DIR + "/config/dds/loopback.xml") + " " +
       shell_quote(std::string(TELEOP_BIN_DIR) + "/teleop") + " run " + shell_quote(kPaper) +
       " --duration " + duration + " --quiet --record --domain " + std::to_string(domain) +
-      " --out " + shell_quote(out.string()));
+      " --out " + shell_quote(out.string()) + extra);
 }
 
 nlohmann::json read_json(const fs::path& p) {
@@ -82,6 +83,24 @@ TEST(TeleopRunRecord, RunMcapHoldsEveryChannelWithTheProgramsCounts) {
   // The programs' own files are still the run's results.
   EXPECT_TRUE(fs::exists(out / "summary.json"));
   EXPECT_TRUE(fs::exists(out / "recorder.log"));
+}
+
+// With DDS Security the recorder joins as `recorder`, the read-only identity `teleop pki init`
+// issues (docs/security.md, "Permissions of each program"): every channel is recorded.
+TEST(TeleopRunRecord, ASecureRunIsRecordedByTheReadOnlyIdentity) {
+  teleop::testing::TempDir dir;
+  const fs::path out = dir.path() / "run";
+  const auto r = teleop_run(out, test_domain(14), "2", " --secure");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_EQ(r.output.find("the recording stopped"), std::string::npos) << r.output;
+  const teleop::mcap::ReadResult rec =
+      teleop::mcap::read_mcap_file((out / "run.mcap").string(), {});
+  ASSERT_TRUE(rec.ok()) << rec.error << "\n" << r.output;
+  ASSERT_EQ(rec.channels.size(), 6u) << r.output;
+  for (const auto& [id, c] : rec.channels) {
+    const auto it = rec.counts.find(id);
+    EXPECT_GT(it == rec.counts.end() ? 0u : it->second, 0u) << c.topic;
+  }
 }
 
 TEST(TeleopRunRecord, AnUnwritableRecordingStopsAloneAndTheRunGoesOn) {

@@ -70,12 +70,24 @@ std::vector<TopicAccess> monitor_access() {
   return {{Access::kSubscribe, transport::kStatusTopic, kDefaultPartition}};
 }
 
+// `teleop record` and `teleop view` read what the programs exchange and report, and may
+// write nothing: a recorder's key can neither command an arm nor forge a report.
+std::vector<TopicAccess> recorder_access(const std::vector<std::uint32_t>& pairs) {
+  std::vector<TopicAccess> v;
+  for (const std::uint32_t pair : pairs)
+    for (const char* t : {transport::kLeaderStateTopic, transport::kFollowerStateTopic,
+                          transport::kLeaderDelayedTopic, transport::kFollowerDelayedTopic})
+      v.push_back({Access::kSubscribe, t, transport::pair_partition(pair)});
+  v.push_back({Access::kSubscribe, transport::kStatusTopic, kDefaultPartition});
+  v.push_back({Access::kSubscribe, transport::kChannelStatsTopic, kDefaultPartition});
+  return v;
+}
+
 std::vector<TopicAccess> access_of(const std::string& identity, int pairs) {
-  if (identity == kChannelIdentity) {
-    std::vector<std::uint32_t> all;
-    for (int p = 0; p < pairs; ++p) all.push_back(static_cast<std::uint32_t>(p));
-    return channel_access(all);
-  }
+  std::vector<std::uint32_t> all;
+  for (int p = 0; p < pairs; ++p) all.push_back(static_cast<std::uint32_t>(p));
+  if (identity == kChannelIdentity) return channel_access(all);
+  if (identity == kRecorderIdentity) return recorder_access(all);
   if (identity == kMonitorIdentity) return monitor_access();
   for (const char* role : {"leader-", "follower-"}) {
     const std::string r = role;
@@ -87,7 +99,7 @@ std::vector<TopicAccess> access_of(const std::string& identity, int pairs) {
     }
   }
   throw SecurityError(identity,
-                      "not an identity of teleop (leader-N, follower-N, channel, monitor)");
+                      "not an identity of teleop (leader-N, follower-N, channel, monitor, recorder)");
 }
 
 IdentityFiles identity_files(const std::string& dir, const std::string& identity) {

@@ -442,6 +442,7 @@ std::vector<std::string> init_pki(const std::string& dir, const PkiOptions& o) {
   }
   ids.push_back(kChannelIdentity);
   ids.push_back(kMonitorIdentity);
+  ids.push_back(kRecorderIdentity);
   for (const std::string& id : ids)
     issue_identity(dir, id, access_of(id, o.pairs), nb, now + valid, o.domain_min, o.domain_max);
   return ids;

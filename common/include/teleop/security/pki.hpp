@@ -25,12 +25,14 @@ class SecurityError : public std::runtime_error {
   std::string file_, reason_;
 };
 
-/// Identity names: "leader-<pair>", "follower-<pair>", "channel", and "monitor" (the status
-/// reader of `teleop run`). The certificate subject of identity N is "CN=N,O=teleop".
+/// Identity names: "leader-<pair>", "follower-<pair>", "channel", "monitor" (the status
+/// reader of `teleop run`) and "recorder" (`teleop record` and `teleop view`: reads every
+/// topic, writes none). The certificate subject of identity N is "CN=N,O=teleop".
 std::string leader_identity(std::uint32_t pair);
 std::string follower_identity(std::uint32_t pair);
 inline constexpr const char* kChannelIdentity = "channel";
 inline constexpr const char* kMonitorIdentity = "monitor";
+inline constexpr const char* kRecorderIdentity = "recorder";
 std::string subject_of(const std::string& identity);
 
 enum class Access { kPublish, kSubscribe };
@@ -55,6 +57,9 @@ std::vector<TopicAccess> leader_access(std::uint32_t pair);
 std::vector<TopicAccess> follower_access(std::uint32_t pair);
 std::vector<TopicAccess> channel_access(const std::vector<std::uint32_t>& pairs);
 std::vector<TopicAccess> monitor_access();
+/// Subscribe to both state topics and both delayed ones of each pair, to teleop/status and to
+/// teleop/channel/stats; publish nothing (docs/recording.md, "With DDS Security").
+std::vector<TopicAccess> recorder_access(const std::vector<std::uint32_t>& pairs);
 
 /// The files one participant needs, all in one directory (docs/security.md, "Files"):
 ///   identity_ca.pem  permissions_ca.pem  governance.p7s                 (shared, public)
