@@ -91,6 +91,10 @@ teleop_test(test_runtime_alloc LIBS teleop::runtime)
 teleop_test(test_recorder LIBS teleop::runtime)
 # The MCAP writer and reader (issue 25; docs/recording.md).
 teleop_test(test_mcap LIBS teleop::io)
+# A recording as run logs for teleop merge/report FILE.mcap (docs/recording.md).
+teleop_test(test_mcap_run_logs LIBS teleop::runtime)
+teleop_test(test_mcap_input LIBS nlohmann_json::nlohmann_json teleop::runtime
+  PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)
 teleop_test(test_run_logs LIBS teleop::runtime PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)
 teleop_test(test_actuator_limits_run LIBS nlohmann_json::nlohmann_json
   PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)

@@ -1,7 +1,7 @@
 add_executable(teleop teleop_main.cpp command_support.cpp sim_command.cpp run_command.cpp
   merge_command.cpp check_command.cpp exact_boundary.cpp report_command.cpp report_inputs.cpp report_script.cpp report_process.cpp
   pki_command.cpp sweep_command.cpp sweep_spec.cpp sweep_verdict.cpp sweep_table.cpp sweep_run.cpp
-  sweep_merge.cpp sweep_report.cpp record_command.cpp)
+  sweep_merge.cpp sweep_report.cpp record_command.cpp recording_input.cpp)
 # teleop::runtime brings teleop::core, the DDS transport (the status reader of `teleop run`),
 # CLI11 and Threads.
 target_link_libraries(teleop PRIVATE teleop::runtime teleop::core CLI11::CLI11 Threads::Threads

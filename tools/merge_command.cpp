@@ -10,6 +10,7 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "recording_input.hpp"
 #include "teleop/config/scenario.hpp"
 #include "teleop/runtime/run_logs.hpp"
 
@@ -27,6 +28,7 @@ struct MergeOptions {
   std::string channel_json;  // default DIR/channel.json
   long pair = -1;
   std::vector<std::string> plugins;
+  std::string out;  // FILE.mcap only
 };
 
 int run_merge(const MergeOptions& o) {
@@ -37,6 +39,10 @@ int run_merge(const MergeOptions& o) {
     char buf[48];
     std::snprintf(buf, sizeof buf, "duration=%.17g", o.duration);
     sets.emplace_back(buf);
+  }
+  if (is_recording_path(o.dir)) {  // FILE.mcap (docs/recording.md, "Recordings as input")
+    std::string written;
+    return merge_recording_file(kCmd, {o.dir, o.config, sets, o.out, o.pair}, written);
   }
   const std::string config = o.config.empty() ? (dir / "scenario.json").string() : o.config;
   config::Scenario s;
@@ -72,8 +78,10 @@ Action add_merge_command(CLI::App& app) {
   auto o = std::make_shared<MergeOptions>();
   app.add_option("dir", o->dir,
                  "run directory with leader.csv, follower.csv, leader.json, "
-                 "follower.json (and channel.json)")
+                 "follower.json (and channel.json), or a recording FILE.mcap (teleop record)")
       ->required();
+  app.add_option("--out", o->out,
+                 "with FILE.mcap: the folder to write (default: FILE without .mcap)");
   app.add_option("--config", o->config,
                  "the scenario the programs ran (default: DIR/scenario.json); give the same "
                  "--set and --duration as they had");
@@ -83,14 +91,18 @@ Action add_merge_command(CLI::App& app) {
   app.add_option("--channel-json", o->channel_json,
                  "the channel's summary (default: DIR/channel.json)");
   app.add_option("--pair", o->pair,
-                 "the pair's counters of a channel that relayed several (default: its totals)")
+                 "the pair's counters of a channel that relayed several (default: its totals); with "
+                 "FILE.mcap the pair to merge (default: the recording's only one)")
       ->check(CLI::Range(0L, 1'000'000L));
   add_plugin_option(app, o->plugins);
   app.footer(
       "Writes DIR/<controller>.csv (the `teleop sim` columns) and DIR/summary.json (the "
       "`teleop sim` schema plus \"runtime\"), as `teleop run` does after its programs end; "
       "the metrics are computed by the batch simulator's code.\n"
-      "Exit: 0 done, 1 logs missing or malformed, 2 bad configuration.");
+      "With FILE.mcap: the same from the recording's state samples (the scenario: "
+      "--config, default scenario.json beside FILE), into --out.\n"
+      "Exit: 0 done, 1 logs missing or malformed, 2 bad configuration or a truncated or "
+      "corrupt recording.");
   return [o] { return run_merge(*o); };
 }
 

@@ -64,6 +64,14 @@ int run_check(const std::string& path) {
               r.summary ? "summary and CRCs verified" : "no summary");
   if (r.ok()) return kExitOk;
   std::cerr << kCmd << ": " << path << ": " << r.error << "\n";
+  // What a crash or a full disk cost: the records after the last complete one.
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  if (!ec && r.complete_bytes > 0)
+    std::cerr << kCmd << ": " << path << ": readable up to offset " << r.complete_bytes << " ("
+              << r.messages << " messages in " << r.chunks << " chunks); the "
+              << size - std::min<std::uint64_t>(size, r.complete_bytes)
+              << " bytes after it are lost\n";
   return kExitUsage;
 }
 

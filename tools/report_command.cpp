@@ -8,6 +8,7 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "recording_input.hpp"
 #include "report_inputs.hpp"
 #include "report_process.hpp"
 #include "report_script.hpp"
@@ -22,13 +23,20 @@ struct ReportOptions {
   std::string dir;
   int every = 10;
   std::string gnuplot = "gnuplot";
+  RecordingMergeOptions recording;  // FILE.mcap: --config, --set, --pair, --out
 };
 
 int run_report(const ReportOptions& o) {
   if (is_sweep_directory(o.dir)) return run_sweep_report(o.dir, o.gnuplot);  // docs/sweep.md
+  std::string dir = o.dir;
+  if (is_recording_path(o.dir)) {  // merged into a folder first (docs/recording.md)
+    RecordingMergeOptions m = o.recording;
+    m.path = o.dir;
+    if (const int rc = merge_recording_file("teleop report", m, dir); rc != 0) return rc;
+  }
   RunDirectory rd;
   try {
-    rd = load_run_directory(o.dir);
+    rd = load_run_directory(dir);
   } catch (const ReportInputError& e) {
     std::cerr << "teleop report: " << e.what() << "\n";
     return kExitUsage;
@@ -97,12 +105,23 @@ Action add_report_command(CLI::App& app) {
   auto o = std::make_shared<ReportOptions>();
   app.add_option("dir", o->dir,
                  "run directory with summary.json and <controller>.csv "
-                 "(the --out of `teleop sim`), or a sweep directory (`teleop sweep`: "
-                 "stability maps)")
+                 "(the --out of `teleop sim`), a sweep directory (`teleop sweep`: "
+                 "stability maps), or a recording FILE.mcap (`teleop record`)")
       ->required();
   app.add_option("--every", o->every, "plot every N-th row of the CSVs (default 10)")
       ->check(CLI::Range(1, 1000000));
   app.add_option("--gnuplot", o->gnuplot, "gnuplot program to run (default: gnuplot on PATH)");
+  app.add_option("--config", o->recording.config,
+                 "with FILE.mcap: the scenario the programs ran (default: scenario.json beside "
+                 "FILE)");
+  app.add_option("--set", o->recording.sets, "with FILE.mcap: override a config field: path=value")
+      ->type_name("K=V");
+  app.add_option("--pair", o->recording.pair,
+                 "with FILE.mcap: the pair to report (default: the recording's only one)")
+      ->check(CLI::Range(0L, 1'000'000L));
+  app.add_option("--out", o->recording.out,
+                 "with FILE.mcap: the folder for the merged run and the figures (default: FILE "
+                 "without .mcap)");
   std::string footer = "Writes into DIR, one panel per controller:";
   for (const ReportFigure& f : report_figures())
     footer += std::string("\n  ") + f.file + "  " + f.about;

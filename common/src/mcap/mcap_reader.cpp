@@ -143,7 +143,9 @@ class Reader {
     r_.profile = h.body.string("Header.profile");
     r_.library = h.body.string("Header.library");
     const std::size_t data_end = data_section(file);
+    r_.complete_bytes = data_end;
     footer_and_summary(data_end);
+    r_.complete_bytes = n_;
   }
 
  private:
@@ -154,6 +156,7 @@ class Reader {
         file.fail(file.pos(),
                   "a DataEnd record, the summary and the Footer; the file ends here "
                   "(truncated: the writer did not close it)");
+      r_.complete_bytes = file.pos();
       Record rec = next_record(file);
       switch (rec.op) {
         case kDataEnd: {
@@ -213,6 +216,10 @@ class Reader {
                     "a Message log_time within its chunk's [message_start_time, "
                     "message_end_time], found " +
                         std::to_string(m.log_time));
+    const auto ch = r_.channels.find(m.channel);
+    m.channel_record = &ch->second;
+    const auto sc = r_.schemas.find(ch->second.schema_id);
+    m.schema = sc == r_.schemas.end() ? nullptr : &sc->second;
     ++r_.counts[m.channel];
     ++r_.messages;
     if (fn_) fn_(m);

@@ -29,6 +29,8 @@ struct ChannelRecord {
 };
 struct MessageView {
   std::uint16_t channel = 0;
+  const ChannelRecord* channel_record = nullptr;  // its Channel record (valid while reading)
+  const SchemaInfo* schema = nullptr;             // the channel's schema, nullptr for none
   std::uint32_t sequence = 0;
   std::uint64_t log_time = 0, publish_time = 0;  // ns
   const std::uint8_t* data = nullptr;            // valid during the callback only
@@ -43,6 +45,9 @@ struct ReadResult {
   std::uint64_t messages = 0;
   std::uint32_t chunks = 0;
   bool summary = false;  // the summary was present, its CRC and Statistics matched the data
+  /// Bytes from the start up to the end of the last complete data-section record read (the
+  /// file's size for a valid file): what follows it was lost or is at fault.
+  std::uint64_t complete_bytes = 0;
   /// Empty for a complete, valid file; else "offset N: expected ..., <found>".
   std::string error;
   bool ok() const noexcept { return error.empty(); }
