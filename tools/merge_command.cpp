@@ -91,8 +91,8 @@ Action add_merge_command(CLI::App& app) {
   app.add_option("--channel-json", o->channel_json,
                  "the channel's summary (default: DIR/channel.json)");
   app.add_option("--pair", o->pair,
-                 "the pair's counters of a channel that relayed several (default: its totals); with "
-                 "FILE.mcap the pair to merge (default: the recording's only one)")
+                 "the pair's counters of a channel that relayed several (default: its "
+                 "totals); with FILE.mcap the pair to merge (default: the recording's only one)")
       ->check(CLI::Range(0L, 1'000'000L));
   add_plugin_option(app, o->plugins);
   app.footer(
