@@ -382,6 +382,33 @@ void warn_unknown(long count, std::int64_t first, const char* role, const char* 
                        " sample the recording lacks: their " + remote + " state is NaN");
 }
 
+// What each side held of the other at each of its ticks, and the follower's recomputed
+// force and energies; built in place (the views point into the initial samples).
+struct Views {
+  sim::StateSample initial_f, initial_l;  // each side's configured initial state
+  std::map<std::int64_t, Held> held_l, held_f;
+  std::map<std::int64_t, FollowerTick> follower;
+
+  void build(const Recording& r, const config::Scenario& s, std::vector<std::string>& warnings) {
+    const Samples& L = r.pair.leader;
+    const Samples& F = r.pair.follower;
+    long unknown_l = 0, unknown_f = 0;
+    std::int64_t first_l = 0, first_f = 0;
+    initial_f = initial_sample(s, control::Role::kFollower);
+    initial_l = initial_sample(s, control::Role::kLeader);
+    held_l = held_views(L, F, initial_f, s.runtime.clock_sync, unknown_l, first_l);
+    held_f = held_views(F, L, initial_l, s.runtime.clock_sync, unknown_f, first_f);
+    follower = follower_ticks(s, F, held_f);
+    warn_gaps(L, "leader", warnings);
+    warn_gaps(F, "follower", warnings);
+    warn_unknown(unknown_l, first_l, "leader", "follower", warnings);
+    warn_unknown(unknown_f, first_f, "follower", "leader", warnings);
+    if (F.begin()->first > 0)
+      warnings.push_back("the recording's follower samples start at tick " +
+                         std::to_string(F.begin()->first) + ": the energies sum from there");
+  }
+};
+
 }  // namespace
 
 runtime::MergedLogs merge_recording(const Recording& r, const config::Scenario& s) {
@@ -399,21 +426,8 @@ runtime::MergedLogs merge_recording(const Recording& r, const config::Scenario& 
     throw runtime::RunLogError(r.path + ": no state samples of the " +
                                (L.empty() ? "leader" : "follower") + " of pair " +
                                std::to_string(r.pair.pair));
-  long unknown_l = 0, unknown_f = 0;
-  std::int64_t first_l = 0, first_f = 0;
-  // The views point into these: they live as long as the views.
-  const sim::StateSample initial_f = initial_sample(s, control::Role::kFollower);
-  const sim::StateSample initial_l = initial_sample(s, control::Role::kLeader);
-  const auto held_l = held_views(L, F, initial_f, s.runtime.clock_sync, unknown_l, first_l);
-  const auto held_f = held_views(F, L, initial_l, s.runtime.clock_sync, unknown_f, first_f);
-  const auto ft = follower_ticks(s, F, held_f);
-  warn_gaps(L, "leader", m.warnings);
-  warn_gaps(F, "follower", m.warnings);
-  warn_unknown(unknown_l, first_l, "leader", "follower", m.warnings);
-  warn_unknown(unknown_f, first_f, "follower", "leader", m.warnings);
-  if (F.begin()->first > 0)
-    m.warnings.push_back("the recording's follower samples start at tick " +
-                         std::to_string(F.begin()->first) + ": the energies sum from there");
+  Views v;
+  v.build(r, s, m.warnings);
 
   const sim::Columns& cols = m.log.columns();
   sim::MetricsAccumulator acc(sim::MetricsAccumulator::settle_tick(s.duration, h));
@@ -427,9 +441,9 @@ runtime::MergedLogs merge_recording(const Recording& r, const config::Scenario& 
       continue;
     }
     const TickSample& f = fi->second;
-    const Held& hl = held_l.at(k);
-    const Held& hf = held_f.at(k);
-    const FollowerTick& x = ft.at(k);
+    const Held& hl = v.held_l.at(k);
+    const Held& hf = v.held_f.at(k);
+    const FollowerTick& x = v.follower.at(k);
     double* row = m.log.append();
     row[cols.t] = static_cast<double>(k) * h;
     for (int c = 0; c < n; ++c) {
