@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <regex>
 
 #include "process_support.hpp"
 #include "teleop/runtime/run_logs.hpp"
@@ -200,7 +201,14 @@ TEST_F(McapInput, FullDiskStopsTheRecordingAndSaysWhatWasLost) {
   EXPECT_NE(log.find("received samples lost"), std::string::npos) << log;
   const auto c = run_teleop("record --check " + q(d() / "full/rec.mcap"));
   EXPECT_EQ(c.code, 2) << c.output;
-  EXPECT_NE(c.output.find("readable up to offset "), std::string::npos) << c.output;
+  // Every message the recorder says it wrote is readable, up to the bytes it says it wrote.
+  const std::regex wrote(": (\\d+) messages in (\\d+) chunks, (\\d+) bytes;");
+  std::smatch w;
+  ASSERT_TRUE(std::regex_search(log, w, wrote)) << log;
+  EXPECT_NE(c.output.find("readable up to offset " + w[3].str() + " (" + w[1].str() +
+                          " messages in " + w[2].str() + " chunks)"),
+            std::string::npos)
+      << c.output << log;
 }
 
 }  // namespace
