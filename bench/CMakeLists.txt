@@ -31,6 +31,10 @@ if(TELEOP_BUILD_TESTS)
   add_test(NAME soak_report_test
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_soak_report.py)
   set_tests_properties(soak_report_test PROPERTIES LABELS unit)
+  # The recording cost benchmark's analysis on a synthetic run (bench/record_cost_report.py).
+  add_test(NAME record_cost_report_test
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_record_cost_report.py)
+  set_tests_properties(record_cost_report_test PROPERTIES LABELS unit)
   add_test(NAME soak_smoke
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/soak_smoke.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
       ${CMAKE_BINARY_DIR}/soak-smoke)

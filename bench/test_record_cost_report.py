@@ -1,0 +1,84 @@
+#!/usr/bin/env python3
+"""Tests of bench/record_cost_report.py on a synthetic OUT folder whose figures are known:
+one pair and two pairs, without and with a recorder, the jitter ratios, the recorder's CPU
+from its clock ticks and its bytes per second from the file's size.
+
+    python3 bench/test_record_cost_report.py      (a ctest: record_cost_report_test)
+"""
+
+import json
+import os
+import sys
+import tempfile
+import unittest
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+import record_cost_report  # noqa: E402
+
+
+def write_json(path, doc):
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    with open(path, "w") as f:
+        json.dump(doc, f)
+
+
+class RecordCostReport(unittest.TestCase):
+    def setUp(self):
+        self.dir = tempfile.TemporaryDirectory()
+        self.out = self.dir.name
+
+    def tearDown(self):
+        self.dir.cleanup()
+
+    def run_dir(self, name, pairs, record, p99):
+        for p in range(pairs):
+            d = os.path.join(self.out, name) if pairs == 1 else os.path.join(self.out, name,
+                                                                              "pair-%d" % p)
+            for role in ("leader", "follower"):
+                write_json(os.path.join(d, role + ".json"), {"period_jitter_us": {
+                    "p50": p99 / 2, "p99": p99, "p999": 2 * p99, "max": 10 * p99}})
+        # 10 s window, 100 ticks/s: 150 ticks of CPU = 15 % of a core.
+        write_json(os.path.join(self.out, name + ".meta.json"), {
+            "name": name, "pairs": pairs, "record": record, "run_exit": 0,
+            "window_ns": [0, 10_000_000_000], "clk_tck": 100,
+            "recorder_ticks": [50, 200] if record else [None, None]})
+        if record:
+            with open(os.path.join(self.out, name + ".mcap"), "wb") as f:
+                f.write(b"\0" * 5000)
+            with open(os.path.join(self.out, name + ".record.log"), "w") as f:
+                f.write("teleop record: wrote x: 9 messages in 1 chunks, 5000 bytes; "
+                        "3 of 12 received samples lost (queue full or file error)\n")
+
+    def test_ratios_cpu_and_bytes(self):
+        self.run_dir("none-n1-r1", 1, 0, 40.0)
+        self.run_dir("record-n1-r1", 1, 1, 60.0)
+        self.run_dir("none-n2-r1", 2, 0, 100.0)
+        self.run_dir("record-n2-r1", 2, 1, 100.0)
+        rows = record_cost_report.figures(self.out, [1, 2], 1, 10.0)
+        one, two = rows
+        self.assertEqual(one["none"]["endpoints"], 2)
+        self.assertEqual(two["record"]["endpoints"], 4)
+        self.assertAlmostEqual(one["ratio"]["p99_median"], 1.5)
+        self.assertAlmostEqual(one["ratio"]["max_worst"], 1.5)
+        self.assertAlmostEqual(two["ratio"]["p999_worst"], 1.0)
+        rec = one["recorder"][0]
+        self.assertAlmostEqual(rec["cpu_core_fraction"], 0.15)
+        self.assertAlmostEqual(rec["bytes_per_s"], 500.0)
+        self.assertEqual((rec["received"], rec["lost"]), (12, 3))
+        md = record_cost_report.markdown({"date": "d", "command": "c", "duration": 10, "reps": 1,
+                                          "load_before": "", "load_start": "", "load_end": ""},
+                                         rows)
+        self.assertIn("| 1 | ratio | | 1.50 | 1.50 |", md)
+        self.assertIn("| 1 | 1 | 15.0 | 500 | 12 | 3 |", md)
+        self.assertIn("not measured", md)
+
+    def test_missing_runs_give_no_ratio(self):
+        self.run_dir("none-n1-r1", 1, 0, 40.0)
+        rows = record_cost_report.figures(self.out, [1], 1, 10.0)
+        self.assertIsNone(rows[0]["record"])
+        self.assertIsNone(rows[0]["ratio"])
+
+
+if __name__ == "__main__":
+    unittest.main()
