@@ -173,20 +173,23 @@ TEST_F(McapInput, TruncatedOrCorruptRecordingIsExit2NamingTheOffset) {
   EXPECT_NE(c.output.find(" bytes after it are lost"), std::string::npos) << c.output;
 }
 
-TEST_F(McapInput, RecordingPathsThatCannotBeWrittenAreNamed) {
+TEST(RecordPaths, ThatCannotBeWrittenAreExit2NamingThePath) {
+  teleop::testing::TempDir dir;
+  const fs::path d = dir.path();
+  const std::string domain = std::to_string(200 + (static_cast<int>(getpid()) + 7) % 31);
   const bool root = geteuid() == 0;
-  fs::create_directories(d() / "ro");
-  fs::permissions(d() / "ro", fs::perms::owner_read | fs::perms::owner_exec);
+  fs::create_directories(d / "ro");
+  fs::permissions(d / "ro", fs::perms::owner_read | fs::perms::owner_exec);
   // Root writes into any folder: /sys refuses new files to everyone.
-  const std::string unwritable = root ? "/sys/teleop-test.mcap" : (d() / "ro/r.mcap").string();
-  for (const std::string& out : {d().string(), unwritable, std::string("/dev/full")}) {
-    const auto r = run_command(env() + kTeleop + " record --domain 230 --duration 1 --out " +
-                               shell_quote(out));
+  const std::string unwritable = root ? "/sys/teleop-test.mcap" : (d / "ro/r.mcap").string();
+  for (const std::string& out : {d.string(), unwritable, std::string("/dev/full")}) {
+    const auto r = run_command(env() + kTeleop + " record --domain " + domain +
+                               " --duration 1 --out " + shell_quote(out));
     EXPECT_EQ(r.code, 2) << out << "\n" << r.output;
     EXPECT_NE(r.output.find("--out " + out + ": "), std::string::npos) << r.output;
   }
   const auto dev_full =
-      run_command(env() + kTeleop + " record --domain 230 --duration 1 --out /dev/full");
+      run_command(env() + kTeleop + " record --domain " + domain + " --duration 1 --out /dev/full");
   EXPECT_NE(dev_full.output.find("No space left on device"), std::string::npos) << dev_full.output;
 }
 
