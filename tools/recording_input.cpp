@@ -49,7 +49,9 @@ int merge_recording_file(const char* cmd, const RecordingMergeOptions& o, std::s
   try {
     rec = mcap::read_recording(o.path, o.pair);
   } catch (const mcap::McapError& e) {
-    std::cerr << cmd << ": " << e.what() << "\n";
+    std::cerr << cmd << ": " << e.what() << "\n"
+              << cmd << ": `teleop record --check " << o.path
+              << "` shows how much of it is readable (docs/recording.md)\n";
     return kExitUsage;
   }
   config::Scenario s;
