@@ -112,6 +112,10 @@ teleop_test(unit/runtime/test_recorder LIBS teleop::runtime)
 teleop_test(unit/runtime/test_foxglove LIBS teleop::runtime)
 # The MCAP writer and reader (issue 25; docs/recording.md).
 teleop_test(unit/io/test_mcap LIBS teleop::io)
+# A recording as run logs for teleop merge/report FILE.mcap (docs/recording.md).
+teleop_test(unit/io/test_mcap_run_logs LIBS teleop::runtime)
+teleop_test(system/test_mcap_input LIBS nlohmann_json::nlohmann_json teleop::runtime
+  PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)
 # `teleop run`'s plan: the command lines of a run, without starting it (tools/run_plan.hpp).
 teleop_test(unit/tools/test_run_plan LIBS teleop_run_plan)
 # `teleop run --record`: DIR/run.mcap read back with the programs' counts (issue 25).
