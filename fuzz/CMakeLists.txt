@@ -4,7 +4,7 @@
 #   seed corpus once; the ctests fuzz_<target>_corpus keep the corpora passing.
 set(TELEOP_FUZZ_TARGETS fuzz_config fuzz_csv fuzz_peer_protocol fuzz_mcap)
 set(fuzz_config_LIBS teleop::config)
-set(fuzz_csv_LIBS teleop::runtime)
+set(fuzz_csv_LIBS teleop::io)
 set(fuzz_peer_protocol_LIBS teleop::runtime)
 set(fuzz_mcap_LIBS teleop::io)
 
@@ -32,4 +32,11 @@ if(TELEOP_BUILD_TESTS AND NOT TELEOP_FUZZ)
     COMMAND ${PROJECT_SOURCE_DIR}/scripts/fuzz --build ${CMAKE_BINARY_DIR}/fuzz-clang 20)
   set_tests_properties(fuzz_short PROPERTIES LABELS fuzz TIMEOUT 1800 RUN_SERIAL TRUE
     SKIP_RETURN_CODE 77)
+endif()
+
+# The run logs are the io layer's (docs/architecture.md): the CSV fuzzer, the merge's tests
+# and the io layer itself link no DDS (here, last, where every target exists).
+if(TELEOP_BUILD_TESTS)
+  include(${PROJECT_SOURCE_DIR}/tests/link_closure.cmake)
+  teleop_add_no_dds_test(io_links_no_dds teleop_io fuzz_csv test_run_logs)
 endif()

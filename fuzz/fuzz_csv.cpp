@@ -1,6 +1,6 @@
 // libFuzzer target: the CSV readers (issue 10): delay traces and replay references
 // (util::read_numeric_csv underneath) and the run logs read back by `teleop run` and
-// `teleop report` (runtime::read_csv_table). The input is written to a file, as the
+// `teleop report` (io::read_csv_table). The input is written to a file, as the
 // readers take paths; its first byte picks the replay reference's joint count. Fails on
 // anything but the readers' documented errors and on accepted rows that break the
 // readers' promises (finite values, strictly increasing times, delays >= 0).
@@ -17,7 +17,7 @@
 
 #include "teleop/delay/trace_delay.hpp"
 #include "teleop/env/operator_model.hpp"
-#include "teleop/runtime/run_logs.hpp"
+#include "teleop/io/run_logs.hpp"
 
 namespace {
 
@@ -33,8 +33,7 @@ void require(bool ok, const char* what) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size == 0) return 0;
   const int dof = 1 + data[0] % 3;
-  static const std::string file =
-      "/dev/shm/teleop_fuzz_csv_" + std::to_string(::getpid()) + ".csv";
+  static const std::string file = "/dev/shm/teleop_fuzz_csv_" + std::to_string(::getpid()) + ".csv";
   std::FILE* f = std::fopen(file.c_str(), "wb");
   if (f == nullptr) std::abort();
   if (size > 1 && std::fwrite(data + 1, 1, size - 1, f) != size - 1) std::abort();
@@ -59,9 +58,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   } catch (const std::runtime_error&) {
   }
   try {
-    const teleop::runtime::CsvTable t = teleop::runtime::read_csv_table(file);
+    const teleop::io::CsvTable t = teleop::io::read_csv_table(file);
     require(t.header.empty() || t.values.size() % t.header.size() == 0, "whole rows");
-  } catch (const teleop::runtime::RunLogError&) {
+  } catch (const teleop::io::RunLogError&) {
   }
   return 0;
 }

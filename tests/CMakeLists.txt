@@ -91,7 +91,7 @@ teleop_test(test_runtime_alloc LIBS teleop::runtime)
 teleop_test(test_recorder LIBS teleop::runtime)
 # The MCAP writer and reader (issue 25; docs/recording.md).
 teleop_test(test_mcap LIBS teleop::io)
-teleop_test(test_run_logs LIBS teleop::runtime PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)
+teleop_test(test_run_logs LIBS teleop::io PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)
 teleop_test(test_actuator_limits_run LIBS nlohmann_json::nlohmann_json
   PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)
 

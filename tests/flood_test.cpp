@@ -19,7 +19,7 @@
 
 #include "runtime_test_support.hpp"
 #include "security_support.hpp"
-#include "teleop/runtime/run_logs.hpp"
+#include "teleop/io/run_logs.hpp"
 #include "teleop/transport/transport_factory.hpp"
 
 namespace {
@@ -284,8 +284,8 @@ TEST(FloodCounters, ReachTheRunSummary) {
       {"rejected_foreign_key", 39960},
       {"rejected_resource_limits", 0}}.dump();
   std::vector<std::string> warnings;
-  const json rt = teleop::runtime::runtime_summary_json(p("leader.json"), p("follower.json"),
-                                                        p("channel.json"), warnings);
+  const json rt = teleop::io::runtime_summary_json(p("leader.json"), p("follower.json"),
+                                                   p("channel.json"), warnings);
   EXPECT_TRUE(warnings.empty()) << warnings.front();
   EXPECT_EQ(rt["follower"]["rejected"]["foreign_key"], 19980);
   EXPECT_EQ(rt["leader"]["rejected"]["resource_limits"], 2);

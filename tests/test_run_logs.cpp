@@ -1,4 +1,4 @@
-// `teleop run`'s log merge (runtime/run_logs.hpp): a batch run of the paper scenario split
+// `teleop run`'s log merge (io/run_logs.hpp): a batch run of the paper scenario split
 // into the leader's and the follower's logs, as the two programs write them, must merge
 // back into the very CSV `teleop sim` writes, with the metrics sim::MetricsAccumulator
 // gives on the same numbers; shorter and cut-off logs use the common prefix; bad files give
@@ -17,15 +17,15 @@
 #include <vector>
 
 #include "teleop/config/scenario.hpp"
+#include "teleop/io/run_logs.hpp"
 #include "teleop/io/summary.hpp"
-#include "teleop/runtime/run_logs.hpp"
 #include "teleop/sim/simulation.hpp"
 #include "test_support.hpp"
 
 namespace {
 
 using namespace teleop;
-using runtime::RunLogError;
+using io::RunLogError;
 
 const std::string kPaper = std::string(TELEOP_SOURCE_DIR) + "/config/paper.json";
 constexpr double kDuration = 1.2;  // s: 1201 ticks, settle tick 600
@@ -111,7 +111,7 @@ SideTable follower_table(const sim::TrajectoryLog& log) {
 // 0..rows-1 for which keep(k): what the merge must reproduce.
 sim::Metrics metrics_of_csv(const std::string& path, size_t rows, double duration, double h,
                             const std::function<bool(size_t)>& keep = nullptr) {
-  const runtime::CsvTable tab = runtime::read_csv_table(path);
+  const io::CsvTable tab = io::read_csv_table(path);
   const int n = (static_cast<int>(tab.columns()) - 7) / 10;
   const sim::Columns c(n);
   EXPECT_EQ(tab.header, c.names);
@@ -175,9 +175,9 @@ class RunLogs : public ::testing::Test {
     spit(leader_, leader_table(*result_->log).csv(leader_rows));
     spit(follower_, follower_table(*result_->log).csv(follower_rows));
   }
-  runtime::MergedLogs merge() const {
-    return runtime::merge_run_logs(leader_, follower_, scenario_->dof(), scenario_->control_period,
-                                   scenario_->duration);
+  io::MergedLogs merge() const {
+    return io::merge_run_logs(leader_, follower_, scenario_->dof(), scenario_->control_period,
+                              scenario_->duration);
   }
 
   static config::Scenario* scenario_;
@@ -192,7 +192,7 @@ sim::SimulationResult* RunLogs::result_ = nullptr;
 TEST_F(RunLogs, MergedCsvIsTheSimCsvAndMetricsMatch) {
   ASSERT_EQ(rows_, static_cast<size_t>(scenario_->ticks()) + 1);
   write_logs(rows_, rows_);
-  const runtime::MergedLogs m = merge();
+  const io::MergedLogs m = merge();
   EXPECT_TRUE(m.warnings.empty()) << m.warnings.front();
   EXPECT_EQ(m.leader_rows, rows_);
   EXPECT_EQ(m.follower_rows, rows_);
@@ -238,7 +238,7 @@ TEST_F(RunLogs, ShorterFileGivesTheCommonPrefix) {
   for (const bool leader_short : {true, false}) {
     SCOPED_TRACE(leader_short ? "leader shorter" : "follower shorter");
     write_logs(leader_short ? 700 : rows_, leader_short ? rows_ : 700);
-    const runtime::MergedLogs m = merge();
+    const io::MergedLogs m = merge();
     ASSERT_EQ(m.log.rows(), 700u);
     ASSERT_EQ(m.warnings.size(), 1u);
     EXPECT_NE(m.warnings[0].find(leader_short ? leader_ : follower_), std::string::npos)
@@ -249,10 +249,10 @@ TEST_F(RunLogs, ShorterFileGivesTheCommonPrefix) {
                       metrics_of_csv(sim_csv_, 700, kDuration, scenario_->control_period));
 
     // The summary marks the run interrupted at the last common tick, like `teleop sim`.
-    const io::ControllerSummary c = runtime::run_controller_summary(*scenario_, "afpd_d", m, 1.5);
+    const io::ControllerSummary c = io::run_controller_summary(*scenario_, "afpd_d", m, 1.5);
     EXPECT_TRUE(c.interrupted);
     EXPECT_EQ(c.ticks, 699);
-    const nlohmann::json j = runtime::run_summary_json(*scenario_, c, nlohmann::json::object());
+    const nlohmann::json j = io::run_summary_json(*scenario_, c, nlohmann::json::object());
     EXPECT_TRUE(j.value("interrupted", false));
     EXPECT_DOUBLE_EQ(j["controllers"]["afpd_d"]["interrupted_at"].get<double>(),
                      699 * scenario_->control_period);
@@ -261,8 +261,8 @@ TEST_F(RunLogs, ShorterFileGivesTheCommonPrefix) {
 
 TEST_F(RunLogs, RowsBeyondTheDurationAreIgnored) {
   write_logs(rows_, rows_);
-  const runtime::MergedLogs m =
-      runtime::merge_run_logs(leader_, follower_, scenario_->dof(), scenario_->control_period, 0.5);
+  const io::MergedLogs m =
+      io::merge_run_logs(leader_, follower_, scenario_->dof(), scenario_->control_period, 0.5);
   EXPECT_EQ(m.log.rows(), 501u);
   ASSERT_EQ(m.warnings.size(), 1u);
   EXPECT_NE(m.warnings[0].find("using ticks up to 500"), std::string::npos) << m.warnings[0];
@@ -275,7 +275,7 @@ TEST_F(RunLogs, LateStartAndLostRowsKeepTheTickNumbers) {
   spit(leader_, leader_table(*result_->log).csv(rows_, [](size_t k) { return k >= 5; }));
   spit(follower_,
        follower_table(*result_->log).csv(rows_, [](size_t k) { return k != 100 && k != 650; }));
-  const runtime::MergedLogs m = merge();
+  const io::MergedLogs m = merge();
   const auto keep = [](size_t k) { return k >= 5 && k != 100 && k != 650; };
   EXPECT_EQ(m.first_tick, 5);
   EXPECT_EQ(m.last_tick, static_cast<long>(rows_) - 1);
@@ -288,7 +288,7 @@ TEST_F(RunLogs, LateStartAndLostRowsKeepTheTickNumbers) {
   EXPECT_NE(m.warnings[1].find("the first: tick 100"), std::string::npos) << m.warnings[1];
   expect_metrics_eq(m.metrics,
                     metrics_of_csv(sim_csv_, rows_, kDuration, scenario_->control_period, keep));
-  const io::ControllerSummary c = runtime::run_controller_summary(*scenario_, "afpd_d", m, 1.0);
+  const io::ControllerSummary c = io::run_controller_summary(*scenario_, "afpd_d", m, 1.0);
   EXPECT_FALSE(c.interrupted);
 }
 
@@ -302,7 +302,7 @@ TEST_F(RunLogs, CutOffLastLineIsDropped) {
     return p;
   }();
   spit(follower_, text.substr(0, row1000 + 25));
-  const runtime::MergedLogs m = merge();
+  const io::MergedLogs m = merge();
   EXPECT_EQ(m.follower_rows, 1000u);
   EXPECT_EQ(m.log.rows(), 1000u);
   ASSERT_EQ(m.warnings.size(), 2u);
@@ -312,15 +312,14 @@ TEST_F(RunLogs, CutOffLastLineIsDropped) {
   text = slurp(leader_);
   text.pop_back();
   spit(leader_, text);
-  EXPECT_TRUE(runtime::read_csv_table(leader_).dropped_partial_line);
-  EXPECT_EQ(runtime::read_csv_table(leader_).rows(), rows_ - 1);
+  EXPECT_TRUE(io::read_csv_table(leader_).dropped_partial_line);
+  EXPECT_EQ(io::read_csv_table(leader_).rows(), rows_ - 1);
 }
 
 TEST_F(RunLogs, BadFilesGiveClearErrors) {
   write_logs(rows_, rows_);
   const std::string missing = (dir_.path() / "nope.csv").string();
-  std::string e =
-      error_of([&] { runtime::merge_run_logs(missing, follower_, 2, 0.001, kDuration); });
+  std::string e = error_of([&] { io::merge_run_logs(missing, follower_, 2, 0.001, kDuration); });
   EXPECT_NE(e.find(missing), std::string::npos) << e;
   EXPECT_NE(e.find("missing"), std::string::npos) << e;
 
@@ -335,9 +334,8 @@ TEST_F(RunLogs, BadFilesGiveClearErrors) {
 
   // The joint count must be the scenario's.
   write_logs(rows_, rows_);
-  e = error_of([&] {
-    runtime::merge_run_logs(leader_, follower_, 3, scenario_->control_period, kDuration);
-  });
+  e = error_of(
+      [&] { io::merge_run_logs(leader_, follower_, 3, scenario_->control_period, kDuration); });
   EXPECT_NE(e.find("2 joint(s)"), std::string::npos) << e;
   EXPECT_NE(e.find("the scenario has 3"), std::string::npos) << e;
 
@@ -412,8 +410,8 @@ TEST(RunLogsRuntime, CopiesTheProgramsCountersIntoRuntime) {
                  {{"role", "channel"}, {"forward", dirstats}, {"backward", dirstats}});
 
   std::vector<std::string> warnings;
-  nlohmann::json rt = runtime::runtime_summary_json(p("leader.json"), p("follower.json"),
-                                                    p("channel.json"), warnings);
+  nlohmann::json rt =
+      io::runtime_summary_json(p("leader.json"), p("follower.json"), p("channel.json"), warnings);
   EXPECT_EQ(rt["leader"]["period_jitter_us"], endpoint["period_jitter_us"]);
   EXPECT_EQ(rt["leader"]["rejected"], endpoint["rejected"]);
   EXPECT_EQ(rt["leader"]["samples_received"], 7900);
@@ -445,13 +443,13 @@ TEST(RunLogsRuntime, CopiesTheProgramsCountersIntoRuntime) {
                   {"backward", dirstats},
                   {"per_pair", {{"1", {{"forward", pair1}, {"backward", pair1}}}}}});
   warnings.clear();
-  rt = runtime::runtime_summary_json(p("leader.json"), p("follower.json"), p("channel.json"),
-                                     warnings, 1);
+  rt = io::runtime_summary_json(p("leader.json"), p("follower.json"), p("channel.json"), warnings,
+                                1);
   EXPECT_EQ(rt["channel"]["forward"]["received"], 77);
   EXPECT_EQ(warnings.size(), 2u);  // the follower's two, as above
   warnings.clear();
-  rt = runtime::runtime_summary_json(p("leader.json"), p("follower.json"), p("channel.json"),
-                                     warnings, 3);
+  rt = io::runtime_summary_json(p("leader.json"), p("follower.json"), p("channel.json"), warnings,
+                                3);
   EXPECT_EQ(rt["channel"]["forward"]["received"], 8001);  // totals, with a warning
   ASSERT_EQ(warnings.size(), 3u);
   EXPECT_NE(warnings[2].find("using the totals"), std::string::npos) << warnings[2];
@@ -460,8 +458,7 @@ TEST(RunLogsRuntime, CopiesTheProgramsCountersIntoRuntime) {
   spit(p("follower.json"), "{ not json");
   std::filesystem::remove(p("channel.json"));
   warnings.clear();
-  rt = runtime::runtime_summary_json(p("leader.json"), p("follower.json"), p("channel.json"),
-                                     warnings);
+  rt = io::runtime_summary_json(p("leader.json"), p("follower.json"), p("channel.json"), warnings);
   EXPECT_EQ(rt["leader"]["overruns"], 1);
   EXPECT_TRUE(rt["follower"].empty());
   EXPECT_TRUE(rt["channel"].empty());
@@ -474,11 +471,11 @@ TEST(RunLogsRuntime, CopiesTheProgramsCountersIntoRuntime) {
 // summary says null and why, never 0 (issue 10).
 TEST_F(RunLogs, RunEndingBeforeSettleHasNullTrackingError) {
   write_logs(500, 500);  // ticks 0..499; the settle tick is 600
-  const runtime::MergedLogs m = merge();
+  const io::MergedLogs m = merge();
   EXPECT_FALSE(m.metrics.has_tracking_error());
   EXPECT_EQ(m.metrics.settle_tick, 600);
-  const io::ControllerSummary c = runtime::run_controller_summary(*scenario_, "afpd_d", m, 1.0);
-  const nlohmann::json j = runtime::run_summary_json(*scenario_, c, nlohmann::json::object());
+  const io::ControllerSummary c = io::run_controller_summary(*scenario_, "afpd_d", m, 1.0);
+  const nlohmann::json j = io::run_summary_json(*scenario_, c, nlohmann::json::object());
   const nlohmann::json& a = j["controllers"]["afpd_d"];
   EXPECT_TRUE(a["rms_tracking_error"].is_null()) << a.dump();
   EXPECT_TRUE(a["rms_delayed_tracking_error"].is_null()) << a.dump();
@@ -488,7 +485,7 @@ TEST_F(RunLogs, RunEndingBeforeSettleHasNullTrackingError) {
   EXPECT_TRUE(a["max_abs_energy_error"].is_number());  // the other metrics are still there
   // One tick past the settle tick is enough for a number.
   write_logs(602, 602);
-  const runtime::MergedLogs m2 = merge();
+  const io::MergedLogs m2 = merge();
   EXPECT_TRUE(m2.metrics.has_tracking_error());
   EXPECT_EQ(m2.metrics.settled_ticks, 2);
   EXPECT_TRUE(io::metrics_json(m2.metrics)["rms_tracking_error"].is_number());
@@ -497,13 +494,13 @@ TEST_F(RunLogs, RunEndingBeforeSettleHasNullTrackingError) {
 
 TEST_F(RunLogs, SummaryHasTheSimSchemaPlusRuntime) {
   write_logs(rows_, rows_);
-  const runtime::MergedLogs m = merge();
-  io::ControllerSummary c = runtime::run_controller_summary(*scenario_, "afpd_d", m, 2.5);
+  const io::MergedLogs m = merge();
+  io::ControllerSummary c = io::run_controller_summary(*scenario_, "afpd_d", m, 2.5);
   EXPECT_FALSE(c.interrupted);
   // write_run_results adds the endpoints' saturation counts from their <role>.json.
   c.saturation = result_->saturation;
   const nlohmann::json rt = {{"leader", nlohmann::json::object()}};
-  const nlohmann::json run = runtime::run_summary_json(*scenario_, c, rt);
+  const nlohmann::json run = io::run_summary_json(*scenario_, c, rt);
   const nlohmann::json batch = io::summary_json(*scenario_, {*result_});
   EXPECT_EQ(run["runtime"], rt);
   // Same keys everywhere as `teleop sim`'s summary, same stability verdicts.
@@ -527,7 +524,7 @@ TEST_F(RunLogs, TeleopMergeWritesWhatTeleopRunWrites) {
   const std::string dir = teleop::testing::shell_quote(dir_.path().string());
   auto r = teleop::testing::run_command(teleop + " merge " + dir);
   ASSERT_EQ(r.code, 0) << r.output;
-  const runtime::MergedLogs m = merge();
+  const io::MergedLogs m = merge();
   std::ifstream in(dir_.path() / "summary.json");
   const nlohmann::json j = nlohmann::json::parse(in);
   EXPECT_EQ(j["controllers"]["afpd_d"]["rms_tracking_error"].get<double>(),
@@ -544,7 +541,7 @@ TEST_F(RunLogs, TeleopMergeWritesWhatTeleopRunWrites) {
   EXPECT_NE(r.output.find("follower.csv"), std::string::npos) << r.output;
 }
 
-// The cut metrics of a distributed run (runtime::add_cut_metrics) are the batch simulator's:
+// The cut metrics of a distributed run (io::add_cut_metrics) are the batch simulator's:
 // the same accumulator on the follower's tool point from the logged q, q̇ and the logged
 // true force. Fed the batch run's own log of the Panda experiment (12 s: the press and the
 // first ~60 mm of the line), they equal the batch run's metrics exactly, and the tool path is
@@ -555,9 +552,9 @@ TEST(RunLogsCut, CutMetricsOfTheMergedRowsAreTheSimulatorsOwn) {
   sim::SimulationResult r = config::make_simulation(s, "pd_d").run(true);
   ASSERT_TRUE(r.cut && r.log);
   ASSERT_GT(r.cut->ticks_cutting, 100) << "the tool never cut: the test would prove nothing";
-  runtime::MergedLogs m(s.dof());
+  io::MergedLogs m(s.dof());
   m.log = *r.log;
-  runtime::add_cut_metrics(s, m);
+  io::add_cut_metrics(s, m);
   ASSERT_TRUE(m.cut);
   const sim::CutMetrics &a = *r.cut, &b = *m.cut;
   EXPECT_EQ(b.fraction_cut, a.fraction_cut);
@@ -570,8 +567,8 @@ TEST(RunLogsCut, CutMetricsOfTheMergedRowsAreTheSimulatorsOwn) {
   EXPECT_EQ(b.deviation_max, a.deviation_max);
   EXPECT_EQ(m.cut_path.values, r.cut_path.values);
   // In the summary under "cut", as teleop sim has it.
-  const io::ControllerSummary c = runtime::run_controller_summary(s, "pd_d", m, 12.0);
-  const nlohmann::json run = runtime::run_summary_json(s, c, nlohmann::json::object());
+  const io::ControllerSummary c = io::run_controller_summary(s, "pd_d", m, 12.0);
+  const nlohmann::json run = io::run_summary_json(s, c, nlohmann::json::object());
   EXPECT_EQ(run["controllers"]["pd_d"]["cut"],
             io::summary_json(s, {r})["controllers"]["pd_d"]["cut"]);
   // The scenario.json teleop run writes beside the logs loads from there (teleop merge DIR):
@@ -584,9 +581,9 @@ TEST(RunLogsCut, CutMetricsOfTheMergedRowsAreTheSimulatorsOwn) {
   // Without a cutting task nothing is added.
   config::Scenario no_cut = s;
   no_cut.cut.reset();
-  runtime::MergedLogs none(s.dof());
+  io::MergedLogs none(s.dof());
   none.log = *r.log;
-  runtime::add_cut_metrics(no_cut, none);
+  io::add_cut_metrics(no_cut, none);
   EXPECT_FALSE(none.cut);
 }
 
@@ -622,7 +619,7 @@ TEST(TeleopRun, ShortRunWritesTheSimOutputs) {
   for (const char* f : {"leader.log", "follower.log", "channel.log", "leader.csv", "follower.csv",
                         "pd_d.csv", "summary.json", "scenario.json"})
     EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
-  const runtime::CsvTable merged = runtime::read_csv_table((out / "pd_d.csv").string());
+  const io::CsvTable merged = io::read_csv_table((out / "pd_d.csv").string());
   EXPECT_EQ(merged.header, sim::Columns(2).names);
   EXPECT_EQ(merged.rows(), 1501u) << r.output;
   const nlohmann::json j = read_json(out / "summary.json");
@@ -672,7 +669,7 @@ TEST(TeleopRun, SigtermStillWritesTheSummary) {
   EXPECT_LT(at, 29.0);
   // Every tick up to the stop is in the merged CSV.
   const double h = config::load_scenario(kPaper).control_period;
-  const runtime::CsvTable merged = runtime::read_csv_table((out / "afpd_d.csv").string());
+  const io::CsvTable merged = io::read_csv_table((out / "afpd_d.csv").string());
   ASSERT_GT(merged.rows(), 0u);
   const long first = std::lround(merged.row(0)[0] / h);
   EXPECT_EQ(static_cast<long>(merged.rows()), std::lround(at / h) - first + 1);

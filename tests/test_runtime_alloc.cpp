@@ -24,9 +24,9 @@
 
 #include "alloc_counter.hpp"
 #include "teleop/config/scenario.hpp"
+#include "teleop/io/run_logs.hpp"
 #include "teleop/runtime/endpoint_runner.hpp"
 #include "teleop/runtime/program.hpp"
-#include "teleop/runtime/run_logs.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -161,8 +161,7 @@ struct PairRun {
 // DDS endpoints matched"); its peer, if it got to run, heard nothing and exits 1 too. Only
 // that case is retried; any other failure is reported.
 bool set_up_too_late(const PairRun& run, const std::filesystem::path& dir) {
-  const bool leader_never_ran =
-      run.rc_leader == 1 && !std::filesystem::exists(dir / "leader.json");
+  const bool leader_never_ran = run.rc_leader == 1 && !std::filesystem::exists(dir / "leader.json");
   const bool follower_never_ran =
       run.rc_follower == 1 && !std::filesystem::exists(dir / "follower.json");
   return leader_never_ran || follower_never_ran;
@@ -228,7 +227,7 @@ TEST_P(RuntimeAlloc, SteadyStateLoopsAllocateNothing) {
     EXPECT_EQ(fj["safe_hold_entries"].get<long>(), 0) << fj.dump(1);
     if (GetParam().in_contact) {
       // The contact path really ran in the window: ticks with F_e > 0 and ticks without.
-      const runtime::CsvTable f = runtime::read_csv_table((dir.path() / "follower.csv").string());
+      const io::CsvTable f = io::read_csv_table((dir.path() / "follower.csv").string());
       const int t = f.column("t"), fe = f.column("fe");
       ASSERT_GE(t, 0);
       ASSERT_GE(fe, 0);

@@ -6,7 +6,7 @@
 #include <utility>
 #include <vector>
 
-#include "teleop/runtime/run_logs.hpp"
+#include "teleop/io/run_logs.hpp"
 #include "teleop/util/exit_codes.hpp"
 
 // The `teleop` subcommands. Each registers its options on `app` and returns the action
@@ -38,7 +38,7 @@ std::vector<std::string> controller_list(const std::string& spec, const std::str
 /// loops' and the channel's counters of the "runtime" object, wall = real run time (s), and
 /// the cut metrics when the scenario has a cutting task.
 void print_run_result(const config::Scenario& scenario, const std::string& controller,
-                      const runtime::MergedLogs& m, const nlohmann::json& rt, double wall);
+                      const io::MergedLogs& m, const nlohmann::json& rt, double wall);
 /// The cutting task's table (docs/simulation.md §7) below the metrics of teleop sim, teleop
 /// run and teleop merge: one row per (controller, metrics); nothing when `rows` is empty.
 void print_cut_table(const std::vector<std::pair<std::string, sim::CutMetrics>>& rows,

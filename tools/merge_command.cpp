@@ -1,7 +1,7 @@
 // `teleop merge DIR`: the results of a distributed run from the programs' files, for runs
 // that `teleop run` did not start (deploy/netns/run.sh, the programs by hand on several
 // machines with the files gathered in one folder; docs/deploy.md). What `teleop run`
-// writes after its programs end, with the same code (runtime::write_run_results):
+// writes after its programs end, with the same code (io::write_run_results):
 // DIR/<controller>.csv and DIR/summary.json from DIR/leader.csv, follower.csv,
 // leader.json, follower.json and channel.json.
 #include <cstdio>
@@ -11,7 +11,7 @@
 
 #include "commands.hpp"
 #include "teleop/config/scenario.hpp"
-#include "teleop/runtime/run_logs.hpp"
+#include "teleop/io/run_logs.hpp"
 
 namespace teleop::tools {
 namespace {
@@ -52,8 +52,8 @@ int run_merge(const MergeOptions& o) {
   try {
     // The real run time of a run at 1/h Hz is its simulated time.
     const double wall = static_cast<double>(s.ticks()) * s.control_period;
-    const runtime::RunResults r =
-        runtime::write_run_results(s, dir.string(), channel, o.pair, wall, warnings);
+    const io::RunResults r =
+        io::write_run_results(s, dir.string(), channel, o.pair, wall, warnings);
     for (const std::string& w : warnings)
       std::fprintf(stderr, "%s: warning: %s\n", kCmd, w.c_str());
     print_run_result(s, s.controller_type, r.merged, r.runtime, wall);

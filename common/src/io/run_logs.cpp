@@ -1,4 +1,4 @@
-#include "teleop/runtime/run_logs.hpp"
+#include "teleop/io/run_logs.hpp"
 
 #include <Eigen/Core>
 #include <algorithm>
@@ -10,12 +10,13 @@
 #include <set>
 #include <sstream>
 #include <tuple>
+#include <utility>
 
 #include "teleop/delay/delay_profile.hpp"
 #include "teleop/model/robot_model.hpp"
 #include "teleop/util/file_input.hpp"
 
-namespace teleop::runtime {
+namespace teleop::io {
 namespace {
 
 using nlohmann::json;
@@ -278,132 +279,186 @@ CsvTable read_csv_table(const std::string& path) {
   return tab;
 }
 
+namespace {
+
+// One side's log as the merge reads it: the table, its resolved columns, the tick of each row.
+struct SideLog {
+  CsvTable tab;
+  SideColumns cols;
+  std::vector<long> ticks;
+};
+
+SideLog read_side(const std::string& path, const char* role, int dof,
+                  const std::vector<std::string>& stems, const std::vector<std::string>& scalars) {
+  SideLog side{read_csv_table(path), {}, {}};
+  side.cols = resolve(side.tab, role, dof, stems, scalars);
+  return side;
+}
+
+// The ticks lo..hi both sides logged within 0..K (K = round(duration / period), as
+// Scenario::ticks()).
+struct TickRange {
+  long lo = 0, hi = 0, K = 0;
+};
+
+// Throws when the sides share no tick; warns when one starts late, ends early, or both go
+// on beyond K.
+TickRange common_ticks(const SideLog& l, const SideLog& f, double period, double duration,
+                       std::vector<std::string>& warnings) {
+  const std::vector<long>&kl = l.ticks, &kf = f.ticks;
+  TickRange r;
+  r.K = std::lround(duration / period);
+  r.lo = std::max(kl.front(), kf.front());
+  r.hi = std::min({kl.back(), kf.back(), r.K});
+  if (r.lo > r.hi) {
+    std::ostringstream why;
+    why << l.tab.path << " (ticks " << kl.front() << ".." << kl.back() << ") and " << f.tab.path
+        << " (ticks " << kf.front() << ".." << kf.back() << ") have no tick in common within "
+        << "0.." << r.K;
+    throw RunLogError(why.str());
+  }
+  auto side_name = [&](bool leader) { return leader ? l.tab.path : f.tab.path; };
+  if (kl.front() != kf.front()) {
+    const bool leader_late = kl.front() > kf.front();
+    std::ostringstream why;
+    why << side_name(leader_late) << " starts at tick " << r.lo << ", " << side_name(!leader_late)
+        << " at tick " << std::min(kl.front(), kf.front()) << ": merged from tick " << r.lo;
+    warnings.push_back(why.str());
+  }
+  if (kl.back() != kf.back() && std::min(kl.back(), kf.back()) < r.K) {
+    const bool leader_short = kl.back() < kf.back();
+    std::ostringstream why;
+    why << side_name(leader_short) << " ends at tick " << r.hi << " ("
+        << (leader_short ? l : f).tab.rows() << " rows), " << side_name(!leader_short)
+        << " at tick " << std::max(kl.back(), kf.back()) << " ("
+        << (leader_short ? f : l).tab.rows() << " rows): using the common ticks up to " << r.hi;
+    warnings.push_back(why.str());
+  }
+  if (std::max(kl.back(), kf.back()) > r.K) {
+    std::ostringstream why;
+    why << "the logs go on to tick " << std::max(kl.back(), kf.back()) << ", beyond the " << r.K + 1
+        << " ticks of " << duration << " s: using ticks up to " << r.K;
+    warnings.push_back(why.str());
+  }
+  return r;
+}
+
+// Ticks one side logged and the other did not: how many, and the first.
+struct Unmatched {
+  long count = 0, first = -1;
+  void add(long k) {
+    if (count++ == 0) first = k;
+  }
+};
+
+// The per-row buffers of the metrics (sized once).
+struct JointVectors {
+  explicit JointVectors(int dof) : ql(dof), qf(dof), ql_rx(dof) {}
+  Eigen::VectorXd ql, qf, ql_rx;
+};
+
+// Appends tick k from leader row L and follower row F to m.log, its metrics to acc and its
+// modes to m's counts.
+void merge_row(long k, const double* L, const double* F, const SideColumns& lc,
+               const SideColumns& fc, MergedLogs& m, sim::MetricsAccumulator& acc,
+               JointVectors& q) {
+  const sim::Columns& cols = m.log.columns();
+  double* row = m.log.append();
+  row[cols.t] = L[lc.t];
+  for (int c = 0; c < cols.dof; ++c) {
+    const size_t g = static_cast<size_t>(c);
+    row[cols.ql + c] = q.ql[c] = L[lc.groups[0][g]];
+    row[cols.dql + c] = L[lc.groups[1][g]];
+    row[cols.qf_rx + c] = L[lc.groups[2][g]];
+    row[cols.taul + c] = L[lc.groups[3][g]];
+    row[cols.xil + c] = L[lc.groups[4][g]];
+    row[cols.qf + c] = q.qf[c] = F[fc.groups[0][g]];
+    row[cols.dqf + c] = F[fc.groups[1][g]];
+    row[cols.ql_rx + c] = q.ql_rx[c] = F[fc.groups[2][g]];
+    row[cols.tauf + c] = F[fc.groups[3][g]];
+    row[cols.xif + c] = F[fc.groups[4][g]];
+  }
+  row[cols.d_bwd] = L[lc.scalars[0]];
+  row[cols.fe] = F[fc.scalars[0]];
+  row[cols.fe_meas] = F[fc.scalars[1]];
+  row[cols.d_fwd] = F[fc.scalars[2]];
+  row[cols.e_follower] = F[fc.scalars[3]];
+  row[cols.e_leader] = F[fc.scalars[4]];
+  // The same expressions as sim::Simulation::run, on the logged numbers.
+  acc.add(k, (q.ql - q.qf).norm(), (q.ql_rx - q.qf).norm(), row[cols.e_follower],
+          row[cols.e_leader], row[cols.fe]);
+  count_mode(m.leader_modes, lc.mode, L);
+  count_mode(m.follower_modes, fc.mode, F);
+}
+
+// Joins the rows of the ticks both sides logged in r.lo..r.hi into m (log, metrics, modes);
+// the ticks only one side logged go to missing_l (no leader row) or missing_f.
+void join_rows(const SideLog& l, const SideLog& f, const TickRange& r, double period,
+               double duration, MergedLogs& m, Unmatched& missing_l, Unmatched& missing_f) {
+  const std::vector<long>&kl = l.ticks, &kf = f.ticks;
+  m.log.reserve(static_cast<size_t>(r.hi - r.lo + 1));
+  sim::MetricsAccumulator acc(sim::MetricsAccumulator::settle_tick(duration, period));
+  JointVectors q(m.log.columns().dof);
+  size_t i = 0, j = 0;
+  while (i < kl.size() && kl[i] < r.lo) ++i;
+  while (j < kf.size() && kf[j] < r.lo) ++j;
+  while (i < kl.size() && j < kf.size() && kl[i] <= r.hi && kf[j] <= r.hi) {
+    if (kl[i] < kf[j]) {
+      missing_f.add(kl[i++]);
+    } else if (kf[j] < kl[i]) {
+      missing_l.add(kf[j++]);
+    } else {
+      merge_row(kl[i], l.tab.row(i), f.tab.row(j), l.cols, f.cols, m, acc, q);
+      ++i, ++j;
+    }
+  }
+  // Whatever is left up to hi on one side has no partner on the other.
+  for (; i < kl.size() && kl[i] <= r.hi; ++i) missing_f.add(kl[i]);
+  for (; j < kf.size() && kf[j] <= r.hi; ++j) missing_l.add(kf[j]);
+  m.metrics = acc.result();
+}
+
+}  // namespace
+
 MergedLogs merge_run_logs(const std::string& leader_csv, const std::string& follower_csv, int dof,
                           double period, double duration) {
   if (dof <= 0) throw RunLogError("merge_run_logs: dof must be positive");
-  const CsvTable lt = read_csv_table(leader_csv);
-  const CsvTable ft = read_csv_table(follower_csv);
-  // Group and scalar order below is what the loops index.
-  const SideColumns lc =
-      resolve(lt, "leader", dof, {"ql", "dql", "qf_rx", "taul", "xil"}, {"d_bwd"});
-  const SideColumns fc = resolve(ft, "follower", dof, {"qf", "dqf", "ql_rx", "tauf", "xif"},
-                                 {"fe", "fe_meas", "d_fwd", "e_follower", "e_leader"});
+  // Group and scalar order is what merge_row indexes.
+  SideLog l =
+      read_side(leader_csv, "leader", dof, {"ql", "dql", "qf_rx", "taul", "xil"}, {"d_bwd"});
+  SideLog f = read_side(follower_csv, "follower", dof, {"qf", "dqf", "ql_rx", "tauf", "xif"},
+                        {"fe", "fe_meas", "d_fwd", "e_follower", "e_leader"});
 
   MergedLogs m(dof);
-  m.leader_rows = lt.rows();
-  m.follower_rows = ft.rows();
-  for (const CsvTable* tab : {&lt, &ft})
+  m.leader_rows = l.tab.rows();
+  m.follower_rows = f.tab.rows();
+  for (const CsvTable* tab : {&l.tab, &f.tab})
     if (tab->dropped_partial_line)
       m.warnings.push_back(tab->path +
                            ": dropped an incomplete last line (the writer stopped "
                            "mid-row)");
-  if (lt.rows() == 0) throw RunLogError(leader_csv + ": no data rows");
-  if (ft.rows() == 0) throw RunLogError(follower_csv + ": no data rows");
+  if (l.tab.rows() == 0) throw RunLogError(leader_csv + ": no data rows");
+  if (f.tab.rows() == 0) throw RunLogError(follower_csv + ": no data rows");
 
   // Rows are joined on the tick k = t / h: normally both files hold ticks 0..K, row k being
   // tick k; a side that started late (after --start-at), stopped early or lost rows just
   // contributes fewer ticks, and only the ticks both sides logged are merged.
-  const std::vector<long> kl = row_ticks(lt, lc.t, period), kf = row_ticks(ft, fc.t, period);
-  const long K = std::lround(duration / period);  // ticks 0..K as Scenario::ticks()
-  const long lo = std::max(kl.front(), kf.front());
-  const long hi = std::min({kl.back(), kf.back(), K});
-  if (lo > hi) {
+  l.ticks = row_ticks(l.tab, l.cols.t, period);
+  f.ticks = row_ticks(f.tab, f.cols.t, period);
+  const TickRange r = common_ticks(l, f, period, duration, m.warnings);
+  Unmatched missing_l, missing_f;
+  join_rows(l, f, r, period, duration, m, missing_l, missing_f);
+  for (const auto& [leader, miss] : {std::pair{true, missing_l}, std::pair{false, missing_f}}) {
+    if (miss.count == 0) continue;
     std::ostringstream why;
-    why << leader_csv << " (ticks " << kl.front() << ".." << kl.back() << ") and " << follower_csv
-        << " (ticks " << kf.front() << ".." << kf.back() << ") have no tick in common within "
-        << "0.." << K;
-    throw RunLogError(why.str());
-  }
-  auto side_name = [&](bool leader) { return leader ? leader_csv : follower_csv; };
-  if (kl.front() != kf.front()) {
-    const bool leader_late = kl.front() > kf.front();
-    std::ostringstream why;
-    why << side_name(leader_late) << " starts at tick " << lo << ", " << side_name(!leader_late)
-        << " at tick " << std::min(kl.front(), kf.front()) << ": merged from tick " << lo;
+    why << (leader ? leader_csv : follower_csv) << " has no row for " << miss.count
+        << " tick(s) that " << (leader ? follower_csv : leader_csv) << " logged (the first: tick "
+        << miss.first << "): those ticks are left out";
     m.warnings.push_back(why.str());
   }
-  if (kl.back() != kf.back() && std::min(kl.back(), kf.back()) < K) {
-    const bool leader_short = kl.back() < kf.back();
-    std::ostringstream why;
-    why << side_name(leader_short) << " ends at tick " << hi << " ("
-        << (leader_short ? lt : ft).rows() << " rows), " << side_name(!leader_short) << " at tick "
-        << std::max(kl.back(), kf.back()) << " (" << (leader_short ? ft : lt).rows()
-        << " rows): using the common ticks up to " << hi;
-    m.warnings.push_back(why.str());
-  }
-  if (std::max(kl.back(), kf.back()) > K) {
-    std::ostringstream why;
-    why << "the logs go on to tick " << std::max(kl.back(), kf.back()) << ", beyond the " << K + 1
-        << " ticks of " << duration << " s: using ticks up to " << K;
-    m.warnings.push_back(why.str());
-  }
-
+  m.first_tick = r.lo;
   const sim::Columns& cols = m.log.columns();
-  m.log.reserve(static_cast<size_t>(hi - lo + 1));
-  sim::MetricsAccumulator acc(sim::MetricsAccumulator::settle_tick(duration, period));
-  Eigen::VectorXd ql(dof), qf(dof), ql_rx(dof);
-  long missing_l = 0, missing_f = 0, first_missing_l = -1, first_missing_f = -1;
-  size_t i = 0, j = 0;
-  while (i < kl.size() && kl[i] < lo) ++i;
-  while (j < kf.size() && kf[j] < lo) ++j;
-  while (i < kl.size() && j < kf.size() && kl[i] <= hi && kf[j] <= hi) {
-    if (kl[i] < kf[j]) {
-      if (missing_f++ == 0) first_missing_f = kl[i];
-      ++i;
-      continue;
-    }
-    if (kf[j] < kl[i]) {
-      if (missing_l++ == 0) first_missing_l = kf[j];
-      ++j;
-      continue;
-    }
-    const long k = kl[i];
-    const double* L = lt.row(i++);
-    const double* F = ft.row(j++);
-    double* row = m.log.append();
-    row[cols.t] = L[lc.t];
-    for (int c = 0; c < dof; ++c) {
-      const size_t g = static_cast<size_t>(c);
-      row[cols.ql + c] = ql[c] = L[lc.groups[0][g]];
-      row[cols.dql + c] = L[lc.groups[1][g]];
-      row[cols.qf_rx + c] = L[lc.groups[2][g]];
-      row[cols.taul + c] = L[lc.groups[3][g]];
-      row[cols.xil + c] = L[lc.groups[4][g]];
-      row[cols.qf + c] = qf[c] = F[fc.groups[0][g]];
-      row[cols.dqf + c] = F[fc.groups[1][g]];
-      row[cols.ql_rx + c] = ql_rx[c] = F[fc.groups[2][g]];
-      row[cols.tauf + c] = F[fc.groups[3][g]];
-      row[cols.xif + c] = F[fc.groups[4][g]];
-    }
-    row[cols.d_bwd] = L[lc.scalars[0]];
-    row[cols.fe] = F[fc.scalars[0]];
-    row[cols.fe_meas] = F[fc.scalars[1]];
-    row[cols.d_fwd] = F[fc.scalars[2]];
-    row[cols.e_follower] = F[fc.scalars[3]];
-    row[cols.e_leader] = F[fc.scalars[4]];
-    // The same expressions as sim::Simulation::run, on the logged numbers.
-    acc.add(k, (ql - qf).norm(), (ql_rx - qf).norm(), row[cols.e_follower], row[cols.e_leader],
-            row[cols.fe]);
-    count_mode(m.leader_modes, lc.mode, L);
-    count_mode(m.follower_modes, fc.mode, F);
-  }
-  // Whatever is left up to hi on one side has no partner on the other.
-  for (; i < kl.size() && kl[i] <= hi; ++i)
-    if (missing_f++ == 0) first_missing_f = kl[i];
-  for (; j < kf.size() && kf[j] <= hi; ++j)
-    if (missing_l++ == 0) first_missing_l = kf[j];
-  for (const auto& [leader, count, first] : {std::tuple{true, missing_l, first_missing_l},
-                                             std::tuple{false, missing_f, first_missing_f}}) {
-    if (count == 0) continue;
-    std::ostringstream why;
-    why << side_name(leader) << " has no row for " << count << " tick(s) that "
-        << side_name(!leader) << " logged (the first: tick " << first
-        << "): those ticks are left out";
-    m.warnings.push_back(why.str());
-  }
-  m.first_tick = lo;
-  m.last_tick = m.log.rows() > 0 ? std::lround(m.log.row(m.log.rows() - 1)[cols.t] / period) : lo;
-  m.metrics = acc.result();
+  m.last_tick = m.log.rows() > 0 ? std::lround(m.log.row(m.log.rows() - 1)[cols.t] / period) : r.lo;
   return m;
 }
 
@@ -519,9 +574,9 @@ std::optional<sim::RunSaturation> read_saturation(const std::string& leader_json
 
 }  // namespace
 
-io::ControllerSummary run_controller_summary(const config::Scenario& s, const std::string& type,
-                                             const MergedLogs& merged, double wall_time_s) {
-  io::ControllerSummary c;
+ControllerSummary run_controller_summary(const config::Scenario& s, const std::string& type,
+                                         const MergedLogs& merged, double wall_time_s) {
+  ControllerSummary c;
   c.controller = type;
   c.metrics = merged.metrics;
   const long K = s.ticks();
@@ -537,9 +592,8 @@ io::ControllerSummary run_controller_summary(const config::Scenario& s, const st
   return c;
 }
 
-json run_summary_json(const config::Scenario& s, const io::ControllerSummary& c,
-                      const json& runtime) {
-  json j = io::summary_json(s, std::vector<io::ControllerSummary>{c});
+json run_summary_json(const config::Scenario& s, const ControllerSummary& c, const json& runtime) {
+  json j = summary_json(s, std::vector<ControllerSummary>{c});
   j["runtime"] = runtime;
   return j;
 }
@@ -558,10 +612,9 @@ RunResults write_run_results(const config::Scenario& s, const std::string& dir,
   r.summary.saturation = read_saturation(dir + "/leader.json", dir + "/follower.json", warnings);
   r.summary_json = run_summary_json(s, r.summary, r.runtime);
   r.merged.log.write_csv(dir + "/" + s.controller_type + ".csv");
-  if (r.merged.cut)
-    r.merged.cut_path.write_csv(dir + "/cut_" + s.controller_type + ".csv");
-  io::write_json(dir + "/summary.json", r.summary_json);
+  if (r.merged.cut) r.merged.cut_path.write_csv(dir + "/cut_" + s.controller_type + ".csv");
+  write_json(dir + "/summary.json", r.summary_json);
   return r;
 }
 
-}  // namespace teleop::runtime
+}  // namespace teleop::io
