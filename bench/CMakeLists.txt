@@ -5,7 +5,7 @@ target_compile_definitions(bench_core PRIVATE TELEOP_SOURCE_DIR="${PROJECT_SOURC
 
 # The bare two-hop relay of bench/runtime_bench.sh.
 add_executable(relay_probe relay_probe.cpp)
-target_link_libraries(relay_probe PRIVATE teleop::runtime teleop_warnings)
+target_link_libraries(relay_probe PRIVATE teleop::runtime CLI11::CLI11 teleop_warnings)
 
 # The platform's wake-up floor of bench/runtime_bench.sh (no project code: a bare loop).
 add_executable(sleep_floor sleep_floor.cpp)

@@ -16,16 +16,6 @@ void add_plugin_option(CLI::App& app, std::vector<std::string>& plugins) {
       ->type_name("PATH");
 }
 
-bool load_plugins(const char* command, const std::vector<std::string>& plugins) {
-  try {
-    config::load_plugins(plugins);
-  } catch (const std::runtime_error& e) {
-    std::cerr << command << ": --plugin: " << e.what() << "\n";
-    return false;
-  }
-  return true;
-}
-
 std::vector<std::string> controller_list(const std::string& spec, const std::string& fallback) {
   const config::Registry& registry = config::Registry::global();
   if (spec.empty()) return {fallback};

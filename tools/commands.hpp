@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "teleop/io/run_logs.hpp"
+#include "teleop/runtime/program.hpp"
 #include "teleop/util/exit_codes.hpp"
 
 // The `teleop` subcommands. Each registers its options on `app` and returns the action
@@ -27,9 +28,9 @@ Action add_record_command(CLI::App& app);
 // Shared by the subcommands (command_support.cpp).
 /// --plugin PATH, repeatable: libraries that add controller and delay types.
 void add_plugin_option(CLI::App& app, std::vector<std::string>& plugins);
-/// Loads the plugins into config::Registry::global(); prints "<command>: --plugin: reason"
-/// and returns false when one fails (exit kExitUsage).
-bool load_plugins(const char* command, const std::vector<std::string>& plugins);
+/// The plugin loader of the three programs (runtime/program.hpp): prints
+/// "<command>: --plugin: reason" and returns false when one fails (exit kExitUsage).
+using runtime::load_plugins;
 /// `--controller`: "" → {fallback}; "all" → every registered type (the five built-ins, then
 /// the plugins'); else a comma-separated list of registered names, without repeats.
 /// Throws config::ConfigError at "--controller" for an unknown name.

@@ -30,6 +30,7 @@
 #include <thread>
 #include <vector>
 
+#include "program_options.hpp"
 #include "teleop/config/scenario.hpp"
 #include "teleop/runtime/channel_core.hpp"
 #include "teleop/runtime/program.hpp"
@@ -502,7 +503,7 @@ int channel_main(int argc, char** argv) {
     return kExitUsage;
   }
   config::Scenario sc;
-  if (!load_program_scenario(kProgram, o, sc)) return kExitUsage;
+  if (!set_up_program(kProgram, o, sc)) return kExitUsage;
   if (!check_transport(kProgram, o.transport)) return kExitUsage;
   const std::atomic<bool>& stop = install_stop_signals();
   // One identity, "channel", serves every pair on its command line (docs/security.md).

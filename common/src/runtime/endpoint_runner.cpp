@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "program_options.hpp"
 #include "teleop/io/summary.hpp"
 #include "teleop/runtime/csv_log_writer.hpp"
 #include "teleop/runtime/latency_histogram.hpp"
@@ -625,7 +626,7 @@ int endpoint_main(int argc, char** argv, control::Role role) {
   }
   const std::atomic<bool>& stop = install_stop_signals();
   config::Scenario s;
-  if (!load_program_scenario(program.c_str(), po, s)) return kExitUsage;
+  if (!set_up_program(program.c_str(), po, s)) return kExitUsage;
   if (!check_transport(program.c_str(), po.transport)) return kExitUsage;
   const std::uint32_t pair = po.pairs.front();
   const std::string pki = security_dir(po.security, s.security.dir);

@@ -20,6 +20,7 @@
 #include <system_error>
 #include <vector>
 
+#include "program_options.hpp"
 #include "teleop/transport/transport_factory.hpp"
 
 namespace teleop::runtime {
@@ -28,12 +29,6 @@ namespace {
 std::atomic<bool> g_stop{false};
 
 extern "C" void on_stop_signal(int) { g_stop.store(true); }
-
-std::int64_t clock_ns(clockid_t c) noexcept {
-  timespec ts{};
-  clock_gettime(c, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
 
 }  // namespace
 
@@ -101,9 +96,9 @@ void add_program_options(CLI::App& app, ProgramOptions& o, bool multi_pair) {
   app.add_flag("--quiet", o.quiet, "no progress output on stderr");
 }
 
-bool load_program_plugins(const char* program, const ProgramOptions& o) {
+bool load_plugins(const char* program, const std::vector<std::string>& paths) {
   try {
-    config::load_plugins(o.plugins);
+    config::load_plugins(paths);
   } catch (const std::runtime_error& e) {
     std::cerr << program << ": --plugin: " << e.what() << "\n";
     return false;
@@ -111,17 +106,18 @@ bool load_program_plugins(const char* program, const ProgramOptions& o) {
   return true;
 }
 
-bool load_program_scenario(const char* program, ProgramOptions& o, config::Scenario& s) {
-  if (!o.cpus.empty()) {
-    // First, while this is the only thread: the threads started later (Cyclone's, the log
-    // writer) inherit the mask.
-    try {
-      set_cpu_affinity(parse_cpu_list(o.cpus));
-    } catch (const std::exception& e) {
-      std::cerr << program << ": --cpus " << o.cpus << ": " << e.what() << "\n";
-      return false;
-    }
+bool pin_program_cpus(const char* program, const ProgramOptions& o) {
+  if (o.cpus.empty()) return true;
+  try {
+    set_cpu_affinity(parse_cpu_list(o.cpus));
+  } catch (const std::exception& e) {
+    std::cerr << program << ": --cpus " << o.cpus << ": " << e.what() << "\n";
+    return false;
   }
+  return true;
+}
+
+bool read_program_scenario(const char* program, ProgramOptions& o, config::Scenario& s) {
   // --duration is the scenario's duration, checked against its range like any other.
   if (o.duration > 0) {
     char buf[64];
@@ -136,6 +132,10 @@ bool load_program_scenario(const char* program, ProgramOptions& o, config::Scena
     return false;
   }
   o.duration = s.duration;
+  return true;
+}
+
+bool create_program_out_dir(const char* program, const ProgramOptions& o) {
   std::error_code ec;
   std::filesystem::create_directories(o.out, ec);
   if (ec) {
@@ -143,6 +143,13 @@ bool load_program_scenario(const char* program, ProgramOptions& o, config::Scena
     return false;
   }
   return true;
+}
+
+bool set_up_program(const char* program, ProgramOptions& o, config::Scenario& s) {
+  // The CPUs first, while this is the only thread: the threads started later (Cyclone's,
+  // the log writer) inherit the mask.
+  return pin_program_cpus(program, o) && read_program_scenario(program, o, s) &&
+         create_program_out_dir(program, o);
 }
 
 bool load_pair_scenarios(const char* program, const ProgramOptions& o,
@@ -190,156 +197,6 @@ bool load_pair_scenarios(const char* program, const ProgramOptions& o,
   return true;
 }
 
-std::vector<int> parse_cpu_list(const std::string& text) {
-  const auto bad = [&](const std::string& why) {
-    return std::invalid_argument("expected a CPU list such as 0, 0-1 or 0,2-3 (" + why + ")");
-  };
-  if (text.empty()) throw bad("empty");
-  constexpr int kMaxCpu = CPU_SETSIZE - 1;
-  const auto number = [&](const std::string& t) {
-    if (t.empty() || t.find_first_not_of("0123456789") != std::string::npos)
-      throw bad("'" + t + "' is not a CPU number");
-    if (t.size() > 5 || std::stoi(t) > kMaxCpu)
-      throw bad("CPU " + t + " is beyond " + std::to_string(kMaxCpu));
-    return std::stoi(t);
-  };
-  std::vector<bool> in(static_cast<std::size_t>(kMaxCpu) + 1, false);
-  std::size_t pos = 0;
-  while (pos <= text.size()) {
-    const std::size_t comma = std::min(text.find(',', pos), text.size());
-    const std::string item = text.substr(pos, comma - pos);
-    const std::size_t dash = item.find('-');
-    const int lo = number(item.substr(0, dash));
-    const int hi = dash == std::string::npos ? lo : number(item.substr(dash + 1));
-    if (hi < lo) throw bad("range " + item + " runs backwards");
-    for (int c = lo; c <= hi; ++c) in[static_cast<std::size_t>(c)] = true;
-    pos = comma + 1;
-  }
-  std::vector<int> cpus;
-  for (int c = 0; c <= kMaxCpu; ++c)
-    if (in[static_cast<std::size_t>(c)]) cpus.push_back(c);
-  return cpus;
-}
-
-void set_cpu_affinity(const std::vector<int>& cpus) {
-  cpu_set_t set;
-  CPU_ZERO(&set);
-  for (const int c : cpus)
-    if (c >= 0 && c < CPU_SETSIZE) CPU_SET(c, &set);
-  if (sched_setaffinity(0, sizeof set, &set) != 0) {
-    const int err = errno;
-    throw std::system_error(
-        err, std::generic_category(),
-        err == EINVAL ? "none of these CPUs is online here" : "sched_setaffinity");
-  }
-}
-
-namespace {
-// Touches the next kPrefaultStack bytes of this thread's stack, so that the real-time
-// loop's deeper calls do not take a first-touch page fault (locked by MCL_ONFAULT from
-// then on). noinline: the array must live in a frame of its own below the caller's.
-constexpr std::size_t kPrefaultStack = 256 * 1024;
-__attribute__((noinline)) void prefault_stack() {
-  unsigned char stack[kPrefaultStack];
-  for (std::size_t i = 0; i < kPrefaultStack; i += 4096) stack[i] = 0;
-  asm volatile("" : : "r"(stack) : "memory");  // the stores must happen
-}
-}  // namespace
-
-RealtimeStatus enter_realtime(const char* program, int priority, bool quiet) {
-  (void)prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
-  RealtimeStatus st;
-  st.requested_priority = priority;
-  if (priority <= 0) {
-    st.sched_fifo_error = st.memory_lock_error = "not requested (--rt-priority 0)";
-    return st;
-  }
-  rlimit lim{};
-  if (getrlimit(RLIMIT_MEMLOCK, &lim) == 0)
-    st.memlock_limit_bytes =
-        lim.rlim_cur == RLIM_INFINITY ? -1 : static_cast<std::int64_t>(lim.rlim_cur);
-  // MCL_ONFAULT: lock pages as they are touched instead of populating every mapping. With
-  // plain MCL_CURRENT | MCL_FUTURE each thread's whole 8 MiB stack and every heap arena
-  // were faulted in and locked (~100 MB per endpoint). What the loop uses was touched
-  // during set-up; its stack is pre-faulted below. Kernels before 4.4 lack the flag.
-  int flags = MCL_CURRENT | MCL_FUTURE;
-#ifdef MCL_ONFAULT
-  flags |= MCL_ONFAULT;
-#endif
-  if (mlockall(flags) == 0 || mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
-    st.memory_locked = true;
-  } else {
-    const int err = errno;
-    st.memory_lock_error = std::string("mlockall: ") + std::strerror(err);
-    if (err == ENOMEM || err == EPERM)
-      st.memory_lock_error +=
-          " (RLIMIT_MEMLOCK " +
-          (st.memlock_limit_bytes < 0 ? std::string("unlimited")
-                                      : std::to_string(st.memlock_limit_bytes) + " B") +
-          "; needs CAP_IPC_LOCK or a larger ulimit -l)";
-    if (!quiet)
-      std::cerr << program << ": warning: running without locked memory: "
-                << st.memory_lock_error << " (page faults may delay the loop)\n";
-  }
-  prefault_stack();
-  sched_param sp{};
-  sp.sched_priority = priority;
-  if (sched_setscheduler(0, SCHED_FIFO, &sp) == 0) {
-    st.sched_fifo = true;
-  } else {
-    st.sched_fifo_error = std::string("sched_setscheduler: ") + std::strerror(errno);
-    std::cerr << program << ": warning: SCHED_FIFO " << priority << ": " << std::strerror(errno)
-              << "; running with normal scheduling (expect more period jitter)\n";
-  }
-  return st;
-}
-
-nlohmann::json realtime_json(const RealtimeStatus& s) {
-  auto or_null = [](const std::string& e) {
-    return e.empty() ? nlohmann::json(nullptr) : nlohmann::json(e);
-  };
-  return {{"requested_priority", s.requested_priority},
-          {"sched_fifo", s.sched_fifo},
-          {"sched_fifo_error", or_null(s.sched_fifo_error)},
-          {"memory_locked", s.memory_locked},
-          {"memory_lock_error", or_null(s.memory_lock_error)},
-          {"memlock_limit_bytes", s.memlock_limit_bytes < 0 ? nlohmann::json(nullptr)
-                                                            : nlohmann::json(s.memlock_limit_bytes)},
-          {"receive_threads_promoted", s.receive_threads_promoted}};
-}
-
-int promote_threads(const char* program, std::initializer_list<const char*> names, int priority,
-                    bool quiet) {
-  if (priority <= 0) return 0;
-  namespace fs = std::filesystem;
-  int promoted = 0;
-  bool warned = false;
-  std::error_code ec;
-  for (const fs::directory_entry& task : fs::directory_iterator("/proc/self/task", ec)) {
-    std::ifstream comm(task.path() / "comm");
-    std::string name;
-    if (!std::getline(comm, name)) continue;
-    bool wanted = false;
-    for (const char* n : names) wanted = wanted || name == n;
-    if (!wanted) continue;
-    const pid_t tid = static_cast<pid_t>(std::stol(task.path().filename().string()));
-    sched_param sp{};
-    sp.sched_priority = priority;
-    if (sched_setscheduler(tid, SCHED_FIFO, &sp) == 0) {
-      ++promoted;
-    } else if (!warned && !quiet) {
-      warned = true;
-      std::cerr << program << ": warning: SCHED_FIFO " << priority << " for thread " << name << ": "
-                << std::strerror(errno) << "\n";
-    }
-  }
-  return promoted;
-}
-
-int promote_dds_receive_threads(const char* program, int priority, bool quiet) {
-  return promote_threads(program, {"recv", "recvUC", "recvMC"}, priority, quiet);
-}
-
 const std::atomic<bool>& install_stop_signals() {
   struct sigaction sa {};
   sa.sa_handler = on_stop_signal;
@@ -348,34 +205,6 @@ const std::atomic<bool>& install_stop_signals() {
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
   return g_stop;
-}
-
-std::int64_t monotonic_ns() noexcept { return clock_ns(CLOCK_MONOTONIC); }
-std::int64_t realtime_ns() noexcept { return clock_ns(CLOCK_REALTIME); }
-
-void sleep_until_monotonic(std::int64_t t_ns, const std::atomic<bool>* stop) noexcept {
-  timespec ts{};
-  ts.tv_sec = static_cast<time_t>(t_ns / 1'000'000'000);
-  ts.tv_nsec = static_cast<long>(t_ns % 1'000'000'000);
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-    if (stop && stop->load(std::memory_order_relaxed)) return;
-  }
-}
-
-std::int64_t monotonic_from_realtime(std::int64_t realtime_ns_value) noexcept {
-  // Read the two clocks back to back, taking the pair with the smallest gap between two
-  // monotonic reads around the realtime read: the offset is good to well below 1 µs.
-  std::int64_t best_gap = INT64_MAX, offset = 0;
-  for (int i = 0; i < 5; ++i) {
-    const std::int64_t m0 = monotonic_ns();
-    const std::int64_t r = realtime_ns();
-    const std::int64_t m1 = monotonic_ns();
-    if (m1 - m0 < best_gap) {
-      best_gap = m1 - m0;
-      offset = r - (m0 + (m1 - m0) / 2);
-    }
-  }
-  return realtime_ns_value - offset;
 }
 
 bool check_dds_environment(const char* program) {

@@ -1,0 +1,19 @@
+#pragma once
+
+// The clocks of the real-time loops (docs/runtime.md): CLOCK_MONOTONIC for the tick
+// schedule, CLOCK_REALTIME for the wire's time stamps and --start-at, and the absolute sleep.
+// No allocation, no lock, no throw: callable in the tick.
+
+#include <atomic>
+#include <cstdint>
+
+namespace teleop::runtime {
+
+std::int64_t monotonic_ns() noexcept;
+std::int64_t realtime_ns() noexcept;
+/// clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME) until t (retried on EINTR unless stop).
+void sleep_until_monotonic(std::int64_t t_ns, const std::atomic<bool>* stop = nullptr) noexcept;
+/// The monotonic time that corresponds to the CLOCK_REALTIME epoch time start_at_ns.
+std::int64_t monotonic_from_realtime(std::int64_t realtime_ns_value) noexcept;
+
+}  // namespace teleop::runtime
