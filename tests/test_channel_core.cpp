@@ -28,6 +28,7 @@ using namespace teleop;
 using runtime::ChannelCore;
 using runtime::ChannelCoreSetup;
 using runtime::Direction;
+using runtime::LatencyHistogram;
 using runtime::LossModel;
 using runtime::Released;
 using runtime::ReleaseErrorHistogram;
@@ -201,6 +202,31 @@ TEST(ReleaseErrorHistogram, MergeAddsCountsAndKeepsTheMaximum) {
   EXPECT_DOUBLE_EQ(a.percentile_us(0.25), 2.0);
   EXPECT_DOUBLE_EQ(a.percentile_us(0.26), 7.2);  // bin edge 8 µs capped by the max 7.2 µs
   EXPECT_DOUBLE_EQ(a.max_us(), 7.2);
+}
+
+// The endpoints' histograms are the same class (runtime/latency_histogram.hpp), with the
+// same nearest-rank rule: with 150 values 0.5, 1.5, …, 149.5 µs, p99 is rank
+// ceil(0.99 · 150) = 149, the bin [148, 149) µs, so 149 µs (the endpoints' old rule,
+// floor(q · (N − 1)) + 1 = rank 148, gave 148 µs).
+TEST(LatencyHistogram, EndpointHistogramsUseTheNearestRankRule) {
+  LatencyHistogram h(100'000, 1.0);
+  for (int i = 0; i < 150; ++i) h.add(i + 0.5);
+  EXPECT_DOUBLE_EQ(h.percentile_us(0.99), 149.0);
+  EXPECT_DOUBLE_EQ(h.percentile_us(0.50), 75.0);  // rank 75
+  EXPECT_DOUBLE_EQ(h.max_us(), 149.5);
+  h.add(std::nan(""));  // NaN and early wake-ups count as 0
+  h.add(-4.0);
+  EXPECT_EQ(h.count(), 152u);
+  EXPECT_DOUBLE_EQ(h.percentile_us(0.01), 1.0);
+}
+
+TEST(LatencyHistogram, WideBinsAndTheOverflowBin) {
+  LatencyHistogram h(250'000, 20.0);  // the one-way delays': 20 µs bins up to 5 s
+  for (int i = 0; i < 99; ++i) h.add(1'010.0);  // bin [1000, 1020) µs
+  h.add(7.5e6);                                 // 7.5 s: beyond the bins
+  EXPECT_DOUBLE_EQ(h.percentile_us(0.99), 1'020.0);
+  EXPECT_DOUBLE_EQ(h.percentile_us(1.0), 7.5e6);  // the overflow bin gives the maximum
+  EXPECT_DOUBLE_EQ(h.max_us(), 7.5e6);
 }
 
 // ---------------------------------------------------------------------------------------

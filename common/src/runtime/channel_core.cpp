@@ -96,56 +96,6 @@ double LossModel::stationary_loss() const noexcept {
 }
 
 // ---------------------------------------------------------------------------------------
-// ReleaseErrorHistogram
-
-ReleaseErrorHistogram::ReleaseErrorHistogram() : bins_(kBins, 0), groups_(kBins / kGroup, 0) {}
-
-void ReleaseErrorHistogram::record(std::int64_t error_ns) noexcept {
-  const std::int64_t e = std::max<std::int64_t>(error_ns, 0);
-  const std::int64_t bin = e / kBinNs;
-  if (bin >= static_cast<std::int64_t>(kBins)) {
-    ++overflow_;
-  } else {
-    ++bins_[static_cast<std::size_t>(bin)];
-    ++groups_[static_cast<std::size_t>(bin) / kGroup];
-  }
-  if (count_ == 0 || e > max_ns_) max_ns_ = e;
-  ++count_;
-}
-
-void ReleaseErrorHistogram::merge(const ReleaseErrorHistogram& other) noexcept {
-  if (other.count_ == 0) return;
-  for (std::size_t i = 0; i < kBins; ++i) bins_[i] += other.bins_[i];
-  for (std::size_t i = 0; i < groups_.size(); ++i) groups_[i] += other.groups_[i];
-  overflow_ += other.overflow_;
-  max_ns_ = count_ ? std::max(max_ns_, other.max_ns_) : other.max_ns_;
-  count_ += other.count_;
-}
-
-double ReleaseErrorHistogram::percentile_us(double q) const noexcept {
-  if (count_ == 0) return 0.0;
-  const double n = static_cast<double>(count_);
-  // Nearest rank; the 1e-9 keeps q·N = 99 from becoming rank 100 through rounding.
-  std::uint64_t rank = static_cast<std::uint64_t>(std::ceil(q * n - 1e-9));
-  rank = std::clamp<std::uint64_t>(rank, 1, count_);
-  std::uint64_t cum = 0;
-  for (std::size_t g = 0; g < groups_.size(); ++g) {
-    if (cum + groups_[g] < rank) {
-      cum += groups_[g];
-      continue;
-    }
-    for (std::size_t b = g * kGroup; b < (g + 1) * kGroup; ++b) {
-      cum += bins_[b];
-      if (cum >= rank) {
-        const double upper_edge_us = static_cast<double>((b + 1) * kBinNs) * 1e-3;
-        return std::min(upper_edge_us, max_us());
-      }
-    }
-  }
-  return max_us();  // in the overflow bin
-}
-
-// ---------------------------------------------------------------------------------------
 // Setup
 
 std::size_t queue_capacity(double upper_bound_s, double control_period_s, std::size_t n_pairs,

@@ -18,6 +18,7 @@
 
 #include "teleop/config/scenario.hpp"
 #include "teleop/delay/delay_profile.hpp"
+#include "teleop/runtime/latency_histogram.hpp"
 #include "teleop/transport/transport.hpp"
 
 namespace teleop::runtime {
@@ -71,33 +72,8 @@ class LossModel {
   std::mt19937_64 rng_;
 };
 
-/// Release errors (actual publish time − scheduled release time) in fixed 1 µs bins up
-/// to 100 ms, plus one overflow bin; the exact maximum is kept apart. Bins are grouped
-/// by 100 so a percentile is found in ~2000 steps instead of 100 000. Negative errors
-/// (never seen with absolute sleeps) count in bin 0.
-class ReleaseErrorHistogram {
- public:
-  static constexpr std::int64_t kBinNs = 1000;   // 1 µs
-  static constexpr std::size_t kBins = 100'000;  // up to 100 ms
-  static constexpr std::size_t kGroup = 100;
-
-  ReleaseErrorHistogram();
-  void record(std::int64_t error_ns) noexcept;
-  void merge(const ReleaseErrorHistogram& other) noexcept;
-  std::uint64_t count() const noexcept { return count_; }
-  /// The q-quantile (0 < q ≤ 1) in µs by nearest rank: the upper edge of the bin that
-  /// holds the ceil(q·N)-th smallest error, never more than the exact maximum; the
-  /// maximum itself if that bin is the overflow bin; 0 when empty.
-  double percentile_us(double q) const noexcept;
-  double max_us() const noexcept { return count_ ? static_cast<double>(max_ns_) * 1e-3 : 0.0; }
-
- private:
-  std::vector<std::uint32_t> bins_;    // kBins
-  std::vector<std::uint64_t> groups_;  // kBins / kGroup sums of kGroup consecutive bins
-  std::uint64_t overflow_ = 0;         // errors ≥ kBins · kBinNs
-  std::uint64_t count_ = 0;
-  std::int64_t max_ns_ = 0;
-};
+// Release errors (actual publish time − scheduled release time): ReleaseErrorHistogram,
+// runtime/latency_histogram.hpp (1 µs bins up to 100 ms, nearest-rank percentiles).
 
 /// Counters of one stream (pair, direction). Invariant, at any time:
 /// received + duplicated = forwarded + dropped + queued.
