@@ -17,6 +17,13 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 include(GNUInstallDirs)
+# The layers as shared libraries, libteleop_<layer>.so.0.1 (SOVERSION major.minor: a 0.x
+# minor version may change the ABI), instead of the static archives; docs/architecture.md,
+# "Installing", says what is promised. The installed programs then find them in ../lib.
+option(BUILD_SHARED_LIBS "Build the layer libraries as shared libraries" OFF)
+if(BUILD_SHARED_LIBS)
+  set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+endif()
 # The compile commands database for clang-tidy (scripts/tidy) and editors.
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 

@@ -14,7 +14,9 @@ function(teleop_layer name)
   cmake_parse_arguments(L "" "" "AREAS;DEPS;PUBLIC_LIBS;PRIVATE_LIBS" ${ARGN})
   set(root ${CMAKE_CURRENT_BINARY_DIR}/layer-include/${name})
   file(MAKE_DIRECTORY ${root}/teleop)
+  set(private_root ${CMAKE_CURRENT_BINARY_DIR}/layer-private/${name})
   set(sources)
+  set(private_headers)
   foreach(area IN LISTS L_AREAS)
     set(link ${root}/teleop/${area})
     if(NOT IS_SYMLINK ${link})
@@ -22,6 +24,21 @@ function(teleop_layer name)
     endif()
     file(GLOB area_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${area}/*.cpp)
     list(APPEND sources ${area_sources})
+    # Private headers: src/<area>/*.hpp, never installed. The layer's sources include them by
+    # their bare name or, like a public one, as "teleop/<area>/<name>.hpp" (a build-tree link);
+    # in-tree tests of the internals link teleop::<layer>_private for the same.
+    file(GLOB area_private CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${area}/*.hpp)
+    foreach(header IN LISTS area_private)
+      get_filename_component(file ${header} NAME)
+      if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/include/teleop/${area}/${file})
+        message(FATAL_ERROR "src/${area}/${file} has the name of a public header of ${area}")
+      endif()
+      file(MAKE_DIRECTORY ${private_root}/teleop/${area})
+      if(NOT IS_SYMLINK ${private_root}/teleop/${area}/${file})
+        file(CREATE_LINK ${header} ${private_root}/teleop/${area}/${file} SYMBOLIC)
+      endif()
+      list(APPEND private_headers ${header})
+    endforeach()
   endforeach()
   if(sources)
     add_library(teleop_${name} ${sources})
@@ -29,9 +46,18 @@ function(teleop_layer name)
       $<BUILD_INTERFACE:${root}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
     target_link_libraries(teleop_${name} PUBLIC ${L_DEPS} ${L_PUBLIC_LIBS}
       PRIVATE ${L_PRIVATE_LIBS} $<BUILD_INTERFACE:teleop_warnings>)
-    # Static archives linked into the programs and, later, into shared plugins.
+    # Static archives (position-independent: plugins link them) or, with BUILD_SHARED_LIBS,
+    # shared libraries versioned by the package's major.minor.
+    if(private_headers)
+      target_include_directories(teleop_${name} PRIVATE ${private_root})
+      add_library(teleop_${name}_private INTERFACE)
+      target_include_directories(teleop_${name}_private INTERFACE ${private_root})
+      target_link_libraries(teleop_${name}_private INTERFACE teleop_${name})
+      add_library(teleop::${name}_private ALIAS teleop_${name}_private)
+    endif()
     set_target_properties(teleop_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON
-      EXPORT_NAME ${name})
+      EXPORT_NAME ${name} VERSION ${PROJECT_VERSION}
+      SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
   else()
     add_library(teleop_${name} INTERFACE)
     target_include_directories(teleop_${name} INTERFACE
@@ -92,5 +118,6 @@ install(TARGETS teleop_util teleop_model teleop_delay teleop_control teleop_sim 
                 teleop_io teleop_core teleop_transport teleop_security teleop_runtime
   EXPORT teleopTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 

@@ -5,7 +5,7 @@
 set(TELEOP_FUZZ_TARGETS fuzz_config fuzz_csv fuzz_peer_protocol fuzz_mcap)
 set(fuzz_config_LIBS teleop::config)
 set(fuzz_csv_LIBS teleop::io)
-set(fuzz_peer_protocol_LIBS teleop::runtime)
+set(fuzz_peer_protocol_LIBS teleop::runtime_private)
 set(fuzz_mcap_LIBS teleop::io)
 
 foreach(target IN LISTS TELEOP_FUZZ_TARGETS)

@@ -38,6 +38,16 @@ for f in bin/teleop bin/teleop-leader bin/teleop-follower bin/teleop-channel \
   [ -e "$PREFIX/$f" ] || fail "not installed: $f"
 done
 
+step "the installed surface: public headers only, nothing that needs CLI11"
+# The runtime's internals stay beside their sources (docs/architecture.md, "Installing").
+for f in runtime/csv_log_writer.hpp runtime/latency_histogram.hpp runtime/channel_core.hpp \
+         runtime/peer_protocol.hpp; do
+  [ -e "$PREFIX/include/teleop/$f" ] && fail "a private header is installed: include/teleop/$f"
+done
+grep -rl '#include <CLI/' "$PREFIX/include" && fail "an installed header includes CLI11"
+grep -lE 'find_dependency\(CLI11|CLI11::' "$PREFIX"/lib/cmake/teleop/*.cmake &&
+  fail "the installed package needs CLI11"
+
 step "configure and build examples/custom_controller against it"
 launcher=()
 command -v ccache >/dev/null 2>&1 && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)

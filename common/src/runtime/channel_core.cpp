@@ -1,4 +1,4 @@
-#include "teleop/runtime/channel_core.hpp"
+#include "channel_core.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "teleop/runtime/csv_log_writer.hpp"
+#include "csv_log_writer.hpp"
 
 #include <cerrno>
 #include <chrono>

@@ -1,4 +1,4 @@
-#include "teleop/runtime/latency_histogram.hpp"
+#include "latency_histogram.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "teleop/runtime/peer_protocol.hpp"
+#include "peer_protocol.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -18,7 +18,7 @@
 
 #include "teleop/config/scenario.hpp"
 #include "teleop/delay/delay_profile.hpp"
-#include "teleop/runtime/latency_histogram.hpp"
+#include "latency_histogram.hpp"
 #include "teleop/transport/transport.hpp"
 
 namespace teleop::runtime {
