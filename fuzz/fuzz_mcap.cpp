@@ -42,12 +42,12 @@ void decode(const std::uint8_t* data, std::size_t size) {
     const teleop::mcap::Recording r = teleop::mcap::read_recording(data, size, "fuzz", -1);
     std::vector<std::string> warnings;
     teleop::mcap::recording_runtime_json(r, warnings);
-    const teleop::runtime::MergedLogs logs = teleop::mcap::merge_recording(r, scenario());
+    const teleop::io::MergedLogs logs = teleop::mcap::merge_recording(r, scenario());
     require(logs.log.rows() > 0, "a merge without rows");
   } catch (const teleop::mcap::McapError& e) {
     const std::string w = e.what();
     require(w.rfind("fuzz: ", 0) == 0, "a recording error that does not name the file");
-  } catch (const teleop::runtime::RunLogError&) {
+  } catch (const teleop::io::RunLogError&) {
   }
 }
 }  // namespace

@@ -103,10 +103,10 @@ teleop_test(system/test_report LIBS nlohmann_json::nlohmann_json PROGRAMS teleop
 teleop_test(system/test_sweep LIBS nlohmann_json::nlohmann_json PROGRAMS teleop)
 teleop_test(system/test_deploy LIBS nlohmann_json::nlohmann_json PROGRAMS ${TELEOP_ALL_PROGRAMS})
 teleop_test(unit/runtime/test_threads LIBS teleop::runtime)
-teleop_test(unit/runtime/test_channel_core LIBS teleop::runtime)
-teleop_test(unit/runtime/test_peer_protocol LIBS teleop::runtime)
-teleop_test(unit/runtime/test_runtime_alloc LIBS teleop::runtime)
-teleop_test(unit/runtime/test_endpoint_loop LIBS teleop::runtime)
+teleop_test(unit/runtime/test_channel_core LIBS teleop::runtime_private)
+teleop_test(unit/runtime/test_peer_protocol LIBS teleop::runtime_private)
+teleop_test(unit/runtime/test_runtime_alloc LIBS teleop::runtime_private)
+teleop_test(unit/runtime/test_endpoint_loop LIBS teleop::runtime_private)
 teleop_test(unit/runtime/test_recorder LIBS teleop::runtime)
 # teleop view's Foxglove protocol pieces (docs/view.md).
 teleop_test(unit/runtime/test_foxglove LIBS teleop::runtime)
@@ -120,7 +120,7 @@ teleop_test(system/test_mcap_input LIBS nlohmann_json::nlohmann_json teleop::run
 teleop_test(unit/tools/test_run_plan LIBS teleop_run_plan)
 # `teleop run --record`: DIR/run.mcap read back with the programs' counts (issue 25).
 teleop_test(system/test_run_record LIBS teleop::io PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)
-teleop_test(system/test_run_logs LIBS teleop::runtime PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)
+teleop_test(system/test_run_logs LIBS teleop::io PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)
 teleop_test(system/test_actuator_limits_run LIBS nlohmann_json::nlohmann_json
   PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)
 

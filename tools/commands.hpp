@@ -6,7 +6,8 @@
 #include <utility>
 #include <vector>
 
-#include "teleop/runtime/run_logs.hpp"
+#include "teleop/io/run_logs.hpp"
+#include "teleop/runtime/program.hpp"
 #include "teleop/util/exit_codes.hpp"
 
 // The `teleop` subcommands. Each registers its options on `app` and returns the action
@@ -40,9 +41,9 @@ struct JoinOptions {
 void add_join_options(CLI::App& app, JoinOptions& o, const std::string& verb);
 /// --plugin PATH, repeatable: libraries that add controller and delay types.
 void add_plugin_option(CLI::App& app, std::vector<std::string>& plugins);
-/// Loads the plugins into config::Registry::global(); prints "<command>: --plugin: reason"
-/// and returns false when one fails (exit kExitUsage).
-bool load_plugins(const char* command, const std::vector<std::string>& plugins);
+/// The plugin loader of the three programs (runtime/program.hpp): prints
+/// "<command>: --plugin: reason" and returns false when one fails (exit kExitUsage).
+using runtime::load_plugins;
 /// `--controller`: "" → {fallback}; "all" → every registered type (the five built-ins, then
 /// the plugins'); else a comma-separated list of registered names, without repeats.
 /// Throws config::ConfigError at "--controller" for an unknown name.
@@ -51,7 +52,7 @@ std::vector<std::string> controller_list(const std::string& spec, const std::str
 /// loops' and the channel's counters of the "runtime" object, wall = real run time (s), and
 /// the cut metrics when the scenario has a cutting task.
 void print_run_result(const config::Scenario& scenario, const std::string& controller,
-                      const runtime::MergedLogs& m, const nlohmann::json& rt, double wall);
+                      const io::MergedLogs& m, const nlohmann::json& rt, double wall);
 /// The cutting task's table (docs/simulation.md §7) below the metrics of teleop sim, teleop
 /// run and teleop merge: one row per (controller, metrics); nothing when `rows` is empty.
 void print_cut_table(const std::vector<std::pair<std::string, sim::CutMetrics>>& rows,

@@ -8,22 +8,22 @@
 #include "teleop/config/scenario.hpp"
 #include "teleop/io/summary.hpp"
 #include "teleop/mcap/mcap_run_logs.hpp"
-#include "teleop/runtime/run_logs.hpp"
+#include "teleop/io/run_logs.hpp"
 
 namespace teleop::tools {
 namespace {
 
 namespace fs = std::filesystem;
 
-// The files of a merged run, as runtime::write_run_results writes them.
-void write_results(const config::Scenario& s, const fs::path& out, runtime::MergedLogs& m,
+// The files of a merged run, as io::write_run_results writes them.
+void write_results(const config::Scenario& s, const fs::path& out, io::MergedLogs& m,
                    const nlohmann::json& runtime, double wall) {
-  runtime::add_cut_metrics(s, m);
-  const io::ControllerSummary c = runtime::run_controller_summary(s, s.controller_type, m, wall);
+  io::add_cut_metrics(s, m);
+  const io::ControllerSummary c = io::run_controller_summary(s, s.controller_type, m, wall);
   fs::create_directories(out);
   m.log.write_csv((out / (s.controller_type + ".csv")).string());
   if (m.cut) m.cut_path.write_csv((out / ("cut_" + s.controller_type + ".csv")).string());
-  io::write_json((out / "summary.json").string(), runtime::run_summary_json(s, c, runtime));
+  io::write_json((out / "summary.json").string(), io::run_summary_json(s, c, runtime));
   io::write_json((out / "scenario.json").string(), s.json);
 }
 
@@ -63,7 +63,7 @@ int merge_recording_file(const char* cmd, const RecordingMergeOptions& o, std::s
   }
   std::vector<std::string> warnings;
   try {
-    runtime::MergedLogs m = mcap::merge_recording(rec, s);
+    io::MergedLogs m = mcap::merge_recording(rec, s);
     warnings = m.warnings;
     const nlohmann::json rt = mcap::recording_runtime_json(rec, warnings);
     const double wall = static_cast<double>(s.ticks()) * s.control_period;

@@ -15,7 +15,7 @@
 #include <regex>
 
 #include "process_support.hpp"
-#include "teleop/runtime/run_logs.hpp"
+#include "teleop/io/run_logs.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -93,8 +93,8 @@ TEST_F(McapInput, MergeOfTheRecordingIsTheMergeOfTheCsvLogs) {
   const auto r = run_teleop("merge " + q(d() / "rec.mcap") + config() + " --out " + q(d() / "mc"));
   ASSERT_EQ(r.code, 0) << r.output;
   const std::string type = read_json(d() / "run/scenario.json")["controller"]["type"];
-  const auto csv = teleop::runtime::read_csv_table((d() / "run" / (type + ".csv")).string());
-  const auto rec = teleop::runtime::read_csv_table((d() / "mc" / (type + ".csv")).string());
+  const auto csv = teleop::io::read_csv_table((d() / "run" / (type + ".csv")).string());
+  const auto rec = teleop::io::read_csv_table((d() / "mc" / (type + ".csv")).string());
   ASSERT_EQ(csv.header, rec.header);
   EXPECT_EQ(rec.rows(), csv.rows()) << "the recorder missed ticks:\n" << r.output;
   std::size_t compared = 0;

@@ -311,7 +311,7 @@ std::map<std::int64_t, FollowerTick> follower_ticks(const config::Scenario& s,
                                                     const std::map<std::int64_t, Held>& held) {
   const auto ep = config::make_endpoint(s, control::Role::kFollower, s.controller_type);
   const env::Environment* wall = ep->environment();
-  if (wall == nullptr) throw runtime::RunLogError("the scenario's follower has no environment");
+  if (wall == nullptr) throw io::RunLogError("the scenario's follower has no environment");
   sim::EnergyMonitor energy(config::make_robot(s.leader.robot), *wall);
   model::RobotModel& robot = ep->robot();
   const int n = s.dof();
@@ -350,7 +350,7 @@ sim::StateSample initial_sample(const config::Scenario& s, control::Role role) {
 void check_joints(const Samples& side, const char* role, int dof, const std::string& path) {
   for (const auto& [k, x] : side)
     if (static_cast<int>(x.joints) != dof)
-      throw runtime::RunLogError(path + ": the " + std::string(role) + "'s sample of tick " +
+      throw io::RunLogError(path + ": the " + std::string(role) + "'s sample of tick " +
                                  std::to_string(k) + " has " + std::to_string(x.joints) +
                                  " joint(s), the scenario has " + std::to_string(dof));
 }
@@ -411,7 +411,7 @@ struct Views {
 
 }  // namespace
 
-runtime::MergedLogs merge_recording(const Recording& r, const config::Scenario& s) {
+io::MergedLogs merge_recording(const Recording& r, const config::Scenario& s) {
   const int n = s.dof();
   const double h = s.control_period;
   const Samples& L = r.pair.leader;
@@ -419,11 +419,11 @@ runtime::MergedLogs merge_recording(const Recording& r, const config::Scenario& 
   check_joints(L, "leader", n, r.path);
   check_joints(F, "follower", n, r.path);
   const long K = std::lround(s.duration / h);
-  runtime::MergedLogs m(n);
+  io::MergedLogs m(n);
   m.leader_rows = L.size();
   m.follower_rows = F.size();
   if (L.empty() || F.empty())
-    throw runtime::RunLogError(r.path + ": no state samples of the " +
+    throw io::RunLogError(r.path + ": no state samples of the " +
                                (L.empty() ? "leader" : "follower") + " of pair " +
                                std::to_string(r.pair.pair));
   Views v;
@@ -464,7 +464,7 @@ runtime::MergedLogs merge_recording(const Recording& r, const config::Scenario& 
     row[cols.d_fwd] = hf.delay;
     row[cols.e_follower] = x.e_follower;
     row[cols.e_leader] = x.e_leader;
-    // The same expressions as sim::Simulation::run and runtime::merge_run_logs.
+    // The same expressions as sim::Simulation::run and io::merge_run_logs.
     acc.add(k, (ql - qf).norm(), (ql_rx - qf).norm(), x.e_follower, x.e_leader, x.fe);
     count_mode(m.leader_modes, l.mode);
     count_mode(m.follower_modes, f.mode);
@@ -472,7 +472,7 @@ runtime::MergedLogs merge_recording(const Recording& r, const config::Scenario& 
     m.last_tick = static_cast<long>(k);
   }
   if (m.log.rows() == 0)
-    throw runtime::RunLogError(r.path + ": the leader (ticks " + std::to_string(L.begin()->first) +
+    throw io::RunLogError(r.path + ": the leader (ticks " + std::to_string(L.begin()->first) +
                                ".." + std::to_string(L.rbegin()->first) +
                                ") and the follower (ticks " + std::to_string(F.begin()->first) +
                                ".." + std::to_string(F.rbegin()->first) +

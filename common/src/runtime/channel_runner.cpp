@@ -32,6 +32,7 @@
 #include <utility>
 #include <vector>
 
+#include "program_options.hpp"
 #include "teleop/config/scenario.hpp"
 #include "teleop/runtime/channel_core.hpp"
 #include "teleop/runtime/program.hpp"

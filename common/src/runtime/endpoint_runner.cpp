@@ -6,6 +6,7 @@
 #include "endpoint_start.hpp"
 #include "endpoint_status.hpp"
 #include "endpoint_summary.hpp"
+#include "program_options.hpp"
 #include "teleop/runtime/endpoint_loop.hpp"
 #include "teleop/runtime/endpoint_parts.hpp"
 #include "teleop/runtime/program.hpp"
@@ -90,7 +91,7 @@ int endpoint_main(int argc, char** argv, control::Role role) {
   }
   const std::atomic<bool>& stop = install_stop_signals();
   config::Scenario s;
-  if (!load_program_scenario(program.c_str(), po, s)) return kExitUsage;
+  if (!set_up_program(program.c_str(), po, s)) return kExitUsage;
   if (!check_transport(program.c_str(), po.transport)) return kExitUsage;
   const std::uint32_t pair = po.pairs.front();
   const std::string pki = security_dir(po.security, s.security.dir);

@@ -123,7 +123,7 @@ TEST(McapRunLogs, RowsHoldTheSamplesAndTheEchoedRemoteStates) {
   const mcap::Recording r = mcap::read_recording(path, -1);
   EXPECT_EQ(r.pairs, std::vector<std::uint32_t>{0});
   EXPECT_EQ(r.pair.leader.size(), 41u);  // the stopped sample 41 left out
-  const runtime::MergedLogs m = mcap::merge_recording(r, s);
+  const io::MergedLogs m = mcap::merge_recording(r, s);
   EXPECT_TRUE(m.warnings.empty()) << m.warnings.front();
   ASSERT_EQ(m.log.rows(), 41u);
   EXPECT_EQ(m.first_tick, 0);
@@ -162,7 +162,7 @@ TEST(McapRunLogs, MissingTicksAreWarnedAboutAndLeftOut) {
   syn.skip_leader = {10, 11};
   syn.skip_follower = {20};
   syn.write(path);
-  const runtime::MergedLogs m =
+  const io::MergedLogs m =
       mcap::merge_recording(mcap::read_recording(path, 0), scenario(0.03));
   EXPECT_EQ(m.log.rows(), 31u - 3u);  // ticks 0..30 less 10, 11, 20
   std::string all;

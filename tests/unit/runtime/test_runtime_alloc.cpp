@@ -23,9 +23,9 @@
 #include "memory_bus.hpp"
 #include "teleop/config/scenario.hpp"
 #include "teleop/runtime/endpoint_loop.hpp"
+#include "teleop/io/run_logs.hpp"
 #include "teleop/runtime/endpoint_runner.hpp"
 #include "teleop/runtime/program.hpp"
-#include "teleop/runtime/run_logs.hpp"
 #include "test_support.hpp"
 #include "ticked_endpoint.hpp"
 
@@ -149,7 +149,7 @@ TEST_P(RuntimeAlloc, SteadyStateLoopsAllocateNothing) {
     EXPECT_EQ(fj["safe_hold_entries"].get<long>(), 0) << fj.dump(1);
     if (GetParam().in_contact) {
       // The contact path really ran in the window: ticks with F_e > 0 and ticks without.
-      const runtime::CsvTable f = runtime::read_csv_table((dir.path() / "follower.csv").string());
+      const io::CsvTable f = io::read_csv_table((dir.path() / "follower.csv").string());
       const int t = f.column("t"), fe = f.column("fe");
       ASSERT_GE(t, 0);
       ASSERT_GE(fe, 0);

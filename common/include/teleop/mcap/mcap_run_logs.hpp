@@ -3,7 +3,7 @@
 // A recording (`teleop record`, docs/recording.md) as the run logs `teleop merge` and `teleop
 // report` work on (docs/recording.md, "Recordings as input"): the state samples of one pair,
 // decoded with the project's MCAP reader and CdrReader, turned into the rows the merge of
-// leader.csv and follower.csv gives (runtime::MergedLogs), with the same metrics code. No DDS:
+// leader.csv and follower.csv gives (io::MergedLogs), with the same metrics code. No DDS:
 // everything here works on the file's bytes.
 //
 // What the wire carries is the tick's state: sample seq k of a side is row k of its CSV (q,
@@ -23,9 +23,7 @@
 
 #include "teleop/config/scenario.hpp"
 #include "teleop/mcap/mcap_reader.hpp"
-// run_logs is moving from runtime/ to io/ (issue 23); until then its header is reached by
-// its place in the tree. Only its types are used here (MergedLogs, RunLogError).
-#include "../runtime/run_logs.hpp"
+#include "teleop/io/run_logs.hpp"
 
 namespace teleop::mcap {
 
@@ -99,13 +97,13 @@ Recording read_recording(const std::uint8_t* data, std::size_t size, const std::
                          long pair);
 
 /// The merged rows and metrics of the recorded pair for the scenario the programs ran (as
-/// runtime::merge_run_logs from the CSVs; warnings for ticks the recording lacks). Throws
-/// runtime::RunLogError for samples that do not fit the scenario (joint count) or no tick
+/// io::merge_run_logs from the CSVs; warnings for ticks the recording lacks). Throws
+/// io::RunLogError for samples that do not fit the scenario (joint count) or no tick
 /// both sides sent within 0..K.
-runtime::MergedLogs merge_recording(const Recording& r, const config::Scenario& s);
+io::MergedLogs merge_recording(const Recording& r, const config::Scenario& s);
 
 /// The "runtime" object of summary.json from the recording's last status and statistics
-/// reports (the keys runtime::runtime_summary_json has that the reports carry; the loops'
+/// reports (the keys io::runtime_summary_json has that the reports carry; the loops'
 /// jitter is not on the wire: left out, with a warning).
 nlohmann::json recording_runtime_json(const Recording& r, std::vector<std::string>& warnings);
 
