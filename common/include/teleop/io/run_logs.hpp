@@ -6,7 +6,7 @@
 // batch simulator's own sim::MetricsAccumulator, and gather the loop and channel counters
 // of DIR/leader.json, DIR/follower.json and DIR/channel.json into the summary's "runtime"
 // object. No DDS, no processes: everything here works on files, so it is unit-tested on
-// synthetic logs (tests/test_run_logs.cpp). It is the io layer's, so `teleop merge`'s code
+// synthetic logs (tests/system/test_run_logs.cpp). It is the io layer's, so `teleop merge`'s code
 // and the CSV fuzzer link no DDS library (the ctest io_links_no_dds checks fuzz_csv).
 //
 // The per-side logs (one row per control tick k = 0..K, t = k·h, joints 1-based):
