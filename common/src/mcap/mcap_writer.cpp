@@ -61,10 +61,16 @@ void Writer::flush_out() {
   while (done < out_.size()) {
     const ssize_t w = ::write(fd_, out_.data() + done, out_.size() - done);
     if (w < 0 && errno == EINTR) continue;
-    if (w <= 0) throw McapError(sys_error(path_, "write failed"));
+    if (w <= 0) {
+      // What did reach the file counts; the records it completes are the caller's to count.
+      stats_.file_bytes += done;
+      out_.clear();
+      throw McapError(sys_error(path_, "write failed"));
+    }
     done += static_cast<std::size_t>(w);
   }
   stats_.file_bytes += out_.size();
+  stats_.complete_bytes = stats_.file_bytes;
   out_.clear();
 }
 
@@ -158,8 +164,29 @@ void Writer::close_chunk() {
   write_chunk_record(n, crc);
   ci.length = offset_ - ci.offset;
   write_message_indexes(ci);
+  // The ends of the records this flush writes: the chunk, then each message index.
+  // (record_ends_ keeps its capacity: a chunk closed from write_message allocates nothing.)
+  record_ends_.clear();
+  record_ends_.push_back(ci.offset + ci.length);
+  for (std::size_t i = 1; i < ci.index_offsets.size(); ++i)
+    record_ends_.push_back(ci.index_offsets[i].second);
+  record_ends_.push_back(ci.offset + ci.length + ci.index_length);
   chunk_indexes_.push_back(std::move(ci));
-  flush_out();
+  try {
+    flush_out();
+  } catch (const McapError&) {
+    // A full disk may cut the flush after the chunk record: its messages are then on disk
+    // and readable, and what the writer reports must say so (the reader's own rule: up to
+    // the last complete record).
+    for (const std::uint64_t e : record_ends_)
+      if (e <= stats_.file_bytes) stats_.complete_bytes = e;
+    if (record_ends_.front() <= stats_.file_bytes) count_closed_chunk();
+    throw;
+  }
+  count_closed_chunk();
+}
+
+void Writer::count_closed_chunk() {
   if (stats_.chunks == 0 || chunk_start_ < stats_.message_start)
     stats_.message_start = chunk_start_;
   if (stats_.chunks == 0 || chunk_end_ > stats_.message_end) stats_.message_end = chunk_end_;

@@ -142,7 +142,7 @@ void Recorder::write_loop(std::chrono::milliseconds chunk_period) {
       const mcap::WriterStats& w = writer_->stats();
       messages_.store(w.messages, std::memory_order_relaxed);
       chunks_.store(w.chunks, std::memory_order_relaxed);
-      bytes_.store(w.file_bytes, std::memory_order_relaxed);
+      bytes_.store(w.complete_bytes, std::memory_order_relaxed);
     }
     if (last) return;
     if (n == 0) std::this_thread::sleep_for(std::chrono::milliseconds(1));
@@ -165,7 +165,7 @@ void Recorder::stop() noexcept {
   const mcap::WriterStats& w = writer_->stats();
   messages_.store(w.messages);
   chunks_.store(w.chunks);
-  bytes_.store(w.file_bytes);
+  bytes_.store(w.complete_bytes);
 }
 
 RecorderReport Recorder::report() const {

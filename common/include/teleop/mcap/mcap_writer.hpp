@@ -40,7 +40,10 @@ struct WriterStats {
   std::uint64_t messages = 0;  // in closed chunks (on disk)
   std::uint64_t pending = 0;   // in the open chunk (lost if the process dies now)
   std::uint32_t chunks = 0;
-  std::uint64_t file_bytes = 0;                      // written to the file
+  std::uint64_t file_bytes = 0;  // written to the file
+  // The file's bytes up to the end of its last complete record: what a reader can use after
+  // a failed write (a full disk) left a record half written; file_bytes otherwise.
+  std::uint64_t complete_bytes = 0;
   std::uint64_t message_start = 0, message_end = 0;  // log_time range (ns), closed chunks
 };
 
@@ -76,6 +79,7 @@ class Writer {
   const std::string& path() const noexcept { return path_; }
 
  private:
+  void count_closed_chunk();  // the open chunk's messages are on disk: count them, start anew
   struct ChunkIndex {
     std::uint64_t start, end, offset, length;  // log_time range (ns); the Chunk record's place
     std::vector<std::pair<std::uint16_t, std::uint64_t>> index_offsets;  // channel → offset
@@ -112,7 +116,8 @@ class Writer {
   std::vector<std::uint8_t> rec_;            // scratch record
   // Summary groups (first opcode, start, length) for the SummaryOffset records.
   std::vector<std::pair<std::uint8_t, std::pair<std::uint64_t, std::uint64_t>>> groups_;
-  std::vector<std::uint8_t> out_;  // records waiting for write(2)
+  std::vector<std::uint8_t> out_;           // records waiting for write(2)
+  std::vector<std::uint64_t> record_ends_;  // of the records of the flush close_chunk makes
   std::vector<std::uint8_t> chunk_, compressed_;
   std::uint64_t chunk_start_ = 0, chunk_end_ = 0, chunk_messages_ = 0;
   std::vector<std::pair<std::string, std::pair<std::string, std::string>>> schemas_;
