@@ -1,19 +1,23 @@
 // `teleop`: the user's entry to the framework (docs/system.md, "Processes").
-#include <iostream>
 #include <map>
 
 #include "commands.hpp"
+#include "run_main.hpp"
 
-int main(int argc, char** argv) {
-  CLI::App app{
-      "teleop - bilateral teleoperation under time-varying delay.\n"
-      "Batch simulation, distributed runs, stability checks and reports for the scenario "
-      "configs in config/."};
+namespace {
+
+constexpr const char* kDescription =
+    "teleop - bilateral teleoperation under time-varying delay.\n"
+    "Batch simulation, distributed runs, stability checks and reports for the scenario "
+    "configs in config/.";
+
+// The subcommands on app; the action runs the one parsed.
+teleop::tools::Action add_subcommands(CLI::App& app) {
   app.require_subcommand(1);
-  std::map<CLI::App*, teleop::tools::Action> actions;
+  auto actions = std::make_shared<std::map<CLI::App*, teleop::tools::Action>>();
   auto add = [&](const char* name, const char* help, auto adder) {
     CLI::App* sub = app.add_subcommand(name, help);
-    actions[sub] = adder(*sub);
+    (*actions)[sub] = adder(*sub);
   };
   add("sim", "run a scenario in-process (deterministic batch simulator)",
       teleop::tools::add_sim_command);
@@ -37,17 +41,15 @@ int main(int argc, char** argv) {
       teleop::tools::add_pki_command);
   add("record", "record a running deployment's topics to an MCAP file (docs/recording.md)",
       teleop::tools::add_record_command);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    app.exit(e);
+  return [actions] {
+    for (auto& [sub, action] : *actions)
+      if (sub->parsed()) return action();
     return teleop::kExitUsage;
-  }
-  for (auto& [sub, action] : actions)
-    if (sub->parsed()) return action();
-  return teleop::kExitUsage;
+  };
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return teleop::tools::run_main("teleop", argc, argv, kDescription, add_subcommands);
 }

@@ -10,7 +10,7 @@
 namespace teleop::security {
 
 SecurityError::SecurityError(std::string file, std::string reason)
-    : std::runtime_error(file + ": " + reason),
+    : Error(kExitDds, file + ": " + reason),
       file_(std::move(file)),
       reason_(std::move(reason)) {}
 

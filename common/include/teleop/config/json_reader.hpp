@@ -7,14 +7,16 @@
 #include <stdexcept>
 #include <string>
 
+#include "teleop/util/error.hpp"
+
 namespace teleop::config {
 
 /// A configuration mistake. what() names the JSON path and the expected form, e.g.
 /// "controller.fls.sets_per_input: expected an integer >= 2, got 1". Programs exit 2.
-class ConfigError : public std::runtime_error {
+class ConfigError : public InputError {
  public:
   ConfigError(const std::string& path, const std::string& message)
-      : std::runtime_error(path.empty() ? message : path + ": " + message),
+      : InputError(path.empty() ? message : path + ": " + message),
         path_(path),
         message_(message) {}
   const std::string& path() const noexcept { return path_; }
@@ -28,7 +30,7 @@ class ConfigError : public std::runtime_error {
  private:
   struct Prefixed {};
   ConfigError(const std::string& path, const std::string& full, Prefixed)
-      : std::runtime_error(full), path_(path), message_(full) {}
+      : InputError(full), path_(path), message_(full) {}
   std::string path_;
   std::string message_;
 };

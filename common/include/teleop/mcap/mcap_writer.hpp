@@ -19,13 +19,15 @@
 #include <utility>
 #include <vector>
 
+#include "teleop/util/error.hpp"
+
 namespace teleop::mcap {
 
 /// A file that cannot be written, or a reader's complaint about a file (mcap_reader.hpp).
-/// what() names the file or the byte offset.
-class McapError : public std::runtime_error {
+/// what() names the file or the byte offset. A run failure: exit 1 (util/error.hpp).
+class McapError : public RunError {
  public:
-  using std::runtime_error::runtime_error;
+  using RunError::RunError;
 };
 
 struct WriterOptions {

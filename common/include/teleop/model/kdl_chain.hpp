@@ -5,6 +5,7 @@
 #include <string>
 
 #include "teleop/model/robot_model.hpp"
+#include "teleop/util/error.hpp"
 
 namespace teleop::model {
 
@@ -21,10 +22,11 @@ struct UrdfParams {
 
 /// A URDF element the model cannot be built from: `element()` names it (a file, a link or a
 /// joint, e.g. `link "panda_link3"`); what() says element and reason.
-class UrdfError : public std::runtime_error {
+/// Bad input: exit 2 (util/error.hpp).
+class UrdfError : public InputError {
  public:
   UrdfError(std::string element, const std::string& reason)
-      : std::runtime_error(element + ": " + reason), element_(std::move(element)) {}
+      : InputError(element + ": " + reason), element_(std::move(element)) {}
   const std::string& element() const noexcept { return element_; }
 
  private:

@@ -11,11 +11,14 @@
 #include <string>
 #include <vector>
 
+#include "teleop/util/error.hpp"
+
 namespace teleop::security {
 
 /// A credential problem, in plain words, naming the file (docs/security.md, "Errors").
-/// what() is "<file>: <reason>".
-class SecurityError : public std::runtime_error {
+/// what() is "<file>: <reason>". A DDS set-up failure: exit 3 (util/error.hpp); `teleop pki`,
+/// whose whole job the credentials are, exits 1 on it.
+class SecurityError : public Error {
  public:
   SecurityError(std::string file, std::string reason);
   const std::string& file() const noexcept { return file_; }

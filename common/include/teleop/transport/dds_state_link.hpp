@@ -5,18 +5,12 @@
 
 #include <cstdint>
 #include <memory>
-#include <stdexcept>
 #include <string>
 
+#include "teleop/transport/dds_error.hpp"
 #include "teleop/transport/transport.hpp"
 
 namespace teleop::transport {
-
-/// DDS set-up failure (docs/system.md, "Exit codes": the programs exit with 3).
-class DdsError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 struct DdsOptions {
   int domain_id = 0;            // a run's own domain id (tests: one per test process)

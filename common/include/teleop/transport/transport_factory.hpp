@@ -9,7 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "teleop/transport/dds_state_link.hpp"
+#include "teleop/transport/dds_error.hpp"
+#include "teleop/transport/dds_state_link.hpp"  // BusOptions
 
 namespace teleop::transport {
 
