@@ -70,7 +70,7 @@ target_compile_definitions(test_registry PRIVATE
   TELEOP_TEST_PLUGIN_WRONG_ABI="$<TARGET_FILE:registry_test_plugin_2>"
   TELEOP_TEST_PLUGIN_NONE="$<TARGET_FILE:registry_test_plugin_3>"
   TELEOP_TEST_PLUGIN_THROWS="$<TARGET_FILE:registry_test_plugin_4>")
-teleop_test(test_cli LIBS nlohmann_json::nlohmann_json PROGRAMS teleop)
+teleop_test(test_cli LIBS nlohmann_json::nlohmann_json PROGRAMS ${TELEOP_ALL_PROGRAMS})
 # run_main (tools/run_main.hpp): every error class to its exit code and one stderr line.
 teleop_test(test_run_main LIBS teleop_run_main teleop::io teleop::security)
 # DDS Security's PKI without DDS (issue 13): make, check, spoil.

@@ -2,12 +2,14 @@
 // their schema, check's exit codes, --help everywhere.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "test_support.hpp"
 
@@ -147,6 +149,51 @@ TEST(TeleopCli, CheckOnThePandaExperimentFailsWithItsGainsAndHoldsWithSlowerOnes
 TEST(TeleopCli, CheckRejectsBadInputWithExitTwo) {
   EXPECT_EQ(run("check " + kPaper + " --controller nope").code, 2);
   EXPECT_EQ(run("check /nonexistent.json").code, 2);
+}
+
+// Every program and subcommand reports an error as one stderr line "<program>: <message>"
+// and its exit code (docs/usage.md, "Exit codes"; tools/run_main.hpp). Stdout is dropped.
+CommandResult run_stderr(const std::string& program, const std::string& args) {
+  const std::string bin = teleop::testing::shell_quote(std::string(TELEOP_BIN_DIR) + "/" + program);
+  return teleop::testing::run_command("{ " + bin + " " + args + " 2>&3 >/dev/null; } 3>&1");
+}
+
+TEST(TeleopCli, ErrorsAreOneLineNamingTheProgramWithTheirExitCode) {
+  TempDir dir;
+  const std::string out = " --out " + dir.path().string();
+  const std::string bad_kd = " --set controller.kd=-1";
+  struct Case {
+    std::string program, args;
+    int code;
+    std::string line;  // the start of the one line
+  };
+  const std::vector<Case> cases = {
+      {"teleop", "check " + kPaper + bad_kd, 2,
+       "teleop check: " + kPaper + ": controller.kd: expected"},
+      {"teleop", "sim " + kPaper + bad_kd + " --quiet" + out, 2,
+       "teleop sim: " + kPaper + ": controller.kd: expected"},
+      {"teleop", "sweep --shard 5/2 " + kPaper, 2,
+       "teleop sweep: --shard: expected K/N with 1 <= K <= N <= 100000, got '5/2'"},
+      {"teleop", "sweep merge" + out + "/m /nonexistent", 2,
+       "teleop sweep merge: /nonexistent: no sweep.json (not a sweep directory)"},
+      {"teleop", "check " + kPaper + " --plugin /nonexistent.so", 2,
+       "teleop check: --plugin: plugin /nonexistent.so: "},
+      {"teleop", "report " + dir.path().string(), 2, "teleop report: "},
+      // The credentials are teleop pki's output: a SecurityError there is a failed run.
+      {"teleop", "pki renew " + dir.path().string() + " leader-0", 1, "teleop pki renew: "},
+      {"teleop-leader", "--config " + kPaper + bad_kd + " --domain 0" + out, 2,
+       "teleop-leader: " + kPaper + ": controller.kd: expected"},
+      {"teleop-follower", "--config " + kPaper + bad_kd + " --domain 0" + out, 2,
+       "teleop-follower: " + kPaper + ": controller.kd: expected"},
+      {"teleop-channel", "--config " + kPaper + bad_kd + " --domain 0" + out, 2,
+       "teleop-channel: " + kPaper + ": controller.kd: expected"},
+  };
+  for (const Case& c : cases) {
+    const CommandResult r = run_stderr(c.program, c.args);
+    EXPECT_EQ(r.code, c.code) << c.program << " " << c.args << "\n" << r.output;
+    EXPECT_EQ(r.output.rfind(c.line, 0), 0u) << c.program << " " << c.args << "\n" << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  }
 }
 
 }  // namespace

@@ -13,8 +13,9 @@
 
 #include "teleop/control/controller.hpp"
 #include "teleop/control/fuzzy_system.hpp"
-#include "teleop/delay/delay_profile.hpp"
 #include "teleop/control/stability.hpp"
+#include "teleop/delay/delay_profile.hpp"
+#include "teleop/util/error.hpp"
 
 namespace {
 
@@ -250,7 +251,7 @@ TEST(ControllerTypes, NamesRoundTrip) {
 
 TEST(PddController, RejectsNoJoints) {
   EXPECT_THROW(PddController(Role::kLeader, 0, base_params(ControllerType::kPdD)),
-               std::invalid_argument);
+               teleop::InputError);
 }
 
 // pd_d_gamma: γ = sqrt(1 − ḋ) of the true rate when the simulator knows it, of the

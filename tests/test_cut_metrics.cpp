@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "teleop/sim/cut_metrics.hpp"
+#include "teleop/util/error.hpp"
 
 namespace {
 
@@ -83,7 +84,7 @@ TEST(CutMetrics, FinalLiftIsNotALoss) {
 TEST(CutMetrics, RejectsADegenerateLine) {
   CutTask t = task();
   t.end = t.start;
-  EXPECT_THROW(CutMetricsAccumulator a(t), std::invalid_argument);
+  EXPECT_THROW(CutMetricsAccumulator a(t), teleop::InputError);
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "teleop/control/fuzzy_system.hpp"
+#include "teleop/util/error.hpp"
 
 namespace {
 
@@ -203,13 +204,13 @@ INSTANTIATE_TEST_SUITE_P(Sets2To15, FuzzySets, ::testing::Range(2, 16),
                          });
 
 TEST(FuzzyInput, RejectsInvalidConfiguration) {
-  EXPECT_THROW(FuzzyInput(1, -1.0, 1.0), std::invalid_argument);
-  EXPECT_THROW(FuzzyInput(0, -1.0, 1.0), std::invalid_argument);
-  EXPECT_THROW(FuzzyInput(5, 1.0, 1.0), std::invalid_argument);
-  EXPECT_THROW(FuzzyInput(5, 2.0, -2.0), std::invalid_argument);
+  EXPECT_THROW(FuzzyInput(1, -1.0, 1.0), teleop::InputError);
+  EXPECT_THROW(FuzzyInput(0, -1.0, 1.0), teleop::InputError);
+  EXPECT_THROW(FuzzyInput(5, 1.0, 1.0), teleop::InputError);
+  EXPECT_THROW(FuzzyInput(5, 2.0, -2.0), teleop::InputError);
   FlsParams p;
   p.sets_per_input = 1;
-  EXPECT_THROW(FuzzyCompensator(2, p), std::invalid_argument);
+  EXPECT_THROW(FuzzyCompensator(2, p), teleop::InputError);
   EXPECT_NO_THROW(FuzzyInput(2, -1.0, 1.0));
 }
 

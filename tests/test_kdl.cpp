@@ -22,6 +22,7 @@
 #include "teleop/model/planar2.hpp"
 #include "teleop/model/planar_chain.hpp"
 #include "teleop/sim/endpoint.hpp"
+#include "teleop/util/error.hpp"
 #include "teleop/util/file_input.hpp"
 #include "test_support.hpp"
 #include "urdf_support.hpp"
@@ -274,7 +275,7 @@ TEST(KdlErrors, NameTheElement) {
 
   u = panda();
   u.damping = Vector::Constant(6, 0.1);  // 7 joints
-  EXPECT_THROW(KdlChain k(u), std::invalid_argument);
+  EXPECT_THROW(KdlChain k(u), teleop::InputError);
 }
 
 TEST(KdlErrors, DampingFromUrdfOrConfig) {

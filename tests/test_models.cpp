@@ -25,6 +25,7 @@
 #include "teleop/model/planar_chain.hpp"
 #include "teleop/model/trig.hpp"
 #include "teleop/sim/endpoint.hpp"
+#include "teleop/util/error.hpp"
 #include "urdf_support.hpp"
 
 namespace {
@@ -444,13 +445,13 @@ TEST(Planar2ClosedForm, MatchesSpecFormulas) {
 TEST(ModelConstruction, RejectsMismatchedParameters) {
   PlanarParams p = paper_leader();
   p.m = Vector::Constant(3, 0.1);
-  EXPECT_THROW(Planar2{p}, std::invalid_argument);
-  EXPECT_THROW(PlanarChain{p}, std::invalid_argument);  // l and I have length 2
+  EXPECT_THROW(Planar2{p}, teleop::InputError);
+  EXPECT_THROW(PlanarChain{p}, teleop::InputError);  // l and I have length 2
   PlanarParams e;
   e.m.resize(0);
   e.l.resize(0);
   e.I.resize(0);
-  EXPECT_THROW(PlanarChain{e}, std::invalid_argument);
+  EXPECT_THROW(PlanarChain{e}, teleop::InputError);
 }
 
 // ---------------------------------------------------------------------------------------

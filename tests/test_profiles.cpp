@@ -26,10 +26,11 @@
 #include <vector>
 
 #include "teleop/config/scenario.hpp"
+#include "teleop/control/stability.hpp"
 #include "teleop/delay/ou_delay.hpp"
 #include "teleop/delay/release_time.hpp"
 #include "teleop/delay/trace_delay.hpp"
-#include "teleop/control/stability.hpp"
+#include "teleop/util/error.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -507,13 +508,13 @@ TEST(OuDelay, CheckSeesEverySegmentOfTheGrid) {
 TEST(OuDelay, RejectsInconsistentParameters) {
   OuParams p = ou_params(1);
   p.tau = 0.0;
-  EXPECT_THROW(OuDelay{p}, std::invalid_argument);
+  EXPECT_THROW(OuDelay{p}, teleop::InputError);
   p = ou_params(1);
   p.max = p.mean / 2;
-  EXPECT_THROW(OuDelay{p}, std::invalid_argument);
+  EXPECT_THROW(OuDelay{p}, teleop::InputError);
   p = ou_params(1);
   p.sigma = -1.0;
-  EXPECT_THROW(OuDelay{p}, std::invalid_argument);
+  EXPECT_THROW(OuDelay{p}, teleop::InputError);
 }
 
 // ---------------------------------------------------------------------------------------

@@ -11,6 +11,7 @@
 #include "teleop/config/limits.hpp"
 #include "teleop/config/registry.hpp"
 #include "teleop/config/scenario.hpp"
+#include "teleop/util/error.hpp"
 
 namespace {
 
@@ -84,18 +85,18 @@ TEST(Registry, BuiltinsAndNames) {
   EXPECT_EQ(r.delay_names(), (std::vector<std::string>{"constant", "sines", "trace", "ou"}));
   EXPECT_EQ(r.delay("constant"), nullptr);  // built-in: read by the scenario parser
   ControllerEntry e = *r.controller("pd_d");
-  EXPECT_THROW(r.add_controller(e), std::invalid_argument);  // taken
+  EXPECT_THROW(r.add_controller(e), teleop::InputError);  // taken
   e.name = "has space";
-  EXPECT_THROW(r.add_controller(e), std::invalid_argument);
+  EXPECT_THROW(r.add_controller(e), teleop::InputError);
   e.name = "mine";
   e.configure = nullptr;
-  EXPECT_THROW(r.add_controller(e), std::invalid_argument);
+  EXPECT_THROW(r.add_controller(e), teleop::InputError);
   DelayEntry d;
   d.name = "sines";
   d.configure = [](const teleop::config::JsonObject&, const teleop::config::DelayContext&) {
     return teleop::config::DelayMaker();
   };
-  EXPECT_THROW(r.add_delay(d), std::invalid_argument);  // a built-in's name
+  EXPECT_THROW(r.add_delay(d), teleop::InputError);  // a built-in's name
   d.name = "mine";
   r.add_delay(d);
   EXPECT_EQ(r.delay_names().back(), "mine");
@@ -149,7 +150,7 @@ TEST(Registry, ErrorsNameThePath) {
 std::string load_error(Registry& r, const std::string& path) {
   try {
     r.load_plugin(path);
-  } catch (const std::runtime_error& e) {
+  } catch (const teleop::InputError& e) {
     return e.what();
   }
   return "(no error)";

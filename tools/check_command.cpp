@@ -37,16 +37,9 @@ void print_exact_boundaries(const config::Scenario& s, const std::vector<std::st
 }
 
 int run_check(const CheckOptions& o) {
-  if (!load_plugins("teleop check", o.plugins)) return kExitUsage;
-  config::Scenario s;
-  std::vector<std::string> types;
-  try {
-    s = config::load_scenario(o.config, o.sets);
-    types = controller_list(o.controller, s.controller_type);
-  } catch (const config::ConfigError& e) {
-    std::cerr << "teleop check: " << e.what() << "\n";
-    return kExitUsage;
-  }
+  require_plugins(o.plugins);
+  const config::Scenario s = config::load_scenario(o.config, o.sets);
+  const std::vector<std::string> types = controller_list(o.controller, s.controller_type);
   const auto fwd = config::make_delay(s.forward);
   const auto bwd = config::make_delay(s.backward);
   const double mu = s.stability_mu;

@@ -16,11 +16,19 @@ void add_plugin_option(CLI::App& app, std::vector<std::string>& plugins) {
       ->type_name("PATH");
 }
 
-bool load_plugins(const char* command, const std::vector<std::string>& plugins) {
+void require_plugins(const std::vector<std::string>& plugins) {
   try {
     config::load_plugins(plugins);
   } catch (const std::runtime_error& e) {
-    std::cerr << command << ": --plugin: " << e.what() << "\n";
+    throw config::ConfigError("--plugin", e.what());
+  }
+}
+
+bool load_plugins(const char* command, const std::vector<std::string>& plugins) {
+  try {
+    require_plugins(plugins);
+  } catch (const Error& e) {
+    std::cerr << command << ": " << e.what() << "\n";
     return false;
   }
   return true;

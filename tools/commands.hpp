@@ -26,8 +26,11 @@ Action add_record_command(CLI::App& app);
 // Shared by the subcommands (command_support.cpp).
 /// --plugin PATH, repeatable: libraries that add controller and delay types.
 void add_plugin_option(CLI::App& app, std::vector<std::string>& plugins);
-/// Loads the plugins into config::Registry::global(); prints "<command>: --plugin: reason"
-/// and returns false when one fails (exit kExitUsage).
+/// Loads the plugins into config::Registry::global(). Throws config::ConfigError at "--plugin"
+/// (exit 2) when one fails.
+void require_plugins(const std::vector<std::string>& plugins);
+/// require_plugins for a caller that prints: "<command>: --plugin: reason" and false when one
+/// fails (exit kExitUsage). Only `teleop run` still does (its rewrite moves it to run_main).
 bool load_plugins(const char* command, const std::vector<std::string>& plugins);
 /// `--controller`: "" → {fallback}; "all" → every registered type (the five built-ins, then
 /// the plugins'); else a comma-separated list of registered names, without repeats.

@@ -10,6 +10,7 @@
 
 #include "commands.hpp"
 #include "teleop/security/pki.hpp"
+#include "teleop/util/error.hpp"
 
 namespace teleop::tools {
 namespace {
@@ -27,11 +28,9 @@ struct PkiArgs {
 
 int pki_init(const PkiArgs& a) {
   std::error_code ec;
-  if (!a.force && fs::exists(fs::path(a.dir) / "ca", ec)) {
-    std::cerr << "teleop pki init: " << a.dir
-              << " already holds a PKI (ca/); --force replaces it, and with it every key\n";
-    return kExitUsage;
-  }
+  if (!a.force && fs::exists(fs::path(a.dir) / "ca", ec))
+    throw InputError(a.dir +
+                     " already holds a PKI (ca/); --force replaces it, and with it every key");
   security::PkiOptions o;
   o.pairs = a.pairs;
   o.days = a.days;
@@ -52,8 +51,7 @@ int pki_init(const PkiArgs& a) {
               << " and never leave this machine.\n  Each machine gets `teleop pki export " << a.dir
               << " IDENTITY OUT` (docs/deploy.md §7).\n";
   } catch (const security::SecurityError& e) {
-    std::cerr << "teleop pki init: " << e.what() << "\n";
-    return kExitFailure;
+    throw RunError(e.what());  // the credentials are this command's output: exit 1, not 3
   }
   return kExitOk;
 }
@@ -78,8 +76,7 @@ int pki_renew(const PkiArgs& a) {
   try {
     security::renew_identity(a.dir, a.identity, a.days);
   } catch (const security::SecurityError& e) {
-    std::cerr << "teleop pki renew: " << e.what() << "\n";
-    return kExitFailure;
+    throw RunError(e.what());  // the credentials are this command's output: exit 1, not 3
   }
   std::cout << "teleop pki renew: " << a.identity
             << ": a new key, certificate and permissions, valid " << a.days
@@ -91,8 +88,7 @@ int pki_export(const PkiArgs& a) {
   try {
     security::export_identity(a.dir, a.identity, a.out);
   } catch (const security::SecurityError& e) {
-    std::cerr << "teleop pki export: " << e.what() << "\n";
-    return kExitFailure;
+    throw RunError(e.what());  // the credentials are this command's output: exit 1, not 3
   }
   std::cout << "teleop pki export: " << a.identity << " -> " << a.out
             << " (CA certificates, governance, its certificate, key and permissions)\n";

@@ -6,15 +6,17 @@
 #include <string>
 #include <vector>
 
+#include "teleop/util/error.hpp"
+
 // What `teleop report` reads from a run directory (the output of `teleop sim --out DIR`),
 // validated up front so that a bad directory fails with a message naming the file instead
 // of with an obscure gnuplot error halfway through the figures.
 namespace teleop::tools {
 
 /// Bad input in the run directory; what() names the offending file.
-class ReportInputError : public std::runtime_error {
+class ReportInputError : public InputError {
  public:
-  using std::runtime_error::runtime_error;
+  using InputError::InputError;
 };
 
 /// One controller's CSV, with the 1-based column numbers (gnuplot counts from 1) of the

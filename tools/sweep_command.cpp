@@ -6,6 +6,7 @@
 #include "commands.hpp"
 #include "sweep_merge.hpp"
 #include "sweep_run.hpp"
+#include "teleop/util/error.hpp"
 
 namespace teleop::tools {
 namespace {
@@ -23,23 +24,18 @@ struct SweepOptions {
 };
 
 int run_sweep_command(SweepOptions& o) {
-  if (o.spec.empty()) {
-    std::cerr << "teleop sweep: a SPEC (the sweep's JSON) is needed; see --help\n";
-    return kExitUsage;
-  }
-  if (!load_plugins("teleop sweep", o.plugins)) return kExitUsage;
+  if (o.spec.empty()) throw InputError("a SPEC (the sweep's JSON) is needed; see --help");
+  require_plugins(o.plugins);
   try {
     sweep::parse_shard(o.shard, o.run.shard_k, o.run.shard_n);
-  } catch (const std::invalid_argument& e) {
-    std::cerr << "teleop sweep: --shard: " << e.what() << "\n";
-    return kExitUsage;
+  } catch (const InputError& e) {
+    throw config::ConfigError("--shard", e.what());
   }
   sweep::Spec spec;
   try {
     spec = sweep::load_spec(o.spec);
   } catch (const config::ConfigError& e) {
-    std::cerr << "teleop sweep: " << o.spec << ": " << e.what() << "\n";
-    return kExitUsage;
+    throw e.in_file(o.spec);
   }
   if (o.run.out.empty()) o.run.out = "out/sweep_" + std::filesystem::path(o.spec).stem().string();
   std::signal(SIGINT, on_sweep_signal);

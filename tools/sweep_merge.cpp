@@ -8,6 +8,7 @@
 
 #include "sweep_table.hpp"
 #include "teleop/io/summary.hpp"
+#include "teleop/util/error.hpp"
 #include "teleop/util/exit_codes.hpp"
 
 namespace teleop::tools::sweep {
@@ -15,8 +16,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct MergeError : std::runtime_error {
-  using std::runtime_error::runtime_error;
+struct MergeError : InputError {
+  using InputError::InputError;
 };
 
 nlohmann::json read_info(const std::string& dir) {
@@ -73,13 +74,8 @@ void check_complete(const std::map<long, std::string>& rows, long points) {
 int merge_sweeps(const std::string& out, const std::vector<std::string>& dirs) {
   nlohmann::json info;
   std::map<long, std::string> rows;
-  try {
-    rows = gather(dirs, info);
-    check_complete(rows, info.value("points", 0L));
-  } catch (const MergeError& e) {
-    std::cerr << "teleop sweep merge: " << e.what() << "\n";
-    return kExitUsage;
-  }
+  rows = gather(dirs, info);  // throws MergeError (exit 2)
+  check_complete(rows, info.value("points", 0L));
   try {
     fs::create_directories(out);
     write_table(out + "/results.csv", info.value("header", ""), rows);
@@ -89,8 +85,7 @@ int merge_sweeps(const std::string& out, const std::vector<std::string>& dirs) {
     info["state"] = "complete";
     io::write_json(out + "/sweep.json", info);
   } catch (const std::exception& e) {
-    std::cerr << "teleop sweep merge: --out " << out << ": " << e.what() << "\n";
-    return kExitFailure;
+    throw RunError("--out " + out + ": " + e.what());
   }
   std::cout << "teleop sweep merge: " << rows.size() << " points from " << dirs.size()
             << " directories into " << out << "/results.csv\n";

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "report_process.hpp"
+#include "teleop/util/error.hpp"
 #include "teleop/util/exit_codes.hpp"
 
 namespace teleop::tools {
@@ -210,8 +211,7 @@ int run_sweep_report(const std::string& dir, const std::string& gnuplot) {
     std::ifstream in(fs::path(dir) / "sweep.json");
     info = json::parse(in);
   } catch (const std::exception& e) {
-    std::cerr << "teleop report: " << dir << "/sweep.json: " << e.what() << "\n";
-    return kExitUsage;
+    throw InputError(dir + "/sweep.json: " + e.what());
   }
   std::vector<std::string> figures;
   const std::string script = sweep_gnuplot_script(info, figures);
@@ -221,18 +221,13 @@ int run_sweep_report(const std::string& dir, const std::string& gnuplot) {
     fs::remove(fs::path(dir) / f, ec);
   }
   const ProcessResult p = run_process({gnuplot, kSweepReportScriptName}, dir);
-  if (!p.ok()) {
-    std::cerr << "teleop report: gnuplot ('" << gnuplot << "') failed on " << dir << "/"
-              << kSweepReportScriptName
-              << "; is gnuplot installed (apt-get install gnuplot-nox)?\n";
-    return kExitFailure;
-  }
+  if (!p.ok())
+    throw RunError("gnuplot ('" + gnuplot + "') failed on " + dir + "/" + kSweepReportScriptName +
+                   "; is gnuplot installed (apt-get install gnuplot-nox)?");
   for (const std::string& f : figures) {
     std::error_code ec;
-    if (fs::file_size(fs::path(dir) / f, ec) == 0 || ec) {
-      std::cerr << "teleop report: gnuplot did not write " << dir << "/" << f << "\n";
-      return kExitFailure;
-    }
+    if (fs::file_size(fs::path(dir) / f, ec) == 0 || ec)
+      throw RunError("gnuplot did not write " + dir + "/" + f);
     std::cout << "wrote " << (fs::path(dir) / f).string() << "\n";
   }
   std::cout << "wrote " << (fs::path(dir) / kSweepReportScriptName).string()

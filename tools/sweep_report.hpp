@@ -16,7 +16,8 @@ bool is_sweep_directory(const std::string& dir);
 /// sweep_map_rms.png (colour by the rms tracking error), with one axis sweep_lines.png.
 /// The figures' file names are appended to `figures`.
 std::string sweep_gnuplot_script(const nlohmann::json& info, std::vector<std::string>& figures);
-/// Writes the script, runs gnuplot in dir, checks the figures; the exit code.
+/// Writes the script, runs gnuplot in dir, checks the figures; returns kExitOk. Throws
+/// InputError (exit 2) for an unreadable sweep.json, RunError (exit 1) when gnuplot fails.
 int run_sweep_report(const std::string& dir, const std::string& gnuplot);
 
 }  // namespace teleop::tools

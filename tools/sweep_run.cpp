@@ -13,6 +13,7 @@
 
 #include "sweep_table.hpp"
 #include "teleop/io/summary.hpp"
+#include "teleop/util/error.hpp"
 #include "teleop/util/exit_codes.hpp"
 
 #ifndef TELEOP_VERSION
@@ -100,41 +101,39 @@ long shard_size(const Spec& spec, const RunOptions& o) {
   return n / o.shard_n + (n % o.shard_n >= o.shard_k ? 1 : 0);
 }
 
+/// --out holds something a sweep will not write over: the message says what (exit 2).
+struct OutRefused : InputError {
+  using InputError::InputError;
+};
+
 /// The rows kept from an earlier run of this spec and shard (--resume), or a fresh table.
-/// Returns false with the message printed when the directory holds another sweep.
-bool prepare_table(const Spec& spec, const RunOptions& o, std::map<long, std::string>& rows) {
+/// Throws OutRefused when the directory holds another sweep.
+void prepare_table(const Spec& spec, const RunOptions& o, std::map<long, std::string>& rows) {
   const std::string path = o.out + "/results.csv";
   if (!fs::exists(path)) {
     write_table(path, header(spec), rows);
-    return true;
+    return;
   }
-  if (!o.resume) {
-    std::cerr << "teleop sweep: " << path
-              << " exists: --resume continues that sweep, or choose another --out\n";
-    return false;
-  }
+  if (!o.resume)
+    throw OutRefused(path + " exists: --resume continues that sweep, or choose another --out");
   nlohmann::json old;
   try {
     std::ifstream in(o.out + "/sweep.json");
     old = nlohmann::json::parse(in);
   } catch (const std::exception&) {
-    std::cerr << "teleop sweep: --resume: " << o.out << "/sweep.json missing or unreadable\n";
-    return false;
+    throw OutRefused("--resume: " + o.out + "/sweep.json missing or unreadable");
   }
   const std::string shard = std::to_string(o.shard_k) + "/" + std::to_string(o.shard_n);
-  if (old.value("spec_hash", "") != spec.hash || old.value("shard", "") != shard) {
-    std::cerr << "teleop sweep: --resume: " << o.out << " holds another sweep (spec_hash "
-              << old.value("spec_hash", "?") << ", shard " << old.value("shard", "?")
-              << "; this one " << spec.hash << ", " << shard << ")\n";
-    return false;
-  }
+  if (old.value("spec_hash", "") != spec.hash || old.value("shard", "") != shard)
+    throw OutRefused("--resume: " + o.out + " holds another sweep (spec_hash " +
+                     old.value("spec_hash", "?") + ", shard " + old.value("shard", "?") +
+                     "; this one " + spec.hash + ", " + shard + ")");
   long dropped = 0;
   rows = read_rows(path, header(spec), dropped);
   write_table(path, header(spec), rows);
   if (!o.quiet)
     std::fprintf(stderr, "teleop sweep: --resume: %zu point(s) kept, %ld partial line(s) dropped\n",
                  rows.size(), dropped);
-  return true;
 }
 
 std::vector<long> pending_points(const Spec& spec, const RunOptions& o,
@@ -151,11 +150,11 @@ void parse_shard(const std::string& text, long& k, long& n) {
   char* end = nullptr;
   k = std::strtol(text.c_str(), &end, 10);
   if (end == text.c_str() || *end != '/')
-    throw std::invalid_argument("expected K/N, e.g. 2/4, got '" + text + "'");
+    throw InputError("expected K/N, e.g. 2/4, got '" + text + "'");
   const char* rest = end + 1;
   n = std::strtol(rest, &end, 10);
   if (end == rest || *end != '\0' || n < 1 || n > 100000 || k < 1 || k > n)
-    throw std::invalid_argument("expected K/N with 1 <= K <= N <= 100000, got '" + text + "'");
+    throw InputError("expected K/N with 1 <= K <= N <= 100000, got '" + text + "'");
 }
 
 nlohmann::json sweep_json(const Spec& spec, const RunOptions& o) {
@@ -179,10 +178,11 @@ int run_sweep(const Spec& spec, const RunOptions& o, const std::atomic<bool>& st
   std::map<long, std::string> rows;
   try {
     fs::create_directories(o.out);
-    if (!prepare_table(spec, o, rows)) return kExitUsage;
+    prepare_table(spec, o, rows);
+  } catch (const OutRefused&) {
+    throw;
   } catch (const std::exception& e) {
-    std::cerr << "teleop sweep: --out " << o.out << ": " << e.what() << "\n";
-    return kExitUsage;
+    throw InputError("--out " + o.out + ": " + e.what());
   }
   const std::vector<long> pending = pending_points(spec, o, rows);
   const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
@@ -199,10 +199,7 @@ int run_sweep(const Spec& spec, const RunOptions& o, const std::atomic<bool>& st
                  shard_size(spec, o), o.shard_k, o.shard_n, pending.size(), jobs);
   Table table;
   table.file = std::fopen((o.out + "/results.csv").c_str(), "ab");
-  if (!table.file) {
-    std::cerr << "teleop sweep: " << o.out << "/results.csv: cannot append\n";
-    return kExitFailure;
-  }
+  if (!table.file) throw RunError(o.out + "/results.csv: cannot append");
   const auto start = Clock::now();
   run_pool(spec, pending, jobs, table, stop, o.quiet);
   std::fclose(table.file);

@@ -10,6 +10,7 @@
 #include "exact_boundary.hpp"
 #include "sweep_verdict.hpp"
 #include "teleop/config/registry.hpp"
+#include "teleop/util/error.hpp"
 
 namespace teleop::tools::sweep {
 namespace {
@@ -92,7 +93,7 @@ std::map<long, std::string> read_rows(const std::string& path, const std::string
   std::map<long, std::string> rows;
   dropped = 0;
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot read");
+  if (!in) throw InputError(path + ": cannot read");
   std::stringstream ss;
   ss << in.rdbuf();
   const std::string text = ss.str();
@@ -109,7 +110,7 @@ std::map<long, std::string> read_rows(const std::string& path, const std::string
     pos = nl + 1;
     if (first) {
       if (line != header)
-        throw std::runtime_error(path + ": another table (its header is not this spec's)");
+        throw InputError(path + ": another table (its header is not this spec's)");
       first = false;
       continue;
     }
@@ -133,7 +134,7 @@ void write_table(const std::string& path, const std::string& header,
     out << header << "\n";
     for (const auto& [index, row] : rows) out << row << "\n";
     out.close();
-    if (!out) throw std::runtime_error(tmp + ": cannot write");
+    if (!out) throw RunError(tmp + ": cannot write");
   }
   std::filesystem::rename(tmp, path);
 }

@@ -20,7 +20,7 @@ std::string evaluate_point(const Spec& spec, long index, const std::atomic<bool>
 
 /// Rows by index from a results.csv with this header. A last line without its newline (a
 /// killed writer) and a line with another number of cells are dropped and counted.
-/// Throws std::runtime_error when the file has another header.
+/// Throws InputError (exit 2) when the file has another header.
 std::map<long, std::string> read_rows(const std::string& path, const std::string& header,
                                       long& dropped);
 /// Writes the table in index order: into path.tmp, then renamed over path.

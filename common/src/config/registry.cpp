@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "teleop/control/stability.hpp"
+#include "teleop/util/error.hpp"
 
 namespace teleop::config {
 namespace {
@@ -55,23 +56,21 @@ Registry& Registry::global() {
 
 void Registry::add_controller(ControllerEntry entry) {
   if (!valid_name(entry.name))
-    throw std::invalid_argument("controller type name '" + entry.name +
-                                "': expected letters, digits, '_' or '-'");
+    throw InputError("controller type name '" + entry.name +
+                     "': expected letters, digits, '_' or '-'");
   if (controller(entry.name))
-    throw std::invalid_argument("controller type '" + entry.name + "' is registered already");
+    throw InputError("controller type '" + entry.name + "' is registered already");
   if (!entry.configure)
-    throw std::invalid_argument("controller type '" + entry.name + "': no configure function");
+    throw InputError("controller type '" + entry.name + "': no configure function");
   controllers_.push_back(std::move(entry));
 }
 
 void Registry::add_delay(DelayEntry entry) {
   if (!valid_name(entry.name))
-    throw std::invalid_argument("delay type name '" + entry.name +
-                                "': expected letters, digits, '_' or '-'");
+    throw InputError("delay type name '" + entry.name + "': expected letters, digits, '_' or '-'");
   if (builtin_delay(entry.name) || delay(entry.name))
-    throw std::invalid_argument("delay type '" + entry.name + "' is registered already");
-  if (!entry.configure)
-    throw std::invalid_argument("delay type '" + entry.name + "': no configure function");
+    throw InputError("delay type '" + entry.name + "' is registered already");
+  if (!entry.configure) throw InputError("delay type '" + entry.name + "': no configure function");
   delays_.push_back(std::move(entry));
 }
 
@@ -120,23 +119,23 @@ void Registry::load_plugin(const std::string& path) {
   // RTLD_NOW: a missing symbol is an error here, not a crash mid-run. RTLD_LOCAL: the
   // plugin's symbols stay its own. Never closed: the registry keeps its functions.
   void* handle = ::dlopen(file.c_str(), RTLD_NOW | RTLD_LOCAL);
-  if (!handle) throw std::runtime_error("plugin " + path + ": " + ::dlerror());
+  if (!handle) throw InputError("plugin " + path + ": " + ::dlerror());
   using AbiFn = int (*)();
   using RegisterFn = void (*)(Registry&);
   auto abi = reinterpret_cast<AbiFn>(::dlsym(handle, "teleop_plugin_abi"));
   auto reg = reinterpret_cast<RegisterFn>(::dlsym(handle, "teleop_register"));
   if (!abi || !reg)
-    throw std::runtime_error("plugin " + path +
-                             ": no teleop_plugin_abi/teleop_register (define them with "
-                             "TELEOP_PLUGIN, teleop/config/registry.hpp)");
+    throw InputError("plugin " + path +
+                     ": no teleop_plugin_abi/teleop_register (define them with "
+                     "TELEOP_PLUGIN, teleop/config/registry.hpp)");
   if (abi() != kPluginAbi)
-    throw std::runtime_error("plugin " + path + ": built for plugin interface " +
-                             std::to_string(abi()) + ", this program has " +
-                             std::to_string(kPluginAbi) + " (rebuild it against this teleop)");
+    throw InputError("plugin " + path + ": built for plugin interface " + std::to_string(abi()) +
+                     ", this program has " + std::to_string(kPluginAbi) +
+                     " (rebuild it against this teleop)");
   try {
     reg(*this);
   } catch (const std::exception& e) {
-    throw std::runtime_error("plugin " + path + ": teleop_register: " + e.what());
+    throw InputError("plugin " + path + ": teleop_register: " + e.what());
   }
   plugins_.push_back(key);
 }

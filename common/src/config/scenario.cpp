@@ -69,7 +69,7 @@ RobotSpec parse_urdf_robot(const JsonObject& o, double gravity, const std::strin
                       : e.element() == "link \"" + r.urdf.base_link + "\"" ? "base_link"
                                                                            : "file";
     throw ConfigError(o.path(key), e.what());
-  } catch (const std::invalid_argument& e) {
+  } catch (const InputError& e) {  // KdlChain's damping check
     throw ConfigError(o.path("damping"), e.what());
   }
   if (r.kdl->dof() > limits::kMaxJoints)
@@ -565,7 +565,7 @@ std::unique_ptr<sim::Endpoint> make_endpoint(const Scenario& s, control::Role ro
     parts.sensor = std::make_unique<env::ForceSensor>(s.force_sensor);
   }
   auto ctrl = make_controller_maker(s, type)(role, side.robot.dof());
-  if (!ctrl) throw std::invalid_argument("controller type " + type + ": the maker returned none");
+  if (!ctrl) throw InputError("controller type " + type + ": the maker returned none");
   return std::make_unique<sim::Endpoint>(role, std::move(parts), std::move(ctrl), side.q0,
                                          s.control_period, s.physics_substeps);
 }

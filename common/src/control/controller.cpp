@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "teleop/util/error.hpp"
+
 namespace teleop::control {
 
 const char* role_name(Role r) { return r == Role::kLeader ? "leader" : "follower"; }
@@ -38,7 +40,7 @@ std::optional<ControllerType> parse_controller_type(const std::string& name) {
 
 PddController::PddController(Role role, int dof, const ControllerParams& p)
     : role_(role), dof_(dof), p_(p), error_(Vector::Zero(dof)) {
-  if (dof < 1) throw std::invalid_argument("controller needs dof >= 1");
+  if (dof < 1) throw InputError("controller needs dof >= 1");
   // docs/controllers.md §2 table.
   const bool table_force = p.type == ControllerType::kPdDE || p.type == ControllerType::kAfpdD;
   switch (p.type) {

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "teleop/util/error.hpp"
 #include "teleop/util/hot_clones.hpp"
 
 namespace teleop::control {
@@ -14,8 +15,8 @@ constexpr double kExpMinus2 = 0.1353352832366127;  // e^{-2}
 }
 
 FuzzyInput::FuzzyInput(int sets, double lo, double hi) : n_(sets), lo_(lo), hi_(hi) {
-  if (sets < 2) throw std::invalid_argument("an FLS input needs at least 2 sets");
-  if (!(hi > lo)) throw std::invalid_argument("an FLS input range needs hi > lo");
+  if (sets < 2) throw InputError("an FLS input needs at least 2 sets");
+  if (!(hi > lo)) throw InputError("an FLS input range needs hi > lo");
   sigma_ = (hi - lo) / (sets - 1);
   inv_sigma_ = 1.0 / sigma_;
 }

@@ -6,6 +6,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "teleop/util/error.hpp"
+
 namespace teleop::delay {
 
 namespace {
@@ -44,12 +46,12 @@ OuDelay::OuDelay(const OuParams& p) : p_(p), id_(next_id.fetch_add(1)) {
   auto finite = [](double v) { return std::isfinite(v); };
   if (!finite(p.mean) || !finite(p.sigma) || !finite(p.tau) || !finite(p.min) || !finite(p.max) ||
       !finite(p.dt))
-    throw std::invalid_argument("ou: parameters must be finite");
-  if (!(p.sigma >= 0.0)) throw std::invalid_argument("ou: sigma must be >= 0");
-  if (!(p.tau > 0.0)) throw std::invalid_argument("ou: tau must be > 0");
-  if (!(p.dt > 0.0)) throw std::invalid_argument("ou: dt must be > 0");
+    throw InputError("ou: parameters must be finite");
+  if (!(p.sigma >= 0.0)) throw InputError("ou: sigma must be >= 0");
+  if (!(p.tau > 0.0)) throw InputError("ou: tau must be > 0");
+  if (!(p.dt > 0.0)) throw InputError("ou: dt must be > 0");
   if (!(p.min >= 0.0 && p.min <= p.mean && p.mean <= p.max))
-    throw std::invalid_argument("ou: 0 <= min <= mean <= max expected");
+    throw InputError("ou: 0 <= min <= mean <= max expected");
   levels_ = static_cast<int>(std::ceil(std::log2(kHorizon / p.dt)));
   levels_ = std::clamp(levels_, 1, kMaxLevels);
   n_ = std::int64_t{1} << levels_;

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "teleop/util/error.hpp"
 #include "teleop/util/numeric_csv.hpp"
 
 namespace teleop::delay {
@@ -14,7 +15,7 @@ TraceRows read_trace_csv(const std::string& path) {
   TraceRows rows;
   for (const util::NumericCsvRow& r : util::read_numeric_csv(path, "trace CSV")) {
     auto fail = [&](const std::string& what) {
-      throw std::runtime_error(util::csv_error(path, r.line, what));
+      throw InputError(util::csv_error(path, r.line, what));
     };
     const std::vector<double>& row = r.values;
     if (row.size() != 2)
@@ -29,22 +30,22 @@ TraceRows read_trace_csv(const std::string& path) {
     rows.delays.push_back(row[1]);
   }
   if (rows.times.size() < 2)
-    throw std::runtime_error(path + ": expected at least 2 data rows, got " +
-                             std::to_string(rows.times.size()));
+    throw InputError(path + ": expected at least 2 data rows, got " +
+                     std::to_string(rows.times.size()));
   return rows;
 }
 
 void validate_trace(const TraceRows& rows) {
   if (rows.times.size() != rows.delays.size())
-    throw std::invalid_argument("trace: as many times as delays expected");
-  if (rows.times.size() < 2) throw std::invalid_argument("trace: at least 2 rows expected");
+    throw InputError("trace: as many times as delays expected");
+  if (rows.times.size() < 2) throw InputError("trace: at least 2 rows expected");
   for (size_t i = 0; i < rows.times.size(); ++i) {
     const std::string where = "trace row " + std::to_string(i) + ": ";
     if (!std::isfinite(rows.times[i]) || !std::isfinite(rows.delays[i]))
-      throw std::invalid_argument(where + "not finite");
-    if (rows.delays[i] < 0.0) throw std::invalid_argument(where + "negative delay");
+      throw InputError(where + "not finite");
+    if (rows.delays[i] < 0.0) throw InputError(where + "negative delay");
     if (i > 0 && !(rows.times[i] > rows.times[i - 1]))
-      throw std::invalid_argument(where + "times must increase strictly");
+      throw InputError(where + "times must increase strictly");
   }
 }
 

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "teleop/util/error.hpp"
 #include "teleop/util/numeric_csv.hpp"
 
 namespace teleop::env {
@@ -28,10 +29,10 @@ void SineReference::eval_grid(double t0, double step, int count, double* out) no
 ReplayReference::ReplayReference(std::vector<double> times, std::vector<Vector> values)
     : times_(std::move(times)), values_(std::move(values)) {
   if (times_.empty() || times_.size() != values_.size())
-    throw std::invalid_argument("replay reference needs at least one row");
+    throw InputError("replay reference needs at least one row");
   for (size_t k = 1; k < times_.size(); ++k)
     if (!(times_[k] > times_[k - 1]))
-      throw std::invalid_argument("replay reference times must increase strictly");
+      throw InputError("replay reference times must increase strictly");
 }
 
 std::unique_ptr<ReplayReference> ReplayReference::from_csv(const std::string& path, int dof) {
@@ -40,16 +41,16 @@ std::unique_ptr<ReplayReference> ReplayReference::from_csv(const std::string& pa
   for (const util::NumericCsvRow& r : util::read_numeric_csv(path, "replay CSV")) {
     const std::vector<double>& row = r.values;
     if (static_cast<int>(row.size()) != dof + 1)
-      throw std::runtime_error(
-          util::csv_error(path, r.line,
-                        "expected " + std::to_string(dof + 1) + " columns (t, q_ref_1..q_ref_" +
-                            std::to_string(dof) + "), got " + std::to_string(row.size())));
+      throw InputError(util::csv_error(path, r.line,
+                                       "expected " + std::to_string(dof + 1) +
+                                           " columns (t, q_ref_1..q_ref_" + std::to_string(dof) +
+                                           "), got " + std::to_string(row.size())));
     if (!times.empty() && !(row[0] > times.back()))
-      throw std::runtime_error(util::csv_error(path, r.line, "times must increase strictly"));
+      throw InputError(util::csv_error(path, r.line, "times must increase strictly"));
     times.push_back(row[0]);
     values.push_back(Eigen::Map<const Vector>(row.data() + 1, dof));
   }
-  if (times.empty()) throw std::runtime_error(path + ": no data rows");
+  if (times.empty()) throw InputError(path + ": no data rows");
   return std::make_unique<ReplayReference>(std::move(times), std::move(values));
 }
 

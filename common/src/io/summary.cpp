@@ -5,6 +5,8 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "teleop/util/error.hpp"
+
 namespace teleop::io {
 
 using nlohmann::json;
@@ -114,11 +116,11 @@ json summary_json(const config::Scenario& s, const std::vector<sim::SimulationRe
 
 void write_json(const std::string& path, const json& j) {
   std::ofstream out(path);
-  if (!out) throw std::runtime_error(path + ": cannot open for writing");
+  if (!out) throw RunError(path + ": cannot open for writing");
   out << j.dump(1) << '\n';
   out.flush();  // the bytes reach the file (or fail) here, not in the destructor
   out.close();
-  if (!out) throw std::runtime_error(path + ": write failed (disk full?)");
+  if (!out) throw RunError(path + ": write failed (disk full?)");
 }
 
 }  // namespace teleop::io

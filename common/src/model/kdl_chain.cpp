@@ -18,6 +18,7 @@
 #include <sstream>
 
 #include "teleop/model/urdf_check.hpp"
+#include "teleop/util/error.hpp"
 #include "teleop/util/file_input.hpp"
 
 namespace teleop::model {
@@ -195,8 +196,8 @@ KdlChain::KdlChain(const UrdfParams& p) : p_(p) {
   if (p.damping.size() == 0) {
     damping_ = urdf_damping;
   } else if (p.damping.size() != n_) {
-    throw std::invalid_argument("damping: expected " + std::to_string(n_) + " values, got " +
-                                std::to_string(p.damping.size()));
+    throw InputError("damping: expected " + std::to_string(n_) + " values, got " +
+                     std::to_string(p.damping.size()));
   } else {
     damping_ = p.damping;
   }

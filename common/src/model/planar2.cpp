@@ -3,11 +3,13 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "teleop/util/error.hpp"
+
 namespace teleop::model {
 
 Planar2::Planar2(const PlanarParams& p) : p_(p) {
   if (p.m.size() != 2 || p.l.size() != 2 || p.I.size() != 2)
-    throw std::invalid_argument("planar2 needs m, l and I of length 2");
+    throw InputError("planar2 needs m, l and I of length 2");
   const double m1 = p.m[0], m2 = p.m[1], l1 = p.l[0], l2 = p.l[1];
   a_ = p.I[0] + p.I[1] + (m1 + m2) * l1 * l1 + m2 * l2 * l2;
   b_ = m2 * l1 * l2;

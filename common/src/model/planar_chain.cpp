@@ -3,11 +3,13 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "teleop/util/error.hpp"
+
 namespace teleop::model {
 
 PlanarChain::PlanarChain(const PlanarParams& p) : p_(p), n_(static_cast<int>(p.m.size())) {
   if (n_ < 1 || p.l.size() != n_ || p.I.size() != n_)
-    throw std::invalid_argument("planar needs m, l and I of one length n >= 1");
+    throw InputError("planar needs m, l and I of one length n >= 1");
   links_.resize(static_cast<size_t>(n_));
   qd_ = Vector::Zero(n_);
 }

@@ -3,6 +3,8 @@
 #include <cctype>
 #include <stdexcept>
 
+#include "teleop/util/error.hpp"
+
 namespace teleop::security::detail {
 namespace {
 
@@ -21,7 +23,7 @@ class Parser {
 
  private:
   [[noreturn]] void fail(const std::string& why) const {
-    throw std::runtime_error("XML: " + why + " (at byte " + std::to_string(pos_) + ")");
+    throw InputError("XML: " + why + " (at byte " + std::to_string(pos_) + ")");
   }
   bool at(const char* t) const {
     return s_.compare(pos_, std::char_traits<char>::length(t), t) == 0;

@@ -6,14 +6,15 @@
 #include <stdexcept>
 
 #include "teleop/sim/trajectory_log.hpp"
+#include "teleop/util/error.hpp"
 
 namespace teleop::sim {
 
 CutMetricsAccumulator::CutMetricsAccumulator(const CutTask& task) : task_(task) {
   const Eigen::Vector3d d = task.end - task.start;
   length_ = d.norm();
-  if (!(length_ > 0.0)) throw std::invalid_argument("cut: start and end must differ");
-  if (!(task.bin > 0.0)) throw std::invalid_argument("cut: bin must be > 0");
+  if (!(length_ > 0.0)) throw InputError("cut: start and end must differ");
+  if (!(task.bin > 0.0)) throw InputError("cut: bin must be > 0");
   u_ = d / length_;
   task_.normal.normalize();
   cut_.assign(static_cast<size_t>(std::ceil(length_ / task.bin)), 0);
@@ -76,7 +77,7 @@ CutMetrics CutMetricsAccumulator::result() const {
 
 void CutPath::write_csv(const std::string& path) const {
   std::ofstream f(path);
-  if (!f) throw std::runtime_error(path + ": cannot open for writing");
+  if (!f) throw RunError(path + ": cannot open for writing");
   std::string line = "t,x,y,z,fe,cutting\n";
   f << line;
   for (std::size_t k = 0; k < ticks(); ++k) {
@@ -89,7 +90,7 @@ void CutPath::write_csv(const std::string& path) const {
     f << line;
   }
   f.close();
-  if (!f) throw std::runtime_error(path + ": write failed (disk full?)");
+  if (!f) throw RunError(path + ": write failed (disk full?)");
 }
 
 }  // namespace teleop::sim

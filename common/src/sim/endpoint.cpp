@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "plant_stepper.hpp"
+#include "teleop/util/error.hpp"
 
 namespace teleop::sim {
 namespace {
@@ -19,17 +20,16 @@ Endpoint::Endpoint(Role role, PlantParts parts, std::unique_ptr<control::Control
       n_(parts_.robot->dof()),
       h_(period),
       substeps_(substeps) {
-  if (q0.size() != n_) throw std::invalid_argument("q0 does not match the robot's dof");
-  if (role == Role::kLeader && !parts_.op)
-    throw std::invalid_argument("the leader needs an operator model");
+  if (q0.size() != n_) throw InputError("q0 does not match the robot's dof");
+  if (role == Role::kLeader && !parts_.op) throw InputError("the leader needs an operator model");
   if (role == Role::kFollower && (!parts_.environment || !parts_.sensor))
-    throw std::invalid_argument("the follower needs an environment and a force sensor");
+    throw InputError("the follower needs an environment and a force sensor");
   const ActuatorLimits& lim = parts_.limits;
   if (lim.torque.size() != 0 && lim.torque.size() != n_)
-    throw std::invalid_argument("the torque limits do not match the robot's dof");
+    throw InputError("the torque limits do not match the robot's dof");
   for (Eigen::Index i = 0; i < lim.torque.size(); ++i)
-    if (!(lim.torque[i] > 0.0)) throw std::invalid_argument("a torque limit is not > 0");
-  if (!(lim.force > 0.0)) throw std::invalid_argument("the force limit is not > 0");
+    if (!(lim.torque[i] > 0.0)) throw InputError("a torque limit is not > 0");
+  if (!(lim.force > 0.0)) throw InputError("the force limit is not > 0");
   torque_limited_ = lim.torque.size() == n_ && (lim.torque.array() < kUnlimited).any();
   q_ = q0;
   qd_ = Vector::Zero(n_);

@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "teleop/util/error.hpp"
+
 namespace teleop::sim {
 
 Columns::Columns(int n) : dof(n) {
@@ -45,7 +47,7 @@ void append_number(std::string& out, double v, int precision) {
 
 void TrajectoryLog::write_csv(const std::string& path) const {
   std::FILE* f = std::fopen(path.c_str(), "w");
-  if (!f) throw std::runtime_error(path + ": cannot open for writing");
+  if (!f) throw RunError(path + ": cannot open for writing");
   std::string buf;
   for (size_t i = 0; i < cols_.names.size(); ++i) {
     if (i) buf += ',';
@@ -68,7 +70,7 @@ void TrajectoryLog::write_csv(const std::string& path) const {
   }
   ok = ok && std::fwrite(buf.data(), 1, buf.size(), f) == buf.size();
   ok = std::fflush(f) == 0 && ok;
-  if (std::fclose(f) != 0 || !ok) throw std::runtime_error(path + ": write failed (disk full?)");
+  if (std::fclose(f) != 0 || !ok) throw RunError(path + ": write failed (disk full?)");
 }
 
 }  // namespace teleop::sim

@@ -1,10 +1,13 @@
 #include "teleop/util/file_input.hpp"
 
+#include <sys/stat.h>
+
 #include <cerrno>
 #include <cstring>
 #include <fstream>
 #include <stdexcept>
-#include <sys/stat.h>
+
+#include "teleop/util/error.hpp"
 
 namespace teleop::util {
 
@@ -26,18 +29,17 @@ std::string read_regular_file(const std::string& path, const std::string& what,
                               std::size_t max_bytes) {
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0) {
-    if (errno == ENOENT) throw std::runtime_error(path + ": missing (no such " + what + ")");
-    throw std::runtime_error(path + ": cannot open the " + what + " (" + std::strerror(errno) +
-                             ")");
+    if (errno == ENOENT) throw InputError(path + ": missing (no such " + what + ")");
+    throw InputError(path + ": cannot open the " + what + " (" + std::strerror(errno) + ")");
   }
   if (!S_ISREG(st.st_mode))
-    throw std::runtime_error(path + ": expected the " + what + " to be a regular file, it is " +
-                             kind_of(st.st_mode));
+    throw InputError(path + ": expected the " + what + " to be a regular file, it is " +
+                     kind_of(st.st_mode));
   if (static_cast<unsigned long long>(st.st_size) > max_bytes)
-    throw std::runtime_error(path + ": the " + what + " is larger than " + mib(max_bytes) +
-                             " (" + std::to_string(st.st_size) + " bytes)");
+    throw InputError(path + ": the " + what + " is larger than " + mib(max_bytes) + " (" +
+                     std::to_string(st.st_size) + " bytes)");
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot open the " + what);
+  if (!in) throw InputError(path + ": cannot open the " + what);
   // Chunks until the end, never more than one chunk past the limit: a file that grew
   // since stat() is refused as well.
   std::string text;
@@ -46,9 +48,9 @@ std::string read_regular_file(const std::string& path, const std::string& what,
   while (in.read(chunk, sizeof chunk) || in.gcount() > 0) {
     text.append(chunk, static_cast<std::size_t>(in.gcount()));
     if (text.size() > max_bytes)
-      throw std::runtime_error(path + ": the " + what + " is larger than " + mib(max_bytes));
+      throw InputError(path + ": the " + what + " is larger than " + mib(max_bytes));
   }
-  if (in.bad()) throw std::runtime_error(path + ": read error in the " + what);
+  if (in.bad()) throw InputError(path + ": read error in the " + what);
   return text;
 }
 

@@ -1,11 +1,12 @@
 #include "teleop/util/numeric_csv.hpp"
 
-#include "teleop/util/file_input.hpp"
-
 #include <cmath>
 #include <cstdlib>
 #include <sstream>
 #include <stdexcept>
+
+#include "teleop/util/error.hpp"
+#include "teleop/util/file_input.hpp"
 
 namespace teleop::util {
 
@@ -44,8 +45,7 @@ std::vector<NumericCsvRow> read_numeric_csv(const std::string& path, const std::
       } catch (const std::exception&) {
         ok = false;
       }
-      if (!ok)
-        throw std::runtime_error(csv_error(path, line_no, "'" + cell + "' is not a finite number"));
+      if (!ok) throw InputError(csv_error(path, line_no, "'" + cell + "' is not a finite number"));
       row.values.push_back(v);
     }
     rows.push_back(std::move(row));

@@ -83,7 +83,7 @@ class Registry {
   static Registry& global();
 
   // Virtual so that a plugin's call runs the host program's code on the host's registry.
-  /// Throws std::invalid_argument for a malformed or taken name, or no configure.
+  /// Throws InputError (exit 2) for a malformed or taken name, or no configure.
   virtual void add_controller(ControllerEntry entry);
   virtual void add_delay(DelayEntry entry);
 
@@ -99,7 +99,7 @@ class Registry {
   static std::string quoted(const std::vector<std::string>& names);
 
   /// Loads a plugin (a shared library made with TELEOP_PLUGIN) and lets it register into
-  /// this registry. Loading the same file again does nothing. Throws std::runtime_error
+  /// this registry. Loading the same file again does nothing. Throws InputError (exit 2)
   /// naming the file: not loadable (dlerror), no teleop_register, another kPluginAbi, or
   /// what the plugin's registration threw.
   void load_plugin(const std::string& path);

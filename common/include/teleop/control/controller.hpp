@@ -99,7 +99,7 @@ class Controller {
 ///   τ = k_d (η q̇_j^d − q̇) + k_b (q_j^d − q) − B q̇ + G(q) + [force terms] + [Ξ̂]
 class PddController final : public Controller {
  public:
-  /// Throws std::invalid_argument on parameters no variant accepts (config time).
+  /// Throws InputError (exit 2) on parameters no variant accepts (config time).
   PddController(Role role, int dof, const ControllerParams& p);
   void compute(const ControlInputs& in, ControlOutputs& out) noexcept override;
   ControllerType type() const noexcept { return p_.type; }

@@ -34,7 +34,7 @@ struct OuParams {
 /// thread-safe. Before t = 0 the delay is d(0); after the horizon (≈ 10^7 s) it is held.
 class OuDelay final : public PiecewiseLinearDelay {
  public:
-  /// Throws std::invalid_argument unless sigma ≥ 0, tau > 0, dt > 0, 0 ≤ min ≤ mean ≤ max.
+  /// Throws InputError (exit 2) unless sigma ≥ 0, tau > 0, dt > 0, 0 ≤ min ≤ mean ≤ max.
   explicit OuDelay(const OuParams& p);
 
   double delay(double t) const noexcept override;

@@ -22,11 +22,11 @@ struct TraceRows {
 /// Reads a trace CSV: two columns `t, delay` in seconds, one row per line. The first line
 /// is a header if its first cell is not a number; empty lines and lines starting with `#`
 /// are skipped. Checks ≥ 2 rows, finite numbers, strictly increasing times and delays ≥ 0.
-/// Throws std::runtime_error "FILE:LINE: what" (the config layer turns it into a
+/// Throws InputError (exit 2) "FILE:LINE: what" (the config layer turns it into a
 /// ConfigError at the profile's `file` field).
 TraceRows read_trace_csv(const std::string& path);
 
-/// Checks rows as read_trace_csv does; throws std::invalid_argument naming the row.
+/// Checks rows as read_trace_csv does; throws InputError (exit 2) naming the row.
 void validate_trace(const TraceRows& rows);
 
 /// A recorded one-way delay d(t), linearly interpolated between rows (docs/system.md,
@@ -36,7 +36,7 @@ void validate_trace(const TraceRows& rows);
 /// (release_time.hpp). Evaluation is a binary search: const, thread-safe, no allocation.
 class TraceDelay final : public PiecewiseLinearDelay {
  public:
-  /// rows must pass validate_trace (throws std::invalid_argument otherwise). label names
+  /// rows must pass validate_trace (throws InputError (exit 2) otherwise). label names
   /// the source in describe(), e.g. the file.
   TraceDelay(TraceRows rows, TraceEnd end, std::string label = "");
 

@@ -57,7 +57,7 @@ class ReplayReference final : public Reference {
  public:
   /// times strictly increasing, values[k] of size n.
   ReplayReference(std::vector<double> times, std::vector<Vector> values);
-  /// Reads a CSV with a header line; throws std::runtime_error naming file and line.
+  /// Reads a CSV with a header line; throws InputError (exit 2) naming file and line.
   static std::unique_ptr<ReplayReference> from_csv(const std::string& path, int dof);
   void eval(double t, double* q_ref) noexcept override;
   int dof() const noexcept override { return static_cast<int>(values_.front().size()); }

@@ -47,7 +47,7 @@ nlohmann::json summary_json(const config::Scenario& s, const std::vector<Control
 nlohmann::json summary_json(const config::Scenario& s,
                             const std::vector<sim::SimulationResult>& results);
 
-/// Writes JSON with 2-space indentation; throws std::runtime_error on failure.
+/// Writes JSON with 2-space indentation; throws RunError (exit 1) on failure.
 void write_json(const std::string& path, const nlohmann::json& j);
 
 }  // namespace teleop::io

@@ -68,7 +68,7 @@ struct CutPath {
   }
   std::size_t ticks() const { return values.size() / kWidth; }
   /// cut_<controller>.csv: a header t,x,y,z,fe,cutting, then one row per tick. Throws
-  /// std::runtime_error when the file cannot be written.
+  /// RunError (exit 1) when the file cannot be written.
   void write_csv(const std::string& path) const;
 };
 

@@ -1,7 +1,8 @@
 #pragma once
 
 // The exit codes of every program of the project (teleop-leader, teleop-follower,
-// teleop-channel and the `teleop` command), defined once (README, "Exit codes").
+// teleop-channel and the `teleop` command), defined once (docs/usage.md, "Exit codes"). The
+// errors that map to them: teleop::Error (util/error.hpp).
 
 namespace teleop {
 

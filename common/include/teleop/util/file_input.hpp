@@ -14,7 +14,7 @@ inline constexpr std::size_t kMaxLogFileBytes = std::size_t{4} << 30;
 
 /// The whole content of a regular file of at most max_bytes. Anything else — a missing
 /// path, a directory, a device such as /dev/zero, a FIFO, a file larger than the limit or
-/// one that grows past it while being read — throws std::runtime_error whose what() is
+/// one that grows past it while being read — throws InputError (exit 2) whose what() is
 /// "<path>: <reason in plain words>"; `what` names the file's role ("scenario file").
 std::string read_regular_file(const std::string& path, const std::string& what,
                               std::size_t max_bytes);

@@ -12,7 +12,7 @@ struct NumericCsvRow {
 
 /// Reads a CSV file of numbers (replay references, delay traces): empty lines and lines
 /// starting with '#' are skipped, the first line is a header unless its first cell is a
-/// number, every other cell must be a finite number. Throws std::runtime_error
+/// number, every other cell must be a finite number. Throws InputError (exit 2)
 /// "path:line: 'cell' is not a finite number", or read_regular_file's error for a path that
 /// is not a regular file of at most kMaxConfigFileBytes.
 std::vector<NumericCsvRow> read_numeric_csv(const std::string& path, const std::string& what);
