@@ -244,13 +244,14 @@ void apply_override(json& j, const std::string& assignment) {
     const bool last = i + 1 == keys.size();
     if (node->is_array()) {
       size_t idx = 0;
+      size_t used = 0;
       try {
-        size_t used = 0;
         idx = std::stoul(k, &used);
-        if (used != k.size()) throw std::invalid_argument(k);
-      } catch (const std::exception&) {
-        throw ConfigError(walked, "is an array: expected an index, got '" + k + "'");
+      } catch (const std::exception&) {  // std::stoul: not a number, or out of range
+        used = 0;
       }
+      if (used == 0 || used != k.size())
+        throw ConfigError(walked, "is an array: expected an index, got '" + k + "'");
       if (idx >= node->size())
         throw ConfigError(walked,
                           "index out of range (array of " + std::to_string(node->size()) + ")");
