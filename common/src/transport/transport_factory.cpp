@@ -3,6 +3,8 @@
 #include <cstdlib>
 #include <filesystem>
 
+#include "teleop/transport/dds_state_link.hpp"  // make_dds_bus
+
 namespace teleop::transport {
 namespace {
 

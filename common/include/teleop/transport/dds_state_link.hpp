@@ -7,6 +7,7 @@
 #include <memory>
 #include <string>
 
+#include "teleop/transport/bus_options.hpp"
 #include "teleop/transport/dds_error.hpp"
 #include "teleop/transport/transport.hpp"
 
@@ -18,25 +19,6 @@ struct DdsOptions {
   std::string state_in_topic;   // the remote state, e.g. "teleop/follower/state/delayed"
   std::uint32_t pair = 0;       // samples of other pairs are ignored
   int history_depth = 8;        // KEEP_LAST depth of writer and reader (runtime.history_depth)
-};
-
-/// The DDS Security files of a participant (docs/security.md, "Files"): set as the
-/// participant's dds.sec.* QoS properties, which take precedence over a Security section in
-/// CYCLONEDDS_URI. All empty: no security. Check them first (security::check_identity):
-/// Cyclone's own refusal is a bare "cannot create participant".
-struct DdsSecurityFiles {
-  std::string identity_ca, identity_certificate, private_key;
-  std::string permissions_ca, governance, permissions;
-  bool enabled() const { return !identity_certificate.empty(); }
-};
-
-struct BusOptions {
-  // A constructor rather than an aggregate: {domain, depth} stays the short form, and the
-  // security files are set afterwards when wanted.
-  BusOptions(int domain = 0, int depth = 8) : domain_id(domain), history_depth(depth) {}
-  int domain_id;
-  int history_depth;  // KEEP_LAST depth of the state topics (runtime.history_depth)
-  DdsSecurityFiles security;
 };
 
 /// A participant on opts.domain_id. The network configuration is Cyclone's own: set

@@ -9,8 +9,9 @@
 #include <string>
 #include <vector>
 
+#include "teleop/transport/bus_options.hpp"
 #include "teleop/transport/dds_error.hpp"
-#include "teleop/transport/dds_state_link.hpp"  // BusOptions
+#include "teleop/transport/transport.hpp"
 
 namespace teleop::transport {
 
