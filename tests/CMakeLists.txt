@@ -88,7 +88,9 @@ set_target_properties(registry_test_plugin_5 PROPERTIES
 add_dependencies(test_channel_config registry_test_plugin_5)
 target_compile_definitions(test_channel_config PRIVATE
   TELEOP_TEST_PLUGIN_COUNTING="$<TARGET_FILE:registry_test_plugin_5>")
-teleop_test(system/test_cli LIBS nlohmann_json::nlohmann_json PROGRAMS teleop)
+teleop_test(system/test_cli LIBS nlohmann_json::nlohmann_json PROGRAMS ${TELEOP_ALL_PROGRAMS})
+# run_main (tools/run_main.hpp): every error class to its exit code and one stderr line.
+teleop_test(unit/tools/test_run_main LIBS teleop_run_main teleop::io teleop::security)
 # DDS Security's PKI without DDS (issue 13): make, check, spoil.
 teleop_test(system/test_pki LIBS teleop::security teleop::config PROGRAMS teleop)
 # The mode of every file and directory at the moment it is created (issue 22), by LD_PRELOAD.
