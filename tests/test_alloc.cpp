@@ -4,6 +4,7 @@
 // URDF through KDL, config/experiment_panda.json, pressing on its plate).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstdlib>
 #include <new>
@@ -20,16 +21,18 @@ namespace {
 using namespace teleop;
 
 struct Case {
-  control::ControllerType type;
+  const char* type;  // a built-in controller type's name
   int dof;
 };
 
 class NoAllocation : public ::testing::TestWithParam<Case> {};
 
 config::Scenario scenario_for(int dof) {
-  if (dof == 7)
-    return config::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/config/experiment_panda.json");
-  std::vector<std::string> sets;
+  std::vector<std::string> sets{"controller.wave.filter_hz=5"};  // read by `wave` only
+  if (dof == 7) {
+    return config::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/config/experiment_panda.json",
+                                 sets);
+  }
   if (dof != 2) {
     auto arr = [&](double v) {
       std::string s = "[";
@@ -68,15 +71,14 @@ TEST(AllocCounter, SeesEveryKindOfAllocation) {
 TEST_P(NoAllocation, TickAllocatesNothing) {
   const Case c = GetParam();
   const config::Scenario s = scenario_for(c.dof);
-  auto leader =
-      config::make_endpoint(s, control::Role::kLeader, control::controller_type_name(c.type));
-  auto follower =
-      config::make_endpoint(s, control::Role::kFollower, control::controller_type_name(c.type));
+  auto leader = config::make_endpoint(s, control::Role::kLeader, c.type);
+  auto follower = config::make_endpoint(s, control::Role::kFollower, c.type);
   auto fwd = config::make_delay(s.forward);
   sim::DelayLine line_f(c.dof, fwd->upper_bound(), s.control_period);
   sim::DelayLine line_l(c.dof, fwd->upper_bound(), s.control_period);
   control::DelayRateEstimator est(1.0);
   const double h = s.control_period;
+  double max_force = 0.0;  // N, the follower's largest contact force
 
   auto tick = [&](long k) {
     const double t = static_cast<double>(k) * h;
@@ -90,6 +92,7 @@ TEST_P(NoAllocation, TickAllocatesNothing) {
     follower->control(at_f, fwd->rate(t), est.value());
     leader->integrate(t);
     follower->integrate(t);
+    max_force = std::max(max_force, follower->true_force());
   };
   for (long k = 0; k < 10; ++k) tick(k);  // warm-up, outside the count
   g_allocations = 0;
@@ -99,10 +102,12 @@ TEST_P(NoAllocation, TickAllocatesNothing) {
   const long ticks = c.dof == 7 ? 6000 : 3000;
   for (long k = 10; k < ticks; ++k) tick(k);
   g_counting = false;
-  if (c.dof == 7) {
-    EXPECT_GT(follower->true_force(), 1.0) << "the Panda presses on the plate";
+  // The contact path (KDL Jᵀ F) is the plant's and the endpoint's, the same for every type;
+  // `wave` drifts in position (docs/control.md, "Wave variables") and need not reach the plate.
+  if (c.dof == 7 && std::string(c.type) != "wave") {
+    EXPECT_GT(max_force, 1.0) << "the Panda presses on the plate";
   }
-  EXPECT_EQ(g_allocations.load(), 0) << control::controller_type_name(c.type) << " dof " << c.dof;
+  EXPECT_EQ(g_allocations.load(), 0) << c.type << " dof " << c.dof;
   // The counter itself works (so the zero above means something).
   g_allocations = 0;
   g_counting = true;
@@ -114,15 +119,18 @@ TEST_P(NoAllocation, TickAllocatesNothing) {
 
 std::vector<Case> cases() {
   std::vector<Case> v;
-  for (auto t : control::all_controller_types())
+  std::vector<const char*> types;
+  for (auto t : control::all_controller_types()) types.push_back(control::controller_type_name(t));
+  types.push_back("wave");  // with the filter on: scenario_for sets controller.wave.filter_hz
+  for (const char* t : types)
     for (int dof : {2, 5, 7}) v.push_back({t, dof});
   return v;
 }
 
 INSTANTIATE_TEST_SUITE_P(AllControllers, NoAllocation, ::testing::ValuesIn(cases()),
                          [](const auto& info) {
-                           return std::string(control::controller_type_name(info.param.type)) +
-                                  "_dof" + std::to_string(info.param.dof);
+                           return std::string(info.param.type) + "_dof" +
+                                  std::to_string(info.param.dof);
                          });
 
 }  // namespace

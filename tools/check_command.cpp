@@ -1,8 +1,10 @@
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 
 #include "commands.hpp"
 #include "exact_boundary.hpp"
+#include "teleop/config/registry.hpp"
 #include "teleop/config/scenario.hpp"
 #include "teleop/delay/piecewise_linear_delay.hpp"
 #include "teleop/sim/metrics.hpp"
@@ -34,6 +36,29 @@ void print_exact_boundaries(const config::Scenario& s, const std::vector<std::st
     std::printf("%-11s exact    this scenario's round trip %.6f s: %s\n", t.c_str(), c->round_trip,
                 c->stable() ? "stable" : "UNSTABLE");
   }
+}
+
+/// A passivity-based type (config::PassivityBasis): covered when each channel's delay is
+/// constant, or varies with |ḋ| < 1 and the type's gain covers that.
+bool check_passivity(const std::string& t, const config::PassivityBasis& basis,
+                     const delay::DelayProfile& fwd, const delay::DelayProfile& bwd,
+                     const config::Scenario& s) {
+  std::printf("%-11s rests on %s\n", t.c_str(), basis.text.c_str());
+  bool ok = true;
+  for (int dir = 0; dir < 2; ++dir) {
+    const delay::DelayProfile& d = dir == 0 ? fwd : bwd;
+    const auto c = control::check_channel(d, 0.0, 0.0, s.ticks(), s.control_period);
+    const double rate = std::max(c.ddot_max, c.ddot_sup);
+    const bool constant = rate == 0.0;
+    const bool holds = constant || (basis.covers_rate_below_one && rate < 1.0);
+    std::printf("%-11s %-8s passivity  d_max %.4f s  max|d'| %.4f  %s\n", t.c_str(),
+                dir == 0 ? "forward" : "backward", c.d_max, rate,
+                holds ? (constant ? "holds (constant delay)" : "holds (|d'| < 1)")
+                : basis.covers_rate_below_one ? "FAILS: |d'| reaches 1"
+                                              : "FAILS: the delay is not constant");
+    ok = ok && holds;
+  }
+  return ok;
 }
 
 int run_check(const CheckOptions& o) {
@@ -75,6 +100,11 @@ int run_check(const CheckOptions& o) {
   }
   bool all_ok = true;
   for (const std::string& t : types) {
+    if (const config::ControllerEntry* e = config::Registry::global().controller(t);
+        e && e->passivity) {
+      all_ok = check_passivity(t, *e->passivity, *fwd, *bwd, s) && all_ok;
+      continue;
+    }
     const double bound = config::theorem1_bound(t, s.controller, mu);
     for (int dir = 0; dir < 2; ++dir) {
       const auto c =
@@ -86,7 +116,8 @@ int run_check(const CheckOptions& o) {
     }
   }
   std::printf("%s\n", all_ok ? "all conditions hold"
-                             : "some condition fails: stability is not guaranteed by Theorem 1");
+                             : "some condition fails: stability is not guaranteed (Theorem 1 or "
+                               "passivity, above)");
   print_exact_boundaries(s, types);
   return all_ok ? 0 : 1;
 }

@@ -8,12 +8,17 @@
 #include <limits>
 #include <stdexcept>
 
+#include "teleop/config/limits.hpp"
 #include "teleop/control/stability.hpp"
+#include "teleop/control/wave_controller.hpp"
 
 namespace teleop::config {
 namespace {
 
 const char* const kBuiltinDelays[] = {"constant", "sines", "trace", "ou"};
+/// Hz: the wave filter's cut-off, at most the Nyquist rate of the 1 kHz loop.
+constexpr double kMaxWaveFilterHz = 500.0;
+using control::Vector;
 
 bool valid_name(const std::string& n) {
   return !n.empty() && std::all_of(n.begin(), n.end(), [](char c) {
@@ -41,11 +46,53 @@ ControllerEntry builtin(control::ControllerType t) {
   return e;
 }
 
+// controller.wave (docs/config.md, "controller.wave"): b one number or one per joint.
+control::WaveParams wave_params(const JsonObject& params) {
+  control::WaveParams w;
+  constexpr Range kImpedance = above(0.0, limits::kMaxGain);
+  if (params.has("b")) {
+    if (params.raw("b").is_array())
+      w.b = params.vector("b", -1, kImpedance);
+    else
+      w.b = Vector::Constant(1, params.number("b", kImpedance));
+  }
+  w.filter_hz = params.number_or("filter_hz", 0.0, in(0.0, kMaxWaveFilterHz));
+  w.delay_gain = params.choice_or("delay_gain", "on", {"on", "off"}) == "on";
+  return w;
+}
+
+// The baselines of docs/control.md, "Wave variables": passive for any constant delay, and
+// with the gain for |ḋ| < 1; Theorem 1 does not apply (no theorem1_bound).
+ControllerEntry wave_entry() {
+  ControllerEntry e;
+  e.name = "wave";
+  e.passivity = PassivityBasis{
+      "passivity of the wave transmission (Niemeyer & Slotine): any constant delay; a "
+      "time-varying one with |d'| < 1 and the gain f^2 <= 1 - d' (controller.wave.delay_gain)",
+      true};
+  e.configure = [](const JsonObject& params, const control::ControllerParams& common) {
+    const control::WaveParams w = wave_params(params);
+    if (w.b.size() > limits::kMaxJoints)
+      throw ConfigError(params.path("b"),
+                        "expected at most " + std::to_string(limits::kMaxJoints) + " entries");
+    return ControllerMaker(
+        [common, w](control::Role role, int dof) -> std::unique_ptr<control::Controller> {
+          if (w.b.size() != 1 && w.b.size() != dof)
+            throw ConfigError("controller.wave.b", "expected one number or " + std::to_string(dof) +
+                                                       " (one per joint), got " +
+                                                       std::to_string(w.b.size()));
+          return std::make_unique<control::WaveController>(role, dof, common, w);
+        });
+  };
+  return e;
+}
+
 }  // namespace
 
 Registry::Registry() {
   for (control::ControllerType t : control::all_controller_types())
     controllers_.push_back(builtin(t));
+  controllers_.push_back(wave_entry());
 }
 
 Registry& Registry::global() {

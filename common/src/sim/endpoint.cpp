@@ -62,6 +62,7 @@ void Endpoint::measure(long k, double t, StateSample& out) noexcept {
   out.fls.valid = false;  // until control() hands this tick's memberships over
   out.q = q_;
   out.qd = qd_;
+  out.wave.setZero();  // until control() puts this tick's wave in
 }
 
 void Endpoint::control(const StateSample& remote, double delay_rate_true,
@@ -80,7 +81,9 @@ void Endpoint::control(const StateSample& remote, double delay_rate_true,
   in_.delay_rate_estimated = delay_rate_estimated;
   in_.fls_remote = remote.fls.valid ? &remote.fls : nullptr;
   in_.fls_local_out = sent ? &sent->fls : nullptr;
+  in_.wave_rx = &remote.wave;
   controller_->compute(in_, out_);
+  if (sent) sent->wave = out_.wave_tx;
   if (role_ == Role::kLeader)
     rendered_force_ =
         controller_->force_terms_on() ? -controller_->params().force_feedback_gain * f : 0.0;
@@ -113,6 +116,7 @@ void Endpoint::hold(double coupling, const Vector& q_hold) noexcept {
     out_.xi.setZero();
     out_.kv = kv_safe;
     out_.kp = kp_safe;
+    out_.wave_tx.setZero();  // no power into the channel while holding
     rendered_force_ = 0.0;
   } else if (coupling < 1.0) {
     const double c = coupling;
@@ -120,6 +124,7 @@ void Endpoint::hold(double coupling, const Vector& q_hold) noexcept {
     out_.xi *= c;
     out_.kv = c * out_.kv + (1.0 - c) * kv_safe;
     out_.kp = c * out_.kp + (1.0 - c) * kp_safe;
+    out_.wave_tx *= c;
     rendered_force_ *= c;
   }
   model::RobotModel& robot = *parts_.robot;

@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,15 @@ namespace teleop::config {
 
 /// Builds one side's controller of a configured type, dof joints. Called once per side
 /// when a run is set up (never in the control loop). Throws on what cannot be built.
+/// What a type's stability rests on when it is not Theorem 1 (the passivity-based baselines of
+/// docs/control.md): `teleop check` prints `text` and checks the delay profiles against it.
+struct PassivityBasis {
+  std::string text;  // one line, e.g. "passivity of the wave transmission (any constant delay)"
+  /// A time-varying delay is covered only with |ḋ| < 1 on both channels (the wave gain
+  /// f² ≤ 1 − ḋ); false: only a constant delay is covered.
+  bool covers_rate_below_one = false;
+};
+
 using ControllerMaker =
     std::function<std::unique_ptr<control::Controller>(control::Role role, int dof)>;
 
@@ -47,6 +57,8 @@ struct ControllerEntry {
   /// Empty when the theorem does not cover the type: the stability check then fails with
   /// the reason "Theorem 1 gives no bound for this controller type".
   std::function<double(const control::ControllerParams& common, double mu)> theorem1_bound;
+  /// Set for a type whose stability rests on passivity instead (then theorem1_bound is empty).
+  std::optional<PassivityBasis> passivity;
 };
 
 /// What a delay type's configure gets besides its keys.
@@ -69,7 +81,8 @@ struct DelayEntry {
 
 /// The version of this interface a plugin was compiled against; a plugin of another
 /// version is refused (the entries cross the library boundary as C++ objects).
-constexpr int kPluginAbi = 1;
+/// 2: ControllerEntry::passivity.
+constexpr int kPluginAbi = 2;
 
 class Registry {
  public:

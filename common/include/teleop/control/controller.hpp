@@ -62,6 +62,9 @@ struct ControlInputs {
   /// the remote sample's, and where to put this tick's local ones.
   const FlsMemberships* fls_remote = nullptr;
   FlsMemberships* fls_local_out = nullptr;
+  /// The remote side's wave variable per joint as received (√(N·m·rad/s) = √W·√s·…, the
+  /// unit of √(2b) q̇; docs/control.md, "Wave variables"): zeros from a side that sends none.
+  const Vector* wave_rx = nullptr;
 };
 
 /// τ = tau_held − kv q̇ − kp q + G(q): the held part is computed once a tick, the local
@@ -71,9 +74,12 @@ struct ControlOutputs {
   Vector xi;        // the FLS term Ξ̂ inside tau_held (zeros when off)
   double kv = 0.0, kp = 0.0;
   double eta = 1.0;  // velocity factor used this tick
+  /// The wave variable this side sends with its sample (zeros for a controller without one).
+  Vector wave_tx;
   void resize(int dof) {
     tau_held = Vector::Zero(dof);
     xi = Vector::Zero(dof);
+    wave_tx = Vector::Zero(dof);
   }
 };
 

@@ -24,12 +24,15 @@ struct StateSample {
   double t = 0.0;    // sender's tick time (s)
   Vector q, qd;      // rad, rad/s
   double force = 0;  // follower: measured contact force F̂_e; leader: rendered force (N)
+  /// The sender's wave variable per joint (control::WaveController; zeros otherwise).
+  Vector wave;
   /// The sender's FLS memberships of (qd, q), batch simulator only (never on the wire):
   /// sized by the simulator when the controller has an FLS, invalid otherwise.
   control::FlsMemberships fls;
   void resize(int dof) {
     q = Vector::Zero(dof);
     qd = Vector::Zero(dof);
+    wave = Vector::Zero(dof);
   }
 };
 
@@ -84,7 +87,8 @@ class Endpoint {
   /// delay_rate_true: ḋ of the remote data's channel if known (NaN otherwise);
   /// delay_rate_estimated: the estimate from measured delays.
   /// sent: this tick's own sample, to hand this side's FLS memberships over with it (the
-  /// batch simulator; null: not handed over). No effect without an FLS.
+  /// batch simulator; null: not handed over; no effect without an FLS) and to put this
+  /// tick's wave variable into (outputs().wave_tx otherwise).
   void control(const StateSample& remote, double delay_rate_true, double delay_rate_estimated,
                StateSample* sent = nullptr) noexcept;
   /// Safe-hold and re-arm (docs/system.md, "Endpoint behaviour under faults"), after control()
