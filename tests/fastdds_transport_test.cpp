@@ -254,6 +254,7 @@ TEST(OverBound, FastDdsWriterSampleIsRejectedAndCounted) {
     m.q(std::vector<double>(n, 0.5));
     m.qd(std::vector<double>(n, 0.0));
     m.tau(std::vector<double>(n, 0.0));
+    m.wave(std::vector<double>(n, 0.0));
     m.force(std::vector<double>(2, 1.0));
     return m;
   };

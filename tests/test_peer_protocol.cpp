@@ -127,6 +127,10 @@ TEST(PeerProtocol, MalformedSamplesAreRejectedByReason) {
       {RejectReason::kJointLimits, [](WireState& w) { w.q[0] = 7.0; }},
       {RejectReason::kJointLimits, [](WireState& w) { w.qd[0] = 101.0; }},
       {RejectReason::kSession, [](WireState& w) { w.session = 0; }},
+      {RejectReason::kWireVersion, [](WireState& w) { w.wire_version = 1; }},
+      {RejectReason::kWireVersion, [](WireState& w) { w.wire_version = tp::kWireVersion + 1; }},
+      {RejectReason::kNonFinite, [](WireState& w) { w.wave[1] = std::nan(""); }},
+      {RejectReason::kWaveLimit, [](WireState& w) { w.wave[0] = -1.5e4; }},
   };
   for (const Case& c : cases) {
     WireState bad = good;
@@ -136,7 +140,7 @@ TEST(PeerProtocol, MalformedSamplesAreRejectedByReason) {
     EXPECT_EQ(r.p.count(c.why), before + 1) << rt::reject_reason_name(c.why);
   }
   EXPECT_TRUE(r.p.offer(good, r.t())) << "the real sample still passes";
-  EXPECT_EQ(r.p.rejected(), 8u) << "other pairs' samples are not counted in the total";
+  EXPECT_EQ(r.p.rejected(), 12u) << "other pairs' samples are not counted in the total";
 }
 
 // Issue 10: one sample with seq near INT64_MAX locked the follower out for the whole run.

@@ -31,6 +31,7 @@ inline transport::WireState make_sample(std::uint32_t pair, std::uint8_t role, s
     s.q[k] = 0.01 * static_cast<double>(seq) + i + 0.1 * role + 1e-13;
     s.qd[k] = -0.5 * static_cast<double>(seq) - i / 3.0;
     s.tau[k] = 1e-3 * static_cast<double>(seq * (i + 1)) / 7.0;
+    s.wave[k] = 0.3 * static_cast<double>(seq) - i / 11.0 + 1e-14;
   }
   for (int i = 0; i < n_force; ++i)
     s.force[static_cast<std::size_t>(i)] = 10.0 * static_cast<double>(seq) + i / 9.0 + role;
@@ -39,6 +40,7 @@ inline transport::WireState make_sample(std::uint32_t pair, std::uint8_t role, s
 
 inline void expect_equal(const transport::WireState& a, const transport::WireState& b) {
   EXPECT_EQ(a.pair, b.pair);
+  EXPECT_EQ(a.wire_version, b.wire_version);
   EXPECT_EQ(a.role, b.role);
   EXPECT_EQ(a.session, b.session);
   EXPECT_EQ(a.seq, b.seq);
@@ -53,6 +55,7 @@ inline void expect_equal(const transport::WireState& a, const transport::WireSta
     EXPECT_EQ(a.q[i], b.q[i]) << "q[" << i << "]";
     EXPECT_EQ(a.qd[i], b.qd[i]) << "qd[" << i << "]";
     EXPECT_EQ(a.tau[i], b.tau[i]) << "tau[" << i << "]";
+    EXPECT_EQ(a.wave[i], b.wave[i]) << "wave[" << i << "]";
   }
   for (std::size_t i = 0; i < static_cast<std::size_t>(a.n_force); ++i)
     EXPECT_EQ(a.force[i], b.force[i]) << "force[" << i << "]";

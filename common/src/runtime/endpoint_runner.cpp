@@ -141,6 +141,7 @@ struct RemoteView {
     sample.t = static_cast<double>(s.t_send_ns - real_t0) * 1e-9;
     sample.q = Eigen::Map<const Eigen::VectorXd>(s.q.data(), n);
     sample.qd = Eigen::Map<const Eigen::VectorXd>(s.qd.data(), n);
+    sample.wave = Eigen::Map<const Eigen::VectorXd>(s.wave.data(), n);
     sample.force = s.n_force > 0 ? s.force[0] : 0.0;
     echo_seq = s.seq;
     echo_t_send = s.t_send_ns;
@@ -473,6 +474,7 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
       tx.q[j] = own.q[i];
       tx.qd[j] = own.qd[i];
       tx.tau[j] = ep->tau()[i];
+      tx.wave[j] = ep->outputs().wave_tx[i];
     }
     tx.force[0] = own.force;
     tx.echo_seq = remote.echo_seq;
@@ -580,6 +582,10 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
     std::cerr << program << ": " << log->rows_dropped() << " log rows dropped (writer too slow)\n";
   if (diverged)
     std::cerr << program << ": the plant diverged at t = " << static_cast<double>(k) * h << " s\n";
+  if (const auto n = protocol.count(RejectReason::kWireVersion); n > 0)
+    std::cerr << program << ": refused " << n << " samples of another wire version (this "
+              << "program " << transport::kWireVersion
+              << "; docs/transport.md): build all programs from one tree\n";
   if (no_peer)
     std::cerr << program << ": never heard from the " << (is_leader ? "follower" : "leader")
               << " (nothing on " << in_topic << " passed the checks); held since t = "

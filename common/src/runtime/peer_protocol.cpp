@@ -50,6 +50,10 @@ const char* reject_reason_name(RejectReason r) noexcept {
       return "time_window";
     case RejectReason::kPositionStep:
       return "position_step";
+    case RejectReason::kWireVersion:
+      return "wire_version";
+    case RejectReason::kWaveLimit:
+      return "wave_limit";
     case RejectReason::kCount:
       break;
   }
@@ -87,7 +91,8 @@ PeerProtocol::PeerProtocol(const PeerProtocolConfig& c)
     throw std::invalid_argument("PeerProtocol: dof " + std::to_string(c.dof) + " not in 1.." +
                                 std::to_string(transport::kMaxJoints));
   if (!positive(c.period) || !positive(c.joint_limit) || !positive(c.velocity_limit) ||
-      !positive(c.position_step_limit) || !positive(c.force_limit) || !positive(c.watchdog_timeout))
+      !positive(c.position_step_limit) || !positive(c.force_limit) || !positive(c.wave_limit) ||
+      !positive(c.watchdog_timeout))
     throw std::invalid_argument(
         "PeerProtocol: period, limits and watchdog_timeout must be positive");
   if (!non_negative(c.max_delay) || !non_negative(c.max_clock_offset) ||
@@ -97,12 +102,14 @@ PeerProtocol::PeerProtocol(const PeerProtocolConfig& c)
 
 bool PeerProtocol::well_formed(const WireState& s) noexcept {
   if (s.pair != c_.pair) return reject(RejectReason::kPair);
+  if (s.wire_version != transport::kWireVersion) return reject(RejectReason::kWireVersion);
   if (s.role != c_.remote_role) return reject(RejectReason::kRole);
   if (s.n_joints != c_.dof || s.n_force < 0 || s.n_force > transport::kMaxForce)
     return reject(RejectReason::kDof);
   for (int i = 0; i < c_.dof; ++i) {
     const auto j = static_cast<std::size_t>(i);
-    if (!std::isfinite(s.q[j]) || !std::isfinite(s.qd[j]) || !std::isfinite(s.tau[j]))
+    if (!std::isfinite(s.q[j]) || !std::isfinite(s.qd[j]) || !std::isfinite(s.tau[j]) ||
+        !std::isfinite(s.wave[j]))
       return reject(RejectReason::kNonFinite);
   }
   for (int i = 0; i < s.n_force; ++i)
@@ -116,6 +123,9 @@ bool PeerProtocol::well_formed(const WireState& s) noexcept {
   for (int i = 0; i < s.n_force; ++i)
     if (std::fabs(s.force[static_cast<std::size_t>(i)]) > c_.force_limit)
       return reject(RejectReason::kForceLimit);
+  for (int i = 0; i < c_.dof; ++i)
+    if (std::fabs(s.wave[static_cast<std::size_t>(i)]) > c_.wave_limit)
+      return reject(RejectReason::kWaveLimit);
   return true;
 }
 

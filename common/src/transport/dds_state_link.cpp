@@ -109,7 +109,7 @@ void bind_sequence(dds_sequence_double& seq, double* storage, std::uint32_t boun
 // grown again on the listener thread. rebind() after every take puts our storage back.
 struct RxSlot {
   teleop_idl_StateSample sample{};
-  std::array<double, kSeqBound> q{}, qd{}, tau{};
+  std::array<double, kSeqBound> q{}, qd{}, tau{}, wave{};
   std::array<double, kForceBound> force{};
 
   void bind() noexcept {
@@ -117,14 +117,16 @@ struct RxSlot {
     bind_sequence(sample.qd, qd.data(), kSeqBound);
     bind_sequence(sample.tau, tau.data(), kSeqBound);
     bind_sequence(sample.force, force.data(), kForceBound);
+    bind_sequence(sample.wave, wave.data(), kSeqBound);
   }
   // Puts back whichever sequence no longer points at its storage, freeing what the
-  // deserializer put there instead. Four pointer compares when nothing moved.
+  // deserializer put there instead. Five pointer compares when nothing moved.
   void rebind() noexcept {
     rebind_sequence(sample.q, q.data(), kSeqBound);
     rebind_sequence(sample.qd, qd.data(), kSeqBound);
     rebind_sequence(sample.tau, tau.data(), kSeqBound);
     rebind_sequence(sample.force, force.data(), kForceBound);
+    rebind_sequence(sample.wave, wave.data(), kSeqBound);
   }
 
  private:
@@ -155,6 +157,7 @@ int copy_sequence(const dds_sequence_double& seq, double* dst, std::uint32_t bou
 
 void copy_out(const teleop_idl_StateSample& m, WireState& out) noexcept {
   out.pair = m.pair;
+  out.wire_version = m.wire_version;
   out.role = m.role;
   out.session = m.session;
   out.seq = m.seq;
@@ -168,7 +171,9 @@ void copy_out(const teleop_idl_StateSample& m, WireState& out) noexcept {
   out.n_joints = copy_sequence(m.q, out.q.data(), kSeqBound);
   const int n_qd = copy_sequence(m.qd, out.qd.data(), kSeqBound);
   const int n_tau = copy_sequence(m.tau, out.tau.data(), kSeqBound);
-  if (n_qd != out.n_joints || n_tau != out.n_joints) out.n_joints = -1;  // inconsistent
+  const int n_wave = copy_sequence(m.wave, out.wave.data(), kSeqBound);
+  if (n_qd != out.n_joints || n_tau != out.n_joints || n_wave != out.n_joints)
+    out.n_joints = -1;  // inconsistent
   out.n_force = copy_sequence(m.force, out.force.data(), kForceBound);
 }
 
@@ -183,6 +188,7 @@ class DdsStateWriter final : public StateWriter {
     // Built on the stack each call: no allocation, no shared state.
     teleop_idl_StateSample m{};
     m.pair = s.pair;
+    m.wire_version = s.wire_version;
     m.role = s.role;
     m.session = s.session;
     m.seq = s.seq;
@@ -195,6 +201,7 @@ class DdsStateWriter final : public StateWriter {
     borrow_sequence(m.qd, s.qd.data(), s.n_joints, kSeqBound);
     borrow_sequence(m.tau, s.tau.data(), s.n_joints, kSeqBound);
     borrow_sequence(m.force, s.force.data(), s.n_force, kForceBound);
+    borrow_sequence(m.wave, s.wave.data(), s.n_joints, kSeqBound);
     // A failed best-effort write is a lost sample for the receiver; nothing useful to do
     // about it inside a tick but to report it, so that the caller can count it.
     return dds_write(writer_.get(), &m) == DDS_RETCODE_OK;

@@ -51,6 +51,8 @@ enum class RejectReason : int {
   kTimeWindow,    // t_send outside the delay bound and clock-offset window
   kPositionStep,  // a joint moved faster than velocity_limit over the seq interval, or
                   // further than position_step_limit
+  kWireVersion,   // wire_version is not transport::kWireVersion: built from another tree
+  kWaveLimit,     // |wave_i| > wave_limit
   kCount
 };
 const char* reject_reason_name(RejectReason r) noexcept;
@@ -84,6 +86,8 @@ struct PeerProtocolConfig {
   double velocity_limit = 100.0;    // rad/s, |q̇_i| and the position step per second
   double position_step_limit = 0.2;  // rad: the most a joint moves from one accepted sample
   double force_limit = 200.0;        // N, |force_i|
+  /// |wave_i|, in the unit of √(2b) q̇: ½ wave² is the power it carries (1e4: 5e7 W).
+  double wave_limit = 1e4;
   double max_delay = 0.0;           // s: the remote data's delay bound (its profile's)
   double max_clock_offset = 0.1;    // s: clock offset and untimed transit tolerated
   bool clock_sync = true;           // t_send is in the receiver's clock (± the offset)

@@ -20,6 +20,11 @@ namespace teleop::transport {
 inline constexpr int kMaxJoints = 32;
 inline constexpr int kMaxForce = 6;
 
+/// The layout of StateSample (idl/teleop.idl): 2 added wire_version and wave (1: the
+/// layout before, without a number). A receiver refuses a sample of another number
+/// (runtime::RejectReason::kWireVersion, "wire_version" in <role>.json; docs/transport.md).
+inline constexpr std::uint16_t kWireVersion = 2;
+
 /// Wire values of WireState::role and WireState::mode (idl/teleop.idl).
 enum WireRole : std::uint8_t { kWireLeader = 0, kWireFollower = 1 };
 enum WireMode : std::uint8_t {
@@ -50,6 +55,8 @@ inline const char* wire_mode_name(std::uint8_t m) noexcept {
 /// Only the first n_joints (n_force) entries are sent and meaningful.
 struct WireState {
   std::uint32_t pair = 0;                 // teleoperation pair id (the DDS key)
+  /// The sender's StateSample layout (kWireVersion).
+  std::uint16_t wire_version = kWireVersion;
   std::uint8_t role = 0;                  // WireRole
   std::uint64_t session = 0;              // sender's random id, fixed for its lifetime
   std::int64_t seq = 0;                   // sender's tick counter, strictly increasing
@@ -64,6 +71,8 @@ struct WireState {
   std::array<double, kMaxJoints> qd{};    // rad/s
   std::array<double, kMaxJoints> tau{};   // N·m
   std::array<double, kMaxForce> force{};  // N
+  /// The wave variable per joint (the `wave` controller; zeros from the others).
+  std::array<double, kMaxJoints> wave{};
   /// Not on the wire: the receiver's CLOCK_REALTIME when the sample was delivered to its
   /// reader (filled by the transport on reception; 0 for an own sample).
   std::int64_t t_receive_ns = 0;

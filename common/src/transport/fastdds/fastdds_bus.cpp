@@ -114,6 +114,7 @@ void reserve_sample(teleop_idl::StateSample& m) {
   m.qd().reserve(kSeqBound + 1);
   m.tau().reserve(kSeqBound + 1);
   m.force().reserve(kForceBound + 1);
+  m.wave().reserve(kSeqBound + 1);
 }
 
 // Into the preallocated vectors of m: assign within capacity allocates nothing.
@@ -121,6 +122,7 @@ void fill(teleop_idl::StateSample& m, const WireState& s) noexcept {
   const auto n = static_cast<std::size_t>(std::clamp(s.n_joints, 0, kMaxJoints));
   const auto nf = static_cast<std::size_t>(std::clamp(s.n_force, 0, kMaxForce));
   m.pair(s.pair);
+  m.wire_version(s.wire_version);
   m.role(s.role);
   m.session(s.session);
   m.seq(s.seq);
@@ -133,14 +135,16 @@ void fill(teleop_idl::StateSample& m, const WireState& s) noexcept {
   m.qd().assign(s.qd.begin(), s.qd.begin() + static_cast<std::ptrdiff_t>(n));
   m.tau().assign(s.tau.begin(), s.tau.begin() + static_cast<std::ptrdiff_t>(n));
   m.force().assign(s.force.begin(), s.force.begin() + static_cast<std::ptrdiff_t>(nf));
+  m.wave().assign(s.wave.begin(), s.wave.begin() + static_cast<std::ptrdiff_t>(n));
 }
 
 // False if a sequence exceeds its IDL bound (the sample is then not delivered).
 bool copy_out(const teleop_idl::StateSample& m, WireState& out) noexcept {
   if (m.q().size() > kSeqBound || m.qd().size() > kSeqBound || m.tau().size() > kSeqBound ||
-      m.force().size() > kForceBound)
+      m.force().size() > kForceBound || m.wave().size() > kSeqBound)
     return false;
   out.pair = m.pair();
+  out.wire_version = m.wire_version();
   out.role = m.role();
   out.session = m.session();
   out.seq = m.seq();
@@ -153,9 +157,13 @@ bool copy_out(const teleop_idl::StateSample& m, WireState& out) noexcept {
   std::copy(m.qd().begin(), m.qd().end(), out.qd.begin());
   std::copy(m.tau().begin(), m.tau().end(), out.tau.begin());
   std::copy(m.force().begin(), m.force().end(), out.force.begin());
+  std::copy(m.wave().begin(), m.wave().end(), out.wave.begin());
   out.n_joints = static_cast<int>(m.q().size());
-  // As the Cyclone reader: q, qd and tau disagreeing in length is caught by the DOF check.
-  if (m.qd().size() != m.q().size() || m.tau().size() != m.q().size()) out.n_joints = -1;
+  // As the Cyclone reader: q, qd, tau and wave disagreeing in length is caught by the DOF
+  // check.
+  if (m.qd().size() != m.q().size() || m.tau().size() != m.q().size() ||
+      m.wave().size() != m.q().size())
+    out.n_joints = -1;
   out.n_force = static_cast<int>(m.force().size());
   return true;
 }
