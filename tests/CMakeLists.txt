@@ -37,7 +37,7 @@ teleop_test(test_fls LIBS teleop::control)
 teleop_test(test_controllers LIBS teleop::control)
 # The exact delay boundary of the linear one-joint loop (docs/sweep.md).
 teleop_test(test_delay_boundary LIBS teleop::control)
-teleop_test(test_wave LIBS teleop::config)
+teleop_test(test_baselines LIBS teleop::config)
 teleop_test(test_models LIBS teleop::config)
 # Spatial arms from URDF through KDL (docs/models.md §8).
 teleop_test(test_kdl LIBS teleop::config PROGRAMS teleop teleop-cut-trajectory)

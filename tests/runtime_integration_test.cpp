@@ -111,6 +111,7 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(EquivalenceCase{"afpd_d", "cyclonedds", "afpd_d"},
                       EquivalenceCase{"pd_d", "cyclonedds", "pd_d"},
                       EquivalenceCase{"wave", "cyclonedds", "wave"},
+                      EquivalenceCase{"tdpa", "cyclonedds", "tdpa"},
                       EquivalenceCase{"afpd_d", "fastdds", "afpd_d_FastDds"},
                       EquivalenceCase{"afpd_d",
                                       "leader=fastdds,channel=cyclonedds,follower=fastdds",

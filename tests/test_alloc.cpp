@@ -121,6 +121,7 @@ std::vector<Case> cases() {
   std::vector<Case> v;
   std::vector<const char*> types;
   for (auto t : control::all_controller_types()) types.push_back(control::controller_type_name(t));
+  types.push_back("tdpa");
   types.push_back("wave");  // with the filter on: scenario_for sets controller.wave.filter_hz
   for (const char* t : types)
     for (int dof : {2, 5, 7}) v.push_back({t, dof});

@@ -131,6 +131,8 @@ TEST(PeerProtocol, MalformedSamplesAreRejectedByReason) {
       {RejectReason::kWireVersion, [](WireState& w) { w.wire_version = tp::kWireVersion + 1; }},
       {RejectReason::kNonFinite, [](WireState& w) { w.wave[1] = std::nan(""); }},
       {RejectReason::kWaveLimit, [](WireState& w) { w.wave[0] = -1.5e4; }},
+      {RejectReason::kNonFinite, [](WireState& w) { w.energy = std::nan(""); }},
+      {RejectReason::kEnergyLimit, [](WireState& w) { w.energy = -1.0; }},
   };
   for (const Case& c : cases) {
     WireState bad = good;
@@ -140,7 +142,7 @@ TEST(PeerProtocol, MalformedSamplesAreRejectedByReason) {
     EXPECT_EQ(r.p.count(c.why), before + 1) << rt::reject_reason_name(c.why);
   }
   EXPECT_TRUE(r.p.offer(good, r.t())) << "the real sample still passes";
-  EXPECT_EQ(r.p.rejected(), 12u) << "other pairs' samples are not counted in the total";
+  EXPECT_EQ(r.p.rejected(), 14u) << "other pairs' samples are not counted in the total";
 }
 
 // Issue 10: one sample with seq near INT64_MAX locked the follower out for the whole run.

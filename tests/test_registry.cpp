@@ -79,8 +79,8 @@ void register_test_types() {
 
 TEST(Registry, BuiltinsAndNames) {
   Registry r;
-  const std::vector<std::string> builtins{"p_d",    "pd_d",   "pd_d_gamma", "pd_d_e",
-                                          "afpd_d", "wave"};
+  const std::vector<std::string> builtins{"p_d",    "pd_d", "pd_d_gamma", "pd_d_e",
+                                          "afpd_d", "wave", "tdpa"};
   EXPECT_EQ(r.controller_names(), builtins);
   EXPECT_EQ(r.delay_names(), (std::vector<std::string>{"constant", "sines", "trace", "ou"}));
   EXPECT_EQ(r.delay("constant"), nullptr);  // built-in: read by the scenario parser

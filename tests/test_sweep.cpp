@@ -326,7 +326,7 @@ TEST(Sweep, ValuesBadOnlyTogetherAreInvalidRowsAndOneAxisDrawsLines) {
   const auto rep = run_teleop("report " + shell_quote((tmp.path() / "lines").string()));
   ASSERT_EQ(rep.code, 0) << rep.output;
   EXPECT_GT(fs::file_size(tmp.path() / "lines/sweep_lines.png"), 10000u);
-  EXPECT_EQ(table(tmp.path() / "lines/results.csv").size(), 18u);  // "all": the six built-ins
+  EXPECT_EQ(table(tmp.path() / "lines/results.csv").size(), 21u);  // "all": the seven built-ins
 }
 
 TEST(Sweep, RandomAndLatinHypercubeSamplesFollowTheSeed) {

@@ -25,6 +25,7 @@ inline transport::WireState make_sample(std::uint32_t pair, std::uint8_t role, s
   s.mode = static_cast<std::uint8_t>(1 + seq % 3);
   s.n_joints = dof;
   s.n_force = n_force;
+  s.energy = 0.125 * static_cast<double>(seq) + 1e-12;
   for (int i = 0; i < dof; ++i) {
     const auto k = static_cast<std::size_t>(i);
     // Not round numbers: every bit of the mantissa has to survive the wire.
@@ -41,6 +42,7 @@ inline transport::WireState make_sample(std::uint32_t pair, std::uint8_t role, s
 inline void expect_equal(const transport::WireState& a, const transport::WireState& b) {
   EXPECT_EQ(a.pair, b.pair);
   EXPECT_EQ(a.wire_version, b.wire_version);
+  EXPECT_EQ(a.energy, b.energy);
   EXPECT_EQ(a.role, b.role);
   EXPECT_EQ(a.session, b.session);
   EXPECT_EQ(a.seq, b.seq);

@@ -10,6 +10,7 @@
 
 #include "teleop/config/limits.hpp"
 #include "teleop/control/stability.hpp"
+#include "teleop/control/tdpa_controller.hpp"
 #include "teleop/control/wave_controller.hpp"
 
 namespace teleop::config {
@@ -87,12 +88,33 @@ ControllerEntry wave_entry() {
   return e;
 }
 
+// controller.tdpa (docs/control.md, "TDPA"): the architecture and whether the passivity
+// controller acts ("off": the observers only, to see what it prevents).
+ControllerEntry tdpa_entry() {
+  ControllerEntry e;
+  e.name = "tdpa";
+  e.passivity = PassivityBasis{
+      "passivity of each port by the time-domain passivity controller (Ryu, Artigas & "
+      "Preusche 2010): any delay, constant or varying",
+      true};
+  e.configure = [](const JsonObject& params, const control::ControllerParams& common) {
+    params.choice_or("architecture", "position-position", {"position-position"});
+    const bool on = params.choice_or("passivity_controller", "on", {"on", "off"}) == "on";
+    return ControllerMaker(
+        [common, on](control::Role, int dof) -> std::unique_ptr<control::Controller> {
+          return std::make_unique<control::TdpaController>(dof, common, on);
+        });
+  };
+  return e;
+}
+
 }  // namespace
 
 Registry::Registry() {
   for (control::ControllerType t : control::all_controller_types())
     controllers_.push_back(builtin(t));
   controllers_.push_back(wave_entry());
+  controllers_.push_back(tdpa_entry());
 }
 
 Registry& Registry::global() {

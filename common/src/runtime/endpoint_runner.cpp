@@ -142,6 +142,7 @@ struct RemoteView {
     sample.q = Eigen::Map<const Eigen::VectorXd>(s.q.data(), n);
     sample.qd = Eigen::Map<const Eigen::VectorXd>(s.qd.data(), n);
     sample.wave = Eigen::Map<const Eigen::VectorXd>(s.wave.data(), n);
+    sample.energy = s.energy;
     sample.force = s.n_force > 0 ? s.force[0] : 0.0;
     echo_seq = s.seq;
     echo_t_send = s.t_send_ns;
@@ -476,6 +477,7 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
       tx.tau[j] = ep->tau()[i];
       tx.wave[j] = ep->outputs().wave_tx[i];
     }
+    tx.energy = ep->outputs().energy_tx;
     tx.force[0] = own.force;
     tx.echo_seq = remote.echo_seq;
     tx.echo_t_send_ns = remote.echo_t_send;

@@ -54,6 +54,8 @@ const char* reject_reason_name(RejectReason r) noexcept {
       return "wire_version";
     case RejectReason::kWaveLimit:
       return "wave_limit";
+    case RejectReason::kEnergyLimit:
+      return "energy_limit";
     case RejectReason::kCount:
       break;
   }
@@ -92,7 +94,7 @@ PeerProtocol::PeerProtocol(const PeerProtocolConfig& c)
                                 std::to_string(transport::kMaxJoints));
   if (!positive(c.period) || !positive(c.joint_limit) || !positive(c.velocity_limit) ||
       !positive(c.position_step_limit) || !positive(c.force_limit) || !positive(c.wave_limit) ||
-      !positive(c.watchdog_timeout))
+      !positive(c.energy_limit) || !positive(c.watchdog_timeout))
     throw std::invalid_argument(
         "PeerProtocol: period, limits and watchdog_timeout must be positive");
   if (!non_negative(c.max_delay) || !non_negative(c.max_clock_offset) ||
@@ -126,6 +128,8 @@ bool PeerProtocol::well_formed(const WireState& s) noexcept {
   for (int i = 0; i < c_.dof; ++i)
     if (std::fabs(s.wave[static_cast<std::size_t>(i)]) > c_.wave_limit)
       return reject(RejectReason::kWaveLimit);
+  if (!std::isfinite(s.energy)) return reject(RejectReason::kNonFinite);
+  if (s.energy < 0.0 || s.energy > c_.energy_limit) return reject(RejectReason::kEnergyLimit);
   return true;
 }
 

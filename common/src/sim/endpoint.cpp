@@ -62,7 +62,8 @@ void Endpoint::measure(long k, double t, StateSample& out) noexcept {
   out.fls.valid = false;  // until control() hands this tick's memberships over
   out.q = q_;
   out.qd = qd_;
-  out.wave.setZero();  // until control() puts this tick's wave in
+  out.wave.setZero();           // until control() puts this tick's wave in
+  out.energy = out_.energy_tx;  // cumulative: the last one until control() updates it
 }
 
 void Endpoint::control(const StateSample& remote, double delay_rate_true,
@@ -82,8 +83,12 @@ void Endpoint::control(const StateSample& remote, double delay_rate_true,
   in_.fls_remote = remote.fls.valid ? &remote.fls : nullptr;
   in_.fls_local_out = sent ? &sent->fls : nullptr;
   in_.wave_rx = &remote.wave;
+  in_.energy_rx = remote.energy;
   controller_->compute(in_, out_);
-  if (sent) sent->wave = out_.wave_tx;
+  if (sent) {
+    sent->wave = out_.wave_tx;
+    sent->energy = out_.energy_tx;
+  }
   if (role_ == Role::kLeader)
     rendered_force_ =
         controller_->force_terms_on() ? -controller_->params().force_feedback_gain * f : 0.0;

@@ -158,6 +158,7 @@ int copy_sequence(const dds_sequence_double& seq, double* dst, std::uint32_t bou
 void copy_out(const teleop_idl_StateSample& m, WireState& out) noexcept {
   out.pair = m.pair;
   out.wire_version = m.wire_version;
+  out.energy = m.energy;
   out.role = m.role;
   out.session = m.session;
   out.seq = m.seq;
@@ -189,6 +190,7 @@ class DdsStateWriter final : public StateWriter {
     teleop_idl_StateSample m{};
     m.pair = s.pair;
     m.wire_version = s.wire_version;
+    m.energy = s.energy;
     m.role = s.role;
     m.session = s.session;
     m.seq = s.seq;

@@ -65,6 +65,9 @@ struct ControlInputs {
   /// The remote side's wave variable per joint as received (√(N·m·rad/s) = √W·√s·…, the
   /// unit of √(2b) q̇; docs/control.md, "Wave variables"): zeros from a side that sends none.
   const Vector* wave_rx = nullptr;
+  /// The remote side's energy as received (J): what its port put into the channel so far
+  /// (the `tdpa` controller's passivity observer; 0 from the others).
+  double energy_rx = 0.0;
 };
 
 /// τ = tau_held − kv q̇ − kp q + G(q): the held part is computed once a tick, the local
@@ -76,6 +79,8 @@ struct ControlOutputs {
   double eta = 1.0;  // velocity factor used this tick
   /// The wave variable this side sends with its sample (zeros for a controller without one).
   Vector wave_tx;
+  /// The energy this side sends with its sample (J; `tdpa`: its port's input energy so far).
+  double energy_tx = 0.0;
   void resize(int dof) {
     tau_held = Vector::Zero(dof);
     xi = Vector::Zero(dof);

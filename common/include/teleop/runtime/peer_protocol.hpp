@@ -53,6 +53,7 @@ enum class RejectReason : int {
                   // further than position_step_limit
   kWireVersion,   // wire_version is not transport::kWireVersion: built from another tree
   kWaveLimit,     // |wave_i| > wave_limit
+  kEnergyLimit,   // energy < 0 or > energy_limit
   kCount
 };
 const char* reject_reason_name(RejectReason r) noexcept;
@@ -88,6 +89,7 @@ struct PeerProtocolConfig {
   double force_limit = 200.0;        // N, |force_i|
   /// |wave_i|, in the unit of √(2b) q̇: ½ wave² is the power it carries (1e4: 5e7 W).
   double wave_limit = 1e4;
+  double energy_limit = 1e9;  // J, the sender's cumulative port energy
   double max_delay = 0.0;           // s: the remote data's delay bound (its profile's)
   double max_clock_offset = 0.1;    // s: clock offset and untimed transit tolerated
   bool clock_sync = true;           // t_send is in the receiver's clock (± the offset)

@@ -26,6 +26,8 @@ struct StateSample {
   double force = 0;  // follower: measured contact force F̂_e; leader: rendered force (N)
   /// The sender's wave variable per joint (control::WaveController; zeros otherwise).
   Vector wave;
+  /// The sender's port energy for the remote passivity observer (J; control::TdpaController).
+  double energy = 0.0;
   /// The sender's FLS memberships of (qd, q), batch simulator only (never on the wire):
   /// sized by the simulator when the controller has an FLS, invalid otherwise.
   control::FlsMemberships fls;

@@ -20,7 +20,7 @@ namespace teleop::transport {
 inline constexpr int kMaxJoints = 32;
 inline constexpr int kMaxForce = 6;
 
-/// The layout of StateSample (idl/teleop.idl): 2 added wire_version and wave (1: the
+/// The layout of StateSample (idl/teleop.idl): 2 added wire_version, wave, energy (1: the
 /// layout before, without a number). A receiver refuses a sample of another number
 /// (runtime::RejectReason::kWireVersion, "wire_version" in <role>.json; docs/transport.md).
 inline constexpr std::uint16_t kWireVersion = 2;
@@ -73,6 +73,8 @@ struct WireState {
   std::array<double, kMaxForce> force{};  // N
   /// The wave variable per joint (the `wave` controller; zeros from the others).
   std::array<double, kMaxJoints> wave{};
+  /// The energy the sender's port put into the channel so far (J; `tdpa`; 0 otherwise).
+  double energy = 0.0;
   /// Not on the wire: the receiver's CLOCK_REALTIME when the sample was delivered to its
   /// reader (filled by the transport on reception; 0 for an own sample).
   std::int64_t t_receive_ns = 0;

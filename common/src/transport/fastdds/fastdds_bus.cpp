@@ -123,6 +123,7 @@ void fill(teleop_idl::StateSample& m, const WireState& s) noexcept {
   const auto nf = static_cast<std::size_t>(std::clamp(s.n_force, 0, kMaxForce));
   m.pair(s.pair);
   m.wire_version(s.wire_version);
+  m.energy(s.energy);
   m.role(s.role);
   m.session(s.session);
   m.seq(s.seq);
@@ -145,6 +146,7 @@ bool copy_out(const teleop_idl::StateSample& m, WireState& out) noexcept {
     return false;
   out.pair = m.pair();
   out.wire_version = m.wire_version();
+  out.energy = m.energy();
   out.role = m.role();
   out.session = m.session();
   out.seq = m.seq();

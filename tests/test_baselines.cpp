@@ -1,7 +1,8 @@
-// The wave-variable baseline (docs/control.md, "Wave variables"): the transmission's stored
-// energy stays >= 0 under any constant delay (Niemeyer & Slotine), and under a varying one
+// The two baselines of docs/control.md. Wave variables ("Wave variables"): the transmission's
+// stored energy stays >= 0 under any constant delay (Niemeyer & Slotine), and under a varying one
 // with the gain f² ≤ 1 − ḋ (Lozano, Chopra & Spong 2002); the 1-DOF loop of docs/sweep.md
-// stays bounded at delays where P+d is unstable. Each shown failing where theory allows.
+// stays bounded at delays where P+d is unstable. TDPA ("TDPA"): each port's observed energy
+// stays >= 0 with the passivity controller. Each shown failing where theory allows.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -11,6 +12,7 @@
 
 #include "teleop/config/scenario.hpp"
 #include "teleop/control/delay_boundary.hpp"
+#include "teleop/control/tdpa_controller.hpp"
 #include "teleop/control/wave_controller.hpp"
 #include "teleop/sim/simulation.hpp"
 
@@ -168,6 +170,86 @@ TEST(WaveVariables, OneLinkLoopWithTheGainIsBoundedUnderAVaryingDelay) {
   const double pd = late_amplitude("p_d", 0.0, sine_delay(2.0 * tc, 0.1, 5.0));
   EXPECT_LT(wave, 1.0);
   EXPECT_GT(pd, 10.0);
+}
+
+/// The smallest observed energy of either TDPA port over a run (J).
+class PortObservers final : public teleop::sim::TickMonitor {
+ public:
+  bool observe(long, double, const teleop::sim::Endpoint& leader,
+               const teleop::sim::Endpoint& follower) noexcept override {
+    using teleop::control::TdpaController;
+    for (const auto* e : {&leader, &follower}) {
+      const auto& c = dynamic_cast<const TdpaController&>(e->controller());
+      min_ = std::min(min_, c.observed());
+      flow_ = std::max(flow_, c.energy_in());
+    }
+    return true;
+  }
+  double min() const { return min_; }
+  double flow() const { return flow_; }  // the larger port input energy at the end (J)
+
+ private:
+  double min_ = 0.0, flow_ = 0.0;
+};
+
+PortObservers run_tdpa(const std::string& config, std::vector<std::string> sets) {
+  sets.push_back("controller.type=tdpa");
+  const teleop::config::Scenario s = teleop::config::load_scenario(kSource + config, sets);
+  teleop::sim::Simulation sim = teleop::config::make_simulation(s, "tdpa");
+  PortObservers o;
+  sim.set_monitor(&o);
+  EXPECT_FALSE(sim.run(false).diverged);
+  return o;
+}
+
+// The paper scenario (its sines delays) and a constant 0.5 s: with the passivity
+// controller neither port's observer goes below 0; without it (the observers only: the
+// pd_d coupling) the ports hand out more energy than the other side put in.
+TEST(Tdpa, ObservedEnergyStaysNonNegativeAtBothPortsWithTheController) {
+  for (const auto& delays : {std::vector<std::string>{}, constant_delay(0.5)}) {
+    auto sets = delays;
+    sets.emplace_back("duration=20");
+    const PortObservers on = run_tdpa("/config/paper.json", sets);
+    EXPECT_GT(on.flow(), 1e-3);
+    EXPECT_GE(on.min(), -1e-12);
+    sets.emplace_back("controller.tdpa.passivity_controller=off");
+    const PortObservers off = run_tdpa("/config/paper.json", sets);
+    EXPECT_LT(off.min(), -1e-3) << "without the controller a port must give out more";
+  }
+}
+
+// The one-link loop beyond P+d's boundary (T = 2 T_c): with TDPA it stays bounded.
+TEST(Tdpa, OneLinkLoopIsBoundedWherePdIsUnstable) {
+  teleop::control::LinearLoop loop;
+  loop.J = 1.0, loop.kd = 0.0, loop.kb = 4.0, loop.B = 1.0, loop.eta = 1.0;
+  const double tc = 0.5 * teleop::control::linear_delay_boundary(loop).round_trip;
+  EXPECT_LT(late_amplitude("tdpa", 2.0 * tc, {"controller.kd=0"}), 1.0);
+  EXPECT_GT(late_amplitude("tdpa", 2.0 * tc,
+                           {"controller.kd=0", "controller.tdpa.passivity_controller=off"}),
+            10.0);
+}
+
+// Bad input names the field (exit 2 in the programs: a ConfigError).
+TEST(Baselines, BadParametersNameTheField) {
+  const std::pair<const char*, const char*> cases[] = {
+      {"controller.wave.b=0", "controller.wave.b"},
+      {"controller.wave.b=[1, -2]", "controller.wave.b"},
+      {"controller.wave.b=[1, 2, 3]", "controller.wave.b"},  // the arm has 2 joints
+      {"controller.wave.filter_hz=600", "controller.wave.filter_hz"},
+      {"controller.wave.filter_hz=-1", "controller.wave.filter_hz"},
+      {"controller.wave.delay_gain=maybe", "controller.wave.delay_gain"},
+      {"controller.tdpa.architecture=position-force", "controller.tdpa.architecture"},
+      {"controller.tdpa.passivity_controller=1", "controller.tdpa.passivity_controller"},
+  };
+  for (const auto& [set, field] : cases) {
+    try {
+      const auto s = teleop::config::load_scenario(kSource + "/config/paper.json", {set});
+      for (const char* type : {"wave", "tdpa"}) teleop::config::make_simulation(s, type);
+      ADD_FAILURE() << set << " was accepted";
+    } catch (const teleop::config::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+    }
+  }
 }
 
 }  // namespace
