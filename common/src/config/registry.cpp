@@ -47,7 +47,7 @@ ControllerEntry builtin(control::ControllerType t) {
   return e;
 }
 
-// controller.wave (docs/config.md, "controller.wave"): b one number or one per joint.
+// controller.wave (docs/config.md, "`controller`"): b one number or one per joint.
 control::WaveParams wave_params(const JsonObject& params) {
   control::WaveParams w;
   constexpr Range kImpedance = above(0.0, limits::kMaxGain);

@@ -128,6 +128,20 @@ nlohmann::json delay_stats_s(const LatencyHistogram& h) {
           {"count", h.count()}};
 }
 
+// What the controller sends besides the state: the wave and the port energy (docs/transport.md,
+// "Wire version").
+void put_port_data(const control::ControlOutputs& out, int n, WireState& tx) noexcept {
+  for (int i = 0; i < n; ++i) tx.wave[static_cast<std::size_t>(i)] = out.wave_tx[i];
+  tx.energy = out.energy_tx;
+}
+
+void report_wire_version(const std::string& program, const PeerProtocol& protocol) {
+  if (const auto n = protocol.count(RejectReason::kWireVersion); n > 0)
+    std::cerr << program << ": refused " << n << " samples of another wire version (this "
+              << "program " << transport::kWireVersion
+              << "; docs/transport.md): build all programs from one tree\n";
+}
+
 // The remote side as the controller sees it: the newest accepted sample (zero-order hold)
 // and the delay measured on it (docs/runtime.md, "Delay measurement").
 struct RemoteView {
@@ -475,9 +489,8 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
       tx.q[j] = own.q[i];
       tx.qd[j] = own.qd[i];
       tx.tau[j] = ep->tau()[i];
-      tx.wave[j] = ep->outputs().wave_tx[i];
     }
-    tx.energy = ep->outputs().energy_tx;
+    put_port_data(ep->outputs(), n, tx);
     tx.force[0] = own.force;
     tx.echo_seq = remote.echo_seq;
     tx.echo_t_send_ns = remote.echo_t_send;
@@ -584,10 +597,7 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
     std::cerr << program << ": " << log->rows_dropped() << " log rows dropped (writer too slow)\n";
   if (diverged)
     std::cerr << program << ": the plant diverged at t = " << static_cast<double>(k) * h << " s\n";
-  if (const auto n = protocol.count(RejectReason::kWireVersion); n > 0)
-    std::cerr << program << ": refused " << n << " samples of another wire version (this "
-              << "program " << transport::kWireVersion
-              << "; docs/transport.md): build all programs from one tree\n";
+  report_wire_version(program, protocol);
   if (no_peer)
     std::cerr << program << ": never heard from the " << (is_leader ? "follower" : "leader")
               << " (nothing on " << in_topic << " passed the checks); held since t = "
