@@ -44,6 +44,8 @@ teleop_test(unit/control/test_fls LIBS teleop::control)
 teleop_test(unit/control/test_controllers LIBS teleop::control)
 # The exact delay boundary of the linear one-joint loop (docs/sweep.md).
 teleop_test(unit/control/test_delay_boundary LIBS teleop::control)
+# The baselines' defining properties (wave variables, TDPA; docs/control.md).
+teleop_test(unit/sim/test_baselines LIBS teleop::config)
 teleop_test(unit/model/test_models LIBS teleop::config)
 # Spatial arms from URDF through KDL (docs/models.md §8).
 teleop_test(system/test_kdl LIBS teleop::config PROGRAMS teleop teleop-cut-trajectory)

@@ -223,7 +223,11 @@ void EndpointLoop::publish(long k, double late_us) noexcept {
     tx_.q[j] = own_.q[i];
     tx_.qd[j] = own_.qd[i];
     tx_.tau[j] = p_.plant->tau()[i];
+    // What the controller sends besides the state: the wave (docs/transport.md, "Wire
+    // version").
+    tx_.wave[j] = p_.plant->outputs().wave_tx[i];
   }
+  tx_.energy = p_.plant->outputs().energy_tx;  // the port energy (TDPA)
   tx_.force[0] = own_.force;
   tx_.echo_seq = remote.echo_seq;
   tx_.echo_t_send_ns = remote.echo_t_send;

@@ -64,6 +64,8 @@ void RemoteView::take(const transport::WireState& s, double t) noexcept {
   sample.t = static_cast<double>(s.t_send_ns - real_t0) * 1e-9;
   sample.q = Eigen::Map<const Eigen::VectorXd>(s.q.data(), n);
   sample.qd = Eigen::Map<const Eigen::VectorXd>(s.qd.data(), n);
+  sample.wave = Eigen::Map<const Eigen::VectorXd>(s.wave.data(), n);
+  sample.energy = s.energy;
   sample.force = s.n_force > 0 ? s.force[0] : 0.0;
   echo_seq = s.seq;
   echo_t_send = s.t_send_ns;

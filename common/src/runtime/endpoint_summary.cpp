@@ -118,6 +118,10 @@ bool report_faults(const EndpointParts& parts, const EndpointLoop& loop, const c
   const bool duplicate = parts.protocol.duplicate_episodes() > 0;
   if (loop.diverged())
     std::cerr << program << ": the plant diverged at t = " << loop.run_time() << " s\n";
+  if (const auto n = parts.protocol.count(RejectReason::kWireVersion); n > 0)
+    std::cerr << program << ": refused " << n << " samples of another wire version (this "
+              << "program " << transport::kWireVersion
+              << "; docs/transport.md): build all programs from one tree\n";
   if (no_peer)
     std::cerr << program << ": never heard from the " << remote << " (nothing on " << parts.in_topic
               << " passed the checks); held since t = "
