@@ -71,7 +71,8 @@ OUT="${OUT:-/tmp/teleop-record-cost-$(date -u +%Y%m%dT%H%M%SZ)}"
 mkdir -p "$OUT"
 export CYCLONEDDS_URI="file://$ROOT/config/dds/loopback.xml"
 
-loadavg() { local a b c _r; read -r a b c _r </proc/loadavg; echo "$a $b $c"; }
+# shellcheck source=bench/load.sh
+source "$(dirname "${BASH_SOURCE[0]}")/load.sh"
 now_ns() { local t=${EPOCHREALTIME//[!0-9]/}; echo "${t}000"; }
 # TICKS = utime + stime of process $1 in clock ticks (fields 14, 15 of /proc/PID/stat, split
 # after the comm field's closing parenthesis).
@@ -85,18 +86,7 @@ proc_ticks() {
 }
 
 LOAD_BEFORE="$(loadavg)"
-waited=0
-if [ "$WAIT_LOAD" != 0 ]; then
-  while awk -v l="$(cut -d' ' -f1 /proc/loadavg)" -v t="$WAIT_LOAD" 'BEGIN{exit !(l >= t)}'; do
-    if (( waited >= MAX_WAIT )); then
-      echo "== load average $(loadavg) still >= $WAIT_LOAD after ${waited} s: running anyway" >&2
-      break
-    fi
-    (( waited % 60 == 0 )) && echo "== load average $(loadavg), waiting for < $WAIT_LOAD" >&2
-    sleep 5
-    waited=$((waited + 5))
-  done
-fi
+wait_for_load "$WAIT_LOAD" "$MAX_WAIT" 5
 LOAD_START="$(loadavg)"
 
 # run NAME N DOMAIN RECORD(0|1): one `teleop run`, with a recorder when RECORD=1; leaves

@@ -201,7 +201,8 @@ trap on_signal INT TERM
 # The helpers below fork nothing: at 10 pairs the machine is saturated and a sampler that
 # forks (date, cat) falls seconds behind.
 now_ns() { local t=${EPOCHREALTIME//[!0-9]/}; echo "${t}000"; }  # µs resolution
-loadavg() { local a b c _r; read -r a b c _r </proc/loadavg; echo "$a $b $c"; }
+# shellcheck source=bench/load.sh
+source "$(dirname "${BASH_SOURCE[0]}")/load.sh"
 sleep_until_ns() {
   local d=$(( $1 - $(now_ns) ))
   (( d > 0 )) && sleep "$(printf '%d.%09d' $((d / 1000000000)) $((d % 1000000000)))"
@@ -243,18 +244,7 @@ stop_spinners() {
 
 # --- wait for a quiet machine -------------------------------------------------------------
 LOAD_BEFORE="$(loadavg)"
-if awk "BEGIN{exit !($WAIT_LOAD > 0)}"; then
-  waited=0
-  while awk -v l="$(cut -d' ' -f1 /proc/loadavg)" -v t="$WAIT_LOAD" 'BEGIN{exit !(l >= t)}'; do
-    if (( waited >= ${MAX_WAIT%.*} )); then
-      echo "== load average $(loadavg) still >= $WAIT_LOAD after ${waited} s: running anyway" >&2
-      break
-    fi
-    (( waited % 60 == 0 )) && echo "== load average $(loadavg), waiting for < $WAIT_LOAD (${waited} s)" >&2
-    sleep 10
-    waited=$((waited + 10))
-  done
-fi
+wait_for_load "$WAIT_LOAD" "$MAX_WAIT" 10
 LOAD_START="$(loadavg)"
 echo "== runtime bench: $(basename "$CONFIG"), ${DURATION} s per run, pairs: $PAIRS, out: $OUT"
 echo "== load average at start: $LOAD_START (before waiting: $LOAD_BEFORE)"
