@@ -38,6 +38,7 @@
 #include "teleop/runtime/program.hpp"
 #include "teleop/runtime/program_bus.hpp"
 #include "teleop/transport/dds_state_link.hpp"
+#include "teleop/util/error.hpp"
 #include "teleop/transport/transport.hpp"
 #include "teleop/transport/transport_factory.hpp"
 
@@ -234,9 +235,12 @@ int build_parts(const ProgramOptions& o, const ChannelConfig& c, ChannelParts& p
     relay.core = std::make_unique<ChannelCore>(
         c.pair_scenarios.empty() ? make_channel_setup(c.scenario, o.pairs, t0_real)
                                  : make_channel_setup(c.pair_scenarios, o.pairs, t0_real));
-  } catch (const std::invalid_argument& e) {
+  } catch (const std::invalid_argument& e) {  // the core's own checks
     std::cerr << kProgram << ": " << e.what() << "\n";
     return kExitUsage;
+  } catch (const InputError& e) {  // the delay profiles' factories (teleop::Error, exit 2)
+    std::cerr << kProgram << ": " << e.what() << "\n";
+    return e.exit_code();
   }
   parts.csv = std::make_unique<ChannelCsv>(o.out + "/channel.csv");
   if (!parts.csv->ok()) {
