@@ -1,5 +1,6 @@
 #include "teleop/config/scenario.hpp"
 
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -20,6 +21,23 @@ using nlohmann::json;
 long Scenario::ticks() const { return std::lround(duration / control_period); }
 
 namespace {
+
+/// A ROS 2 namespace (design article "Topic and Service names"): "/" or "/name[/name…]",
+/// each name of [A-Za-z0-9_], not starting with a digit, no "__".
+bool valid_ros_namespace(const std::string& ns) {
+  if (ns == "/") return true;
+  if (ns.size() < 2 || ns.size() > 200 || ns.front() != '/' || ns.back() == '/') return false;
+  if (ns.find("//") != std::string::npos || ns.find("__") != std::string::npos) return false;
+  char prev = '/';
+  for (std::size_t i = 1; i < ns.size(); ++i) {
+    const char c = ns[i];
+    const bool word = std::isalnum(static_cast<unsigned char>(c)) || c == '_';
+    if (!word && c != '/') return false;
+    if (prev == '/' && std::isdigit(static_cast<unsigned char>(c))) return false;
+    prev = c;
+  }
+  return true;
+}
 
 /// A URDF path resolved against the scenario's folder.
 std::string resolve(const std::string& file, const std::string& base_dir) {
@@ -374,6 +392,31 @@ RuntimeSpec parse_runtime(const JsonObject& o) {
   return r;
 }
 
+// device: the boundary (docs/config.md, "`device`").
+DeviceSpec parse_device(const JsonObject& o) {
+  DeviceSpec d;
+  d.leader_external = o.choice_or("leader", "internal", {"internal", "external"}) == "external";
+  d.follower_external =
+      o.choice_or("follower", "internal", {"internal", "external"}) == "external";
+  d.command_delay_ticks =
+      static_cast<int>(o.integer_or("command_delay_ticks", d.command_delay_ticks, 0, 10));
+  d.command_timeout =
+      o.number_or("command_timeout", d.command_timeout, above(0.0, limits::kMaxRuntimeTime));
+  d.state_timeout =
+      o.number_or("state_timeout", d.state_timeout, above(0.0, limits::kMaxRuntimeTime));
+  d.phase = o.number_or("phase", d.phase, in(0.0, 0.9));
+  if (o.has("namespace")) {
+    d.ros_namespace = o.string("namespace");
+    if (!valid_ros_namespace(d.ros_namespace))
+      throw ConfigError(o.path("namespace"),
+                        "expected a ROS 2 namespace: \"/\" or /name[/name…], each name of "
+                        "letters, digits and _ not starting with a digit");
+  }
+  d.joint_states_rate = o.number_or("joint_states_rate", d.joint_states_rate, in(0.0, 1000.0));
+  o.done();
+  return d;
+}
+
 // duration and control_period, and the ticks they make.
 void parse_timing(const JsonObject& top, Scenario& s) {
   s.duration = top.number("duration", above(0.0, limits::kMaxDuration));
@@ -471,6 +514,7 @@ Scenario parse_scenario(const json& j, const std::string& base_dir) {
     st.done();
   }
   if (top.has("runtime")) s.runtime = parse_runtime(top.object("runtime"));
+  if (top.has("device")) s.device = parse_device(top.object("device"));
   if (top.has("cut")) s.cut = parse_cut(top.object("cut"), s);
   if (top.has("security")) s.security.dir = parse_security_dir(top.object("security"), base_dir);
   top.done();

@@ -112,6 +112,24 @@ struct RuntimeSpec {
   double max_clock_offset = 0.1;
 };
 
+/// The device boundary (docs/config.md, "`device`"; docs/devices.md): which side's device
+/// runs outside its endpoint (teleop-device or a driver), and the boundary's settings. In
+/// `teleop sim` an external side is modelled: its command is computed once per tick from the
+/// state measured at the tick and applied, held, command_delay_ticks ticks later.
+struct DeviceSpec {
+  bool leader_external = false;    // "leader": "internal" | "external"
+  bool follower_external = false;  // "follower": "internal" | "external"
+  int command_delay_ticks = 1;     // the boundary's delay as teleop sim models it (0..10)
+  double command_timeout = 0.02;   // s without a valid command → the device holds
+  double state_timeout = 0.005;    // s: older measured state is stale at the endpoint
+  double phase = 0.5;              // the endpoint ticks phase·h after the device (0..0.9)
+  std::string ros_namespace = "/teleop";  // ROS 2 namespace of the boundary topics
+  double joint_states_rate = 100.0;       // Hz of each side's rt/…/joint_states; 0: off
+  bool external(control::Role r) const {
+    return r == control::Role::kLeader ? leader_external : follower_external;
+  }
+};
+
 /// DDS Security (docs/config.md, "`security`"; docs/security.md): the PKI directory the
 /// programs take their credentials from; "" = no security. --security DIR overrides it.
 struct SecuritySpec {
@@ -137,6 +155,7 @@ struct Scenario {
   DelaySpec forward, backward;
   double stability_mu = 0.5;
   RuntimeSpec runtime;
+  DeviceSpec device;
   SecuritySpec security;
   /// The cutting task's line on the plane (docs/config.md, "`cut`"): cut metrics when set.
   std::optional<sim::CutTask> cut;

@@ -171,6 +171,8 @@ class StatsWriter {
   virtual bool publish(const ChannelStatsReport& s) noexcept = 0;
 };
 
+class DeviceBus;  // device_link.hpp
+
 /// One DDS participant on one domain and the factory of its readers and writers
 /// (make_dds_bus() in dds_state_link.hpp). Set-up calls throw on failure; the entities
 /// they return must not outlive the bus.
@@ -200,6 +202,9 @@ class Bus {
   virtual std::unique_ptr<Subscription> status_reader(StatusHandler h) = 0;  // kStatusTopic
   virtual std::unique_ptr<StatsWriter> stats_writer() = 0;                   // kChannelStatsTopic
   virtual std::unique_ptr<Subscription> stats_reader(StatsHandler h) = 0;    // kChannelStatsTopic
+  /// The device boundary's topics on this participant (device_link.hpp), or null for a bus
+  /// without them.
+  virtual DeviceBus* device() noexcept { return nullptr; }
 };
 
 /// One side's state link: publishes the own state, takes the remote one.
