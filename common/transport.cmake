@@ -23,6 +23,9 @@ target_include_directories(teleop_transport PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/
   $<TARGET_PROPERTY:teleop_idl,INTERFACE_INCLUDE_DIRECTORIES>)
 add_dependencies(teleop_transport teleop_idl_generate)
 
+# The device boundary's ROS 2 types, both vendors (docs/devices.md, "Types").
+include(${CMAKE_CURRENT_LIST_DIR}/ros2_msgs.cmake)
+
 # ---- Fast DDS (TELEOP_WITH_FASTDDS; docs/transport.md) -------------------------------------
 # fastddsgen generates the C++ types and their type support from the same idl/teleop.idl at
 # build time. No -typeros2 (it would register teleop_idl::dds_::StateSample_) and no
