@@ -49,13 +49,14 @@ if(TELEOP_WITH_FASTDDS)
     ${fastdds_gen_dir}/teleopPubSubTypes.cxx)
   target_link_libraries(teleop_fastdds_types PRIVATE fastrtps fastcdr)
   set_target_properties(teleop_fastdds_types PROPERTIES POSITION_INDEPENDENT_CODE ON)
-  add_library(teleop_fastdds_bus OBJECT ${CMAKE_CURRENT_SOURCE_DIR}/src/transport/fastdds/fastdds_bus.cpp)
-  target_include_directories(teleop_fastdds_bus PRIVATE ${fastdds_gen_dir}
+  add_library(teleop_fastdds_bus OBJECT ${CMAKE_CURRENT_SOURCE_DIR}/src/transport/fastdds/fastdds_bus.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/transport/fastdds/fastdds_device_bus.cpp)
+  target_include_directories(teleop_fastdds_bus PRIVATE ${fastdds_gen_dir} ${TELEOP_FASTDDS_ROS2_DIR}
     ${CMAKE_CURRENT_BINARY_DIR}/layer-include/transport ${CMAKE_CURRENT_BINARY_DIR}/layer-include/util)
   target_link_libraries(teleop_fastdds_bus PRIVATE fastrtps fastcdr teleop_warnings)
   set_target_properties(teleop_fastdds_bus PROPERTIES POSITION_INDEPENDENT_CODE ON)
   add_dependencies(teleop_fastdds_types teleop_fastdds_generate)
-  add_dependencies(teleop_fastdds_bus teleop_fastdds_generate)
+  add_dependencies(teleop_fastdds_bus teleop_fastdds_generate teleop_fastdds_ros2_generate)
   target_sources(teleop_transport PRIVATE $<TARGET_OBJECTS:teleop_fastdds_types>
     $<TARGET_OBJECTS:teleop_fastdds_bus>)
   target_link_libraries(teleop_transport PRIVATE fastrtps fastcdr)

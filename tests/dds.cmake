@@ -139,3 +139,18 @@ if(TELEOP_WITH_FASTDDS)
   teleop_netns_test(runtime_netns_three_hosts_secure_fastdds 67
     --cases sync --secure --transport fastdds:fastdds:fastdds)
 endif()
+
+# The device boundary's wire (issue 24; docs/devices.md): its types round trip on Cyclone, on
+# Fast DDS and across, over-size arrays dropped and counted, other joint names flagged. A raw
+# Cyclone writer uses idlc's C of the generated wire IDL. Domains 200..229, under the lock.
+add_executable(test_device_link ${TELEOP_TESTS_DIR}/unit/transport/test_device_link.cpp)
+target_link_libraries(test_device_link PRIVATE teleop::transport CycloneDDS::ddsc GTest::gtest
+  GTest::gtest_main Threads::Threads teleop_warnings)
+# The generated headers only (the types' code is in teleop::transport).
+target_include_directories(test_device_link PRIVATE
+  $<TARGET_PROPERTY:teleop_ros2_idl_c,INTERFACE_INCLUDE_DIRECTORIES> ${TELEOP_TESTS_DIR}/support)
+add_dependencies(test_device_link teleop_ros2_idl_c_generate)
+target_compile_definitions(test_device_link PRIVATE TELEOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+set_target_properties(test_device_link PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+gtest_discover_tests(test_device_link DISCOVERY_TIMEOUT 60
+  PROPERTIES TIMEOUT 120 RESOURCE_LOCK teleop_dds_domains LABELS "unit;dds")

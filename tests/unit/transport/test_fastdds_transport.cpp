@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "alloc_counter.hpp"
+#include "dds_loopback_env.hpp"
 #include "teleop/transport/transport_factory.hpp"
 #include "wire_state_support.hpp"
 #include "teleopPubSubTypes.h"  // fastddsgen's types of idl/teleop.idl (the build's)
@@ -36,19 +37,6 @@ using namespace std::chrono_literals;
 using teleop::testing::g_counting;
 using teleop::testing::t_allocations;
 using namespace teleop::transport;
-
-class LoopbackEnv : public ::testing::Environment {
- public:
-  void SetUp() override {
-    const std::string src = TELEOP_SOURCE_DIR;
-    ASSERT_EQ(setenv("CYCLONEDDS_URI", ("file://" + src + "/config/dds/loopback.xml").c_str(), 1),
-              0);
-    ASSERT_EQ(setenv(kFastDdsProfilesEnv, (src + "/config/dds/fastdds-loopback.xml").c_str(), 1),
-              0);
-    ASSERT_EQ(unsetenv("FASTRTPS_DEFAULT_PROFILES_FILE"), 0);
-  }
-};
-const auto* const kEnv = ::testing::AddGlobalTestEnvironment(new LoopbackEnv);
 
 // Domains 200..229 for this binary (test_dds_transport: 100..199, the program tests 20..99);
 // each case takes the next one, under the ctest lock of the DDS tests.

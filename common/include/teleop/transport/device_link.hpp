@@ -67,6 +67,8 @@ struct DeviceWrench {
 enum class DeviceState : std::uint8_t { kDisabled = 0, kEnabled = 1, kPaused = 2, kFault = 3 };
 /// "DISABLED", "ENABLED", "PAUSED", "FAULT": the CRTK spellings on the wire.
 const char* device_state_name(DeviceState s) noexcept;
+/// The DeviceState of a CRTK spelling; false (out unchanged) for any other string.
+bool device_state_from_name(const char* name, DeviceState& out) noexcept;
 struct DeviceOperatingState {
   std::int64_t stamp_ns = 0;
   DeviceState state = DeviceState::kDisabled;
