@@ -154,3 +154,28 @@ target_compile_definitions(test_device_link PRIVATE TELEOP_SOURCE_DIR="${PROJECT
 set_target_properties(test_device_link PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 gtest_discover_tests(test_device_link DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 120 RESOURCE_LOCK teleop_dds_domains LABELS "unit;dds")
+
+# The device boundary checked by clients nobody here wrote (issue 24; docs/devices.md, "Checked
+# by"): device_probe publishes known values through the project's DeviceBus; with Fast DDS,
+# ros2_fastdds_reader is a plain Fast DDS program on the fastddsgen -typeros2 types only.
+add_executable(device_probe ${TELEOP_TESTS_DIR}/support/device_probe.cpp)
+target_link_libraries(device_probe PRIVATE teleop::transport CLI11::CLI11 teleop_warnings)
+set_target_properties(device_probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+if(TELEOP_WITH_FASTDDS)
+  # The object library brings the generated code and its include folder.
+  add_executable(ros2_fastdds_reader ${TELEOP_TESTS_DIR}/support/ros2_fastdds_reader.cpp)
+  target_link_libraries(ros2_fastdds_reader PRIVATE teleop_fastdds_ros2_types fastrtps fastcdr
+    teleop_warnings)
+  add_dependencies(ros2_fastdds_reader teleop_fastdds_ros2_generate)
+  set_target_properties(ros2_fastdds_reader PROPERTIES
+    RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+endif()
+# tshark, ros2_fastdds_reader and @foxglove/rosmsg2-serialization on one captured run of
+# device_probe (tests/system/device_wire_clients.sh); skipped (77) without dumpcap, tshark or
+# node. The npm packages come from the mcap_npm_ci fixture (tests/recording.cmake).
+if(TELEOP_WITH_FASTDDS)
+  add_test(NAME device_wire_clients COMMAND ${TELEOP_TESTS_DIR}/system/device_wire_clients.sh
+    ${CMAKE_BINARY_DIR}/tests ${CMAKE_BINARY_DIR}/js/node_modules)
+  set_tests_properties(device_wire_clients PROPERTIES FIXTURES_REQUIRED teleop_npm
+    SKIP_RETURN_CODE 77 TIMEOUT 120 RESOURCE_LOCK teleop_dds_domains LABELS "unit;dds")
+endif()
