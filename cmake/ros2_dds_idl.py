@@ -55,7 +55,7 @@ def member(m):
 
 
 def dds_include(locator):
-    """std_msgs/msg/Header.idl → std_msgs/msg/Header_.idl"""
+    """The wire IDL's path of a rosidl IDL path: <stem>.idl becomes <stem>_.idl."""
     stem, ext = os.path.splitext(str(locator))
     return stem + '_' + ext
 
