@@ -18,7 +18,8 @@ ARG DEBIAN_FRONTEND=noninteractive
 # The build packages of TELEOP_PACKAGES in scripts/lib.sh (cyclonedds-tools for idlc; no test,
 # benchmark or plotting packages: the image builds neither tests nor benchmarks), with the
 # Fast DDS transport (docs/transport.md): libfastrtps-dev, and fastddsgen with the Java
-# runtime it runs on (it generates the types at build time; the image that runs has no Java).
+# runtime it runs on (it generates the types at build time; the image that runs has no Java),
+# and Debian's rosidl, which turns msg/ into the device boundary's IDL (docs/devices.md, "Types").
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
       g++ make cmake pkg-config \
@@ -27,6 +28,7 @@ RUN apt-get update \
       liborocos-kdl-dev libkdl-parser-dev liburdfdom-dev libtinyxml2-dev \
       libzstd-dev libwebsocketpp-dev libasio-dev \
       libfastrtps-dev fastddsgen default-jre-headless \
+      rosidl-tools python3-rosidl python3-empy \
  && rm -rf /var/lib/apt/lists/*
 
 # Only what the build reads (.dockerignore keeps build folders, out/ and .git out of the
