@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <functional>
+#include <ostream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -74,6 +75,7 @@ struct Vendors {
   const char* device;    // the server link's transport
   const char* endpoint;  // the client link's transport
 };
+void PrintTo(const Vendors& v, std::ostream* os) { *os << v.device << " → " << v.endpoint; }
 
 class DeviceWire : public ::testing::TestWithParam<Vendors> {
  protected:
