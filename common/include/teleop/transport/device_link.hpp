@@ -103,9 +103,9 @@ class OperatingStateWriter {
 
 /// The QoS of a boundary topic (docs/devices.md, "QoS"): the 1 kHz topics (measured_js,
 /// measured_cf, servo_jf) as ROS 2's sensor-data profile (best effort, volatile, KEEP_LAST
-/// 5, as rmw_qos_profile_sensor_data); joint_states as ROS 2's default (reliable, volatile, KEEP_LAST
-/// 10); operating_state reliable and transient-local (KEEP_LAST 1), so a late joiner learns
-/// the device's state.
+/// 5, as rmw_qos_profile_sensor_data); joint_states as ROS 2's default (reliable, volatile,
+/// KEEP_LAST 10); operating_state reliable and transient-local (KEEP_LAST 1), so a late joiner
+/// learns the device's state.
 enum class DeviceQos : std::uint8_t { kSensorData, kDefault, kLatched };
 
 /// The factory of the boundary's readers and writers on one participant, for the topics
