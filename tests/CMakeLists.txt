@@ -54,6 +54,7 @@ teleop_test(system/test_urdf_check LIBS teleop::model PROGRAMS teleop)
 teleop_test(unit/sim/test_cut_metrics LIBS teleop::sim)
 teleop_test(unit/sim/test_integrator LIBS teleop::config)
 teleop_test(unit/sim/test_alloc LIBS teleop::config)
+teleop_test(unit/sim/test_device_boundary LIBS teleop::config)
 # The actuators' torque and force limits (docs/models.md §7).
 teleop_test(system/test_actuator_limits LIBS teleop::config PROGRAMS teleop)
 teleop_test(system/test_profiles LIBS teleop::config PROGRAMS teleop)

@@ -593,8 +593,7 @@ ControllerMaker make_controller_maker(const Scenario& s, const std::string& type
   return configure_controller(o, *e, s.controller);
 }
 
-std::unique_ptr<sim::Endpoint> make_endpoint(const Scenario& s, control::Role role,
-                                             const std::string& type) {
+sim::PlantParts make_plant_parts(const Scenario& s, control::Role role) {
   const bool leader = role == control::Role::kLeader;
   const SideSpec& side = leader ? s.leader : s.follower;
   sim::PlantParts parts;
@@ -623,9 +622,22 @@ std::unique_ptr<sim::Endpoint> make_endpoint(const Scenario& s, control::Role ro
       parts.environment = std::make_unique<env::FreeSpace>();
     parts.sensor = std::make_unique<env::ForceSensor>(s.force_sensor);
   }
+  return parts;
+}
+
+std::unique_ptr<sim::Endpoint> make_endpoint(const Scenario& s, control::Role role,
+                                             const std::string& type) {
+  const SideSpec& side = role == control::Role::kLeader ? s.leader : s.follower;
+  sim::PlantParts parts = make_plant_parts(s, role);
   auto ctrl = make_controller_maker(s, type)(role, side.robot.dof());
   if (!ctrl) throw InputError("controller type " + type + ": the maker returned none");
   return std::make_unique<sim::Endpoint>(role, std::move(parts), std::move(ctrl), side.q0,
+                                         s.control_period, s.physics_substeps);
+}
+
+std::unique_ptr<sim::Endpoint> make_device(const Scenario& s, control::Role role) {
+  const SideSpec& side = role == control::Role::kLeader ? s.leader : s.follower;
+  return std::make_unique<sim::Endpoint>(role, make_plant_parts(s, role), side.q0,
                                          s.control_period, s.physics_substeps);
 }
 

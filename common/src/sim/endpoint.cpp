@@ -20,9 +20,23 @@ Endpoint::Endpoint(Role role, PlantParts parts, std::unique_ptr<control::Control
       n_(parts_.robot->dof()),
       h_(period),
       substeps_(substeps) {
+  if (!controller_) throw InputError("the endpoint needs a controller");
+  init(q0, false);
+}
+
+Endpoint::Endpoint(Role role, PlantParts parts, const Vector& q0, double period, int substeps)
+    : role_(role),
+      parts_(std::move(parts)),
+      n_(parts_.robot->dof()),
+      h_(period),
+      substeps_(substeps) {
+  init(q0, true);
+}
+
+void Endpoint::init(const Vector& q0, bool effort_input) {
   if (q0.size() != n_) throw InputError("q0 does not match the robot's dof");
-  if (role == Role::kLeader && !parts_.op) throw InputError("the leader needs an operator model");
-  if (role == Role::kFollower && (!parts_.environment || !parts_.sensor))
+  if (role_ == Role::kLeader && !parts_.op) throw InputError("the leader needs an operator model");
+  if (role_ == Role::kFollower && (!parts_.environment || !parts_.sensor))
     throw InputError("the follower needs an environment and a force sensor");
   const ActuatorLimits& lim = parts_.limits;
   if (lim.torque.size() != 0 && lim.torque.size() != n_)
@@ -36,18 +50,22 @@ Endpoint::Endpoint(Role role, PlantParts parts, std::unique_ptr<control::Control
   out_.resize(n_);
   for (Vector* v : {&jt_force_, &tau_tick_, &g_}) *v = Vector::Zero(n_);
   stepper_ = detail::make_plant_stepper(*parts_.robot, parts_.op.get(), parts_.environment.get(),
-                                        h_, substeps_, lim.torque);
+                                        h_, substeps_, lim.torque, effort_input);
   in_.q = &q_;
   in_.qd = &qd_;
   in_.jt_measured_force = &jt_force_;
   in_.period = h_;
 }
 
-void Endpoint::measure(long k, double t, StateSample& out) noexcept {
+void Endpoint::begin_tick() noexcept {
   // A new tick: the last one's saturation is counted.
   counts_.torque_ticks += torque_clipped_ ? 1 : 0;
   counts_.force_ticks += force_clipped_ ? 1 : 0;
   torque_clipped_ = force_clipped_ = false;
+}
+
+void Endpoint::measure(long k, double t, StateSample& out) noexcept {
+  begin_tick();
   model::RobotModel& robot = *parts_.robot;
   robot.update(q_, qd_);
   if (role_ == Role::kFollower) {
@@ -57,6 +75,24 @@ void Endpoint::measure(long k, double t, StateSample& out) noexcept {
   } else {
     out.force = rendered_force_;  // as rendered at the last control step
   }
+  fill_sample(k, t, out);
+}
+
+void Endpoint::set_measured(long k, double t, const Vector& q, const Vector& qd, double force,
+                            StateSample& out) noexcept {
+  begin_tick();
+  q_ = q;
+  qd_ = qd;
+  if (role_ == Role::kFollower) {
+    fe_true_ = fe_meas_ = force;  // the endpoint knows only what the device's sensor measured
+    out.force = fe_meas_;
+  } else {
+    out.force = rendered_force_;
+  }
+  fill_sample(k, t, out);
+}
+
+void Endpoint::fill_sample(long k, double t, StateSample& out) const noexcept {
   out.seq = k;
   out.t = t;
   out.fls.valid = false;  // until control() hands this tick's memberships over
@@ -68,6 +104,7 @@ void Endpoint::measure(long k, double t, StateSample& out) noexcept {
 
 void Endpoint::control(const StateSample& remote, double delay_rate_true,
                        double delay_rate_estimated, StateSample* sent) noexcept {
+  if (!controller_) return;  // a device
   model::RobotModel& robot = *parts_.robot;
   robot.update(q_, qd_);  // tick state (measure() may have been called for another state)
   // Force terms: the follower compensates its own measured force, the leader renders the
@@ -113,6 +150,7 @@ void Endpoint::set_tick_torque() noexcept {
 }
 
 void Endpoint::hold(double coupling, const Vector& q_hold) noexcept {
+  if (!controller_) return;  // a device: apply_hold()
   const control::ControllerParams& p = controller_->params();
   const double kv_safe = p.kd + p.B;
   const double kp_safe = role_ == Role::kFollower ? p.kb : 0.0;
@@ -138,17 +176,35 @@ void Endpoint::hold(double coupling, const Vector& q_hold) noexcept {
   set_tick_torque();
 }
 
+bool Endpoint::apply_command(const Vector& effort) noexcept {
+  if (effort.size() != n_ || !effort.allFinite()) return false;
+  tau_tick_ = effort;
+  if (torque_limited_ && detail::clip_torque(tau_tick_.data(), parts_.limits.torque.data(), n_))
+    torque_clipped_ = true;
+  return true;
+}
+
+void Endpoint::apply_hold() noexcept {
+  model::RobotModel& robot = *parts_.robot;
+  robot.update(q_, qd_);
+  robot.gravity(tau_tick_);
+  if (torque_limited_ && detail::clip_torque(tau_tick_.data(), parts_.limits.torque.data(), n_))
+    torque_clipped_ = true;
+}
+
+detail::PlantStepperInputs Endpoint::plant_inputs() noexcept {
+  if (!controller_) return {tau_tick_.data(), 0.0, 0.0, q_.data(), qd_.data()};
+  return {out_.tau_held.data(), out_.kv, out_.kp, q_.data(), qd_.data()};
+}
+
 void Endpoint::integrate(double t) noexcept {
-  stepper_->integrate(t, out_.tau_held.data(), out_.kv, out_.kp, q_.data(), qd_.data());
+  const detail::PlantStepperInputs in = plant_inputs();
+  stepper_->integrate(t, in.held, in.kv, in.kp, in.q, in.qd);
   if (stepper_->take_saturated()) torque_clipped_ = true;
 }
 
 void Endpoint::integrate_pair(Endpoint& a, Endpoint& b, double t) noexcept {
-  const detail::PlantStepper::Inputs ia{a.out_.tau_held.data(), a.out_.kv, a.out_.kp, a.q_.data(),
-                                        a.qd_.data()};
-  const detail::PlantStepper::Inputs ib{b.out_.tau_held.data(), b.out_.kv, b.out_.kp, b.q_.data(),
-                                        b.qd_.data()};
-  if (!a.stepper_->integrate_pair(*b.stepper_, t, ia, ib)) {
+  if (!a.stepper_->integrate_pair(*b.stepper_, t, a.plant_inputs(), b.plant_inputs())) {
     a.integrate(t);
     b.integrate(t);
     return;

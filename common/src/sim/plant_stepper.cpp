@@ -42,6 +42,8 @@ class VirtualModel {
   bool saturate(double* tau, const double* limit) noexcept {
     return clip_torque(tau, limit, static_cast<int>(v_.size()));
   }
+  /// The motors' torque as forward_dynamics_raw takes it: unchanged (it includes G).
+  void motor_to_dynamics_raw(double*) noexcept {}
 
  private:
   model::RobotModel& m_;
@@ -68,8 +70,10 @@ template <class Model, int N>
 class Rk4Stepper final : public PlantStepper {
  public:
   Rk4Stepper(Model model, env::ImpedanceOperator* op, const env::Environment* environment,
-             double period, int substeps, int n, const model::Vector& torque_limit)
-      : m_(std::move(model)),
+             double period, int substeps, int n, const model::Vector& torque_limit,
+             bool effort_input)
+      : effort_input_(effort_input),
+        m_(std::move(model)),
         op_(op),
         env_(environment),
         h_(period),
@@ -155,8 +159,13 @@ class Rk4Stepper final : public PlantStepper {
     double* g = g_.data();
     double* tau = tau_.data();
     m_.gravity_raw(g);
-    for (int i = 0; i < n; ++i) tau[i] = held[i] - kv * qd[i] - kp * q[i] + g[i];
-    if (limited_ && m_.saturate(tau, limit_.data())) saturated_ = true;
+    if (effort_input_) {
+      for (int i = 0; i < n; ++i) tau[i] = held[i];  // the device's effort, clipped already
+      m_.motor_to_dynamics_raw(tau);
+    } else {
+      for (int i = 0; i < n; ++i) tau[i] = held[i] - kv * qd[i] - kp * q[i] + g[i];
+      if (limited_ && m_.saturate(tau, limit_.data())) saturated_ = true;
+    }
     if (op_) {
       op_->add_torque(t, q, qd, tau);  // τ_h
     } else {
@@ -168,6 +177,7 @@ class Rk4Stepper final : public PlantStepper {
     m_.forward_dynamics_raw(tau, qdd);
   }
 
+  bool effort_input_;  // a device's plant: held is the motors' whole torque
   Model m_;
   env::ImpedanceOperator* op_;
   const env::Environment* env_;
@@ -194,6 +204,7 @@ struct Ref {
   bool saturate(double* tau, const double* limit) noexcept {
     return clip_torque(tau, limit, m->dof());
   }
+  void motor_to_dynamics_raw(double*) noexcept {}
 };
 
 /// A KdlChain without the terms a stage does not need (docs/models.md §8, "Cost"). The
@@ -256,6 +267,12 @@ struct KdlRef {
     }
     return clipped;
   }
+  /// The motors' torque τ as forward_dynamics_raw takes it (without gravity): τ − G(q).
+  void motor_to_dynamics_raw(double* tau) noexcept {
+    double* gq = g.data();
+    m->gravity_raw(gq);
+    for (int i = 0; i < n; ++i) tau[i] -= gq[i];
+  }
 };
 
 }  // namespace
@@ -263,22 +280,26 @@ struct KdlRef {
 std::unique_ptr<PlantStepper> make_plant_stepper(model::RobotModel& robot,
                                                  env::ImpedanceOperator* op,
                                                  const env::Environment* environment, double period,
-                                                 int substeps, const model::Vector& torque_limit) {
+                                                 int substeps, const model::Vector& torque_limit,
+                                                 bool effort_input) {
   const int n = robot.dof();
   const model::Vector& lim = torque_limit;
+  const bool e = effort_input;
   if (auto* p2 = dynamic_cast<model::Planar2*>(&robot)) {
-    if (auto fast = make_planar2_stepper(*p2, op, environment, period, substeps, lim)) return fast;
+    if (!e)
+      if (auto fast = make_planar2_stepper(*p2, op, environment, period, substeps, lim))
+        return fast;
     return std::make_unique<Rk4Stepper<Ref<model::Planar2>, 2>>(
-        Ref<model::Planar2>{p2}, op, environment, period, substeps, n, lim);
+        Ref<model::Planar2>{p2}, op, environment, period, substeps, n, lim, e);
   }
   if (auto* pc = dynamic_cast<model::PlanarChain*>(&robot))
     return std::make_unique<Rk4Stepper<Ref<model::PlanarChain>, 0>>(
-        Ref<model::PlanarChain>{pc}, op, environment, period, substeps, n, lim);
+        Ref<model::PlanarChain>{pc}, op, environment, period, substeps, n, lim, e);
   if (auto* kc = dynamic_cast<model::KdlChain*>(&robot))
     return std::make_unique<Rk4Stepper<KdlRef, 0>>(KdlRef(kc, lim), op, environment, period,
-                                                   substeps, n, lim);
+                                                   substeps, n, lim, e);
   return std::make_unique<Rk4Stepper<VirtualModel, 0>>(VirtualModel(robot), op, environment, period,
-                                                       substeps, n, lim);
+                                                       substeps, n, lim, e);
 }
 
 }  // namespace teleop::sim::detail

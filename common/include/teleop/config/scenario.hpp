@@ -179,6 +179,12 @@ std::unique_ptr<delay::DelayProfile> make_delay(const DelaySpec& spec);
 /// common gains and the object controller.<type>). Throws ConfigError for an unknown type
 /// (at `--controller`) or bad parameters.
 ControllerMaker make_controller_maker(const Scenario& s, const std::string& type);
+/// One side's plant from the scenario: its robot, limits, operator model (leader) or
+/// environment and sensor (follower).
+sim::PlantParts make_plant_parts(const Scenario& s, control::Role role);
+/// One side's device (docs/devices.md): the side's plant without a controller, driven by
+/// sim::Endpoint::apply_command (teleop-device, the boundary model of teleop sim).
+std::unique_ptr<sim::Endpoint> make_device(const Scenario& s, control::Role role);
 /// The endpoint of one side with the scenario's controller of type `type` (a registered name).
 std::unique_ptr<sim::Endpoint> make_endpoint(const Scenario& s, control::Role role,
                                              const std::string& type);

@@ -13,7 +13,8 @@
 namespace teleop::sim {
 namespace detail {
 class PlantStepper;
-}
+struct PlantStepperInputs;
+}  // namespace detail
 
 using Vector = Eigen::VectorXd;
 using control::Role;
@@ -74,16 +75,34 @@ struct PlantParts {
 ///   measure(t_k) → control(remote sample) → integrate(t_k, h).
 /// Every torque the plant receives passes the side's ActuatorLimits (docs/models.md §7).
 /// Everything is sized at construction; the three steps do not allocate.
+///
+/// The two ends of a device boundary (docs/devices.md) are Endpoints too:
+/// - the endpoint side with an external device: set_measured(state from the device) →
+///   control()/hold() → tau(), the command to send; integrate() is not called;
+/// - the device side, built without a controller: measure() → apply_command(effort) (or
+///   apply_hold()) → integrate(), the effort held constant over the tick.
 class Endpoint {
  public:
   Endpoint(Role role, PlantParts parts, std::unique_ptr<control::Controller> controller,
            const Vector& q0, double period, int substeps);
+  /// A device: the plant alone, no controller (docs/devices.md). The plant integrates the
+  /// commanded effort (apply_command) held constant over each integrate(); the environment,
+  /// the operator model and the sensor are its physics as in the constructor above.
+  /// control() and hold() do nothing on a device; controller() must not be called.
+  Endpoint(Role role, PlantParts parts, const Vector& q0, double period, int substeps);
   ~Endpoint();
   Endpoint(const Endpoint&) = delete;
   Endpoint& operator=(const Endpoint&) = delete;
 
   /// Step 1: sample the local state at t (and, at the follower, the force sensor).
   void measure(long k, double t, StateSample& out) noexcept;
+  /// Step 1 at the endpoint side of a device boundary, instead of measure(): the state q, q̇
+  /// the device measured at t_k (sizes dof(); the caller checked them, DeviceSampleCheck)
+  /// becomes the tick state, and at the follower `force` is the measured contact force F̂_e
+  /// (measured_force() and true_force() both return it; the leader ignores it). `out` is
+  /// filled as measure() fills it. Then control()/hold() as usual; tau() is the command.
+  void set_measured(long k, double t, const Vector& q, const Vector& qd, double force,
+                    StateSample& out) noexcept;
   /// Steps 2–3: the held torque from the remote sample as received. The leader renders
   /// the received force clipped to its device's limit (limits().force).
   /// delay_rate_true: ḋ of the remote data's channel if known (NaN otherwise);
@@ -105,6 +124,17 @@ class Endpoint {
   /// part is constant, the local part and the interaction re-evaluated at each stage, and
   /// the motors' torque (held + local part) clipped to the joints' limits at each stage.
   void integrate(double t) noexcept;
+  /// Device side: the effort (N·m per joint) the plant's motors apply over the next
+  /// integrate(), held constant, clipped to limits().torque (counted in saturation()).
+  /// False, and nothing applied (the last effort stays), when its size is not dof() or a
+  /// value is not finite. tau() returns the effort as applied (clipped).
+  bool apply_command(const Vector& effort) noexcept;
+  /// Device side, when no valid command is live (docs/devices.md, "Safety"): the effort
+  /// becomes G(q) at the state of the last measure(), gravity compensation held over the
+  /// tick; the joints' own damping (the model's) is the only damping. Zero without gravity.
+  void apply_hold() noexcept;
+  /// Whether this is a device (built without a controller).
+  bool is_device() const noexcept { return !controller_; }
   /// a.integrate(t) and b.integrate(t) with the same numbers, interleaved when both plants
   /// are of one model type (the batch simulator: about 1.7× faster on this machine).
   static void integrate_pair(Endpoint& a, Endpoint& b, double t) noexcept;
@@ -113,7 +143,8 @@ class Endpoint {
   int dof() const noexcept { return n_; }
   const Vector& q() const noexcept { return q_; }
   const Vector& qd() const noexcept { return qd_; }
-  /// Torque applied at the tick state: held + local part, clipped to the limits (N·m).
+  /// Torque applied at the tick state: held + local part + G(q), clipped to the limits
+  /// (N·m): at the endpoint side of a boundary the command to send; on a device the effort.
   const Vector& tau() const noexcept { return tau_tick_; }
   const control::ControlOutputs& outputs() const noexcept { return out_; }
   /// Leader: the force rendered at the last control()/hold() (N), sent to the follower.
@@ -144,6 +175,15 @@ class Endpoint {
   Vector jt_force_, tau_tick_, g_;
   std::unique_ptr<detail::PlantStepper> stepper_;  // RK4 over the plant, per model type
   double fe_true_ = 0.0, fe_meas_ = 0.0, rendered_force_ = 0.0;
+  /// The constructors' common checks and sizing; effort_input: a device's plant.
+  void init(const Vector& q0, bool effort_input);
+  /// The counts of the tick that ended (a new tick begins: measure(), set_measured()).
+  void begin_tick() noexcept;
+  /// `out` from the tick state and out.force (set by the caller).
+  void fill_sample(long k, double t, StateSample& out) const noexcept;
+  /// The plant's inputs over the next integrate(): the held part and local gains of the
+  /// controller, or a device's effort (tau_tick_) with no local part.
+  detail::PlantStepperInputs plant_inputs() noexcept;
   /// The received force the leader renders, within the device's limit (docs/models.md §7).
   double bounded_remote_force(double f) noexcept;
   /// tau_tick_ from out_ and g_ at the tick state, clipped to the joints' limits.
