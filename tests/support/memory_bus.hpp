@@ -5,6 +5,9 @@
 // teleop/<role>/state/delayed; status and stats writers accept everything and go nowhere.
 // After set-up (readers and writers made) it allocates nothing, so the allocation tests
 // count only the endpoint's own allocations. One pair only: partitions and keys are ignored.
+// Its DeviceBus (device()) carries the device boundary's topics (docs/devices.md) the same
+// way: a sample written on a topic is delivered at once, on the writer's thread, to that
+// topic's readers, with the writer's identity and whether its joint names were the reader's.
 
 #include <atomic>
 #include <list>
@@ -12,8 +15,11 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "teleop/runtime/program.hpp"
+#include "teleop/transport/device_link.hpp"
 #include "teleop/transport/transport.hpp"
 
 namespace teleop::testing {
@@ -22,6 +28,135 @@ struct MemoryTopic {
   std::mutex mu;                                // set-up only: registration, never taken by publish
   std::list<transport::StateHandler> handlers;  // stable addresses
   std::atomic<int> readers{0}, writers{0};
+};
+
+// One boundary topic: readers of one sample type (the others' lists stay empty).
+struct MemoryDeviceTopic {
+  struct JointsReader {
+    std::vector<std::string> names;
+    transport::JointsHandler handler;
+  };
+  std::mutex mu;  // set-up only
+  std::list<JointsReader> joints;
+  std::list<transport::WrenchHandler> wrenches;
+  std::list<transport::OperatingStateHandler> states;
+  std::atomic<int> readers{0}, writers{0};
+};
+
+// The boundary's topics in memory: delivered at once to the readers registered so far.
+class MemoryDeviceBus final : public transport::DeviceBus {
+ public:
+  class Writer {
+   public:
+    Writer(MemoryDeviceTopic& t, std::uint64_t id) : t_(t), id_(id) { ++t_.writers; }
+    ~Writer() { --t_.writers; }
+    int readers() const { return t_.readers.load(); }
+
+   protected:
+    // Calls f(reader) for each of the readers registered before this publish.
+    template <class List, class F>
+    void each(List& list, F&& f) {
+      const int n = t_.readers.load();
+      int i = 0;
+      for (auto it = list.begin(); i < n && it != list.end(); ++it, ++i) f(*it);
+    }
+    MemoryDeviceTopic& t_;
+    std::uint64_t id_;
+  };
+  class JointsWriter final : public transport::JointsWriter, Writer {
+   public:
+    JointsWriter(MemoryDeviceTopic& t, std::uint64_t id, std::vector<std::string> names)
+        : Writer(t, id), names_(std::move(names)) {}
+    bool publish(const transport::DeviceJoints& s) noexcept override {
+      transport::DeviceJoints rx = s;
+      rx.t_receive_ns = runtime::realtime_ns();
+      rx.writer = id_;
+      each(t_.joints, [&](MemoryDeviceTopic::JointsReader& r) {
+        rx.names_match = names_.empty() || r.names.empty() || names_ == r.names;
+        r.handler(rx);
+      });
+      return true;
+    }
+    int matched() const override { return readers(); }
+
+   private:
+    std::vector<std::string> names_;
+  };
+  class WrenchWriter final : public transport::WrenchWriter, Writer {
+   public:
+    using Writer::Writer;
+    bool publish(const transport::DeviceWrench& s) noexcept override {
+      transport::DeviceWrench rx = s;
+      rx.t_receive_ns = runtime::realtime_ns();
+      rx.writer = id_;
+      each(t_.wrenches, [&](const transport::WrenchHandler& h) { h(rx); });
+      return true;
+    }
+    int matched() const override { return readers(); }
+  };
+  class StateWriter final : public transport::OperatingStateWriter, Writer {
+   public:
+    using Writer::Writer;
+    bool publish(const transport::DeviceOperatingState& s) noexcept override {
+      each(t_.states, [&](const transport::OperatingStateHandler& h) { h(s); });
+      return true;
+    }
+  };
+  class Reader final : public transport::Subscription {
+   public:
+    explicit Reader(MemoryDeviceTopic& t) : t_(t) {}
+    int matched() const override { return t_.writers.load(); }
+
+   private:
+    MemoryDeviceTopic& t_;
+  };
+
+  std::unique_ptr<transport::JointsWriter> joints_writer(const std::string& topic,
+                                                         const std::vector<std::string>& names,
+                                                         transport::DeviceQos) override {
+    return std::make_unique<JointsWriter>(get(topic), ++writer_ids_, names);
+  }
+  std::unique_ptr<transport::Subscription> joints_reader(const std::string& topic,
+                                                         const std::vector<std::string>& names,
+                                                         transport::DeviceQos,
+                                                         transport::JointsHandler h) override {
+    return add(topic, [&](MemoryDeviceTopic& t) { t.joints.push_back({names, std::move(h)}); });
+  }
+  std::unique_ptr<transport::WrenchWriter> wrench_writer(const std::string& topic,
+                                                         const std::string&) override {
+    return std::make_unique<WrenchWriter>(get(topic), ++writer_ids_);
+  }
+  std::unique_ptr<transport::Subscription> wrench_reader(const std::string& topic,
+                                                         transport::WrenchHandler h) override {
+    return add(topic, [&](MemoryDeviceTopic& t) { t.wrenches.push_back(std::move(h)); });
+  }
+  std::unique_ptr<transport::OperatingStateWriter> operating_state_writer(
+      const std::string& topic) override {
+    return std::make_unique<StateWriter>(get(topic), ++writer_ids_);
+  }
+  std::unique_ptr<transport::Subscription> operating_state_reader(
+      const std::string& topic, transport::OperatingStateHandler h) override {
+    return add(topic, [&](MemoryDeviceTopic& t) { t.states.push_back(std::move(h)); });
+  }
+
+ private:
+  MemoryDeviceTopic& get(const std::string& name) {
+    std::lock_guard<std::mutex> lock(mu_);
+    return topics_[name];
+  }
+  template <class F>
+  std::unique_ptr<transport::Subscription> add(const std::string& topic, F&& register_handler) {
+    MemoryDeviceTopic& t = get(topic);
+    {
+      std::lock_guard<std::mutex> lock(t.mu);
+      register_handler(t);
+    }
+    ++t.readers;
+    return std::make_unique<Reader>(t);
+  }
+  std::mutex mu_;
+  std::map<std::string, MemoryDeviceTopic> topics_;
+  std::uint64_t writer_ids_ = 0;
 };
 
 class MemoryBus final : public transport::Bus {
@@ -92,6 +227,9 @@ class MemoryBus final : public transport::Bus {
   std::unique_ptr<transport::Subscription> stats_reader(transport::StatsHandler) override {
     return nullptr;
   }
+  /// The boundary's topics, or none (null) once without_device() was called.
+  transport::DeviceBus* device() noexcept override { return has_device_ ? &device_ : nullptr; }
+  void without_device() noexcept { has_device_ = false; }
   std::string refused_topic;  // writers created on this topic refuse every sample
 
  private:
@@ -101,6 +239,8 @@ class MemoryBus final : public transport::Bus {
   }
   std::mutex mu_;
   std::map<std::string, MemoryTopic> topics_;
+  MemoryDeviceBus device_;
+  bool has_device_ = true;
 };
 
 }  // namespace teleop::testing
