@@ -1,5 +1,6 @@
 #include "teleop/runtime/endpoint_loop.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -82,11 +83,11 @@ void LiveStatus::fill(transport::StatusReport& r) const noexcept {
   r.lost = lost.load();
 }
 
-void LiveStatus::publish(const PeerProtocol& p, std::uint8_t fault_now, double t,
-                         double coupling_now, double delay_now, double error,
-                         long ticks_run) noexcept {
+void LiveStatus::publish(const PeerProtocol& p, std::uint8_t mode_now, std::uint8_t fault_now,
+                         double t, double coupling_now, double delay_now, double error,
+                         long ticks_run, std::uint64_t device_holds) noexcept {
   constexpr auto r = std::memory_order_relaxed;
-  mode.store(p.mode(), r);
+  mode.store(mode_now, r);
   fault.store(fault_now, r);
   run_time.store(t, r);
   coupling.store(coupling_now, r);
@@ -94,7 +95,7 @@ void LiveStatus::publish(const PeerProtocol& p, std::uint8_t fault_now, double t
   tracking_error.store(error, r);
   ticks.store(static_cast<std::uint64_t>(ticks_run), r);
   rejected.store(p.rejected(), r);
-  safe_holds.store(p.safe_hold_entries(), r);
+  safe_holds.store(p.safe_hold_entries() + device_holds, r);
   lost.store(p.lost(), r);
 }
 
@@ -107,6 +108,8 @@ EndpointLoop::EndpointLoop(EndpointParts& parts, const config::Scenario& s,
       h_(s.control_period),
       h_ns_(static_cast<std::int64_t>(std::llround(s.control_period * 1e9))),
       spin_ns_(std::int64_t{o.spin_us} * 1000),
+      phase_ns_(parts.external ? std::llround(s.device.phase * s.control_period * 1e9) : 0),
+      state_timeout_ns_(std::llround(s.device.state_timeout * 1e9)),
       last_k_(std::lround(o.duration / s.control_period)),
       watchdog_timeout_(s.runtime.watchdog_timeout),
       know_rate_(o.start_at_ns > 0),
@@ -121,6 +124,11 @@ EndpointLoop::EndpointLoop(EndpointParts& parts, const config::Scenario& s,
   tx_.session = new_session_id();
   tx_.n_joints = n;
   tx_.n_force = 1;
+  // Until the device's first state: the plant's configured start (sim::Endpoint's q0).
+  q_meas_ = parts.plant->q();
+  qd_meas_ = parts.plant->qd();
+  cmd_.n_effort = n;
+  js_out_.n_position = js_out_.n_velocity = js_out_.n_effort = n;
 }
 
 void EndpointLoop::run() noexcept {
@@ -145,11 +153,13 @@ bool EndpointLoop::tick(std::int64_t woke_ns) noexcept {
   const double late_us = static_cast<double>(woke_ns - due) * 1e-3;
   p_.wake_late.add(late_us);
   const double t = static_cast<double>(k_) * h_;
-  measure_plant(k_, t);
+  measure_plant(k_, t, origin_.real_t0 + (woke_ns - origin_.mono_t0));
   receive(t);
   const double coupling = update_modes(t);
   control(t, coupling);
   publish(k_, late_us);
+  if (p_.external) send_command();
+  if (p_.joint_states_every > 0 && k_ % p_.joint_states_every == 0) publish_joint_states(k_);
   ticks_run_ = k_ - origin_.first_tick + 1;
   log_and_status(t, coupling, late_us);
 
@@ -170,8 +180,41 @@ bool EndpointLoop::tick(std::int64_t woke_ns) noexcept {
   return true;
 }
 
-// 2. The local state at t_k (and the follower's force sensor): the one read of the plant.
-void EndpointLoop::measure_plant(long k, double t) noexcept { p_.plant->measure(k, t, own_); }
+// 2. The local state at t_k (and the follower's force sensor): the one read of the plant,
+// or of the external device. now_real: this tick's CLOCK_REALTIME (the stamps' clock).
+void EndpointLoop::measure_plant(long k, double t, std::int64_t now_real) noexcept {
+  if (p_.external)
+    measure_device(k, t, now_real);
+  else
+    p_.plant->measure(k, t, own_);
+}
+
+// 2, external: every waiting state through the check, oldest first; the newest accepted one
+// (the follower: with the newest wrench's component along n̂, F̂_e) becomes the tick state.
+// Without a new one the last is held; it is fresh while its stamp is within state_timeout.
+void EndpointLoop::measure_device(long k, double t, std::int64_t now_real) noexcept {
+  new_state_ = false;
+  while (p_.device->take_state(js_rx_)) {
+    if (p_.device_check.accept(js_rx_, now_real)) {
+      js_best_ = js_rx_;
+      new_state_ = true;
+    }
+  }
+  bool new_wrench = false;
+  while (p_.device->take_wrench(wrench_rx_)) new_wrench = true;
+  if (new_wrench) {
+    const Eigen::Map<const Eigen::Vector3d> f(wrench_rx_.force.data());
+    force_meas_ = f.dot(p_.force_direction);
+  }
+  if (new_state_) {
+    const int n = static_cast<int>(q_meas_.size());
+    q_meas_ = Eigen::Map<const Eigen::VectorXd>(js_best_.position.data(), n);
+    qd_meas_ = Eigen::Map<const Eigen::VectorXd>(js_best_.velocity.data(), n);
+  }
+  fresh_ = p_.device_check.accepted() > 0 &&
+           now_real - p_.device_check.last_stamp() <= state_timeout_ns_;
+  p_.plant->set_measured(k, t, q_meas_, qd_meas_, force_meas_, own_);
+}
 
 // 3. Every waiting sample goes through the protocol, oldest first; the newest accepted one
 // is held (zero-order hold of the last accepted one otherwise).
@@ -190,17 +233,26 @@ void EndpointLoop::receive(double t) noexcept {
 }
 
 // 4. Modes: watchdog, duplicate peer, restart → safe-hold; flowing again → ramped re-arm.
+// The external device's state that is not valid puts the endpoint into safe-hold beside the
+// protocol (DeviceGuard): the mode this side announces is safe-hold while either holds, the
+// coupling the lower of the two.
 double EndpointLoop::update_modes(double t) noexcept {
   PeerProtocol& protocol = p_.protocol;
   const PeerProtocol::Step step = protocol.update(t);
-  if (step.entered_safe_hold) {
+  DeviceGuard& device = p_.device_guard;
+  if (p_.external) device.update(fresh_, t);
+  const bool held = protocol.mode() == transport::kWireSafeHold || device.holding();
+  mode_ = held ? std::uint8_t{transport::kWireSafeHold} : protocol.mode();
+  if (held && !held_) {
     q_hold_ = p_.plant->q();
     hold_since_ = t;
   }
+  held_ = held;
   fault_ = endpoint_fault(protocol, t, protocol.peer_heard() ? last_heard_ : hold_since_,
                           expired_at_, watchdog_timeout_);
+  if (device.holding() && device.lost() && fault_ != kFaultDuplicatePeer) fault_ = kFaultDeviceLost;
   if (step.entered_safe_hold || step.session_changed) p_.remote.estimator.reset();
-  return protocol.coupling();
+  return std::min(protocol.coupling(), device.coupling());
 }
 
 // 4. Held torques: the controller on the held remote state, blended with the safe-hold law
@@ -217,7 +269,7 @@ void EndpointLoop::control(double t, double coupling) noexcept {
 void EndpointLoop::publish(long k, double late_us) noexcept {
   const RemoteView& remote = p_.remote;
   tx_.seq = k;
-  tx_.mode = p_.protocol.mode();
+  tx_.mode = mode_;
   for (int i = 0; i < tx_.n_joints; ++i) {
     const auto j = static_cast<std::size_t>(i);
     tx_.q[j] = own_.q[i];
@@ -243,6 +295,36 @@ void EndpointLoop::publish(long k, double late_us) noexcept {
   }
 }
 
+// 5, external: the torque to apply from the device's next tick, for the state of this one
+// (header.stamp echoes the state's). Only for a state taken at this tick: without one the
+// device holds the last command, and without valid state it holds on its own timeout.
+void EndpointLoop::send_command() noexcept {
+  if (!new_state_ || !fresh_) return;
+  cmd_.stamp_ns = js_best_.stamp_ns;
+  const sim::Vector& tau = p_.plant->tau();
+  for (int i = 0; i < cmd_.n_effort; ++i) cmd_.effort[static_cast<std::size_t>(i)] = tau[i];
+  if (p_.device->send_command(cmd_))
+    ++commands_sent_;
+  else
+    ++command_failures_;
+}
+
+// 5. This side's state for ROS 2 tools (sensor_msgs/JointState): q, q̇ and the torque at t_k.
+void EndpointLoop::publish_joint_states(long k) noexcept {
+  const sim::Endpoint& ep = *p_.plant;
+  js_out_.stamp_ns = origin_.real_t0 + k * h_ns_ + phase_ns_;
+  for (int i = 0; i < js_out_.n_position; ++i) {
+    const auto j = static_cast<std::size_t>(i);
+    js_out_.position[j] = own_.q[i];
+    js_out_.velocity[j] = own_.qd[i];
+    js_out_.effort[j] = ep.tau()[i];
+  }
+  if (p_.joint_states->publish(js_out_))
+    ++joint_states_sent_;
+  else
+    ++joint_states_failures_;
+}
+
 // 6. The log row (to the writer thread's queue) and the live status (to the reporter).
 void EndpointLoop::log_and_status(double t, double coupling, double late_us) noexcept {
   const sim::Endpoint& ep = *p_.plant;
@@ -250,14 +332,17 @@ void EndpointLoop::log_and_status(double t, double coupling, double late_us) noe
   if (p_.energy)
     p_.energy->observe(p_.plant->robot(), ep.q(), ep.qd(), ep.true_force(), remote.sample.q,
                        remote.sample.qd);
-  write_log_row(*p_.log, t, ep, remote, p_.energy.get(), p_.protocol.mode(), coupling, late_us);
+  write_log_row(*p_.log, t, ep, remote, p_.energy.get(), mode_, coupling, late_us);
   if (p_.energy) p_.energy->advance(h_);
-  live_.publish(p_.protocol, fault_, t, coupling, remote.measured_delay,
-                (ep.q() - remote.sample.q).norm(), ticks_run_);
+  live_.publish(p_.protocol, mode_, fault_, t, coupling, remote.measured_delay,
+                (ep.q() - remote.sample.q).norm(), ticks_run_, p_.device_guard.entries());
 }
 
-// 7. The plant over [t_k, t_k + h]: the one step of the plant.
-void EndpointLoop::integrate_plant(double t) noexcept { p_.plant->integrate(t); }
+// 7. The plant over [t_k, t_k + h]: the one step of the plant (an external device steps its
+// own).
+void EndpointLoop::integrate_plant(double t) noexcept {
+  if (!p_.external) p_.plant->integrate(t);
+}
 
 void EndpointLoop::send_stopped() noexcept {
   tx_.mode = transport::kWireStopped;

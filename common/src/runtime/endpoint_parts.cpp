@@ -1,5 +1,6 @@
 #include "teleop/runtime/endpoint_parts.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -49,6 +50,24 @@ std::unique_ptr<sim::EnergyMonitor> energy_monitor(const config::Scenario& s,
   if (follower.role() != Role::kFollower) return nullptr;
   return std::make_unique<sim::EnergyMonitor>(config::make_robot(s.leader.robot),
                                               *follower.environment());
+}
+
+std::unique_ptr<transport::DeviceClientLink> device_link(const config::Scenario& s, Role role,
+                                                         const std::shared_ptr<transport::Bus>& bus,
+                                                         const transport::DeviceEndpoint& where) {
+  if (!s.device.external(role)) return nullptr;
+  return transport::make_device_client_link(bus, where);
+}
+
+// The line of action the follower's sensor measures along; the leader's is unused.
+model::Vector3 measured_direction(const sim::Endpoint& plant) {
+  const env::Environment* e = plant.environment();
+  return e != nullptr ? e->direction() : model::Vector3::UnitX();
+}
+
+// Ticks between two joint_states samples at `rate` Hz (0: off).
+long ticks_between(double rate, double h) {
+  return rate > 0.0 ? std::max(1L, std::lround(1.0 / (rate * h))) : 0;
 }
 
 }  // namespace
@@ -118,6 +137,28 @@ EndpointParts::EndpointParts(const config::Scenario& s, const EndpointRunOptions
       remote(initial_remote_view(s, o.role)),
       link(transport::make_state_link(bus, out_topic, in_topic, o.pair)),
       status_out(bus->status_writer()),
-      log(std::make_unique<CsvLogWriter>(csv_path, side_columns(o.role, s.dof()))) {}
+      external(s.device.external(o.role)),
+      boundary(device_boundary(s, o.role, o.pair)),
+      state_topic(transport::ros_to_dds_topic(transport::device_topic(
+          boundary.ros_namespace, o.pair, boundary.side, transport::kMeasuredJs))),
+      device(device_link(s, o.role, bus, boundary)),
+      device_check(device_state_limits(s)),
+      device_guard(s.device.state_timeout, s.runtime.rearm_time, s.runtime.rearm_ramp),
+      force_direction(measured_direction(*plant)),
+      joint_states_topic(transport::ros_to_dds_topic(transport::device_topic(
+          boundary.ros_namespace, o.pair, boundary.side, transport::kJointStates))),
+      joint_states_every(ticks_between(s.device.joint_states_rate, s.control_period)),
+      joint_states_off(""),
+      log(std::make_unique<CsvLogWriter>(csv_path, side_columns(o.role, s.dof()))) {
+  if (joint_states_every == 0) {
+    joint_states_off = "device.joint_states_rate is 0";
+  } else if (transport::DeviceBus* d = bus->device(); d == nullptr) {
+    joint_states_every = 0;
+    joint_states_off = "the transport has no device boundary topics";
+  } else {
+    joint_states =
+        d->joints_writer(joint_states_topic, boundary.joint_names, transport::DeviceQos::kDefault);
+  }
+}
 
 }  // namespace teleop::runtime

@@ -15,11 +15,14 @@
 #include "teleop/control/controller.hpp"
 #include "teleop/delay/delay_profile.hpp"
 #include "teleop/runtime/csv_log_writer.hpp"
+#include "teleop/runtime/device_check.hpp"
+#include "teleop/runtime/endpoint_device.hpp"
 #include "teleop/runtime/endpoint_runner.hpp"
 #include "teleop/runtime/latency_histogram.hpp"
 #include "teleop/runtime/peer_protocol.hpp"
 #include "teleop/sim/endpoint.hpp"
 #include "teleop/sim/energy_monitor.hpp"
+#include "teleop/transport/device_link.hpp"
 #include "teleop/transport/transport.hpp"
 
 namespace teleop::runtime {
@@ -50,8 +53,10 @@ std::vector<std::string> side_columns(control::Role role, int n);
 /// The parts of one endpoint, built from the scenario `s` and the options `o` on `bus`.
 struct EndpointParts {
   /// Builds every part in this order: the plant (the factories throw for a scenario they
-  /// refuse), the link and the status writer (transport::DdsError), the CSV log writer
-  /// (std::runtime_error if DIR/<role>.csv cannot be opened).
+  /// refuse), the link, the status writer, the device link when the scenario's device of
+  /// this side is external (s.device.external(role)) and the joint_states writer
+  /// (transport::DdsError), the CSV log writer (std::runtime_error if DIR/<role>.csv cannot
+  /// be opened).
   EndpointParts(const config::Scenario& s, const EndpointRunOptions& o,
                 const std::shared_ptr<transport::Bus>& bus);
 
@@ -75,6 +80,22 @@ struct EndpointParts {
   // The link to the channel and the status topic.
   std::unique_ptr<transport::StateLink> link;
   std::unique_ptr<transport::StatusWriter> status_out;
+
+  // The device boundary (docs/devices.md): with the device external, the plant is the
+  // device's measured state (sim::Endpoint::set_measured) and its torque the command sent.
+  bool external;
+  transport::DeviceEndpoint boundary;  // the topics' namespace, pair, side, joint names
+  std::string state_topic;             // the DDS topic of measured_js, for the messages
+  std::unique_ptr<transport::DeviceClientLink> device;  // external only, else null
+  DeviceSampleCheck device_check;  // every measured state the tick takes passes it
+  DeviceGuard device_guard;        // fresh valid state, or safe-hold as for a lost peer
+  model::Vector3 force_direction;  // follower: n̂, the measured wrench's part that is F̂_e
+  // <ns>/pair<N>/<side>/joint_states every joint_states_every ticks (0: not published:
+  // device.joint_states_rate 0, or a bus without the boundary's topics, joint_states_off).
+  std::unique_ptr<transport::JointsWriter> joint_states;
+  std::string joint_states_topic;
+  long joint_states_every;
+  const char* joint_states_off;  // why none ("" when published)
 
   // The logs: the CSV writer thread and the loop's histograms for <role>.json.
   std::unique_ptr<CsvLogWriter> log;

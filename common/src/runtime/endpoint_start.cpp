@@ -10,15 +10,46 @@
 namespace teleop::runtime {
 namespace {
 
-// Whether the link matched within o.match_timeout; false also when stop was set.
-bool wait_matched(transport::StateLink& link, const EndpointRunOptions& o,
+// Whether the link (a StateLink, a DeviceClientLink) matched before match_end; false also
+// when stop was set.
+template <class Link>
+bool wait_matched(Link& link, std::chrono::steady_clock::time_point match_end,
                   const std::atomic<bool>& stop) {
-  const auto match_end = std::chrono::steady_clock::now() +
-                         std::chrono::milliseconds(std::llround(o.match_timeout * 1e3));
   bool matched = false;
   while (!matched && !stop.load() && std::chrono::steady_clock::now() < match_end)
     matched = link.wait_matched(std::chrono::milliseconds(100));
   return matched;
+}
+
+// The channel's endpoints and, with the device external, the device's, within
+// o.match_timeout of now; says on stderr which did not match.
+bool wait_for_peers(EndpointParts& parts, const EndpointRunOptions& o,
+                    const std::atomic<bool>& stop) {
+  const std::string& program = parts.program;
+  const auto match_end = std::chrono::steady_clock::now() +
+                         std::chrono::milliseconds(std::llround(o.match_timeout * 1e3));
+  if (!o.quiet) std::cerr << program << ": waiting for the channel's DDS endpoints\n";
+  if (!wait_matched(*parts.link, match_end, stop)) {
+    if (stop.load()) return false;
+    std::cerr << program << ": no DDS peer within " << o.match_timeout << " s: " << parts.out_topic
+              << " has no reader or " << parts.in_topic
+              << " no writer (is teleop-channel running on the same domain with the same "
+                 "DDS configuration? Cyclone and Fast DDS programs need the matching "
+                 "CYCLONEDDS_URI and TELEOP_FASTDDS_PROFILES)\n";
+    return false;
+  }
+  if (!parts.device) return true;
+  if (!o.quiet) std::cerr << program << ": waiting for the device on " << parts.state_topic << "\n";
+  if (!wait_matched(*parts.device, match_end, stop)) {
+    if (stop.load()) return false;
+    std::cerr << program << ": no device within " << o.match_timeout << " s: " << parts.state_topic
+              << " has no writer or the commands no reader (is "
+              << "teleop-device, or the driver, running for the " << parts.role_name << " of pair "
+              << o.pair << " on the same domain, namespace " << parts.boundary.ros_namespace
+              << "?)\n";
+    return false;
+  }
+  return true;
 }
 
 // Run time 0 on both clocks: --start-at's, or (own origin) the next whole millisecond; the
@@ -41,18 +72,12 @@ StartResult wait_for_start(EndpointParts& parts, const EndpointRunOptions& o, do
                            const std::atomic<bool>& stop) {
   const std::string& program = parts.program;
   StartResult r;
-  if (!o.quiet) std::cerr << program << ": waiting for the channel's DDS endpoints\n";
-  const bool matched = wait_matched(*parts.link, o, stop);
+  const bool matched = wait_for_peers(parts, o, stop);
   if (stop.load()) {
     r.exit_code = kExitOk;
     return r;
   }
   if (!matched) {
-    std::cerr << program << ": no DDS peer within " << o.match_timeout << " s: " << parts.out_topic
-              << " has no reader or " << parts.in_topic
-              << " no writer (is teleop-channel running on the same domain with the same "
-                 "DDS configuration? Cyclone and Fast DDS programs need the matching "
-                 "CYCLONEDDS_URI and TELEOP_FASTDDS_PROFILES)\n";
     r.exit_code = kExitDds;
     return r;
   }

@@ -1,7 +1,7 @@
 #pragma once
 
 // The endpoint's start-up (docs/runtime.md, "Start-up and time origin"): wait until the link
-// matched the channel's endpoints, then fix run time 0.
+// matched the channel's endpoints (and the device's, external), then fix run time 0.
 
 #include <atomic>
 
@@ -18,9 +18,11 @@ struct StartResult {
 };
 
 /// Waits up to o.match_timeout (in slices of 100 ms, so that `stop` is honoured at once)
-/// until parts.link matched, then fixes run time 0: --start-at's, or the next whole
-/// millisecond; a link that matched after --start-at starts at the next tick, and one that
-/// matched after the run's end (duration s of period h) runs none. Says so on stderr.
+/// until parts.link matched and, with the device external, parts.device (a device that
+/// never appears: the no-peer exit code, the message naming its topic), then fixes run time 0:
+/// --start-at's, or the next whole millisecond; a link that matched after --start-at starts at the
+/// next tick, and one that matched after the run's end (duration s of period h) runs none. Says so
+/// on stderr.
 StartResult wait_for_start(EndpointParts& parts, const EndpointRunOptions& o, double h,
                            const std::atomic<bool>& stop);
 

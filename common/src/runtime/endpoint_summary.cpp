@@ -65,6 +65,41 @@ nlohmann::json receive_side_json(const PeerProtocol& protocol, const transport::
           {"mode_at_end", transport::wire_mode_name(protocol.mode())}};
 }
 
+// The device boundary (docs/devices.md): where the device was, what its states were, the
+// commands sent; and this side's joint_states topic, or why it was not published.
+nlohmann::json device_json(const EndpointParts& parts, const EndpointLoop& loop) {
+  nlohmann::json j{{"mode", parts.external ? "external" : "internal"}};
+  if (parts.external) {
+    const DeviceSampleCheck& check = parts.device_check;
+    nlohmann::json rej{{"total", check.rejected_total()}};
+    for (int r = 0; r < static_cast<int>(DeviceReject::kCount); ++r)
+      rej[device_reject_name(static_cast<DeviceReject>(r))] =
+          check.rejected(static_cast<DeviceReject>(r));
+    rej["mailbox_overflow"] = parts.device->overflowed();
+    rej["malformed"] = parts.device->malformed();
+    const DeviceGuard& guard = parts.device_guard;
+    j.update({{"state_topic", parts.state_topic},
+              {"states_accepted", check.accepted()},
+              {"rejected", rej},
+              {"lost_entries", guard.entries()},
+              {"ticks_without_state", guard.missing_ticks()},
+              {"last_valid_at_s", guard.last_fresh()},
+              {"state_at_end", device_guard_mode_name(guard.mode())},
+              {"commands_sent", loop.commands_sent()},
+              {"command_failures", loop.command_failures()}});
+  }
+  nlohmann::json js{{"topic", parts.joint_states_topic}};
+  if (parts.joint_states_every > 0) {
+    js.update({{"every_ticks", parts.joint_states_every},
+               {"published", loop.joint_states_sent()},
+               {"failures", loop.joint_states_failures()}});
+  } else {
+    js["off"] = parts.joint_states_off;
+  }
+  j["joint_states"] = js;
+  return j;
+}
+
 // A duplicate peer outlives its episode: it is the run's fault even if it ended.
 const char* run_fault(const EndpointParts& parts, const EndpointLoop& loop) {
   return parts.protocol.duplicate_episodes() > 0 ? "duplicate_peer" : fault_name(loop.fault());
@@ -97,6 +132,11 @@ nlohmann::json summary_json(const EndpointParts& parts, const EndpointLoop& loop
   j["late_unpublished"] = loop.late_unpublished();  // ticks too late to be worth sending
   j["report_failures"] = end.report_failures;       // status reports it refused
   j.update(receive_side_json(parts.protocol, *parts.link));
+  // A device without valid state holds the endpoint as a lost peer does: counted with them.
+  j["safe_hold"]["device_lost"] = parts.device_guard.entries();
+  j["safe_hold_entries"] = parts.protocol.safe_hold_entries() + parts.device_guard.entries();
+  j["mode_at_end"] = transport::wire_mode_name(loop.mode());
+  j["device"] = device_json(parts, loop);
   // The ticks this side's actuator limits acted (docs/models.md §7).
   j["saturation"] = io::saturation_json(parts.plant->saturation(), parts.role == Role::kLeader);
   j["fault"] = run_fault(parts, loop);
@@ -116,6 +156,8 @@ bool report_faults(const EndpointParts& parts, const EndpointLoop& loop, const c
   const bool no_peer = loop.fault() == kFaultNoPeer;
   const bool expired = loop.fault() == kFaultCredentialsExpired;
   const bool duplicate = parts.protocol.duplicate_episodes() > 0;
+  // The device's state lost at the end (a run stopped by a signal may lose it first).
+  const bool device_lost = loop.fault() == kFaultDeviceLost && !loop.interrupted();
   if (loop.diverged())
     std::cerr << program << ": the plant diverged at t = " << loop.run_time() << " s\n";
   if (const auto n = parts.protocol.count(RejectReason::kWireVersion); n > 0)
@@ -136,20 +178,27 @@ bool report_faults(const EndpointParts& parts, const EndpointLoop& loop, const c
     std::cerr << program << ": a second " << remote << " is publishing for pair " << o.pair << " ("
               << parts.protocol.duplicate_episodes()
               << " episode(s); held in safe-hold while both were alive)\n";
-  return !loop.diverged() && !no_peer && !expired && !duplicate;
+  if (device_lost)
+    std::cerr << program << ": the device's state on " << parts.state_topic
+              << " was not valid at the end (last valid at t = " << parts.device_guard.last_fresh()
+              << " s; held since t = " << parts.device_guard.held_since() << " s; rejected "
+              << parts.device_check.rejected_total() << ", see \"device\" in " << parts.json_path
+              << ")\n";
+  return !loop.diverged() && !no_peer && !expired && !duplicate && !device_lost;
 }
 
 void print_done(const EndpointParts& parts, const EndpointLoop& loop) {
   const PeerProtocol& protocol = parts.protocol;
-  std::fprintf(stderr,
-               "%s: %s after %ld ticks; jitter p99 %.1f us, overruns %llu, rejected %llu, "
-               "lost %llu, safe-holds %llu; wrote %s and %s\n",
-               parts.program.c_str(), loop.interrupted() ? "stopped" : "done", loop.ticks_run(),
-               parts.wake_late.percentile(0.99), static_cast<unsigned long long>(loop.overruns()),
-               static_cast<unsigned long long>(protocol.rejected()),
-               static_cast<unsigned long long>(protocol.lost()),
-               static_cast<unsigned long long>(protocol.safe_hold_entries()),
-               parts.csv_path.c_str(), parts.json_path.c_str());
+  std::fprintf(
+      stderr,
+      "%s: %s after %ld ticks; jitter p99 %.1f us, overruns %llu, rejected %llu, "
+      "lost %llu, safe-holds %llu; wrote %s and %s\n",
+      parts.program.c_str(), loop.interrupted() ? "stopped" : "done", loop.ticks_run(),
+      parts.wake_late.percentile(0.99), static_cast<unsigned long long>(loop.overruns()),
+      static_cast<unsigned long long>(protocol.rejected()),
+      static_cast<unsigned long long>(protocol.lost()),
+      static_cast<unsigned long long>(protocol.safe_hold_entries() + parts.device_guard.entries()),
+      parts.csv_path.c_str(), parts.json_path.c_str());
 }
 
 }  // namespace

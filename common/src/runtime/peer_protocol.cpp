@@ -90,6 +90,8 @@ const char* fault_name(std::uint8_t f) noexcept {
       return "no_peer";
     case kFaultCredentialsExpired:
       return "credentials_expired";
+    case kFaultDeviceLost:
+      return "device_lost";
     default:
       return "none";
   }

@@ -76,8 +76,10 @@ enum WireFault : std::uint8_t {
   kFaultDuplicatePeer = 1,
   kFaultNoPeer = 2,
   kFaultCredentialsExpired = 3,  // set by the endpoint (the protocol knows no credentials)
+  kFaultDeviceLost = 4,          // set by the endpoint: its external device's state is not valid
 };
-/// "none", "duplicate_peer", "no_peer", "credentials_expired" (a value of no fault: "none"):
+/// "none", "duplicate_peer", "no_peer", "credentials_expired", "device_lost" (a value of no
+/// fault: "none"):
 /// the names of the faults in status lines and <role>.json "fault".
 const char* fault_name(std::uint8_t f) noexcept;
 
