@@ -5,20 +5,27 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+#include <atomic>
 #include <cmath>
+#include <limits>
 #include <memory>
+#include <ostream>
 #include <string>
 #include <vector>
 
+#include "fake_device.hpp"
 #include "memory_bus.hpp"
 #include "teleop/config/scenario.hpp"
 #include "teleop/runtime/endpoint_loop.hpp"
+#include "teleop/runtime/endpoint_runner.hpp"
 #include "test_support.hpp"
 #include "ticked_endpoint.hpp"
 
 namespace {
 
 using namespace teleop;
+using teleop::testing::FakeDevice;
 using teleop::testing::MemoryBus;
 using teleop::testing::SharedOrigin;
 using teleop::testing::TickedEndpoint;
@@ -172,6 +179,275 @@ TEST_F(EndpointLoopTest, TheRunEndsAtTheLastTickOrWhenStopped) {
   EXPECT_FALSE(follower->tick());
   EXPECT_TRUE(follower->loop.interrupted());
   EXPECT_EQ(follower->loop.ticks_run(), 2);
+}
+
+// ---- The device outside the process (docs/devices.md) ----
+
+// A leader as today and a follower whose device is external: the fake device answers its
+// states on measured_js and reads its commands on servo_jf.
+class ExternalDeviceTest : public EndpointLoopTest {
+ protected:
+  void SetUp() override {
+    EndpointLoopTest::SetUp();
+    s.device.follower_external = true;
+  }
+  void start() {
+    leader = make(control::Role::kLeader);
+    follower = make(control::Role::kFollower);
+    device = std::make_unique<FakeDevice>(*bus, follower->parts.boundary, s.follower.q0,
+                                          s.control_period, origin.origin.real_t0);
+  }
+  // Tick k of the pair: the device publishes its state of tick k (unless told otherwise),
+  // then the leader and the follower tick.
+  void tick(long k, bool device_publishes = true) {
+    if (device_publishes) device->publish(k);
+    ASSERT_TRUE(leader->tick());
+    ASSERT_TRUE(follower->tick());
+  }
+  std::unique_ptr<TickedEndpoint> leader, follower;
+  std::unique_ptr<FakeDevice> device;
+};
+
+// Each tick takes the device's state of that tick as the plant's state, publishes it as its
+// own sample, and sends one command: the controller's torque on that state, stamped with the
+// state's stamp, effort only, dof entries. The tick runs device.phase·h after the device's.
+TEST_F(ExternalDeviceTest, EachTickSendsTheControllersTorqueForTheStateOfThatTick) {
+  Tap tap(*bus, transport::kFollowerStateTopic);
+  start();
+  const sim::Endpoint& plant = *follower->parts.plant;
+  const Eigen::Vector3d n = follower->parts.force_direction;
+  for (long k = 0; k < 60; ++k) {
+    ASSERT_EQ(follower->loop.deadline() - origin.origin.mono_t0 -
+                  k * std::llround(s.control_period * 1e9),
+              std::llround(s.device.phase * s.control_period * 1e9));
+    device->publish_wrench(k, (1.0 + 0.1 * k) * n + Eigen::Vector3d(0.0, 3.0, 0.0).cross(n));
+    tick(k);
+    const transport::DeviceJoints sent = device->state(k);
+    ASSERT_EQ(device->commands.size(), static_cast<std::size_t>(k + 1));
+    const transport::DeviceJoints& c = device->commands.back();
+    EXPECT_EQ(c.stamp_ns, sent.stamp_ns) << "tick " << k;
+    EXPECT_EQ(c.n_effort, s.dof());
+    EXPECT_EQ(c.n_position, 0);
+    EXPECT_EQ(c.n_velocity, 0);
+    for (int i = 0; i < s.dof(); ++i) {
+      const auto j = static_cast<std::size_t>(i);
+      EXPECT_EQ(plant.q()[i], sent.position[j]) << "tick " << k;
+      EXPECT_EQ(plant.qd()[i], sent.velocity[j]) << "tick " << k;
+      EXPECT_EQ(c.effort[j], plant.tau()[i]) << "tick " << k;
+      EXPECT_EQ(tap.seen.back().q[j], sent.position[j]) << "tick " << k;
+    }
+    // The wrench's component along the environment's line of action is F̂_e.
+    EXPECT_NEAR(plant.measured_force(), 1.0 + 0.1 * static_cast<double>(k), 1e-12);
+  }
+  EXPECT_EQ(follower->loop.commands_sent(), 60u);
+  EXPECT_EQ(follower->loop.mode(), transport::kWireEngaged);
+  EXPECT_EQ(follower->parts.device_check.accepted(), 60u);
+  EXPECT_EQ(follower->parts.device_guard.entries(), 0u);
+  // The torques follow the state: not one value sent sixty times.
+  EXPECT_GT(std::fabs(device->commands.back().effort[0] - device->commands.front().effort[0]),
+            1e-6);
+}
+
+// What corrupts the device's state of tick k from some tick on, and the reason it must be
+// rejected for.
+struct BadState {
+  const char* name;
+  runtime::DeviceReject reason;
+};
+void PrintTo(const BadState& b, std::ostream* os) { *os << b.name; }
+
+class ExternalBadStateTest : public ExternalDeviceTest,
+                             public ::testing::WithParamInterface<BadState> {
+ protected:
+  // The device's tick k with the fault of this case.
+  void publish_bad(long k) {
+    transport::DeviceJoints js = device->state(k);
+    switch (GetParam().reason) {
+      case runtime::DeviceReject::kStale:
+        js.stamp_ns -= std::llround(2 * s.device.state_timeout * 1e9);
+        break;
+      case runtime::DeviceReject::kSize:
+        js.n_position = s.dof() - 1;
+        break;
+      case runtime::DeviceReject::kNonFinite:
+        js.velocity[0] = std::numeric_limits<double>::quiet_NaN();
+        break;
+      case runtime::DeviceReject::kRange:
+        js.position[1] = 2.0 * s.runtime.joint_limit;
+        break;
+      case runtime::DeviceReject::kSecondSender:
+        second->publish(js);
+        return;
+      case runtime::DeviceReject::kNames:
+        misnamed->publish(js);
+        return;
+      default:
+        FAIL();
+    }
+    device->publish(js);
+  }
+  void make_other_senders() {
+    second = std::make_unique<FakeDevice>(*bus, follower->parts.boundary, s.follower.q0,
+                                          s.control_period, origin.origin.real_t0);
+    const std::vector<std::string> names(static_cast<std::size_t>(s.dof()), "elbow");
+    misnamed = std::make_unique<FakeDevice>(*bus, follower->parts.boundary, s.follower.q0,
+                                            s.control_period, origin.origin.real_t0, &names);
+  }
+  std::unique_ptr<FakeDevice> second, misnamed;
+};
+
+// Bad states are rejected and counted by reason, never used: no command while there is no
+// valid state, safe-hold (announced on the wire) once none is fresh for state_timeout; when
+// valid states return, commands at once (the hold's torque) and the re-arm after rearm_time,
+// the coupling ramping back over rearm_ramp.
+TEST_P(ExternalBadStateTest, BadStatesHoldTheEndpointUntilValidOnesReturn) {
+  Tap tap(*bus, transport::kFollowerStateTopic);
+  start();
+  make_other_senders();
+  const double h = s.control_period;
+  const long good_until = 100, bad_ticks = 15;  // 15 ms: within the second sender's takeover
+  for (long k = 0; k < good_until; ++k) tick(k);
+  ASSERT_EQ(follower->loop.mode(), transport::kWireEngaged);
+  const std::size_t commands_before = device->commands.size();
+  long held_at = -1;
+  for (long k = good_until; k < good_until + bad_ticks; ++k) {
+    publish_bad(k);
+    tick(k, false);
+    if (held_at < 0 && follower->loop.mode() == transport::kWireSafeHold) held_at = k;
+  }
+  const runtime::DeviceSampleCheck& check = follower->parts.device_check;
+  EXPECT_EQ(check.rejected(GetParam().reason), static_cast<std::uint64_t>(bad_ticks));
+  EXPECT_EQ(check.rejected_total(), static_cast<std::uint64_t>(bad_ticks));
+  EXPECT_EQ(device->commands.size(), commands_before) << "a command without valid state";
+  ASSERT_GE(held_at, 0) << "never held";
+  // Held once no state is fresh: the last valid one (tick good_until - 1) is state_timeout old.
+  const double unheld_for = static_cast<double>(held_at - (good_until - 1)) * h;
+  EXPECT_GT(unheld_for, s.device.state_timeout - 1e-9);
+  EXPECT_LE(unheld_for, s.device.state_timeout + 2 * h);
+  EXPECT_EQ(tap.seen.back().mode, transport::kWireSafeHold);
+  EXPECT_EQ(follower->loop.fault(), runtime::kFaultDeviceLost);
+  EXPECT_EQ(follower->parts.device_guard.entries(), 1u);
+  EXPECT_EQ(follower->loop.live().safe_holds.load(), 1u);
+  EXPECT_EQ(follower->parts.protocol.mode(), transport::kWireEngaged) << "the peer is fine";
+  // Valid states again: a command for each at once, re-armed after rearm_time.
+  const long back = good_until + bad_ticks;
+  long rearmed_at = -1;
+  for (long k = back; k < back + std::lround((s.runtime.rearm_time + 0.1) / h); ++k) {
+    tick(k);
+    ASSERT_EQ(device->commands.back().stamp_ns, device->stamp(k));
+    if (rearmed_at < 0 && follower->loop.mode() == transport::kWireEngaged) rearmed_at = k;
+  }
+  EXPECT_EQ(follower->loop.fault(), runtime::kFaultNone);
+  ASSERT_GE(rearmed_at, 0) << "never re-armed";
+  EXPECT_NEAR(static_cast<double>(rearmed_at - back) * h, s.runtime.rearm_time, 1.5 * h);
+  const double c = follower->parts.device_guard.coupling();
+  EXPECT_GT(c, 0.0);
+  EXPECT_LT(c, 1.0) << "the coupling ramps back in";
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Reasons, ExternalBadStateTest,
+    ::testing::Values(BadState{"stale", runtime::DeviceReject::kStale},
+                      BadState{"size", runtime::DeviceReject::kSize},
+                      BadState{"non_finite", runtime::DeviceReject::kNonFinite},
+                      BadState{"out_of_range", runtime::DeviceReject::kRange},
+                      BadState{"second_sender", runtime::DeviceReject::kSecondSender},
+                      BadState{"names", runtime::DeviceReject::kNames}),
+    [](const ::testing::TestParamInfo<BadState>& i) { return std::string(i.param.name); });
+
+// A device that stays silent from the start: the endpoint sends nothing and holds once the
+// start-up grace (state_timeout) is over.
+TEST_F(ExternalDeviceTest, ASilentDeviceHoldsTheEndpointFromTheStart) {
+  start();
+  long held_at = -1;
+  for (long k = 0; k < 20 && held_at < 0; ++k) {
+    tick(k, false);
+    if (follower->loop.mode() == transport::kWireSafeHold) held_at = k;
+  }
+  EXPECT_TRUE(device->commands.empty());
+  EXPECT_EQ(held_at, std::lround(std::ceil(s.device.state_timeout / s.control_period)));
+  EXPECT_EQ(follower->loop.fault(), runtime::kFaultDeviceLost);
+}
+
+// Each side's state as sensor_msgs/JointState on <side>/joint_states every
+// round(1 / (rate·h)) ticks, internal device or external; none at rate 0, none (and said so)
+// on a bus without the boundary's topics.
+TEST_F(ExternalDeviceTest, JointStatesAtTheConfiguredRate) {
+  s.device.joint_states_rate = 250.0;  // every 4th tick at 1 kHz
+  start();
+  struct Seen {
+    std::vector<transport::DeviceJoints> samples;
+    std::unique_ptr<transport::Subscription> sub;
+  };
+  auto listen = [&](const TickedEndpoint& ep) {
+    auto seen = std::make_unique<Seen>();
+    seen->sub = bus->device()->joints_reader(
+        ep.parts.joint_states_topic, ep.parts.boundary.joint_names, transport::DeviceQos::kDefault,
+        [p = seen.get()](const transport::DeviceJoints& j) { p->samples.push_back(j); });
+    return seen;
+  };
+  auto at_leader = listen(*leader), at_follower = listen(*follower);
+  EXPECT_EQ(leader->parts.joint_states_topic, "rt/teleop/pair0/leader/joint_states");
+  std::vector<Eigen::VectorXd> leader_q;
+  for (long k = 0; k < 40; ++k) {
+    leader_q.push_back(leader->parts.plant->q());  // the leader's state at t_k
+    tick(k);
+  }
+  ASSERT_EQ(at_leader->samples.size(), 10u);
+  ASSERT_EQ(at_follower->samples.size(), 10u);
+  for (std::size_t i = 0; i < 10; ++i) {
+    const long k = static_cast<long>(4 * i);
+    const transport::DeviceJoints& l = at_leader->samples[i];
+    EXPECT_TRUE(l.names_match);
+    EXPECT_EQ(l.n_position, s.dof());
+    EXPECT_EQ(l.position[0], leader_q[static_cast<std::size_t>(k)][0]) << "tick " << k;
+    EXPECT_EQ(at_follower->samples[i].position[1], device->state(k).position[1]) << "tick " << k;
+  }
+  EXPECT_EQ(leader->loop.joint_states_sent(), 10u);
+
+  s.device.joint_states_rate = 0.0;
+  auto off = make(control::Role::kLeader);
+  EXPECT_EQ(off->parts.joint_states_every, 0);
+  EXPECT_EQ(std::string(off->parts.joint_states_off), "device.joint_states_rate is 0");
+  s.device.joint_states_rate = 100.0;
+  auto plain_bus = std::make_shared<MemoryBus>();
+  plain_bus->without_device();
+  s.device.follower_external = false;
+  TickedEndpoint plain(s, control::Role::kLeader, dir.path().string(), plain_bus, origin.origin,
+                       2.0);
+  EXPECT_EQ(plain.parts.joint_states_every, 0);
+  EXPECT_EQ(std::string(plain.parts.joint_states_off),
+            "the transport has no device boundary topics");
+  EXPECT_TRUE(plain.tick());
+}
+
+// A device that never appears: the endpoint waits for it as for the channel, then exits with
+// the no-peer code (3) and a message naming its topic.
+TEST_F(ExternalDeviceTest, ADeviceThatNeverAppearsExitsWithTheNoPeerCode) {
+  leader = make(control::Role::kLeader, 30.0);  // the channel's side: the follower matches it
+  runtime::EndpointRunOptions o =
+      teleop::testing::ticked_options(control::Role::kFollower, dir.path().string(), 0, 1.0);
+  o.match_timeout = 0.3;
+  ::testing::internal::CaptureStderr();
+  const std::atomic<bool> stop{false};
+  const int rc = runtime::run_endpoint(s, o, bus, stop);
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  EXPECT_EQ(rc, 3);
+  EXPECT_NE(err.find("rt/teleop/pair0/follower/measured_js"), std::string::npos) << err;
+}
+
+// --device takes internal or external; anything else is a usage error naming the option.
+TEST(EndpointOptions, ABadDeviceValueIsAUsageErrorNamingTheOption) {
+  std::vector<std::string> args{"teleop-follower", "--config", "config/paper.json", "--domain", "0",
+                                "--out",           "/tmp",     "--device",          "outside"};
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  ::testing::internal::CaptureStderr();
+  const int rc =
+      runtime::endpoint_main(static_cast<int>(argv.size()), argv.data(), control::Role::kFollower);
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  EXPECT_EQ(rc, 2);
+  EXPECT_NE(err.find("--device"), std::string::npos) << err;
 }
 
 }  // namespace

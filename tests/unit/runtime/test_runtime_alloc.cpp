@@ -20,10 +20,11 @@
 #include <vector>
 
 #include "alloc_counter.hpp"
+#include "fake_device.hpp"
 #include "memory_bus.hpp"
 #include "teleop/config/scenario.hpp"
-#include "teleop/runtime/endpoint_loop.hpp"
 #include "teleop/io/run_logs.hpp"
+#include "teleop/runtime/endpoint_loop.hpp"
 #include "teleop/runtime/endpoint_runner.hpp"
 #include "teleop/runtime/program.hpp"
 #include "test_support.hpp"
@@ -176,40 +177,59 @@ void wait_until_writing(const runtime::CsvLogWriter& log) {
   ASSERT_GT(log.rows_written(), 0u) << "the log writer never wrote";
 }
 
-// The same for EndpointLoop::tick() itself, without threads or clocks in the way: a leader
-// and a follower ticked in turn on this thread (each tick at its own deadline) over the
-// in-memory bus. Every allocation of the process is counted from run time 0.15 s to 0.45 s,
-// the CSV writer threads' included; the ticks are the same whatever the machine's load.
+// A leader and a follower ticked in turn on this thread (each tick at its own deadline)
+// over one in-memory bus, run time 0 now, 0.6 s long.
+struct TickedPair {
+  explicit TickedPair(const config::Scenario& s)
+      : leader(s, control::Role::kLeader, dir.path().string(), bus, origin.origin, 0.6),
+        follower(s, control::Role::kFollower, dir.path().string(), bus, origin.origin, 0.6) {}
+
+  /// Ticks k = 0 .. end − 1, before_tick(k) before each pair of ticks and after_tick(k) after
+  /// it, and counts every allocation of the process from tick `begin` on (the CSV writer
+  /// threads' included: as in a real run they are writing by then). False if a loop ended
+  /// before `end`.
+  template <class Before, class After>
+  bool run_counting(long begin, long end, Before&& before_tick, After&& after_tick) {
+    bool ran = true;
+    for (long k = 0; k < end && ran; ++k) {
+      if (k == begin) {
+        wait_until_writing(*leader.parts.log);
+        wait_until_writing(*follower.parts.log);
+        g_allocations = 0;
+        g_counting = true;
+      }
+      before_tick(k);
+      ran = leader.tick() && follower.tick();
+      after_tick(k);
+    }
+    g_counting = false;
+    return ran;
+  }
+
+  teleop::testing::TempDir dir;
+  std::shared_ptr<MemoryBus> bus = std::make_shared<MemoryBus>();
+  const teleop::testing::SharedOrigin origin;
+  teleop::testing::TickedEndpoint leader, follower;
+};
+
+// The same for EndpointLoop::tick() itself, without threads or clocks in the way. Every
+// allocation of the process is counted from run time 0.15 s to 0.45 s; the ticks are the
+// same whatever the machine's load.
 TEST_P(RuntimeAlloc, TickAllocatesNothing) {
   const config::Scenario s = alloc_scenario(GetParam());
-  teleop::testing::TempDir dir;
-  auto bus = std::make_shared<MemoryBus>();
-  const teleop::testing::SharedOrigin origin;
-  teleop::testing::TickedEndpoint leader(s, control::Role::kLeader, dir.path().string(), bus,
-                                         origin.origin, 0.6);
-  teleop::testing::TickedEndpoint follower(s, control::Role::kFollower, dir.path().string(), bus,
-                                           origin.origin, 0.6);
+  TickedPair pair(s);
   const long begin = std::lround(0.15 / s.control_period);
   const long end = std::lround(0.45 / s.control_period);
   long touching = 0;
-  bool ran = true;
-  for (long k = 0; k < end && ran; ++k) {
-    if (k == begin) {
-      // The CSV writer threads' own set-up (their row buffer) is not the ticks': as in a
-      // real run, they are running by now.
-      wait_until_writing(*leader.parts.log);
-      wait_until_writing(*follower.parts.log);
-      g_allocations = 0;
-      g_counting = true;
-    }
-    ran = leader.tick() && follower.tick();
-    if (k >= begin && follower.parts.plant->true_force() > 0.0) ++touching;
-  }
-  g_counting = false;
+  const bool ran = pair.run_counting(
+      begin, end, [](long) {},
+      [&](long k) {
+        if (k >= begin && pair.follower.parts.plant->true_force() > 0.0) ++touching;
+      });
   ASSERT_TRUE(ran) << "a loop ended before run time 0.45 s";
   EXPECT_EQ(g_allocations.load(), 0) << "allocations in the ticks";
   // The ticks really exchanged samples and stayed engaged (else the count proves little).
-  const runtime::PeerProtocol& fp = follower.parts.protocol;
+  const runtime::PeerProtocol& fp = pair.follower.parts.protocol;
   EXPECT_EQ(fp.accepted(), static_cast<std::uint64_t>(end));
   EXPECT_EQ(fp.safe_hold_entries(), 0u);
   EXPECT_EQ(fp.mode(), transport::kWireEngaged);
@@ -218,6 +238,44 @@ TEST_P(RuntimeAlloc, TickAllocatesNothing) {
     EXPECT_GT(touching, 50) << "the tool hardly touched the plate in the counted window";
     EXPECT_LT(touching, end - begin) << "the tool never left the plate: no transition counted";
   }
+}
+
+// The same with both devices external (docs/devices.md): each tick takes the device's
+// states through the check, sends its command and, every 10th tick, its joint_states sample;
+// the fake devices (fake_device.hpp) answer over the in-memory bus without allocating.
+TEST_P(RuntimeAlloc, ExternalDeviceTickAllocatesNothing) {
+  config::Scenario s = alloc_scenario(GetParam());
+  s.device.leader_external = s.device.follower_external = true;
+  TickedPair pair(s);
+  const double h = s.control_period;
+  const std::int64_t t0 = pair.origin.origin.real_t0;
+  teleop::testing::FakeDevice leader_device(*pair.bus, pair.leader.parts.boundary, s.leader.q0, h,
+                                            t0);
+  teleop::testing::FakeDevice follower_device(*pair.bus, pair.follower.parts.boundary,
+                                              s.follower.q0, h, t0);
+  const long begin = std::lround(0.15 / h);
+  const long end = std::lround(0.45 / h);
+  const Eigen::Vector3d push = 2.0 * pair.follower.parts.force_direction;
+  const bool ran = pair.run_counting(
+      begin, end,
+      [&](long k) {
+        leader_device.publish(k);
+        follower_device.publish(k);
+        follower_device.publish_wrench(k, push);
+      },
+      [](long) {});
+  ASSERT_TRUE(ran) << "a loop ended before run time 0.45 s";
+  EXPECT_EQ(g_allocations.load(), 0) << "allocations in the ticks";
+  // The boundary really ran: a command per state, every state accepted, no hold.
+  for (const teleop::testing::TickedEndpoint* ep : {&pair.leader, &pair.follower}) {
+    EXPECT_EQ(ep->loop.commands_sent(), static_cast<std::uint64_t>(end));
+    EXPECT_EQ(ep->parts.device_check.accepted(), static_cast<std::uint64_t>(end));
+    EXPECT_EQ(ep->parts.device_guard.entries(), 0u);
+    EXPECT_GT(ep->loop.joint_states_sent(), 0u);
+  }
+  EXPECT_EQ(leader_device.commands.size(), static_cast<std::size_t>(end));
+  EXPECT_EQ(pair.follower.parts.protocol.mode(), transport::kWireEngaged);
+  EXPECT_NEAR(pair.follower.parts.plant->measured_force(), 2.0, 1e-12);
 }
 
 // The paper's 2-link arm, and the Franka Panda of the cutting experiment through KDL
