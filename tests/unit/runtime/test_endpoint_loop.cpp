@@ -8,10 +8,14 @@
 #include <Eigen/Geometry>
 #include <atomic>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <limits>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <ostream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "fake_device.hpp"
@@ -448,6 +452,64 @@ TEST(EndpointOptions, ABadDeviceValueIsAUsageErrorNamingTheOption) {
   const std::string err = ::testing::internal::GetCapturedStderr();
   EXPECT_EQ(rc, 2);
   EXPECT_NE(err.find("--device"), std::string::npos) << err;
+}
+
+// A whole run (run_endpoint on threads, real time) with the follower's device external and
+// killed half-way: the follower holds, exits 1 naming the topic, and <role>.json says what
+// the device did ("device", "safe_hold": {"device_lost"}, "fault": "device_lost").
+TEST(EndpointRun, ADeviceLostMidRunIsTheRunsFaultInTheSummary) {
+  config::Scenario s = paper();
+  s.device.follower_external = true;
+  teleop::testing::TempDir dir;
+  auto bus = std::make_shared<MemoryBus>();
+  const double h = s.control_period, duration = 0.4;
+  const std::int64_t t0 = runtime::realtime_ns() + 800'000'000;  // ample set-up time
+  FakeDevice device(*bus, runtime::device_boundary(s, control::Role::kFollower, 0), s.follower.q0,
+                    h, t0);
+  const std::atomic<bool> stop{false};
+  auto options = [&](control::Role role) {
+    runtime::EndpointRunOptions o =
+        teleop::testing::ticked_options(role, dir.path().string(), t0, duration);
+    o.match_timeout = 5.0;
+    return o;
+  };
+  int rc_leader = -1, rc_follower = -1;
+  std::thread leader(
+      [&] { rc_leader = runtime::run_endpoint(s, options(control::Role::kLeader), bus, stop); });
+  ::testing::internal::CaptureStderr();
+  std::thread follower([&] {
+    rc_follower = runtime::run_endpoint(s, options(control::Role::kFollower), bus, stop);
+  });
+  // The device's ticks of the first half, each at its own time t0 + k·h.
+  const long last_k = std::lround(0.5 * duration / h);
+  for (long k = 0; k <= last_k; ++k) {
+    runtime::sleep_until_monotonic(runtime::monotonic_from_realtime(device.stamp(k)));
+    device.publish(k);
+  }
+  leader.join();
+  follower.join();
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  EXPECT_EQ(rc_leader, 0);
+  EXPECT_EQ(rc_follower, 1) << err;
+  EXPECT_NE(err.find("rt/teleop/pair0/follower/measured_js"), std::string::npos) << err;
+  const nlohmann::json j = nlohmann::json::parse(std::ifstream(dir.path() / "follower.json"));
+  const nlohmann::json& d = j["device"];
+  EXPECT_EQ(j["fault"], "device_lost") << j.dump(1);
+  EXPECT_EQ(j["mode_at_end"], "safe-hold");
+  EXPECT_GE(j["safe_hold"]["device_lost"].get<long>(), 1);
+  EXPECT_EQ(d["mode"], "external");
+  EXPECT_EQ(d["state_topic"], "rt/teleop/pair0/follower/measured_js");
+  EXPECT_EQ(d["state_at_end"], "hold");
+  EXPECT_GT(d["states_accepted"].get<long>(), 0);
+  // One command per tick that took a state (two states in one late tick: one command).
+  EXPECT_GT(d["commands_sent"].get<long>(), 0);
+  EXPECT_LE(d["commands_sent"].get<long>(), d["states_accepted"].get<long>());
+  EXPECT_LE(d["last_valid_at_s"].get<double>(), 0.5 * duration + 0.01);
+  EXPECT_GE(d["ticks_without_state"].get<long>(), std::lround(0.4 * duration / h));
+  EXPECT_EQ(d["joint_states"]["every_ticks"], 10);
+  EXPECT_GT(d["joint_states"]["published"].get<long>(), 0);
+  // Nothing but late states (a loaded machine) may have been refused.
+  EXPECT_EQ(d["rejected"]["total"].get<long>(), d["rejected"]["stale"].get<long>());
 }
 
 }  // namespace
