@@ -189,16 +189,16 @@ bool report_faults(const EndpointParts& parts, const EndpointLoop& loop, const c
 
 void print_done(const EndpointParts& parts, const EndpointLoop& loop) {
   const PeerProtocol& protocol = parts.protocol;
-  std::fprintf(
-      stderr,
-      "%s: %s after %ld ticks; jitter p99 %.1f us, overruns %llu, rejected %llu, "
-      "lost %llu, safe-holds %llu; wrote %s and %s\n",
-      parts.program.c_str(), loop.interrupted() ? "stopped" : "done", loop.ticks_run(),
-      parts.wake_late.percentile(0.99), static_cast<unsigned long long>(loop.overruns()),
-      static_cast<unsigned long long>(protocol.rejected()),
-      static_cast<unsigned long long>(protocol.lost()),
-      static_cast<unsigned long long>(protocol.safe_hold_entries() + parts.device_guard.entries()),
-      parts.csv_path.c_str(), parts.json_path.c_str());
+  const std::uint64_t holds = protocol.safe_hold_entries() + parts.device_guard.entries();
+  std::fprintf(stderr,
+               "%s: %s after %ld ticks; jitter p99 %.1f us, overruns %llu, rejected %llu, "
+               "lost %llu, safe-holds %llu; wrote %s and %s\n",
+               parts.program.c_str(), loop.interrupted() ? "stopped" : "done", loop.ticks_run(),
+               parts.wake_late.percentile(0.99), static_cast<unsigned long long>(loop.overruns()),
+               static_cast<unsigned long long>(protocol.rejected()),
+               static_cast<unsigned long long>(protocol.lost()),
+               static_cast<unsigned long long>(holds), parts.csv_path.c_str(),
+               parts.json_path.c_str());
 }
 
 }  // namespace
