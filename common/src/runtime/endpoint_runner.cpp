@@ -3,6 +3,7 @@
 #include <iostream>
 #include <memory>
 
+#include "endpoint_options.hpp"
 #include "endpoint_start.hpp"
 #include "endpoint_status.hpp"
 #include "endpoint_summary.hpp"
@@ -84,12 +85,7 @@ int endpoint_main(int argc, char** argv, control::Role role) {
   ProgramOptions po;
   add_program_options(app, po, false);
   std::string device;  // "" = the scenario's device.leader / device.follower
-  app.add_option("--device", device,
-                 "where this side's device is: internal (simulated in this process, the "
-                 "default) or external (teleop-device or a driver behind the device boundary, "
-                 "docs/devices.md); overrides the scenario's device." +
-                     std::string(is_leader ? "leader" : "follower"))
-      ->check(CLI::IsMember({"internal", "external"}));
+  add_device_option(app, device, role);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -99,8 +95,7 @@ int endpoint_main(int argc, char** argv, control::Role role) {
   const std::atomic<bool>& stop = install_stop_signals();
   config::Scenario s;
   if (!set_up_program(program.c_str(), po, s)) return kExitUsage;
-  if (!device.empty())
-    (is_leader ? s.device.leader_external : s.device.follower_external) = device == "external";
+  apply_device_option(s, role, device);
   if (!check_transport(program.c_str(), po.transport)) return kExitUsage;
   const std::uint32_t pair = po.pairs.front();
   const std::string pki = security_dir(po.security, s.security.dir);
