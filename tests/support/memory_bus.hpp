@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "teleop/runtime/program.hpp"
+#include "teleop/transport/dds_error.hpp"
 #include "teleop/transport/device_link.hpp"
 #include "teleop/transport/transport.hpp"
 
@@ -114,6 +115,8 @@ class MemoryDeviceBus final : public transport::DeviceBus {
   std::unique_ptr<transport::JointsWriter> joints_writer(const std::string& topic,
                                                          const std::vector<std::string>& names,
                                                          transport::DeviceQos) override {
+    if (topic == refused_writer_topic)  // as a middleware whose permissions lack the topic
+      throw transport::DdsError("cannot create a writer on " + topic + ": not permitted");
     return std::make_unique<JointsWriter>(get(topic), ++writer_ids_, names);
   }
   std::unique_ptr<transport::Subscription> joints_reader(const std::string& topic,
@@ -130,6 +133,8 @@ class MemoryDeviceBus final : public transport::DeviceBus {
                                                          transport::WrenchHandler h) override {
     return add(topic, [&](MemoryDeviceTopic& t) { t.wrenches.push_back(std::move(h)); });
   }
+  std::string refused_writer_topic;  // joints_writer() on this topic throws DdsError
+
   std::unique_ptr<transport::OperatingStateWriter> operating_state_writer(
       const std::string& topic) override {
     return std::make_unique<StateWriter>(get(topic), ++writer_ids_);
@@ -228,6 +233,7 @@ class MemoryBus final : public transport::Bus {
     return nullptr;
   }
   /// The boundary's topics, or none (null) once without_device() was called.
+  MemoryDeviceBus& memory_device() noexcept { return device_; }
   transport::DeviceBus* device() noexcept override { return has_device_ ? &device_ : nullptr; }
   void without_device() noexcept { has_device_ = false; }
   std::string refused_topic;  // writers created on this topic refuse every sample

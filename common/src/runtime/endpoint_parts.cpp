@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "teleop/transport/dds_error.hpp"
 #include "teleop/transport/transport.hpp"
 
 namespace teleop::runtime {
@@ -148,7 +149,6 @@ EndpointParts::EndpointParts(const config::Scenario& s, const EndpointRunOptions
       joint_states_topic(transport::ros_to_dds_topic(transport::device_topic(
           boundary.ros_namespace, o.pair, boundary.side, transport::kJointStates))),
       joint_states_every(ticks_between(s.device.joint_states_rate, s.control_period)),
-      joint_states_off(""),
       log(std::make_unique<CsvLogWriter>(csv_path, side_columns(o.role, s.dof()))) {
   if (joint_states_every == 0) {
     joint_states_off = "device.joint_states_rate is 0";
@@ -156,8 +156,15 @@ EndpointParts::EndpointParts(const config::Scenario& s, const EndpointRunOptions
     joint_states_every = 0;
     joint_states_off = "the transport has no device boundary topics";
   } else {
-    joint_states =
-        d->joints_writer(joint_states_topic, boundary.joint_names, transport::DeviceQos::kDefault);
+    // For ROS 2 tools only: a refused writer (say, permissions of an older PKI) is no reason
+    // not to run; the summary says why there is none.
+    try {
+      joint_states = d->joints_writer(joint_states_topic, boundary.joint_names,
+                                      transport::DeviceQos::kDefault);
+    } catch (const transport::DdsError& e) {
+      joint_states_every = 0;
+      joint_states_off = std::string("the middleware refused the writer: ") + e.what();
+    }
   }
 }
 

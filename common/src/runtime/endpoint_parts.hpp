@@ -91,11 +91,12 @@ struct EndpointParts {
   DeviceGuard device_guard;        // fresh valid state, or safe-hold as for a lost peer
   model::Vector3 force_direction;  // follower: n̂, the measured wrench's part that is F̂_e
   // <ns>/pair<N>/<side>/joint_states every joint_states_every ticks (0: not published:
-  // device.joint_states_rate 0, or a bus without the boundary's topics, joint_states_off).
+  // device.joint_states_rate 0, a bus without the boundary's topics, or a writer the
+  // middleware refused, e.g. DDS Security permissions without the topic; joint_states_off).
   std::unique_ptr<transport::JointsWriter> joint_states;
   std::string joint_states_topic;
   long joint_states_every;
-  const char* joint_states_off;  // why none ("" when published)
+  std::string joint_states_off;  // why none ("" when published)
 
   // The logs: the CSV writer thread and the loop's histograms for <role>.json.
   std::unique_ptr<CsvLogWriter> log;

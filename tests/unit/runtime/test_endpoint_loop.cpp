@@ -412,7 +412,7 @@ TEST_F(ExternalDeviceTest, JointStatesAtTheConfiguredRate) {
   s.device.joint_states_rate = 0.0;
   auto off = make(control::Role::kLeader);
   EXPECT_EQ(off->parts.joint_states_every, 0);
-  EXPECT_EQ(std::string(off->parts.joint_states_off), "device.joint_states_rate is 0");
+  EXPECT_EQ(off->parts.joint_states_off, "device.joint_states_rate is 0");
   s.device.joint_states_rate = 100.0;
   auto plain_bus = std::make_shared<MemoryBus>();
   plain_bus->without_device();
@@ -420,9 +420,17 @@ TEST_F(ExternalDeviceTest, JointStatesAtTheConfiguredRate) {
   TickedEndpoint plain(s, control::Role::kLeader, dir.path().string(), plain_bus, origin.origin,
                        2.0);
   EXPECT_EQ(plain.parts.joint_states_every, 0);
-  EXPECT_EQ(std::string(plain.parts.joint_states_off),
-            "the transport has no device boundary topics");
+  EXPECT_EQ(plain.parts.joint_states_off, "the transport has no device boundary topics");
   EXPECT_TRUE(plain.tick());
+  // A writer the middleware refuses (say, DDS Security permissions without the topic): the
+  // endpoint runs without it and says why.
+  auto refusing_bus = std::make_shared<MemoryBus>();
+  refusing_bus->memory_device().refused_writer_topic = "rt/teleop/pair0/leader/joint_states";
+  TickedEndpoint refused(s, control::Role::kLeader, dir.path().string(), refusing_bus,
+                         origin.origin, 2.0);
+  EXPECT_EQ(refused.parts.joint_states_every, 0);
+  EXPECT_NE(refused.parts.joint_states_off.find("refused"), std::string::npos);
+  EXPECT_TRUE(refused.tick());
 }
 
 // A device that never appears: the endpoint waits for it as for the channel, then exits with
