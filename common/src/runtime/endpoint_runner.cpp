@@ -3,6 +3,7 @@
 #include <iostream>
 #include <memory>
 
+#include "endpoint_options.hpp"
 #include "endpoint_start.hpp"
 #include "endpoint_status.hpp"
 #include "endpoint_summary.hpp"
@@ -83,6 +84,8 @@ int endpoint_main(int argc, char** argv, control::Role role) {
                program);
   ProgramOptions po;
   add_program_options(app, po, false);
+  std::string device;  // "" = the scenario's device.leader / device.follower
+  add_device_option(app, device, role);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -92,6 +95,7 @@ int endpoint_main(int argc, char** argv, control::Role role) {
   const std::atomic<bool>& stop = install_stop_signals();
   config::Scenario s;
   if (!set_up_program(program.c_str(), po, s)) return kExitUsage;
+  apply_device_option(s, role, device);
   if (!check_transport(program.c_str(), po.transport)) return kExitUsage;
   const std::uint32_t pair = po.pairs.front();
   const std::string pki = security_dir(po.security, s.security.dir);
