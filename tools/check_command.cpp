@@ -50,15 +50,28 @@ bool check_passivity(const std::string& t, const config::PassivityBasis& basis,
     const auto c = control::check_channel(d, 0.0, 0.0, s.ticks(), s.control_period);
     const double rate = std::max(c.ddot_max, c.ddot_sup);
     const bool constant = rate == 0.0;
-    const bool holds = constant || (basis.covers_rate_below_one && rate < 1.0);
+    const bool holds =
+        basis.covers_constant && (constant || (basis.covers_rate_below_one && rate < 1.0));
     std::printf("%-11s %-8s passivity  d_max %.4f s  max|d'| %.4f  %s\n", t.c_str(),
                 dir == 0 ? "forward" : "backward", c.d_max, rate,
                 holds ? (constant ? "holds (constant delay)" : "holds (|d'| < 1)")
+                : !basis.covers_constant      ? "FAILS: passivity is not enforced"
                 : basis.covers_rate_below_one ? "FAILS: |d'| reaches 1"
                                               : "FAILS: the delay is not constant");
     ok = ok && holds;
   }
   return ok;
+}
+
+/// The type's basis for the scenario's parameters (controller.<type>, {} when absent).
+config::PassivityBasis configured_basis(const config::ControllerEntry& e,
+                                        const config::Scenario& s) {
+  if (!e.configured_passivity) return *e.passivity;
+  static const nlohmann::json kNone = nlohmann::json::object();
+  const nlohmann::json& c = s.json.at("controller");
+  const std::string path = "controller." + e.name;
+  return e.configured_passivity(c.contains(e.name) ? config::JsonObject(c.at(e.name), path)
+                                                   : config::JsonObject(kNone, path));
 }
 
 int run_check(const CheckOptions& o) {
@@ -95,7 +108,7 @@ int run_check(const CheckOptions& o) {
   for (const std::string& t : types) {
     if (const config::ControllerEntry* e = config::Registry::global().controller(t);
         e && e->passivity) {
-      all_ok = check_passivity(t, *e->passivity, *fwd, *bwd, s) && all_ok;
+      all_ok = check_passivity(t, configured_basis(*e, s), *fwd, *bwd, s) && all_ok;
       continue;
     }
     const double bound = config::theorem1_bound(t, s.controller, mu);

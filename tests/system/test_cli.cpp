@@ -146,6 +146,37 @@ TEST(TeleopCli, CheckOnThePandaExperimentFailsWithItsGainsAndHoldsWithSlowerOnes
   EXPECT_NE(b.output.find("bound 0.1600 s"), std::string::npos) << b.output;  // the others
 }
 
+// The baselines rest on passivity (docs/control.md, "Wave variables", "TDPA"): the paper's
+// sines delays (max |d'| 0.7) are covered for `wave` only with its variable-delay gain, and
+// for `tdpa` only with its passivity controller; a constant delay without the gain is.
+TEST(TeleopCli, CheckClaimsPassivityOnlyWhereTheConfiguredBaselineHasIt) {
+  const CommandResult gain = run("check " + kPaper + " --controller wave");
+  EXPECT_EQ(gain.code, 0) << gain.output;
+  EXPECT_NE(gain.output.find("holds (|d'| < 1)"), std::string::npos) << gain.output;
+  const CommandResult off =
+      run("check " + kPaper + " --controller wave --set controller.wave.delay_gain=off");
+  EXPECT_EQ(off.code, 1) << off.output;
+  EXPECT_EQ(off.output.find("holds (|d'| < 1)"), std::string::npos) << off.output;
+  EXPECT_NE(off.output.find("FAILS: the delay is not constant"), std::string::npos) << off.output;
+  EXPECT_NE(off.output.find("gain is off"), std::string::npos) << off.output;
+  const std::string constant =
+      " --set 'delay.forward={\"type\":\"constant\",\"value\":0.4}'"
+      " --set 'delay.backward={\"type\":\"constant\",\"value\":0.4}'";
+  const CommandResult off_constant =
+      run("check " + kPaper + " --controller wave --set controller.wave.delay_gain=off" + constant);
+  EXPECT_EQ(off_constant.code, 0) << off_constant.output;
+  EXPECT_NE(off_constant.output.find("holds (constant delay)"), std::string::npos)
+      << off_constant.output;
+  EXPECT_EQ(run("check " + kPaper + " --controller tdpa").code, 0);
+  const CommandResult observers = run("check " + kPaper +
+                                      " --controller tdpa --set "
+                                      "controller.tdpa.passivity_controller=off" +
+                                      constant);
+  EXPECT_EQ(observers.code, 1) << observers.output;
+  EXPECT_NE(observers.output.find("passivity is not enforced"), std::string::npos)
+      << observers.output;
+}
+
 TEST(TeleopCli, CheckRejectsBadInputWithExitTwo) {
   EXPECT_EQ(run("check " + kPaper + " --controller nope").code, 2);
   EXPECT_EQ(run("check /nonexistent.json").code, 2);

@@ -72,6 +72,16 @@ ControllerEntry wave_entry() {
       "passivity of the wave transmission (Niemeyer & Slotine): any constant delay; a "
       "time-varying one with |d'| < 1 and the gain f^2 <= 1 - d' (controller.wave.delay_gain)",
       true};
+  // Without the gain the transmission is passive for a constant delay only (Lozano, Chopra
+  // & Spong 2002: a varying delay can generate energy), so check must not claim |d'| < 1.
+  e.configured_passivity = [basis = *e.passivity](const JsonObject& params) {
+    if (wave_params(params).delay_gain) return basis;
+    return PassivityBasis{
+        "passivity of the wave transmission (Niemeyer & Slotine): any constant delay; the "
+        "variable-delay gain is off (controller.wave.delay_gain), so a time-varying delay is "
+        "not covered",
+        false};
+  };
   e.configure = [](const JsonObject& params, const control::ControllerParams& common) {
     const control::WaveParams w = wave_params(params);
     if (w.b.size() > limits::kMaxJoints)
@@ -98,6 +108,14 @@ ControllerEntry tdpa_entry() {
       "passivity of each port by the time-domain passivity controller (Ryu, Artigas & "
       "Preusche 2010): any delay, constant or varying",
       true};
+  // The observers alone (passivity_controller off) enforce nothing: no delay is covered.
+  e.configured_passivity = [basis = *e.passivity](const JsonObject& params) {
+    if (params.choice_or("passivity_controller", "on", {"on", "off"}) == "on") return basis;
+    return PassivityBasis{
+        "nothing: the passivity controller is off (controller.tdpa.passivity_controller), the "
+        "observers alone enforce no passivity",
+        false, false};
+  };
   e.configure = [](const JsonObject& params, const control::ControllerParams& common) {
     params.choice_or("architecture", "position-position", {"position-position"});
     const bool on = params.choice_or("passivity_controller", "on", {"on", "off"}) == "on";

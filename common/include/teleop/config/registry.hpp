@@ -37,6 +37,8 @@ struct PassivityBasis {
   /// A time-varying delay is covered only with |ḋ| < 1 on both channels (the wave gain
   /// f² ≤ 1 − ḋ); false: only a constant delay is covered.
   bool covers_rate_below_one = false;
+  /// False: no delay is covered (the mechanism that enforces passivity is configured off).
+  bool covers_constant = true;
 };
 
 using ControllerMaker =
@@ -59,6 +61,10 @@ struct ControllerEntry {
   std::function<double(const control::ControllerParams& common, double mu)> theorem1_bound;
   /// Set for a type whose stability rests on passivity instead (then theorem1_bound is empty).
   std::optional<PassivityBasis> passivity;
+  /// The basis for the type's parameters (the object controller.<name>, {} when absent) when
+  /// they narrow `passivity` (the wave gain off, the TDPA controller off); empty: `passivity`
+  /// whatever the parameters. Configuration time only; the parameters were validated.
+  std::function<PassivityBasis(const JsonObject& params)> configured_passivity;
 };
 
 /// What a delay type's configure gets besides its keys.
@@ -81,8 +87,9 @@ struct DelayEntry {
 
 /// The version of this interface a plugin was compiled against; a plugin of another
 /// version is refused (the entries cross the library boundary as C++ objects).
-/// 2: ControllerEntry::passivity.
-constexpr int kPluginAbi = 2;
+/// 2: ControllerEntry::passivity. 3: ControllerEntry::configured_passivity,
+/// PassivityBasis::covers_constant.
+constexpr int kPluginAbi = 3;
 
 class Registry {
  public:
