@@ -21,6 +21,8 @@
 //                  learnt from the traffic (issue 22)
 //   second_leader  to the follower: a second session of plausible samples at 1 kHz for
 //                  `--count` ms (the real q plus 1.4 rad on joint 1), as a second leader
+//   wire_version   to the follower: the real session, the next seq, the wire_version of
+//                  another tree (kWireVersion + 1): a program built from another layout
 //   channel_future to the channel: the leader's real session, the next seq, t_send 1 h ahead
 //   channel_min    to the channel: the same with t_send = INT64_MIN
 //   stranger       a participant without DDS Security credentials (issue 13): reads every
@@ -258,7 +260,8 @@ int main(int argc, char** argv) {
   app.add_option("--kind", kind, "what to forge")
       ->check(CLI::IsMember({"malformed", "seq_max", "old_seq", "t_future", "t_past",
                              "position_step", "second_leader", "channel_future", "channel_min",
-                             "stranger", "position_jump", "force_spike", "one_stranger"}));
+                             "stranger", "position_jump", "force_spike", "one_stranger",
+                             "wire_version"}));
   app.add_option("--transport", transport,
                  "cyclonedds or fastdds (its environment as the programs')")
       ->check(CLI::IsMember(transport_names()));
@@ -333,6 +336,9 @@ int main(int argc, char** argv) {
         } else if (kind == "t_past") {
           s.seq += 1;
           s.t_send_ns -= hour;
+        } else if (kind == "wire_version") {
+          s.seq += 1;
+          s.wire_version = static_cast<std::uint16_t>(teleop::transport::kWireVersion + 1);
         } else if (kind == "channel_min") {
           s.seq += 1;
           s.t_send_ns = std::numeric_limits<std::int64_t>::min();

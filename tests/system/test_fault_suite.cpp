@@ -80,6 +80,18 @@ TEST_F(FaultSuite, ASeqNearInt64MaxIsRejectedAndLocksNothingOut) {
   EXPECT_LT(f["lost"].get<int>(), 20) << "the real stream kept being accepted";
 }
 
+// A sample of another wire layout's version (a program built from another tree, docs/
+// transport.md "Wire version") is refused by its reason, and the real stream goes on.
+TEST_F(FaultSuite, ASampleOfAnotherWireVersionIsRefusedByItsReason) {
+  run_with(4.0, [&](Three&) { inject("wire_version", 50, 0.5); });
+  const json f = read_json(out + "/follower.json");
+  EXPECT_GE(f["rejected"]["wire_version"].get<int>(), 47) << f.dump();
+  EXPECT_EQ(f["safe_hold_entries"], 0);
+  EXPECT_EQ(f["mode_at_end"], "engaged");
+  EXPECT_EQ(f["sessions"], 1);
+  EXPECT_LT(f["lost"].get<int>(), 20) << "the real stream kept being accepted";
+}
+
 // Found: a t_send an hour in the future or past was accepted (its delay logged as −3600 s).
 TEST_F(FaultSuite, ATSendAnHourOffIsRejected) {
   run_with(4.0, [&](Three&) {
