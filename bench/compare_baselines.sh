@@ -109,11 +109,11 @@ EOF
 } >"$report"
 
 mapfile -t constant < <(both '{"type":"constant","value":1.0}')
-mapfile -t ou < <(both '{"type":"ou","mean":1.0,"sigma":0.1,"tau":1.0,"min":0.6,"max":1.4,"dt":0.1,"seed":7}')
+mapfile -t ou < <(both '{"type":"ou","mean":1.0,"sigma":0.05,"tau":1.0,"min":0.6,"max":1.4,"dt":0.1,"seed":7}')
 mapfile -t lte < <(both "@$root/config/profiles/lte.json")
 scenario "Paper scenario, constant 1.0 s each way (30 s)" "$paper" constant "${constant[@]}"
 scenario "Paper scenario, the paper's sines (mean 1.0 s, max |d'| 0.7; 30 s)" "$paper" sines
-scenario "Paper scenario, OU (mean 1.0 s, sigma 0.1 s, tau 1 s, grid 0.1 s, in [0.6, 1.4]; 30 s)" \
+scenario "Paper scenario, OU (mean 1.0 s, sigma 0.05 s, tau 1 s, grid 0.1 s, in [0.6, 1.4], max |d'| 0.70; 30 s)" \
   "$paper" ou "${ou[@]}"
 scenario "Paper scenario, the lte preset each way (OU 30 ms, Gilbert-Elliott loss ~1 %; 30 s)" \
   "$paper" lte "${lte[@]}"
