@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "teleop/config/registry.hpp"
+
 namespace teleop::tools {
 namespace {
 
@@ -25,8 +27,14 @@ std::string scenario_conditions(const config::Scenario& s, double& J) {
 /// The type's part; "" when it holds. Sets η.
 std::string type_conditions(const config::Scenario& s, const std::string& type, double& eta) {
   const auto t = control::parse_controller_type(type);
-  if (!t || *t == control::ControllerType::kAfpdD)
-    return type + " is not a linear law (the fuzzy term, or a plugin's type)";
+  if (t && *t == control::ControllerType::kAfpdD)
+    return type + " is not a linear law (the fuzzy term)";
+  if (!t) {
+    const config::ControllerEntry* e = config::Registry::global().controller(type);
+    return type + (e && e->passivity
+                       ? " is not the P/PD+d loop: it rests on passivity (above)"
+                       : " is not a linear law of the P/PD+d family (a plugin's type)");
+  }
   const control::ControllerParams& p = s.controller;
   const bool force_auto = *t == control::ControllerType::kPdDE;
   const bool force_on = p.force_terms == control::ForceTerms::kOn ||

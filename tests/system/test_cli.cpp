@@ -175,6 +175,13 @@ TEST(TeleopCli, CheckClaimsPassivityOnlyWhereTheConfiguredBaselineHasIt) {
   EXPECT_EQ(observers.code, 1) << observers.output;
   EXPECT_NE(observers.output.find("passivity is not enforced"), std::string::npos)
       << observers.output;
+  // On the one-joint loop the exact boundary is P/PD+d's: not claimed for the baselines.
+  const CommandResult loop = run("check " + std::string(TELEOP_SOURCE_DIR) +
+                                 "/config/exact_one_link.json --controller wave");
+  EXPECT_EQ(loop.code, 0) << loop.output;
+  EXPECT_NE(loop.output.find("wave is not the P/PD+d loop: it rests on passivity"),
+            std::string::npos)
+      << loop.output;
 }
 
 TEST(TeleopCli, CheckRejectsBadInputWithExitTwo) {
