@@ -56,7 +56,9 @@ scenario() {
       echo "| \`$c\` | $rms | $dr | $ee | $ef | $el | $fe | $fm |"
     done
     if grep -q '^controller .*cut_%' "$dir.txt"; then
-      printf '\nThe cut (F_e above the threshold on the line; `teleop sim`'"'"'s cut table):\n\n'
+      echo
+      echo "The cut (F_e above the threshold on the line; \`teleop sim\`'s cut table):"
+      echo
       echo '| controller | cut % | contact losses | longest gap (mm) | F_mean (N) | F_std (N) | deviation rms (mm) | deviation max (mm) |'
       echo '|---|---|---|---|---|---|---|---|'
       LC_ALL=C awk '/^controller .*cut_%/ { on = 1; next } on && NF == 8 { printf "| `%s` | %s | %s | %s | %s | %s | %s | %s |\n", $1, $2, $3, $4, $5, $6, $7, $8 } on && NF != 8 { on = 0 }' "$dir.txt"
