@@ -655,6 +655,9 @@ sim::Simulation make_simulation(const Scenario& s, const std::string& type) {
   setup.period = s.control_period;
   setup.stability_mu = s.stability_mu;
   setup.cut = s.cut;
+  if (s.device.leader_external) setup.leader_device = make_device(s, control::Role::kLeader);
+  if (s.device.follower_external) setup.follower_device = make_device(s, control::Role::kFollower);
+  setup.command_delay_ticks = s.device.command_delay_ticks;
   return sim::Simulation(std::move(setup));
 }
 

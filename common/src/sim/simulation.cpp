@@ -29,14 +29,53 @@ Simulation::Simulation(SimulationSetup setup) : s_(std::move(setup)) {
     throw std::invalid_argument("sim::Simulation: every part of the setup is needed");
   if (s_.leader->dof() != s_.follower->dof())
     throw std::invalid_argument("sim::Simulation: leader and follower have different DOF");
+  for (const auto* d : {s_.leader_device.get(), s_.follower_device.get()})
+    if (d && (!d->is_device() || d->dof() != s_.leader->dof()))
+      throw std::invalid_argument("sim::Simulation: a side's device is not a device of its DOF");
+  if (s_.command_delay_ticks < 0)
+    throw std::invalid_argument("sim::Simulation: command_delay_ticks < 0");
+}
+
+BoundarySide::BoundarySide(Endpoint& endpoint, Endpoint* device, int delay_ticks)
+    : endpoint_(endpoint),
+      device_(device),
+      d_(delay_ticks),
+      commands_(device ? static_cast<size_t>(delay_ticks) + 1 : 0, Vector::Zero(endpoint.dof())) {
+  measured_.resize(endpoint.dof());
+}
+
+void BoundarySide::measure(long k, double t, StateSample& out) noexcept {
+  if (!device_) {
+    endpoint_.measure(k, t, out);
+    return;
+  }
+  device_->measure(k, t, measured_);
+  endpoint_.set_measured(k, t, measured_.q, measured_.qd, measured_.force, out);
+}
+
+void BoundarySide::command(long k) noexcept {
+  if (!device_) return;
+  const long slots = static_cast<long>(commands_.size());
+  commands_[static_cast<size_t>(k % slots)] = endpoint_.tau();
+  if (k < d_)
+    device_->apply_hold();  // no command has reached the device yet
+  else
+    device_->apply_command(commands_[static_cast<size_t>((k - d_) % slots)]);
+}
+
+SaturationCounts BoundarySide::saturation() const noexcept {
+  SaturationCounts c = endpoint_.saturation();
+  if (device_) c.torque_ticks += device_->saturation().torque_ticks;
+  return c;
 }
 
 namespace {
 
 // One row of the `teleop sim` CSV (docs/simulation.md §5) at tick time t.
 void fill_row(double* row, const Columns& cols, double t, const Endpoint& leader,
-              const Endpoint& follower, const StateSample& at_follower,
+              const BoundarySide& follower_side, const StateSample& at_follower,
               const StateSample& at_leader, double d_f, double d_b, const EnergyMonitor& energy) {
+  const Endpoint& follower = follower_side.endpoint();
   row[cols.t] = t;
   for (int i = 0; i < leader.dof(); ++i) {
     row[cols.ql + i] = leader.q()[i];
@@ -50,7 +89,7 @@ void fill_row(double* row, const Columns& cols, double t, const Endpoint& leader
     row[cols.xil + i] = leader.outputs().xi[i];
     row[cols.xif + i] = follower.outputs().xi[i];
   }
-  row[cols.fe] = follower.true_force();
+  row[cols.fe] = follower_side.true_force();
   row[cols.fe_meas] = follower.measured_force();
   row[cols.d_fwd] = d_f;
   row[cols.d_bwd] = d_b;
@@ -105,6 +144,8 @@ SimulationResult Simulation::run(bool keep_log, const std::function<void(long, l
   const long K = std::lround(s_.duration / h);
   Endpoint* const leader = s_.leader.get();
   Endpoint* const follower = s_.follower.get();
+  BoundarySide lside(*leader, s_.leader_device.get(), s_.command_delay_ticks);
+  BoundarySide fside(*follower, s_.follower_device.get(), s_.command_delay_ticks);
   const delay::DelayProfile* const fwd = s_.forward.get();
   const delay::DelayProfile* const bwd = s_.backward.get();
   DelayLine to_follower(n, fwd->upper_bound(), h), to_leader(n, bwd->upper_bound(), h);
@@ -128,8 +169,8 @@ SimulationResult Simulation::run(bool keep_log, const std::function<void(long, l
   for (long k = 0; k <= K; ++k) {
     const double t = static_cast<double>(k) * h;
     // 1. measure and send.
-    leader->measure(k, t, to_follower.slot(k));
-    follower->measure(k, t, to_leader.slot(k));
+    lside.measure(k, t, to_follower.slot(k));
+    fside.measure(k, t, to_leader.slot(k));
     // 2. receive: zero-order hold of the sample sent at or before t − d(t).
     double d_f, d_b, rate_f, rate_b;
     fwd->delay_and_rate(t, d_f, rate_f);
@@ -143,20 +184,20 @@ SimulationResult Simulation::run(bool keep_log, const std::function<void(long, l
     if (new_l) est_l.update(t, t - at_leader.t);
     leader->control(at_leader, rate_b, est_l.value(), &to_follower.slot(k));
     follower->control(at_follower, rate_f, est_f.value(), &to_leader.slot(k));
+    const double fe = fside.true_force();
 
     // 4. energies, metrics and the row. The follower's model is at the tick state (control()).
     if (cut) {
       const model::Vector3 x = follower->robot().ee_position();
-      cut->add(x, follower->true_force());
-      if (keep_log) r.cut_path.append(t, x, follower->true_force(), cut->cutting());
+      cut->add(x, fe);
+      if (keep_log) r.cut_path.append(t, x, fe, cut->cutting());
     }
-    energy.observe(follower->robot(), follower->q(), follower->qd(), follower->true_force(),
-                   at_follower.q, at_follower.qd);
+    energy.observe(follower->robot(), follower->q(), follower->qd(), fe, at_follower.q,
+                   at_follower.qd);
     metrics.add(k, (leader->q() - follower->q()).norm(), (at_follower.q - follower->q()).norm(),
-                energy.e_follower(), energy.e_leader(), follower->true_force());
+                energy.e_follower(), energy.e_leader(), fe);
     if (keep_log)
-      fill_row(r.log->append(), cols, t, *leader, *follower, at_follower, at_leader, d_f, d_b,
-               energy);
+      fill_row(r.log->append(), cols, t, *leader, fside, at_follower, at_leader, d_f, d_b, energy);
     energy.advance(h);
     if (monitor_ && !monitor_->observe(k, t, *leader, *follower)) {
       r.stopped_by_monitor = true;
@@ -164,14 +205,17 @@ SimulationResult Simulation::run(bool keep_log, const std::function<void(long, l
       break;
     }
     if (k == K || !keep_going(k, *leader, *follower, stop, r)) break;
-    // 5. integrate both plants over [t_k, t_k + h].
-    Endpoint::integrate_pair(*leader, *follower, t);
+    // 5. integrate both plants over [t_k, t_k + h]; behind a boundary, the device's with
+    // the command of tick k − d.
+    lside.command(k);
+    fside.command(k);
+    Endpoint::integrate_pair(lside.plant(), fside.plant(), t);
     if (progress && k % progress_every == 0) progress(k, K);
   }
   r.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   r.metrics = metrics.result();
   if (cut) r.cut = cut->result();
-  r.saturation = {leader->saturation(), follower->saturation()};
+  r.saturation = {lside.saturation(), fside.saturation()};
   return r;
 }
 

@@ -5,6 +5,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "teleop/control/controller.hpp"
 #include "teleop/control/stability.hpp"
@@ -64,6 +65,36 @@ class DelayLine {
   long newest_ = -1;
 };
 
+/// One side of the batch simulator, its plant inside the endpoint or behind a device
+/// boundary (docs/simulation.md, "The device boundary"). With a device: the device
+/// measures, the endpoint takes that state (Endpoint::set_measured), and the endpoint's
+/// command of tick k (its tau(), the whole torque at the tick state) is applied by the
+/// device over [t_{k+d}, t_{k+d+1}], d = delay_ticks; before the first command (k < d) the
+/// device holds (Endpoint::apply_hold: G(q_k)). Sized at construction; no allocation after.
+class BoundarySide {
+ public:
+  /// device: null for the plant inside the endpoint (then every call is the endpoint's own).
+  BoundarySide(Endpoint& endpoint, Endpoint* device, int delay_ticks);
+  /// Step 1: the side's sample of tick k.
+  void measure(long k, double t, StateSample& out) noexcept;
+  /// After control()/hold() of tick k: the device's effort over the coming integration.
+  void command(long k) noexcept;
+  Endpoint& endpoint() const noexcept { return endpoint_; }
+  /// What integrates: the device, or the endpoint itself.
+  Endpoint& plant() const noexcept { return device_ ? *device_ : endpoint_; }
+  /// The follower's true contact force F_e at the last measure (the device's physics).
+  double true_force() const noexcept { return plant().true_force(); }
+  /// The endpoint's clipped commands and the device's clipped holds.
+  SaturationCounts saturation() const noexcept;
+
+ private:
+  Endpoint& endpoint_;
+  Endpoint* device_;
+  int d_;
+  std::vector<Vector> commands_;  // ring of the last d + 1 commands, tick k at k mod (d + 1)
+  StateSample measured_;          // the device's sample of the tick
+};
+
 /// Watches each tick's state after its metrics (a sweep's stability verdict, docs/sweep.md);
 /// returning false ends the run there. Called in the tick loop: must not allocate or throw.
 class TickMonitor {
@@ -88,6 +119,12 @@ struct SimulationSetup {
   double period = 0.0;               // h, s
   double stability_mu = 0.5;         // μ of Theorem 1
   std::optional<CutTask> cut;        // the cutting task's line, when the scenario has one
+  /// The device boundary (docs/simulation.md, "The device boundary"): a side with a device
+  /// here runs its plant in it (an Endpoint without a controller) and its endpoint, fed
+  /// with the device's measured state, sends one command per tick, applied
+  /// command_delay_ticks ticks later and held over the tick. Null: the plant inside.
+  std::unique_ptr<Endpoint> leader_device, follower_device;
+  int command_delay_ticks = 1;  // d ≥ 0 (the scenario's device.command_delay_ticks)
 };
 
 /// The batch simulator of docs/simulation.md §2: two endpoints, two delay lines, one thread.
