@@ -117,6 +117,45 @@ TEST_P(NoAllocation, TickAllocatesNothing) {
   EXPECT_GE(g_allocations.load(), 1);
 }
 
+// Counts the allocations between tick `from` and tick `to` of a run, then ends it.
+class CountingMonitor : public sim::TickMonitor {
+ public:
+  CountingMonitor(long from, long to) : from_(from), to_(to) {}
+  bool observe(long k, double, const sim::Endpoint&, const sim::Endpoint&) noexcept override {
+    if (k == from_) {
+      g_allocations = 0;
+      g_counting = true;
+    }
+    if (k < to_) return true;
+    g_counting = false;
+    counted_ = g_allocations.load();
+    reached_ = true;
+    return false;
+  }
+  long counted() const { return counted_; }
+  bool reached() const { return reached_; }
+
+ private:
+  long from_, to_, counted_ = -1;
+  bool reached_ = false;
+};
+
+// The batch simulator's device boundary (both sides behind it, a two-tick command delay):
+// the devices, the command rings and the endpoints fed with the measured state allocate
+// nothing in the tick loop, on planar2, the planar chain and the Panda through KDL.
+TEST_P(NoAllocation, BoundaryModelAllocatesNothing) {
+  const Case c = GetParam();
+  config::Scenario s = scenario_for(c.dof);
+  s.device.leader_external = s.device.follower_external = true;
+  s.device.command_delay_ticks = 2;
+  sim::Simulation sim = config::make_simulation(s, c.type);
+  CountingMonitor monitor(10, c.dof == 7 ? 6000 : 3000);
+  sim.set_monitor(&monitor);
+  const sim::SimulationResult r = sim.run(false);
+  ASSERT_TRUE(monitor.reached()) << "the run ended early: diverged " << r.diverged;
+  EXPECT_EQ(monitor.counted(), 0) << c.type << " dof " << c.dof;
+}
+
 std::vector<Case> cases() {
   std::vector<Case> v;
   std::vector<const char*> types;

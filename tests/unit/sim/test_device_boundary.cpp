@@ -116,3 +116,50 @@ TEST(DeviceBoundary, HoldCompensatesGravityZeroEffortFalls) {
 }
 
 }  // namespace
+
+// The boundary's stability limit (docs/control.md, "Gains behind the device boundary"): a
+// joint of inertia J whose damping command −k q̇ is held over h and applied d ticks late is
+// stable while k h / J < 2 sin(π / (2 (2d + 1))): 2, 1, 0.618 for d = 0, 1, 2. teleop sim's
+// boundary model on the one-link loop (J = 1 kg·m², h = 1 ms, k = B, k_b = 4: its stiffness
+// term k_b h² / J = 4·10⁻⁶ moves the bound by less than 10⁻⁵), the follower behind the
+// boundary, 3 % below and above the bound, its torque limit raised so that nothing bounds
+// the growth (with the default 50 N·m the unstable loop ends in a limit cycle at the limit).
+class BoundaryStability : public ::testing::TestWithParam<int> {};
+
+sim::SimulationResult one_link_behind_boundary(int d, double a) {
+  const config::Scenario s =
+      load("exact_one_link.json",
+           {"duration=4", "device.follower=external", "follower.robot.max_torque=1e6",
+            "device.command_delay_ticks=" + std::to_string(d),
+            "controller.B=" + std::to_string(a * 1.0 / 0.001)});
+  return config::make_simulation(s, s.controller_type).run(true);
+}
+
+// The largest |q̇_f| over the last second of a run's log.
+double late_velocity(const sim::SimulationResult& r) {
+  const sim::TrajectoryLog& log = *r.log;
+  const sim::Columns cols(1);
+  double v = 0.0;
+  for (size_t i = log.rows() > 1000 ? log.rows() - 1000 : 0; i < log.rows(); ++i)
+    v = std::max(v, std::abs(log.row(i)[cols.dqf]));
+  return v;
+}
+
+TEST_P(BoundaryStability, StableJustBelowTheBoundGrowsJustAbove) {
+  const int d = GetParam();
+  const double bound = 2.0 * std::sin(M_PI / (2.0 * (2 * d + 1)));
+  const sim::SimulationResult below = one_link_behind_boundary(d, 0.97 * bound);
+  EXPECT_FALSE(below.diverged);
+  EXPECT_LT(late_velocity(below), 0.01);  // rad/s: the slow coupling only
+  const sim::SimulationResult above = one_link_behind_boundary(d, 1.03 * bound);
+  // Grown from the start's 10⁻⁴ rad/s by orders of magnitude: a blow-up, or a bang-bang
+  // cycle at the raised limit (d = 0: ±500 rad/s).
+  EXPECT_GT(late_velocity(above), 1.0) << "d = " << d << ", k h / J = " << 1.03 * bound;
+  // The plant inside the endpoint (no boundary): the same gains are stable.
+  const config::Scenario s =
+      load("exact_one_link.json",
+           {"duration=4", "controller.B=" + std::to_string(1.03 * bound * 1000.0)});
+  EXPECT_FALSE(config::make_simulation(s, s.controller_type).run(false).diverged);
+}
+
+INSTANTIATE_TEST_SUITE_P(DelayTicks, BoundaryStability, ::testing::Values(0, 1, 2));
