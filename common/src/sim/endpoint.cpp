@@ -184,10 +184,11 @@ bool Endpoint::apply_command(const Vector& effort) noexcept {
   return true;
 }
 
-void Endpoint::apply_hold() noexcept {
+void Endpoint::apply_hold(double damping) noexcept {
   model::RobotModel& robot = *parts_.robot;
   robot.update(q_, qd_);
   robot.gravity(tau_tick_);
+  if (damping != 0.0) tau_tick_ -= damping * qd_;
   if (torque_limited_ && detail::clip_torque(tau_tick_.data(), parts_.limits.torque.data(), n_))
     torque_clipped_ = true;
 }

@@ -163,3 +163,29 @@ TEST_P(BoundaryStability, StableJustBelowTheBoundGrowsJustAbove) {
 }
 
 INSTANTIATE_TEST_SUITE_P(DelayTicks, BoundaryStability, ::testing::Values(0, 1, 2));
+
+// The hold's damping brakes a moving arm: the paper's follower, set moving by 0.3 s of a
+// constant effort, then held with G(q) alone keeps coasting, with G(q) − 5 q̇ it stops.
+TEST(DeviceBoundary, HoldDampingBrakesAMovingArm) {
+  const config::Scenario s = load("paper.json");
+  auto coast = [&](double damping) {
+    auto dev = config::make_device(s, Role::kFollower);
+    sim::StateSample x;
+    x.resize(2);
+    for (long k = 0; k < 600; ++k) {
+      const double t = 0.001 * static_cast<double>(k);
+      dev->measure(k, t, x);
+      dev->apply_hold(k < 300 ? 0.0 : damping);
+      if (k < 300) {
+        Eigen::VectorXd u = dev->tau();
+        u[0] += 0.05;  // N·m on the shoulder
+        EXPECT_TRUE(dev->apply_command(u));
+      }
+      dev->integrate(t);
+    }
+    return dev->qd().norm();
+  };
+  const double coasting = coast(0.0), braked = coast(5.0);
+  EXPECT_GT(coasting, 0.1);
+  EXPECT_LT(braked, 1e-3 * coasting);
+}

@@ -130,9 +130,12 @@ class Endpoint {
   /// value is not finite. tau() returns the effort as applied (clipped).
   bool apply_command(const Vector& effort) noexcept;
   /// Device side, when no valid command is live (docs/devices.md, "Safety"): the effort
-  /// becomes G(q) at the state of the last measure(), gravity compensation held over the
-  /// tick; the joints' own damping (the model's) is the only damping. Zero without gravity.
-  void apply_hold() noexcept;
+  /// becomes G(q) − damping·q̇ at the state of the last measure(), held over the tick
+  /// (clipped and counted as a command). damping = 0: gravity compensation alone, the
+  /// joints' own damping (the model's) the only one. A damping k (N·m·s/rad) brakes the
+  /// arm; sampled once per tick it is stable while k h < 2 λ_min(M) (docs/control.md,
+  /// "Gains behind the device boundary", d = 0).
+  void apply_hold(double damping = 0.0) noexcept;
   /// Whether this is a device (built without a controller).
   bool is_device() const noexcept { return !controller_; }
   /// a.integrate(t) and b.integrate(t) with the same numbers, interleaved when both plants
