@@ -116,9 +116,17 @@ std::vector<sim::SimulationResult> run_all(const SimOptions& o, SimPlan& p) {
       }
     }
   };
-  if (!o.quiet)
+  if (!o.quiet) {
     std::fprintf(stderr, "teleop sim: %s, %.1f s, %zu controller(s) on %zu thread(s)\n",
                  s.name.c_str(), s.duration, types.size(), jobs);
+    if (s.device.leader_external || s.device.follower_external)
+      std::fprintf(stderr,
+                   "  device boundary modelled (docs/simulation.md §8): %s%s%s, commands "
+                   "applied %d tick(s) late\n",
+                   s.device.leader_external ? "leader" : "",
+                   s.device.leader_external && s.device.follower_external ? " and " : "",
+                   s.device.follower_external ? "follower" : "", s.device.command_delay_ticks);
+  }
   std::vector<std::thread> pool;
   for (size_t j = 1; j < jobs; ++j) pool.emplace_back(worker);
   worker();

@@ -29,9 +29,11 @@ Simulation::Simulation(SimulationSetup setup) : s_(std::move(setup)) {
     throw std::invalid_argument("sim::Simulation: every part of the setup is needed");
   if (s_.leader->dof() != s_.follower->dof())
     throw std::invalid_argument("sim::Simulation: leader and follower have different DOF");
-  for (const auto* d : {s_.leader_device.get(), s_.follower_device.get()})
-    if (d && (!d->is_device() || d->dof() != s_.leader->dof()))
-      throw std::invalid_argument("sim::Simulation: a side's device is not a device of its DOF");
+  for (const Endpoint* side : {s_.leader.get(), s_.follower.get()}) {
+    const Endpoint* d = side == s_.leader.get() ? s_.leader_device.get() : s_.follower_device.get();
+    if (d && (!d->is_device() || d->dof() != side->dof() || d->role() != side->role()))
+      throw std::invalid_argument("sim::Simulation: a side's device is not a device of its role");
+  }
   if (s_.command_delay_ticks < 0)
     throw std::invalid_argument("sim::Simulation: command_delay_ticks < 0");
 }
@@ -59,7 +61,7 @@ void BoundarySide::command(long k) noexcept {
   commands_[static_cast<size_t>(k % slots)] = endpoint_.tau();
   if (k < d_)
     device_->apply_hold();  // no command has reached the device yet
-  else
+  else  // a non-finite command (a diverging run) is refused: the last effort stays
     device_->apply_command(commands_[static_cast<size_t>((k - d_) % slots)]);
 }
 
