@@ -28,6 +28,7 @@
 
 #include "teleop/runtime/program.hpp"
 #include "teleop/transport/dds_state_link.hpp"
+#include "teleop/util/error.hpp"
 
 namespace {
 
@@ -219,7 +220,12 @@ int main(int argc, char** argv) {
     const int rc = app.exit(e);
     return rc == 0 ? kExitOk : kExitUsage;
   }
-  if (!teleop::runtime::check_dds_environment(kProgram)) return kExitUsage;
+  try {
+    teleop::runtime::check_dds_environment();
+  } catch (const teleop::InputError& e) {
+    std::cerr << kProgram << ": " << e.what() << "\n";
+    return kExitUsage;
+  }
   const std::atomic<bool>& stop = teleop::runtime::install_stop_signals();
   try {
     std::unique_ptr<transport::Bus> bus = transport::make_dds_bus({o.domain, 8});

@@ -6,6 +6,9 @@
 # (src/runtime/program_options.hpp), so the installed package does not need it.
 teleop_layer(runtime AREAS runtime DEPS teleop::io teleop::transport teleop::security
   PUBLIC_LIBS Threads::Threads PRIVATE_LIBS $<BUILD_INTERFACE:CLI11::CLI11>)
+# The programs' mains and the in-tree tests see the private headers, run_main.hpp and
+# program_options.hpp among them, which include CLI11 (never installed).
+target_link_libraries(teleop_runtime_private INTERFACE CLI11::CLI11)
 # teleop view's Foxglove WebSocket server (runtime/foxglove_server.cpp): websocketpp over
 # standalone asio, both header-only (Debian's libwebsocketpp-dev, libasio-dev).
 find_path(TELEOP_WEBSOCKETPP_INCLUDE websocketpp/server.hpp)

@@ -91,8 +91,8 @@ add_dependencies(test_channel_config registry_test_plugin_5)
 target_compile_definitions(test_channel_config PRIVATE
   TELEOP_TEST_PLUGIN_COUNTING="$<TARGET_FILE:registry_test_plugin_5>")
 teleop_test(system/test_cli LIBS nlohmann_json::nlohmann_json PROGRAMS ${TELEOP_ALL_PROGRAMS})
-# run_main (tools/run_main.hpp): every error class to its exit code and one stderr line.
-teleop_test(unit/tools/test_run_main LIBS teleop_run_main teleop::io teleop::security)
+# run_main (src/runtime/run_main.hpp): every error class to its exit code and one stderr line.
+teleop_test(unit/runtime/test_run_main LIBS teleop::runtime_private)
 # DDS Security's PKI without DDS (issue 13): make, check, spoil.
 teleop_test(system/test_pki LIBS teleop::security teleop::config PROGRAMS teleop)
 # The mode of every file and directory at the moment it is created (issue 22), by LD_PRELOAD.
@@ -107,6 +107,8 @@ teleop_test(system/test_report LIBS nlohmann_json::nlohmann_json PROGRAMS teleop
 teleop_test(system/test_sweep LIBS nlohmann_json::nlohmann_json PROGRAMS teleop)
 teleop_test(system/test_deploy LIBS nlohmann_json::nlohmann_json PROGRAMS ${TELEOP_ALL_PROGRAMS})
 teleop_test(unit/runtime/test_threads LIBS teleop::runtime)
+# The programs' loaders throw their exit code and print nothing (docs/architecture.md, "Errors").
+teleop_test(unit/runtime/test_program LIBS teleop::runtime)
 teleop_test(unit/runtime/test_channel_core LIBS teleop::runtime_private)
 teleop_test(unit/runtime/test_peer_protocol LIBS teleop::runtime_private)
 teleop_test(unit/runtime/test_runtime_alloc LIBS teleop::runtime_private)

@@ -4,19 +4,14 @@ add_library(teleop_run_plan STATIC run_plan.cpp)
 target_include_directories(teleop_run_plan PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(teleop_run_plan PUBLIC teleop::config PRIVATE teleop::transport
   teleop_warnings)
-# run_main (run_main.hpp): the command line and the error-to-exit-code mapping of every program.
-add_library(teleop_run_main STATIC run_main.cpp)
-target_include_directories(teleop_run_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(teleop_run_main PUBLIC CLI11::CLI11 teleop::util PRIVATE teleop_warnings)
-
 add_executable(teleop teleop_main.cpp command_support.cpp sim_command.cpp run_command.cpp
   run_processes.cpp run_status.cpp run_results.cpp
   merge_command.cpp check_command.cpp exact_boundary.cpp report_command.cpp report_inputs.cpp report_script.cpp report_process.cpp
   pki_command.cpp sweep_command.cpp sweep_spec.cpp sweep_verdict.cpp sweep_table.cpp sweep_run.cpp
   sweep_merge.cpp sweep_report.cpp record_command.cpp view_command.cpp recording_input.cpp)
 # teleop::runtime brings teleop::core, the DDS transport (the status reader of `teleop run`),
-# CLI11 and Threads.
-target_link_libraries(teleop PRIVATE teleop_run_plan teleop_run_main teleop::runtime teleop::core
+# CLI11 and Threads; teleop::runtime_private its run_main (src/runtime/run_main.hpp).
+target_link_libraries(teleop PRIVATE teleop_run_plan teleop::runtime_private teleop::core
   CLI11::CLI11 Threads::Threads teleop_warnings)
 # `teleop run` falls back to this tree's config/dds/loopback.xml when it is not found beside
 # the build tree.

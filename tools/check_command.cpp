@@ -62,7 +62,7 @@ bool check_passivity(const std::string& t, const config::PassivityBasis& basis,
 }
 
 int run_check(const CheckOptions& o) {
-  require_plugins(o.plugins);
+  load_plugins(o.plugins);
   const config::Scenario s = config::load_scenario(o.config, o.sets);
   const std::vector<std::string> types = controller_list(o.controller, s.controller_type);
   const auto fwd = config::make_delay(s.forward);

@@ -16,14 +16,6 @@ void add_plugin_option(CLI::App& app, std::vector<std::string>& plugins) {
       ->type_name("PATH");
 }
 
-void require_plugins(const std::vector<std::string>& plugins) {
-  try {
-    config::load_plugins(plugins);
-  } catch (const std::runtime_error& e) {
-    throw config::ConfigError("--plugin", e.what());
-  }
-}
-
 std::vector<std::string> controller_list(const std::string& spec, const std::string& fallback) {
   const config::Registry& registry = config::Registry::global();
   if (spec.empty()) return {fallback};

@@ -6,14 +6,16 @@
 #include <utility>
 #include <vector>
 
-#include "run_main.hpp"
 #include "teleop/io/run_logs.hpp"
 #include "teleop/runtime/program.hpp"
+#include "teleop/runtime/run_main.hpp"
 #include "teleop/util/exit_codes.hpp"
 
 // The `teleop` subcommands. Each registers its options on `app` and returns the action
 // to run after parsing; an action returns the process exit code (util/exit_codes.hpp).
 namespace teleop::tools {
+
+using runtime::Action;
 
 Action add_sim_command(CLI::App& app);
 Action add_check_command(CLI::App& app);
@@ -40,12 +42,9 @@ struct JoinOptions {
 void add_join_options(CLI::App& app, JoinOptions& o, const std::string& verb);
 /// --plugin PATH, repeatable: libraries that add controller and delay types.
 void add_plugin_option(CLI::App& app, std::vector<std::string>& plugins);
-/// The plugin loader of the three programs (runtime/program.hpp): prints
-/// "<command>: --plugin: reason" and returns false when one fails (exit kExitUsage).
+/// The plugin loader of the three programs (runtime/program.hpp): throws config::ConfigError
+/// at "--plugin" (exit 2) when one fails, which run_main prints.
 using runtime::load_plugins;
-/// Loads the plugins into config::Registry::global(). Throws config::ConfigError at "--plugin"
-/// (exit 2) when one fails: for the commands that run under run_main.
-void require_plugins(const std::vector<std::string>& plugins);
 /// `--controller`: "" → {fallback}; "all" → every registered type (the five built-ins, then
 /// the plugins'); else a comma-separated list of registered names, without repeats.
 /// Throws config::ConfigError at "--controller" for an unknown name.

@@ -32,7 +32,7 @@ struct MergeOptions {
 };
 
 int run_merge(const MergeOptions& o) {
-  if (!load_plugins(kCmd, o.plugins)) return kExitUsage;
+  load_plugins(o.plugins);
   const fs::path dir(o.dir);
   std::vector<std::string> sets = o.sets;
   if (o.duration > 0) {

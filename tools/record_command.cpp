@@ -117,7 +117,6 @@ int run_record(RecordOptions o) {
     std::cerr << kCmd << ": " << e.what() << "\n";
     return kExitDds;
   }
-  if (!bus) return kExitDds;
   runtime::RecorderOptions ro;
   ro.out = o.out;
   ro.pairs = o.pairs;

@@ -185,7 +185,7 @@ int fresh_domain() {
 // --- configuration: the scenario exactly as the three programs will see it ---------------
 // 0, or the exit code with the reason on stderr.
 int load_run_scenario(const RunOptions& o, config::Scenario& s) {
-  if (!load_plugins(kCmd, o.plugins)) return kExitUsage;
+  load_plugins(o.plugins);
   if (!o.controller.empty()) {
     const config::Registry& registry = config::Registry::global();
     if (!registry.controller(o.controller)) {
@@ -198,7 +198,7 @@ int load_run_scenario(const RunOptions& o, config::Scenario& s) {
   if (!o.cpus.empty()) {
     try {
       (void)runtime::parse_cpu_list(o.cpus);  // the programs apply it; the form is checked here
-    } catch (const std::invalid_argument& e) {
+    } catch (const InputError& e) {
       std::cerr << kCmd << ": --cpus " << o.cpus << ": " << e.what() << "\n";
       return kExitUsage;
     }

@@ -67,7 +67,7 @@ int load_sim(const SimOptions& o, SimPlan& p) {
     std::snprintf(buf, sizeof buf, "duration=%.17g", o.duration);
     sets.emplace_back(buf);
   }
-  if (!load_plugins("teleop sim", o.plugins)) return kExitUsage;
+  load_plugins(o.plugins);
   try {
     p.s = config::load_scenario(o.config, sets);
     p.types = controller_list(o.controllers, p.s.controller_type);

@@ -25,7 +25,7 @@ struct SweepOptions {
 
 int run_sweep_command(SweepOptions& o) {
   if (o.spec.empty()) throw InputError("a SPEC (the sweep's JSON) is needed; see --help");
-  require_plugins(o.plugins);
+  load_plugins(o.plugins);
   try {
     sweep::parse_shard(o.shard, o.run.shard_k, o.run.shard_n);
   } catch (const InputError& e) {

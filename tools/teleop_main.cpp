@@ -2,7 +2,7 @@
 #include <map>
 
 #include "commands.hpp"
-#include "run_main.hpp"
+#include "teleop/runtime/run_main.hpp"
 
 namespace {
 
@@ -12,9 +12,9 @@ constexpr const char* kDescription =
     "configs in config/.";
 
 // The subcommands on app; the action runs the one parsed.
-teleop::tools::Action add_subcommands(CLI::App& app) {
+teleop::runtime::Action add_subcommands(CLI::App& app) {
   app.require_subcommand(1);
-  auto actions = std::make_shared<std::map<CLI::App*, teleop::tools::Action>>();
+  auto actions = std::make_shared<std::map<CLI::App*, teleop::runtime::Action>>();
   auto add = [&](const char* name, const char* help, auto adder) {
     CLI::App* sub = app.add_subcommand(name, help);
     (*actions)[sub] = adder(*sub);
@@ -53,5 +53,5 @@ teleop::tools::Action add_subcommands(CLI::App& app) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  return teleop::tools::run_main("teleop", argc, argv, kDescription, add_subcommands);
+  return teleop::runtime::run_main("teleop", argc, argv, kDescription, add_subcommands);
 }

@@ -97,7 +97,6 @@ int run_view(ViewOptions o) {
   }
   std::unique_ptr<transport::Bus> bus = runtime::make_program_bus(
       kCmd, o.transport, o.security, o.domain, 64, o.identity, view_access(feed.channels()));
-  if (!bus) return kExitDds;
   try {
     feed.subscribe(*bus);
   } catch (const std::exception& e) {

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "teleop/runtime/channel_runner.hpp"
+#include "teleop/util/error.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -77,13 +78,13 @@ TEST(ChannelConfig, PluginsLoadOnceAndServeThePairSets) {
   o.pairs = {1, 2};
   o.pair_sets = {"2:controller.type=plug_count"};
   teleop::runtime::ChannelConfig c;
-  // Without the plugin, pair 2's scenario names a type nobody registered.
+  // Without the plugin, pair 2's scenario names a type nobody registered: bad input (exit 2).
   {
     teleop::runtime::ProgramOptions without = o;
-    EXPECT_EQ(teleop::runtime::load_channel_config(without, c), teleop::kExitUsage);
+    EXPECT_THROW(teleop::runtime::load_channel_config(without, c), teleop::InputError);
   }
   o.plugins = {TELEOP_TEST_PLUGIN_COUNTING};
-  ASSERT_EQ(teleop::runtime::load_channel_config(o, c), teleop::kExitOk);
+  ASSERT_NO_THROW(teleop::runtime::load_channel_config(o, c));
   ASSERT_EQ(c.pair_scenarios.size(), 2u);
   EXPECT_EQ(c.pair_scenarios[0].controller_type, c.scenario.controller_type);
   EXPECT_EQ(c.pair_scenarios[1].controller_type, "plug_count");

@@ -152,7 +152,8 @@ TEST(TeleopCli, CheckRejectsBadInputWithExitTwo) {
 }
 
 // Every program and subcommand reports an error as one stderr line "<program>: <message>"
-// and its exit code (docs/usage.md, "Exit codes"; tools/run_main.hpp). Stdout is dropped.
+// and its exit code (docs/usage.md, "Exit codes"; common/src/runtime/run_main.hpp). Stdout is
+// dropped.
 CommandResult run_stderr(const std::string& program, const std::string& args) {
   const std::string bin = teleop::testing::shell_quote(std::string(TELEOP_BIN_DIR) + "/" + program);
   return teleop::testing::run_command("{ " + bin + " " + args + " 2>&3 >/dev/null; } 3>&1");
@@ -187,12 +188,55 @@ TEST(TeleopCli, ErrorsAreOneLineNamingTheProgramWithTheirExitCode) {
        "teleop-follower: " + kPaper + ": controller.kd: expected"},
       {"teleop-channel", "--config " + kPaper + bad_kd + " --domain 0" + out, 2,
        "teleop-channel: " + kPaper + ": controller.kd: expected"},
+      // The programs' loaders (runtime/program.hpp) throw; run_main prints the one line.
+      {"teleop-leader", "--config " + kPaper + " --domain 0 --cpus x" + out, 2,
+       "teleop-leader: --cpus x: expected a CPU list"},
+      {"teleop-follower", "--config " + kPaper + " --domain 0 --plugin /nonexistent.so" + out, 2,
+       "teleop-follower: --plugin: plugin /nonexistent.so: "},
+      {"teleop-channel", "--config " + kPaper + " --domain 0 --out " + kPaper + "/out", 2,
+       "teleop-channel: --out " + kPaper + "/out: "},
+      {"teleop-channel", "--config " + kPaper + " --domain 0 --pair 1 --pair-set 3:seed=1" + out, 2,
+       "teleop-channel: --pair-set 3:seed=1: pair 3 is not relayed"},
   };
   for (const Case& c : cases) {
     const CommandResult r = run_stderr(c.program, c.args);
     EXPECT_EQ(r.code, c.code) << c.program << " " << c.args << "\n" << r.output;
     EXPECT_EQ(r.output.rfind(c.line, 0), 0u) << c.program << " " << c.args << "\n" << r.output;
     EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  }
+}
+
+// Bad credentials are found before the participant: after the transport's progress line,
+// the one error line, exit 3 (make_program_bus throws, run_main prints).
+TEST(TeleopCli, ProgramsRefuseMissingCredentialsWithExitThree) {
+  TempDir dir;
+  const std::string pki = (dir.path() / "no-pki").string();
+  // The loopback configuration passes the transport check; no participant is created.
+  ::setenv("CYCLONEDDS_URI", "file://" TELEOP_SOURCE_DIR "/config/dds/loopback.xml", 1);
+  for (const char* program : {"teleop-leader", "teleop-follower", "teleop-channel"}) {
+    const CommandResult r =
+        run_stderr(program, "--config " + kPaper + " --domain 0 --match-timeout 1 --out " +
+                                dir.path().string() + " --security " + pki);
+    EXPECT_EQ(r.code, 3) << program << "\n" << r.output;
+    const std::string line =
+        std::string(program) + ": DDS Security: " + pki + "/identity_ca.pem: missing";
+    EXPECT_NE(r.output.find("\n" + line), std::string::npos) << program << "\n" << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 2) << r.output;
+  }
+}
+
+// The three programs' --help through run_main: exit 0, the usage named after the program
+// (not the path it was started by), and a refused option exit 2.
+TEST(TeleopCli, ProgramsHelpNamesTheProgram) {
+  for (const char* program : {"teleop-leader", "teleop-follower", "teleop-channel"}) {
+    const std::string bin =
+        teleop::testing::shell_quote(std::string(TELEOP_BIN_DIR) + "/" + program);
+    CommandResult r = teleop::testing::run_command(bin + " --help");
+    EXPECT_EQ(r.code, 0) << program << "\n" << r.output;
+    EXPECT_NE(r.output.find("Usage: " + std::string(program) + " [OPTIONS]"), std::string::npos)
+        << r.output;
+    r = teleop::testing::run_command(bin + " --no-such-option");
+    EXPECT_EQ(r.code, 2) << program << "\n" << r.output;
   }
 }
 

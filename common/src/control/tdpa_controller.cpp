@@ -1,13 +1,14 @@
 #include "teleop/control/tdpa_controller.hpp"
 
 #include <algorithm>
-#include <stdexcept>
+
+#include "teleop/util/error.hpp"
 
 namespace teleop::control {
 
 TdpaController::TdpaController(int dof, const ControllerParams& common, bool controlled)
     : p_(common), controlled_(controlled) {
-  if (dof < 1) throw std::invalid_argument("tdpa controller: dof must be >= 1");
+  if (dof < 1) throw InputError("tdpa controller: dof must be >= 1");
   force_ = Vector::Zero(dof);
 }
 

@@ -1,22 +1,23 @@
 #include "teleop/control/wave_controller.hpp"
 
 #include <cmath>
-#include <stdexcept>
+
+#include "teleop/util/error.hpp"
 
 namespace teleop::control {
 
 WaveController::WaveController(Role, int dof, const ControllerParams& common,
                                const WaveParams& wave)
     : p_(common), w_(wave) {
-  if (dof < 1) throw std::invalid_argument("wave controller: dof must be >= 1");
+  if (dof < 1) throw InputError("wave controller: dof must be >= 1");
   if (wave.b.size() != 1 && wave.b.size() != dof)
-    throw std::invalid_argument("controller.wave.b: expected one entry or one per joint (" +
-                                std::to_string(dof) + "), got " + std::to_string(wave.b.size()));
+    throw InputError("controller.wave.b: expected one entry or one per joint (" +
+                     std::to_string(dof) + "), got " + std::to_string(wave.b.size()));
   b_ = wave.b.size() == 1 ? Vector::Constant(dof, wave.b[0]) : wave.b;
   if (!(b_.array() > 0.0).all() || !b_.allFinite())
-    throw std::invalid_argument("controller.wave.b: every entry must be > 0");
+    throw InputError("controller.wave.b: every entry must be > 0");
   if (!(wave.filter_hz >= 0.0) || !std::isfinite(wave.filter_hz))
-    throw std::invalid_argument("controller.wave.filter_hz: expected a number >= 0");
+    throw InputError("controller.wave.filter_hz: expected a number >= 0");
   sqrt2b_ = (2.0 * b_).cwiseSqrt();
   w_in_ = Vector::Zero(dof);
   w_out_ = Vector::Zero(dof);

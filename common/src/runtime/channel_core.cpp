@@ -3,18 +3,18 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <stdexcept>
 #include <string>
 
 #include "teleop/delay/release_time.hpp"
+#include "teleop/util/error.hpp"
 
 namespace teleop::runtime {
 namespace {
 
 void check_unit(const char* what, double p) {
   if (!(p >= 0.0 && p <= 1.0))
-    throw std::invalid_argument(std::string(what) + ": expected a probability in [0, 1], got " +
-                                std::to_string(p));
+    throw InputError(std::string(what) + ": expected a probability in [0, 1], got " +
+                     std::to_string(p));
 }
 
 }  // namespace
@@ -41,7 +41,7 @@ LossModel::LossModel(const config::LossSpec& loss, double duplicate, std::uint64
     check_unit("loss.loss_good", loss.loss_good);
     check_unit("loss.loss_bad", loss.loss_bad);
   } else {
-    throw std::invalid_argument(
+    throw InputError(
         "loss.model: expected one of \"none\", \"bernoulli\", "
         "\"gilbert_elliott\", got \"" +
         loss.model + "\"");
@@ -132,7 +132,7 @@ ChannelCoreSetup make_channel_setup(const std::vector<config::Scenario>& pair_sc
                                     const std::vector<std::uint32_t>& pairs,
                                     std::int64_t t0_realtime_ns) {
   if (pair_scenarios.size() != pairs.size() || pairs.empty())
-    throw std::invalid_argument("channel: one scenario per pair expected");
+    throw InputError("channel: one scenario per pair expected");
   ChannelCoreSetup setup = make_channel_setup(pair_scenarios.front(), pairs, t0_realtime_ns);
   for (std::size_t i = 0; i < kDirections; ++i) setup.directions[i].capacity = 0;
   for (const config::Scenario& ps : pair_scenarios) {
@@ -152,27 +152,27 @@ ChannelCore::ChannelCore(const ChannelCoreSetup& setup)
       synchronized_(setup.synchronized),
       t0_realtime_ns_(setup.t0_realtime_ns),
       period_(setup.period) {
-  if (pairs_.empty()) throw std::invalid_argument("channel: no pair to relay");
+  if (pairs_.empty()) throw InputError("channel: no pair to relay");
   if (!(setup.max_clock_offset >= 0.0 && setup.max_clock_offset <= 3600.0))
-    throw std::invalid_argument("channel: max_clock_offset must be in [0, 3600] s");
+    throw InputError("channel: max_clock_offset must be in [0, 3600] s");
   if (!(setup.period > 0.0 && std::isfinite(setup.period)))
-    throw std::invalid_argument("channel: the control period must be positive");
+    throw InputError("channel: the control period must be positive");
   tolerance_ns_ = static_cast<std::int64_t>(std::llround(setup.max_clock_offset * 1e9));
   for (std::size_t i = 0; i < pairs_.size(); ++i)
     for (std::size_t j = i + 1; j < pairs_.size(); ++j)
       if (pairs_[i] == pairs_[j])
-        throw std::invalid_argument("channel: pair " + std::to_string(pairs_[i]) + " given twice");
+        throw InputError("channel: pair " + std::to_string(pairs_[i]) + " given twice");
   for (std::size_t i = 0; i < kDirections; ++i) {
     const DirectionSetup& in = setup.directions[i];
     DirectionState& d = dirs_[i];
-    if (!in.profile) throw std::invalid_argument("channel: no delay profile");
+    if (!in.profile) throw InputError("channel: no delay profile");
     if (!setup.per_pair.empty() && setup.per_pair.size() != pairs_.size())
-      throw std::invalid_argument("channel: per-pair setup does not match the pairs");
+      throw InputError("channel: per-pair setup does not match the pairs");
     if (in.capacity == 0 || in.capacity > std::numeric_limits<std::uint32_t>::max())
-      throw std::invalid_argument("channel: queue capacity out of range");
+      throw InputError("channel: queue capacity out of range");
     d.upper_bound = in.profile->upper_bound();
     for (const auto& pp : setup.per_pair) {
-      if (!pp[i].profile) throw std::invalid_argument("channel: no delay profile");
+      if (!pp[i].profile) throw InputError("channel: no delay profile");
       d.upper_bound = std::max(d.upper_bound, pp[i].profile->upper_bound());
     }
     d.capacity = in.capacity;
@@ -193,7 +193,7 @@ ChannelCore::ChannelCore(const ChannelCoreSetup& setup)
       const std::uint64_t stream_id = (static_cast<std::uint64_t>(pairs_[p]) << 1) | i;
       const double ub = in.profile->upper_bound();
       if (!(ub >= 0.0 && ub <= 1e6))
-        throw std::invalid_argument("channel: a delay profile's bound is not in [0, 1e6] s");
+        throw InputError("channel: a delay profile's bound is not in [0, 1e6] s");
       Stream st{in.profile, StreamCounters{}, LossModel(in.loss, in.duplicate, in.seed, stream_id),
                 ReleaseErrorHistogram{}, 0, false};
       st.bound_ns = static_cast<std::int64_t>(std::llround(ub * 1e9)) + tolerance_ns_;

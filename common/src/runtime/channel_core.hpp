@@ -44,7 +44,7 @@ class LossModel {
     bool duplicated = false;  // only ever true for a sample that is not lost
   };
 
-  /// Throws std::invalid_argument on an unknown model or a probability outside [0, 1]
+  /// Throws InputError on an unknown model or a probability outside [0, 1]
   /// (configuration time; config::load_scenario already checks both).
   /// stream: mixed into the seed so forward/backward and the pairs draw independently.
   LossModel(const config::LossSpec& loss, double duplicate, std::uint64_t seed,
@@ -157,7 +157,7 @@ struct OfferResult {
 
 class ChannelCore {
  public:
-  /// Throws std::invalid_argument on an invalid setup (no pairs, duplicate pair ids, no
+  /// Throws InputError on an invalid setup (no pairs, duplicate pair ids, no
   /// profile, zero capacity, bad loss spec).
   explicit ChannelCore(const ChannelCoreSetup& setup);
 

@@ -33,14 +33,15 @@
 #include <vector>
 
 #include "program_options.hpp"
+#include "run_main.hpp"
 #include "teleop/config/scenario.hpp"
 #include "teleop/runtime/channel_core.hpp"
 #include "teleop/runtime/program.hpp"
 #include "teleop/runtime/program_bus.hpp"
 #include "teleop/transport/dds_state_link.hpp"
-#include "teleop/util/error.hpp"
 #include "teleop/transport/transport.hpp"
 #include "teleop/transport/transport_factory.hpp"
+#include "teleop/util/error.hpp"
 
 namespace teleop::runtime {
 namespace {
@@ -223,31 +224,21 @@ struct ChannelParts {
 };
 
 // The core of every relayed pair (one scenario for all, or one per pair with --pair-set)
-// and the run time origin: --start-at, or now (the channel's start, before DDS).
-int build_parts(const ProgramOptions& o, const ChannelConfig& c, ChannelParts& parts) {
+// and the run time origin: --start-at, or now (the channel's start, before DDS). Throws
+// InputError for a setup the core refuses (exit 2), RunError when channel.csv cannot be
+// written (exit 1).
+void build_parts(const ProgramOptions& o, const ChannelConfig& c, ChannelParts& parts) {
   Relay& relay = parts.relay;
   const std::int64_t t0_real = o.start_at_ns > 0 ? o.start_at_ns : realtime_ns();
   relay.t0_mono_ns = monotonic_from_realtime(t0_real);
   relay.rt_priority = o.rt_priority;
   relay.spin_ns = std::int64_t{o.spin_us} * 1000;
   relay.quiet = o.quiet;
-  try {
-    relay.core = std::make_unique<ChannelCore>(
-        c.pair_scenarios.empty() ? make_channel_setup(c.scenario, o.pairs, t0_real)
-                                 : make_channel_setup(c.pair_scenarios, o.pairs, t0_real));
-  } catch (const std::invalid_argument& e) {  // the core's own checks
-    std::cerr << kProgram << ": " << e.what() << "\n";
-    return kExitUsage;
-  } catch (const InputError& e) {  // the delay profiles' factories (teleop::Error, exit 2)
-    std::cerr << kProgram << ": " << e.what() << "\n";
-    return e.exit_code();
-  }
+  relay.core = std::make_unique<ChannelCore>(
+      c.pair_scenarios.empty() ? make_channel_setup(c.scenario, o.pairs, t0_real)
+                               : make_channel_setup(c.pair_scenarios, o.pairs, t0_real));
   parts.csv = std::make_unique<ChannelCsv>(o.out + "/channel.csv");
-  if (!parts.csv->ok()) {
-    std::cerr << kProgram << ": cannot write " << parts.csv->path() << "\n";
-    return kExitFailure;
-  }
-  return kExitOk;
+  if (!parts.csv->ok()) throw RunError("cannot write " + parts.csv->path());
 }
 
 // Joined on every way out, exceptions included.
@@ -390,18 +381,17 @@ struct LoopState {
   int rx_promoted = 0;  // receive threads made SCHED_FIFO (after the match)
   std::int64_t end_mono = INT64_MAX;
   bool by_signal = false;
-  int exit_code = kExitOk;
+  std::string no_peer;       // why no peer matched by --match-timeout ("" = they did)
   std::int64_t stopped = 0;  // CLOCK_MONOTONIC ns at the stop
 };
 
-void report_no_peer(const ProgramOptions& o, bool leader, bool follower) {
-  std::cerr << kProgram << ": no DDS peer: no writer matched within " << o.match_timeout
-            << " s on ";
-  if (!leader) std::cerr << topic_hint(transport::kLeaderStateTopic, "teleop-leader", o.domain);
-  if (!leader && !follower) std::cerr << " nor on ";
-  if (!follower)
-    std::cerr << topic_hint(transport::kFollowerStateTopic, "teleop-follower", o.domain);
-  std::cerr << "\n";
+std::string no_peer_message(const ProgramOptions& o, bool leader, bool follower) {
+  std::ostringstream m;
+  m << "no DDS peer: no writer matched within " << o.match_timeout << " s on ";
+  if (!leader) m << topic_hint(transport::kLeaderStateTopic, "teleop-leader", o.domain);
+  if (!leader && !follower) m << " nor on ";
+  if (!follower) m << topic_hint(transport::kFollowerStateTopic, "teleop-follower", o.domain);
+  return m.str();
 }
 
 // The match wait, one tick of it. On the match, the end of the run is set; false: no peer
@@ -412,8 +402,7 @@ bool wait_for_peers(const ChannelRun& run, std::int64_t now, std::int64_t match_
   const bool l = run.link.leader_matched(), f = run.link.follower_matched();
   if (!(l && f)) {
     if (now < match_deadline) return true;
-    report_no_peer(o, l, f);
-    st.exit_code = kExitDds;
+    st.no_peer = no_peer_message(o, l, f);
     return false;
   }
   st.matched = true;
@@ -548,7 +537,8 @@ nlohmann::json summary_json(const ChannelRun& run, const LoopState& st) {
   return j;
 }
 
-// Writes channel.json (with the transport's drops) and flushes channel.csv.
+// Writes channel.json (with the transport's drops) and flushes channel.csv; RunError if it
+// cannot (exit 1).
 int write_summary(const ChannelRun& run, const LoopState& st, const nlohmann::json& drops) {
   nlohmann::json j = summary_json(run, st);
   j.update(drops);
@@ -556,10 +546,7 @@ int write_summary(const ChannelRun& run, const LoopState& st, const nlohmann::js
   std::ofstream out(json_path);
   out << j.dump(2) << "\n";
   const bool csv_ok = run.csv.flush();
-  if (!out || !csv_ok) {
-    std::cerr << kProgram << ": cannot write " << (out ? run.csv.path() : json_path) << "\n";
-    return kExitFailure;
-  }
+  if (!out || !csv_ok) throw RunError("cannot write " + (out ? run.csv.path() : json_path));
   if (run.reporter.failures() > 0)
     std::cerr << kProgram << ": " << run.reporter.failures()
               << " status/stats report(s) refused by DDS\n";
@@ -585,20 +572,14 @@ void print_start(const ProgramOptions& o, const config::Scenario& sc, const Chan
 // The DDS parts over the prepared ones, the loop, the summary. Returns the exit code.
 int run_channel(const ProgramOptions& o, const config::Scenario& sc, ChannelParts& parts,
                 transport::Bus& bus, const std::atomic<bool>& stop_signal) {
-  std::unique_ptr<ChannelReporter> reporter;
-  std::unique_ptr<ChannelLink> link;
-  try {
-    reporter = std::make_unique<ChannelReporter>(bus);
-    link = std::make_unique<ChannelLink>(bus, o.pairs, parts.relay);
-  } catch (const transport::DdsError& e) {
-    std::cerr << kProgram << ": " << e.what() << "\n";
-    return kExitDds;
-  }
+  // A writer or reader DDS refuses: transport::DdsError (exit 3).
+  const auto reporter = std::make_unique<ChannelReporter>(bus);
+  const auto link = std::make_unique<ChannelLink>(bus, o.pairs, parts.relay);
   if (!o.quiet) print_start(o, sc, *parts.relay.core);
   const ChannelRun run{o, sc, parts.relay, *link, *reporter, *parts.csv};
   const LoopState st = run_loop(run, stop_signal);
   const nlohmann::json drops = link->stop();
-  if (st.exit_code != kExitOk) return st.exit_code;
+  if (!st.no_peer.empty()) throw transport::DdsError(st.no_peer);
   reporter->publish_stopped(parts.relay.core->pairs().front(),
                             static_cast<double>(st.stopped - parts.relay.t0_mono_ns) * 1e-9);
   return write_summary(run, st, drops);
@@ -608,10 +589,10 @@ int run_channel(const ProgramOptions& o, const config::Scenario& sc, ChannelPart
 // plugin is refused before any participant exists. Then the participant, the run.
 int run_program(ProgramOptions& o) {
   ChannelConfig cfg;
-  if (const int rc = load_channel_config(o, cfg); rc != kExitOk) return rc;
-  if (!check_transport(kProgram, o.transport)) return kExitUsage;
+  load_channel_config(o, cfg);
+  check_transport(kProgram, o.transport);
   ChannelParts parts;
-  if (const int rc = build_parts(o, cfg, parts); rc != kExitOk) return rc;
+  build_parts(o, cfg, parts);
   const config::Scenario& sc = cfg.scenario;
   const std::atomic<bool>& stop = install_stop_signals();
   // One identity, "channel", serves every pair on its command line (docs/security.md).
@@ -619,51 +600,35 @@ int run_program(ProgramOptions& o) {
       make_program_bus(kProgram, o.transport, security_dir(o.security, sc.security.dir), o.domain,
                        sc.runtime.history_depth, security::kChannelIdentity,
                        security::channel_access(o.pairs), run_end_s(o.start_at_ns, o.duration));
-  if (!bus) return kExitDds;
   return run_channel(o, sc, parts, *bus, stop);
 }
 
+constexpr const char* kDescription =
+    "teleop-channel - the emulated network between teleop-leader and teleop-follower.\n"
+    "Relays teleop/leader/state -> teleop/leader/state/delayed and teleop/follower/state -> "
+    "teleop/follower/state/delayed with the scenario's delay profiles (r - d(r) = a), loss "
+    "and duplication; reports on teleop/channel/stats. Needs CYCLONEDDS_URI (--transport "
+    "cyclonedds) or TELEOP_FASTDDS_PROFILES (--transport fastdds).";
+
 }  // namespace
 
-int load_channel_config(ProgramOptions& o, ChannelConfig& c) {
-  // The plugins, --cpus and --out too (load_program_scenario).
-  if (!load_program_scenario(kProgram, o, c.scenario)) return kExitUsage;
+void load_channel_config(ProgramOptions& o, ChannelConfig& c) {
+  // The plugins, --cpus and --out too (set_up_program).
+  set_up_program(o, c.scenario);
   c.pair_scenarios.clear();
-  if (o.pair_sets.empty()) return kExitOk;
+  if (o.pair_sets.empty()) return;
   // The plugins are loaded (above, once): load_pair_scenarios would load them again.
   ProgramOptions loaded = o;
   loaded.plugins.clear();
-  return load_pair_scenarios(kProgram, loaded, c.pair_scenarios) ? kExitOk : kExitUsage;
+  c.pair_scenarios = load_pair_scenarios(loaded);
 }
 
 int channel_main(int argc, char** argv) {
-  CLI::App app{
-      "teleop-channel - the emulated network between teleop-leader and teleop-follower.\n"
-      "Relays teleop/leader/state -> teleop/leader/state/delayed and teleop/follower/state -> "
-      "teleop/follower/state/delayed with the scenario's delay profiles (r - d(r) = a), loss "
-      "and duplication; reports on teleop/channel/stats. Needs CYCLONEDDS_URI (--transport "
-      "cyclonedds) or TELEOP_FASTDDS_PROFILES (--transport fastdds)."};
-  ProgramOptions o;
-  add_program_options(app, o, /*multi_pair=*/true);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    app.exit(e);
-    return kExitUsage;
-  }
-  try {
-    return run_program(o);
-  } catch (const transport::DdsError& e) {
-    std::cerr << kProgram << ": " << e.what() << "\n";
-    return kExitDds;
-  } catch (const std::exception& e) {
-    std::cerr << kProgram << ": " << e.what() << "\n";
-    return kExitFailure;
-  }
+  auto o = std::make_shared<ProgramOptions>();
+  return run_main(kProgram, argc, argv, kDescription, [o](CLI::App& app) -> Action {
+    add_program_options(app, *o, /*multi_pair=*/true);
+    return [o] { return run_program(*o); };
+  });
 }
 
 }  // namespace teleop::runtime

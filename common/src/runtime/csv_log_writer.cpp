@@ -3,9 +3,9 @@
 #include <cerrno>
 #include <chrono>
 #include <cstring>
-#include <stdexcept>
 
 #include "teleop/sim/trajectory_log.hpp"
+#include "teleop/util/error.hpp"
 
 namespace teleop::runtime {
 
@@ -13,10 +13,10 @@ CsvLogWriter::CsvLogWriter(const std::string& path, const std::vector<std::strin
                            std::size_t queue_rows)
     : path_(path), ncols_(columns.size()), queue_(queue_rows) {
   if (ncols_ == 0 || ncols_ > kMaxColumns)
-    throw std::runtime_error(path + ": a log row needs 1.." + std::to_string(kMaxColumns) +
-                             " columns, got " + std::to_string(ncols_));
+    throw RunError(path + ": a log row needs 1.." + std::to_string(kMaxColumns) + " columns, got " +
+                   std::to_string(ncols_));
   file_ = std::fopen(path.c_str(), "w");
-  if (file_ == nullptr) throw std::runtime_error(path + ": " + std::strerror(errno));
+  if (file_ == nullptr) throw RunError(path + ": " + std::strerror(errno));
   std::string header;
   for (std::size_t i = 0; i < ncols_; ++i) {
     if (i) header += ',';

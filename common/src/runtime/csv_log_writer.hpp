@@ -22,7 +22,7 @@ class CsvLogWriter {
   static constexpr std::size_t kMaxColumns = 192;
   using Row = std::array<double, kMaxColumns>;
 
-  /// Opens path (throws std::runtime_error if it cannot) and writes the header.
+  /// Opens path (throws RunError if it cannot) and writes the header.
   /// queue_rows: rows the queue holds (at 1 kHz, 8192 is 8 s of slack for a slow disk).
   CsvLogWriter(const std::string& path, const std::vector<std::string>& columns,
                std::size_t queue_rows = 8192);

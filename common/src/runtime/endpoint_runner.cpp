@@ -6,11 +6,9 @@
 #include "endpoint_start.hpp"
 #include "endpoint_status.hpp"
 #include "endpoint_summary.hpp"
-#include "program_options.hpp"
 #include "teleop/runtime/endpoint_loop.hpp"
 #include "teleop/runtime/endpoint_parts.hpp"
 #include "teleop/runtime/program.hpp"
-#include "teleop/runtime/program_bus.hpp"
 #include "teleop/transport/transport_factory.hpp"
 
 namespace teleop::runtime {
@@ -71,64 +69,6 @@ int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
   // The link drops other pairs' samples before the protocol: its count is the protocol's.
   parts->protocol.set_count(RejectReason::kPair, parts->link->other_pair());
   return write_endpoint_summary(*parts, loop, s, o, {rt, status.failures(), log_ok});
-}
-
-int endpoint_main(int argc, char** argv, control::Role role) {
-  const bool is_leader = role == Role::kLeader;
-  const std::string program = is_leader ? "teleop-leader" : "teleop-follower";
-  CLI::App app(is_leader ? "teleop-leader: the simulated haptic device, operator model and leader "
-                           "controller at 1/h Hz over DDS"
-                         : "teleop-follower: the simulated robot, environment, force sensor and "
-                           "follower controller at 1/h Hz over DDS",
-               program);
-  ProgramOptions po;
-  add_program_options(app, po, false);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? kExitOk : kExitUsage;
-  }
-  const std::atomic<bool>& stop = install_stop_signals();
-  config::Scenario s;
-  if (!set_up_program(program.c_str(), po, s)) return kExitUsage;
-  if (!check_transport(program.c_str(), po.transport)) return kExitUsage;
-  const std::uint32_t pair = po.pairs.front();
-  const std::string pki = security_dir(po.security, s.security.dir);
-  const std::string identity =
-      is_leader ? security::leader_identity(pair) : security::follower_identity(pair);
-  security::Expiry expiry;
-  std::shared_ptr<transport::Bus> bus = make_program_bus(
-      program.c_str(), po.transport, pki, po.domain, s.runtime.history_depth, identity,
-      is_leader ? security::leader_access(pair) : security::follower_access(pair),
-      run_end_s(po.start_at_ns, po.duration), &expiry);
-  if (!bus) return kExitDds;
-  EndpointRunOptions o;
-  if (!pki.empty()) o.security_identity = identity;
-  // Cyclone DDS 0.10 ends the matches when credentials expire; Fast DDS 2.9 checks them only
-  // in the handshake and keeps the matches (both measured, docs/security.md, "Lifetime and
-  // rotation"): there a loss after the expiry has another cause.
-  if (po.transport == transport::kCycloneDds) {
-    o.credentials_not_after_s = expiry.not_after_s;
-    o.credentials_file = expiry.file;
-  }
-  o.role = role;
-  o.pair = po.pairs.front();
-  o.start_at_ns = po.start_at_ns;
-  o.duration = po.duration;
-  o.out_dir = po.out;
-  o.match_timeout = po.match_timeout;
-  o.quiet = po.quiet;
-  o.rt_priority = po.rt_priority;
-  o.rx_priority = receive_priority(po.rt_priority, po.rx_priority);
-  o.spin_us = po.spin_us;
-  o.transport = po.transport;
-  try {
-    return run_endpoint(s, o, bus, stop);
-  } catch (const std::exception& e) {
-    std::cerr << program << ": " << e.what() << "\n";
-    return kExitFailure;
-  }
 }
 
 }  // namespace teleop::runtime

@@ -2,8 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <stdexcept>
 #include <string>
+
+#include "teleop/util/error.hpp"
 
 namespace teleop::runtime {
 namespace {
@@ -103,16 +104,15 @@ PeerProtocol::PeerProtocol(const PeerProtocolConfig& c)
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   auto non_negative = [](double v) { return std::isfinite(v) && v >= 0.0; };
   if (c.dof < 1 || c.dof > transport::kMaxJoints)
-    throw std::invalid_argument("PeerProtocol: dof " + std::to_string(c.dof) + " not in 1.." +
-                                std::to_string(transport::kMaxJoints));
+    throw InputError("PeerProtocol: dof " + std::to_string(c.dof) + " not in 1.." +
+                     std::to_string(transport::kMaxJoints));
   if (!positive(c.period) || !positive(c.joint_limit) || !positive(c.velocity_limit) ||
       !positive(c.position_step_limit) || !positive(c.force_limit) || !positive(c.wave_limit) ||
       !positive(c.energy_limit) || !positive(c.watchdog_timeout))
-    throw std::invalid_argument(
-        "PeerProtocol: period, limits and watchdog_timeout must be positive");
+    throw InputError("PeerProtocol: period, limits and watchdog_timeout must be positive");
   if (!non_negative(c.max_delay) || !non_negative(c.max_clock_offset) ||
       !non_negative(c.rearm_time) || !non_negative(c.rearm_ramp))
-    throw std::invalid_argument("PeerProtocol: delays and re-arm times must be >= 0");
+    throw InputError("PeerProtocol: delays and re-arm times must be >= 0");
 }
 
 bool PeerProtocol::well_formed(const WireState& s) noexcept {

@@ -120,7 +120,7 @@ class PeerProtocol {
     bool session_changed = false;    // a new session took the lock since the last update
   };
 
-  /// Throws std::invalid_argument for a config that cannot work (dof outside
+  /// Throws InputError for a config that cannot work (dof outside
   /// 1..kMaxJoints, a non-positive period or limit, a negative time).
   explicit PeerProtocol(const PeerProtocolConfig& c);
 

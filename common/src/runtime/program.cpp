@@ -21,7 +21,9 @@
 #include <vector>
 
 #include "program_options.hpp"
+#include "teleop/config/json_reader.hpp"
 #include "teleop/transport/transport_factory.hpp"
+#include "teleop/util/error.hpp"
 
 namespace teleop::runtime {
 namespace {
@@ -96,105 +98,89 @@ void add_program_options(CLI::App& app, ProgramOptions& o, bool multi_pair) {
   app.add_flag("--quiet", o.quiet, "no progress output on stderr");
 }
 
-bool load_plugins(const char* program, const std::vector<std::string>& paths) {
+void load_plugins(const std::vector<std::string>& paths) {
   try {
     config::load_plugins(paths);
   } catch (const std::runtime_error& e) {
-    std::cerr << program << ": --plugin: " << e.what() << "\n";
-    return false;
+    throw config::ConfigError("--plugin", e.what());
   }
-  return true;
 }
 
-bool pin_program_cpus(const char* program, const ProgramOptions& o) {
-  if (o.cpus.empty()) return true;
+void pin_program_cpus(const ProgramOptions& o) {
+  if (o.cpus.empty()) return;
   try {
     set_cpu_affinity(parse_cpu_list(o.cpus));
   } catch (const std::exception& e) {
-    std::cerr << program << ": --cpus " << o.cpus << ": " << e.what() << "\n";
-    return false;
+    throw InputError("--cpus " + o.cpus + ": " + e.what());
   }
-  return true;
 }
 
-bool read_program_scenario(const char* program, ProgramOptions& o, config::Scenario& s) {
+void read_program_scenario(ProgramOptions& o, config::Scenario& s) {
   // --duration is the scenario's duration, checked against its range like any other.
   if (o.duration > 0) {
     char buf[64];
     std::snprintf(buf, sizeof buf, "duration=%.17g", o.duration);
     o.overrides.emplace_back(buf);
   }
-  if (!load_program_plugins(program, o)) return false;
-  try {
-    s = config::load_scenario(o.config, o.overrides);
-  } catch (const config::ConfigError& e) {
-    std::cerr << program << ": " << e.what() << "\n";
-    return false;
-  }
+  load_plugins(o.plugins);
+  s = config::load_scenario(o.config, o.overrides);
   o.duration = s.duration;
-  return true;
 }
 
-bool create_program_out_dir(const char* program, const ProgramOptions& o) {
+void create_program_out_dir(const ProgramOptions& o) {
   std::error_code ec;
   std::filesystem::create_directories(o.out, ec);
-  if (ec) {
-    std::cerr << program << ": --out " << o.out << ": " << ec.message() << "\n";
-    return false;
-  }
-  return true;
+  if (ec) throw InputError("--out " + o.out + ": " + ec.message());
 }
 
-bool set_up_program(const char* program, ProgramOptions& o, config::Scenario& s) {
+void set_up_program(ProgramOptions& o, config::Scenario& s) {
   // The CPUs first, while this is the only thread: the threads started later (Cyclone's,
   // the log writer) inherit the mask.
-  return pin_program_cpus(program, o) && read_program_scenario(program, o, s) &&
-         create_program_out_dir(program, o);
+  pin_program_cpus(o);
+  read_program_scenario(o, s);
+  create_program_out_dir(o);
 }
 
-bool load_pair_scenarios(const char* program, const ProgramOptions& o,
-                         std::vector<config::Scenario>& out) {
-  if (!load_program_plugins(program, o)) return false;
+namespace {
+
+// The pair ID of a --pair-set entry ID:K=V (its colon at `colon`), or throws.
+std::uint32_t pair_set_id(const std::string& entry, std::size_t colon) {
+  const InputError bad("--pair-set " + entry +
+                       ": expected ID:K=V, e.g. 1:delay.forward.value=0.05");
+  if (colon == std::string::npos || colon == 0) throw bad;
+  try {
+    std::size_t used = 0;
+    const unsigned long v = std::stoul(entry.substr(0, colon), &used);
+    if (used != colon || v > 1'000'000ul) throw bad;
+    return static_cast<std::uint32_t>(v);
+  } catch (const std::logic_error&) {  // stoul: not a number, out of range
+    throw bad;
+  }
+}
+
+}  // namespace
+
+std::vector<config::Scenario> load_pair_scenarios(const ProgramOptions& o) {
+  load_plugins(o.plugins);
   std::vector<std::vector<std::string>> per(o.pairs.size(), o.overrides);
   for (const std::string& e : o.pair_sets) {
-    const size_t colon = e.find(':');
-    std::uint32_t id = 0;
-    bool ok = colon != std::string::npos && colon > 0;
-    if (ok) {
-      try {
-        size_t used = 0;
-        const unsigned long v = std::stoul(e.substr(0, colon), &used);
-        ok = used == colon && v <= 1'000'000ul;
-        id = static_cast<std::uint32_t>(v);
-      } catch (const std::exception&) {
-        ok = false;
-      }
-    }
-    if (!ok) {
-      std::cerr << program << ": --pair-set " << e
-                << ": expected ID:K=V, e.g. 1:delay.forward.value=0.05\n";
-      return false;
-    }
-    size_t idx = o.pairs.size();
-    for (size_t i = 0; i < o.pairs.size(); ++i)
-      if (o.pairs[i] == id) idx = i;
-    if (idx == o.pairs.size()) {
-      std::cerr << program << ": --pair-set " << e << ": pair " << id
-                << " is not relayed (add --pair " << id << ")\n";
-      return false;
-    }
-    per[idx].push_back(e.substr(colon + 1));
+    const std::size_t colon = e.find(':');
+    const std::uint32_t id = pair_set_id(e, colon);
+    const auto at = std::find(o.pairs.begin(), o.pairs.end(), id);
+    if (at == o.pairs.end())
+      throw InputError("--pair-set " + e + ": pair " + std::to_string(id) +
+                       " is not relayed (add --pair " + std::to_string(id) + ")");
+    per[static_cast<std::size_t>(at - o.pairs.begin())].push_back(e.substr(colon + 1));
   }
-  out.clear();
-  for (size_t i = 0; i < o.pairs.size(); ++i) {
+  std::vector<config::Scenario> out;
+  for (std::size_t i = 0; i < o.pairs.size(); ++i) {
     try {
       out.push_back(config::load_scenario(o.config, per[i]));
     } catch (const config::ConfigError& err) {
-      std::cerr << program << ": pair " << o.pairs[i] << ": " << err.what() << "\n";
-      return false;
+      throw InputError("pair " + std::to_string(o.pairs[i]) + ": " + err.what());
     }
   }
-  return true;
+  return out;
 }
 
 const std::atomic<bool>& install_stop_signals() {
@@ -207,34 +193,20 @@ const std::atomic<bool>& install_stop_signals() {
   return g_stop;
 }
 
-bool check_dds_environment(const char* program) {
-  const char* uri = std::getenv("CYCLONEDDS_URI");
-  if (uri == nullptr || *uri == '\0') {
-    std::cerr << program
-              << ": CYCLONEDDS_URI is not set; refusing to run on Cyclone DDS's default "
-                 "configuration (it uses the machine's external interface). Set it, e.g. "
-                 "export CYCLONEDDS_URI=file://$PWD/config/dds/loopback.xml (one machine) or "
-                 "a copy of config/dds/lan.xml (separate machines)\n";
-    return false;
-  }
-  return true;
+void check_dds_environment() {
+  const std::string problem = transport::transport_environment_problem(transport::kCycloneDds);
+  if (!problem.empty()) throw InputError(problem);
 }
 
-bool check_transport(const char* program, const std::string& transport) {
-  if (!transport::transport_built(transport)) {
-    std::cerr << program << ": --transport " << transport
-              << ": not in this build (configure with -DTELEOP_WITH_FASTDDS=ON)\n";
-    return false;
-  }
+void check_transport(const char* program, const std::string& transport) {
+  if (!transport::transport_built(transport))
+    throw InputError("--transport " + transport +
+                     ": not in this build (configure with -DTELEOP_WITH_FASTDDS=ON)");
   const std::string problem = transport::transport_environment_problem(transport);
-  if (!problem.empty()) {
-    std::cerr << program << ": --transport " << transport << ": " << problem << "\n";
-    return false;
-  }
+  if (!problem.empty()) throw InputError("--transport " + transport + ": " + problem);
   // Always, --quiet or not: the logs of a run say which vendor and which file each program used.
   std::cerr << program << ": transport " << transport << ", configuration "
             << transport::transport_config(transport) << "\n";
-  return true;
 }
 
 std::uint64_t new_session_id() {
@@ -243,7 +215,7 @@ std::uint64_t new_session_id() {
     const ssize_t n = getrandom(&id, sizeof id, 0);
     if (n != static_cast<ssize_t>(sizeof id)) {
       if (n < 0 && errno == EINTR) continue;
-      throw std::system_error(errno, std::generic_category(), "getrandom");
+      throw RunError(std::string("getrandom: ") + std::strerror(errno));
     }
   }
   return id;

@@ -4,6 +4,8 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "teleop/util/error.hpp"
+
 namespace teleop::runtime {
 
 std::unique_ptr<transport::Bus> make_program_bus(const char* program, const std::string& transport,
@@ -23,24 +25,18 @@ std::unique_ptr<transport::Bus> make_program_bus(const char* program, const std:
         std::cerr << program << ": DDS Security: warning: " << w << "\n";
       if (expiry != nullptr) *expiry = e;
     } catch (const security::SecurityError& e) {
-      std::cerr << program << ": DDS Security: " << e.what() << "\n";
-      return nullptr;
+      throw Error(e.exit_code(), std::string("DDS Security: ") + e.what());
     }
     bo.security = {f.identity_ca,    f.identity_certificate, f.private_key,
                    f.permissions_ca, f.governance,           f.permissions};
   }
-  try {
-    std::unique_ptr<transport::Bus> bus = transport::make_bus(transport, bo);
-    // Always, --quiet or not: the logs of a run say whether it was secured, and as whom (once
-    // the participant exists with those credentials, not before).
-    if (!security_dir.empty())
-      std::cerr << program << ": DDS Security on, identity " << identity << " (" << security_dir
-                << ")\n";
-    return bus;
-  } catch (const transport::DdsError& e) {
-    std::cerr << program << ": " << e.what() << "\n";
-    return nullptr;
-  }
+  std::unique_ptr<transport::Bus> bus = transport::make_bus(transport, bo);
+  // Always, --quiet or not: the logs of a run say whether it was secured, and as whom (once
+  // the participant exists with those credentials, not before).
+  if (!security_dir.empty())
+    std::cerr << program << ": DDS Security on, identity " << identity << " (" << security_dir
+              << ")\n";
+  return bus;
 }
 
 double run_end_s(std::int64_t start_at_ns, double duration) {

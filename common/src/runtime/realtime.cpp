@@ -14,11 +14,13 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "teleop/util/error.hpp"
+
 namespace teleop::runtime {
 
 std::vector<int> parse_cpu_list(const std::string& text) {
   const auto bad = [&](const std::string& why) {
-    return std::invalid_argument("expected a CPU list such as 0, 0-1 or 0,2-3 (" + why + ")");
+    return InputError("expected a CPU list such as 0, 0-1 or 0,2-3 (" + why + ")");
   };
   if (text.empty()) throw bad("empty");
   constexpr int kMaxCpu = CPU_SETSIZE - 1;

@@ -18,6 +18,7 @@
 #include "teleop/delay/delay_profile.hpp"
 #include "teleop/delay/release_time.hpp"
 #include "teleop/runtime/channel_core.hpp"
+#include "teleop/util/error.hpp"
 
 using teleop::testing::g_allocations;
 using teleop::testing::g_counting;
@@ -155,10 +156,10 @@ TEST(ChannelLoss, DuplicationDoesNotChangeWhichSamplesAreLost) {
 TEST(ChannelLoss, RejectsAnUnknownModelAndProbabilitiesOutsideTheUnitInterval) {
   config::LossSpec bad;
   bad.model = "burst";
-  EXPECT_THROW(LossModel(bad, 0.0, 1, 0), std::invalid_argument);
-  EXPECT_THROW(LossModel(bernoulli(1.5), 0.0, 1, 0), std::invalid_argument);
-  EXPECT_THROW(LossModel(bernoulli(0.1), -0.1, 1, 0), std::invalid_argument);
-  EXPECT_THROW(LossModel(gilbert_elliott(0.1, 2.0, 0, 1), 0.0, 1, 0), std::invalid_argument);
+  EXPECT_THROW(LossModel(bad, 0.0, 1, 0), teleop::InputError);
+  EXPECT_THROW(LossModel(bernoulli(1.5), 0.0, 1, 0), teleop::InputError);
+  EXPECT_THROW(LossModel(bernoulli(0.1), -0.1, 1, 0), teleop::InputError);
+  EXPECT_THROW(LossModel(gilbert_elliott(0.1, 2.0, 0, 1), 0.0, 1, 0), teleop::InputError);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -591,13 +592,12 @@ TEST(ChannelScheduler, ReportsAppliedDelayAndReleaseErrors) {
 }
 
 TEST(ChannelScheduler, RejectsAnInvalidSetup) {
-  EXPECT_THROW(ChannelCore(setup_with(constant(0.1), constant(0.1), {}, true)),
-               std::invalid_argument);
+  EXPECT_THROW(ChannelCore(setup_with(constant(0.1), constant(0.1), {}, true)), teleop::InputError);
   EXPECT_THROW(ChannelCore(setup_with(constant(0.1), constant(0.1), {1, 1}, true)),
-               std::invalid_argument);
-  EXPECT_THROW(ChannelCore(setup_with(constant(0.1), nullptr, {1}, true)), std::invalid_argument);
+               teleop::InputError);
+  EXPECT_THROW(ChannelCore(setup_with(constant(0.1), nullptr, {1}, true)), teleop::InputError);
   EXPECT_THROW(ChannelCore(setup_with(constant(0.1), constant(0.1), {1}, true, 0)),
-               std::invalid_argument);
+               teleop::InputError);
 }
 
 TEST(ChannelScheduler, OfferAndReleaseDoNotAllocate) {

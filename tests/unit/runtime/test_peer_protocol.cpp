@@ -3,14 +3,15 @@
 // the position step, the watchdog, safe-hold and the ramped re-arm, restarts, duplicate
 // peers and a peer that is never heard. Each case is one of the faults of issue 10.
 
-#include "teleop/runtime/peer_protocol.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <vector>
+
+#include "teleop/runtime/peer_protocol.hpp"
+#include "teleop/util/error.hpp"
 
 namespace {
 
@@ -705,25 +706,25 @@ TEST(PeerProtocol, UnsynchronizedClocksAreCheckedAgainstTheSessionsFirstLag) {
 TEST(PeerProtocol, ABadConfigurationIsRefused) {
   PeerProtocolConfig c = config();
   c.dof = 0;
-  EXPECT_THROW(PeerProtocol{c}, std::invalid_argument);
+  EXPECT_THROW(PeerProtocol{c}, teleop::InputError);
   c = config();
   c.dof = tp::kMaxJoints + 1;
-  EXPECT_THROW(PeerProtocol{c}, std::invalid_argument);
+  EXPECT_THROW(PeerProtocol{c}, teleop::InputError);
   c = config();
   c.period = 0.0;
-  EXPECT_THROW(PeerProtocol{c}, std::invalid_argument);
+  EXPECT_THROW(PeerProtocol{c}, teleop::InputError);
   c = config();
   c.max_delay = -1.0;
-  EXPECT_THROW(PeerProtocol{c}, std::invalid_argument);
+  EXPECT_THROW(PeerProtocol{c}, teleop::InputError);
   c = config();
   c.watchdog_timeout = std::nan("");
-  EXPECT_THROW(PeerProtocol{c}, std::invalid_argument);
+  EXPECT_THROW(PeerProtocol{c}, teleop::InputError);
   c = config();
   c.position_step_limit = 0.0;
-  EXPECT_THROW(PeerProtocol{c}, std::invalid_argument);
+  EXPECT_THROW(PeerProtocol{c}, teleop::InputError);
   c = config();
   c.force_limit = -1.0;
-  EXPECT_THROW(PeerProtocol{c}, std::invalid_argument);
+  EXPECT_THROW(PeerProtocol{c}, teleop::InputError);
 }
 
 }  // namespace

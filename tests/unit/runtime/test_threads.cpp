@@ -12,13 +12,14 @@
 #include <cerrno>
 #include <cstring>
 #include <nlohmann/json.hpp>
-#include <string>
 #include <stdexcept>
+#include <string>
 #include <system_error>
 #include <thread>
 #include <vector>
 
 #include "teleop/runtime/program.hpp"
+#include "teleop/util/error.hpp"
 
 namespace {
 
@@ -133,7 +134,7 @@ TEST(CpuList, RejectsWhatTasksetWouldNot) {
   using teleop::runtime::parse_cpu_list;
   for (const char* bad :
        {"", ",", "0,", ",1", "a", "1-", "-1", "2-1", "0 1", "1.5", "99999", "0-99999"}) {
-    EXPECT_THROW(parse_cpu_list(bad), std::invalid_argument) << "'" << bad << "'";
+    EXPECT_THROW(parse_cpu_list(bad), teleop::InputError) << "'" << bad << "'";
   }
 }
 

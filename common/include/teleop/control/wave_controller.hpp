@@ -31,7 +31,7 @@ struct WaveParams {
 /// passive). The force terms are off: force travels in w.
 class WaveController final : public Controller {
  public:
-  /// The law is the same on both sides (role unused). Throws std::invalid_argument: b not
+  /// The law is the same on both sides (role unused). Throws InputError: b not
   /// of size 1 or dof, an entry not > 0, a negative cut-off.
   WaveController(Role role, int dof, const ControllerParams& common, const WaveParams& wave);
   void compute(const ControlInputs& in, ControlOutputs& out) noexcept override;

@@ -29,14 +29,15 @@
 #include "teleop/sim/cut_metrics.hpp"
 #include "teleop/sim/metrics.hpp"
 #include "teleop/sim/trajectory_log.hpp"
+#include "teleop/util/error.hpp"
 
 namespace teleop::io {
 
 /// A log file that is missing, unreadable or malformed; what() names the file (and the
-/// line or column at fault).
-class RunLogError : public std::runtime_error {
+/// line or column at fault). A failed run's output (exit 1, util/error.hpp).
+class RunLogError : public RunError {
  public:
-  using std::runtime_error::runtime_error;
+  using RunError::RunError;
 };
 
 /// A numeric CSV file: a header line of column names, then rows of numbers.

@@ -43,7 +43,9 @@ struct EndpointRunOptions {
 int run_endpoint(const config::Scenario& s, const EndpointRunOptions& o,
                  const std::shared_ptr<transport::Bus>& bus, const std::atomic<bool>& stop);
 
-/// The whole program: teleop-leader / teleop-follower's main.
+/// The whole program: teleop-leader / teleop-follower's main, on run_main (the command line,
+/// every error printed as one line "<program>: <reason>" and mapped to its exit code;
+/// src/runtime/program_endpoint.cpp).
 int endpoint_main(int argc, char** argv, control::Role role);
 
 }  // namespace teleop::runtime

@@ -41,47 +41,38 @@ struct ProgramOptions {
   bool quiet = false;
 };
 
-/// Loads plugin libraries (--plugin PATH) into config::Registry::global() with
-/// config::load_plugins; prints "<program>: --plugin: <reason>" and returns false when one
-/// fails (the caller exits kExitUsage). The one plugin loader of the three programs and of
-/// every `teleop` subcommand.
-bool load_plugins(const char* program, const std::vector<std::string>& paths);
+// The loaders below throw, and print nothing but the progress lines they name: the errors
+// reach the programs' run_main (src/runtime/run_main.hpp), which prints "<program>: <what()>"
+// and exits with the error's code (docs/usage.md, "Exit codes").
 
-/// load_plugins of o.plugins.
-inline bool load_program_plugins(const char* program, const ProgramOptions& o) {
-  return load_plugins(program, o.plugins);
-}
+/// Loads plugin libraries (--plugin PATH) into config::Registry::global() with
+/// config::load_plugins. Throws config::ConfigError at "--plugin" (exit 2) when one fails. The
+/// one plugin loader of the three programs and of every `teleop` subcommand.
+void load_plugins(const std::vector<std::string>& paths);
 
 /// --cpus: pins the process (set_cpu_affinity of parse_cpu_list); nothing without --cpus.
-/// Call it first in main, while it is the only thread. Prints "<program>: --cpus …: reason"
-/// and returns false on a bad list (the caller exits kExitUsage).
-bool pin_program_cpus(const char* program, const ProgramOptions& o);
+/// Call it first in main, while it is the only thread. Throws InputError
+/// "--cpus LIST: reason" (exit 2) on a list that cannot be applied.
+void pin_program_cpus(const ProgramOptions& o);
 
 /// Loads the plugins and the scenario with the overrides (--duration as duration=…) and
-/// sets o.duration to the scenario's; no other effect. Prints "<program>: <reason>" and
-/// returns false on bad input (the caller exits kExitUsage).
-bool read_program_scenario(const char* program, ProgramOptions& o, config::Scenario& s);
+/// sets o.duration to the scenario's; no other effect. Throws on bad input (an InputError:
+/// config::ConfigError for the scenario, exit 2).
+void read_program_scenario(ProgramOptions& o, config::Scenario& s);
 
-/// Creates the --out directory (and its parents); prints the reason and returns false if
-/// it cannot.
-bool create_program_out_dir(const char* program, const ProgramOptions& o);
+/// Creates the --out directory (and its parents). Throws InputError "--out DIR: reason"
+/// (exit 2) if it cannot.
+void create_program_out_dir(const ProgramOptions& o);
 
 /// A program's start-up in order: pin_program_cpus, read_program_scenario,
-/// create_program_out_dir; false at the first that fails.
-bool set_up_program(const char* program, ProgramOptions& o, config::Scenario& s);
-
-/// The old name of set_up_program (it pins CPUs and creates --out, which a loader's name
-/// does not say); kept only so that code written against it still compiles. Use
-/// set_up_program.
-inline bool load_program_scenario(const char* program, ProgramOptions& o, config::Scenario& s) {
-  return set_up_program(program, o, s);
-}
+/// create_program_out_dir; throws the first one's error.
+void set_up_program(ProgramOptions& o, config::Scenario& s);
 
 /// The channel's per-pair scenarios (after the plugins): for each of o.pairs, the scenario with
-/// o.overrides and then that pair's --pair-set overrides. Prints the reason and returns false on
-/// bad input (an ID not among the pairs, a malformed entry, a config error).
-bool load_pair_scenarios(const char* program, const ProgramOptions& o,
-                         std::vector<config::Scenario>& out);
+/// o.overrides and then that pair's --pair-set overrides. Throws InputError (exit 2) on bad
+/// input: an ID not among the pairs, a malformed entry, a config error (with "pair ID: " in
+/// front).
+std::vector<config::Scenario> load_pair_scenarios(const ProgramOptions& o);
 
 /// A random 64-bit session id, never 0, from the kernel's generator (getrandom): what the
 /// endpoints send in every sample so that receivers can tell one run of a sender from the
@@ -91,16 +82,16 @@ std::uint64_t new_session_id();
 /// SIGINT and SIGTERM set the returned flag (and nothing else: async-signal-safe).
 const std::atomic<bool>& install_stop_signals();
 
-/// Points CYCLONEDDS_URI at nothing new: checks it is set and says which file is used
-/// (programs refuse to run on Cyclone's default configuration, which would use the
-/// machine's external interface). Returns false with a message if unset.
-bool check_dds_environment(const char* program);
+/// Checks that CYCLONEDDS_URI is set (programs refuse to run on Cyclone's default
+/// configuration, which would use the machine's external interface). Throws InputError with
+/// what to set (exit 2) if it is not.
+void check_dds_environment();
 
 /// The --transport check of the three programs (docs/transport.md): the transport is built in,
 /// its configuration is the project's own (transport_environment_problem: CYCLONEDDS_URI, or
 /// TELEOP_FASTDDS_PROFILES and no Fast DDS default profile). DDS Security works on both
-/// (docs/security.md). Prints "<program>: transport T, configuration FILE" and returns true, or
-/// prints the reason naming the option or the variable and returns false (the caller exits 2).
-bool check_transport(const char* program, const std::string& transport);
+/// (docs/security.md). Prints the progress line "<program>: transport T, configuration FILE",
+/// or throws InputError "--transport T: reason" naming the option or the variable (exit 2).
+void check_transport(const char* program, const std::string& transport);
 
 }  // namespace teleop::runtime

@@ -17,11 +17,12 @@ namespace teleop::runtime {
 
 /// make_bus(transport) on `domain` (transport_factory.hpp); with a non-empty security_dir, with the
 /// credentials of `identity` from it, after security::check_identity confirmed they are valid now
-/// and allow `needed` on this domain. On any failure prints "<program>: ..." (for credentials:
-/// "<program>: DDS Security: <file>: <reason>") and returns nullptr: the caller exits kExitDds.
-/// Credentials that expire before run_end_s (Unix s, the run's end as far as the program knows
-/// it; 0: not checked) get a warning on stderr; `expiry`, if given, receives when they expire
-/// (unchanged without security).
+/// and allow `needed` on this domain. Never returns null: throws transport::DdsError (exit 3)
+/// when the participant cannot be made, a teleop::Error "DDS Security: <file>: <reason>" with
+/// the SecurityError's exit code (3) for credentials. `program` names the progress lines it
+/// prints: "<program>: DDS Security on, identity ID (DIR)" and, for credentials that expire
+/// before run_end_s (Unix s, the run's end as far as the program knows it; 0: not checked), a
+/// warning. `expiry`, if given, receives when they expire (unchanged without security).
 std::unique_ptr<transport::Bus> make_program_bus(const char* program, const std::string& transport,
                                                  const std::string& security_dir, int domain,
                                                  int history_depth, const std::string& identity,

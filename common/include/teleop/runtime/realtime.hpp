@@ -15,7 +15,7 @@ namespace teleop::runtime {
 
 /// Parses a CPU list in the form taskset -c and the kernel's cpulist files use: "0",
 /// "0-1", "0,2-3". Returns the CPU numbers, ascending, without repeats. Throws
-/// std::invalid_argument with the reason for anything else.
+/// InputError with the reason for anything else.
 std::vector<int> parse_cpu_list(const std::string& text);
 
 /// Restricts the calling thread to `cpus`, and with it every thread it creates from then

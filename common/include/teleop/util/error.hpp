@@ -3,8 +3,8 @@
 // The one error type of the project (docs/usage.md, "Exit codes"; docs/architecture.md,
 // "Errors"). Every error a library function throws at configuration or set-up time derives
 // from teleop::Error, which carries the process exit code it maps to; only the programs'
-// mains (run_main, tools/run_main.hpp) print it, as one line "<program>: <what()>", and exit
-// with exit_code(). Nothing in a control tick throws (docs/runtime.md).
+// mains (run_main, common/src/runtime/run_main.hpp) print it, as one line "<program>: <what()>",
+// and exit with exit_code(). Nothing in a control tick throws (docs/runtime.md).
 //
 //   teleop::Error                 exit_code() as constructed
 //   ├── teleop::InputError        2  bad input: a command line, a configuration, a parameter a
@@ -12,7 +12,8 @@
 //   │   ├── config::ConfigError      the JSON path and the expected form
 //   │   └── model::UrdfError         the URDF element
 //   ├── teleop::RunError          1  the run failed: an output that cannot be written, ...
-//   │   └── mcap::McapError          the file or the byte offset
+//   │   ├── mcap::McapError          the file or the byte offset
+//   │   └── io::RunLogError          a run log missing or malformed: the file, the line
 //   ├── transport::DdsError       3  DDS set-up failure (transport/dds_error.hpp)
 //   └── security::SecurityError   3  a credential problem (security/pki.hpp)
 

@@ -2,14 +2,15 @@
 
 // The main of every program (teleop-leader, teleop-follower, teleop-channel and `teleop`): the
 // command line, and every error mapped to its exit code and one line on stderr
-// (docs/usage.md, "Exit codes"; docs/architecture.md, "Errors"). Private to the programs: the
+// (docs/usage.md, "Exit codes"; docs/architecture.md, "Errors"). A private header of the
+// runtime layer (CLI11 is build-only): the programs link teleop::runtime_private for it. The
 // library never prints an error, it throws a teleop::Error (util/error.hpp).
 
 #include <CLI/CLI.hpp>
 #include <functional>
 #include <string>
 
-namespace teleop::tools {
+namespace teleop::runtime {
 
 /// What a program does once its command line parsed: returns the exit code
 /// (util/exit_codes.hpp), or throws.
@@ -31,4 +32,4 @@ int run_main(const std::string& program, int argc, char** argv, const std::strin
 /// e.g. "teleop sweep merge".
 std::string command_name(const CLI::App& app);
 
-}  // namespace teleop::tools
+}  // namespace teleop::runtime

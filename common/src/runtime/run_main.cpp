@@ -6,7 +6,7 @@
 #include "teleop/util/error.hpp"
 #include "teleop/util/exit_codes.hpp"
 
-namespace teleop::tools {
+namespace teleop::runtime {
 
 std::string command_name(const CLI::App& app) {
   std::string name = app.get_name();
@@ -40,4 +40,4 @@ int run_main(const std::string& program, int argc, char** argv, const std::strin
   }
 }
 
-}  // namespace teleop::tools
+}  // namespace teleop::runtime

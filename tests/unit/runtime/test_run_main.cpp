@@ -1,4 +1,4 @@
-// run_main (tools/run_main.hpp): every error class maps to its exit code and to one line
+// run_main (src/runtime/run_main.hpp): every error class maps to its exit code and to one line
 // "<program>: <message>" on stderr (docs/usage.md, "Exit codes"); --help and CLI11's refusals
 // keep their codes.
 #include <gtest/gtest.h>
@@ -8,18 +8,18 @@
 #include <string>
 #include <vector>
 
-#include "run_main.hpp"
 #include "teleop/config/json_reader.hpp"
 #include "teleop/mcap/mcap_writer.hpp"
 #include "teleop/model/kdl_chain.hpp"
+#include "teleop/runtime/run_main.hpp"
 #include "teleop/security/pki.hpp"
 #include "teleop/transport/dds_error.hpp"
 #include "teleop/util/error.hpp"
 
 namespace {
 
-using teleop::tools::Action;
-using teleop::tools::run_main;
+using teleop::runtime::Action;
+using teleop::runtime::run_main;
 
 struct Outcome {
   int code;
