@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "teleop/config/json_reader.hpp"
+#include "teleop/io/run_logs.hpp"
 #include "teleop/mcap/mcap_writer.hpp"
 #include "teleop/model/kdl_chain.hpp"
 #include "teleop/runtime/run_main.hpp"
@@ -96,6 +97,15 @@ TEST(RunMain, EveryErrorClassMapsToItsCode) {
     EXPECT_EQ(o.code, c.code) << c.line;
     EXPECT_EQ(o.err, c.line);
   }
+}
+
+// The run logs' error is one of the project's: a RunError (exit 1, what teleop merge gives a
+// missing or malformed log), not a bare std::runtime_error.
+TEST(RunMain, RunLogErrorIsARunError) {
+  EXPECT_THROW(throw teleop::io::RunLogError("out/leader.csv: line 3"), teleop::RunError);
+  const Outcome o = run({}, thrower(teleop::io::RunLogError("out/leader.csv: line 3")));
+  EXPECT_EQ(o.code, 1);
+  EXPECT_EQ(o.err, "teleop-fake: out/leader.csv: line 3\n");
 }
 
 TEST(RunMain, MessageNamesTheSubcommandsParsed) {
