@@ -75,7 +75,7 @@ config::PassivityBasis configured_basis(const config::ControllerEntry& e,
 }
 
 int run_check(const CheckOptions& o) {
-  require_plugins(o.plugins);
+  load_plugins(o.plugins);
   const config::Scenario s = config::load_scenario(o.config, o.sets);
   const std::vector<std::string> types = controller_list(o.controller, s.controller_type);
   const auto fwd = config::make_delay(s.forward);

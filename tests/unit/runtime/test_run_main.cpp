@@ -1,4 +1,4 @@
-// run_main (tools/run_main.hpp): every error class maps to its exit code and to one line
+// run_main (src/runtime/run_main.hpp): every error class maps to its exit code and to one line
 // "<program>: <message>" on stderr (docs/usage.md, "Exit codes"); --help and CLI11's refusals
 // keep their codes.
 #include <gtest/gtest.h>
@@ -8,18 +8,19 @@
 #include <string>
 #include <vector>
 
-#include "run_main.hpp"
 #include "teleop/config/json_reader.hpp"
+#include "teleop/io/run_logs.hpp"
 #include "teleop/mcap/mcap_writer.hpp"
 #include "teleop/model/kdl_chain.hpp"
+#include "teleop/runtime/run_main.hpp"
 #include "teleop/security/pki.hpp"
 #include "teleop/transport/dds_error.hpp"
 #include "teleop/util/error.hpp"
 
 namespace {
 
-using teleop::tools::Action;
-using teleop::tools::run_main;
+using teleop::runtime::Action;
+using teleop::runtime::run_main;
 
 struct Outcome {
   int code;
@@ -96,6 +97,15 @@ TEST(RunMain, EveryErrorClassMapsToItsCode) {
     EXPECT_EQ(o.code, c.code) << c.line;
     EXPECT_EQ(o.err, c.line);
   }
+}
+
+// The run logs' error is one of the project's: a RunError (exit 1, what teleop merge gives a
+// missing or malformed log), not a bare std::runtime_error.
+TEST(RunMain, RunLogErrorIsARunError) {
+  EXPECT_THROW(throw teleop::io::RunLogError("out/leader.csv: line 3"), teleop::RunError);
+  const Outcome o = run({}, thrower(teleop::io::RunLogError("out/leader.csv: line 3")));
+  EXPECT_EQ(o.code, 1);
+  EXPECT_EQ(o.err, "teleop-fake: out/leader.csv: line 3\n");
 }
 
 TEST(RunMain, MessageNamesTheSubcommandsParsed) {
