@@ -135,6 +135,14 @@ bool keep_going(long k, const Endpoint& leader, const Endpoint& follower,
   return true;
 }
 
+// The cut metrics at the follower's tick state, and the path row when the log is kept.
+void observe_cut(CutMetricsAccumulator& cut, Endpoint& follower, double t, double fe,
+                 CutPath* path) {
+  const model::Vector3 x = follower.robot().ee_position();
+  cut.add(x, fe);
+  if (path != nullptr) path->append(t, x, fe, cut.cutting());
+}
+
 }  // namespace
 
 SimulationResult Simulation::run(bool keep_log, const std::function<void(long, long)>& progress,
@@ -189,11 +197,7 @@ SimulationResult Simulation::run(bool keep_log, const std::function<void(long, l
     const double fe = fside.true_force();
 
     // 4. energies, metrics and the row. The follower's model is at the tick state (control()).
-    if (cut) {
-      const model::Vector3 x = follower->robot().ee_position();
-      cut->add(x, fe);
-      if (keep_log) r.cut_path.append(t, x, fe, cut->cutting());
-    }
+    if (cut) observe_cut(*cut, *follower, t, fe, keep_log ? &r.cut_path : nullptr);
     energy.observe(follower->robot(), follower->q(), follower->qd(), fe, at_follower.q,
                    at_follower.qd);
     metrics.add(k, (leader->q() - follower->q()).norm(), (at_follower.q - follower->q()).norm(),
