@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -96,11 +97,27 @@ TEST_P(Equivalence, DistributedRunMatchesTeleopSim) {
   for (const auto& [role, t] : expected.at(transport)) EXPECT_EQ(rt["transport"][role], t) << role;
   // Not secured: each program says so (null, not a missing key).
   for (const char* role : {"leader", "channel", "follower"})
-    EXPECT_TRUE(rt["security"].contains(role) && rt["security"][role].is_null())
-        << role << "\n" << rt.dump();
+    EXPECT_TRUE(rt["security"].contains(role) && rt["security"][role].is_null()) << role << "\n"
+                                                                                 << rt.dump();
   // Slow cross-vendor discovery still lets every program start at tick 0.
   for (const char* side : {"leader", "follower"})
     EXPECT_EQ(read_json(out + "/run/" + side + ".json")["first_tick"], 0) << side;
+  // TDPA's defining property in the distributed run: neither port's observed energy below 0
+  // (issue 27); the other laws have no observer and say nothing.
+  double sent = 0.0;  // J, the larger of the two ports' (energy flowed through the channel)
+  for (const char* side : {"leader", "follower"}) {
+    const json j = read_json(out + "/run/" + side + ".json");
+    if (c != "tdpa") {
+      EXPECT_FALSE(j.contains("passivity")) << side;
+      continue;
+    }
+    ASSERT_TRUE(j.contains("passivity")) << side;
+    EXPECT_GE(j["passivity"]["observed_energy_min_j"].get<double>(), -1e-12) << side;
+    sent = std::max(sent, j["passivity"]["energy_sent_j"].get<double>());
+  }
+  if (c == "tdpa") {
+    EXPECT_GT(sent, 1e-4);
+  }
   // teleop report works on the output of teleop run.
   const auto rep = teleop::testing::run_teleop("report " + out + "/run");
   EXPECT_EQ(rep.code, 0) << rep.output;
@@ -120,6 +137,22 @@ INSTANTIATE_TEST_SUITE_P(
                                       "leader=cyclonedds,channel=fastdds,follower=cyclonedds",
                                       "afpd_d_EndpointsCycloneChannelFastDds"}),
     [](const ::testing::TestParamInfo<EquivalenceCase>& i) { return std::string(i.param.name); });
+
+// The other half of TDPA's property (issue 27): without the passivity controller (the
+// observers only) a port hands out more energy than the other side put in, in a distributed
+// run as in `teleop sim` (tests/unit/sim/test_baselines.cpp). With it: Equivalence/tdpa.
+TEST_F(RuntimeTest, TdpaWithoutItsPassivityControllerLetsAPortObserveNegativeEnergy) {
+  const auto run = teleop::testing::run_teleop(
+      "run " + kPaper + " --controller tdpa --duration 8 --domain " + std::to_string(domain) +
+      " --set controller.tdpa.passivity_controller=off --out " + out + "/run");
+  ASSERT_EQ(run.code, 0) << run.output;
+  double lowest = 0.0;
+  for (const char* side : {"leader", "follower"})
+    lowest = std::min(
+        lowest, read_json(out + "/run/" + side + ".json")["passivity"]["observed_energy_min_j"]
+                    .get<double>());
+  EXPECT_LT(lowest, -1e-3);
+}
 
 // The Franka cutting experiment (issue 14; docs/control.md) distributed: the Panda from URDF
 // through KDL in the three programs at 1 kHz, through `teleop run`, against `teleop sim` on

@@ -33,6 +33,7 @@ void TdpaController::compute(const ControlInputs& in, ControlOutputs& out) noexc
   out.xi.setZero();
   out.eta = 1.0;
   out.energy_tx = e_in_;
+  out.energy_observed = observed_;
 }
 
 }  // namespace teleop::control

@@ -259,9 +259,12 @@ double EndpointLoop::update_modes(double t) noexcept {
 // below full coupling (the controller is frozen in safe-hold).
 void EndpointLoop::control(double t, double coupling) noexcept {
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  if (coupling > 0.0)
+  if (coupling > 0.0) {
     p_.plant->control(p_.remote.sample, know_rate_ ? p_.remote_profile->rate(t) : nan,
                       p_.remote.estimator.value());
+    // NaN (no observer) never compares less: the minimum stays +inf.
+    observed_min_ = std::min(observed_min_, p_.plant->outputs().energy_observed);
+  }
   if (coupling < 1.0) p_.plant->hold(coupling, q_hold_);
 }
 

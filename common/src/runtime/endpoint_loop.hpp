@@ -14,6 +14,7 @@
 #include <Eigen/Core>
 #include <atomic>
 #include <cstdint>
+#include <limits>
 
 #include "teleop/runtime/endpoint_parts.hpp"
 #include "teleop/transport/transport.hpp"
@@ -96,6 +97,9 @@ class EndpointLoop {
   std::uint64_t joint_states_sent() const noexcept { return joint_states_sent_; }
   std::uint64_t joint_states_failures() const noexcept { return joint_states_failures_; }
   bool diverged() const noexcept { return diverged_; }
+  /// The smallest port energy the controller's passivity observer saw (J; ControlOutputs::
+  /// energy_observed); +inf for a law without an observer.
+  double observed_energy_min() const noexcept { return observed_min_; }
   bool interrupted() const noexcept { return interrupted_; }
 
  private:
@@ -140,6 +144,7 @@ class EndpointLoop {
   std::uint64_t joint_states_sent_ = 0, joint_states_failures_ = 0;
   std::uint64_t overruns_ = 0, publish_failures_ = 0, late_unpublished_ = 0;
   bool diverged_ = false, interrupted_ = false;
+  double observed_min_ = std::numeric_limits<double>::infinity();
   LiveStatus live_;
 };
 

@@ -1,5 +1,6 @@
 #include "endpoint_summary.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -140,6 +141,11 @@ nlohmann::json summary_json(const EndpointParts& parts, const EndpointLoop& loop
   // The ticks this side's actuator limits acted (docs/models.md §7).
   j["saturation"] = io::saturation_json(parts.plant->saturation(), parts.role == Role::kLeader);
   j["fault"] = run_fault(parts, loop);
+  // A law with a passivity observer (tdpa): its port's smallest observed energy and the
+  // energy it sent (docs/runtime.md, "Files").
+  if (std::isfinite(loop.observed_energy_min()))
+    j["passivity"] = {{"observed_energy_min_j", loop.observed_energy_min()},
+                      {"energy_sent_j", parts.plant->outputs().energy_tx}};
   j["measured_delay_s"] = {{"one_way", delay_stats_s(parts.remote.one_way)},
                            {"round_trip_half", delay_stats_s(parts.remote.rtt_half)}};
   j["log"] = {{"file", std::string(parts.role_name) + ".csv"},

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <ostream>
@@ -81,6 +82,10 @@ struct ControlOutputs {
   Vector wave_tx;
   /// The energy this side sends with its sample (J; `tdpa`: its port's input energy so far).
   double energy_tx = 0.0;
+  /// This side's port energy as its passivity observer sees it after the passivity controller
+  /// (J; `tdpa`: W = E_in^remote − E_out, never below 0 with the controller on); NaN for a
+  /// law without an observer.
+  double energy_observed = std::numeric_limits<double>::quiet_NaN();
   void resize(int dof) {
     tau_held = Vector::Zero(dof);
     xi = Vector::Zero(dof);
