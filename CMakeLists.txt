@@ -60,6 +60,7 @@ add_subdirectory(tools)
 add_subdirectory(leader)
 add_subdirectory(follower)
 add_subdirectory(channel)
+add_subdirectory(device)
 
 # ---- install and export (docs/architecture.md, "Installing") ------------------------------
 # The library's headers and archives are installed by common/CMakeLists.txt; here the
@@ -68,7 +69,7 @@ include(CMakePackageConfigHelpers)
 set(TELEOP_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/teleop)
 # Exported too, as teleop::teleop, teleop::teleop-leader, …: a project built against the
 # package finds the programs through the package (examples/custom_controller/).
-install(TARGETS teleop teleop-leader teleop-follower teleop-channel
+install(TARGETS teleop teleop-leader teleop-follower teleop-channel teleop-device
   EXPORT teleopTargets
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # Scenarios, WAN presets and the DDS configurations; an installed `teleop run` finds

@@ -36,6 +36,10 @@ endif()
 add_executable(sample_injector ${TELEOP_TESTS_DIR}/support/sample_injector.cpp)
 target_link_libraries(sample_injector PRIVATE teleop::transport CLI11::CLI11 teleop_warnings)
 set_target_properties(sample_injector PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+# The forged-command sender of the device-boundary runs (system/test_device_runs.cpp).
+add_executable(device_injector ${TELEOP_TESTS_DIR}/support/device_injector.cpp)
+target_link_libraries(device_injector PRIVATE teleop::transport CLI11::CLI11 teleop_warnings)
+set_target_properties(device_injector PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 # The participant that floods the state topics with ever new keys (issue 22; system/test_flood.cpp).
 add_executable(instance_flooder ${TELEOP_TESTS_DIR}/support/instance_flooder.cpp)
 target_link_libraries(instance_flooder PRIVATE teleop::transport teleop::security CLI11::CLI11
@@ -68,6 +72,11 @@ endfunction()
 # The runtime's integration tests (issue 3, "Tests"): the real programs over loopback DDS,
 # each test on a domain of its own.
 teleop_program_test(system/test_runtime_integration LIBS teleop::core)
+
+# Runs across the device boundary (issue 24; docs/devices.md): teleop-device beside the
+# endpoints, forged commands from device_injector.
+teleop_program_test(system/test_device_runs LIBS teleop::core)
+add_dependencies(test_device_runs teleop-device device_injector)
 
 # The fault suite (issue 10): one fault per case against the real programs, forged samples
 # from sample_injector. Serial for the same reasons as the integration tests.

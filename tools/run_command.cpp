@@ -212,9 +212,12 @@ int load_run_scenario(const RunOptions& o, config::Scenario& s) {
   return 0;
 }
 
-// The three programs next to this executable: 0, or 1 when one is missing.
-int check_programs(const fs::path& bin) {
-  for (const char* role : {"leader", "follower", "channel"}) {
+// The programs of the run next to this executable (teleop-device when a side's device is
+// external): 0, or 1 when one is missing.
+int check_programs(const fs::path& bin, const config::Scenario& s) {
+  const bool devices = s.device.leader_external || s.device.follower_external;
+  for (const char* role : {"leader", "follower", "channel", "device"}) {
+    if (std::string(role) == "device" && !devices) continue;
     const fs::path p = bin / (std::string("teleop-") + role);
     if (::access(p.c_str(), X_OK) != 0) {
       std::cerr << kCmd << ": " << p.string()
@@ -321,8 +324,9 @@ int resolve_security(const RunOptions& o, const config::Scenario& s,
   // rather than leaving some pairs of programs deaf to each other (docs/security.md,
   // "Interoperability"; measured by SecureCrossVendor.SecureHandshake*).
   const auto& t = transports;
-  if ((o.secure || !security_dir.empty()) &&
-      !(t.at("leader") == t.at("channel") && t.at("channel") == t.at("follower"))) {
+  bool one_vendor = t.at("leader") == t.at("channel") && t.at("channel") == t.at("follower");
+  for (const auto& [role, name] : t) one_vendor = one_vendor && name == t.at("channel");
+  if ((o.secure || !security_dir.empty()) && !one_vendor) {
     std::cerr << kCmd << ": --transport " << o.transport
               << ": DDS Security needs the three programs on one vendor: between Fast DDS 2.9 "
                  "and Cyclone DDS 0.10 the secure handshake fails whenever Fast DDS starts it "
@@ -445,7 +449,7 @@ int run_distributed(const RunOptions& o) {
   }
   RunContext ctx;
   ctx.bin = exe_dir();
-  if (const int rc = check_programs(ctx.bin)) return rc;
+  if (const int rc = check_programs(ctx.bin, s)) return rc;
   std::string uri;
   if (const int rc = set_cyclone_config(o, ctx.bin, uri)) return rc;
   ctx.domain = o.domain >= 0 ? o.domain : fresh_domain();
@@ -524,6 +528,11 @@ Action add_run_command(CLI::App& app) {
                "also record every topic to DIR/run.mcap with `teleop record` (MCAP, ros2 "
                "profile; docs/recording.md); its output in DIR/recorder.log. A recording that "
                "fails stops alone: the run goes on");
+  app.add_option("--device", o->device,
+                 "run these sides' devices outside their endpoints: teleop-device beside "
+                 "teleop-leader/teleop-follower --device external, over the device boundary's "
+                 "ROS 2 topics (docs/devices.md); default: the config's device keys")
+      ->check(CLI::IsMember({"leader", "follower", "both"}));
   app.add_flag("--quiet", o->quiet, "no progress output");
   app.footer(
       "Starts teleop-leader, teleop-follower and teleop-channel (next to this executable) on "

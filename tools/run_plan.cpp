@@ -13,6 +13,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
+const std::string kDevicePrefix = "device-";  // the roles of teleop-device: device-<side>
+
 std::string g17(double v) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.17g", v);
@@ -40,6 +42,13 @@ std::vector<std::string> common_args(const RunOptions& o, const config::Scenario
   return common;
 }
 
+// The transport of `role` (a device without its own: its endpoint's; else cyclonedds).
+std::string transport_of(const RunContext& ctx, const std::string& role) {
+  if (const auto t = ctx.transports.find(role); t != ctx.transports.end()) return t->second;
+  if (role.rfind(kDevicePrefix, 0) == 0) return transport_of(ctx, role.substr(kDevicePrefix.size()));
+  return transport::kCycloneDds;
+}
+
 ProcessSpec program(const std::string& role, std::uint32_t pair, const RunLayout& layout,
                     const RunContext& ctx, const std::vector<std::string>& common) {
   ProcessSpec p;
@@ -48,9 +57,7 @@ ProcessSpec program(const std::string& role, std::uint32_t pair, const RunLayout
   p.program = ctx.bin / ("teleop-" + role);
   p.log = layout.log(role, static_cast<int>(pair));
   p.args = common;
-  const auto t = ctx.transports.find(role);
-  p.args.insert(p.args.end(),
-                {"--transport", t == ctx.transports.end() ? transport::kCycloneDds : t->second});
+  p.args.insert(p.args.end(), {"--transport", transport_of(ctx, role)});
   if (role == "channel") {
     p.args.insert(p.args.end(), {"--out", layout.out.string()});
     for (std::size_t q = 0; q < layout.pair_dirs.size(); ++q)
@@ -59,6 +66,15 @@ ProcessSpec program(const std::string& role, std::uint32_t pair, const RunLayout
     p.args.insert(p.args.end(),
                   {"--out", layout.pair_dirs[pair].string(), "--pair", std::to_string(pair)});
   }
+  return p;
+}
+
+// One side's teleop-device, for the endpoint's pair and folder.
+ProcessSpec device(const std::string& side, std::uint32_t pair, const RunLayout& layout,
+                   const RunContext& ctx, const std::vector<std::string>& common) {
+  ProcessSpec p = program(kDevicePrefix + side, pair, layout, ctx, common);
+  p.program = ctx.bin / "teleop-device";
+  p.args.insert(p.args.end(), {"--role", side});
   return p;
 }
 
@@ -90,6 +106,9 @@ std::vector<std::string> scenario_overrides(const RunOptions& o) {
   std::vector<std::string> sets = o.sets;
   if (!o.controller.empty()) sets.push_back("controller.type=" + o.controller);
   if (o.duration > 0) sets.push_back("duration=" + g17(o.duration));
+  for (const char* side : {"leader", "follower"})
+    if (o.device == side || o.device == "both")
+      sets.push_back(std::string("device.") + side + "=external");
   return sets;
 }
 
@@ -103,7 +122,8 @@ std::vector<fs::path> RunLayout::stale_files(const std::string& controller, bool
   std::vector<fs::path> v;
   for (const fs::path& d : pair_dirs)
     for (const char* f : {"leader.csv", "follower.csv", "leader.json", "follower.json",
-                          "summary.json", "scenario.json"})
+                          "summary.json", "scenario.json", "leader-device.csv",
+                          "follower-device.csv", "leader-device.json", "follower-device.json"})
       v.push_back(d / f);
   for (const char* f : {"channel.csv", "channel.json", "summary.json"}) v.push_back(out / f);
   for (const fs::path& d : pair_dirs) v.push_back(d / (controller + ".csv"));
@@ -135,9 +155,16 @@ RunPlan make_run_plan(const RunOptions& o, const config::Scenario& s, const RunC
   if (o.record) plan.processes.push_back(recorder(plan.layout, ctx));
   plan.processes.push_back(program("channel", 0, plan.layout, ctx, common));
   for (int p = 0; p < o.pairs; ++p)
-    for (const char* role : {"follower", "leader"})
-      plan.processes.push_back(
-          program(role, static_cast<std::uint32_t>(p), plan.layout, ctx, common));
+    for (const char* role : {"follower", "leader"}) {
+      const auto pair = static_cast<std::uint32_t>(p);
+      const bool external = s.device.external(std::string(role) == "leader"
+                                                  ? control::Role::kLeader
+                                                  : control::Role::kFollower);
+      if (external) plan.processes.push_back(device(role, pair, plan.layout, ctx, common));
+      plan.processes.push_back(program(role, pair, plan.layout, ctx, common));
+      if (external) plan.processes.back().args.insert(plan.processes.back().args.end(),
+                                                      {"--device", "external"});
+    }
   return plan;
 }
 
@@ -151,6 +178,9 @@ std::map<std::string, std::string> parse_transport_spec(const std::string& spec)
   std::map<std::string, std::string> m{{"leader", transport::kCycloneDds},
                                        {"channel", transport::kCycloneDds},
                                        {"follower", transport::kCycloneDds}};
+  const auto is_role = [&](const std::string& r) {
+    return m.count(r) > 0 || r == kDevicePrefix + "leader" || r == kDevicePrefix + "follower";
+  };
   if (spec.find('=') == std::string::npos) {
     if (!known(spec))
       throw std::invalid_argument("expected cyclonedds, fastdds or role=name,...; got '" + spec +
@@ -166,8 +196,10 @@ std::map<std::string, std::string> parse_transport_spec(const std::string& spec)
     const std::size_t eq = item.find('=');
     const std::string role = eq == std::string::npos ? item : item.substr(0, eq);
     const std::string name = eq == std::string::npos ? "" : item.substr(eq + 1);
-    if (m.count(role) == 0)
-      throw std::invalid_argument("'" + item + "': the role must be leader, channel or follower");
+    if (!is_role(role))
+      throw std::invalid_argument("'" + item +
+                                  "': the role must be leader, channel, follower, device-leader "
+                                  "or device-follower");
     if (seen[role]) throw std::invalid_argument("'" + role + "' given twice");
     seen[role] = true;
     if (!known(name))

@@ -33,11 +33,15 @@ struct RunOptions {
   bool secure = false;                      // --secure: a throw-away PKI for this run
   std::string data_protection = "encrypt";  // --secure's governance: encrypt | sign
   bool record = false;                      // --record: DIR/run.mcap by `teleop record`
+  /// --device: "" (the scenario's device keys), "leader", "follower" or "both": those sides'
+  /// devices run as teleop-device beside their endpoints (docs/devices.md).
+  std::string device;
   bool quiet = false;
 };
 
 /// The --set overrides the programs get: the user's, then --controller and --duration as
-/// "controller.type=NAME" and "duration=S" (%.17g, so the value survives the round trip).
+/// "controller.type=NAME" and "duration=S" (%.17g, so the value survives the round trip),
+/// then --device as "device.<side>=external" for each side it names.
 std::vector<std::string> scenario_overrides(const RunOptions& o);
 
 /// The folders and files of a run: DIR (--out, else out/<scenario name>-run) and, with more
@@ -71,7 +75,7 @@ struct RunContext {
 
 /// One process of the run.
 struct ProcessSpec {
-  std::string role;  // "channel", "follower", "leader", "recorder"
+  std::string role;  // "channel", "follower", "leader", "recorder", "device-leader", "device-follower"
   std::uint32_t pair = 0;
   std::filesystem::path program;
   std::vector<std::string> args;  // without the program itself
@@ -86,7 +90,8 @@ struct RunPlan {
   RunLayout layout;
   RunContext context;
   /// Start order: the recorder (with --record: its readers exist before t = 0), the channel,
-  /// then per pair follower and leader.
+  /// then per pair follower and leader, each after its teleop-device when its side's device
+  /// is external (the scenario's device keys, as --device set them).
   std::vector<ProcessSpec> processes;
 };
 
@@ -95,11 +100,16 @@ struct RunPlan {
 /// --rx-priority, --security, its own --transport and --out/--pair (the channel every pair).
 /// With --record, `teleop record` (ctx.bin/teleop) on the domain and the channel's transport,
 /// every pair, --security as the programs, --out DIR/run.mcap, its output in recorder.log.
+/// An external side's endpoint also gets --device external, and its teleop-device
+/// (ctx.bin/teleop-device --role SIDE) the endpoint's arguments with the transport of
+/// "device-<side>" in ctx.transports (default: its endpoint's), its output in
+/// device-<side>.log.
 RunPlan make_run_plan(const RunOptions& o, const config::Scenario& s, const RunContext& ctx);
 
 /// teleop run --transport: "cyclonedds" or "fastdds" for the three programs, or
 /// "leader=fastdds,channel=cyclonedds,..." (a role not named: cyclonedds). The map has the
-/// keys leader, channel, follower. Throws std::invalid_argument with the reason.
+/// keys leader, channel, follower, and device-leader, device-follower when named (a device
+/// not named takes its endpoint's). Throws std::invalid_argument with the reason.
 std::map<std::string, std::string> parse_transport_spec(const std::string& spec);
 
 }  // namespace teleop::tools

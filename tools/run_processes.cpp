@@ -127,7 +127,9 @@ int run_signals_seen() { return g_signals.load(); }
 
 std::string Child::label(int pairs) const {
   if (spec.auxiliary) return "teleop " + spec.args.front();  // "teleop record"
-  std::string s = "teleop-" + spec.role;
+  // teleop-device's roles are device-<side>: "teleop-device --role <side>".
+  std::string s = spec.role.rfind("device-", 0) == 0 ? "teleop-device --role " + spec.role.substr(7)
+                                                     : "teleop-" + spec.role;
   if (spec.role != "channel" && pairs > 1) s += " (pair " + std::to_string(spec.pair) + ")";
   return s;
 }

@@ -4,6 +4,9 @@
 
 #include <cstdio>
 #include <exception>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -18,6 +21,31 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* kCmd = "teleop run";
+
+// The teleop-device summaries in a pair's folder (<side>-device.json, docs/devices.md) into
+// its summary.json's runtime.devices, and one line each on stdout. Throws std::runtime_error
+// for one that is there but not JSON.
+void add_device_summaries(const fs::path& dir, nlohmann::json& summary) {
+  for (const char* side : {"leader", "follower"}) {
+    const fs::path f = dir / (std::string(side) + "-device.json");
+    std::ifstream in(f);
+    if (!in) continue;
+    const nlohmann::json d = nlohmann::json::parse(in, nullptr, false);
+    if (d.is_discarded()) throw std::runtime_error(f.string() + ": not JSON");
+    summary["runtime"]["devices"][side] = d;
+    const nlohmann::json& c = d.value("commands", nlohmann::json::object());
+    const nlohmann::json& h = d.value("hold", nlohmann::json::object());
+    std::printf("device %-8s commands accepted %llu, rejected %llu; holds %llu (%.3f s); "
+                "command latency p50 %.0f us, p99 %.0f us\n",
+                side, c.value("accepted", 0ull),
+                c.value("rejected", nlohmann::json::object()).value("total", 0ull),
+                h.value("entries", 0ull), h.value("held_s", 0.0),
+                c.value("latency_us", nlohmann::json::object()).value("p50", 0.0),
+                c.value("latency_us", nlohmann::json::object()).value("p99", 0.0));
+  }
+  if (summary.contains("runtime") && summary["runtime"].contains("devices"))
+    io::write_json((dir / "summary.json").string(), summary);
+}
 
 // One pair's logs merged and its table printed; false (with the reason on stderr) if not.
 bool write_pair_outputs(const RunPlan& plan, int p, bool quiet, double wall,
@@ -34,9 +62,11 @@ bool write_pair_outputs(const RunPlan& plan, int p, bool quiet, double wall,
     for (const std::string& w : warnings)
       std::fprintf(stderr, "%s: warning: %s%s\n", kCmd, tag.c_str(), w.c_str());
     const io::ControllerSummary& cs = res.summary;
-    pairs_summary[std::to_string(p)] = res.summary_json;
+    nlohmann::json summary = res.summary_json;
     if (pairs > 1) std::printf("pair %d (%s)\n", p, dir.string().c_str());
     print_run_result(s, s.controller_type, res.merged, res.runtime, wall);
+    add_device_summaries(dir, summary);
+    pairs_summary[std::to_string(p)] = summary;
     if (cs.interrupted && !quiet)
       std::fprintf(stderr, "%s: %sthe logs end at t = %.3f s of %.3f s\n", kCmd, tag.c_str(),
                    static_cast<double>(cs.ticks) * s.control_period, s.duration);

@@ -25,11 +25,13 @@ TEST(Pki, InitThenCheckFindsNothingAndTheCliAgrees) {
   sec::PkiOptions o;
   o.pairs = 2;
   const auto ids = sec::init_pki(dir, o);
-  EXPECT_EQ(ids, (std::vector<std::string>{"leader-0", "follower-0", "leader-1", "follower-1",
-                                           "channel", "monitor", "recorder"}));
+  EXPECT_EQ(ids, (std::vector<std::string>{"leader-0", "follower-0", "device-leader-0",
+                                           "device-follower-0", "leader-1", "follower-1",
+                                           "device-leader-1", "device-follower-1", "channel",
+                                           "monitor", "recorder"}));
   std::vector<std::string> checked;
   EXPECT_EQ(sec::check_pki(dir, checked), std::vector<std::string>{});
-  EXPECT_EQ(checked.size(), 7u);
+  EXPECT_EQ(checked.size(), 11u);
   // The CA keys are kept apart from what a machine receives, and no key is world-readable.
   EXPECT_TRUE(fs::exists(fs::path(dir) / "ca" / "identity_ca.key.pem"));
   const auto perms = fs::status(fs::path(dir) / "leader-0.key.pem").permissions();
@@ -113,6 +115,54 @@ TEST(Pki, EachProgramIsGrantedExactlyWhatItUses) {
   EXPECT_THROW(sec::check_identity(sec::identity_files(dir, "leader-0"), "leader-0",
                                    sec::leader_access(0), far),
                sec::SecurityError);
+}
+
+// A device's identity may write its side's measured state (the follower's also the wrench)
+// and operating state and read its commands, its own rt/ topics only (docs/security.md); the
+// endpoint of that side holds the other end of each.
+TEST(Pki, EachDeviceIsGrantedOnlyItsSidesBoundaryTopics) {
+  TempDir tmp;
+  const std::string dir = (tmp.path() / "pki").string();
+  sec::PkiOptions o;
+  o.pairs = 2;
+  sec::init_pki(dir, o);
+  sec::CheckOptions exact;
+  exact.exact = true;
+  exact.domain = 7;
+  const std::vector<sec::TopicAccess> dev = sec::device_access("follower", 0);
+  ASSERT_EQ(dev.size(), 4u);
+  EXPECT_EQ(dev[0].describe(), "publish rt/teleop/pair0/follower/measured_js in the default "
+                               "partition");
+  EXPECT_EQ(dev[3].describe(), "subscribe rt/teleop/pair0/follower/servo_jf in the default "
+                               "partition");
+  EXPECT_EQ(sec::device_access("leader", 1).size(), 3u);  // no measured_cf at the leader
+  EXPECT_NO_THROW(sec::check_identity(sec::identity_files(dir, "device-follower-0"),
+                                      "device-follower-0", dev, exact));
+  // Not the other side's, not another pair's, and nothing of the channel's topics.
+  EXPECT_THROW(sec::check_identity(sec::identity_files(dir, "device-follower-0"),
+                                   "device-follower-0", sec::device_access("leader", 0), exact),
+               sec::SecurityError);
+  EXPECT_THROW(sec::check_identity(sec::identity_files(dir, "device-leader-1"), "device-leader-1",
+                                   sec::device_access("leader", 0), exact),
+               sec::SecurityError);
+  const std::string xml =
+      teleop::testing::slurp(fs::path(dir) / "device-follower-0.permissions.xml");
+  EXPECT_NE(xml.find("<topic>rt/teleop/pair0/follower/measured_cf</topic>"), std::string::npos);
+  EXPECT_EQ(xml.find("teleop/follower/state"), std::string::npos) << xml;
+  EXPECT_EQ(xml.find("pair0/leader"), std::string::npos) << xml;
+  EXPECT_EQ(xml.find('*'), std::string::npos);
+  // The follower endpoint reads the measured state and writes the commands of its side only.
+  const std::vector<sec::TopicAccess> ep = sec::follower_access(0);
+  const auto has = [&](sec::Access a, const std::string& topic) {
+    return std::find(ep.begin(), ep.end(), sec::TopicAccess{a, topic, ""}) != ep.end();
+  };
+  EXPECT_TRUE(has(sec::Access::kSubscribe, "rt/teleop/pair0/follower/measured_js"));
+  EXPECT_TRUE(has(sec::Access::kSubscribe, "rt/teleop/pair0/follower/measured_cf"));
+  EXPECT_TRUE(has(sec::Access::kPublish, "rt/teleop/pair0/follower/servo_jf"));
+  EXPECT_FALSE(has(sec::Access::kPublish, "rt/teleop/pair0/leader/servo_jf"));
+  EXPECT_NO_THROW(sec::check_identity(sec::identity_files(dir, "follower-0"), "follower-0", ep,
+                                      exact));
+  EXPECT_EQ(sec::access_of("device-leader-1", 2), sec::device_access("leader", 1));
 }
 
 TEST(Pki, CheckRejectsAGovernanceBelowThePolicy) {
@@ -228,9 +278,10 @@ TEST(PkiHygiene, InitAndExportCreateEveryKeyOwnerOnlyFromItsFirstByteWhateverThe
     TempDir tmp;
     const std::string dir = (tmp.path() / "pki").string();
     const std::string teleop = std::string(TELEOP_BIN_DIR) + "/teleop";
-    // One pair: leader-0, follower-0, channel, monitor, recorder and the two CA keys.
+    // One pair: leader-0, follower-0, device-leader-0, device-follower-0, channel, monitor,
+    // recorder and the two CA keys.
     expect_hygienic(
-        dir, created_under(dir, teleop + " pki init " + dir, umask, tmp.path() / "a.log"), 7);
+        dir, created_under(dir, teleop + " pki init " + dir, umask, tmp.path() / "a.log"), 9);
     const std::string out = (tmp.path() / "A").string();
     expect_hygienic(out,
                     created_under(out, teleop + " pki export " + dir + " leader-0 " + out, umask,
@@ -295,13 +346,14 @@ TEST(PkiHygiene, CheckWarnsAboutCredentialsThatExpireWithinTheHorizon) {
   sec::init_pki(dir, o);
   const auto soon = teleop::testing::run_teleop("pki check " + dir);
   EXPECT_EQ(soon.code, 0) << soon.output;
-  for (const char* id : {"leader-0", "follower-0", "channel", "monitor", "recorder"})
+  for (const char* id : {"leader-0", "follower-0", "device-leader-0", "device-follower-0",
+                         "channel", "monitor", "recorder"})
     EXPECT_NE(soon.output.find("WARN " + dir + "/" + id + ".cert.pem: expires at "),
               std::string::npos)
         << id << "\n"
         << soon.output;
   EXPECT_NE(soon.output.find("before the end of the next 24 h"), std::string::npos) << soon.output;
-  EXPECT_NE(soon.output.find("0 problem(s), 5 warning(s)"), std::string::npos) << soon.output;
+  EXPECT_NE(soon.output.find("0 problem(s), 7 warning(s)"), std::string::npos) << soon.output;
   const auto later = teleop::testing::run_teleop("pki check " + dir + " --warn-days 0.01");
   EXPECT_EQ(later.code, 0) << later.output;
   EXPECT_NE(later.output.find("all good"), std::string::npos) << later.output;

@@ -5,6 +5,7 @@
 #include <tuple>
 
 #include "teleop/security/pki.hpp"
+#include "teleop/transport/device_link.hpp"
 #include "teleop/transport/transport.hpp"
 
 namespace teleop::security {
@@ -16,6 +17,9 @@ SecurityError::SecurityError(std::string file, std::string reason)
 
 std::string leader_identity(std::uint32_t pair) { return "leader-" + std::to_string(pair); }
 std::string follower_identity(std::uint32_t pair) { return "follower-" + std::to_string(pair); }
+std::string device_identity(const std::string& side, std::uint32_t pair) {
+  return "device-" + side + "-" + std::to_string(pair);
+}
 std::string subject_of(const std::string& identity) { return "CN=" + identity + ",O=teleop"; }
 
 bool TopicAccess::operator<(const TopicAccess& o) const {
@@ -33,20 +37,62 @@ namespace {
 const std::string kDefaultPartition;
 }  // namespace
 
+namespace {
+// One side's device-boundary topic as DDS names it (no partitions; docs/devices.md, "Topics").
+TopicAccess boundary(Access a, const std::string& ns, std::uint32_t pair, const std::string& side,
+                     const char* leaf) {
+  return {a, transport::ros_to_dds_topic(transport::device_topic(ns, pair, side, leaf)),
+          kDefaultPartition};
+}
+
+// The endpoint's end of its side's boundary (with `--device external`): it reads the measured
+// state (the follower also the wrench) and the operating state, writes the commands and
+// joint_states.
+void add_endpoint_boundary(std::vector<TopicAccess>& v, std::uint32_t pair,
+                           const std::string& side) {
+  const std::string& ns = kDefaultDeviceNamespace;
+  v.push_back(boundary(Access::kSubscribe, ns, pair, side, transport::kMeasuredJs));
+  if (side == "follower")
+    v.push_back(boundary(Access::kSubscribe, ns, pair, side, transport::kMeasuredCf));
+  v.push_back(boundary(Access::kSubscribe, ns, pair, side, transport::kOperatingState));
+  v.push_back(boundary(Access::kPublish, ns, pair, side, transport::kServoJf));
+  v.push_back(boundary(Access::kPublish, ns, pair, side, transport::kJointStates));
+}
+}  // namespace
+
 // The leader writes its state and reads the follower's delayed state, in its pair's partition;
-// it reports on teleop/status (docs/system.md, "Processes").
+// it reports on teleop/status (docs/system.md, "Processes"); and its end of the leader's
+// device boundary.
 std::vector<TopicAccess> leader_access(std::uint32_t pair) {
   const std::string p = transport::pair_partition(pair);
-  return {{Access::kPublish, transport::kLeaderStateTopic, p},
-          {Access::kSubscribe, transport::kFollowerDelayedTopic, p},
-          {Access::kPublish, transport::kStatusTopic, kDefaultPartition}};
+  std::vector<TopicAccess> v{{Access::kPublish, transport::kLeaderStateTopic, p},
+                             {Access::kSubscribe, transport::kFollowerDelayedTopic, p}};
+  add_endpoint_boundary(v, pair, "leader");
+  v.push_back({Access::kPublish, transport::kStatusTopic, kDefaultPartition});
+  return v;
 }
 
 std::vector<TopicAccess> follower_access(std::uint32_t pair) {
   const std::string p = transport::pair_partition(pair);
-  return {{Access::kPublish, transport::kFollowerStateTopic, p},
-          {Access::kSubscribe, transport::kLeaderDelayedTopic, p},
-          {Access::kPublish, transport::kStatusTopic, kDefaultPartition}};
+  std::vector<TopicAccess> v{{Access::kPublish, transport::kFollowerStateTopic, p},
+                             {Access::kSubscribe, transport::kLeaderDelayedTopic, p}};
+  add_endpoint_boundary(v, pair, "follower");
+  v.push_back({Access::kPublish, transport::kStatusTopic, kDefaultPartition});
+  return v;
+}
+
+// teleop-device (or a driver with this identity) writes its side's measured state, the
+// follower's also the wrench, and the operating state, and reads the effort commands: its own
+// rt/ topics and nothing else.
+std::vector<TopicAccess> device_access(const std::string& side, std::uint32_t pair,
+                                       const std::string& ros_namespace) {
+  const std::string& ns = ros_namespace;
+  std::vector<TopicAccess> v{boundary(Access::kPublish, ns, pair, side, transport::kMeasuredJs)};
+  if (side == "follower")
+    v.push_back(boundary(Access::kPublish, ns, pair, side, transport::kMeasuredCf));
+  v.push_back(boundary(Access::kPublish, ns, pair, side, transport::kOperatingState));
+  v.push_back(boundary(Access::kSubscribe, ns, pair, side, transport::kServoJf));
+  return v;
 }
 
 // The channel reads both state topics and writes both delayed ones for each pair it serves,
@@ -89,17 +135,21 @@ std::vector<TopicAccess> access_of(const std::string& identity, int pairs) {
   if (identity == kChannelIdentity) return channel_access(all);
   if (identity == kRecorderIdentity) return recorder_access(all);
   if (identity == kMonitorIdentity) return monitor_access();
-  for (const char* role : {"leader-", "follower-"}) {
+  for (const char* role : {"leader-", "follower-", "device-leader-", "device-follower-"}) {
     const std::string r = role;
     if (identity.rfind(r, 0) != 0) continue;
     const std::string n = identity.substr(r.size());
     if (!n.empty() && n.size() <= 7 && n.find_first_not_of("0123456789") == std::string::npos) {
       const auto pair = static_cast<std::uint32_t>(std::stoul(n));
-      return r == "leader-" ? leader_access(pair) : follower_access(pair);
+      if (r == "leader-") return leader_access(pair);
+      if (r == "follower-") return follower_access(pair);
+      return device_access(r == "device-leader-" ? "leader" : "follower", pair,
+                           kDefaultDeviceNamespace);
     }
   }
   throw SecurityError(identity,
-                      "not an identity of teleop (leader-N, follower-N, channel, monitor, recorder)");
+                      "not an identity of teleop (leader-N, follower-N, device-leader-N, "
+                      "device-follower-N, channel, monitor, recorder)");
 }
 
 IdentityFiles identity_files(const std::string& dir, const std::string& identity) {

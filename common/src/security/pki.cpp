@@ -439,6 +439,8 @@ std::vector<std::string> init_pki(const std::string& dir, const PkiOptions& o) {
   for (int p = 0; p < o.pairs; ++p) {
     ids.push_back(leader_identity(static_cast<std::uint32_t>(p)));
     ids.push_back(follower_identity(static_cast<std::uint32_t>(p)));
+    ids.push_back(device_identity("leader", static_cast<std::uint32_t>(p)));
+    ids.push_back(device_identity("follower", static_cast<std::uint32_t>(p)));
   }
   ids.push_back(kChannelIdentity);
   ids.push_back(kMonitorIdentity);

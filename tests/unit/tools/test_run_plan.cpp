@@ -185,3 +185,68 @@ TEST(RunPlan, TransportSpecNamesEachRoleOrAll) {
 }
 
 }  // namespace
+
+namespace {
+
+// --device both: teleop-device --role SIDE before each endpoint, on its endpoint's transport
+// unless --transport names device-<side>; the endpoints get --device external; every program
+// gets the device keys as --set, so that DIR/scenario.json models the boundary too.
+TEST(RunPlan, DeviceBothStartsTeleopDeviceBesideEachExternalEndpoint) {
+  RunOptions o;
+  o.config = kPaper;
+  o.out = "/tmp/d";
+  o.device = "both";
+  const RunPlan plan = plan_for(o, context("leader=fastdds,device-follower=fastdds"));
+  EXPECT_TRUE(plan.scenario.device.leader_external);
+  EXPECT_TRUE(plan.scenario.device.follower_external);
+  ASSERT_EQ(plan.processes.size(), 5u);
+  const std::vector<std::string> roles{"channel", "device-follower", "follower", "device-leader",
+                                       "leader"};
+  for (std::size_t i = 0; i < roles.size(); ++i) EXPECT_EQ(plan.processes[i].role, roles[i]);
+  const auto has = [](const Args& a, const Args& seq) {
+    return std::search(a.begin(), a.end(), seq.begin(), seq.end()) != a.end();
+  };
+  for (const ProcessSpec& p : plan.processes) {
+    SCOPED_TRACE(p.role);
+    EXPECT_TRUE(has(p.args, {"--set", "device.leader=external"}));
+    EXPECT_TRUE(has(p.args, {"--set", "device.follower=external"}));
+  }
+  const ProcessSpec& df = plan.processes[1];
+  EXPECT_EQ(df.program, fs::path("/opt/teleop/bin/teleop-device"));
+  EXPECT_EQ(df.log, fs::path("/tmp/d/device-follower.log"));
+  EXPECT_TRUE(has(df.args, {"--transport", "fastdds"}));
+  EXPECT_TRUE(has(df.args, {"--out", "/tmp/d", "--pair", "0", "--role", "follower"}));
+  EXPECT_TRUE(has(plan.processes[3].args, {"--transport", "fastdds"}));  // the leader's
+  EXPECT_TRUE(has(plan.processes[3].args, {"--role", "leader"}));
+  EXPECT_TRUE(has(plan.processes[2].args, {"--transport", "cyclonedds"}));
+  for (int i : {2, 4}) {
+    EXPECT_EQ(plan.processes[i].args.back(), "external");
+    EXPECT_EQ(plan.processes[i].args[plan.processes[i].args.size() - 2], "--device");
+  }
+  const auto stale = plan.layout.stale_files("afpd_d");
+  EXPECT_NE(std::find(stale.begin(), stale.end(), fs::path("/tmp/d/leader-device.json")),
+            stale.end());
+}
+
+// --device follower: one device; without --device nothing changes.
+TEST(RunPlan, DeviceFollowerStartsOneDeviceAndNoDeviceNone) {
+  RunOptions o;
+  o.config = kPaper;
+  o.device = "follower";
+  const RunPlan one = plan_for(o, context("cyclonedds"));
+  ASSERT_EQ(one.processes.size(), 4u);
+  EXPECT_EQ(one.processes[1].role, "device-follower");
+  EXPECT_FALSE(one.scenario.device.leader_external);
+  o.device.clear();
+  EXPECT_EQ(plan_for(o, context("cyclonedds")).processes.size(), 3u);
+}
+
+TEST(RunPlan, TransportSpecNamesTheDevicesOnlyByTheirRoles) {
+  const auto m = parse_transport_spec("device-leader=fastdds");
+  EXPECT_EQ(m.at("device-leader"), "fastdds");
+  EXPECT_EQ(m.at("leader"), "cyclonedds");
+  EXPECT_EQ(m.count("device-follower"), 0u);
+  EXPECT_THROW(parse_transport_spec("device=fastdds"), std::invalid_argument);
+}
+
+}  // namespace

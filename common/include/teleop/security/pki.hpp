@@ -33,6 +33,9 @@ class SecurityError : public Error {
 /// topic, writes none). The certificate subject of identity N is "CN=N,O=teleop".
 std::string leader_identity(std::uint32_t pair);
 std::string follower_identity(std::uint32_t pair);
+/// teleop-device's (or a driver's) identity for one side's device: "device-<side>-<pair>",
+/// side "leader" or "follower" (docs/security.md, "Permissions of each program").
+std::string device_identity(const std::string& side, std::uint32_t pair);
 inline constexpr const char* kChannelIdentity = "channel";
 inline constexpr const char* kMonitorIdentity = "monitor";
 inline constexpr const char* kRecorderIdentity = "recorder";
@@ -59,6 +62,14 @@ struct TopicAccess {
 std::vector<TopicAccess> leader_access(std::uint32_t pair);
 std::vector<TopicAccess> follower_access(std::uint32_t pair);
 std::vector<TopicAccess> channel_access(const std::vector<std::uint32_t>& pairs);
+/// The ROS 2 namespace of the device boundary the issued permissions name (device.namespace's
+/// default; docs/devices.md, "Topics").
+inline const std::string kDefaultDeviceNamespace = "/teleop";
+/// One side's device: publish rt/<ns>/pair<N>/<side>/measured_js, (follower) measured_cf and
+/// operating_state, subscribe servo_jf; nothing else. The endpoints' leader_access and
+/// follower_access include the other end of their side's boundary (default namespace).
+std::vector<TopicAccess> device_access(const std::string& side, std::uint32_t pair,
+                                       const std::string& ros_namespace = kDefaultDeviceNamespace);
 std::vector<TopicAccess> monitor_access();
 /// Subscribe to both state topics and both delayed ones of each pair, to teleop/status and to
 /// teleop/channel/stats; publish nothing (docs/recording.md, "With DDS Security").

@@ -1,0 +1,84 @@
+#pragma once
+
+// What teleop-device is made of (docs/devices.md, "teleop-device"): one side's simulated
+// device without a controller (the follower's arm with its environment and force sensor, or
+// the leader's haptic device with the operator model), the device's end of the boundary
+// (transport::DeviceServerLink), the check every effort command passes, the CSV log and the
+// loop's histograms. All of it is built and sized here, before the loop (DeviceLoop,
+// device_loop.hpp) starts.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "teleop/config/scenario.hpp"
+#include "teleop/runtime/csv_log_writer.hpp"
+#include "teleop/runtime/device_check.hpp"
+#include "teleop/runtime/latency_histogram.hpp"
+#include "teleop/sim/endpoint.hpp"
+#include "teleop/transport/device_link.hpp"
+
+namespace teleop::runtime {
+
+/// The options of one teleop-device run (the command line, device_runner.cpp).
+struct DeviceRunOptions {
+  control::Role role = control::Role::kFollower;
+  std::uint32_t pair = 0;
+  std::int64_t start_at_ns = 0;  // CLOCK_REALTIME epoch ns of t = 0; 0 = when matched
+  double duration = 0.0;         // s of run time: ticks k = 0..round(duration / h)
+  std::string out_dir;           // <role>-device.csv and <role>-device.json go here
+  double match_timeout = 10.0;   // s to wait for the endpoint
+  bool quiet = false;
+  int rt_priority = 80;                  // SCHED_FIFO priority of the loop thread, 0 = none
+  int rx_priority = 80;                  // of Cyclone's receive threads, 0 = none
+  int spin_us = 0;                       // wake spin_us early and busy-wait to the deadline
+  std::string transport = "cyclonedds";  // for the logs and the summary
+  std::string security_identity;         // the bus's DDS Security identity ("" = none)
+};
+
+/// Where one side's boundary lives for the scenario: device.namespace, the pair, the side,
+/// the model's joint names (a URDF arm's moving joints, joint1…jointN for the planar arms)
+/// and its base frame (the URDF's base link, "base" for the planar arms). The endpoint and
+/// the device name the topics and the joints from it.
+transport::DeviceEndpoint device_endpoint(const config::Scenario& s, control::Role role,
+                                          std::uint32_t pair);
+
+/// The check of the effort commands (is_state = false): dof, effort_limit the plausibility
+/// bound device_effort_plausible(), max_age and takeover_after device.command_timeout.
+DeviceCheckLimits device_command_limits(const config::Scenario& s, control::Role role);
+
+/// |effort_i| beyond which a command is implausible, not merely beyond the actuators (N·m):
+/// 10× the side's largest finite torque limit, kPlausibleEffort when no joint is bounded.
+double device_effort_plausible(const sim::ActuatorLimits& limits, int dof);
+inline constexpr double kPlausibleEffort = 1e4;  // N·m: 100× a Panda's largest joint limit
+
+/// The CSV columns of <role>-device.csv (docs/devices.md, "teleop-device").
+std::vector<std::string> device_columns(control::Role role, int n);
+
+struct DeviceParts {
+  /// Builds the plant (the factories throw for a scenario they refuse), takes the link, opens
+  /// DIR/<role>-device.csv (std::runtime_error if it cannot).
+  DeviceParts(const config::Scenario& s, const DeviceRunOptions& o,
+              std::unique_ptr<transport::DeviceServerLink> device_link);
+
+  control::Role role;
+  const char* role_name;    // "leader", "follower"
+  std::string program;      // "teleop-device": the messages
+  std::string state_topic;  // the ROS 2 names, for the messages
+  std::string command_topic;
+  std::string csv_path, json_path;  // DIR/<role>-device.csv, DIR/<role>-device.json
+
+  std::unique_ptr<sim::Endpoint> plant;  // without a controller: apply_command()
+  model::Vector3 force_direction;        // follower: the environment's line of action n̂
+  std::unique_ptr<transport::DeviceServerLink> link;
+  DeviceSampleCheck check;
+
+  std::unique_ptr<CsvLogWriter> log;
+  LatencyHistogram wake_late{100'000, 1.0};  // µs, 1 µs bins up to 100 ms
+  LatencyHistogram tick_work{100'000, 1.0};  // µs from the wake-up to the end of the tick
+  /// µs from a state's stamp to the reception of the command that echoes it.
+  LatencyHistogram command_latency{100'000, 1.0};
+};
+
+}  // namespace teleop::runtime

@@ -1,0 +1,133 @@
+#include "device_summary.hpp"
+
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "teleop/io/summary.hpp"
+#include "teleop/runtime/program_bus.hpp"
+#include "teleop/runtime/realtime.hpp"
+#include "teleop/transport/transport_factory.hpp"
+#include "teleop/util/exit_codes.hpp"
+
+namespace teleop::runtime {
+namespace {
+
+nlohmann::json us_stats(const LatencyHistogram& h) {
+  return {{"p50", h.percentile_us(0.5)},
+          {"p99", h.percentile_us(0.99)},
+          {"max", h.max_us()},
+          {"count", h.count()}};
+}
+
+// What the check and the transport did with the commands (docs/devices.md, "Safety").
+nlohmann::json commands_json(const DeviceParts& parts, const DeviceLoop& loop) {
+  const DeviceSampleCheck& check = parts.check;
+  nlohmann::json rej{{"total", check.rejected_total()}};
+  for (int r = 0; r < static_cast<int>(DeviceReject::kCount); ++r)
+    rej[device_reject_name(static_cast<DeviceReject>(r))] =
+        check.rejected(static_cast<DeviceReject>(r));
+  rej["mailbox_overflow"] = parts.link->overflowed();
+  rej["malformed"] = parts.link->malformed();
+  return {{"taken", loop.commands_taken()},
+          {"accepted", check.accepted()},
+          {"rejected", rej},
+          {"effort_plausible", check.limits().effort_limit},
+          {"latency_us", us_stats(parts.command_latency)}};
+}
+
+// When the device held: before the first command (DISABLED) and every hold after one.
+nlohmann::json hold_json(const DeviceLoop& loop, const config::Scenario& s) {
+  nlohmann::json holds = nlohmann::json::array();
+  const std::uint64_t kept = std::min<std::uint64_t>(loop.hold_entries(), DeviceLoop::kMaxHolds);
+  for (std::uint64_t i = 0; i < kept; ++i) {
+    const DeviceHold& h = loop.holds()[i];
+    holds.push_back({{"from_s", h.from},
+                     {"last_command_s", h.last_command},
+                     {"to_s", h.to < 0 ? nlohmann::json(nullptr) : nlohmann::json(h.to)}});
+  }
+  const double h = s.control_period;
+  const double first = loop.first_command();
+  const double waited = first < 0 ? static_cast<double>(loop.ticks_held()) * h
+                                  : first - static_cast<double>(loop.origin().first_tick) * h;
+  return {{"command_timeout_s", s.device.command_timeout},
+          {"first_command_s", first < 0 ? nlohmann::json(nullptr) : nlohmann::json(first)},
+          {"before_first_command_s", waited},
+          {"entries", loop.hold_entries()},
+          {"held_s", static_cast<double>(loop.ticks_held()) * h - waited},
+          {"commanded_s", static_cast<double>(loop.ticks_commanded()) * h},
+          {"episodes", holds}};
+}
+
+// <role>-device.json (docs/devices.md, "teleop-device").
+nlohmann::json summary_json(const DeviceParts& parts, const DeviceLoop& loop,
+                            const config::Scenario& s, const DeviceRunOptions& o,
+                            const RealtimeStatus& rt) {
+  nlohmann::json j;
+  j["program"] = parts.program;
+  j["role"] = parts.role_name;
+  j["transport"] = o.transport;
+  j["transport_config"] = transport::transport_config(o.transport);
+  j["security"] = security_json(o.security_identity);
+  j["pair"] = o.pair;
+  j["topics"] = {{"state", parts.state_topic}, {"command", parts.command_topic}};
+  j["start_at_ns"] = loop.origin().real_t0;
+  j["first_tick"] = loop.origin().first_tick;
+  j["ticks"] = loop.ticks_run();
+  j["duration_s"] = loop.run_time();
+  j["interrupted"] = loop.interrupted();
+  j["diverged"] = loop.diverged();
+  j["period_jitter_us"] = us_stats(parts.wake_late);
+  j["tick_work_us"] = us_stats(parts.tick_work);
+  j["realtime"] = realtime_json(rt);
+  j["overruns"] = loop.overruns();
+  j["publish_failures"] = loop.publish_failures();
+  j["commands"] = commands_json(parts, loop);
+  j["hold"] = hold_json(loop, s);
+  // The ticks an effort was clipped to the actuators' limits (docs/models.md §7).
+  j["saturation"] = io::saturation_json(parts.plant->saturation(), false);
+  j["operating_state"] = {{"at_end", transport::device_state_name(loop.state())},
+                          {"samples", loop.state_publishes()}};
+  j["log"] = {{"file", std::string(parts.role_name) + "-device.csv"},
+              {"rows", parts.log->rows_written()},
+              {"dropped_rows", parts.log->rows_dropped()}};
+  return j;
+}
+
+void print_done(const DeviceParts& parts, const DeviceLoop& loop) {
+  std::fprintf(stderr,
+               "%s: %s %s after %ld ticks; jitter p99 %.1f us, commands accepted %llu, "
+               "rejected %llu, holds %llu, latency p99 %.1f us; wrote %s and %s\n",
+               parts.program.c_str(), parts.role_name, loop.interrupted() ? "stopped" : "done",
+               loop.ticks_run(), parts.wake_late.percentile_us(0.99),
+               static_cast<unsigned long long>(parts.check.accepted()),
+               static_cast<unsigned long long>(parts.check.rejected_total()),
+               static_cast<unsigned long long>(loop.hold_entries()),
+               parts.command_latency.percentile_us(0.99), parts.csv_path.c_str(),
+               parts.json_path.c_str());
+}
+
+}  // namespace
+
+int write_device_summary(const DeviceParts& parts, const DeviceLoop& loop,
+                         const config::Scenario& s, const DeviceRunOptions& o,
+                         const RealtimeStatus& rt, bool log_ok) {
+  std::ofstream out(parts.json_path);
+  out << summary_json(parts, loop, s, o, rt).dump(2) << "\n";
+  out.close();
+  const std::string& program = parts.program;
+  if (!log_ok) std::cerr << program << ": " << parts.log->error() << "\n";
+  if (!out) std::cerr << program << ": cannot write " << parts.json_path << "\n";
+  if (loop.diverged())
+    std::cerr << program << ": the " << parts.role_name
+              << "'s plant diverged at t = " << loop.run_time() << " s\n";
+  const bool commanded = loop.first_command() >= 0 || loop.interrupted();
+  if (!commanded)
+    std::cerr << program << ": no valid command on " << parts.command_topic << " in the whole run ("
+              << parts.check.rejected_total() << " rejected); the device held throughout\n";
+  if (!o.quiet) print_done(parts, loop);
+  return log_ok && out && !loop.diverged() && commanded ? kExitOk : kExitFailure;
+}
+
+}  // namespace teleop::runtime

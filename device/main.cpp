@@ -1,0 +1,13 @@
+// teleop-device: one side's simulated device over the device boundary (docs/devices.md,
+// "teleop-device"), a thin main over teleop::runtime under run_main.
+#include "device_runner.hpp"
+#include "run_main.hpp"
+
+int main(int argc, char** argv) {
+  return teleop::tools::run_main(
+      "teleop-device", argc, argv,
+      "teleop-device: one side's simulated device (the follower's arm, environment and force "
+      "sensor, or the leader's haptic device and operator model) at 1/h Hz over the device "
+      "boundary's ROS 2 topics, for an endpoint run with --device external",
+      teleop::runtime::device_program);
+}

@@ -1,0 +1,258 @@
+// teleop-device's loop tick by tick (runtime::DeviceLoop; docs/devices.md, "teleop-device"
+// and "Safety"): the device's parts built as run_device builds them, over a fake server
+// link whose commands the test queues and whose published samples it reads, ticked on the
+// test's thread. What each tick must do is asserted on what it publishes and on the plant:
+// the accepted command applied (clipped to the actuators), every forged one rejected by
+// reason and never applied, the hold after device.command_timeout and the way back, and no
+// heap allocation in a tick (alloc_counter.hpp).
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "alloc_counter.hpp"
+#include "teleop/config/scenario.hpp"
+#include "teleop/runtime/clock.hpp"
+#include "teleop/runtime/device_loop.hpp"
+#include "test_support.hpp"
+
+namespace {
+
+using namespace teleop;
+using runtime::DeviceReject;
+using transport::DeviceJoints;
+using transport::DeviceState;
+
+// The device's end of the boundary without DDS: commands from a fixed queue the test fills,
+// the newest published samples kept. Nothing here allocates after construction.
+class FakeServerLink final : public transport::DeviceServerLink {
+ public:
+  bool publish_state(const DeviceJoints& s) noexcept override {
+    state = s;
+    ++states;
+    return true;
+  }
+  bool publish_wrench(const transport::DeviceWrench& w) noexcept override {
+    wrench = w;
+    ++wrenches;
+    return true;
+  }
+  bool publish_operating_state(const transport::DeviceOperatingState& s) noexcept override {
+    op = s;
+    ++op_states;
+    return true;
+  }
+  bool take_command(DeviceJoints& out) noexcept override {
+    if (head == tail) return false;
+    out = queue[head++ % queue.size()];
+    return true;
+  }
+  bool wait_matched(std::chrono::milliseconds) override { return true; }
+  std::uint64_t overflowed() const noexcept override { return 0; }
+  std::uint64_t malformed() const noexcept override { return 0; }
+
+  void push(const DeviceJoints& c) { queue[tail++ % queue.size()] = c; }
+
+  std::array<DeviceJoints, 64> queue{};
+  std::size_t head = 0, tail = 0;
+  DeviceJoints state;
+  transport::DeviceWrench wrench;
+  transport::DeviceOperatingState op;
+  long states = 0, wrenches = 0, op_states = 0;
+};
+
+config::Scenario paper(const std::vector<std::string>& sets = {}) {
+  return config::load_scenario(std::string(TELEOP_SOURCE_DIR) + "/config/paper.json", sets);
+}
+
+class DeviceLoopTest : public ::testing::Test {
+ protected:
+  void build(control::Role role, const std::vector<std::string>& sets = {}) {
+    s = paper(sets);
+    o.role = role;
+    o.duration = 5.0;
+    o.out_dir = dir.path().string();
+    o.quiet = true;
+    auto fake = std::make_unique<FakeServerLink>();
+    link = fake.get();
+    parts = std::make_unique<runtime::DeviceParts>(s, o, std::move(fake));
+    origin.mono_t0 = runtime::monotonic_ns();
+    origin.real_t0 = runtime::realtime_ns();
+    loop = std::make_unique<runtime::DeviceLoop>(*parts, s, o, origin, stop);
+  }
+  // An effort command echoing the newest published state, from `writer`.
+  DeviceJoints command(double e0, double e1, std::uint64_t writer = 7) const {
+    DeviceJoints c;
+    c.stamp_ns = link->state.stamp_ns;
+    c.n_effort = 2;
+    c.effort[0] = e0;
+    c.effort[1] = e1;
+    c.t_receive_ns = runtime::realtime_ns();
+    c.writer = writer;
+    return c;
+  }
+  bool tick() { return loop->tick(loop->deadline()); }
+
+  config::Scenario s;
+  runtime::DeviceRunOptions o;
+  teleop::testing::TempDir dir;
+  runtime::TimeOrigin origin;
+  const std::atomic<bool> stop{false};
+  FakeServerLink* link = nullptr;
+  std::unique_ptr<runtime::DeviceParts> parts;
+  std::unique_ptr<runtime::DeviceLoop> loop;
+};
+
+// Tick k publishes the state measured at t_k with the effort applied up to it; a command
+// taken at tick k is applied from t_k and is the effort the next state reports.
+TEST_F(DeviceLoopTest, AcceptedCommandIsAppliedAndReportedInTheNextState) {
+  build(control::Role::kFollower);
+  ASSERT_TRUE(tick());
+  EXPECT_EQ(link->states, 1);
+  EXPECT_EQ(link->state.n_position, 2);
+  EXPECT_DOUBLE_EQ(link->state.position[0], s.follower.q0[0]);
+  EXPECT_EQ(loop->state(), DeviceState::kDisabled);  // no command yet
+  link->push(command(1.5, -0.5));
+  ASSERT_TRUE(tick());
+  EXPECT_EQ(loop->state(), DeviceState::kEnabled);
+  EXPECT_DOUBLE_EQ(parts->plant->tau()[0], 1.5);
+  EXPECT_DOUBLE_EQ(parts->plant->tau()[1], -0.5);
+  ASSERT_TRUE(tick());
+  EXPECT_DOUBLE_EQ(link->state.effort[0], 1.5);  // measured_js effort: the effort applied
+  EXPECT_EQ(parts->check.accepted(), 1u);
+  EXPECT_EQ(parts->command_latency.count(), 1u);
+  EXPECT_DOUBLE_EQ(loop->first_command(), s.control_period);
+}
+
+// The follower's measured_cf is the sensor's force along the environment's line of action.
+TEST_F(DeviceLoopTest, FollowerPublishesTheSensedForceAlongTheLineOfAction) {
+  build(control::Role::kFollower);
+  for (int k = 0; k < 3; ++k) ASSERT_TRUE(tick());
+  EXPECT_EQ(link->wrenches, 3);
+  const model::Vector3 n = parts->plant->environment()->direction();
+  for (int a = 0; a < 3; ++a)
+    EXPECT_DOUBLE_EQ(link->wrench.force[static_cast<std::size_t>(a)],
+                     parts->plant->measured_force() * n[a]);
+  EXPECT_EQ(link->wrench.stamp_ns, link->state.stamp_ns);
+}
+
+TEST_F(DeviceLoopTest, LeaderPublishesNoWrench) {
+  build(control::Role::kLeader);
+  for (int k = 0; k < 3; ++k) ASSERT_TRUE(tick());
+  EXPECT_EQ(link->wrenches, 0);
+  EXPECT_EQ(link->states, 3);
+}
+
+// Forged commands (wrong size, NaN, other names, implausible, a second sender) are counted
+// by reason and never reach the plant: it keeps the effort of the last accepted one.
+TEST_F(DeviceLoopTest, ForgedCommandsAreRejectedByReasonAndNeverApplied) {
+  build(control::Role::kFollower);
+  ASSERT_TRUE(tick());
+  link->push(command(1.0, 1.0));
+  ASSERT_TRUE(tick());
+  DeviceJoints wrong_size = command(9.0, 9.0);
+  wrong_size.n_effort = 3;
+  DeviceJoints nan = command(std::numeric_limits<double>::quiet_NaN(), 9.0);
+  DeviceJoints names = command(9.0, 9.0);
+  names.names_match = false;
+  DeviceJoints huge = command(1e9, 9.0);
+  DeviceJoints second = command(9.0, 9.0, 99);
+  for (const DeviceJoints& c : {wrong_size, nan, names, huge, second}) link->push(c);
+  ASSERT_TRUE(tick());
+  EXPECT_DOUBLE_EQ(parts->plant->tau()[0], 1.0);
+  EXPECT_DOUBLE_EQ(parts->plant->tau()[1], 1.0);
+  EXPECT_EQ(parts->check.rejected(DeviceReject::kSize), 1u);
+  EXPECT_EQ(parts->check.rejected(DeviceReject::kNonFinite), 1u);
+  EXPECT_EQ(parts->check.rejected(DeviceReject::kNames), 1u);
+  EXPECT_EQ(parts->check.rejected(DeviceReject::kRange), 1u);
+  EXPECT_EQ(parts->check.rejected(DeviceReject::kSecondSender), 1u);
+  EXPECT_EQ(parts->check.accepted(), 1u);
+  EXPECT_EQ(loop->commands_taken(), 6u);
+}
+
+// An effort within the plausibility bound but beyond the actuator's limit is clipped to it
+// and counted (docs/models.md §7).
+TEST_F(DeviceLoopTest, EffortBeyondTheActuatorLimitIsClippedAndCounted) {
+  build(control::Role::kFollower);
+  const double limit = s.follower.robot.limits.torque[0];
+  ASSERT_TRUE(tick());
+  link->push(command(2.0 * limit, 0.0));
+  ASSERT_TRUE(tick());
+  EXPECT_DOUBLE_EQ(parts->plant->tau()[0], limit);
+  ASSERT_TRUE(tick());
+  EXPECT_GE(parts->plant->saturation().torque_ticks, 1);
+}
+
+// No valid command for device.command_timeout: the device holds (PAUSED, zero effort but
+// the gravity compensation), the episode is recorded; commands again: they
+// are applied and the episode ends.
+TEST_F(DeviceLoopTest, HoldsAfterTheCommandTimeoutAndResumes) {
+  build(control::Role::kLeader, {"device.command_timeout=0.005"});
+  ASSERT_TRUE(tick());
+  link->push(command(0.5, 0.5));
+  ASSERT_TRUE(tick());
+  EXPECT_EQ(loop->state(), DeviceState::kEnabled);
+  std::this_thread::sleep_for(std::chrono::milliseconds(8));
+  ASSERT_TRUE(tick());
+  EXPECT_EQ(loop->state(), DeviceState::kPaused);
+  EXPECT_EQ(loop->hold_entries(), 1u);
+  // The hold's effort: gravity compensation at the state of the tick (published in it).
+  const auto model = config::make_robot(s.leader.robot);
+  Eigen::VectorXd q(2), qd(2), g(2);
+  q << link->state.position[0], link->state.position[1];
+  qd << link->state.velocity[0], link->state.velocity[1];
+  model->update(q, qd);
+  model->gravity(g);
+  EXPECT_NEAR(parts->plant->tau()[0], g[0], 1e-12);
+  EXPECT_NEAR(parts->plant->tau()[1], g[1], 1e-12);
+  EXPECT_DOUBLE_EQ(loop->holds()[0].from, 2 * s.control_period);
+  EXPECT_DOUBLE_EQ(loop->holds()[0].last_command, s.control_period);
+  EXPECT_LT(loop->holds()[0].to, 0.0);
+  EXPECT_EQ(link->op.state, DeviceState::kPaused);  // published on the change
+  link->push(command(0.25, 0.25));
+  ASSERT_TRUE(tick());
+  EXPECT_EQ(loop->state(), DeviceState::kEnabled);
+  EXPECT_DOUBLE_EQ(parts->plant->tau()[0], 0.25);
+  EXPECT_DOUBLE_EQ(loop->holds()[0].to, 3 * s.control_period);
+}
+
+// operating_state: on every change and at 10 Hz in between.
+TEST_F(DeviceLoopTest, OperatingStateOnChangeAndAtTenHertz) {
+  build(control::Role::kLeader);
+  for (int k = 0; k < 250; ++k) ASSERT_TRUE(tick());
+  EXPECT_EQ(link->op_states, 3);  // ticks 0, 100, 200
+  link->push(command(0.0, 0.0));
+  ASSERT_TRUE(tick());
+  EXPECT_EQ(link->op_states, 4);
+  EXPECT_EQ(link->op.state, DeviceState::kEnabled);
+  loop->finish();
+  EXPECT_EQ(link->op.state, DeviceState::kDisabled);
+}
+
+// The tick allocates nothing, with commands flowing, rejected, and in the hold.
+TEST_F(DeviceLoopTest, TickAllocatesNothing) {
+  build(control::Role::kFollower, {"device.command_timeout=0.002"});
+  for (int k = 0; k < 5; ++k) ASSERT_TRUE(tick());  // the first ticks warm everything up
+  teleop::testing::g_allocations = 0;
+  teleop::testing::g_counting = true;
+  for (int k = 0; k < 200; ++k) {
+    link->push(command(0.1 * (k % 7), -0.2));
+    if (k % 10 == 0) link->push(command(0.1, 0.1, 55));
+    ASSERT_TRUE(tick());
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(4));
+  for (int k = 0; k < 20; ++k) ASSERT_TRUE(tick());
+  teleop::testing::g_counting = false;
+  EXPECT_EQ(teleop::testing::g_allocations.load(), 0);
+  EXPECT_EQ(loop->hold_entries(), 1u);
+  EXPECT_GT(parts->check.rejected(DeviceReject::kSecondSender), 0u);
+}
+
+}  // namespace
