@@ -123,12 +123,10 @@ TEST(Pki, EachProgramIsGrantedExactlyWhatItUses) {
 TEST(Pki, EachDeviceIsGrantedOnlyItsSidesBoundaryTopics) {
   TempDir tmp;
   const std::string dir = (tmp.path() / "pki").string();
-  sec::PkiOptions o;
-  o.pairs = 2;
-  sec::init_pki(dir, o);
-  sec::CheckOptions exact;
-  exact.exact = true;
-  exact.domain = 7;
+  sec::PkiOptions two_pairs;
+  two_pairs.pairs = 2;
+  sec::init_pki(dir, two_pairs);
+  const sec::CheckOptions exact{7, true};
   const std::vector<sec::TopicAccess> dev = sec::device_access("follower", 0);
   ASSERT_EQ(dev.size(), 4u);
   EXPECT_EQ(dev[0].describe(), "publish rt/teleop/pair0/follower/measured_js in the default "

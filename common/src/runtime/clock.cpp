@@ -27,6 +27,17 @@ void sleep_until_monotonic(std::int64_t t_ns, const std::atomic<bool>* stop) noe
   }
 }
 
+std::int64_t wake_at_deadline(std::int64_t deadline_ns, std::int64_t spin_ns) noexcept {
+  if (spin_ns > 0) {
+    sleep_until_monotonic(deadline_ns - spin_ns);
+    while (monotonic_ns() < deadline_ns) {
+    }
+  } else {
+    sleep_until_monotonic(deadline_ns);
+  }
+  return monotonic_ns();
+}
+
 std::int64_t monotonic_from_realtime(std::int64_t realtime_ns_value) noexcept {
   // Read the two clocks back to back, taking the pair with the smallest gap between two
   // monotonic reads around the realtime read: the offset is good to well below 1 µs.

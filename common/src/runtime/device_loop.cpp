@@ -35,15 +35,7 @@ void DeviceLoop::run() noexcept {
 }
 
 std::int64_t DeviceLoop::wait_for_deadline() noexcept {
-  const std::int64_t d = deadline();
-  if (spin_ns_ > 0) {
-    sleep_until_monotonic(d - spin_ns_);
-    while (monotonic_ns() < d) {
-    }
-  } else {
-    sleep_until_monotonic(d);
-  }
-  return monotonic_ns();
+  return wake_at_deadline(deadline(), spin_ns_);
 }
 
 bool DeviceLoop::tick(std::int64_t woke_ns) noexcept {

@@ -236,11 +236,13 @@ TEST_F(DeviceLoopTest, OperatingStateOnChangeAndAtTenHertz) {
   EXPECT_EQ(link->op.state, DeviceState::kDisabled);
 }
 
-// The tick allocates nothing, with commands flowing, rejected, and in the hold.
+// The tick allocates nothing, with commands flowing, rejected, and in the hold (the
+// endpoints' TickAllocatesNothing counts the same).
 TEST_F(DeviceLoopTest, TickAllocatesNothing) {
   build(control::Role::kFollower, {"device.command_timeout=0.002"});
   for (int k = 0; k < 5; ++k) ASSERT_TRUE(tick());  // the first ticks warm everything up
-  teleop::testing::g_allocations = 0;
+  // The tick's own thread only: the CSV writer thread sizes its buffer once it writes.
+  const long before = teleop::testing::t_allocations;
   teleop::testing::g_counting = true;
   for (int k = 0; k < 200; ++k) {
     link->push(command(0.1 * (k % 7), -0.2));
@@ -250,7 +252,7 @@ TEST_F(DeviceLoopTest, TickAllocatesNothing) {
   std::this_thread::sleep_for(std::chrono::milliseconds(4));
   for (int k = 0; k < 20; ++k) ASSERT_TRUE(tick());
   teleop::testing::g_counting = false;
-  EXPECT_EQ(teleop::testing::g_allocations.load(), 0);
+  EXPECT_EQ(teleop::testing::t_allocations - before, 0);
   EXPECT_EQ(loop->hold_entries(), 1u);
   EXPECT_GT(parts->check.rejected(DeviceReject::kSecondSender), 0u);
 }
