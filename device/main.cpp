@@ -1,7 +1,7 @@
 // teleop-device: one side's simulated device over the device boundary (docs/devices.md,
 // "teleop-device"), a thin main over teleop::runtime under run_main.
-#include "device_runner.hpp"
 #include "run_main.hpp"
+#include "teleop/runtime/device_runner.hpp"
 
 int main(int argc, char** argv) {
   return teleop::tools::run_main(

@@ -115,6 +115,7 @@ teleop_test(unit/runtime/test_endpoint_loop LIBS teleop::runtime_private)
 # The device boundary's names, keys and sample check (docs/devices.md).
 teleop_test(unit/runtime/test_device_check LIBS teleop::runtime_private)
 teleop_test(unit/runtime/test_device_loop LIBS teleop::runtime_private)
+teleop_test(unit/runtime/test_device_runner LIBS teleop::runtime_private)
 teleop_test(unit/runtime/test_recorder LIBS teleop::runtime)
 # teleop view's Foxglove protocol pieces (docs/view.md).
 teleop_test(unit/runtime/test_foxglove LIBS teleop::runtime)

@@ -5,31 +5,8 @@
 #include <utility>
 
 namespace teleop::runtime {
-namespace {
 
 using control::Role;
-
-// The names a sample of this side carries: the URDF's moving joints, else joint1..jointN.
-std::vector<std::string> joint_names(const config::RobotSpec& robot) {
-  if (robot.kdl) return robot.kdl->joint_names();
-  std::vector<std::string> names;
-  for (int i = 1; i <= robot.dof(); ++i) names.push_back("joint" + std::to_string(i));
-  return names;
-}
-
-}  // namespace
-
-transport::DeviceEndpoint device_endpoint(const config::Scenario& s, Role role,
-                                          std::uint32_t pair) {
-  const config::RobotSpec& robot = role == Role::kLeader ? s.leader.robot : s.follower.robot;
-  transport::DeviceEndpoint where;
-  where.ros_namespace = s.device.ros_namespace;
-  where.pair = pair;
-  where.side = role == Role::kLeader ? "leader" : "follower";
-  where.joint_names = joint_names(robot);
-  if (robot.kdl) where.base_frame = robot.urdf.base_link;
-  return where;
-}
 
 double device_effort_plausible(const sim::ActuatorLimits& limits, int dof) {
   double largest = 0.0;

@@ -37,13 +37,6 @@ struct DeviceRunOptions {
   std::string security_identity;         // the bus's DDS Security identity ("" = none)
 };
 
-/// Where one side's boundary lives for the scenario: device.namespace, the pair, the side,
-/// the model's joint names (a URDF arm's moving joints, joint1…jointN for the planar arms)
-/// and its base frame (the URDF's base link, "base" for the planar arms). The endpoint and
-/// the device name the topics and the joints from it.
-transport::DeviceEndpoint device_endpoint(const config::Scenario& s, control::Role role,
-                                          std::uint32_t pair);
-
 /// The check of the effort commands (is_state = false): dof, effort_limit the plausibility
 /// bound device_effort_plausible(), max_age and takeover_after device.command_timeout.
 DeviceCheckLimits device_command_limits(const config::Scenario& s, control::Role role);

@@ -8,6 +8,7 @@
 #include "device_loop.hpp"
 #include "device_summary.hpp"
 #include "program_options.hpp"
+#include "teleop/runtime/endpoint_device.hpp"
 #include "teleop/runtime/program.hpp"
 #include "teleop/runtime/program_bus.hpp"
 #include "teleop/security/pki.hpp"
@@ -105,7 +106,7 @@ int run_program(ProgramOptions& po, const std::string& role, const std::string& 
   if (!bus) return kExitDds;
   if (!pki.empty()) o.security_identity = identity;
   return run_device(
-      s, o, transport::make_device_server_link(bus, device_endpoint(s, o.role, o.pair)), stop);
+      s, o, transport::make_device_server_link(bus, device_boundary(s, o.role, o.pair)), stop);
 }
 
 }  // namespace
