@@ -23,6 +23,9 @@ target_include_directories(teleop_transport PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/
   $<TARGET_PROPERTY:teleop_idl,INTERFACE_INCLUDE_DIRECTORIES>)
 add_dependencies(teleop_transport teleop_idl_generate)
 
+# The device boundary's ROS 2 types, both vendors (docs/devices.md, "Types").
+include(${CMAKE_CURRENT_LIST_DIR}/ros2_msgs.cmake)
+
 # ---- Fast DDS (TELEOP_WITH_FASTDDS; docs/transport.md) -------------------------------------
 # fastddsgen generates the C++ types and their type support from the same idl/teleop.idl at
 # build time. No -typeros2 (it would register teleop_idl::dds_::StateSample_) and no
@@ -46,13 +49,14 @@ if(TELEOP_WITH_FASTDDS)
     ${fastdds_gen_dir}/teleopPubSubTypes.cxx)
   target_link_libraries(teleop_fastdds_types PRIVATE fastrtps fastcdr)
   set_target_properties(teleop_fastdds_types PROPERTIES POSITION_INDEPENDENT_CODE ON)
-  add_library(teleop_fastdds_bus OBJECT ${CMAKE_CURRENT_SOURCE_DIR}/src/transport/fastdds/fastdds_bus.cpp)
-  target_include_directories(teleop_fastdds_bus PRIVATE ${fastdds_gen_dir}
+  add_library(teleop_fastdds_bus OBJECT ${CMAKE_CURRENT_SOURCE_DIR}/src/transport/fastdds/fastdds_bus.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/transport/fastdds/fastdds_device_bus.cpp)
+  target_include_directories(teleop_fastdds_bus PRIVATE ${fastdds_gen_dir} ${TELEOP_FASTDDS_ROS2_DIR}
     ${CMAKE_CURRENT_BINARY_DIR}/layer-include/transport ${CMAKE_CURRENT_BINARY_DIR}/layer-include/util)
   target_link_libraries(teleop_fastdds_bus PRIVATE fastrtps fastcdr teleop_warnings)
   set_target_properties(teleop_fastdds_bus PROPERTIES POSITION_INDEPENDENT_CODE ON)
   add_dependencies(teleop_fastdds_types teleop_fastdds_generate)
-  add_dependencies(teleop_fastdds_bus teleop_fastdds_generate)
+  add_dependencies(teleop_fastdds_bus teleop_fastdds_generate teleop_fastdds_ros2_generate)
   target_sources(teleop_transport PRIVATE $<TARGET_OBJECTS:teleop_fastdds_types>
     $<TARGET_OBJECTS:teleop_fastdds_bus>)
   target_link_libraries(teleop_transport PRIVATE fastrtps fastcdr)

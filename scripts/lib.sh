@@ -21,6 +21,7 @@ TELEOP_PACKAGES=(
   liborocos-kdl-dev libkdl-parser-dev liburdfdom-dev  # spatial arms from URDF (docs/models.md §8)
   libtinyxml2-dev  # the URDF's structure checked before urdfdom reads it (docs/models.md §8)
   libwebsocketpp-dev libasio-dev  # teleop view's Foxglove WebSocket server (docs/view.md)
+  rosidl-tools python3-rosidl python3-empy  # msg/ → IDL of the device boundary (docs/devices.md, "Types")
 )
 
 # Fast DDS, the second transport (docs/transport.md; TELEOP_WITH_FASTDDS): the library, the
@@ -38,6 +39,9 @@ TELEOP_TEST_PACKAGES=(clang libclang-rt-14-dev iproute2 docker.io debootstrap ma
 # fetches the pinned packages). NodeSource's nodejs brings its own npm, which Debian's npm
 # package would conflict with: npm only where it is missing.
 TELEOP_TEST_PACKAGES+=(nodejs)
+# tshark (and its dumpcap) for the device boundary's wire check (ctest device_wire_clients,
+# docs/devices.md "Checked by"): a loopback capture decoded by Wireshark's RTPS dissector.
+TELEOP_TEST_PACKAGES+=(tshark)
 command -v npm >/dev/null 2>&1 || TELEOP_TEST_PACKAGES+=(npm)
 # deploy/slurm/run-single-node.sh only: a one-node Slurm (slurmctld, slurmd, munge) to run
 # the sweep job array of deploy/slurm/sweep.sbatch against (docs/sweep.md §5).
