@@ -37,7 +37,7 @@ function(teleop_test path)
   endif()
 endfunction()
 
-set(TELEOP_ALL_PROGRAMS teleop teleop-leader teleop-follower teleop-channel)
+set(TELEOP_ALL_PROGRAMS teleop teleop-leader teleop-follower teleop-channel teleop-device)
 
 teleop_test(unit/delay/test_release_time LIBS teleop::delay)
 teleop_test(unit/control/test_fls LIBS teleop::control)

@@ -102,9 +102,9 @@ void DeviceLoop::take_commands(std::int64_t now_ns) noexcept {
 }
 
 // The newest valid command held over the tick while one came within command_timeout; else
-// the hold (sim::Endpoint::apply_hold: zero effort but gravity compensation, the joints'
-// own damping). CRTK's states: DISABLED before the first command, ENABLED while commanded,
-// PAUSED in a hold.
+// the hold (sim::Endpoint::apply_hold: zero effort but the gravity compensation and, once
+// commands had come, the braking hold_damping). CRTK's states: DISABLED before the first command,
+// ENABLED while commanded, PAUSED in a hold.
 void DeviceLoop::apply(double t, std::int64_t now_ns) noexcept {
   if (new_command_) {
     if (!have_command_) first_command_ = t;
@@ -120,7 +120,8 @@ void DeviceLoop::apply(double t, std::int64_t now_ns) noexcept {
     enter_hold(t);
   }
   if (holding_) {
-    p_.plant->apply_hold();
+    // Braking only once commands stopped; before the first, G(q) alone (teleop sim's model).
+    p_.plant->apply_hold(have_command_ ? p_.hold_damping : 0.0);
     ++ticks_held_;
   } else {
     p_.plant->apply_command(effort_);

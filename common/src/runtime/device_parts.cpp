@@ -1,5 +1,6 @@
 #include "device_parts.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <utility>
@@ -24,6 +25,12 @@ DeviceCheckLimits device_command_limits(const config::Scenario& s, Role role) {
   lim.max_age = s.device.command_timeout;
   lim.takeover_after = s.device.command_timeout;
   return lim;
+}
+
+double device_hold_damping(model::RobotModel& robot, const Eigen::VectorXd& q0, double h) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(robot.mass_matrix(q0),
+                                                           Eigen::EigenvaluesOnly);
+  return eig.eigenvalues().minCoeff() / (2.0 * h);
 }
 
 std::vector<std::string> device_columns(Role role, int n) {
@@ -60,6 +67,8 @@ DeviceParts::DeviceParts(const config::Scenario& s, const DeviceRunOptions& o,
                                                       : model::Vector3::Zero()),
       link(std::move(device_link)),
       check(device_command_limits(s, o.role)),
+      hold_damping(device_hold_damping(
+          plant->robot(), o.role == Role::kLeader ? s.leader.q0 : s.follower.q0, s.control_period)),
       log(std::make_unique<CsvLogWriter>(csv_path, device_columns(o.role, s.dof()))) {}
 
 }  // namespace teleop::runtime

@@ -46,6 +46,12 @@ DeviceCheckLimits device_command_limits(const config::Scenario& s, control::Role
 double device_effort_plausible(const sim::ActuatorLimits& limits, int dof);
 inline constexpr double kPlausibleEffort = 1e4;  // N·m: 100× a Panda's largest joint limit
 
+/// The damping of the hold once commands stopped (N·m·s/rad): λ_min(M(q0)) / (2h), a
+/// quarter of the bound k h < 2 λ_min(M) within which a damping sampled once per tick is
+/// stable (docs/control.md, "Gains behind the device boundary"). Before the first command
+/// the device holds without (as teleop sim models it).
+double device_hold_damping(model::RobotModel& robot, const Eigen::VectorXd& q0, double h);
+
 /// The CSV columns of <role>-device.csv (docs/devices.md, "teleop-device").
 std::vector<std::string> device_columns(control::Role role, int n);
 
@@ -66,6 +72,7 @@ struct DeviceParts {
   model::Vector3 force_direction;        // follower: the environment's line of action n̂
   std::unique_ptr<transport::DeviceServerLink> link;
   DeviceSampleCheck check;
+  double hold_damping;  // device_hold_damping() of the plant at q0
 
   std::unique_ptr<CsvLogWriter> log;
   LatencyHistogram wake_late{100'000, 1.0};  // µs, 1 µs bins up to 100 ms

@@ -38,7 +38,7 @@ nlohmann::json commands_json(const DeviceParts& parts, const DeviceLoop& loop) {
 }
 
 // When the device held: before the first command (DISABLED) and every hold after one.
-nlohmann::json hold_json(const DeviceLoop& loop, const config::Scenario& s) {
+nlohmann::json hold_json(const DeviceLoop& loop, const config::Scenario& s, double damping) {
   nlohmann::json holds = nlohmann::json::array();
   const std::uint64_t kept = std::min<std::uint64_t>(loop.hold_entries(), DeviceLoop::kMaxHolds);
   for (std::uint64_t i = 0; i < kept; ++i) {
@@ -52,6 +52,7 @@ nlohmann::json hold_json(const DeviceLoop& loop, const config::Scenario& s) {
   const double waited = first < 0 ? static_cast<double>(loop.ticks_held()) * h
                                   : first - static_cast<double>(loop.origin().first_tick) * h;
   return {{"command_timeout_s", s.device.command_timeout},
+          {"damping", damping},
           {"first_command_s", first < 0 ? nlohmann::json(nullptr) : nlohmann::json(first)},
           {"before_first_command_s", waited},
           {"entries", loop.hold_entries()},
@@ -84,7 +85,7 @@ nlohmann::json summary_json(const DeviceParts& parts, const DeviceLoop& loop,
   j["overruns"] = loop.overruns();
   j["publish_failures"] = loop.publish_failures();
   j["commands"] = commands_json(parts, loop);
-  j["hold"] = hold_json(loop, s);
+  j["hold"] = hold_json(loop, s, parts.hold_damping);
   // The ticks an effort was clipped to the actuators' limits (docs/models.md §7).
   j["saturation"] = io::saturation_json(parts.plant->saturation(), false);
   j["operating_state"] = {{"at_end", transport::device_state_name(loop.state())},

@@ -191,7 +191,7 @@ TEST_F(DeviceLoopTest, EffortBeyondTheActuatorLimitIsClippedAndCounted) {
 }
 
 // No valid command for device.command_timeout: the device holds (PAUSED, zero effort but
-// the gravity compensation), the episode is recorded; commands again: they
+// the gravity compensation and a braking damping), the episode is recorded; commands again: they
 // are applied and the episode ends.
 TEST_F(DeviceLoopTest, HoldsAfterTheCommandTimeoutAndResumes) {
   build(control::Role::kLeader, {"device.command_timeout=0.005"});
@@ -203,15 +203,18 @@ TEST_F(DeviceLoopTest, HoldsAfterTheCommandTimeoutAndResumes) {
   ASSERT_TRUE(tick());
   EXPECT_EQ(loop->state(), DeviceState::kPaused);
   EXPECT_EQ(loop->hold_entries(), 1u);
-  // The hold's effort: gravity compensation at the state of the tick (published in it).
+  // The hold's effort: gravity compensation and the braking damping at the state of the
+  // tick (published in it).
   const auto model = config::make_robot(s.leader.robot);
   Eigen::VectorXd q(2), qd(2), g(2);
   q << link->state.position[0], link->state.position[1];
   qd << link->state.velocity[0], link->state.velocity[1];
   model->update(q, qd);
   model->gravity(g);
-  EXPECT_NEAR(parts->plant->tau()[0], g[0], 1e-12);
-  EXPECT_NEAR(parts->plant->tau()[1], g[1], 1e-12);
+  const double k = parts->hold_damping;  // λ_min(M(q0)) / (2h): 5.4 N·m·s/rad here
+  EXPECT_GT(k, 1.0);
+  EXPECT_NEAR(parts->plant->tau()[0], g[0] - k * qd[0], 1e-9);
+  EXPECT_NEAR(parts->plant->tau()[1], g[1] - k * qd[1], 1e-9);
   EXPECT_DOUBLE_EQ(loop->holds()[0].from, 2 * s.control_period);
   EXPECT_DOUBLE_EQ(loop->holds()[0].last_command, s.control_period);
   EXPECT_LT(loop->holds()[0].to, 0.0);
