@@ -42,14 +42,20 @@ class BoundaryEquivalence : public RuntimeTest,
                             public ::testing::WithParamInterface<BoundaryCase> {};
 
 // The paper scenario through five processes equals teleop sim of the same scenario, whose
-// device keys make it model the boundary (one tick of delay, the whole torque held).
+// device keys make it model the boundary (one tick of delay, the whole torque held). With
+// controller.B = 4: the paper's k_d + B = 30 N·m·s/rad is beyond what a command held and
+// delayed by one tick keeps stable (λ_min(M)/h: 11 at the leader, about 23 at the follower;
+// docs/control.md, "Gains behind the device boundary"), and its 6-tick limit cycle at the
+// torque limits, in teleop sim as in a run, leaves no trajectory to compare (the two drift
+// apart at the first late sample); k_d + B = 9 is 0.82 of the leader's bound.
 TEST_P(BoundaryEquivalence, FiveProcessRunMatchesTeleopSimWithTheBoundaryModelled) {
   const std::string transport = GetParam().transport;
   if (transport != "cyclonedds" && !kHaveFastDds)
     GTEST_SKIP() << "built without TELEOP_WITH_FASTDDS";
   const auto run = teleop::testing::run_teleop(
-      "run " + kPaper + " --controller afpd_d --duration 8 --device both --domain " +
-      std::to_string(domain) + " --transport " + transport + " --out " + out + "/run");
+      "run " + kPaper + " --controller afpd_d --duration 8 --set controller.B=4 --device both " +
+      "--domain " + std::to_string(domain) + " --transport " + transport + " --out " + out +
+      "/run");
   ASSERT_EQ(run.code, 0) << run.output;
   const json scenario = read_json(out + "/run/scenario.json");
   EXPECT_EQ(scenario["device"]["leader"], "external") << scenario.dump();
@@ -78,6 +84,10 @@ TEST_P(BoundaryEquivalence, FiveProcessRunMatchesTeleopSimWithTheBoundaryModelle
     EXPECT_LT(d["commands"]["latency_us"]["p50"].get<double>(), 1000.0);
   }
   EXPECT_NE(run.output.find("device leader"), std::string::npos) << run.output;
+  // Stable: no torque clipped on either side, as in the model.
+  const json sat = read_json(out + "/run/summary.json")["controllers"]["afpd_d"]["saturation"];
+  EXPECT_EQ(sat["follower"]["torque_ticks"], 0) << sat.dump();
+  EXPECT_EQ(sat["leader"]["torque_ticks"], 0) << sat.dump();
 }
 
 INSTANTIATE_TEST_SUITE_P(
