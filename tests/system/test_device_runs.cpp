@@ -7,7 +7,8 @@
 //     summary says when;
 //   - a device that never appears: the endpoint exits with the no-peer code naming the topic;
 //   - forged commands (wrong size, NaN, other joint names, a second sender; device_injector)
-//     are rejected and counted by reason and never applied.
+//     are rejected and counted by reason and never applied;
+//   - under DDS Security the devices run with their own identities (teleop pki init).
 
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -105,6 +106,23 @@ class DeviceRun : public RuntimeTest {
     return start("teleop-device", out, duration, sets, {"--role", side}, side + "-device");
   }
 };
+
+// Under DDS Security (a throw-away PKI of teleop pki init): each device runs with its own
+// identity, granted its side's rt/ topics only, and the endpoints' grants hold the other end.
+TEST_F(DeviceRun, SecureFiveProcessRunUsesTheDeviceIdentities) {
+  const auto run = teleop::testing::run_teleop(
+      "run " + kPaper + " --duration 3 --set controller.B=4 --device both --secure --domain " +
+      std::to_string(domain) + " --out " + out + "/run");
+  ASSERT_EQ(run.code, 0) << run.output;
+  const json rt = read_json(out + "/run/summary.json")["runtime"];
+  for (const char* side : {"leader", "follower"}) {
+    SCOPED_TRACE(side);
+    const json& d = rt["devices"][side];
+    EXPECT_EQ(d["security"]["identity"], std::string("device-") + side + "-0") << d.dump();
+    EXPECT_GT(d["commands"]["accepted"].get<double>(), 0.95 * d["ticks"].get<double>());
+    EXPECT_EQ(d["hold"]["entries"], 0) << d["hold"].dump();
+  }
+}
 
 // The follower endpoint killed (SIGKILL) 2 s into the run: its device stops getting commands
 // and holds device.command_timeout later; it runs to its end and says when in its summary.
