@@ -72,17 +72,20 @@ TEST_P(BoundaryEquivalence, FiveProcessRunMatchesTeleopSimWithTheBoundaryModelle
     const double x = a[m].get<double>(), y = b[m].get<double>();
     EXPECT_NEAR(y, x, 0.03 * x) << m;
   }
-  // Both devices ran the whole run on commands: none rejected, no hold after the first.
+  // Both devices ran the whole run on commands: none rejected, no hold after the first. The
+  // endpoint sends one command per tick that took a new state: a state later than phase·h
+  // (Fast DDS on a loaded machine: 7 % of them, measured) is taken with the next one, one
+  // command for both.
   const json devices = read_json(out + "/run/summary.json")["runtime"]["devices"];
   for (const char* side : {"leader", "follower"}) {
     SCOPED_TRACE(side);
     const json& d = devices[side];
     ASSERT_TRUE(d.is_object()) << devices.dump();
     EXPECT_EQ(d["first_tick"], 0);
-    EXPECT_GT(d["commands"]["accepted"].get<double>(), 0.95 * d["ticks"].get<double>());
+    EXPECT_GT(d["commands"]["accepted"].get<double>(), 0.85 * d["ticks"].get<double>());
     EXPECT_EQ(d["commands"]["rejected"]["total"], 0) << d["commands"].dump();
     EXPECT_EQ(d["hold"]["entries"], 0) << d["hold"].dump();
-    EXPECT_LT(d["commands"]["latency_us"]["p50"].get<double>(), 1000.0);
+    EXPECT_LT(d["commands"]["latency_us"]["p50"].get<double>(), 1000.0) << d["commands"].dump();
   }
   EXPECT_NE(run.output.find("device leader"), std::string::npos) << run.output;
   // Stable: no torque clipped on either side, as in the model.
