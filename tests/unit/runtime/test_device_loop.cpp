@@ -211,7 +211,7 @@ TEST_F(DeviceLoopTest, HoldsAfterTheCommandTimeoutAndResumes) {
   qd << link->state.velocity[0], link->state.velocity[1];
   model->update(q, qd);
   model->gravity(g);
-  const double k = parts->hold_damping;  // λ_min(M(q0)) / (2h): 5.4 N·m·s/rad here
+  const double k = parts->hold_damping;  // λ_min(M(q0)) / (2h): 5.52 N·m·s/rad here
   EXPECT_GT(k, 1.0);
   EXPECT_NEAR(parts->plant->tau()[0], g[0] - k * qd[0], 1e-9);
   EXPECT_NEAR(parts->plant->tau()[1], g[1] - k * qd[1], 1e-9);
