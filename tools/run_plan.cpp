@@ -45,7 +45,8 @@ std::vector<std::string> common_args(const RunOptions& o, const config::Scenario
 // The transport of `role` (a device without its own: its endpoint's; else cyclonedds).
 std::string transport_of(const RunContext& ctx, const std::string& role) {
   if (const auto t = ctx.transports.find(role); t != ctx.transports.end()) return t->second;
-  if (role.rfind(kDevicePrefix, 0) == 0) return transport_of(ctx, role.substr(kDevicePrefix.size()));
+  if (role.rfind(kDevicePrefix, 0) == 0)
+    return transport_of(ctx, role.substr(kDevicePrefix.size()));
   return transport::kCycloneDds;
 }
 
@@ -157,13 +158,13 @@ RunPlan make_run_plan(const RunOptions& o, const config::Scenario& s, const RunC
   for (int p = 0; p < o.pairs; ++p)
     for (const char* role : {"follower", "leader"}) {
       const auto pair = static_cast<std::uint32_t>(p);
-      const bool external = s.device.external(std::string(role) == "leader"
-                                                  ? control::Role::kLeader
-                                                  : control::Role::kFollower);
+      const bool external = s.device.external(
+          std::string(role) == "leader" ? control::Role::kLeader : control::Role::kFollower);
       if (external) plan.processes.push_back(device(role, pair, plan.layout, ctx, common));
       plan.processes.push_back(program(role, pair, plan.layout, ctx, common));
-      if (external) plan.processes.back().args.insert(plan.processes.back().args.end(),
-                                                      {"--device", "external"});
+      if (external)
+        plan.processes.back().args.insert(plan.processes.back().args.end(),
+                                          {"--device", "external"});
     }
   return plan;
 }

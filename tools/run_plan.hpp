@@ -75,7 +75,8 @@ struct RunContext {
 
 /// One process of the run.
 struct ProcessSpec {
-  std::string role;  // "channel", "follower", "leader", "recorder", "device-leader", "device-follower"
+  std::string
+      role;  // "channel", "follower", "leader", "recorder", "device-leader", "device-follower"
   std::uint32_t pair = 0;
   std::filesystem::path program;
   std::vector<std::string> args;  // without the program itself

@@ -35,13 +35,14 @@ void add_device_summaries(const fs::path& dir, nlohmann::json& summary) {
     summary["runtime"]["devices"][side] = d;
     const nlohmann::json& c = d.value("commands", nlohmann::json::object());
     const nlohmann::json& h = d.value("hold", nlohmann::json::object());
-    std::printf("device %-8s commands accepted %llu, rejected %llu; holds %llu (%.3f s); "
-                "command latency p50 %.0f us, p99 %.0f us\n",
-                side, c.value("accepted", 0ull),
-                c.value("rejected", nlohmann::json::object()).value("total", 0ull),
-                h.value("entries", 0ull), h.value("held_s", 0.0),
-                c.value("latency_us", nlohmann::json::object()).value("p50", 0.0),
-                c.value("latency_us", nlohmann::json::object()).value("p99", 0.0));
+    std::printf(
+        "device %-8s commands accepted %llu, rejected %llu; holds %llu (%.3f s); "
+        "command latency p50 %.0f us, p99 %.0f us\n",
+        side, c.value("accepted", 0ull),
+        c.value("rejected", nlohmann::json::object()).value("total", 0ull),
+        h.value("entries", 0ull), h.value("held_s", 0.0),
+        c.value("latency_us", nlohmann::json::object()).value("p50", 0.0),
+        c.value("latency_us", nlohmann::json::object()).value("p99", 0.0));
   }
   if (summary.contains("runtime") && summary["runtime"].contains("devices"))
     io::write_json((dir / "summary.json").string(), summary);

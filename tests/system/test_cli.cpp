@@ -189,8 +189,8 @@ TEST(TeleopCli, ErrorsAreOneLineNamingTheProgramWithTheirExitCode) {
        "teleop-channel: " + kPaper + ": controller.kd: expected"},
       {"teleop-device", "--role follower " + kPaper + bad_kd + " --domain 0" + out, 2,
        "teleop-device: " + kPaper + ": controller.kd: expected"},
-      {"teleop-device", "--role leader --config " + kPaper + " " + kPaper + "x --domain 0" + out,
-       2, "teleop-device: the scenario given twice"},
+      {"teleop-device", "--role leader --config " + kPaper + " " + kPaper + "x --domain 0" + out, 2,
+       "teleop-device: the scenario given twice"},
   };
   for (const Case& c : cases) {
     const CommandResult r = run_stderr(c.program, c.args);

@@ -129,10 +129,12 @@ TEST(Pki, EachDeviceIsGrantedOnlyItsSidesBoundaryTopics) {
   const sec::CheckOptions exact{7, true};
   const std::vector<sec::TopicAccess> dev = sec::device_access("follower", 0);
   ASSERT_EQ(dev.size(), 4u);
-  EXPECT_EQ(dev[0].describe(), "publish rt/teleop/pair0/follower/measured_js in the default "
-                               "partition");
-  EXPECT_EQ(dev[3].describe(), "subscribe rt/teleop/pair0/follower/servo_jf in the default "
-                               "partition");
+  EXPECT_EQ(dev[0].describe(),
+            "publish rt/teleop/pair0/follower/measured_js in the default "
+            "partition");
+  EXPECT_EQ(dev[3].describe(),
+            "subscribe rt/teleop/pair0/follower/servo_jf in the default "
+            "partition");
   EXPECT_EQ(sec::device_access("leader", 1).size(), 3u);  // no measured_cf at the leader
   EXPECT_NO_THROW(sec::check_identity(sec::identity_files(dir, "device-follower-0"),
                                       "device-follower-0", dev, exact));
@@ -158,8 +160,8 @@ TEST(Pki, EachDeviceIsGrantedOnlyItsSidesBoundaryTopics) {
   EXPECT_TRUE(has(sec::Access::kSubscribe, "rt/teleop/pair0/follower/measured_cf"));
   EXPECT_TRUE(has(sec::Access::kPublish, "rt/teleop/pair0/follower/servo_jf"));
   EXPECT_FALSE(has(sec::Access::kPublish, "rt/teleop/pair0/leader/servo_jf"));
-  EXPECT_NO_THROW(sec::check_identity(sec::identity_files(dir, "follower-0"), "follower-0", ep,
-                                      exact));
+  EXPECT_NO_THROW(
+      sec::check_identity(sec::identity_files(dir, "follower-0"), "follower-0", ep, exact));
   EXPECT_EQ(sec::access_of("device-leader-1", 2), sec::device_access("leader", 1));
 }
 
