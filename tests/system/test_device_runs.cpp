@@ -44,17 +44,20 @@ class BoundaryEquivalence : public RuntimeTest,
 
 // The paper scenario through five processes equals teleop sim of the same scenario, whose
 // device keys make it model the boundary (one tick of delay, the whole torque held). With
-// controller.B = 4: the paper's k_d + B = 30 N·m·s/rad is beyond what a command held and
+// controller.B = 1: the paper's k_d + B = 30 N·m·s/rad is beyond what a command held and
 // delayed by one tick keeps stable (λ_min(M)/h: 11 at the leader, about 23 at the follower;
 // docs/control.md, "Gains behind the device boundary"), and its 6-tick limit cycle at the
 // torque limits, in teleop sim as in a run, leaves no trajectory to compare (the two drift
-// apart at the first late sample); k_d + B = 9 is 0.82 of the leader's bound.
+// apart at the first late sample). k_d + B = 6 is 0.54 of the leader's bound for one tick
+// and 0.88 of the one for two (0.618·11): a command that comes a tick late (a loaded
+// machine) does not start an oscillation either; with B = 4 (0.82 of the one-tick bound) a
+// loaded run clipped the leader's torque in 50 ticks.
 TEST_P(BoundaryEquivalence, FiveProcessRunMatchesTeleopSimWithTheBoundaryModelled) {
   const std::string transport = GetParam().transport;
   if (transport != "cyclonedds" && !kHaveFastDds)
     GTEST_SKIP() << "built without TELEOP_WITH_FASTDDS";
   const auto run = teleop::testing::run_teleop(
-      "run " + kPaper + " --controller afpd_d --duration 8 --set controller.B=4 --device both " +
+      "run " + kPaper + " --controller afpd_d --duration 8 --set controller.B=1 --device both " +
       "--domain " + std::to_string(domain) + " --transport " + transport + " --out " + out +
       "/run");
   ASSERT_EQ(run.code, 0) << run.output;
@@ -114,7 +117,7 @@ class DeviceRun : public RuntimeTest {
 // identity, granted its side's rt/ topics only, and the endpoints' grants hold the other end.
 TEST_F(DeviceRun, SecureFiveProcessRunUsesTheDeviceIdentities) {
   const auto run = teleop::testing::run_teleop(
-      "run " + kPaper + " --duration 3 --set controller.B=4 --device both --secure --domain " +
+      "run " + kPaper + " --duration 3 --set controller.B=1 --device both --secure --domain " +
       std::to_string(domain) + " --out " + out + "/run");
   ASSERT_EQ(run.code, 0) << run.output;
   const json rt = read_json(out + "/run/summary.json")["runtime"];
