@@ -37,7 +37,7 @@ function(teleop_test path)
   endif()
 endfunction()
 
-set(TELEOP_ALL_PROGRAMS teleop teleop-leader teleop-follower teleop-channel)
+set(TELEOP_ALL_PROGRAMS teleop teleop-leader teleop-follower teleop-channel teleop-device)
 
 teleop_test(unit/delay/test_release_time LIBS teleop::delay)
 teleop_test(unit/control/test_fls LIBS teleop::control)
@@ -116,6 +116,8 @@ teleop_test(unit/runtime/test_runtime_alloc LIBS teleop::runtime_private)
 teleop_test(unit/runtime/test_endpoint_loop LIBS teleop::runtime_private)
 # The device boundary's names, keys and sample check (docs/devices.md).
 teleop_test(unit/runtime/test_device_check LIBS teleop::runtime_private)
+teleop_test(unit/runtime/test_device_loop LIBS teleop::runtime_private)
+teleop_test(unit/runtime/test_device_runner LIBS teleop::runtime_private)
 teleop_test(unit/runtime/test_recorder LIBS teleop::runtime)
 # teleop view's Foxglove protocol pieces (docs/view.md).
 teleop_test(unit/runtime/test_foxglove LIBS teleop::runtime)

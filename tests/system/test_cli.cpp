@@ -235,6 +235,10 @@ TEST(TeleopCli, ErrorsAreOneLineNamingTheProgramWithTheirExitCode) {
        "teleop-channel: --out " + kPaper + "/out: "},
       {"teleop-channel", "--config " + kPaper + " --domain 0 --pair 1 --pair-set 3:seed=1" + out, 2,
        "teleop-channel: --pair-set 3:seed=1: pair 3 is not relayed"},
+      {"teleop-device", "--role follower " + kPaper + bad_kd + " --domain 0" + out, 2,
+       "teleop-device: " + kPaper + ": controller.kd: expected"},
+      {"teleop-device", "--role leader --config " + kPaper + " " + kPaper + "x --domain 0" + out, 2,
+       "teleop-device: the scenario given twice"},
   };
   for (const Case& c : cases) {
     const CommandResult r = run_stderr(c.program, c.args);
