@@ -6,6 +6,7 @@
 //
 //   node check_recording.js REC.mcap RUN_DIR RECORDER_LOG
 //   node check_recording.js --killed REC.mcap N   (a killed recorder's file: N messages readable)
+//   node check_recording.js --view CLIENT.json RUN_DIR   (what a view client decoded)
 // Exits 1 with the reason on the first failed check.
 "use strict";
 const fs = require("fs");
@@ -45,6 +46,9 @@ function recorderReport(file) {
   }
   return rows;
 }
+
+// The relative rounding of a CSV value: the logs carry 10 significant digits.
+const CSV_DIGITS = 5e-10;
 
 function near(a, b) {
   return Math.abs(a - b) <= 1e-9 * Math.max(1, Math.abs(a), Math.abs(b));
@@ -161,6 +165,126 @@ function checkCounts(topic, recorded, program, what) {
   console.log(`${topic}: ${recorded} recorded, ${what} ${program}${lost === 0 ? " (exact)" : ""}`);
 }
 
+// Every state message has this layout (wire_version 2) and a wave per joint; the channel
+// relays each sample unchanged, so a delayed copy carries the wave and energy of the sample
+// with its seq on the sender's own topic.
+function checkWireFields(side, own, delayed, least) {
+  const bySeq = new Map(own.map(({ msg }) => [msg.seq, msg]));
+  let relayed = 0;
+  for (const [topic, recs] of [[`${side}/state`, own], [`${side}/state/delayed`, delayed]])
+    for (const { msg } of recs) {
+      check(msg.wire_version === 2, `${topic} seq ${msg.seq}: wire_version ${msg.wire_version}, expected 2`);
+      check(msg.wave.length === msg.q.length, `${topic} seq ${msg.seq}: ${msg.wave.length} waves for ${msg.q.length} joints`);
+      check([...msg.wave, msg.energy].every(Number.isFinite), `${topic} seq ${msg.seq}: finite wave and energy`);
+    }
+  for (const { msg } of delayed) {
+    const o = bySeq.get(msg.seq);
+    if (o === undefined) continue;
+    ++relayed;
+    check(o.energy === msg.energy && o.wave.every((w, j) => w === msg.wave[j]),
+          `${side}/state/delayed seq ${msg.seq}: wave ${msg.wave}, energy ${msg.energy} as sent: ${o.wave}, ${o.energy}`);
+  }
+  check(relayed >= least.relayed * delayed.length,
+        `${side}: ${relayed} of ${delayed.length} delayed samples on the own topic too`);
+}
+
+// The wave controller's outgoing wave (docs/control.md, "Wave variables") from the CSV: at a
+// tick k whose controller ran, as the one before (coupling > 0 in both rows),
+// w_k = √(2b) (q_k − q_{k−1})/h − w_in,k−1, where w_in,k−1 is the wave of the remote sample
+// the side held at k−1 (rx_seq), as the recording has it on the delayed topic. Exact with
+// delay_gain "off" and no filter (f = 1); otherwise only the wave's presence is checked.
+function checkWave(side, own, remoteDelayed, rows, prefix, scenario, least) {
+  const w = scenario.controller.wave ?? {};
+  const exact = w.delay_gain === "off" && !(w.filter_hz > 0);
+  const h = scenario.control_period;
+  const n = own[0].msg.q.length;
+  const b = [].concat(w.b ?? 1);
+  const sqrt2b = [...Array(n).keys()].map((j) => Math.sqrt(2 * (b.length === 1 ? b[0] : b[j])));
+  const remote = new Map(remoteDelayed.map(({ msg }) => [Number(msg.seq), msg.wave]));
+  let checked = 0, largest = 0;
+  for (const { msg } of own) {
+    const k = Number(msg.seq), row = rows[k], prev = rows[k - 1];
+    for (const v of msg.wave) largest = Math.max(largest, Math.abs(v));
+    if (!exact || !row || !prev || !(row.coupling > 0 && prev.coupling > 0)) continue;
+    const held = prev.rx_seq < 0 ? Array(n).fill(0) : remote.get(prev.rx_seq);
+    if (held === undefined) continue;  // the recorder missed that sample
+    for (let j = 0; j < n; ++j) {
+      const q = row[`q${prefix}_${j + 1}`], qPrev = prev[`q${prefix}_${j + 1}`];
+      const want = sqrt2b[j] * ((q - qPrev) / h) - held[j];
+      // The CSV's 10 significant digits: each q within 5e-10 of its value, over h.
+      const tol = sqrt2b[j] * CSV_DIGITS * (Math.abs(q) + Math.abs(qPrev)) / h + 1e-12 * Math.abs(held[j]);
+      check(Math.abs(msg.wave[j] - want) <= tol,
+            `${side} seq ${k}: wave[${j}] ${msg.wave[j]}, the CSV's q and the held wave give ${want} (±${tol})`);
+    }
+    ++checked;
+  }
+  check(largest > 0, `${side}: a wave run sent only zero waves`);
+  if (exact)
+    check(checked > least.checked * own.length,
+          `${side}: only ${checked} of ${own.length} waves checked against the CSV`);
+  console.log(`${side}: wave up to ${largest.toPrecision(4)}, ${checked} ticks equal to the CSV's q and the held wave`);
+}
+
+// The TDPA port energy (docs/control.md, "TDPA"): E_in grows by h·max(−P, 0) a tick, with
+// P = (k_d (q̇_rx − q̇) + k_b (q_rx − q))·q̇ from the CSV's q, q̇, q_rx and the held sample's
+// q̇ (rx_seq, from the recording), minus what the passivity controller dissipates: equal
+// with passivity_controller "off", at least that with it on. Never decreasing.
+function checkTdpa(side, own, remoteDelayed, rows, prefix, scenario, least) {
+  const c = scenario.controller, h = scenario.control_period;
+  const exact = (c.tdpa ?? {}).passivity_controller === "off";
+  const remote = new Map(remoteDelayed.map(({ msg }) => [Number(msg.seq), msg.qd]));
+  const rx = prefix === "l" ? "f" : "l";
+  const n = own[0].msg.q.length;
+  let checked = 0;
+  for (let i = 1; i < own.length; ++i) {
+    const m = own[i].msg, before = own[i - 1].msg, k = Number(m.seq), row = rows[k];
+    check(m.energy >= before.energy, `${side} seq ${k}: energy ${m.energy} fell from ${before.energy}`);
+    if (!row || Number(before.seq) !== k - 1 || !(row.coupling > 0) || row.rx_seq < 0) continue;
+    const qdRx = remote.get(row.rx_seq);
+    if (qdRx === undefined) continue;
+    let power = 0, scale = 0;
+    for (let j = 1; j <= n; ++j) {
+      const qd = row[`dq${prefix}_${j}`], q = row[`q${prefix}_${j}`], qRx = row[`q${rx}_rx_${j}`];
+      power += (c.kd * (qdRx[j - 1] - qd) + c.kb * (qRx - q)) * qd;
+      scale += (c.kd * (Math.abs(qdRx[j - 1]) + 2 * Math.abs(qd)) + c.kb * (Math.abs(qRx) + Math.abs(q))) * Math.abs(qd);
+    }
+    const want = h * Math.max(-power, 0), got = m.energy - before.energy;
+    // The CSV's digits in the power, and the sum's rounding in the energies on the wire.
+    const tol = 4 * CSV_DIGITS * h * scale + 4e-16 * Math.abs(m.energy);
+    check(exact ? Math.abs(got - want) <= tol : got >= want - tol,
+          `${side} seq ${k}: energy rose ${got}, the CSV gives ${exact ? "" : "at least "}${want}`);
+    ++checked;
+  }
+  const last = own[own.length - 1].msg.energy;
+  check(checked > least.checked * own.length,
+        `${side}: only ${checked} of ${own.length} energies checked against the CSV`);
+  console.log(`${side}: port energy ${last.toPrecision(4)} J at the end, ${checked} ticks checked against the CSV`);
+  return last;
+}
+
+// What each controller puts into the new fields: checked against the CSV for wave and tdpa,
+// zeros from the others. `least`: the fractions of the delayed samples that must also be on
+// the own topic, and of the own samples that must be checked against the CSV (a recording has
+// nearly all; a view client at 100 Hz one in ten of each topic).
+function checkControllerFields(runDir, byTopic, csv, least = { relayed: 0.9, checked: 0.3 }) {
+  const scenario = JSON.parse(fs.readFileSync(path.join(runDir, "scenario.json"), "utf8"));
+  const type = scenario.controller.type;
+  const p = "/teleop-pair-0/teleop/";
+  let energy = 0;
+  for (const [side, other, prefix] of [["leader", "follower", "l"], ["follower", "leader", "f"]]) {
+    const own = byTopic.get(`${p}${side}/state`);
+    const heard = byTopic.get(`${p}${other}/state/delayed`);  // what this side received
+    checkWireFields(side, own, byTopic.get(`${p}${side}/state/delayed`), least);
+    if (type === "wave") checkWave(side, own, heard, csv[side], prefix, scenario, least);
+    else if (type === "tdpa") energy += checkTdpa(side, own, heard, csv[side], prefix, scenario, least);
+    else
+      check(own.every(({ msg }) => msg.energy === 0 && msg.wave.every((w) => w === 0)),
+            `${side} (${type}): zero waves and energies`);
+  }
+  if (type === "tdpa") check(energy > 0, "a tdpa run whose ports put no energy into the channel");
+  console.log(`check_recording: wire_version 2, wave and energy (${type}) checked`);
+}
+
 function checkRun(byTopic, runDir) {
   const leader = readCsv(path.join(runDir, "leader.csv"));
   const follower = readCsv(path.join(runDir, "follower.csv"));
@@ -194,6 +318,7 @@ function checkRun(byTopic, runDir) {
   check(stats.length > 0, "channel stats messages");
   const fwd = stats.filter((s) => s.msg.direction === 0).map((s) => Number(s.msg.forwarded));
   check(Math.max(...fwd) <= channel.forward.forwarded, "stats forwarded <= channel.json's");
+  checkControllerFields(runDir, byTopic, { leader, follower });
 }
 
 // A file without its summary: the indexed reader refuses it, the stream reader reads the
@@ -217,8 +342,25 @@ async function checkKilled(file, expected) {
   console.log(`check_recording: the killed recording has ${n} readable messages`);
 }
 
+// What a `teleop view` client decoded (tests/js/view_client.mjs's "samples": the state topics'
+// messages, seq as a number) against the run's CSV logs: q, qd and tau of the own topics, and
+// the wire fields as checkControllerFields has them.
+function checkViewed(file, runDir) {
+  const { samples } = JSON.parse(fs.readFileSync(file, "utf8"));
+  const byTopic = new Map(Object.entries(samples).map(([t, msgs]) => [t, msgs.map((msg) => ({ msg }))]));
+  const csv = { leader: readCsv(path.join(runDir, "leader.csv")), follower: readCsv(path.join(runDir, "follower.csv")) };
+  for (const [side, prefix] of [["leader", "l"], ["follower", "f"]]) {
+    const own = byTopic.get(`/teleop-pair-0/teleop/${side}/state`);
+    check(own && own.length > 100, `view: ${own ? own.length : 0} ${side}/state samples`);
+    checkValues(`view ${side}/state`, own, csv[side], prefix);
+  }
+  checkControllerFields(runDir, byTopic, csv, { relayed: 0, checked: 0.01 });
+  console.log("check_recording: the view client's samples agree with the CSV logs");
+}
+
 async function main() {
   if (process.argv[2] === "--killed") return checkKilled(process.argv[3], Number(process.argv[4]));
+  if (process.argv[2] === "--view") return checkViewed(process.argv[3], process.argv[4]);
   const [recFile, runDir, recLog] = process.argv.slice(2);
   check(recLog !== undefined, "usage: check_recording.js REC.mcap RUN_DIR RECORDER_LOG");
   const bytes = new Uint8Array(fs.readFileSync(recFile));

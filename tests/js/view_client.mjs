@@ -4,7 +4,8 @@
 // (the decimated rate), decodes each with @foxglove/rosmsg2-serialization against the
 // advertised schema, and unsubscribes from one. Beside it, on the same server, a client
 // connects, subscribes, stalls and vanishes; on a second server a client subscribes and never
-// reads, while the server's RSS is sampled.
+// reads, while the server's RSS is sampled. The state topics' decoded messages go into
+// RESULT_FILE's "samples", for check_recording.js --view to hold to the run's CSV logs.
 // The layout deploy/foxglove/teleop-layout.json is checked against the advertised channels:
 // each plotted path names a served topic and fields of its schema.
 //   node view_client.mjs URL RATE_HZ STALL_URL STALL_PID RESULT_FILE LAYOUT_FILE
@@ -160,8 +161,9 @@ function checkDecoded(topic, m) {
   if (topic.endsWith("/state") || topic.endsWith("/delayed")) {
     const n = m.q.length;
     return (
-      m.role === EXPECTED[topic][1] && n > 0 && m.qd.length === n && m.tau.length === n &&
-      [...m.q, ...m.qd, ...m.tau].every(Number.isFinite) && m.seq >= 0n
+      m.role === EXPECTED[topic][1] && m.wire_version === 2 && n > 0 && m.qd.length === n &&
+      m.tau.length === n && m.wave.length === n &&
+      [...m.q, ...m.qd, ...m.tau, ...m.wave, m.energy].every(Number.isFinite) && m.seq >= 0n
     );
   }
   if (topic === "/teleop/status")
@@ -181,6 +183,9 @@ async function main() {
   const refusal = await withoutSubprotocol();
 
   const counts = new Map(); // "topic|sender" → messages in the window
+  // The state topics' decoded messages, checked against the CSV logs after the run
+  // (check_recording.js --view).
+  const samples = Object.fromEntries(Object.keys(EXPECTED).filter((t) => t.includes("/state")).map((t) => [t, []]));
   let first = 0, windowStart = Infinity, windowEnd = Infinity, decodeErrors = 0, badValues = 0;
   const lastStamp = new Map();
   let stampsBack = 0, stampsOff = 0;
@@ -201,6 +206,11 @@ async function main() {
       ++decodeErrors;
       return;
     }
+    if (topic.includes("/state") && samples[topic].length < 20000)
+      samples[topic].push({
+        seq: Number(m.seq), wire_version: m.wire_version, q: Array.from(m.q), qd: Array.from(m.qd),
+        tau: Array.from(m.tau), wave: Array.from(m.wave), energy: m.energy,
+      });
     if (!checkDecoded(topic, m) && ++badValues <= 3)
       console.log(`view_client: ${topic}: ${JSON.stringify(m, (k, v) => (typeof v === "bigint" ? Number(v) : v))}`);
     const key = `${topic}|${senderOf(topic, m)}`;
@@ -237,7 +247,7 @@ async function main() {
   stall.destroy();
   state.client.close();
   const warned = state.statuses.some((x) => x.level === 1 && x.message.includes("no channel 999"));
-  finish({ counts, decodeErrors, badValues, stampsBack, stampsOff, rss, afterUnsub, othersGoOn, refusal, warned });
+  finish({ counts, decodeErrors, badValues, stampsBack, stampsOff, rss, afterUnsub, othersGoOn, refusal, warned, samples });
 }
 
 function finish(r) {
@@ -270,6 +280,7 @@ function finish(r) {
   const out = { rates, ...r, counts: undefined, rss_kib: r.rss, failures };
   fs.writeFileSync(outPath, JSON.stringify(out, (k, v) => (typeof v === "bigint" ? Number(v) : v), 2));
   console.log(JSON.stringify(out.rates));
+  console.log(`view_client: state samples kept: ${Object.values(r.samples ?? {}).map((v) => v.length).join(" ")}`);
   console.log(`view_client: RSS of the stalled server (KiB): ${(r.rss ?? []).join(" ")}`);
   for (const f of failures) console.log(`view_client: FAILED: ${f}`);
   process.exit(failures.length ? 1 : 0);

@@ -4,7 +4,8 @@
 # by @mcap/core and decoded by @foxglove/rosmsg2-serialization (tests/js/check_recording.js);
 # then a recorder killed with SIGKILL mid-run: its file is read by the project's reader and by
 # @mcap/core's stream reader up to the last complete chunk; an --out that is a directory; and
-# `teleop run --record`'s DIR/run.mcap read by the same checks.
+# `teleop run --record`'s DIR/run.mcap read by the same checks; then recorded runs of the wave
+# and tdpa controllers, whose waves and port energies are checked against their CSV logs.
 #   mcap_clients.sh BIN_DIR NODE_MODULES [TRANSPORT]   (cyclonedds, the default, or fastdds)
 set -euo pipefail
 bin=$1
@@ -69,4 +70,13 @@ echo "== teleop run --record: the recorder as one more process of the run"
 grep -q "wrote $tmp/run3/run.mcap: " "$tmp/run3.log" || { cat "$tmp/run3.log"; fail "no run.mcap reported"; }
 "$bin/teleop" record --check "$tmp/run3/run.mcap" || fail "teleop record --check of run.mcap"
 node "$src/tests/js/check_recording.js" "$tmp/run3/run.mcap" "$tmp/run3" "$tmp/run3/recorder.log"
+echo "== teleop run --record of a wave and a tdpa run: their waves and port energies as the CSV gives them"
+# delay_gain off (f = 1) and the observers only: the checks recompute both exactly from the CSV.
+wave='controller={"type":"wave","kd":5.0,"kb":10.0,"B":25.0,"wave":{"b":2.0,"delay_gain":"off"}}'
+tdpa='controller={"type":"tdpa","kd":5.0,"kb":10.0,"B":25.0,"tdpa":{"passivity_controller":"off"}}'
+for ctl in wave tdpa; do
+  "$bin/teleop" run "$src/config/paper.json" --domain "$domain" --duration 3 --transport "$transport" --record \
+    --set "${!ctl}" --out "$tmp/$ctl" >"$tmp/$ctl.log" 2>&1 || { cat "$tmp/$ctl.log"; fail "teleop run --record ($ctl)"; }
+  node "$src/tests/js/check_recording.js" "$tmp/$ctl/run.mcap" "$tmp/$ctl" "$tmp/$ctl/recorder.log"
+done
 echo "mcap_clients: passed"

@@ -3,8 +3,9 @@
 # servers on a domain of their own, one at the default 100 Hz, one at 1000 Hz with a 64 KiB
 # client buffer; a port in use is refused (exit 2 naming it); during a short `teleop run`,
 # tests/js/view_client.mjs (@foxglove/ws-protocol's FoxgloveClient) measures the decimated
-# rate and decodes every message, a client vanishes mid-run, and a client that never reads
-# sits on the second server. Then the run has exited 0, both servers exit 0 on SIGINT, and
+# rate and decodes every message (the state samples then held to the run's CSV logs, waves
+# included: the run uses the wave controller), a client vanishes mid-run, and a client that
+# never reads sits on the second server. Then the run has exited 0, both servers exit 0 on SIGINT, and
 # the second one's drop counter rose while the stalled client's queue stayed within its bound.
 # VIEW_TEST_CLIENT_BUFFER=BYTES sets that bound (a huge one shows the RSS check failing).
 #   view_clients.sh BIN_DIR NODE_MODULES [TRANSPORT]   (cyclonedds, the default, or fastdds)
@@ -63,12 +64,16 @@ node "$src/tests/js/view_client.mjs" "ws://127.0.0.1:$port1" 100 "ws://127.0.0.1
   "$view2" "$tmp/client.json" "$src/deploy/foxglove/teleop-layout.json" >"$tmp/client.log" 2>&1 &
 client=$!
 sleep 1  # subscribed before the programs start
+# The wave controller (delay_gain off), so that the wave on the wire is not zero and the client's
+# decoded waves can be held to the CSV (check_recording.js --view).
 "$bin/teleop" run "$src/config/paper.json" --domain "$domain" --duration 9 --transport "$transport" --out "$tmp/run" \
+  --set 'controller={"type":"wave","kd":5.0,"kb":10.0,"B":25.0,"wave":{"b":2.0,"delay_gain":"off"}}' \
   >"$tmp/run.log" 2>&1 || { cat "$tmp/run.log"; fail "teleop run exited $? beside the view clients"; }
 client_rc=0
 wait "$client" || client_rc=$?
 cat "$tmp/client.log"
 [ "$client_rc" = 0 ] || fail "view_client.mjs (see above)"
+node "$src/tests/js/check_recording.js" --view "$tmp/client.json" "$tmp/run" || fail "the view's samples against the CSV logs"
 for v in "$view1" "$view2"; do kill -INT "$v"; done
 wait "$view1" || { cat "$tmp/view1.log"; fail "teleop view (100 Hz) exited $?"; }
 wait "$view2" || { cat "$tmp/view2.log"; fail "teleop view (stalled client) exited $?"; }

@@ -193,6 +193,13 @@ bool decode_state_message(const std::uint8_t* data, std::size_t size, StateMessa
                           std::string& error) {
   CdrReader c(data, size);
   out.pair = c.u32("StateSample.pair");
+  out.wire_version = c.u16("StateSample.wire_version");
+  if (c.ok() && out.wire_version != kStateWireVersion) {
+    // Byte 8: after the encapsulation header and pair.
+    error = "byte 8: expected StateSample.wire_version " + std::to_string(kStateWireVersion) +
+            ", found " + std::to_string(out.wire_version);
+    return false;
+  }
   out.role = c.u8("StateSample.role");
   out.session = c.u64("StateSample.session");
   out.seq = c.i64("StateSample.seq");
@@ -208,10 +215,13 @@ bool decode_state_message(const std::uint8_t* data, std::size_t size, StateMessa
       c.f64_sequence(out.tau, StateMessage::kMaxJoints, "StateSample.tau (float64[<=32])");
   out.forces =
       c.f64_sequence(out.force, StateMessage::kMaxForce, "StateSample.force (float64[<=6])");
+  const std::size_t nwave =
+      c.f64_sequence(out.wave, StateMessage::kMaxJoints, "StateSample.wave (float64[<=32])");
+  out.energy = c.f64("StateSample.energy");
   if (!finish(c, error)) return false;
-  if (nqd != out.joints || ntau != out.joints) {
-    error = "q, qd and tau of one length, found " + std::to_string(out.joints) + ", " +
-            std::to_string(nqd) + ", " + std::to_string(ntau);
+  if (nqd != out.joints || ntau != out.joints || nwave != out.joints) {
+    error = "q, qd, tau and wave of one length, found " + std::to_string(out.joints) + ", " +
+            std::to_string(nqd) + ", " + std::to_string(ntau) + ", " + std::to_string(nwave);
     return false;
   }
   return true;

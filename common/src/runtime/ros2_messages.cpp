@@ -3,14 +3,19 @@
 #include <algorithm>
 
 #include "teleop/mcap/cdr_writer.hpp"
+#include "teleop/mcap/mcap_run_logs.hpp"
 
 namespace teleop::runtime {
+
+static_assert(mcap::kStateWireVersion == transport::kWireVersion,
+              "the recordings' StateSample decoder (mcap_run_logs) reads another layout");
 
 // Field order and types as in msg/teleop_msgs/*.msg (which mirror idl/teleop.idl).
 
 std::size_t encode_cdr(const transport::WireState& s, std::uint8_t* buf, std::size_t cap) noexcept {
   mcap::CdrWriter w(buf, cap);
   w.u32(s.pair);
+  w.u16(s.wire_version);
   w.u8(s.role);
   w.u64(s.session);
   w.i64(s.seq);
@@ -25,6 +30,8 @@ std::size_t encode_cdr(const transport::WireState& s, std::uint8_t* buf, std::si
   w.f64_sequence(s.qd.data(), nj);
   w.f64_sequence(s.tau.data(), nj);
   w.f64_sequence(s.force.data(), nf);
+  w.f64_sequence(s.wave.data(), nj);
+  w.f64(s.energy);
   return w.size();
 }
 

@@ -36,7 +36,9 @@ transport::WireState state(std::uint8_t role, std::int64_t seq, std::int64_t ech
     s.q[j] = 0.01 * static_cast<double>(seq) + j + role * 10;
     s.qd[j] = 0.5 + j + role;
     s.tau[j] = -0.25 * j - role;
+    s.wave[j] = 0.125 * j - 0.5 * role + 1e-3 * static_cast<double>(seq);
   }
+  s.energy = 0.25 + 1e-4 * static_cast<double>(seq);
   s.force[0] = role == 1 ? 3.5 + 0.001 * static_cast<double>(seq) : 0.0;
   return s;
 }
@@ -89,6 +91,7 @@ TEST(McapRunLogs, StateMessageDecodesWhatTheRecorderEncodes) {
   mcap::StateMessage m;
   std::string why;
   ASSERT_TRUE(mcap::decode_state_message(buf, n, m, why)) << why;
+  EXPECT_EQ(m.wire_version, transport::kWireVersion);
   EXPECT_EQ(m.role, 1);
   EXPECT_EQ(m.seq, 17);
   EXPECT_EQ(m.t_send_ns, s.t_send_ns);
@@ -101,8 +104,10 @@ TEST(McapRunLogs, StateMessageDecodesWhatTheRecorderEncodes) {
     EXPECT_EQ(m.q[j], s.q[j]);
     EXPECT_EQ(m.qd[j], s.qd[j]);
     EXPECT_EQ(m.tau[j], s.tau[j]);
+    EXPECT_EQ(m.wave[j], s.wave[j]);
   }
   EXPECT_EQ(m.force[0], s.force[0]);
+  EXPECT_EQ(m.energy, s.energy);
   // Every shorter message is an error naming a byte; a longer one too.
   for (std::size_t cut = 0; cut < n; ++cut) {
     EXPECT_FALSE(mcap::decode_state_message(buf, cut, m, why)) << cut;
@@ -110,6 +115,10 @@ TEST(McapRunLogs, StateMessageDecodesWhatTheRecorderEncodes) {
   }
   EXPECT_FALSE(mcap::decode_state_message(buf, n + 1, m, why));
   EXPECT_NE(why.find("the end of the message"), std::string::npos) << why;
+  buf[8] = 1;  // another layout's number (the layout before read its role byte here)
+  EXPECT_FALSE(mcap::decode_state_message(buf, n, m, why));
+  EXPECT_EQ(why, "byte 8: expected StateSample.wire_version 2, found 1");
+  buf[8] = 2;
   buf[0] = 0x01;  // big-endian encapsulation: not what the recorder writes
   EXPECT_FALSE(mcap::decode_state_message(buf, n, m, why));
   EXPECT_EQ(why, "byte 0: expected the CDR little-endian encapsulation header 00 01 00 00");
@@ -211,6 +220,28 @@ TEST(McapRunLogs, BadRecordingsNameWhereTheyAreWrong) {
   } catch (const mcap::McapError& e) {
     EXPECT_EQ(std::string(e.what()),
               path + ": channel /l message 7: byte 4: expected StateSample.pair");
+  }
+  // A recording of the layout before wire version 2: its role byte (0, the leader) where the
+  // number is.
+  {
+    mcap::Writer w(path, {"ros2", "test"});
+    const auto st = w.add_schema(runtime::kStateSampleType.name, "ros2msg", "x");
+    const auto ch =
+        w.add_channel(st, "/l", "cdr",
+                      {{"dds_topic", "teleop/leader/state"}, {"dds_partition", "teleop-pair-0"}});
+    std::uint8_t buf[runtime::kMaxCdrBytes];
+    const std::size_t n = runtime::encode_cdr(state(0, 0, -1), buf, sizeof buf);
+    buf[8] = 0;
+    w.write_message(ch, 0, 1, 1, buf, n);
+    w.close();
+  }
+  try {
+    mcap::read_recording(path, -1);
+    FAIL() << "a StateSample of another layout was accepted";
+  } catch (const mcap::McapError& e) {
+    EXPECT_EQ(std::string(e.what()), path +
+                                         ": channel /l message 0: byte 8: expected "
+                                         "StateSample.wire_version 2, found 0");
   }
   EXPECT_THROW(mcap::read_recording((dir.path() / "none.mcap").string(), -1), mcap::McapError);
 }

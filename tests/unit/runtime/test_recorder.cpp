@@ -104,10 +104,16 @@ TEST(Recorder, StateSampleCdrHasFastCdrAlignment) {
   std::uint8_t buf[runtime::kMaxCdrBytes];
   transport::WireState s = sample(9);
   s.force[0] = -2.5;
+  s.wave[1] = 0.75;
+  s.energy = 3.25;
   const std::size_t n = runtime::encode_cdr(s, buf, sizeof buf);
-  // pair 0..4, role 4, session 8, seq 16 ... echo_hold 48, mode 56, q: count 60, values 64;
-  // qd: count 80, values 88; tau: count 104, values 112; force: count 128, value 136.
-  ASSERT_EQ(n, 4u + 144u);
+  // pair 0..4, wire_version 4, role 6, session 8, seq 16 ... echo_hold 48, mode 56, q: count
+  // 60, values 64; qd: count 80, values 88; tau: count 104, values 112; force: count 128,
+  // value 136; wave: count 144, values 152; energy 168.
+  ASSERT_EQ(n, 4u + 176u);
+  std::uint16_t version = 0;
+  std::memcpy(&version, buf + 4 + 4, 2);
+  EXPECT_EQ(version, transport::kWireVersion);
   std::int64_t seq = 0;
   std::memcpy(&seq, buf + 4 + 16, 8);
   EXPECT_EQ(seq, 9);
@@ -117,11 +123,17 @@ TEST(Recorder, StateSampleCdrHasFastCdrAlignment) {
   double f = 0;
   std::memcpy(&f, buf + 4 + 136, 8);
   EXPECT_EQ(f, -2.5);
+  std::memcpy(&count, buf + 4 + 144, 4);
+  EXPECT_EQ(count, 2u);  // one wave per joint
+  std::memcpy(&f, buf + 4 + 160, 8);
+  EXPECT_EQ(f, 0.75);
+  std::memcpy(&f, buf + 4 + 168, 8);
+  EXPECT_EQ(f, 3.25);
   transport::WireState big = sample(1);
   big.n_joints = transport::kMaxJoints;
   big.n_force = transport::kMaxForce;
-  EXPECT_LE(runtime::encode_cdr(big, buf, sizeof buf), sizeof buf);
-  EXPECT_GT(runtime::encode_cdr(big, buf, sizeof buf), 0u);
+  EXPECT_EQ(runtime::encode_cdr(big, buf, sizeof buf), 1180u);  // the largest fits
+  EXPECT_LE(1180u, sizeof buf);
 }
 
 }  // namespace

@@ -27,18 +27,28 @@
 
 namespace teleop::mcap {
 
+/// The StateSample layout this reader decodes: transport::kWireVersion (the io layer does not
+/// see the transport's headers; runtime/ros2_messages.cpp asserts that the two are equal).
+inline constexpr std::uint16_t kStateWireVersion = 2;
+
 /// One teleop_msgs/msg/StateSample (msg/teleop_msgs/StateSample.msg).
 struct StateMessage {
   static constexpr std::size_t kMaxJoints = 32, kMaxForce = 6;
   std::uint32_t pair = 0;
+  std::uint16_t wire_version = 0;
   std::uint8_t role = 0, mode = 0;
   std::uint64_t session = 0;
   std::int64_t seq = 0, t_send_ns = 0, echo_seq = 0, echo_t_send_ns = 0, echo_hold_ns = 0;
   std::size_t joints = 0, forces = 0;
   double q[kMaxJoints] = {}, qd[kMaxJoints] = {}, tau[kMaxJoints] = {}, force[kMaxForce] = {};
+  double wave[kMaxJoints] = {};  // one per joint
+  double energy = 0.0;
 };
 
-/// Decodes one CDR StateSample; false with `error` = "byte N: expected <field>" otherwise.
+/// Decodes one CDR StateSample of this layout (wire_version transport::kWireVersion); false
+/// with `error` = "byte N: expected <field>" otherwise (a recording of the layout before,
+/// without the number, reads its role byte as the version: "expected StateSample.wire_version
+/// 2, found 0").
 bool decode_state_message(const std::uint8_t* data, std::size_t size, StateMessage& out,
                           std::string& error);
 

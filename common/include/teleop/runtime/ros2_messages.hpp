@@ -19,8 +19,9 @@ extern const Ros2Type kStateSampleType;
 extern const Ros2Type kChannelStatsType;
 extern const Ros2Type kProcessStatusType;
 
-/// Room for the largest encoded message (a StateSample with 32 joints is 912 bytes).
-inline constexpr std::size_t kMaxCdrBytes = 1024;
+/// Room for the largest encoded message (a StateSample with 32 joints and 6 forces is 1180
+/// bytes).
+inline constexpr std::size_t kMaxCdrBytes = 1184;
 
 /// CDR (encapsulation header included) into buf; returns the size, 0 if it did not fit.
 /// Allocation-free: they run on the transport's receive threads.
