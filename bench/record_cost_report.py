@@ -1,14 +1,18 @@
 #!/usr/bin/env python3
 """The figures of bench/record_cost.sh: reads what its runs left in OUT (each endpoint's
-<role>.json, each run's meta JSON, the recordings and the recorders' logs), prints the
-table and writes OUT/results.json and OUT/results.md.
+<role>.json, each run's meta JSON, the recordings, the recorders' logs, the view clients'
+results and the timer floor's JSON), prints the tables and writes OUT/results.json and
+OUT/results.md.
 
     python3 bench/record_cost_report.py      (the script passes its settings as RC_* variables)
 
-Per pair count: the loops' period jitter (p50, p99, p99.9, max in us) over every endpoint of
-every run, without and with a recorder, and the ratio with/without; the recorder's CPU
-(fraction of one core over the run's window, from /proc/PID/stat) and its bytes per second
-(the file's size over the run's duration), and the samples it lost.
+Per pair count and condition (none; record: a recorder; view: a recorder and `teleop view`
+with its clients): the loops' period jitter (p50, p99, p99.9, max in us) over every endpoint
+of every run, and the ratio to "none"; the platform's timer floor measured before each rep;
+the 1-min load average at each run's start. Per run with side processes: the recorder's and
+the view server's CPU (fraction of one core over the run's window, from /proc/PID/stat), the
+clients' CPU, the recording's bytes per second (the file's size over the run's duration), the
+samples the recorder lost and the messages per second the clients decoded.
 """
 import datetime
 import json
@@ -52,12 +56,37 @@ def jitter_figures(jitters):
     }
 
 
-def recorder_figures(out, name, meta, duration):
+def cpu_fraction(meta, i):
+    """Process i of the run's side processes (0 recorder, 1 view server, 2.. clients): its
+    share of one core over the window, None when unknown."""
     t0, t1 = meta["window_ns"]
-    c0, c1 = meta["recorder_ticks"]
-    cpu = None
-    if c0 is not None and c1 is not None and t1 > t0:
-        cpu = (c1 - c0) / meta["clk_tck"] / ((t1 - t0) * 1e-9)
+    ticks = meta.get("ticks")
+    if ticks is None:  # meta files of the recorder-only script
+        ticks = [[meta["recorder_ticks"][0]], [meta["recorder_ticks"][1]]]
+    if len(ticks[0]) <= i or len(ticks[1]) <= i or t1 <= t0:
+        return None
+    c0, c1 = ticks[0][i], ticks[1][i]
+    if c0 is None or c1 is None:
+        return None
+    return (c1 - c0) / meta["clk_tck"] / ((t1 - t0) * 1e-9)
+
+
+def client_figures(out, name, duration):
+    """What the view clients of one run decoded: messages per second and errors, per client."""
+    clients = []
+    for c in range(1, 65):
+        doc = load(os.path.join(out, "%s.client%d.json" % (name, c)))
+        if doc is None:
+            break
+        msgs = sum(t["messages"] for t in doc.get("topics", {}).values())
+        byts = sum(t["bytes"] for t in doc.get("topics", {}).values())
+        clients.append({"messages_per_s": msgs / duration, "bytes_per_s": byts / duration,
+                        "decode_errors": doc.get("decode_errors", 0)})
+    return clients
+
+
+def side_figures(out, name, meta, duration):
+    """The recorder's figures, and with a view its server's and clients'."""
     path = os.path.join(out, name + ".mcap")
     size = os.path.getsize(path) if os.path.exists(path) else 0
     lost = received = None
@@ -68,33 +97,63 @@ def recorder_figures(out, name, meta, duration):
             lost, received = int(m.group(1)), int(m.group(2))
     except OSError:
         pass
-    return {"cpu_core_fraction": cpu, "bytes": size, "bytes_per_s": size / duration,
-            "received": received, "lost": lost}
+    r = {"cpu_core_fraction": cpu_fraction(meta, 0), "bytes": size,
+         "bytes_per_s": size / duration, "received": received, "lost": lost,
+         "load": meta.get("load")}
+    if meta.get("mode") == "view":
+        clients = client_figures(out, name, duration)
+        r["view_cpu_core_fraction"] = cpu_fraction(meta, 1)
+        cpus = [cpu_fraction(meta, 2 + i) for i in range(len(clients))]
+        r["clients_cpu_core_fraction"] = None if None in cpus else sum(cpus)
+        r["clients"] = clients
+    return r
+
+
+def floor_figures(out, n, reps):
+    """bench/sleep_floor before each rep: median p50 and p99, worst p99.9 and max."""
+    docs = [load(os.path.join(out, "floor-n%d-r%d.json" % (n, r))) for r in range(1, reps + 1)]
+    docs = [d for d in docs if d]
+    if not docs:
+        return None
+    return {"runs": len(docs), "p50_median": statistics.median(d["p50"] for d in docs),
+            "p99_median": statistics.median(d["p99"] for d in docs),
+            "p999_worst": max(d["p999"] for d in docs), "max_worst": max(d["max"] for d in docs)}
 
 
 def ratio(a, b):
     return None if not a or b is None else b / a
 
 
+MODES = ("none", "record", "view")
+
+
 def figures(out, pairs_list, reps, duration):
     result = []
     for n in pairs_list:
-        row = {"pairs": n}
-        for cond in ("none", "record"):
-            jit, recs = [], []
+        row = {"pairs": n, "floor": floor_figures(out, n, reps), "loads": {}}
+        for cond in MODES:
+            jit, sides, loads = [], [], []
             for r in range(1, reps + 1):
                 name = "%s-n%d-r%d" % (cond, n, r)
                 meta = load(os.path.join(out, name + ".meta.json"))
                 if meta is None:
                     continue
                 jit += endpoint_jitter(os.path.join(out, name), n)
-                if cond == "record":
-                    recs.append(recorder_figures(out, name, meta, duration))
+                loads.append(meta.get("load"))
+                if cond != "none":
+                    sides.append(side_figures(out, name, meta, duration))
             row[cond] = jitter_figures(jit)
+            row["loads"][cond] = loads
             if cond == "record":
-                row["recorder"] = recs
-        a, b = row.get("none"), row.get("record")
-        row["ratio"] = {k: ratio(a[k], b[k]) for k in a if k != "endpoints"} if a and b else None
+                row["recorder"] = sides
+            elif cond == "view":
+                row["viewed"] = sides
+        a = row.get("none")
+        for cond in MODES[1:]:
+            b = row.get(cond)
+            row["ratio_" + cond] = (
+                {k: ratio(a[k], b[k]) for k in a if k != "endpoints"} if a and b else None)
+        row["ratio"] = row["ratio_record"]
         result.append(row)
     return result
 
@@ -103,44 +162,73 @@ def fmt(v, f="%.1f"):
     return "-" if v is None else f % v
 
 
+LABEL = {"none": "none", "record": "recorder", "view": "recorder + view"}
+
+
+def jitter_lines(rows):
+    lines = [
+        "| pairs | beside the run | endpoints | jitter p50 (median) | p99 (median) | p99 (worst) "
+        "| p99.9 (worst) | max (worst) | load (1 min) at the runs |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    keys = ("p50_median", "p99_median", "p99_worst", "p999_worst", "max_worst")
+    for r in rows:
+        f = r.get("floor")
+        if f:
+            lines.append("| %d | timer floor (%d × sleep_floor) | | %s | %s | | %s | %s | |" % (
+                r["pairs"], f["runs"], fmt(f["p50_median"]), fmt(f["p99_median"]),
+                fmt(f["p999_worst"]), fmt(f["max_worst"])))
+        for cond in MODES:
+            j = r.get(cond)
+            if not j:
+                continue
+            loads = [x.split()[0] for x in r["loads"].get(cond, []) if x]
+            lines.append("| %d | %s | %d | %s | %s |" % (
+                r["pairs"], LABEL[cond], j["endpoints"],
+                " | ".join(fmt(j[k]) for k in keys), ", ".join(loads)))
+        for cond in MODES[1:]:
+            q = r.get("ratio_" + cond)
+            if q:
+                lines.append("| %d | **ratio** %s / none | | %s | |" % (
+                    r["pairs"], LABEL[cond], " | ".join(fmt(q[k], "%.2f") for k in keys)))
+    return lines
+
+
+def side_lines(rows):
+    lines = ["| pairs | beside the run | run | recorder CPU (% of a core) | bytes/s | samples "
+             "received | lost | view server CPU | clients' CPU | messages/s per client |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    pct = lambda v: None if v is None else 100 * v
+    for r in rows:
+        for cond, key in (("record", "recorder"), ("view", "viewed")):
+            for i, x in enumerate(r.get(key) or [], 1):
+                per_client = ", ".join("%.0f" % c["messages_per_s"] for c in x.get("clients", []))
+                lines.append("| %d | %s | %d | %s | %s | %s | %s | %s | %s | %s |" % (
+                    r["pairs"], LABEL[cond], i, fmt(pct(x["cpu_core_fraction"])),
+                    fmt(x["bytes_per_s"], "%.0f"), fmt(x["received"], "%d"),
+                    fmt(x["lost"], "%d"), fmt(pct(x.get("view_cpu_core_fraction"))),
+                    fmt(pct(x.get("clients_cpu_core_fraction"))), per_client or "-"))
+    return lines
+
+
 def markdown(env, rows):
     lines = [
         "Machine: %s, %d CPUs; %s UTC; load average before %s, at start %s, at end %s."
         % (platform.node(), os.cpu_count(), env["date"], env["load_before"], env["load_start"],
            env["load_end"]),
-        "Command: `%s` (%s s per run, %s runs per condition)." % (env["command"], env["duration"],
-                                                               env["reps"]),
+        "Command: `%s` (%s s per run, %s runs per condition, %s view clients)."
+        % (env["command"], env["duration"], env["reps"], env.get("views", "-")),
         "",
-        "| pairs | recorder | endpoints | jitter p50 (median) | p99 (median) | p99 (worst) "
-        "| p99.9 (worst) | max (worst) |",
-        "|---|---|---|---|---|---|---|---|",
     ]
-    for r in rows:
-        for cond in ("none", "record"):
-            j = r.get(cond)
-            if not j:
-                continue
-            lines.append("| %d | %s | %d | %s | %s | %s | %s | %s |" % (
-                r["pairs"], "no" if cond == "none" else "yes", j["endpoints"], fmt(j["p50_median"]),
-                fmt(j["p99_median"]), fmt(j["p99_worst"]), fmt(j["p999_worst"]),
-                fmt(j["max_worst"])))
-        q = r.get("ratio")
-        if q:
-            lines.append("| %d | ratio | | %s | %s | %s | %s | %s |" % (
-                r["pairs"], fmt(q["p50_median"], "%.2f"), fmt(q["p99_median"], "%.2f"),
-                fmt(q["p99_worst"], "%.2f"), fmt(q["p999_worst"], "%.2f"),
-                fmt(q["max_worst"], "%.2f")))
-    lines += ["", "| pairs | run | recorder CPU (% of a core) | bytes/s | samples received | lost |",
-              "|---|---|---|---|---|---|"]
-    for r in rows:
-        for i, x in enumerate(r.get("recorder", []), 1):
-            cpu = None if x["cpu_core_fraction"] is None else 100 * x["cpu_core_fraction"]
-            lines.append("| %d | %d | %s | %s | %s | %s |" % (
-                r["pairs"], i, fmt(cpu, "%.1f"), fmt(x["bytes_per_s"], "%.0f"),
-                fmt(x["received"], "%d"), fmt(x["lost"], "%d")))
+    lines += jitter_lines(rows) + [""] + side_lines(rows)
+    errors = sum(c["decode_errors"] for r in rows for x in r.get("viewed") or []
+                 for c in x.get("clients", []))
+    if errors:
+        lines.append("")
+        lines.append("The view clients failed to decode %d messages." % errors)
     lines.append("")
-    lines.append("Jitter in us (the endpoints' wake-up lateness, <role>.json period_jitter_us); "
-                 "ratio = with recorder / without. View clients (`teleop view`) not measured here.")
+    lines.append("Jitter in us (the endpoints' wake-up lateness, <role>.json period_jitter_us; "
+                 "the floor: bench/sleep_floor's lateness); ratio = with / none.")
     return "\n".join(lines) + "\n"
 
 
@@ -153,7 +241,7 @@ def main():
         "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M"),
         "command": os.environ.get("RC_COMMAND", "bench/record_cost.sh"),
         "config": os.environ.get("RC_CONFIG", ""),
-        "duration": duration, "reps": reps,
+        "duration": duration, "reps": reps, "views": os.environ.get("RC_VIEWS", "0"),
         "load_before": os.environ.get("RC_LOAD_BEFORE", ""),
         "load_start": os.environ.get("RC_LOAD_START", ""),
         "load_end": os.environ.get("RC_LOAD_END", ""),

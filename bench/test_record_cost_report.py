@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Tests of bench/record_cost_report.py on a synthetic OUT folder whose figures are known:
 one pair and two pairs, without and with a recorder, the jitter ratios, the recorder's CPU
-from its clock ticks and its bytes per second from the file's size.
+from its clock ticks and its bytes per second from the file's size; a run with a recorder
+and a view (server and clients' CPU, the clients' messages per second) and the timer floor.
 
     python3 bench/test_record_cost_report.py      (a ctest: record_cost_report_test)
 """
@@ -69,9 +70,41 @@ class RecordCostReport(unittest.TestCase):
         md = record_cost_report.markdown({"date": "d", "command": "c", "duration": 10, "reps": 1,
                                           "load_before": "", "load_start": "", "load_end": ""},
                                          rows)
-        self.assertIn("| 1 | ratio | | 1.50 | 1.50 |", md)
-        self.assertIn("| 1 | 1 | 15.0 | 500 | 12 | 3 |", md)
-        self.assertIn("not measured", md)
+        self.assertIn("| 1 | **ratio** recorder / none | | 1.50 | 1.50 |", md)
+        self.assertIn("| 1 | recorder | 1 | 15.0 | 500 | 12 | 3 | - | - | - |", md)
+
+    def test_view_condition_and_floor(self):
+        self.run_dir("none-n1-r1", 1, 0, 40.0)
+        self.run_dir("view-n1-r1", 1, 1, 80.0)
+        # Side processes: recorder 150 ticks, server 50, clients 20 and 30 over the 10 s.
+        meta = os.path.join(self.out, "view-n1-r1.meta.json")
+        with open(meta) as f:
+            doc = json.load(f)
+        doc.update({"mode": "view", "load": "3.50 2.00 1.00",
+                    "ticks": [[50, 0, 0, 10], [200, 50, 20, 40]]})
+        write_json(meta, doc)
+        for c, n in ((1, 1000), (2, 2000)):
+            write_json(os.path.join(self.out, "view-n1-r1.client%d.json" % c), {
+                "decode_errors": 0, "topics": {"/a": {"messages": n, "bytes": 10 * n}}})
+        write_json(os.path.join(self.out, "floor-n1-r1.json"),
+                   {"count": 9, "p50": 5.0, "p99": 9.0, "p999": 20.0, "max": 30.0})
+        rows = record_cost_report.figures(self.out, [1], 1, 10.0)
+        row = rows[0]
+        self.assertAlmostEqual(row["ratio_view"]["p99_median"], 2.0)
+        self.assertIsNone(row["ratio_record"])
+        v = row["viewed"][0]
+        self.assertAlmostEqual(v["cpu_core_fraction"], 0.15)
+        self.assertAlmostEqual(v["view_cpu_core_fraction"], 0.05)
+        self.assertAlmostEqual(v["clients_cpu_core_fraction"], 0.05)
+        self.assertEqual([c["messages_per_s"] for c in v["clients"]], [100.0, 200.0])
+        self.assertEqual(row["floor"]["p99_median"], 9.0)
+        md = record_cost_report.markdown({"date": "d", "command": "c", "duration": 10, "reps": 1,
+                                          "views": "2", "load_before": "", "load_start": "",
+                                          "load_end": ""}, rows)
+        self.assertIn("| 1 | timer floor (1 × sleep_floor) | | 5.0 | 9.0 | | 20.0 | 30.0 | |", md)
+        self.assertIn("| 1 | **ratio** recorder + view / none | | 2.00 | 2.00 |", md)
+        self.assertIn("| 1 | recorder + view | 2 | 40.0 | 80.0 | 80.0 | 160.0 | 800.0 | 3.50 |", md)
+        self.assertIn("| 1 | recorder + view | 1 | 15.0 | 500 | 12 | 3 | 5.0 | 5.0 | 100, 200 |", md)
 
     def test_missing_runs_give_no_ratio(self):
         self.run_dir("none-n1-r1", 1, 0, 40.0)
