@@ -115,32 +115,6 @@ TEST(TeleopRunRecord, AnUnwritableRecordingStopsAloneAndTheRunGoesOn) {
   EXPECT_TRUE(fs::exists(out / "afpd_d.csv")) << r.output;
 }
 
-// run.mcap a link to where no file can be made (/sys refuses new files even to root; a
-// read-only folder otherwise) and to a full disk (/dev/full takes no byte): the recording
-// stops at its start, saying why and naming the file, and the run goes on to its end.
-TEST(TeleopRunRecord, AnUnwritableOrFullRecordingStopsAloneAndTheRunGoesOn) {
-  teleop::testing::TempDir dir;
-  fs::create_directories(dir.path() / "ro");
-  fs::permissions(dir.path() / "ro", fs::perms::owner_read | fs::perms::owner_exec);
-  const fs::path unwritable =
-      geteuid() == 0 ? fs::path("/sys/teleop-test.mcap") : dir.path() / "ro/r.mcap";
-  int offset = 15;
-  for (const auto& [target, why] :
-       {std::pair{unwritable, std::string("")},
-        std::pair{fs::path("/dev/full"), std::string("No space left on device")}}) {
-    const fs::path out = dir.path() / ("run" + std::to_string(offset));
-    fs::create_directories(out);
-    fs::create_symlink(target, out / "run.mcap");
-    const auto r = teleop_run(out, test_domain(offset++));
-    EXPECT_EQ(r.code, 0) << target << "\n" << r.output;
-    EXPECT_NE(r.output.find("the recording stopped"), std::string::npos) << r.output;
-    EXPECT_NE(r.output.find((out / "run.mcap").string() + ": "), std::string::npos) << r.output;
-    EXPECT_NE(r.output.find(why), std::string::npos) << r.output;
-    EXPECT_TRUE(fs::exists(out / "summary.json")) << r.output;
-    EXPECT_TRUE(fs::exists(out / "afpd_d.csv")) << r.output;
-  }
-}
-
 // The pid of the `teleop record` whose command line names `out`, or -1.
 pid_t recorder_of(const fs::path& out) {
   const std::string want = (out / "run.mcap").string();
