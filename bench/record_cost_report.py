@@ -85,21 +85,38 @@ def client_figures(out, name, duration):
     return clients
 
 
+def state_share(log, run_dir):
+    """The state samples the recorder received (its exit report's rows of the state topics)
+    over those the channel counted (channel.json: what each side sent, received + upstream_lost,
+    and what it forwarded, both directions): below 1 when DDS dropped samples for the
+    recorder alone (a best-effort reader that waited for the CPU)."""
+    channel = load(os.path.join(run_dir, "channel.json"))
+    rows = re.findall(r"^teleop record: (/\S+)\s+(\d+)\s+\d+\s+\d+$", log, re.M)
+    got = sum(int(n) for topic, n in rows if "/state" in topic)
+    if not channel or not rows:
+        return None
+    want = sum(channel[d]["received"] + channel[d].get("upstream_lost", 0) + channel[d]["forwarded"]
+               for d in ("forward", "backward"))
+    return got / want if want else None
+
+
 def side_figures(out, name, meta, duration):
     """The recorder's figures, and with a view its server's and clients'."""
     path = os.path.join(out, name + ".mcap")
     size = os.path.getsize(path) if os.path.exists(path) else 0
-    lost = received = None
+    lost = received = share = None
     try:
         with open(os.path.join(out, name + ".record.log")) as f:
-            m = re.search(r"(\d+) of (\d+) received samples lost", f.read())
+            log = f.read()
+        m = re.search(r"(\d+) of (\d+) received samples lost", log)
         if m:
             lost, received = int(m.group(1)), int(m.group(2))
+        share = state_share(log, os.path.join(out, name))
     except OSError:
         pass
     r = {"cpu_core_fraction": cpu_fraction(meta, 0), "bytes": size,
          "bytes_per_s": size / duration, "received": received, "lost": lost,
-         "load": meta.get("load")}
+         "state_share": share, "load": meta.get("load")}
     if meta.get("mode") == "view":
         clients = client_figures(out, name, duration)
         r["view_cpu_core_fraction"] = cpu_fraction(meta, 1)
@@ -196,16 +213,18 @@ def jitter_lines(rows):
 
 def side_lines(rows):
     lines = ["| pairs | beside the run | run | recorder CPU (% of a core) | bytes/s | samples "
-             "received | lost | view server CPU | clients' CPU | messages/s per client |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "received | of the channel's (state) | lost in its queue | view server CPU "
+             "| clients' CPU | messages/s per client |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     pct = lambda v: None if v is None else 100 * v
     for r in rows:
         for cond, key in (("record", "recorder"), ("view", "viewed")):
             for i, x in enumerate(r.get(key) or [], 1):
                 per_client = ", ".join("%.0f" % c["messages_per_s"] for c in x.get("clients", []))
-                lines.append("| %d | %s | %d | %s | %s | %s | %s | %s | %s | %s |" % (
+                lines.append("| %d | %s | %d | %s | %s | %s | %s | %s | %s | %s | %s |" % (
                     r["pairs"], LABEL[cond], i, fmt(pct(x["cpu_core_fraction"])),
                     fmt(x["bytes_per_s"], "%.0f"), fmt(x["received"], "%d"),
+                    fmt(pct(x.get("state_share")), "%.1f %%"),
                     fmt(x["lost"], "%d"), fmt(pct(x.get("view_cpu_core_fraction"))),
                     fmt(pct(x.get("clients_cpu_core_fraction"))), per_client or "-"))
     return lines

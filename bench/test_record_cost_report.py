@@ -71,7 +71,7 @@ class RecordCostReport(unittest.TestCase):
                                           "load_before": "", "load_start": "", "load_end": ""},
                                          rows)
         self.assertIn("| 1 | **ratio** recorder / none | | 1.50 | 1.50 |", md)
-        self.assertIn("| 1 | recorder | 1 | 15.0 | 500 | 12 | 3 | - | - | - |", md)
+        self.assertIn("| 1 | recorder | 1 | 15.0 | 500 | 12 | - | 3 | - | - | - |", md)
 
     def test_view_condition_and_floor(self):
         self.run_dir("none-n1-r1", 1, 0, 40.0)
@@ -88,8 +88,20 @@ class RecordCostReport(unittest.TestCase):
                 "decode_errors": 0, "topics": {"/a": {"messages": n, "bytes": 10 * n}}})
         write_json(os.path.join(self.out, "floor-n1-r1.json"),
                    {"count": 9, "p50": 5.0, "p99": 9.0, "p999": 20.0, "max": 30.0})
+        # The recorder got 30 of the 40 state samples the channel counted (10 sent + 10
+        # forwarded per direction).
+        with open(os.path.join(self.out, "view-n1-r1.record.log"), "a") as f:
+            f.write("teleop record: /teleop-pair-0/teleop/leader/state      8     8     0\n"
+                    "teleop record: /teleop-pair-0/teleop/leader/state/delayed  7  7  0\n"
+                    "teleop record: /teleop-pair-0/teleop/follower/state   10    10     0\n"
+                    "teleop record: /teleop-pair-0/teleop/follower/state/delayed 5 5 0\n"
+                    "teleop record: /teleop/status                          99    99     0\n")
+        side = {"received": 10, "upstream_lost": 0, "forwarded": 10}
+        write_json(os.path.join(self.out, "view-n1-r1", "channel.json"),
+                   {"forward": side, "backward": side})
         rows = record_cost_report.figures(self.out, [1], 1, 10.0)
         row = rows[0]
+        self.assertAlmostEqual(row["viewed"][0]["state_share"], 0.75)
         self.assertAlmostEqual(row["ratio_view"]["p99_median"], 2.0)
         self.assertIsNone(row["ratio_record"])
         v = row["viewed"][0]
@@ -104,7 +116,8 @@ class RecordCostReport(unittest.TestCase):
         self.assertIn("| 1 | timer floor (1 × sleep_floor) | | 5.0 | 9.0 | | 20.0 | 30.0 | |", md)
         self.assertIn("| 1 | **ratio** recorder + view / none | | 2.00 | 2.00 |", md)
         self.assertIn("| 1 | recorder + view | 2 | 40.0 | 80.0 | 80.0 | 160.0 | 800.0 | 3.50 |", md)
-        self.assertIn("| 1 | recorder + view | 1 | 15.0 | 500 | 12 | 3 | 5.0 | 5.0 | 100, 200 |", md)
+        self.assertIn("| 1 | recorder + view | 1 | 15.0 | 500 | 12 | 75.0 % | 3 | 5.0 | 5.0 | 100, 200 |",
+                      md)
 
     def test_missing_runs_give_no_ratio(self):
         self.run_dir("none-n1-r1", 1, 0, 40.0)

@@ -57,7 +57,7 @@ int run_check(const std::string& path) {
 }
 
 void print_report(const runtime::RecorderReport& r, const std::string& out) {
-  std::uint64_t received = 0, dropped = 0;
+  std::uint64_t received = 0, dropped = 0, missed = 0;
   std::fprintf(stderr, "%s: %-44s %10s %10s %8s\n", kCmd, "channel", "received", "written",
                "dropped");
   for (const runtime::RecordedChannel& c : r.channels) {
@@ -67,6 +67,7 @@ void print_report(const runtime::RecorderReport& r, const std::string& out) {
                  static_cast<unsigned long long>(c.dropped));
     received += c.received;
     dropped += c.dropped;
+    missed += c.missed;
   }
   std::fprintf(stderr,
                "%s: wrote %s: %llu messages in %llu chunks, %llu bytes; %llu of %llu "
@@ -74,6 +75,10 @@ void print_report(const runtime::RecorderReport& r, const std::string& out) {
                kCmd, out.c_str(), static_cast<unsigned long long>(r.messages),
                static_cast<unsigned long long>(r.chunks), static_cast<unsigned long long>(r.bytes),
                static_cast<unsigned long long>(dropped), static_cast<unsigned long long>(received));
+  std::fprintf(stderr,
+               "%s: %llu samples of the state topics never reached the recorder (gaps in the "
+               "senders' seqs: dropped by DDS for this best-effort reader, or upstream)\n",
+               kCmd, static_cast<unsigned long long>(missed));
 }
 
 /// A path the recording cannot be written to, checked before joining the domain: "" if

@@ -43,6 +43,8 @@ function recorderReport(file) {
   for (const line of fs.readFileSync(file, "utf8").split("\n")) {
     const m = /^teleop record: (\/\S+)\s+(\d+)\s+(\d+)\s+(\d+)$/.exec(line);
     if (m) rows[m[1]] = { received: +m[2], written: +m[3], dropped: +m[4] };
+    const missed = /^teleop record: (\d+) samples of the state topics never reached the recorder/.exec(line);
+    if (missed) rows.missed = +missed[1];
   }
   return rows;
 }
@@ -285,16 +287,18 @@ function checkControllerFields(runDir, byTopic, csv, least = { relayed: 0.9, che
   console.log(`check_recording: wire_version 2, wave and energy (${type}) checked`);
 }
 
-function checkRun(byTopic, runDir) {
+function checkRun(byTopic, runDir, report) {
   const leader = readCsv(path.join(runDir, "leader.csv"));
   const follower = readCsv(path.join(runDir, "follower.csv"));
   const channel = JSON.parse(fs.readFileSync(path.join(runDir, "channel.json"), "utf8"));
   const p = "/teleop-pair-0/teleop/";
   const sides = [["leader", leader, "l", channel.forward], ["follower", follower, "f", channel.backward]];
+  let allGaps = 0, stateDropped = 0;
   for (const [side, rows, prefix, dir] of sides) {
     const own = byTopic.get(`${p}${side}/state`), delayed = byTopic.get(`${p}${side}/state/delayed`);
     const gaps = checkStateOrder(`${side}/state`, own);
-    checkStateOrder(`${side}/state/delayed`, delayed);
+    allGaps += gaps + checkStateOrder(`${side}/state/delayed`, delayed);
+    for (const t of ["state", "state/delayed"]) stateDropped += report[`${p}${side}/${t}`].dropped;
     checkValues(`${side}/state`, own, rows, prefix);
     checkValues(`${side}/state/delayed`, delayed, rows, prefix);
     checkCounts(`${side}/state`, own.length, dir.received + dir.upstream_lost,
@@ -302,6 +306,10 @@ function checkRun(byTopic, runDir) {
     checkCounts(`${side}/state/delayed`, delayed.length, dir.forwarded, "forwarded by the channel");
     console.log(`${side}/state: ${gaps} seqs missing in the recording`);
   }
+  // What the recorder says never reached it is what the file lacks between its samples (and
+  // what its queue dropped, if it did).
+  check(report.missed !== undefined && report.missed <= allGaps && allGaps <= report.missed + stateDropped,
+        `the recorder says ${report.missed} state samples never reached it, the file lacks ${allGaps} (queue dropped ${stateDropped})`);
   const status = byTopic.get("/teleop/status");
   check(status.length > 0, "status messages");
   for (const { msg } of status)
@@ -366,8 +374,9 @@ async function main() {
   const bytes = new Uint8Array(fs.readFileSync(recFile));
   const reader = await openIndexed(bytes);
   const byTopic = await readAll(reader);
-  checkSummary(reader, bytes, byTopic, recorderReport(recLog));
-  checkRun(byTopic, runDir);
+  const report = recorderReport(recLog);
+  checkSummary(reader, bytes, byTopic, report);
+  checkRun(byTopic, runDir, report);
   console.log("check_recording: all checks passed");
 }
 

@@ -89,6 +89,7 @@ void Recorder::enqueue(std::uint16_t channel, const T& sample, std::int64_t log_
   Counters& c = counters_[channel - 1];
   c.received.fetch_add(1, std::memory_order_relaxed);
   std::lock_guard<std::mutex> lock(push_);
+  count_gap(c, sample);
   Slot* slot = stopping_.load(std::memory_order_relaxed) ? nullptr : queue_.begin_push();
   const std::size_t n = slot == nullptr ? 0 : encode_cdr(sample, slot->data, sizeof slot->data);
   if (n == 0) {
@@ -101,6 +102,21 @@ void Recorder::enqueue(std::uint16_t channel, const T& sample, std::int64_t log_
   slot->log_time = static_cast<std::uint64_t>(std::max<std::int64_t>(log_time, 0));
   slot->publish_time = static_cast<std::uint64_t>(std::max<std::int64_t>(publish_time, 0));
   queue_.commit();
+}
+
+// A state topic has one sender per session (the channel relays each sample with its seq):
+// the seqs between the last one received and this one never arrived. A new session (a
+// restarted sender) starts over; an older seq (reordered) fills no gap.
+void Recorder::count_gap(Counters& c, const transport::WireState& s) noexcept {
+  if (s.session != c.session) {
+    c.session = s.session;
+  } else if (s.seq > c.last_seq + 1) {
+    c.missed.fetch_add(static_cast<std::uint64_t>(s.seq - c.last_seq - 1),
+                       std::memory_order_relaxed);
+  } else if (s.seq <= c.last_seq) {
+    return;
+  }
+  c.last_seq = s.seq;
 }
 
 // The writer thread's side; error_ is written only here until the thread has ended.
@@ -175,6 +191,7 @@ RecorderReport Recorder::report() const {
     r.channels[i].received = counters_[i].received.load(std::memory_order_relaxed);
     r.channels[i].written = counters_[i].written.load(std::memory_order_relaxed);
     r.channels[i].dropped = counters_[i].dropped.load(std::memory_order_relaxed);
+    r.channels[i].missed = counters_[i].missed.load(std::memory_order_relaxed);
   }
   r.messages = messages_.load();
   r.chunks = chunks_.load();

@@ -6,6 +6,12 @@
 
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <map>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "teleop/mcap/mcap_reader.hpp"
 #include "teleop/runtime/recorder.hpp"
@@ -59,13 +65,17 @@ transport::WireState sample(std::int64_t seq) {
   return s;
 }
 
-TEST(Recorder, EverySampleIsWrittenOrCountedAsDroppedAndReadsBack) {
-  const std::string path =
-      (fs::temp_directory_path() / ("teleop_recorder_" + std::to_string(getpid()) + ".mcap"))
-          .string();
-  FakeBus bus;
+// The options of a recorder writing to a file of this process in the temporary directory.
+runtime::RecorderOptions temp_recording(const std::string& stem) {
   runtime::RecorderOptions o;
-  o.out = path;
+  o.out = (fs::temp_directory_path() / (stem + std::to_string(getpid()) + ".mcap")).string();
+  return o;
+}
+
+TEST(Recorder, EverySampleIsWrittenOrCountedAsDroppedAndReadsBack) {
+  FakeBus bus;
+  runtime::RecorderOptions o = temp_recording("teleop_recorder_");
+  const std::string path = o.out;
   o.pairs = {0, 3};
   o.queue_capacity = 16;  // small: a burst overflows it
   runtime::Recorder rec(bus, o);
@@ -98,6 +108,29 @@ TEST(Recorder, EverySampleIsWrittenOrCountedAsDroppedAndReadsBack) {
   EXPECT_EQ(log0 - pub0, 1000u);  // log_time the receive time, publish_time t_send_ns
   EXPECT_GE(last_seq, 0);
   fs::remove(path);
+}
+
+// The seqs a state sender used that never reached the recorder: the gaps between the ones it
+// got, per session (a restarted sender starts over), reordered ones filling none.
+TEST(Recorder, CountsTheSeqsThatNeverArrivedPerSession) {
+  FakeBus bus;
+  const runtime::RecorderOptions o = temp_recording("teleop_recorder_gaps_");
+  runtime::Recorder rec(bus, o);
+  auto deliver = [&](std::size_t topic, std::uint64_t session, std::int64_t seq) {
+    transport::WireState s = sample(seq);
+    s.session = session;
+    bus.state[topic].second(s);
+  };
+  for (const std::int64_t k : {100, 101, 104, 103, 105, 110}) deliver(0, 7, k);  // 2 + 4 missed
+  for (const std::int64_t k : {3, 4, 6}) deliver(0, 8, k);                       // restarted: 1
+  for (const std::int64_t k : {0, 1, 2}) deliver(2, 7, k);                       // none
+  rec.stop();
+  const runtime::RecorderReport r = rec.report();
+  EXPECT_EQ(r.channels[0].missed, 7u);
+  EXPECT_EQ(r.channels[0].received, 9u);
+  EXPECT_EQ(r.channels[2].missed, 0u);
+  EXPECT_EQ(r.channels[1].missed, 0u);
+  fs::remove(o.out);
 }
 
 TEST(Recorder, StateSampleCdrHasFastCdrAlignment) {
@@ -134,6 +167,66 @@ TEST(Recorder, StateSampleCdrHasFastCdrAlignment) {
   big.n_force = transport::kMaxForce;
   EXPECT_EQ(runtime::encode_cdr(big, buf, sizeof buf), 1180u);  // the largest fits
   EXPECT_LE(1180u, sizeof buf);
+}
+
+// "type name" per field of one struct of idl/teleop.idl, in ROS 2 .msg spelling: comments and
+// annotations dropped, `unsigned long` → uint32, `sequence<double, 32>` → float64[<=32], ...
+std::vector<std::string> idl_fields(const std::string& idl, const std::string& name) {
+  const std::size_t open = idl.find("{", idl.find("struct " + name + " "));
+  std::istringstream body(idl.substr(open + 1, idl.find("};", open) - open - 1));
+  const std::map<std::string, std::string> prim = {
+      {"octet", "uint8"},          {"unsigned short", "uint16"},
+      {"unsigned long", "uint32"}, {"unsigned long long", "uint64"},
+      {"long long", "int64"},      {"double", "float64"}};
+  std::vector<std::string> out;
+  const std::regex field(R"(^\s*(?:@key\s+)?(.+?)\s+(\w+);)");
+  const std::regex seq(R"(sequence<(\w+),\s*(\d+)>)"), str(R"(string<(\d+)>)");
+  std::smatch m, t;
+  for (std::string line; std::getline(body, line);) {
+    if (!std::regex_search(line, m, field) || line.find("//") < line.find(';')) continue;
+    const std::string type = m[1];
+    std::string ros;
+    if (std::regex_match(type, t, seq))
+      ros = prim.at(t[1]) + "[<=" + t[2].str() + "]";
+    else if (std::regex_match(type, t, str))
+      ros = "string<=" + t[1].str();
+    else
+      ros = prim.at(type);
+    out.push_back(ros + " " + m[2].str());
+  }
+  return out;
+}
+
+// "type name" per field of a .msg text.
+std::vector<std::string> msg_fields(const std::string& msg) {
+  std::istringstream in(msg);
+  std::vector<std::string> out;
+  for (std::string line; std::getline(in, line);) {
+    line = line.substr(0, line.find('#'));
+    std::istringstream words(line);
+    std::string type, name;
+    if (words >> type >> name) out.push_back(type + " " + name);
+  }
+  return out;
+}
+
+// The recordings' schemas (msg/teleop_msgs/*.msg, embedded) are the wire types of
+// idl/teleop.idl field by field, so the CDR of encode_cdr, which follows the .msg files, is
+// what DDS sends (docs/recording.md, "Schemas").
+TEST(Ros2Types, MsgFilesMirrorTheIdlFieldByField) {
+  std::ifstream in(std::string(TELEOP_SOURCE_DIR) + "/idl/teleop.idl");
+  const std::string idl((std::istreambuf_iterator<char>(in)), {});
+  for (const runtime::Ros2Type* t :
+       {&runtime::kStateSampleType, &runtime::kChannelStatsType, &runtime::kProcessStatusType}) {
+    const std::string name = std::string(t->name).substr(std::string(t->name).rfind('/') + 1);
+    const std::vector<std::string> want = idl_fields(idl, name);
+    EXPECT_GE(want.size(), 10u) << name;
+    EXPECT_EQ(msg_fields(t->definition), want) << name;
+  }
+  const std::vector<std::string> state = idl_fields(idl, "StateSample");
+  ASSERT_GE(state.size(), 2u);
+  EXPECT_EQ(state[1], "uint16 wire_version");
+  EXPECT_EQ(state.back(), "float64 energy");
 }
 
 }  // namespace

@@ -38,6 +38,9 @@ struct RecordedChannel {
   std::uint64_t received = 0;  // delivered by the transport
   std::uint64_t written = 0;   // handed to the MCAP writer
   std::uint64_t dropped = 0;   // lost: the queue was full (or the file failed)
+  /// State topics: seqs of a sender's session that never reached the recorder (gaps between
+  /// the ones it received: DDS dropped them for this best-effort reader, or upstream).
+  std::uint64_t missed = 0;
 };
 
 struct RecorderReport {
@@ -71,8 +74,13 @@ class Recorder {
     std::uint8_t data[kMaxCdrBytes];
   };
   struct Counters {
-    std::atomic<std::uint64_t> received{0}, written{0}, dropped{0};
+    std::atomic<std::uint64_t> received{0}, written{0}, dropped{0}, missed{0};
+    std::uint64_t session = 0;  // the state sender's, under push_
+    std::int64_t last_seq = -1;
   };
+  void count_gap(Counters& c, const transport::WireState& s) noexcept;
+  template <class T>
+  void count_gap(Counters&, const T&) noexcept {}
   template <class T>
   void enqueue(std::uint16_t channel, const T& sample, std::int64_t log_time,
                std::int64_t publish_time) noexcept;
