@@ -3,9 +3,12 @@
 // merge of the recording equals the merge of the CSVs (rows and metrics, to the CSVs' 10
 // digits), report draws the same figures from either, a truncated or corrupt recording is
 // exit 2 naming the byte offset, and a recording path that is a directory, unwritable or on a
-// full disk ends the recorder with a message naming it.
+// full disk ends the recorder with a message naming it; a view port in use, exit 2 naming it.
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
 #include <sys/mount.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -191,6 +194,34 @@ TEST(RecordPaths, ThatCannotBeWrittenAreExit2NamingThePath) {
   const auto dev_full =
       run_command(env() + kTeleop + " record --domain " + domain + " --duration 1 --out /dev/full");
   EXPECT_NE(dev_full.output.find("No space left on device"), std::string::npos) << dev_full.output;
+}
+
+// `teleop view` on a port another socket listens on, and on an address that is none: exit 2
+// naming the address and port (view_clients.sh checks the first with node; this without).
+TEST(ViewPort, InUseOrNoAddressIsExit2NamingIt) {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  ASSERT_GE(fd, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t len = sizeof a;
+  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+  ASSERT_EQ(::listen(fd, 1), 0);
+  ASSERT_EQ(::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len), 0);
+  const std::string port = std::to_string(ntohs(a.sin_port));
+  const std::string view = env() + kTeleop + " view --domain " +
+                           std::to_string(200 + (static_cast<int>(getpid()) + 9) % 31) +
+                           " --duration 1 ";
+  const auto in_use = run_command(view + "--port " + port);
+  ::close(fd);
+  EXPECT_EQ(in_use.code, 2) << in_use.output;
+  EXPECT_NE(in_use.output.find("--bind/--port 127.0.0.1:" + port + ": Address already in use"),
+            std::string::npos)
+      << in_use.output;
+  const auto bad = run_command(view + "--bind not-an-address");
+  EXPECT_EQ(bad.code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("not-an-address is not an IP address"), std::string::npos)
+      << bad.output;
 }
 
 TEST_F(McapInput, FullDiskStopsTheRecordingAndSaysWhatWasLost) {
