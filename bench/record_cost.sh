@@ -9,7 +9,9 @@
 # that all see the same machine: "none" alone; "record" with `teleop record --pair 0..N-1`
 # beside it (started 1 s before, stopped with SIGINT after the run); "view" with that recorder
 # and a `teleop view` server (default --rate) with VIEWS clients (bench/view_load_client.mjs:
-# @foxglove/ws-protocol's FoxgloveClient subscribed to every channel, each message decoded).
+# @foxglove/ws-protocol's FoxgloveClient subscribed to every channel, each message decoded);
+# with --recorder-priority P a fourth, "viewrt": the view condition with the recorder under
+# SCHED_FIFO P.
 # Before each rep of a pair count, the platform's timer floor: bench/sleep_floor, a bare
 # clock_nanosleep loop at 1 kHz with the endpoints' settings (docs/results.md, "Machine").
 # From each run: the endpoints' wake-up lateness (p50, p99, p99.9, max of <role>.json
@@ -31,6 +33,7 @@ DOMAIN_BASE=60
 WAIT_LOAD=1.0
 MAX_WAIT=600
 VIEWS=2
+RECORDER_PRIORITY=0
 FLOOR_DURATION=10
 NODE_MODULES="${TELEOP_BUILD:-$ROOT/build}/js/node_modules"
 
@@ -54,6 +57,8 @@ Options:
                    (default $WAIT_LOAD)
   --max-wait S     run anyway after S s of waiting (default $MAX_WAIT)
   --views N        view clients in the "view" condition; 0 = no "view" condition (default $VIEWS)
+  --recorder-priority P  a fourth condition, "viewrt": the view condition with the recorder
+                   under SCHED_FIFO P (chrt; below the endpoints' 80); 0 = none (default)
   --node-modules D the npm packages of tests/js (default $NODE_MODULES: ctest's mcap_npm_ci)
   --floor-duration S  the bare clock_nanosleep loop before each rep, 0 = none (default $FLOOR_DURATION)
   -h, --help       this text
@@ -74,6 +79,7 @@ while [ $# -gt 0 ]; do
     --wait-load) WAIT_LOAD="${2:?}"; shift 2 ;;
     --max-wait) MAX_WAIT="${2:?}"; shift 2 ;;
     --views) VIEWS="${2:?}"; shift 2 ;;
+    --recorder-priority) RECORDER_PRIORITY="${2:?}"; shift 2 ;;
     --node-modules) NODE_MODULES="${2:?}"; shift 2 ;;
     --floor-duration) FLOOR_DURATION="${2:?}"; shift 2 ;;
     -h | --help) usage; exit 0 ;;
@@ -83,6 +89,8 @@ done
 [ -x "$BIN/teleop" ] || die "$BIN/teleop not found (build first, or --bin DIR)"
 [ -f "$CONFIG" ] || die "$CONFIG: no such scenario"
 [[ "$VIEWS" =~ ^[0-9]+$ ]] || die "--views: a count"
+[[ "$RECORDER_PRIORITY" =~ ^[0-9]+$ ]] && [ "$RECORDER_PRIORITY" -le 99 ] ||
+  die "--recorder-priority: 0..99"
 if [ "$VIEWS" -gt 0 ]; then
   command -v node >/dev/null || die "node not installed: --views 0 to measure without view clients"
   [ -d "$NODE_MODULES/@foxglove/ws-protocol" ] ||
@@ -148,13 +156,15 @@ run_one() {
   local side=() c0="" c1="" c
   VIEW="" CLIENTS=()
   for ((p = 0; p < n; p++)); do pair_args+=(--pair "$p"); done
+  local prio=()
+  [ "$mode" = viewrt ] && prio=(chrt -f "$RECORDER_PRIORITY")
   if [ "$mode" != none ]; then
-    "$BIN/teleop" record --domain "$domain" "${pair_args[@]}" --out "$OUT/$name.mcap" \
+    "${prio[@]}" "$BIN/teleop" record --domain "$domain" "${pair_args[@]}" --out "$OUT/$name.mcap" \
       2>"$OUT/$name.record.log" &
     rec=$!
     side+=("$rec")
   fi
-  if [ "$mode" = view ]; then
+  if [ "$mode" = view ] || [ "$mode" = viewrt ]; then
     start_view "$name" "$domain" "${pair_args[@]}"
     side+=("$VIEW" "${CLIENTS[@]}")
   fi
@@ -195,6 +205,7 @@ floor() {
 
 MODES="none record"
 [ "$VIEWS" -gt 0 ] && MODES+=" view"
+[ "$VIEWS" -gt 0 ] && [ "$RECORDER_PRIORITY" -gt 0 ] && MODES+=" viewrt"
 i=0
 for n in $PAIRS; do
   for ((r = 1; r <= REPS; r++)); do
@@ -206,6 +217,6 @@ for n in $PAIRS; do
 done
 LOAD_END="$(loadavg)"
 
-RC_OUT="$OUT" RC_PAIRS="$PAIRS" RC_REPS="$REPS" RC_VIEWS="$VIEWS" RC_DURATION="$DURATION" RC_CONFIG="$CONFIG" \
+RC_OUT="$OUT" RC_PAIRS="$PAIRS" RC_REPS="$REPS" RC_VIEWS="$VIEWS" RC_RECORDER_PRIORITY="$RECORDER_PRIORITY" RC_DURATION="$DURATION" RC_CONFIG="$CONFIG" \
   RC_COMMAND="bench/record_cost.sh $ARGS" RC_LOAD_BEFORE="$LOAD_BEFORE" RC_LOAD_START="$LOAD_START" \
   RC_LOAD_END="$LOAD_END" python3 "$ROOT/bench/record_cost_report.py"

@@ -117,7 +117,7 @@ def side_figures(out, name, meta, duration):
     r = {"cpu_core_fraction": cpu_fraction(meta, 0), "bytes": size,
          "bytes_per_s": size / duration, "received": received, "lost": lost,
          "state_share": share, "load": meta.get("load")}
-    if meta.get("mode") == "view":
+    if meta.get("mode") in ("view", "viewrt"):
         clients = client_figures(out, name, duration)
         r["view_cpu_core_fraction"] = cpu_fraction(meta, 1)
         cpus = [cpu_fraction(meta, 2 + i) for i in range(len(clients))]
@@ -141,7 +141,7 @@ def ratio(a, b):
     return None if not a or b is None else b / a
 
 
-MODES = ("none", "record", "view")
+MODES = ("none", "record", "view", "viewrt")
 
 
 def figures(out, pairs_list, reps, duration):
@@ -165,6 +165,8 @@ def figures(out, pairs_list, reps, duration):
                 row["recorder"] = sides
             elif cond == "view":
                 row["viewed"] = sides
+            elif cond == "viewrt":
+                row["viewed_rt"] = sides
         a = row.get("none")
         for cond in MODES[1:]:
             b = row.get(cond)
@@ -179,7 +181,8 @@ def fmt(v, f="%.1f"):
     return "-" if v is None else f % v
 
 
-LABEL = {"none": "none", "record": "recorder", "view": "recorder + view"}
+LABEL = {"none": "none", "record": "recorder", "view": "recorder + view",
+         "viewrt": "recorder (SCHED_FIFO %s) + view" % os.environ.get("RC_RECORDER_PRIORITY", "P")}
 
 
 def jitter_lines(rows):
@@ -218,7 +221,7 @@ def side_lines(rows):
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     pct = lambda v: None if v is None else 100 * v
     for r in rows:
-        for cond, key in (("record", "recorder"), ("view", "viewed")):
+        for cond, key in (("record", "recorder"), ("view", "viewed"), ("viewrt", "viewed_rt")):
             for i, x in enumerate(r.get(key) or [], 1):
                 per_client = ", ".join("%.0f" % c["messages_per_s"] for c in x.get("clients", []))
                 lines.append("| %d | %s | %d | %s | %s | %s | %s | %s | %s | %s | %s |" % (
@@ -240,7 +243,8 @@ def markdown(env, rows):
         "",
     ]
     lines += jitter_lines(rows) + [""] + side_lines(rows)
-    errors = sum(c["decode_errors"] for r in rows for x in r.get("viewed") or []
+    errors = sum(c["decode_errors"] for r in rows
+                 for x in (r.get("viewed") or []) + (r.get("viewed_rt") or [])
                  for c in x.get("clients", []))
     if errors:
         lines.append("")

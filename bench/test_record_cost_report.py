@@ -118,6 +118,7 @@ class RecordCostReport(unittest.TestCase):
         self.assertIn("| 1 | recorder + view | 2 | 40.0 | 80.0 | 80.0 | 160.0 | 800.0 | 3.50 |", md)
         self.assertIn("| 1 | recorder + view | 1 | 15.0 | 500 | 12 | 75.0 % | 3 | 5.0 | 5.0 | 100, 200 |",
                       md)
+        self.assertNotIn("SCHED_FIFO", md)  # no viewrt runs: no such rows
 
     def test_missing_runs_give_no_ratio(self):
         self.run_dir("none-n1-r1", 1, 0, 40.0)
