@@ -148,8 +148,9 @@ ticks_of() {
   echo "${out% }"
 }
 
-# run NAME N DOMAIN MODE(none|record|view): one `teleop run`, with a recorder (record, view)
-# and a view server with its clients (view); leaves OUT/NAME/ (the run's files),
+# run NAME N DOMAIN MODE(none|record|view|viewrt): one `teleop run`, with a recorder (record,
+# view, viewrt: under SCHED_FIFO RECORDER_PRIORITY)
+# and a view server with its clients (view, viewrt); leaves OUT/NAME/ (the run's files),
 # OUT/NAME.meta.json and, with a recorder, OUT/NAME.mcap.
 run_one() {
   local name=$1 n=$2 domain=$3 mode=$4 rec="" p pair_args=() t0 t1 rc load
