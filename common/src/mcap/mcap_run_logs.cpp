@@ -28,7 +28,7 @@ std::string cdr_error(const CdrReader& c) {
 
 bool finish(const CdrReader& c, std::string& error) {
   if (c.done()) return true;
-  error = c.ok() ? "byte " + std::to_string(c.error_at()) + ": expected the end of the message"
+  error = c.ok() ? "byte " + std::to_string(c.position()) + ": expected the end of the message"
                  : cdr_error(c);
   return false;
 }

@@ -114,7 +114,7 @@ TEST(McapRunLogs, StateMessageDecodesWhatTheRecorderEncodes) {
     EXPECT_EQ(why.rfind("byte ", 0), 0u) << why;
   }
   EXPECT_FALSE(mcap::decode_state_message(buf, n + 1, m, why));
-  EXPECT_NE(why.find("the end of the message"), std::string::npos) << why;
+  EXPECT_EQ(why, "byte " + std::to_string(n) + ": expected the end of the message");
   buf[8] = 1;  // another layout's number (the layout before read its role byte here)
   EXPECT_FALSE(mcap::decode_state_message(buf, n, m, why));
   EXPECT_EQ(why, "byte 8: expected StateSample.wire_version 2, found 1");

@@ -58,6 +58,8 @@ class CdrReader {
   const char* error() const noexcept { return error_; }
   /// The byte of the message (header included) at which the fault is.
   std::size_t error_at() const noexcept { return error_at_; }
+  /// The next byte to read (header included).
+  std::size_t position() const noexcept { return pos_; }
 
  private:
   template <class T>
