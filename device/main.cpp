@@ -1,10 +1,10 @@
 // teleop-device: one side's simulated device over the device boundary (docs/devices.md,
 // "teleop-device"), a thin main over teleop::runtime under run_main.
-#include "run_main.hpp"
+#include "teleop/runtime/run_main.hpp"
 #include "teleop/runtime/device_runner.hpp"
 
 int main(int argc, char** argv) {
-  return teleop::tools::run_main(
+  return teleop::runtime::run_main(
       "teleop-device", argc, argv,
       "teleop-device: one side's simulated device (the follower's arm, environment and force "
       "sensor, or the leader's haptic device and operator model) at 1/h Hz over the device "

@@ -2,7 +2,7 @@
 // item 6). Starts teleop-leader, teleop-follower and teleop-channel next to this executable
 // on a fresh DDS domain with the loopback configuration and one --start-at, watches them
 // through teleop/status, stops them on Ctrl-C, and then turns their logs into the
-// `teleop sim` outputs (runtime/run_logs.hpp): <controller>.csv, summary.json (with the
+// `teleop sim` outputs (io/run_logs.hpp): <controller>.csv, summary.json (with the
 // "runtime" counters), scenario.json. `teleop report DIR` works on the result.
 //
 // The parts: this file checks the command line and sets up the run's environment (DDS

@@ -12,7 +12,7 @@
 
 #include "commands.hpp"
 #include "teleop/io/summary.hpp"
-#include "teleop/runtime/run_logs.hpp"
+#include "teleop/io/run_logs.hpp"
 
 namespace teleop::tools {
 
@@ -57,8 +57,8 @@ bool write_pair_outputs(const RunPlan& plan, int p, bool quiet, double wall,
   const std::string tag = pairs > 1 ? "pair " + std::to_string(p) + ": " : "";
   try {
     std::vector<std::string> warnings;
-    const runtime::RunResults res =
-        runtime::write_run_results(s, dir.string(), (plan.layout.out / "channel.json").string(),
+    const io::RunResults res =
+        io::write_run_results(s, dir.string(), (plan.layout.out / "channel.json").string(),
                                    pairs > 1 ? p : -1, wall, warnings);
     for (const std::string& w : warnings)
       std::fprintf(stderr, "%s: warning: %s%s\n", kCmd, tag.c_str(), w.c_str());
@@ -106,7 +106,7 @@ bool write_run_outputs(const RunPlan& plan, bool quiet, double wall) {
 }
 
 void print_run_result(const config::Scenario& scenario, const std::string& controller,
-                      const runtime::MergedLogs& m, const nlohmann::json& rt, double wall) {
+                      const io::MergedLogs& m, const nlohmann::json& rt, double wall) {
   const sim::Metrics& x = m.metrics;
   std::printf("%-11s %10s %10s %10s %10s %10s %9s %9s\n", "controller", "rms_track", "rms_dtrack",
               "max|eE|", "final_eE", "rms_eE", "max_Fe", "wall_s");

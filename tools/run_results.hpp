@@ -1,6 +1,6 @@
 #pragma once
 // `teleop run`'s results step: what the programs left on disk turned into the `teleop sim`
-// outputs (runtime/run_logs.hpp), per pair, and the result table.
+// outputs (io/run_logs.hpp), per pair, and the result table.
 #include "run_plan.hpp"
 
 namespace teleop::tools {

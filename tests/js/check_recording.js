@@ -6,7 +6,7 @@
 //
 //   node check_recording.js REC.mcap RUN_DIR RECORDER_LOG
 //   node check_recording.js --killed REC.mcap N   (a killed recorder's file: N messages readable)
-//   node check_recording.js --view CLIENT.json RUN_DIR   (what a view client decoded)
+//   node check_recording.js --view DECODED_JSON RUN_DIR   (what a view client decoded)
 // Exits 1 with the reason on the first failed check.
 "use strict";
 const fs = require("fs");

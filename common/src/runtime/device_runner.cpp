@@ -83,8 +83,8 @@ int run_program(ProgramOptions& po, const std::string& role, const std::string& 
     throw InputError("the scenario is required: teleop-device [--config] FILE");
   const std::atomic<bool>& stop = install_stop_signals();
   config::Scenario s;
-  if (!set_up_program(program, po, s)) return kExitUsage;
-  if (!check_transport(program, po.transport)) return kExitUsage;
+  set_up_program(po, s);
+  check_transport(program, po.transport);
   DeviceRunOptions o;
   o.role = role == "leader" ? Role::kLeader : Role::kFollower;
   o.pair = po.pairs.front();
@@ -99,11 +99,10 @@ int run_program(ProgramOptions& po, const std::string& role, const std::string& 
   o.transport = po.transport;
   const std::string pki = security_dir(po.security, s.security.dir);
   const std::string identity = security::device_identity(role, o.pair);
-  std::shared_ptr<transport::Bus> bus =
+  const std::shared_ptr<transport::Bus> bus =
       make_program_bus(program, po.transport, pki, po.domain, s.runtime.history_depth, identity,
                        security::device_access(role, o.pair, s.device.ros_namespace),
                        run_end_s(po.start_at_ns, po.duration));
-  if (!bus) return kExitDds;
   if (!pki.empty()) o.security_identity = identity;
   return run_device(
       s, o, transport::make_device_server_link(bus, device_boundary(s, o.role, o.pair)), stop);
