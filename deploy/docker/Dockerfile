@@ -42,14 +42,16 @@ COPY tools tools
 COPY leader leader
 COPY follower follower
 COPY channel channel
+COPY device device
 COPY fuzz fuzz
 COPY msg msg
 RUN cmake -S /src/teleop -B /build -DCMAKE_BUILD_TYPE=Release \
       -DTELEOP_BUILD_TESTS=OFF -DTELEOP_BUILD_BENCH=OFF -DTELEOP_WITH_FASTDDS=ON \
  && cmake --build /build -j"$(nproc)" --target teleop teleop-leader teleop-follower teleop-channel \
+      teleop-device \
  && mkdir -p /opt/teleop/bin \
  && cp /build/bin/teleop /build/bin/teleop-leader /build/bin/teleop-follower \
-       /build/bin/teleop-channel /opt/teleop/bin/ \
+       /build/bin/teleop-channel /build/bin/teleop-device /opt/teleop/bin/ \
  && strip /opt/teleop/bin/*
 
 # ---- run ------------------------------------------------------------------------------------
