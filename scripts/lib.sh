@@ -21,7 +21,9 @@ TELEOP_PACKAGES=(
   liborocos-kdl-dev libkdl-parser-dev liburdfdom-dev  # spatial arms from URDF (docs/models.md §8)
   libtinyxml2-dev  # the URDF's structure checked before urdfdom reads it (docs/models.md §8)
   libwebsocketpp-dev libasio-dev  # teleop view's Foxglove WebSocket server (docs/view.md)
-  rosidl-tools python3-rosidl python3-empy  # msg/ → IDL of the device boundary (docs/devices.md, "Types")
+  # msg/ → IDL of the device boundary (docs/devices.md, "Types"); rosidl's CLI imports yaml
+  # and catkin_pkg, which Debian's rosidl-tools does not depend on (found in a bare image)
+  rosidl-tools python3-rosidl python3-empy python3-yaml python3-catkin-pkg
 )
 
 # Fast DDS, the second transport (docs/transport.md; TELEOP_WITH_FASTDDS): the library, the

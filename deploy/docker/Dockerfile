@@ -28,7 +28,7 @@ RUN apt-get update \
       liborocos-kdl-dev libkdl-parser-dev liburdfdom-dev libtinyxml2-dev \
       libzstd-dev libwebsocketpp-dev libasio-dev \
       libfastrtps-dev fastddsgen default-jre-headless \
-      rosidl-tools python3-rosidl python3-empy \
+      rosidl-tools python3-rosidl python3-empy python3-yaml python3-catkin-pkg \
  && rm -rf /var/lib/apt/lists/*
 
 # Only what the build reads (.dockerignore keeps build folders, out/ and .git out of the
