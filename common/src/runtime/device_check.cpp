@@ -25,6 +25,17 @@ const char* device_reject_name(DeviceReject r) noexcept {
   return "?";
 }
 
+nlohmann::json rejections_json(const DeviceSampleCheck& check, std::uint64_t mailbox_overflow,
+                               std::uint64_t malformed) {
+  nlohmann::json rej{{"total", check.rejected_total()}};
+  for (int r = 0; r < static_cast<int>(DeviceReject::kCount); ++r)
+    rej[device_reject_name(static_cast<DeviceReject>(r))] =
+        check.rejected(static_cast<DeviceReject>(r));
+  rej["mailbox_overflow"] = mailbox_overflow;
+  rej["malformed"] = malformed;
+  return rej;
+}
+
 std::uint64_t DeviceSampleCheck::rejected_total() const noexcept {
   std::uint64_t n = 0;
   for (const std::uint64_t c : counts_) n += c;

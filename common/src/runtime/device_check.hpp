@@ -7,6 +7,7 @@
 
 #include <array>
 #include <cstdint>
+#include <nlohmann/json.hpp>
 
 #include "teleop/transport/device_link.hpp"
 
@@ -71,5 +72,10 @@ class DeviceSampleCheck {
   std::int64_t last_stamp_ = 0;  // of the newest accepted sample
   std::int64_t last_heard_ = 0;  // receive time of the newest accepted sample
 };
+
+/// What a summary says of a check and the link in front of it (<role>.json, <side>-device.json):
+/// {"total", one count per DeviceReject reason, "mailbox_overflow", "malformed"}.
+nlohmann::json rejections_json(const DeviceSampleCheck& check, std::uint64_t mailbox_overflow,
+                               std::uint64_t malformed);
 
 }  // namespace teleop::runtime

@@ -24,12 +24,8 @@ nlohmann::json us_stats(const LatencyHistogram& h) {
 // What the check and the transport did with the commands (docs/devices.md, "Safety").
 nlohmann::json commands_json(const DeviceParts& parts, const DeviceLoop& loop) {
   const DeviceSampleCheck& check = parts.check;
-  nlohmann::json rej{{"total", check.rejected_total()}};
-  for (int r = 0; r < static_cast<int>(DeviceReject::kCount); ++r)
-    rej[device_reject_name(static_cast<DeviceReject>(r))] =
-        check.rejected(static_cast<DeviceReject>(r));
-  rej["mailbox_overflow"] = parts.link->overflowed();
-  rej["malformed"] = parts.link->malformed();
+  const nlohmann::json rej =
+      rejections_json(check, parts.link->overflowed(), parts.link->malformed());
   return {{"taken", loop.commands_taken()},
           {"accepted", check.accepted()},
           {"rejected", rej},

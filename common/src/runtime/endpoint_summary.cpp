@@ -72,12 +72,8 @@ nlohmann::json device_json(const EndpointParts& parts, const EndpointLoop& loop)
   nlohmann::json j{{"mode", parts.external ? "external" : "internal"}};
   if (parts.external) {
     const DeviceSampleCheck& check = parts.device_check;
-    nlohmann::json rej{{"total", check.rejected_total()}};
-    for (int r = 0; r < static_cast<int>(DeviceReject::kCount); ++r)
-      rej[device_reject_name(static_cast<DeviceReject>(r))] =
-          check.rejected(static_cast<DeviceReject>(r));
-    rej["mailbox_overflow"] = parts.device->overflowed();
-    rej["malformed"] = parts.device->malformed();
+    const nlohmann::json rej =
+        rejections_json(check, parts.device->overflowed(), parts.device->malformed());
     const DeviceGuard& guard = parts.device_guard;
     j.update({{"state_topic", parts.state_topic},
               {"states_accepted", check.accepted()},
