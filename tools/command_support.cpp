@@ -60,6 +60,17 @@ void add_join_options(CLI::App& app, JoinOptions& o, const std::string& verb) {
   app.add_option("--duration", o.duration,
                  "seconds to " + verb + " (default: until SIGINT/SIGTERM)")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--ros-namespace", o.ros_namespace,
+                 "the ROS 2 namespace of the device boundary's topics (device.namespace; "
+                 "default /teleop)")
+      ->check(CLI::Validator(
+          [](const std::string& ns) {
+            return config::is_ros_namespace(ns)
+                       ? std::string()
+                       : "expected a ROS 2 namespace (\"/\" or \"/name[/name...]\"), got '" + ns +
+                             "'";
+          },
+          "NS"));
 }
 
 }  // namespace teleop::tools

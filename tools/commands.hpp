@@ -36,8 +36,10 @@ struct JoinOptions {
   std::string identity = "recorder";
   std::vector<std::uint32_t> pairs;
   double duration = 0.0;  // s; 0 = until SIGINT/SIGTERM
+  std::string ros_namespace = "/teleop";  // of the device boundary's topics
 };
-/// --domain, --transport, --security, --identity, --pair, --duration; `verb` says what is done
+/// --domain, --transport, --security, --identity, --pair, --duration, --ros-namespace; `verb`
+/// says what is done
 /// with the topics ("record", "serve").
 void add_join_options(CLI::App& app, JoinOptions& o, const std::string& verb);
 /// --plugin PATH, repeatable: libraries that add controller and delay types.

@@ -528,6 +528,11 @@ Action add_run_command(CLI::App& app) {
                "also record every topic to DIR/run.mcap with `teleop record` (MCAP, ros2 "
                "profile; docs/recording.md); its output in DIR/recorder.log. A recording that "
                "fails stops alone: the run goes on");
+  app.add_option("--recorder-priority", o->recorder_priority,
+                 "with --record: the recorder's SCHED_FIFO priority, every thread (default 10: "
+                 "below the programs' loops at 80, above normal work, so that a loaded machine "
+                 "does not starve it of samples); 0 = normal scheduling")
+      ->check(CLI::Range(0, 99));
   app.add_option("--device", o->device,
                  "run these sides' devices outside their endpoints: teleop-device beside "
                  "teleop-leader/teleop-follower --device external, over the device boundary's "

@@ -81,7 +81,8 @@ ProcessSpec device(const std::string& side, std::uint32_t pair, const RunLayout&
 
 // `teleop record` beside the programs (docs/recording.md): the channel's transport, since
 // every program talks to the channel whatever the mix.
-ProcessSpec recorder(const RunLayout& layout, const RunContext& ctx) {
+ProcessSpec recorder(const RunOptions& o, const config::Scenario& s, const RunLayout& layout,
+                     const RunContext& ctx) {
   ProcessSpec p;
   p.role = "recorder";
   p.program = ctx.bin / "teleop";
@@ -94,7 +95,11 @@ ProcessSpec recorder(const RunLayout& layout, const RunContext& ctx) {
             "--transport",
             t == ctx.transports.end() ? transport::kCycloneDds : t->second,
             "--out",
-            layout.recording().string()};
+            layout.recording().string(),
+            "--ros-namespace",
+            s.device.ros_namespace,
+            "--rt-priority",
+            std::to_string(o.recorder_priority)};
   for (std::size_t q = 0; q < layout.pair_dirs.size(); ++q)
     p.args.insert(p.args.end(), {"--pair", std::to_string(q)});
   if (!ctx.security_dir.empty()) p.args.insert(p.args.end(), {"--security", ctx.security_dir});
@@ -153,7 +158,7 @@ RunPlan make_run_plan(const RunOptions& o, const config::Scenario& s, const RunC
   plan.layout = run_layout(o, s);
   plan.context = ctx;
   const std::vector<std::string> common = common_args(o, s, ctx);
-  if (o.record) plan.processes.push_back(recorder(plan.layout, ctx));
+  if (o.record) plan.processes.push_back(recorder(o, s, plan.layout, ctx));
   plan.processes.push_back(program("channel", 0, plan.layout, ctx, common));
   for (int p = 0; p < o.pairs; ++p)
     for (const char* role : {"follower", "leader"}) {

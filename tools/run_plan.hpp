@@ -33,6 +33,9 @@ struct RunOptions {
   bool secure = false;                      // --secure: a throw-away PKI for this run
   std::string data_protection = "encrypt";  // --secure's governance: encrypt | sign
   bool record = false;                      // --record: DIR/run.mcap by `teleop record`
+  /// --recorder-priority: the recorder's SCHED_FIFO priority (teleop record --rt-priority),
+  /// below the programs' 80 (their loops) and above normal work; 0 = normal scheduling.
+  int recorder_priority = 10;
   /// --device: "" (the scenario's device keys), "leader", "follower" or "both": those sides'
   /// devices run as teleop-device beside their endpoints (docs/devices.md).
   std::string device;
@@ -100,7 +103,8 @@ struct RunPlan {
 /// --set overrides but duration (as --duration), --domain, --start-at, --quiet, --cpus,
 /// --rx-priority, --security, its own --transport and --out/--pair (the channel every pair).
 /// With --record, `teleop record` (ctx.bin/teleop) on the domain and the channel's transport,
-/// every pair, --security as the programs, --out DIR/run.mcap, its output in recorder.log.
+/// every pair, the scenario's device.namespace, --rt-priority o.recorder_priority, --security
+/// as the programs, --out DIR/run.mcap, its output in recorder.log.
 /// An external side's endpoint also gets --device external, and its teleop-device
 /// (ctx.bin/teleop-device --role SIDE) the endpoint's arguments with the transport of
 /// "device-<side>" in ctx.transports (default: its endpoint's), its output in

@@ -27,11 +27,12 @@ struct ViewOptions : JoinOptions {
 std::atomic<bool> g_stop{false};
 extern "C" void on_view_signal(int) { g_stop.store(true); }
 
-/// What --security's identity must be allowed: the recorder's subscriptions (docs/security.md).
+/// What --security's identity must be allowed: the recorder's subscriptions (docs/security.md)
+/// but the boundary's rt/ topics, which are served if the permissions allow them.
 std::vector<security::TopicAccess> view_access(const std::vector<runtime::FeedChannel>& channels) {
   std::vector<security::TopicAccess> v;
   for (const runtime::FeedChannel& c : channels)
-    v.push_back({security::Access::kSubscribe, c.dds_topic, c.partition});
+    if (!c.is_boundary) v.push_back({security::Access::kSubscribe, c.dds_topic, c.partition});
   return v;
 }
 
@@ -53,6 +54,10 @@ void print_stats(const runtime::ViewServerStats& s) {
 void print_feed(const runtime::LiveFeed& feed) {
   for (const runtime::FeedChannel& c : feed.channels()) {
     const runtime::FeedCounters n = feed.counters(c.foxglove.id);
+    if (!c.unavailable.empty())
+      std::fprintf(stderr, "%s: %s not served: %s\n", kCmd, c.foxglove.topic.c_str(),
+                   c.unavailable.c_str());
+    if (c.is_boundary && n.received == 0) continue;  // no device there (or no endpoint)
     std::fprintf(stderr, "%s: %-44s received %llu, queued %llu, dropped %llu (queue full)\n", kCmd,
                  c.foxglove.topic.c_str(), static_cast<unsigned long long>(n.received),
                  static_cast<unsigned long long>(n.queued),
@@ -86,7 +91,7 @@ int run_view(ViewOptions o) {
     return kExitUsage;
   }
   if (o.pairs.empty()) o.pairs.push_back(0);
-  runtime::LiveFeed feed(runtime::feed_channels(o.pairs), o.queue);
+  runtime::LiveFeed feed(runtime::feed_channels(o.pairs, o.ros_namespace), o.queue);
   // The port first: one in use is a usage error found before the domain is joined.
   std::unique_ptr<runtime::ViewServer> server;
   try {

@@ -7,6 +7,7 @@
 //   node check_recording.js REC.mcap RUN_DIR RECORDER_LOG
 //   node check_recording.js --killed REC.mcap N   (a killed recorder's file: N messages readable)
 //   node check_recording.js --view DECODED_JSON RUN_DIR   (what a view client decoded)
+//   node check_recording.js --view-device DECODED_JSON RUN_DIR   (view_device_client.mjs's)
 // Exits 1 with the reason on the first failed check.
 "use strict";
 const fs = require("fs");
@@ -327,6 +328,133 @@ function checkRun(byTopic, runDir, report) {
   const fwd = stats.filter((s) => s.msg.direction === 0).map((s) => Number(s.msg.forwarded));
   check(Math.max(...fwd) <= channel.forward.forwarded, "stats forwarded <= channel.json's");
   checkControllerFields(runDir, byTopic, { leader, follower });
+  checkBoundary(byTopic, runDir);
+}
+
+// ---- the device boundary's topics (docs/recording.md, "Device boundary") -------------------
+// sensor_msgs/JointState, geometry_msgs/WrenchStamped, crtk_msgs/OperatingState as
+// @foxglove/rosmsg2-serialization decodes them with the recording's concatenated schemas.
+
+const stampNs = (h) => BigInt(h.stamp.sec) * 1000000000n + BigInt(h.stamp.nanosec);
+const relNear = (a, b) => Math.abs(a - b) <= CSV_DIGITS * 2 * Math.max(Math.abs(a), Math.abs(b)) + 1e-300;
+
+// A JointState: header.stamp is publish_time, the names empty (the recorder writes the values
+// the DeviceBus delivers), arrays of `n` (or 0) finite values.
+function checkJointMessages(topic, recs, n, arrays) {
+  check(recs.length > 0, `${topic}: messages`);
+  for (const { log, pub, msg } of recs) {
+    check(stampNs(msg.header) === pub, `${topic}: publish_time ${pub} is header.stamp`);
+    check(log > 0n && msg.name.length === 0, `${topic}: a receive time, no names`);
+    for (const a of ["position", "velocity", "effort"]) {
+      const want = arrays.includes(a) ? n : 0;
+      check(msg[a].length === want && Array.from(msg[a]).every(Number.isFinite),
+            `${topic}: ${msg[a].length} finite ${a} values, expected ${want}`);
+    }
+  }
+}
+
+// Each message's values equal a CSV row's (columns `cols`, 10 significant digits), the rows
+// found in order; returns the row index of each message (-1: none within `window` rows).
+function matchRows(recs, rows, cols, values, window = 400) {
+  const found = [];
+  let r = 0;
+  for (const { msg } of recs) {
+    const v = values(msg);
+    let hit = -1;
+    for (let i = r; i < Math.min(rows.length, r + window) && hit < 0; ++i)
+      if (cols.every((c, j) => relNear(v[j], rows[i][c]))) hit = i;
+    if (hit >= 0) r = hit;
+    found.push(hit);
+  }
+  return found;
+}
+
+function checkMatched(topic, found, what) {
+  const missing = found.filter((i) => i < 0).length;
+  check(missing <= Math.max(2, 0.01 * found.length),
+        `${topic}: ${missing} of ${found.length} messages equal no ${what} row`);
+  console.log(`${topic}: ${found.length - missing} of ${found.length} messages equal ${what} rows`);
+}
+
+// measured_js: q, q̇ of a tick of <side>-device.csv and the effort applied up to it (the row
+// before's tau); measured_cf: |force| the row's fe_meas; servo_jf: the efforts teleop-device
+// accepted (its cmd columns) are among the recorded commands.
+function checkDeviceSide(byTopic, runDir, side, ns) {
+  const p = `${ns}/pair0/${side}/`, s = side[0];
+  const rows = readCsv(path.join(runDir, `${side}-device.csv`));
+  const dev = JSON.parse(fs.readFileSync(path.join(runDir, `${side}-device.json`), "utf8"));
+  const ep = JSON.parse(fs.readFileSync(path.join(runDir, `${side}.json`), "utf8")).device;
+  const n = Object.keys(rows[0]).filter((c) => c.startsWith(`q${s}_`)).length;
+  const js = byTopic.get(`${p}measured_js`) ?? [], cmd = byTopic.get(`${p}servo_jf`) ?? [];
+  const op = byTopic.get(`${p}operating_state`) ?? [];
+  checkJointMessages(`${p}measured_js`, js, n, ["position", "velocity", "effort"]);
+  checkJointMessages(`${p}servo_jf`, cmd, n, ["effort"]);
+  checkCounts(`${p}measured_js`, js.length, dev.ticks, `published by teleop-device (${side}-device.json ticks)`);
+  checkCounts(`${p}servo_jf`, cmd.length, ep.commands_sent, `sent by the ${side} (${side}.json device.commands_sent)`);
+  checkCounts(`${p}operating_state`, op.length, dev.operating_state.samples, `${side}-device.json operating_state.samples`);
+  const cols = (g) => [...Array(n).keys()].map((j) => `${g}_${j + 1}`);
+  const found = matchRows(js, rows, cols(`q${s}`), (m) => m.position);
+  checkMatched(`${p}measured_js`, found, `${side}-device.csv q${s}`);
+  found.forEach((i, k) => {
+    if (i < 0) return;
+    const m = js[k].msg;
+    cols(`dq${s}`).forEach((c, j) => check(relNear(m.velocity[j], rows[i][c]), `${p}measured_js: velocity[${j}] ${m.velocity[j]} is row ${i}'s ${c} ${rows[i][c]}`));
+    if (i > 0)
+      cols(`tau${s}`).forEach((c, j) => check(relNear(m.effort[j], rows[i - 1][c]), `${p}measured_js: effort[${j}] ${m.effort[j]} is row ${i - 1}'s ${c} ${rows[i - 1][c]}`));
+  });
+  const accepted = rows.filter((r) => r.holding === 0 && cols("cmd").some((c) => r[c] !== 0));
+  const cmdFound = matchRows(accepted.map((r) => ({ msg: r })), cmd.map(({ msg }) => Object.fromEntries(cols("cmd").map((c, j) => [c, msg.effort[j]]))), cols("cmd"), (r) => cols("cmd").map((c) => r[c]), 4000);
+  checkMatched(`${p}servo_jf`, cmdFound, "recorded servo_jf (each accepted command of the CSV)");
+  for (const { msg } of op) check(["DISABLED", "ENABLED", "PAUSED", "FAULT"].includes(msg.state), `${p}operating_state: ${msg.state}`);
+  check(op.some(({ msg }) => msg.state === "ENABLED"), `${p}operating_state: never ENABLED`);
+  if (side !== "follower") return;
+  const cf = byTopic.get(`${p}measured_cf`) ?? [];
+  checkCounts(`${p}measured_cf`, cf.length, dev.ticks, "published by teleop-device (follower-device.json ticks)");
+  const byStamp = new Map(js.map(({ pub }, k) => [pub, found[k]]));
+  let compared = 0;
+  for (const { pub, msg } of cf) {
+    check(stampNs(msg.header) === pub, `${p}measured_cf: publish_time is header.stamp`);
+    const i = byStamp.get(pub);
+    if (i === undefined || i < 0) continue;
+    const f = Math.hypot(msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z);
+    check(Math.abs(f - Math.abs(rows[i].fe_meas)) <= 1e-9 * Math.max(1, f),
+          `${p}measured_cf: |force| ${f} is row ${i}'s fe_meas ${rows[i].fe_meas}`);
+    ++compared;
+  }
+  check(compared >= 0.9 * cf.length, `${p}measured_cf: only ${compared} of ${cf.length} compared with the CSV`);
+  console.log(`${p}measured_cf: ${compared} wrenches equal follower-device.csv's fe_meas`);
+}
+
+// joint_states (every run): each endpoint's q, q̇ and τ of one of its CSV rows, as many as
+// <side>.json device.joint_states.published.
+function checkJointStates(byTopic, runDir, ns) {
+  for (const side of ["leader", "follower"]) {
+    const topic = `${ns}/pair0/${side}/joint_states`, s = side[0];
+    const json = JSON.parse(fs.readFileSync(path.join(runDir, `${side}.json`), "utf8")).device.joint_states;
+    const recs = byTopic.get(topic) ?? [];
+    const rows = readCsv(path.join(runDir, `${side}.csv`));
+    const n = Object.keys(rows[0]).filter((c) => c.startsWith(`q${s}_`)).length;
+    checkJointMessages(topic, recs, n, ["position", "velocity", "effort"]);
+    checkCounts(topic, recs.length, json.published, `published by the ${side} (${side}.json)`);
+    const cols = (g) => [...Array(n).keys()].map((j) => `${g}_${j + 1}`);
+    const found = matchRows(recs, rows, [...cols(`q${s}`), ...cols(`dq${s}`)], (m) => [...m.position, ...m.velocity], 4000);
+    checkMatched(topic, found, `${side}.csv q${s}, dq${s}`);
+  }
+}
+
+function checkBoundary(byTopic, runDir) {
+  const scenario = JSON.parse(fs.readFileSync(path.join(runDir, "scenario.json"), "utf8"));
+  const ns = (scenario.device ?? {}).namespace ?? "/teleop";
+  checkJointStates(byTopic, runDir, ns);
+  let devices = 0;
+  for (const side of ["leader", "follower"]) {
+    const has = fs.existsSync(path.join(runDir, `${side}-device.json`));
+    const topics = [...byTopic.keys()].filter((t) => t.startsWith(`${ns}/pair0/${side}/`) && !t.endsWith("/joint_states"));
+    check(has ? topics.length === (side === "follower" ? 4 : 3) : topics.length === 0,
+          `${side}: device channels ${topics} (teleop-device ${has ? "ran" : "did not run"})`);
+    if (has) checkDeviceSide(byTopic, runDir, side, ns), ++devices;
+  }
+  console.log(`check_recording: joint_states${devices ? ` and ${devices} devices' topics` : ""} checked`);
 }
 
 // A file without its summary: the indexed reader refuses it, the stream reader reads the
@@ -366,7 +494,25 @@ function checkViewed(file, runDir) {
   console.log("check_recording: the view client's samples agree with the CSV logs");
 }
 
+// What view_device_client.mjs decoded from measured_js: each sample a tick of
+// <side>-device.csv (q and q̇), nearly all of them.
+function checkViewedDevice(file, runDir) {
+  const { samples } = JSON.parse(fs.readFileSync(file, "utf8"));
+  for (const side of ["leader", "follower"]) {
+    const topic = `/teleop/pair0/${side}/measured_js`, s = side[0];
+    const recs = (samples[topic] ?? []).map((msg) => ({ msg }));
+    check(recs.length > 50, `view: ${recs.length} ${topic} samples`);
+    const rows = readCsv(path.join(runDir, `${side}-device.csv`));
+    const n = recs[0].msg.position.length;
+    const cols = [...Array(n).keys()].flatMap((j) => [`q${s}_${j + 1}`, `dq${s}_${j + 1}`]);
+    const found = matchRows(recs, rows, cols, (m) => m.position.flatMap((q, j) => [q, m.velocity[j]]), 4000);
+    checkMatched(`view ${topic}`, found, `${side}-device.csv q${s}, dq${s}`);
+  }
+  console.log("check_recording: the view client's measured_js agree with teleop-device's CSV logs");
+}
+
 async function main() {
+  if (process.argv[2] === "--view-device") return checkViewedDevice(process.argv[3], process.argv[4]);
   if (process.argv[2] === "--killed") return checkKilled(process.argv[3], Number(process.argv[4]));
   if (process.argv[2] === "--view") return checkViewed(process.argv[3], process.argv[4]);
   const [recFile, runDir, recLog] = process.argv.slice(2);

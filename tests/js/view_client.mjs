@@ -14,6 +14,7 @@ import { createRequire } from "module";
 import fs from "fs";
 import net from "net";
 import path from "path";
+import { BOUNDARY, boundaryDecoded } from "./boundary_topics.mjs";
 
 const require = createRequire(path.resolve(process.env.NODE_PATH, "..", "resolve-from-here.js"));
 const { FoxgloveClient } = require("@foxglove/ws-protocol");
@@ -118,6 +119,7 @@ const EXPECTED = {
   "/teleop/status": ["teleop_msgs/msg/ProcessStatus"],
   "/teleop/channel/stats": ["teleop_msgs/msg/ChannelStats"],
 };
+Object.assign(EXPECTED, BOUNDARY);  // advertised in every run
 
 function checkAdvertise(state) {
   check(state.serverInfo && state.serverInfo.name === "teleop view", "serverInfo name");
@@ -158,6 +160,7 @@ const senderOf = (topic, m) =>
   topic === "/teleop/status" ? m.role : topic === "/teleop/channel/stats" ? `d${m.direction}` : "";
 
 function checkDecoded(topic, m) {
+  if (BOUNDARY[topic]) return boundaryDecoded(topic, m);
   if (topic.endsWith("/state") || topic.endsWith("/delayed")) {
     const n = m.q.length;
     return (

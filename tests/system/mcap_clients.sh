@@ -5,7 +5,9 @@
 # then a recorder killed with SIGKILL mid-run: its file is read by the project's reader and by
 # @mcap/core's stream reader up to the last complete chunk; an --out that is a directory; and
 # `teleop run --record`'s DIR/run.mcap read by the same checks; then recorded runs of the wave
-# and tdpa controllers, whose waves and port energies are checked against their CSV logs.
+# and tdpa controllers, whose waves and port energies are checked against their CSV logs; every
+# recording's joint_states, and a `teleop run --device both --record` whose device-boundary
+# topics (measured_js, servo_jf, measured_cf, operating_state) are held to teleop-device's logs.
 #   mcap_clients.sh BIN_DIR NODE_MODULES [TRANSPORT]   (cyclonedds, the default, or fastdds)
 set -euo pipefail
 bin=$1
@@ -79,4 +81,12 @@ for ctl in wave tdpa; do
     --set "${!ctl}" --out "$tmp/$ctl" >"$tmp/$ctl.log" 2>&1 || { cat "$tmp/$ctl.log"; fail "teleop run --record ($ctl)"; }
   node "$src/tests/js/check_recording.js" "$tmp/$ctl/run.mcap" "$tmp/$ctl" "$tmp/$ctl/recorder.log"
 done
+echo "== teleop run --device both --record: the device boundary's rt/ topics beside the programs'"
+# Five processes; controller.B = 1 as test_device_runs has it (the paper's gains are unstable
+# behind the boundary's one tick). check_recording.js holds each device channel's count to
+# teleop-device's and the endpoints' JSON and its values to <side>-device.csv.
+"$bin/teleop" run "$src/config/paper.json" --domain "$domain" --duration 3 --transport "$transport" --record \
+  --device both --set controller.B=1 --out "$tmp/dev" >"$tmp/dev.log" 2>&1 || { cat "$tmp/dev.log"; fail "teleop run --device both --record"; }
+"$bin/teleop" record --check "$tmp/dev/run.mcap" | grep -q "/teleop/pair0/follower/measured_cf" || fail "no measured_cf channel in the device run's recording"
+node "$src/tests/js/check_recording.js" "$tmp/dev/run.mcap" "$tmp/dev" "$tmp/dev/recorder.log"
 echo "mcap_clients: passed"

@@ -101,12 +101,15 @@ TEST(Pki, EachProgramIsGrantedExactlyWhatItUses) {
   EXPECT_EQ(xml.find('*'), std::string::npos);
   // The channel serves both pairs: four state topics per pair plus stats and status.
   EXPECT_EQ(sec::channel_access({0, 1}).size(), 10u);
-  // The recorder reads the four state topics of both pairs, status and stats, exactly, and
-  // may publish nothing: its permissions have no <publish> at all.
+  // The recorder reads the four state topics of both pairs, status and stats, and the nine
+  // device-boundary topics of each pair, exactly, and may publish nothing: its permissions
+  // have no <publish> at all.
   EXPECT_NO_THROW(sec::check_identity(sec::identity_files(dir, "recorder"), "recorder",
                                       sec::recorder_access({0, 1}), exact));
-  EXPECT_EQ(sec::recorder_access({0, 1}).size(), 10u);
+  EXPECT_EQ(sec::recorder_access({0, 1}).size(), 28u);
   const std::string rec = teleop::testing::slurp(fs::path(dir) / "recorder.permissions.xml");
+  EXPECT_NE(rec.find("<topic>rt/teleop/pair1/follower/measured_cf</topic>"), std::string::npos)
+      << rec;
   EXPECT_NE(rec.find("<subscribe>"), std::string::npos) << rec;
   EXPECT_EQ(rec.find("<publish>"), std::string::npos) << rec;
   // A domain outside the documents' range.

@@ -3,6 +3,7 @@
 // (mcap/mcap_reader.hpp) with every channel's count held to the programs' own; a recording
 // that cannot be written stops alone and the run goes on.
 #include <gtest/gtest.h>
+#include <sched.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -67,8 +68,15 @@ TEST(TeleopRunRecord, RunMcapHoldsEveryChannelWithTheProgramsCounts) {
     const auto it = rec.counts.find(id);
     counts[c.topic] = it == rec.counts.end() ? 0 : it->second;
   }
-  ASSERT_EQ(counts.size(), 6u) << r.output;
+  // The six topics of the programs and each endpoint's joint_states (no device in this run:
+  // no other boundary topic).
+  ASSERT_EQ(counts.size(), 8u) << r.output;
   for (const auto& [topic, n] : counts) EXPECT_GT(n, 0u) << topic;
+  for (const char* side : {"leader", "follower"}) {
+    const nlohmann::json js = read_json(out / (std::string(side) + ".json"))["joint_states"];
+    expect_near_count(counts["/teleop/pair0/" + std::string(side) + "/joint_states"],
+                      js["published"].get<double>(), std::string(side) + "'s joint_states");
+  }
   const nlohmann::json ch = read_json(out / "channel.json");
   const std::string p = "/teleop-pair-0/teleop/";
   for (const auto& [side, dir_name] :
@@ -96,7 +104,7 @@ TEST(TeleopRunRecord, ASecureRunIsRecordedByTheReadOnlyIdentity) {
   const teleop::mcap::ReadResult rec =
       teleop::mcap::read_mcap_file((out / "run.mcap").string(), {});
   ASSERT_TRUE(rec.ok()) << rec.error << "\n" << r.output;
-  ASSERT_EQ(rec.channels.size(), 6u) << r.output;
+  ASSERT_EQ(rec.channels.size(), 8u) << r.output;  // the joint_states too: the identity reads rt/
   for (const auto& [id, c] : rec.channels) {
     const auto it = rec.counts.find(id);
     EXPECT_GT(it == rec.counts.end() ? 0u : it->second, 0u) << c.topic;
@@ -157,6 +165,57 @@ TEST(TeleopRunRecord, ARecorderKilledMidRunDoesNotStopTheRun) {
       teleop::mcap::read_mcap_file((out / "run.mcap").string(), {});
   EXPECT_FALSE(cut.ok());  // no summary: cut by the kill
   EXPECT_GT(cut.messages, 100u) << cut.error;
+}
+
+// The recorder of a run runs SCHED_FIFO (--recorder-priority, default 10), every thread of it
+// (DDS's receive threads and the writer thread inherit the main thread's policy), as the
+// kernel reports while the run goes on; with --recorder-priority 0 it runs SCHED_OTHER.
+void expect_recorder_policy(int priority, int domain) {
+  teleop::testing::TempDir dir;
+  const fs::path out = dir.path() / "run";
+  teleop::testing::CommandResult r;
+  std::thread run([&] {
+    r = teleop_run(out, domain, "3", " --recorder-priority " + std::to_string(priority));
+  });
+  pid_t rec = -1;
+  for (int i = 0; i < 300 && rec < 0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    rec = recorder_of(out);
+  }
+  int threads = 0, matching = 0;
+  if (rec > 0) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // its bus and writer exist
+    const fs::path tasks = fs::path("/proc") / std::to_string(rec) / "task";
+    std::error_code ec;
+    for (const fs::directory_entry& e : fs::directory_iterator(tasks, ec)) {
+      const pid_t tid = static_cast<pid_t>(std::stoi(e.path().filename().string()));
+      sched_param sp{};
+      const int policy = sched_getscheduler(tid);
+      if (policy < 0 || sched_getparam(tid, &sp) != 0) continue;  // ended meanwhile
+      ++threads;
+      if (priority > 0 ? policy == SCHED_FIFO && sp.sched_priority == priority
+                       : policy == SCHED_OTHER)
+        ++matching;
+    }
+  }
+  run.join();
+  ASSERT_GT(rec, 0) << "no teleop record for " << out << "\n" << r.output;
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_GT(threads, 2) << "the recorder's main, writer and DDS threads";
+  EXPECT_EQ(matching, threads) << "threads of the recorder with the policy asked for";
+  std::ifstream in(out / "recorder.log");
+  const std::string log((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string line = priority > 0 ? " threads SCHED_FIFO " + std::to_string(priority)
+                                        : "scheduling: normal (SCHED_OTHER)";
+  EXPECT_NE(log.find(line), std::string::npos) << log;
+}
+
+TEST(TeleopRunRecord, TheRecorderOfARunIsSchedFifoInEveryThread) {
+  expect_recorder_policy(10, test_domain(15));
+}
+
+TEST(TeleopRunRecord, RecorderPriorityZeroIsNormalScheduling) {
+  expect_recorder_policy(0, test_domain(16));
 }
 
 }  // namespace

@@ -7,6 +7,9 @@
 # included: the run uses the wave controller), a client vanishes mid-run, and a client that
 # never reads sits on the second server. Then the run has exited 0, both servers exit 0 on SIGINT, and
 # the second one's drop counter rose while the stalled client's queue stayed within its bound.
+# Then a third server during a `teleop run --device both`: tests/js/view_device_client.mjs
+# finds the device boundary's channels advertised, decodes each and the measured_js samples
+# are held to teleop-device's CSV logs.
 # VIEW_TEST_CLIENT_BUFFER=BYTES sets that bound (a huge one shows the RSS check failing).
 #   view_clients.sh BIN_DIR NODE_MODULES [TRANSPORT]   (cyclonedds, the default, or fastdds)
 set -euo pipefail
@@ -88,4 +91,25 @@ last=$(echo "$drops" | tail -n 1)
 peak=$(sed -n 's/.*client .* gone: .*dropped [1-9][0-9]*, peak queue \([0-9]*\) bytes$/\1/p' "$tmp/view2.log" | sort -n | tail -n 1)
 [ -n "$peak" ] && [ "$peak" -le "$bound" ] || fail "stalled client's peak queue ${peak:-?} bytes (bound $bound)"
 grep -q "received [1-9]" "$tmp/view1.log" || fail "view1 received nothing"
-echo "view_clients: passed (drops $first -> $last, peak queue $peak bytes)"
+
+echo "== a teleop run --device both: the device boundary's rt/ topics served and decoded"
+start_view "$tmp/view3.log"
+view3=${pids[-1]}
+node "$src/tests/js/view_device_client.mjs" "ws://127.0.0.1:$port" 100 "$tmp/device_client.json" \
+  >"$tmp/device_client.log" 2>&1 &
+client=$!
+sleep 1
+# controller.B = 1 as test_device_runs has it (the paper's gains are unstable behind the boundary).
+"$bin/teleop" run "$src/config/paper.json" --domain "$domain" --duration 6 --transport "$transport" \
+  --device both --set controller.B=1 --out "$tmp/devrun" >"$tmp/devrun.log" 2>&1 ||
+  { cat "$tmp/devrun.log"; fail "teleop run --device both exited $? beside the view client"; }
+client_rc=0
+wait "$client" || client_rc=$?
+cat "$tmp/device_client.log"
+[ "$client_rc" = 0 ] || fail "view_device_client.mjs (see above)"
+node "$src/tests/js/check_recording.js" --view-device "$tmp/device_client.json" "$tmp/devrun" ||
+  fail "the view's measured_js against teleop-device's CSV logs"
+kill -INT "$view3"
+wait "$view3" || { cat "$tmp/view3.log"; fail "teleop view (device run) exited $?"; }
+grep "measured_js" "$tmp/view3.log" || true
+echo "view_clients: passed (drops $first -> $last, peak queue $peak bytes; device channels decoded)"

@@ -661,4 +661,6 @@ sim::Simulation make_simulation(const Scenario& s, const std::string& type) {
   return sim::Simulation(std::move(setup));
 }
 
+bool is_ros_namespace(const std::string& ns) { return valid_ros_namespace(ns); }
+
 }  // namespace teleop::config

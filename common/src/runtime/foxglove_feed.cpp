@@ -1,18 +1,15 @@
 #include "teleop/runtime/foxglove_feed.hpp"
 
-#include <chrono>
 #include <string_view>
+
+#include "teleop/transport/dds_error.hpp"
 
 namespace teleop::runtime {
 
 namespace {
 
-// CLOCK_REALTIME (libstdc++'s system_clock), the clock of WireState::t_receive_ns.
-std::int64_t realtime_ns() noexcept {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
+// CLOCK_REALTIME, the clock of WireState::t_receive_ns.
+std::int64_t realtime_ns() noexcept { return ros2_realtime_ns(); }
 
 /// FNV-1a of a role name: the status topic's senders told apart without allocating.
 std::uint64_t role_hash(std::string_view role) noexcept {
@@ -39,7 +36,8 @@ FeedChannel channel(std::uint32_t id, const Ros2Type& type, const std::string& d
 
 }  // namespace
 
-std::vector<FeedChannel> feed_channels(const std::vector<std::uint32_t>& pairs) {
+std::vector<FeedChannel> feed_channels(const std::vector<std::uint32_t>& pairs,
+                                       const std::string& ros_namespace) {
   std::vector<FeedChannel> v;
   auto next_id = [&v] { return static_cast<std::uint32_t>(v.size() + 1); };
   for (const std::uint32_t pair : pairs)
@@ -48,6 +46,13 @@ std::vector<FeedChannel> feed_channels(const std::vector<std::uint32_t>& pairs) 
       v.push_back(channel(next_id(), kStateSampleType, t, transport::pair_partition(pair)));
   v.push_back(channel(next_id(), kProcessStatusType, transport::kStatusTopic, ""));
   v.push_back(channel(next_id(), kChannelStatsType, transport::kChannelStatsTopic, ""));
+  for (const BoundaryTopic& b : boundary_topics(pairs, ros_namespace)) {
+    FeedChannel c = channel(next_id(), *b.type, b.dds_topic, "");
+    c.foxglove.topic = b.topic;  // the ROS 2 name, as in the recordings
+    c.is_boundary = true;
+    c.boundary = b;
+    v.push_back(std::move(c));
+  }
   return v;
 }
 
@@ -60,6 +65,7 @@ void LiveFeed::subscribe(transport::Bus& bus) {
   try {
     for (const FeedChannel& c : channels_) {
       const std::uint32_t id = c.foxglove.id;
+      if (c.is_boundary) continue;  // subscribe_boundary_topics
       if (c.dds_topic == transport::kStatusTopic) {
         subs_.push_back(bus.status_reader([this, id](const transport::StatusReport& r) {
           push(id, source_key(r.pair, role_hash(r.role)), r, realtime_ns());
@@ -77,6 +83,34 @@ void LiveFeed::subscribe(transport::Bus& bus) {
   } catch (...) {
     stop();
     throw;
+  }
+  subscribe_boundary_topics(bus);
+}
+
+// Each boundary topic has one writer (one device or endpoint per pair and side): source 0.
+// A refused reader (or a bus without the boundary) costs that channel only.
+void LiveFeed::subscribe_boundary_topics(transport::Bus& bus) {
+  transport::DeviceBus* device = nullptr;
+  std::string why;
+  try {
+    device = &transport::device_bus(bus);
+  } catch (const transport::DdsError& e) {
+    why = e.what();
+  }
+  for (FeedChannel& c : channels_) {
+    if (!c.is_boundary) continue;
+    if (device == nullptr) {
+      c.unavailable = why;
+      continue;
+    }
+    const std::uint32_t id = c.foxglove.id;
+    try {
+      subs_.push_back(subscribe_boundary(
+          *device, c.boundary,
+          [this, id](const auto& s, std::int64_t log, std::int64_t) { push(id, 0, s, log); }));
+    } catch (const transport::DdsError& e) {
+      c.unavailable = e.what();
+    }
   }
 }
 

@@ -1,16 +1,12 @@
 #include "teleop/runtime/recorder.hpp"
 
-#include <time.h>
+#include "teleop/transport/dds_error.hpp"
 
 namespace teleop::runtime {
 
 namespace {
 
-std::int64_t realtime_now_ns() noexcept {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return std::int64_t{ts.tv_sec} * 1'000'000'000 + ts.tv_nsec;
-}
+std::int64_t realtime_now_ns() noexcept { return ros2_realtime_ns(); }
 
 constexpr const char* kStateTopics[] = {
     transport::kLeaderStateTopic, transport::kFollowerStateTopic, transport::kLeaderDelayedTopic,
@@ -27,13 +23,27 @@ mcap::WriterOptions writer_options(const RecorderOptions& o) {
 
 }  // namespace
 
+namespace {
+
+// The bus's boundary, or nullptr for a bus without one (a test's in-memory bus).
+transport::DeviceBus* device_bus_of(transport::Bus& bus) {
+  try {
+    return &transport::device_bus(bus);
+  } catch (const transport::DdsError&) {
+    return nullptr;
+  }
+}
+
+}  // namespace
+
 Recorder::Recorder(transport::Bus& bus, const RecorderOptions& options)
     : writer_(std::make_unique<mcap::Writer>(options.out, writer_options(options))),
       queue_(options.queue_capacity) {
-  add_channels(options);
+  transport::DeviceBus* device = device_bus_of(bus);
+  add_channels(options, device != nullptr);
   thread_ = std::thread([this, period = options.chunk_period] { write_loop(period); });
   try {
-    subscribe(bus);
+    subscribe(bus, device);
   } catch (...) {
     stop();
     throw;
@@ -42,7 +52,7 @@ Recorder::Recorder(transport::Bus& bus, const RecorderOptions& options)
 
 Recorder::~Recorder() { stop(); }
 
-void Recorder::add_channels(const RecorderOptions& o) {
+void Recorder::add_channels(const RecorderOptions& o, bool with_boundary) {
   const std::uint16_t state =
       writer_->add_schema(kStateSampleType.name, "ros2msg", kStateSampleType.definition);
   const std::uint16_t status =
@@ -56,17 +66,29 @@ void Recorder::add_channels(const RecorderOptions& o) {
     c.topic = "/" + (part.empty() ? "" : part + "/") + dds_topic;
     mcap::Metadata md{{"dds_topic", dds_topic}, {"dds_partition", part}};
     channels_.push_back(c);
-    return writer_->add_channel(schema, c.topic, "cdr", md);
+    file_ids_.push_back(writer_->add_channel(schema, c.topic, "cdr", md));
+    return static_cast<std::uint16_t>(channels_.size());
   };
   for (const std::uint32_t pair : o.pairs)
     for (const char* t : kStateTopics) add(state, t, transport::pair_partition(pair));
+  state_count_ = channels_.size();
   status_channel_ = add(status, transport::kStatusTopic, "");
   stats_channel_ = add(stats, transport::kChannelStatsTopic, "");
+  boundary_first_ = channels_.size();
+  if (with_boundary) boundary_ = boundary_topics(o.pairs, o.ros_namespace);
+  for (const BoundaryTopic& b : boundary_) {
+    RecordedChannel c;
+    c.topic = b.topic;
+    c.dds_topic = b.dds_topic;
+    c.boundary = true;
+    channels_.push_back(c);
+    file_ids_.push_back(0);
+  }
   counters_ = std::make_unique<Counters[]>(channels_.size());
 }
 
-void Recorder::subscribe(transport::Bus& bus) {
-  for (std::size_t i = 0; i + 2 < channels_.size(); ++i) {
+void Recorder::subscribe(transport::Bus& bus, transport::DeviceBus* device) {
+  for (std::size_t i = 0; i < state_count_; ++i) {
     const auto id = static_cast<std::uint16_t>(i + 1);
     subs_.push_back(bus.state_reader(channels_[i].dds_topic, channels_[i].partition,
                                      [this, id](const transport::WireState& s) {
@@ -81,6 +103,40 @@ void Recorder::subscribe(transport::Bus& bus) {
     const std::int64_t now = realtime_now_ns();
     enqueue(stats_channel_, r, now, now);
   }));
+  if (device != nullptr) subscribe_boundary_topics(*device);
+}
+
+// A boundary reader the middleware refuses (DDS Security's permissions without the topic)
+// costs that topic only: the recording goes on, and the report says why it lacks it.
+void Recorder::subscribe_boundary_topics(transport::DeviceBus& device) {
+  for (std::size_t i = 0; i < boundary_.size(); ++i) {
+    const auto id = static_cast<std::uint16_t>(boundary_first_ + i + 1);
+    try {
+      subs_.push_back(subscribe_boundary(
+          device, boundary_[i], [this, id](const auto& s, std::int64_t log, std::int64_t pub) {
+            enqueue(id, s, log, pub);
+          }));
+    } catch (const transport::DdsError& e) {
+      channels_[boundary_first_ + i].unavailable = e.what();
+    }
+  }
+}
+
+// The MCAP channel of a recorder channel, added to the file (with its schema, once) on the
+// first message of a boundary topic.
+std::uint16_t Recorder::file_channel(std::uint16_t channel) {
+  std::uint16_t& id = file_ids_[channel - 1];
+  if (id != 0) return id;
+  const BoundaryTopic& b = boundary_[channel - 1 - boundary_first_];
+  std::uint16_t schema = 0;
+  for (const auto& [type, sid] : boundary_schemas_)
+    if (type == b.type) schema = sid;
+  if (schema == 0) {
+    schema = writer_->add_schema(b.type->name, "ros2msg", b.type->definition);
+    boundary_schemas_.emplace_back(b.type, schema);
+  }
+  id = writer_->add_channel(schema, b.topic, "cdr", {{"dds_topic", b.dds_topic}});
+  return id;
 }
 
 template <class T>
@@ -128,7 +184,8 @@ std::size_t Recorder::drain() {
     if (ok) {
       try {
         const auto seq = static_cast<std::uint32_t>(c.written.load(std::memory_order_relaxed));
-        writer_->write_message(s->channel, seq, s->log_time, s->publish_time, s->data, s->size);
+        writer_->write_message(file_channel(s->channel), seq, s->log_time, s->publish_time, s->data,
+                               s->size);
       } catch (const mcap::McapError& e) {
         std::lock_guard<std::mutex> lock(report_);
         error_ = e.what();

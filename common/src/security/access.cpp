@@ -126,6 +126,13 @@ std::vector<TopicAccess> recorder_access(const std::vector<std::uint32_t>& pairs
       v.push_back({Access::kSubscribe, t, transport::pair_partition(pair)});
   v.push_back({Access::kSubscribe, transport::kStatusTopic, kDefaultPartition});
   v.push_back({Access::kSubscribe, transport::kChannelStatsTopic, kDefaultPartition});
+  // And every device-boundary topic of each pair (docs/recording.md), read only.
+  for (const std::uint32_t pair : pairs)
+    for (const std::string side : {"leader", "follower"})
+      for (const char* leaf : {transport::kMeasuredJs, transport::kMeasuredCf, transport::kServoJf,
+                               transport::kOperatingState, transport::kJointStates})
+        if (side == "follower" || leaf != transport::kMeasuredCf)
+          v.push_back(boundary(Access::kSubscribe, kDefaultDeviceNamespace, pair, side, leaf));
   return v;
 }
 

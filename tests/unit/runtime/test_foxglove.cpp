@@ -109,17 +109,27 @@ TEST(FoxgloveRequests, SubscribeAndUnsubscribeParseAndBadOnesSayWhy) {
 
 TEST(FoxgloveChannels, AdvertiseNamesTheRecordersTopicsAndSchemas) {
   const std::vector<FeedChannel> channels = feed_channels({0, 3});
-  ASSERT_EQ(channels.size(), 10u);  // 4 state topics per pair, status, stats
+  // 4 state topics per pair, status, stats, then 9 boundary topics per pair.
+  ASSERT_EQ(channels.size(), 28u);
   std::vector<FoxgloveChannel> fox;
   for (const FeedChannel& c : channels) fox.push_back(c.foxglove);
   const nlohmann::json a = nlohmann::json::parse(advertise_json(fox));
   EXPECT_EQ(a["op"], "advertise");
-  ASSERT_EQ(a["channels"].size(), 10u);
+  ASSERT_EQ(a["channels"].size(), 28u);
   EXPECT_EQ(a["channels"][0]["topic"], "/teleop-pair-0/teleop/leader/state");
   EXPECT_EQ(a["channels"][5]["topic"], "/teleop-pair-3/teleop/follower/state");
   EXPECT_EQ(a["channels"][8]["topic"], "/teleop/status");
   EXPECT_EQ(a["channels"][9]["schemaName"], kChannelStatsType.name);
-  for (std::size_t i = 0; i < 10; ++i) {
+  EXPECT_EQ(a["channels"][10]["topic"], "/teleop/pair0/leader/measured_js");
+  EXPECT_EQ(a["channels"][10]["schemaName"], "sensor_msgs/msg/JointState");
+  EXPECT_EQ(a["channels"][15]["topic"], "/teleop/pair0/follower/measured_cf");
+  EXPECT_EQ(a["channels"][15]["schemaName"], "geometry_msgs/msg/WrenchStamped");
+  EXPECT_EQ(a["channels"][27]["topic"], "/teleop/pair3/follower/joint_states");
+  EXPECT_FALSE(channels[0].is_boundary);
+  EXPECT_TRUE(channels[27].is_boundary);
+  EXPECT_EQ(channels[27].dds_topic, "rt/teleop/pair3/follower/joint_states");
+  EXPECT_EQ(feed_channels({0}, "/lab/arm")[6].foxglove.topic, "/lab/arm/pair0/leader/measured_js");
+  for (std::size_t i = 0; i < 28; ++i) {
     EXPECT_EQ(a["channels"][i]["id"], i + 1);
     EXPECT_EQ(a["channels"][i]["encoding"], "cdr");
     EXPECT_EQ(a["channels"][i]["schemaEncoding"], "ros2msg");

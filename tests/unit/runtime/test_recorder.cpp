@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "teleop/mcap/cdr_reader.hpp"
 #include "teleop/mcap/mcap_reader.hpp"
 #include "teleop/runtime/recorder.hpp"
 
@@ -227,6 +228,102 @@ TEST(Ros2Types, MsgFilesMirrorTheIdlFieldByField) {
   ASSERT_GE(state.size(), 2u);
   EXPECT_EQ(state[1], "uint16 wire_version");
   EXPECT_EQ(state.back(), "float64 energy");
+}
+
+// The boundary's schemas (docs/recording.md, "Device boundary"): the type's .msg, then each
+// dependency after a line of 80 '=' and "MSG: pkg/Type", as ROS 2's recorders write them.
+TEST(Ros2Types, BoundarySchemasConcatenateTheirDependencies) {
+  auto file = [](const std::string& rel) {
+    std::ifstream in(std::string(TELEOP_SOURCE_DIR) + "/msg/" + rel);
+    return std::string((std::istreambuf_iterator<char>(in)), {});
+  };
+  const std::string rule = std::string(80, '=') + "\nMSG: ";
+  const std::string joint = runtime::kJointStateType.definition;
+  EXPECT_EQ(joint.rfind(file("sensor_msgs/msg/JointState.msg"), 0), 0u);
+  EXPECT_NE(joint.find(rule + "std_msgs/Header\n" + file("std_msgs/msg/Header.msg")),
+            std::string::npos);
+  EXPECT_NE(
+      joint.find(rule + "builtin_interfaces/Time\n" + file("builtin_interfaces/msg/Time.msg")),
+      std::string::npos);
+  const std::string wrench = runtime::kWrenchStampedType.definition;
+  for (const char* dep : {"std_msgs/Header", "builtin_interfaces/Time", "geometry_msgs/Wrench",
+                          "geometry_msgs/Vector3"})
+    EXPECT_NE(wrench.find(rule + dep + "\n"), std::string::npos) << dep;
+  EXPECT_NE(std::string(runtime::kOperatingStateType.definition).find(rule + "std_msgs/Header\n"),
+            std::string::npos);
+  EXPECT_STREQ(runtime::kWrenchStampedType.name, "geometry_msgs/msg/WrenchStamped");
+}
+
+// JointState, WrenchStamped and OperatingState in CDR field by field: header.stamp (sec
+// rounded down, also before 1970), an empty frame_id, no names, the arrays as delivered.
+TEST(Recorder, BoundaryMessagesHaveTheRos2Layout) {
+  std::uint8_t buf[runtime::kMaxCdrBytes];
+  transport::DeviceJoints js;
+  js.stamp_ns = -1;  // 1969: sec -1, nanosec 999999999
+  js.n_position = js.n_velocity = 2;
+  js.n_effort = transport::kMaxJoints;
+  js.position = {{0.25, -1.5}};
+  js.velocity = {{3.0, 4.0}};
+  for (int i = 0; i < transport::kMaxJoints; ++i) js.effort[static_cast<std::size_t>(i)] = i;
+  std::size_t n = runtime::encode_cdr(js, buf, sizeof buf);
+  ASSERT_GT(n, 0u);
+  mcap::CdrReader r(buf, n);
+  EXPECT_EQ(static_cast<std::int32_t>(r.u32("sec")), -1);
+  EXPECT_EQ(r.u32("nanosec"), 999'999'999u);
+  std::string frame = "x";
+  r.string(frame, 64, "frame_id");
+  EXPECT_EQ(frame, "");
+  EXPECT_EQ(r.u32("name"), 0u);
+  double v[transport::kMaxJoints];
+  ASSERT_EQ(r.f64_sequence(v, transport::kMaxJoints, "position"), 2u);
+  EXPECT_EQ(v[1], -1.5);
+  ASSERT_EQ(r.f64_sequence(v, transport::kMaxJoints, "velocity"), 2u);
+  EXPECT_EQ(v[0], 3.0);
+  ASSERT_EQ(r.f64_sequence(v, transport::kMaxJoints, "effort"), 32u);
+  EXPECT_EQ(v[31], 31.0);
+  EXPECT_TRUE(r.done()) << r.error();
+
+  transport::DeviceWrench w;
+  w.stamp_ns = 1'700'000'000'123'456'789;
+  w.force = {{1.0, 2.0, 3.0}};
+  w.torque = {{4.0, 5.0, 6.0}};
+  n = runtime::encode_cdr(w, buf, sizeof buf);
+  mcap::CdrReader rw(buf, n);
+  EXPECT_EQ(rw.u32("sec"), 1'700'000'000u);
+  EXPECT_EQ(rw.u32("nanosec"), 123'456'789u);
+  rw.string(frame, 64, "frame_id");
+  for (double want : {1.0, 2.0, 3.0, 4.0, 5.0, 6.0}) EXPECT_EQ(rw.f64("wrench"), want);
+  EXPECT_TRUE(rw.done()) << rw.error();
+
+  transport::DeviceOperatingState op;
+  op.stamp_ns = 2'000'000'000;
+  op.state = transport::DeviceState::kEnabled;
+  op.is_homed = true;
+  n = runtime::encode_cdr(op, buf, sizeof buf);
+  mcap::CdrReader ro(buf, n);
+  EXPECT_EQ(ro.u32("sec"), 2u);
+  EXPECT_EQ(ro.u32("nanosec"), 0u);
+  ro.string(frame, 64, "frame_id");
+  std::string state;
+  ro.string(state, 16, "state");
+  EXPECT_EQ(state, "ENABLED");
+  EXPECT_EQ(ro.u8("is_homed"), 1u);
+  EXPECT_EQ(ro.u8("is_busy"), 0u);
+  EXPECT_TRUE(ro.done()) << ro.error();
+}
+
+// Each pair's nine boundary topics, ROS 2 name and DDS topic, in the documented order.
+TEST(Recorder, BoundaryTopicsOfEachPairAndSide) {
+  const auto t = runtime::boundary_topics({0, 2}, "/teleop");
+  ASSERT_EQ(t.size(), 18u);
+  EXPECT_EQ(t[0].topic, "/teleop/pair0/leader/measured_js");
+  EXPECT_EQ(t[0].dds_topic, "rt/teleop/pair0/leader/measured_js");
+  EXPECT_EQ(t[3].topic, "/teleop/pair0/leader/joint_states");
+  EXPECT_EQ(t[3].qos, transport::DeviceQos::kDefault);
+  EXPECT_EQ(t[5].topic, "/teleop/pair0/follower/measured_cf");
+  EXPECT_EQ(t[5].kind, runtime::BoundaryTopic::Kind::kWrench);
+  EXPECT_EQ(t[7].qos, transport::DeviceQos::kLatched);  // follower operating_state
+  EXPECT_EQ(t[17].topic, "/teleop/pair2/follower/joint_states");
 }
 
 }  // namespace

@@ -158,9 +158,12 @@ TEST(RunPlan, RecordStartsTheRecorderFirstOnTheChannelsTransport) {
   EXPECT_TRUE(rec.auxiliary);
   EXPECT_EQ(rec.program, fs::path("/opt/teleop/bin/teleop"));
   EXPECT_EQ(rec.log, fs::path("/tmp/r/recorder.log"));
-  EXPECT_EQ(rec.args,
-            (Args{"record", "--domain", "42", "--transport", "fastdds", "--out", "/tmp/r/run.mcap",
-                  "--pair", "0", "--pair", "1", "--security", "/tmp/pki"}));
+  EXPECT_EQ(rec.args, (Args{"record", "--domain", "42", "--transport", "fastdds", "--out",
+                            "/tmp/r/run.mcap", "--ros-namespace", "/teleop", "--rt-priority", "10",
+                            "--pair", "0", "--pair", "1", "--security", "/tmp/pki"}));
+  o.recorder_priority = 0;  // --recorder-priority 0: normal scheduling
+  const std::vector<std::string> normal = plan_for(o, ctx).processes[0].args;
+  EXPECT_EQ(std::find(normal.begin(), normal.end(), "--rt-priority")[1], "0");
   for (std::size_t i = 0; i < without.processes.size(); ++i) {
     EXPECT_EQ(plan.processes[i + 1].args, without.processes[i].args);
     EXPECT_FALSE(plan.processes[i + 1].auxiliary);

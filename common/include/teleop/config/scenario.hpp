@@ -169,6 +169,8 @@ struct Scenario {
 /// Reads and validates a scenario file, applying `--set` overrides in order.
 /// Throws ConfigError naming the field and the expected form.
 Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides = {});
+/// A ROS 2 namespace as device.namespace accepts it: "/" or "/name[/name…]".
+bool is_ros_namespace(const std::string& ns);
 /// Validates an in-memory document (base_dir resolves relative file names).
 Scenario parse_scenario(const nlohmann::json& j, const std::string& base_dir = ".");
 

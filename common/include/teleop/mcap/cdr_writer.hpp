@@ -25,6 +25,7 @@ class CdrWriter {
   void u16(std::uint16_t v) noexcept { prim(v); }
   void u32(std::uint32_t v) noexcept { prim(v); }
   void u64(std::uint64_t v) noexcept { prim(v); }
+  void i32(std::int32_t v) noexcept { prim(v); }
   void i64(std::int64_t v) noexcept { prim(v); }
   void f64(double v) noexcept { prim(v); }
   void string(std::string_view s) noexcept {

@@ -24,12 +24,19 @@ struct FeedChannel {
   FoxgloveChannel foxglove;
   std::string dds_topic;  // "teleop/leader/state"
   std::string partition;  // "teleop-pair-0", "" for the default partition
+  bool is_boundary = false;  // a device-boundary topic: `boundary` says which
+  BoundaryTopic boundary;
+  /// A boundary topic without a reader: why (the bus has no boundary, or the middleware
+  /// refused the reader, e.g. DDS Security's permissions); "" when subscribed.
+  std::string unavailable;
 };
 
 /// The channels of a deployment with `pairs`: each pair's four state topics, then the status
-/// and the channel statistics; ids 1, 2, ... in that order. Topics, schema names and schemas
-/// are those of `teleop record` (docs/recording.md, "Schemas").
-std::vector<FeedChannel> feed_channels(const std::vector<std::uint32_t>& pairs);
+/// and the channel statistics, then each pair's device-boundary topics under ros_namespace
+/// (boundary_topics); ids 1, 2, ... in that order. Topics, schema names and schemas are those
+/// of `teleop record` (docs/recording.md, "Schemas").
+std::vector<FeedChannel> feed_channels(const std::vector<std::uint32_t>& pairs,
+                                       const std::string& ros_namespace = "/teleop");
 
 /// One received sample on its way to the server thread.
 struct FeedSample {
@@ -72,6 +79,7 @@ class LiveFeed {
     std::atomic<std::uint64_t> received{0}, queued{0}, dropped{0};
     std::atomic<int> subscribers{0};
   };
+  void subscribe_boundary_topics(transport::Bus& bus);
   template <class T>
   void push(std::uint32_t channel, std::uint64_t source, const T& sample,
             std::int64_t log_time) noexcept;
