@@ -73,7 +73,8 @@ TEST(TeleopRunRecord, RunMcapHoldsEveryChannelWithTheProgramsCounts) {
   ASSERT_EQ(counts.size(), 8u) << r.output;
   for (const auto& [topic, n] : counts) EXPECT_GT(n, 0u) << topic;
   for (const char* side : {"leader", "follower"}) {
-    const nlohmann::json js = read_json(out / (std::string(side) + ".json"))["joint_states"];
+    const nlohmann::json js =
+        read_json(out / (std::string(side) + ".json"))["device"]["joint_states"];
     expect_near_count(counts["/teleop/pair0/" + std::string(side) + "/joint_states"],
                       js["published"].get<double>(), std::string(side) + "'s joint_states");
   }
