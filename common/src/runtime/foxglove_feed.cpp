@@ -90,17 +90,11 @@ void LiveFeed::subscribe(transport::Bus& bus) {
 // Each boundary topic has one writer (one device or endpoint per pair and side): source 0.
 // A refused reader (or a bus without the boundary) costs that channel only.
 void LiveFeed::subscribe_boundary_topics(transport::Bus& bus) {
-  transport::DeviceBus* device = nullptr;
-  std::string why;
-  try {
-    device = &transport::device_bus(bus);
-  } catch (const transport::DdsError& e) {
-    why = e.what();
-  }
+  transport::DeviceBus* device = bus.device();
   for (FeedChannel& c : channels_) {
     if (!c.is_boundary) continue;
     if (device == nullptr) {
-      c.unavailable = why;
+      c.unavailable = "this transport has no device boundary topics";
       continue;
     }
     const std::uint32_t id = c.foxglove.id;

@@ -23,23 +23,10 @@ mcap::WriterOptions writer_options(const RecorderOptions& o) {
 
 }  // namespace
 
-namespace {
-
-// The bus's boundary, or nullptr for a bus without one (a test's in-memory bus).
-transport::DeviceBus* device_bus_of(transport::Bus& bus) {
-  try {
-    return &transport::device_bus(bus);
-  } catch (const transport::DdsError&) {
-    return nullptr;
-  }
-}
-
-}  // namespace
-
 Recorder::Recorder(transport::Bus& bus, const RecorderOptions& options)
     : writer_(std::make_unique<mcap::Writer>(options.out, writer_options(options))),
       queue_(options.queue_capacity) {
-  transport::DeviceBus* device = device_bus_of(bus);
+  transport::DeviceBus* device = bus.device();  // nullptr: a bus without the boundary
   add_channels(options, device != nullptr);
   thread_ = std::thread([this, period = options.chunk_period] { write_loop(period); });
   try {

@@ -16,6 +16,7 @@
 #include "teleop/mcap/cdr_reader.hpp"
 #include "teleop/mcap/mcap_reader.hpp"
 #include "teleop/runtime/recorder.hpp"
+#include "teleop/transport/dds_error.hpp"
 
 namespace {
 
@@ -27,9 +28,53 @@ class NoSub : public transport::Subscription {
   int matched() const override { return 1; }
 };
 
+/// The boundary's readers the recorder makes, by DDS topic (writers: none needed).
+class FakeDeviceBus : public transport::DeviceBus {
+ public:
+  std::map<std::string, transport::JointsHandler> joints;
+  std::map<std::string, transport::WrenchHandler> wrench;
+  std::map<std::string, transport::OperatingStateHandler> op;
+  std::map<std::string, transport::DeviceQos> qos;
+  std::unique_ptr<transport::JointsWriter> joints_writer(const std::string&,
+                                                         const std::vector<std::string>&,
+                                                         transport::DeviceQos) override {
+    return nullptr;
+  }
+  std::unique_ptr<transport::Subscription> joints_reader(const std::string& topic,
+                                                         const std::vector<std::string>&,
+                                                         transport::DeviceQos q,
+                                                         transport::JointsHandler h) override {
+    joints[topic] = std::move(h);
+    qos[topic] = q;
+    return std::make_unique<NoSub>();
+  }
+  std::unique_ptr<transport::WrenchWriter> wrench_writer(const std::string&,
+                                                         const std::string&) override {
+    return nullptr;
+  }
+  std::unique_ptr<transport::Subscription> wrench_reader(const std::string& topic,
+                                                         transport::WrenchHandler h) override {
+    wrench[topic] = std::move(h);
+    return std::make_unique<NoSub>();
+  }
+  std::unique_ptr<transport::OperatingStateWriter> operating_state_writer(
+      const std::string&) override {
+    return nullptr;
+  }
+  std::unique_ptr<transport::Subscription> operating_state_reader(
+      const std::string& topic, transport::OperatingStateHandler h) override {
+    if (topic.find("leader") != std::string::npos)  // as DDS Security refusing the reader
+      throw transport::DdsError("DDS: reader on " + topic + ": not allowed");
+    op[topic] = std::move(h);
+    return std::make_unique<NoSub>();
+  }
+};
+
 /// Keeps the handlers the recorder registers, so the test can call them as the transport would.
 class FakeBus : public transport::Bus {
  public:
+  FakeDeviceBus* boundary = nullptr;  // device(): none unless a test sets one
+  transport::DeviceBus* device() noexcept override { return boundary; }
   std::vector<std::pair<std::string, transport::StateHandler>> state;
   transport::StatusHandler status;
   transport::StatsHandler stats;
@@ -324,6 +369,64 @@ TEST(Recorder, BoundaryTopicsOfEachPairAndSide) {
   EXPECT_EQ(t[5].kind, runtime::BoundaryTopic::Kind::kWrench);
   EXPECT_EQ(t[7].qos, transport::DeviceQos::kLatched);  // follower operating_state
   EXPECT_EQ(t[17].topic, "/teleop/pair2/follower/joint_states");
+}
+
+// With a bus that has the boundary: the channels of the boundary topics that carried
+// something are in the file (added with their first message), with publish_time the header
+// stamp and log_time the receive time; a refused reader costs its topic only.
+TEST(Recorder, BoundaryChannelsAreAddedWithTheirFirstMessage) {
+  FakeDeviceBus device;
+  FakeBus bus;
+  bus.boundary = &device;
+  runtime::RecorderOptions o = temp_recording("boundary");
+  runtime::RecorderReport rep;
+  {
+    runtime::Recorder rec(bus, o);
+    ASSERT_EQ(device.joints.size(), 6u);  // measured_js, servo_jf, joint_states per side
+    ASSERT_EQ(device.wrench.size(), 1u);
+    EXPECT_EQ(device.qos.at("rt/teleop/pair0/leader/joint_states"), transport::DeviceQos::kDefault);
+    EXPECT_EQ(device.qos.at("rt/teleop/pair0/leader/measured_js"),
+              transport::DeviceQos::kSensorData);
+    transport::DeviceJoints js;
+    js.n_position = js.n_velocity = js.n_effort = 2;
+    for (int k = 0; k < 3; ++k) {
+      js.stamp_ns = 5000 + k;
+      js.t_receive_ns = 7000 + k;
+      device.joints.at("rt/teleop/pair0/follower/measured_js")(js);
+    }
+    transport::DeviceWrench w;
+    w.stamp_ns = 9000;
+    w.t_receive_ns = 9500;
+    device.wrench.at("rt/teleop/pair0/follower/measured_cf")(w);
+    device.op.at("rt/teleop/pair0/follower/operating_state")(
+        {42, transport::DeviceState::kEnabled});
+    rec.stop();
+    rep = rec.report();
+  }
+  ASSERT_TRUE(rep.error.empty()) << rep.error;
+  std::map<std::string, runtime::RecordedChannel> by_topic;
+  for (const runtime::RecordedChannel& c : rep.channels) by_topic[c.topic] = c;
+  EXPECT_EQ(by_topic.at("/teleop/pair0/follower/measured_js").written, 3u);
+  EXPECT_TRUE(by_topic.at("/teleop/pair0/follower/measured_js").boundary);
+  EXPECT_NE(by_topic.at("/teleop/pair0/leader/operating_state").unavailable.find("not allowed"),
+            std::string::npos);
+  std::map<std::string, std::vector<std::pair<std::uint64_t, std::uint64_t>>> times;
+  std::map<std::string, std::string> schema;
+  const mcap::ReadResult r = mcap::read_mcap_file(o.out, [&](const mcap::MessageView& m) {
+    times[m.channel_record->topic].emplace_back(m.log_time, m.publish_time);
+    schema[m.channel_record->topic] = m.schema->name;
+  });
+  ASSERT_TRUE(r.ok()) << r.error;
+  EXPECT_EQ(r.channels.size(), 6u + 3u);  // the programs' six, and the three that carried
+  EXPECT_EQ(times["/teleop/pair0/follower/measured_js"],
+            (std::vector<std::pair<std::uint64_t, std::uint64_t>>{
+                {7000, 5000}, {7001, 5001}, {7002, 5002}}));
+  EXPECT_EQ(times["/teleop/pair0/follower/measured_cf"],
+            (std::vector<std::pair<std::uint64_t, std::uint64_t>>{{9500, 9000}}));
+  EXPECT_EQ(times["/teleop/pair0/follower/operating_state"].at(0).second, 42u);
+  EXPECT_EQ(schema["/teleop/pair0/follower/measured_cf"], "geometry_msgs/msg/WrenchStamped");
+  EXPECT_EQ(schema["/teleop/pair0/follower/operating_state"], "crtk_msgs/msg/OperatingState");
+  fs::remove(o.out);
 }
 
 }  // namespace
