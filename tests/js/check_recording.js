@@ -409,7 +409,7 @@ function checkDeviceSide(byTopic, runDir, side, ns) {
   check(op.some(({ msg }) => msg.state === "ENABLED"), `${p}operating_state: never ENABLED`);
   if (side !== "follower") return;
   const cf = byTopic.get(`${p}measured_cf`) ?? [];
-  checkCounts(`${p}measured_cf`, cf.length, dev.ticks, "published by teleop-device (follower-device.json ticks)");
+  checkCounts(`${p}measured_cf`, cf.length, dev.ticks, "published by the follower's teleop-device (ticks in its JSON)");
   const byStamp = new Map(js.map(({ pub }, k) => [pub, found[k]]));
   let compared = 0;
   for (const { pub, msg } of cf) {
