@@ -95,17 +95,21 @@ TEST(TeleopRunRecord, RunMcapHoldsEveryChannelWithTheProgramsCounts) {
 }
 
 // With DDS Security the recorder joins as `recorder`, the read-only identity `teleop pki init`
-// issues (docs/security.md, "Permissions of each program"): every channel is recorded.
+// issues (docs/security.md, "Permissions of each program"): every channel is recorded, the
+// device boundary's too (a run with both devices external; controller.B = 1 as
+// test_device_runs has it behind the boundary).
 TEST(TeleopRunRecord, ASecureRunIsRecordedByTheReadOnlyIdentity) {
   teleop::testing::TempDir dir;
   const fs::path out = dir.path() / "run";
-  const auto r = teleop_run(out, test_domain(14), "2", " --secure");
+  const auto r =
+      teleop_run(out, test_domain(14), "2", " --secure --device both --set controller.B=1");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_EQ(r.output.find("the recording stopped"), std::string::npos) << r.output;
   const teleop::mcap::ReadResult rec =
       teleop::mcap::read_mcap_file((out / "run.mcap").string(), {});
   ASSERT_TRUE(rec.ok()) << rec.error << "\n" << r.output;
-  ASSERT_EQ(rec.channels.size(), 8u) << r.output;  // the joint_states too: the identity reads rt/
+  // The programs' six and the nine boundary topics: the identity reads rt/ too.
+  ASSERT_EQ(rec.channels.size(), 15u) << r.output;
   for (const auto& [id, c] : rec.channels) {
     const auto it = rec.counts.find(id);
     EXPECT_GT(it == rec.counts.end() ? 0u : it->second, 0u) << c.topic;
