@@ -13,8 +13,10 @@
 #include <string>
 #include <vector>
 
+#include "teleop/mcap/cdr_reader.hpp"
 #include "teleop/mcap/mcap_reader.hpp"
 #include "teleop/runtime/recorder.hpp"
+#include "teleop/transport/dds_error.hpp"
 
 namespace {
 
@@ -26,9 +28,53 @@ class NoSub : public transport::Subscription {
   int matched() const override { return 1; }
 };
 
+/// The boundary's readers the recorder makes, by DDS topic (writers: none needed).
+class FakeDeviceBus : public transport::DeviceBus {
+ public:
+  std::map<std::string, transport::JointsHandler> joints;
+  std::map<std::string, transport::WrenchHandler> wrench;
+  std::map<std::string, transport::OperatingStateHandler> op;
+  std::map<std::string, transport::DeviceQos> qos;
+  std::unique_ptr<transport::JointsWriter> joints_writer(const std::string&,
+                                                         const std::vector<std::string>&,
+                                                         transport::DeviceQos) override {
+    return nullptr;
+  }
+  std::unique_ptr<transport::Subscription> joints_reader(const std::string& topic,
+                                                         const std::vector<std::string>&,
+                                                         transport::DeviceQos q,
+                                                         transport::JointsHandler h) override {
+    joints[topic] = std::move(h);
+    qos[topic] = q;
+    return std::make_unique<NoSub>();
+  }
+  std::unique_ptr<transport::WrenchWriter> wrench_writer(const std::string&,
+                                                         const std::string&) override {
+    return nullptr;
+  }
+  std::unique_ptr<transport::Subscription> wrench_reader(const std::string& topic,
+                                                         transport::WrenchHandler h) override {
+    wrench[topic] = std::move(h);
+    return std::make_unique<NoSub>();
+  }
+  std::unique_ptr<transport::OperatingStateWriter> operating_state_writer(
+      const std::string&) override {
+    return nullptr;
+  }
+  std::unique_ptr<transport::Subscription> operating_state_reader(
+      const std::string& topic, transport::OperatingStateHandler h) override {
+    if (topic.find("leader") != std::string::npos)  // as DDS Security refusing the reader
+      throw transport::DdsError("DDS: reader on " + topic + ": not allowed");
+    op[topic] = std::move(h);
+    return std::make_unique<NoSub>();
+  }
+};
+
 /// Keeps the handlers the recorder registers, so the test can call them as the transport would.
 class FakeBus : public transport::Bus {
  public:
+  FakeDeviceBus* boundary = nullptr;  // device(): none unless a test sets one
+  transport::DeviceBus* device() noexcept override { return boundary; }
   std::vector<std::pair<std::string, transport::StateHandler>> state;
   transport::StatusHandler status;
   transport::StatsHandler stats;
@@ -227,6 +273,160 @@ TEST(Ros2Types, MsgFilesMirrorTheIdlFieldByField) {
   ASSERT_GE(state.size(), 2u);
   EXPECT_EQ(state[1], "uint16 wire_version");
   EXPECT_EQ(state.back(), "float64 energy");
+}
+
+// The boundary's schemas (docs/recording.md, "Device boundary"): the type's .msg, then each
+// dependency after a line of 80 '=' and "MSG: pkg/Type", as ROS 2's recorders write them.
+TEST(Ros2Types, BoundarySchemasConcatenateTheirDependencies) {
+  auto file = [](const std::string& rel) {
+    std::ifstream in(std::string(TELEOP_SOURCE_DIR) + "/msg/" + rel);
+    return std::string((std::istreambuf_iterator<char>(in)), {});
+  };
+  const std::string rule = std::string(80, '=') + "\nMSG: ";
+  const std::string joint = runtime::kJointStateType.definition;
+  EXPECT_EQ(joint.rfind(file("sensor_msgs/msg/JointState.msg"), 0), 0u);
+  EXPECT_NE(joint.find(rule + "std_msgs/Header\n" + file("std_msgs/msg/Header.msg")),
+            std::string::npos);
+  EXPECT_NE(
+      joint.find(rule + "builtin_interfaces/Time\n" + file("builtin_interfaces/msg/Time.msg")),
+      std::string::npos);
+  const std::string wrench = runtime::kWrenchStampedType.definition;
+  for (const char* dep : {"std_msgs/Header", "builtin_interfaces/Time", "geometry_msgs/Wrench",
+                          "geometry_msgs/Vector3"})
+    EXPECT_NE(wrench.find(rule + dep + "\n"), std::string::npos) << dep;
+  EXPECT_NE(std::string(runtime::kOperatingStateType.definition).find(rule + "std_msgs/Header\n"),
+            std::string::npos);
+  EXPECT_STREQ(runtime::kWrenchStampedType.name, "geometry_msgs/msg/WrenchStamped");
+}
+
+// JointState, WrenchStamped and OperatingState in CDR field by field: header.stamp (sec
+// rounded down, also before 1970), an empty frame_id, no names, the arrays as delivered.
+TEST(Recorder, BoundaryMessagesHaveTheRos2Layout) {
+  std::uint8_t buf[runtime::kMaxCdrBytes];
+  transport::DeviceJoints js;
+  js.stamp_ns = -1;  // 1969: sec -1, nanosec 999999999
+  js.n_position = js.n_velocity = 2;
+  js.n_effort = transport::kMaxJoints;
+  js.position = {{0.25, -1.5}};
+  js.velocity = {{3.0, 4.0}};
+  for (int i = 0; i < transport::kMaxJoints; ++i) js.effort[static_cast<std::size_t>(i)] = i;
+  std::size_t n = runtime::encode_cdr(js, buf, sizeof buf);
+  ASSERT_GT(n, 0u);
+  mcap::CdrReader r(buf, n);
+  EXPECT_EQ(static_cast<std::int32_t>(r.u32("sec")), -1);
+  EXPECT_EQ(r.u32("nanosec"), 999'999'999u);
+  std::string frame = "x";
+  r.string(frame, 64, "frame_id");
+  EXPECT_EQ(frame, "");
+  EXPECT_EQ(r.u32("name"), 0u);
+  double v[transport::kMaxJoints];
+  ASSERT_EQ(r.f64_sequence(v, transport::kMaxJoints, "position"), 2u);
+  EXPECT_EQ(v[1], -1.5);
+  ASSERT_EQ(r.f64_sequence(v, transport::kMaxJoints, "velocity"), 2u);
+  EXPECT_EQ(v[0], 3.0);
+  ASSERT_EQ(r.f64_sequence(v, transport::kMaxJoints, "effort"), 32u);
+  EXPECT_EQ(v[31], 31.0);
+  EXPECT_TRUE(r.done()) << r.error();
+
+  transport::DeviceWrench w;
+  w.stamp_ns = 1'700'000'000'123'456'789;
+  w.force = {{1.0, 2.0, 3.0}};
+  w.torque = {{4.0, 5.0, 6.0}};
+  n = runtime::encode_cdr(w, buf, sizeof buf);
+  mcap::CdrReader rw(buf, n);
+  EXPECT_EQ(rw.u32("sec"), 1'700'000'000u);
+  EXPECT_EQ(rw.u32("nanosec"), 123'456'789u);
+  rw.string(frame, 64, "frame_id");
+  for (double want : {1.0, 2.0, 3.0, 4.0, 5.0, 6.0}) EXPECT_EQ(rw.f64("wrench"), want);
+  EXPECT_TRUE(rw.done()) << rw.error();
+
+  transport::DeviceOperatingState op;
+  op.stamp_ns = 2'000'000'000;
+  op.state = transport::DeviceState::kEnabled;
+  op.is_homed = true;
+  n = runtime::encode_cdr(op, buf, sizeof buf);
+  mcap::CdrReader ro(buf, n);
+  EXPECT_EQ(ro.u32("sec"), 2u);
+  EXPECT_EQ(ro.u32("nanosec"), 0u);
+  ro.string(frame, 64, "frame_id");
+  std::string state;
+  ro.string(state, 16, "state");
+  EXPECT_EQ(state, "ENABLED");
+  EXPECT_EQ(ro.u8("is_homed"), 1u);
+  EXPECT_EQ(ro.u8("is_busy"), 0u);
+  EXPECT_TRUE(ro.done()) << ro.error();
+}
+
+// Each pair's nine boundary topics, ROS 2 name and DDS topic, in the documented order.
+TEST(Recorder, BoundaryTopicsOfEachPairAndSide) {
+  const auto t = runtime::boundary_topics({0, 2}, "/teleop");
+  ASSERT_EQ(t.size(), 18u);
+  EXPECT_EQ(t[0].topic, "/teleop/pair0/leader/measured_js");
+  EXPECT_EQ(t[0].dds_topic, "rt/teleop/pair0/leader/measured_js");
+  EXPECT_EQ(t[3].topic, "/teleop/pair0/leader/joint_states");
+  EXPECT_EQ(t[3].qos, transport::DeviceQos::kDefault);
+  EXPECT_EQ(t[5].topic, "/teleop/pair0/follower/measured_cf");
+  EXPECT_EQ(t[5].kind, runtime::BoundaryTopic::Kind::kWrench);
+  EXPECT_EQ(t[7].qos, transport::DeviceQos::kLatched);  // follower operating_state
+  EXPECT_EQ(t[17].topic, "/teleop/pair2/follower/joint_states");
+}
+
+// With a bus that has the boundary: the channels of the boundary topics that carried
+// something are in the file (added with their first message), with publish_time the header
+// stamp and log_time the receive time; a refused reader costs its topic only.
+TEST(Recorder, BoundaryChannelsAreAddedWithTheirFirstMessage) {
+  FakeDeviceBus device;
+  FakeBus bus;
+  bus.boundary = &device;
+  runtime::RecorderOptions o = temp_recording("boundary");
+  runtime::RecorderReport rep;
+  {
+    runtime::Recorder rec(bus, o);
+    ASSERT_EQ(device.joints.size(), 6u);  // measured_js, servo_jf, joint_states per side
+    ASSERT_EQ(device.wrench.size(), 1u);
+    EXPECT_EQ(device.qos.at("rt/teleop/pair0/leader/joint_states"), transport::DeviceQos::kDefault);
+    EXPECT_EQ(device.qos.at("rt/teleop/pair0/leader/measured_js"),
+              transport::DeviceQos::kSensorData);
+    transport::DeviceJoints js;
+    js.n_position = js.n_velocity = js.n_effort = 2;
+    for (int k = 0; k < 3; ++k) {
+      js.stamp_ns = 5000 + k;
+      js.t_receive_ns = 7000 + k;
+      device.joints.at("rt/teleop/pair0/follower/measured_js")(js);
+    }
+    transport::DeviceWrench w;
+    w.stamp_ns = 9000;
+    w.t_receive_ns = 9500;
+    device.wrench.at("rt/teleop/pair0/follower/measured_cf")(w);
+    device.op.at("rt/teleop/pair0/follower/operating_state")(
+        {42, transport::DeviceState::kEnabled});
+    rec.stop();
+    rep = rec.report();
+  }
+  ASSERT_TRUE(rep.error.empty()) << rep.error;
+  std::map<std::string, runtime::RecordedChannel> by_topic;
+  for (const runtime::RecordedChannel& c : rep.channels) by_topic[c.topic] = c;
+  EXPECT_EQ(by_topic.at("/teleop/pair0/follower/measured_js").written, 3u);
+  EXPECT_TRUE(by_topic.at("/teleop/pair0/follower/measured_js").boundary);
+  EXPECT_NE(by_topic.at("/teleop/pair0/leader/operating_state").unavailable.find("not allowed"),
+            std::string::npos);
+  std::map<std::string, std::vector<std::pair<std::uint64_t, std::uint64_t>>> times;
+  std::map<std::string, std::string> schema;
+  const mcap::ReadResult r = mcap::read_mcap_file(o.out, [&](const mcap::MessageView& m) {
+    times[m.channel_record->topic].emplace_back(m.log_time, m.publish_time);
+    schema[m.channel_record->topic] = m.schema->name;
+  });
+  ASSERT_TRUE(r.ok()) << r.error;
+  EXPECT_EQ(r.channels.size(), 6u + 3u);  // the programs' six, and the three that carried
+  EXPECT_EQ(times["/teleop/pair0/follower/measured_js"],
+            (std::vector<std::pair<std::uint64_t, std::uint64_t>>{
+                {7000, 5000}, {7001, 5001}, {7002, 5002}}));
+  EXPECT_EQ(times["/teleop/pair0/follower/measured_cf"],
+            (std::vector<std::pair<std::uint64_t, std::uint64_t>>{{9500, 9000}}));
+  EXPECT_EQ(times["/teleop/pair0/follower/operating_state"].at(0).second, 42u);
+  EXPECT_EQ(schema["/teleop/pair0/follower/measured_cf"], "geometry_msgs/msg/WrenchStamped");
+  EXPECT_EQ(schema["/teleop/pair0/follower/operating_state"], "crtk_msgs/msg/OperatingState");
+  fs::remove(o.out);
 }
 
 }  // namespace
