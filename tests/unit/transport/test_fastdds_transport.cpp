@@ -9,6 +9,8 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cstdlib>
@@ -20,6 +22,7 @@
 #include <fastdds/dds/publisher/qos/PublisherQos.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -347,6 +350,94 @@ TEST(FastDdsAllocations, PublishAndReceiveAllocateNothingInSteadyState) {
   ASSERT_GT(rx_count.load(), kN / 2) << "too few samples reached the Fast DDS reader";
   EXPECT_EQ(rx_allocations.load(), 0)
       << "Fast DDS's receive thread allocated over " << rx_count.load() << " samples";
+}
+
+// Pair readers (a key filter each) come and go while two writers of another participant publish
+// without pause, as at the start and the end of every run: the endpoints leave while the
+// channel still releases the tail, the channel stops its readers while the endpoints may still
+// publish (docs/transport.md, "Teardown"). Fast DDS 2.9's writer-side filtering, used when the
+// writer's participant knows the filter class (every program's has a pair reader), adds and
+// removes a remote reader's filter on the discovery thread without the lock under which write()
+// walks the filters: with it, this test died in its first round (SIGSEGV in
+// ContentFilterInfo::cdr_serialize under DataWriter::write, the channel's crash in CI).
+// Intraprocess delivery is off, so that Fast DDS treats the two participants of this process as
+// it treats two processes (it never filters on the writer's side for local readers). Every
+// reader must receive its pair's samples and drop (and count) those of another pair that the
+// second writer sends into its partition: the key filter runs on the reader's side.
+class IntraprocessOff {
+ public:
+  using Settings = eprosima::fastrtps::LibrarySettingsAttributes;
+  using Profiles = eprosima::fastrtps::xmlparser::XMLProfileManager;
+  IntraprocessOff() : saved_(Profiles::library_settings()) {
+    Settings off = saved_;
+    off.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
+    Profiles::library_settings(off);
+  }
+  ~IntraprocessOff() { Profiles::library_settings(saved_); }
+  IntraprocessOff(const IntraprocessOff&) = delete;
+  IntraprocessOff& operator=(const IntraprocessOff&) = delete;
+
+ private:
+  Settings saved_;
+};
+
+TEST(FastDdsTeardown, FilteredReadersComeAndGoWhileWritersPublish) {
+  const int domain = fresh_domain();
+  constexpr std::uint32_t kPair = 5;
+  const std::string part = pair_partition(kPair);
+  IntraprocessOff off;
+  std::shared_ptr<Bus> tx = make_bus(kFastDds, BusOptions{domain, 8});
+  std::shared_ptr<Bus> rx = make_bus(kFastDds, BusOptions{domain, 8});
+  // The writers' participant knows the filter class, as every program's does.
+  auto own = tx->pair_state_reader(kFollowerStateTopic, part, kPair, [](const WireState&) {});
+  std::atomic<bool> stop{false};
+  std::atomic<long> published{0};
+  std::vector<std::unique_ptr<StateWriter>> writers;
+  std::vector<std::thread> threads;
+  for (int k = 0; k < 2; ++k) writers.push_back(tx->state_writer(kLeaderStateTopic, part));
+  for (std::uint32_t k = 0; k < writers.size(); ++k)
+    threads.emplace_back([&, w = writers[k].get(), pair = kPair + k] {
+      std::int64_t seq = 0;
+      while (!stop.load()) {
+        w->publish(make_sample(pair, kWireLeader, ++seq, 2, 0));
+        published.fetch_add(1, std::memory_order_relaxed);
+        if (seq % 64 == 0) std::this_thread::sleep_for(50us);  // the socket buffers drain
+      }
+    });
+  constexpr int kRounds = 30, kReaders = 4;
+  int served = 0, filtered = 0;
+  std::atomic<long> wrong{0};
+  for (int round = 0; round < kRounds; ++round) {
+    std::array<std::atomic<long>, kReaders> got{};
+    std::vector<std::unique_ptr<Subscription>> readers;
+    for (int i = 0; i < kReaders; ++i)
+      readers.push_back(rx->pair_state_reader(kLeaderStateTopic, part, kPair,
+                                              [&got, &wrong, i](const WireState& s) {
+                                                if (s.pair == kPair)
+                                                  ++got[i];
+                                                else
+                                                  ++wrong;
+                                              }));
+    const auto deadline = std::chrono::steady_clock::now() + 10s;
+    const auto all_served = [&] {
+      return std::all_of(got.begin(), got.end(), [](const auto& n) { return n.load() > 0; });
+    };
+    const auto all_filtered = [&] {
+      return std::all_of(readers.begin(), readers.end(),
+                         [](const auto& r) { return r->foreign_keys() > 0; });
+    };
+    while (!(all_served() && all_filtered()) && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(1ms);
+    if (all_served()) ++served;
+    if (all_filtered()) ++filtered;
+    readers.clear();  // they leave while the writers publish
+  }
+  stop = true;
+  for (auto& t : threads) t.join();
+  EXPECT_EQ(served, kRounds) << "rounds in which every new reader received samples";
+  EXPECT_EQ(filtered, kRounds) << "rounds in which every new reader dropped the other pair";
+  EXPECT_EQ(wrong.load(), 0) << "samples of the other pair delivered";
+  EXPECT_GT(published.load(), 0);
 }
 
 }  // namespace
