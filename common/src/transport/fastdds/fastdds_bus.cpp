@@ -94,13 +94,6 @@ dds::DataWriterQos writer_qos(bool reliable, std::int32_t depth, std::int32_t in
   dds::DataWriterQos q = dds::DATAWRITER_QOS_DEFAULT;
   set_common_qos(q, reliable, depth, instances);
   q.publish_mode().kind = dds::SYNCHRONOUS_PUBLISH_MODE;  // sent in publish(), no extra thread
-  // No writer-side filtering (docs/transport.md, "Teardown"): Fast DDS 2.9 adds and removes a
-  // remote pair reader's key filter on its discovery thread without the lock under which
-  // write() walks and evaluates the filters, so a reader that came or went during a write
-  // crashed the writer (teleop-channel's SIGSEGV at the end of a run). Each pair reader
-  // applies its PairKeyFilter itself, on arrival, as it does for Cyclone's writers.
-  q.writer_resource_limits().reader_filters_allocation =
-      eprosima::fastrtps::ResourceLimitedContainerConfig::fixed_size_configuration(0);
   q.representation().m_value.clear();
   q.representation().m_value.push_back(dds::XCDR_DATA_REPRESENTATION);
   return q;

@@ -85,6 +85,17 @@ class FastReader : public Subscription, public dds::DataReaderListener {
   dds::DataReader* reader_ = nullptr;
 };
 
+// The writer QoS with no writer-side content filtering (docs/transport.md, "Teardown"): Fast
+// DDS 2.9 adds and removes a matched remote reader's filter (our pair readers' key filter, a
+// ROS 2 node's DDSSQL one) on its discovery thread without the lock under which write() walks
+// and evaluates the filters, so a reader that came or went during a write crashed the writer
+// (teleop-channel's SIGSEGV at the end of a run). The readers apply their filters on arrival.
+inline dds::DataWriterQos without_writer_side_filters(dds::DataWriterQos q) {
+  q.writer_resource_limits().reader_filters_allocation =
+      eprosima::fastrtps::ResourceLimitedContainerConfig::fixed_size_configuration(0);
+  return q;
+}
+
 // A writer of one type; Msg is the generated type, kept as a member so that a publish
 // allocates nothing. Each writer is published from one thread at a time (the tick, the
 // channel's release thread, a status thread), as the callers do.
@@ -93,7 +104,7 @@ class FastWriter {
  public:
   FastWriter(dds::Publisher* pub, dds::Topic* topic, const dds::DataWriterQos& qos,
              const std::string& name)
-      : pub_(pub), writer_(pub->create_datawriter(topic, qos)) {
+      : pub_(pub), writer_(pub->create_datawriter(topic, without_writer_side_filters(qos))) {
     if (writer_ == nullptr) throw DdsError("Fast DDS: cannot create the writer on " + name);
   }
   ~FastWriter() { pub_->delete_datawriter(writer_); }
