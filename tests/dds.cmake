@@ -15,8 +15,8 @@ gtest_discover_tests(test_dds_transport DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 120 RESOURCE_LOCK teleop_dds_domains LABELS "unit;dds")
 
 # Fast DDS and the two vendors on the wire (issue 12; docs/transport.md): cross-vendor round
-# trips, reports and partitions, the over-bound sample from a raw Fast DDS writer, and the
-# allocation-free publish/receive path. It uses fastddsgen's generated header for the raw
+# trips, reports and partitions, the over-bound sample from a raw Fast DDS writer, the
+# allocation-free publish/receive path, and pair readers deleted under a flood (the teardown). It uses fastddsgen's generated header for the raw
 # writer; the types' code is in teleop::transport. Domains 200..229, under the lock.
 if(TELEOP_WITH_FASTDDS)
   add_executable(test_fastdds_transport ${TELEOP_TESTS_DIR}/unit/transport/test_fastdds_transport.cpp)

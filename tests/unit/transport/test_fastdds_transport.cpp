@@ -3,8 +3,9 @@
 // 127.0.0.1 exactly as two processes would: every field round trip, both ways; the status
 // and stats reports; a sample whose sequence is over its IDL bound, sent by a raw Fast DDS
 // writer (Fast DDS does not enforce bounds), rejected and counted by the Fast DDS reader and
-// never delivered by Cyclone; and the Fast DDS publish and receive paths allocating nothing
-// in steady state. Data is only ever taken as proof that data flows, never a match.
+// never delivered by Cyclone; the Fast DDS publish and receive paths allocating nothing in
+// steady state; and pair readers created and deleted while writers of another participant
+// flood them (the teardown). Data is only ever taken as proof that data flows, never a match.
 
 #include <gtest/gtest.h>
 #include <unistd.h>
