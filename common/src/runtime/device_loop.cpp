@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "log_row.hpp"
 #include "teleop/runtime/clock.hpp"
 #include "teleop/sim/simulation.hpp"
 
@@ -153,28 +154,18 @@ void DeviceLoop::publish_operating_state(long k, bool force) noexcept {
 }
 
 void DeviceLoop::log_row(double t, std::int64_t now_ns, double late_us) noexcept {
-  CsvLogWriter::Row* row = p_.log->begin_row();
-  if (row == nullptr) return;  // the writer counts the rows it had no room for
+  LogRow row(*p_.log);
+  if (!row.taken()) return;  // the writer counts the rows it had no room for
   const sim::Endpoint& ep = *p_.plant;
-  double* r = row->data();
-  int c = 0;
-  auto put = [&](const Eigen::VectorXd& v) {
-    for (Eigen::Index i = 0; i < v.size(); ++i) r[c++] = v[i];
-  };
-  r[c++] = t;
-  put(ep.q());
-  put(ep.qd());
-  put(ep.tau());
-  put(effort_);
-  if (p_.role == Role::kFollower) {
-    r[c++] = ep.true_force();
-    r[c++] = ep.measured_force();
-  }
-  r[c++] = static_cast<double>(state_);
-  r[c++] = holding_ ? 1.0 : 0.0;
-  r[c++] = have_command_ ? static_cast<double>(now_ns - last_accept_ns_) * 1e-3 : -1.0;
-  r[c++] = late_us;
-  p_.log->commit();
+  row.put_motion(t, ep);
+  row.put(ep.tau());
+  row.put(effort_);
+  if (p_.role == Role::kFollower) row.put_forces(ep);
+  row.put(static_cast<double>(state_));
+  row.put(holding_ ? 1.0 : 0.0);
+  row.put(have_command_ ? static_cast<double>(now_ns - last_accept_ns_) * 1e-3 : -1.0);
+  row.put(late_us);
+  row.commit();
 }
 
 void DeviceLoop::finish() noexcept {

@@ -15,6 +15,7 @@
 #include "teleop/config/scenario.hpp"
 #include "teleop/runtime/csv_log_writer.hpp"
 #include "teleop/runtime/device_check.hpp"
+#include "teleop/runtime/endpoint_runner.hpp"
 #include "teleop/runtime/latency_histogram.hpp"
 #include "teleop/sim/endpoint.hpp"
 #include "teleop/transport/device_link.hpp"
@@ -22,19 +23,10 @@
 namespace teleop::runtime {
 
 /// The options of one teleop-device run (the command line, device_runner.cpp).
-struct DeviceRunOptions {
+/// The options of one teleop-device run (the command line, device_runner.cpp):
+/// <role>-device.csv and <role>-device.json in out_dir.
+struct DeviceRunOptions : LoopRunOptions {
   control::Role role = control::Role::kFollower;
-  std::uint32_t pair = 0;
-  std::int64_t start_at_ns = 0;  // CLOCK_REALTIME epoch ns of t = 0; 0 = when matched
-  double duration = 0.0;         // s of run time: ticks k = 0..round(duration / h)
-  std::string out_dir;           // <role>-device.csv and <role>-device.json go here
-  double match_timeout = 10.0;   // s to wait for the endpoint
-  bool quiet = false;
-  int rt_priority = 80;                  // SCHED_FIFO priority of the loop thread, 0 = none
-  int rx_priority = 80;                  // of Cyclone's receive threads, 0 = none
-  int spin_us = 0;                       // wake spin_us early and busy-wait to the deadline
-  std::string transport = "cyclonedds";  // for the logs and the summary
-  std::string security_identity;         // the bus's DDS Security identity ("" = none)
 };
 
 /// The check of the effort commands (is_state = false): dof, effort_limit the plausibility

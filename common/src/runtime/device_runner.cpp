@@ -1,17 +1,18 @@
 #include "device_runner.hpp"
 
-#include <chrono>
-#include <cmath>
 #include <iostream>
 #include <memory>
+#include <sstream>
 
 #include "device_loop.hpp"
 #include "device_summary.hpp"
+#include "loop_start.hpp"
 #include "program_options.hpp"
 #include "teleop/runtime/endpoint_device.hpp"
 #include "teleop/runtime/program.hpp"
 #include "teleop/runtime/program_bus.hpp"
 #include "teleop/security/pki.hpp"
+#include "teleop/transport/dds_error.hpp"
 #include "teleop/util/error.hpp"
 
 namespace teleop::runtime {
@@ -19,57 +20,25 @@ namespace {
 
 using control::Role;
 
-// Whether the endpoint's ends matched within o.match_timeout (slices of 100 ms, so that
-// `stop` is honoured at once).
-bool wait_matched(transport::DeviceServerLink& link, const DeviceRunOptions& o,
-                  const std::atomic<bool>& stop) {
-  const auto end = std::chrono::steady_clock::now() +
-                   std::chrono::milliseconds(std::llround(o.match_timeout * 1e3));
-  bool matched = false;
-  while (!matched && !stop.load() && std::chrono::steady_clock::now() < end)
-    matched = link.wait_matched(std::chrono::milliseconds(100));
-  return matched;
-}
-
-// Run time 0: --start-at's, or the next whole millisecond; a match after it starts at the
-// next tick (first_tick), as the endpoints do (docs/runtime.md, "Start-up and time origin").
-TimeOrigin device_origin(std::int64_t start_at_ns, double h) {
-  TimeOrigin origin;
-  if (start_at_ns > 0) {
-    origin.real_t0 = start_at_ns;
-    origin.mono_t0 = monotonic_from_realtime(start_at_ns);
-  } else {
-    origin.mono_t0 = (monotonic_ns() / 1'000'000 + 1) * 1'000'000;
-    origin.real_t0 = realtime_ns() + (origin.mono_t0 - monotonic_ns());
-  }
-  const auto h_ns = static_cast<std::int64_t>(std::llround(h * 1e9));
-  const std::int64_t late = monotonic_ns() - origin.mono_t0;
-  if (late > 0) origin.first_tick = static_cast<long>(late / h_ns) + 1;
-  return origin;
-}
-
-// The exit code of a start-up after which no tick runs (after saying why), or -1: run.
-int start_problem(const DeviceParts& parts, const DeviceRunOptions& o, bool matched,
-                  const std::atomic<bool>& stop, const TimeOrigin& origin, double h) {
-  const std::string& program = parts.program;
-  if (stop.load()) return kExitOk;
+// Until the endpoint's ends matched (o.match_timeout): false when stopped first, DdsError
+// (exit 3) naming the topics when they did not match in time.
+bool wait_for_endpoint(const DeviceParts& parts, const DeviceRunOptions& o,
+                       const std::atomic<bool>& stop) {
+  if (!o.quiet)
+    std::cerr << parts.program << ": " << parts.role_name << " device, waiting for the endpoint on "
+              << parts.command_topic << "\n";
+  const bool matched = wait_matched(*parts.link, match_deadline(o.match_timeout), stop);
+  if (stop.load()) return false;
   if (!matched) {
-    std::cerr << program << ": no DDS peer within " << o.match_timeout
-              << " s: " << parts.state_topic << " has no reader or " << parts.command_topic
-              << " no writer (is teleop-" << parts.role_name
-              << " running with --device external, for the same pair, on the same domain "
-                 "and DDS configuration?)\n";
-    return kExitDds;
+    std::ostringstream what;
+    what << "no DDS peer within " << o.match_timeout << " s: " << parts.state_topic
+         << " has no reader or " << parts.command_topic << " no writer (is teleop-"
+         << parts.role_name
+         << " running with --device external, for the same pair, on the same domain "
+            "and DDS configuration?)";
+    throw transport::DdsError(what.str());
   }
-  if (origin.first_tick > 0)
-    std::cerr << program << ": matched after --start-at; starting at tick " << origin.first_tick
-              << "\n";
-  if (origin.first_tick > std::lround(o.duration / h)) {
-    std::cerr << program << ": the run (" << o.duration
-              << " s from --start-at) was over before the endpoint matched; no tick ran\n";
-    return kExitFailure;
-  }
-  return -1;
+  return true;
 }
 
 // What the command line gave, turned into a run.
@@ -87,16 +56,7 @@ int run_program(ProgramOptions& po, const std::string& role, const std::string& 
   check_transport(program, po.transport);
   DeviceRunOptions o;
   o.role = role == "leader" ? Role::kLeader : Role::kFollower;
-  o.pair = po.pairs.front();
-  o.start_at_ns = po.start_at_ns;
-  o.duration = po.duration;
-  o.out_dir = po.out;
-  o.match_timeout = po.match_timeout;
-  o.quiet = po.quiet;
-  o.rt_priority = po.rt_priority;
-  o.rx_priority = receive_priority(po.rt_priority, po.rx_priority);
-  o.spin_us = po.spin_us;
-  o.transport = po.transport;
+  copy_loop_options(po, o);
   const std::string pki = security_dir(po.security, s.security.dir);
   const std::string identity = security::device_identity(role, o.pair);
   const std::shared_ptr<transport::Bus> bus =
@@ -104,33 +64,25 @@ int run_program(ProgramOptions& po, const std::string& role, const std::string& 
                        security::device_access(role, o.pair, s.device.ros_namespace),
                        run_end_s(po.start_at_ns, po.duration));
   if (!pki.empty()) o.security_identity = identity;
-  return run_device(
-      s, o, transport::make_device_server_link(bus, device_boundary(s, o.role, o.pair)), stop);
+  run_device(s, o, transport::make_device_server_link(bus, device_boundary(s, o.role, o.pair)),
+             stop);
+  return kExitOk;
 }
 
 }  // namespace
 
-int run_device(const config::Scenario& s, const DeviceRunOptions& o,
-               std::unique_ptr<transport::DeviceServerLink> link, const std::atomic<bool>& stop) {
+void run_device(const config::Scenario& s, const DeviceRunOptions& o,
+                std::unique_ptr<transport::DeviceServerLink> link, const std::atomic<bool>& stop) {
   DeviceParts parts(s, o, std::move(link));
-  if (!o.quiet)
-    std::cerr << parts.program << ": " << parts.role_name << " device, waiting for the endpoint on "
-              << parts.command_topic << "\n";
-  const bool matched = wait_matched(*parts.link, o, stop);
-  const TimeOrigin origin = device_origin(o.start_at_ns, s.control_period);
-  if (const int rc = start_problem(parts, o, matched, stop, origin, s.control_period); rc >= 0) {
-    parts.log->close();
-    return rc;
-  }
+  if (!wait_for_endpoint(parts, o, stop)) return;  // the log closes with the parts
+  const TimeOrigin origin =
+      start_origin(parts.program, o.start_at_ns, s.control_period, o.duration, "the endpoint");
   DeviceLoop loop(parts, s, o, origin, stop);
-  const int rx_promoted =
-      promote_dds_receive_threads(parts.program.c_str(), o.rx_priority, o.quiet);
-  RealtimeStatus rt = enter_realtime(parts.program.c_str(), o.rt_priority, o.quiet);
-  rt.receive_threads_promoted = o.rx_priority > 0 ? rx_promoted : -1;
+  const RealtimeStatus rt = enter_loop_realtime(parts.program, o);
   loop.run();
   loop.finish();
   const bool log_ok = parts.log->close();
-  return write_device_summary(parts, loop, s, o, rt, log_ok);
+  write_device_summary(parts, loop, s, o, rt, log_ok);
 }
 
 std::function<int()> device_program(CLI::App& app) {

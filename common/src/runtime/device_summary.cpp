@@ -1,25 +1,16 @@
 #include "device_summary.hpp"
 
 #include <cstdio>
-#include <fstream>
-#include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "run_summary.hpp"
 #include "teleop/io/summary.hpp"
 #include "teleop/runtime/program_bus.hpp"
 #include "teleop/runtime/realtime.hpp"
 #include "teleop/transport/transport_factory.hpp"
-#include "teleop/util/exit_codes.hpp"
 
 namespace teleop::runtime {
 namespace {
-
-nlohmann::json us_stats(const LatencyHistogram& h) {
-  return {{"p50", h.percentile_us(0.5)},
-          {"p99", h.percentile_us(0.99)},
-          {"max", h.max_us()},
-          {"count", h.count()}};
-}
 
 // What the check and the transport did with the commands (docs/devices.md, "Safety").
 nlohmann::json commands_json(const DeviceParts& parts, const DeviceLoop& loop) {
@@ -30,7 +21,7 @@ nlohmann::json commands_json(const DeviceParts& parts, const DeviceLoop& loop) {
           {"accepted", check.accepted()},
           {"rejected", rej},
           {"effort_plausible", check.limits().effort_limit},
-          {"latency_us", us_stats(parts.command_latency)}};
+          {"latency_us", percentiles_us(parts.command_latency, false)}};
 }
 
 // When the device held: before the first command (DISABLED) and every hold after one.
@@ -61,25 +52,9 @@ nlohmann::json hold_json(const DeviceLoop& loop, const config::Scenario& s, doub
 nlohmann::json summary_json(const DeviceParts& parts, const DeviceLoop& loop,
                             const config::Scenario& s, const DeviceRunOptions& o,
                             const RealtimeStatus& rt) {
-  nlohmann::json j;
+  nlohmann::json j = loop_summary_json(parts, loop, o, rt, false);
   j["program"] = parts.program;
-  j["role"] = parts.role_name;
-  j["transport"] = o.transport;
-  j["transport_config"] = transport::transport_config(o.transport);
-  j["security"] = security_json(o.security_identity);
-  j["pair"] = o.pair;
   j["topics"] = {{"state", parts.state_topic}, {"command", parts.command_topic}};
-  j["start_at_ns"] = loop.origin().real_t0;
-  j["first_tick"] = loop.origin().first_tick;
-  j["ticks"] = loop.ticks_run();
-  j["duration_s"] = loop.run_time();
-  j["interrupted"] = loop.interrupted();
-  j["diverged"] = loop.diverged();
-  j["period_jitter_us"] = us_stats(parts.wake_late);
-  j["tick_work_us"] = us_stats(parts.tick_work);
-  j["realtime"] = realtime_json(rt);
-  j["overruns"] = loop.overruns();
-  j["publish_failures"] = loop.publish_failures();
   j["commands"] = commands_json(parts, loop);
   j["hold"] = hold_json(loop, s, parts.hold_damping);
   // The ticks an effort was clipped to the actuators' limits (docs/models.md §7).
@@ -107,24 +82,21 @@ void print_done(const DeviceParts& parts, const DeviceLoop& loop) {
 
 }  // namespace
 
-int write_device_summary(const DeviceParts& parts, const DeviceLoop& loop,
-                         const config::Scenario& s, const DeviceRunOptions& o,
-                         const RealtimeStatus& rt, bool log_ok) {
-  std::ofstream out(parts.json_path);
-  out << summary_json(parts, loop, s, o, rt).dump(2) << "\n";
-  out.close();
-  const std::string& program = parts.program;
-  if (!log_ok) std::cerr << program << ": " << parts.log->error() << "\n";
-  if (!out) std::cerr << program << ": cannot write " << parts.json_path << "\n";
+void write_device_summary(const DeviceParts& parts, const DeviceLoop& loop,
+                          const config::Scenario& s, const DeviceRunOptions& o,
+                          const RealtimeStatus& rt, bool log_ok) {
+  RunFaults faults;
+  if (!log_ok) faults.add() << parts.log->error();
+  if (!write_json_file(parts.json_path, summary_json(parts, loop, s, o, rt)))
+    faults.add() << "cannot write " << parts.json_path;
   if (loop.diverged())
-    std::cerr << program << ": the " << parts.role_name
-              << "'s plant diverged at t = " << loop.run_time() << " s\n";
-  const bool commanded = loop.first_command() >= 0 || loop.interrupted();
-  if (!commanded)
-    std::cerr << program << ": no valid command on " << parts.command_topic << " in the whole run ("
-              << parts.check.rejected_total() << " rejected); the device held throughout\n";
+    faults.add() << "the " << parts.role_name << "'s plant diverged at t = " << loop.run_time()
+                 << " s";
+  if (loop.first_command() < 0 && !loop.interrupted())
+    faults.add() << "no valid command on " << parts.command_topic << " in the whole run ("
+                 << parts.check.rejected_total() << " rejected); the device held throughout";
   if (!o.quiet) print_done(parts, loop);
-  return log_ok && out && !loop.diverged() && commanded ? kExitOk : kExitFailure;
+  faults.throw_if_any();
 }
 
 }  // namespace teleop::runtime

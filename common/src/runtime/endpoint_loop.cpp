@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "log_row.hpp"
 #include "teleop/runtime/program.hpp"
 #include "teleop/sim/simulation.hpp"
 
@@ -30,35 +31,26 @@ std::uint8_t endpoint_fault(const PeerProtocol& p, double t, double lost_at, dou
 void write_log_row(CsvLogWriter& log, double t, const sim::Endpoint& ep, const RemoteView& remote,
                    const sim::EnergyMonitor* energy, std::uint8_t mode, double coupling,
                    double late_us) noexcept {
-  CsvLogWriter::Row* row = log.begin_row();
-  if (row == nullptr) return;  // the writer counts the rows it had no room for
-  double* r = row->data();
-  int c = 0;
-  auto put = [&](const Eigen::VectorXd& v) {
-    for (Eigen::Index i = 0; i < v.size(); ++i) r[c++] = v[i];
-  };
-  r[c++] = t;
-  put(ep.q());
-  put(ep.qd());
-  put(remote.sample.q);
-  put(ep.tau());
-  put(ep.outputs().xi);
-  if (ep.role() == Role::kLeader) {
-    r[c++] = remote.sample.force;
-  } else {
-    r[c++] = ep.true_force();
-    r[c++] = ep.measured_force();
-  }
-  r[c++] = remote.measured_delay;
+  LogRow row(log);
+  if (!row.taken()) return;  // the writer counts the rows it had no room for
+  row.put_motion(t, ep);
+  row.put(remote.sample.q);
+  row.put(ep.tau());
+  row.put(ep.outputs().xi);
+  if (ep.role() == Role::kLeader)
+    row.put(remote.sample.force);
+  else
+    row.put_forces(ep);
+  row.put(remote.measured_delay);
   if (energy != nullptr) {
-    r[c++] = energy->e_follower();
-    r[c++] = energy->e_leader();
+    row.put(energy->e_follower());
+    row.put(energy->e_leader());
   }
-  r[c++] = mode;
-  r[c++] = coupling;
-  r[c++] = static_cast<double>(remote.echo_seq);
-  r[c++] = late_us;
-  log.commit();
+  row.put(mode);
+  row.put(coupling);
+  row.put(static_cast<double>(remote.echo_seq));
+  row.put(late_us);
+  row.commit();
 }
 
 // Run time (s) at which credentials valid until not_after_s (Unix s; 0 = none) expire.

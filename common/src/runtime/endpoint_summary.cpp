@@ -2,28 +2,19 @@
 
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "run_summary.hpp"
 #include "teleop/io/summary.hpp"
 #include "teleop/runtime/program.hpp"
 #include "teleop/runtime/program_bus.hpp"
 #include "teleop/transport/transport_factory.hpp"
-#include "teleop/util/exit_codes.hpp"
 
 namespace teleop::runtime {
 namespace {
 
 using control::Role;
-
-nlohmann::json percentiles_us(const LatencyHistogram& h, bool p999) {
-  nlohmann::json j{{"p50", h.percentile(0.5)}, {"p99", h.percentile(0.99)}};
-  if (p999) j["p999"] = h.percentile(0.999);
-  j["max"] = h.max();
-  j["count"] = h.count();
-  return j;
-}
 
 // Delays in seconds from a histogram in µs.
 nlohmann::json delay_stats_s(const LatencyHistogram& h) {
@@ -106,26 +97,10 @@ const char* run_fault(const EndpointParts& parts, const EndpointLoop& loop) {
 nlohmann::json summary_json(const EndpointParts& parts, const EndpointLoop& loop,
                             const config::Scenario& s, const EndpointRunOptions& o,
                             const EndpointEnd& end) {
-  nlohmann::json j;
-  j["role"] = parts.role_name;
-  j["transport"] = o.transport;
-  j["transport_config"] = transport::transport_config(o.transport);
-  j["security"] = security_json(o.security_identity);
-  j["pair"] = o.pair;
+  nlohmann::json j = loop_summary_json(parts, loop, o, end.realtime, true);
   j["session"] = std::to_string(loop.session());  // a string: JSON numbers lose 64-bit ids
   j["controller"] = s.controller_type;
-  j["start_at_ns"] = loop.origin().real_t0;
-  j["first_tick"] = loop.origin().first_tick;
-  j["ticks"] = loop.ticks_run();
-  j["duration_s"] = loop.run_time();
-  j["interrupted"] = loop.interrupted();
-  j["diverged"] = loop.diverged();
   j["clock_sync"] = s.runtime.clock_sync ? "synchronized" : "none";
-  j["period_jitter_us"] = percentiles_us(parts.wake_late, true);
-  j["tick_work_us"] = percentiles_us(parts.tick_work, true);
-  j["realtime"] = realtime_json(end.realtime);
-  j["overruns"] = loop.overruns();
-  j["publish_failures"] = loop.publish_failures();  // own samples the middleware refused
   j["late_unpublished"] = loop.late_unpublished();  // ticks too late to be worth sending
   j["report_failures"] = end.report_failures;       // status reports it refused
   j.update(receive_side_json(parts.protocol, *parts.link));
@@ -150,43 +125,37 @@ nlohmann::json summary_json(const EndpointParts& parts, const EndpointLoop& loop
   return j;
 }
 
-// The faults that fail the run, in plain words. True if there was none.
-bool report_faults(const EndpointParts& parts, const EndpointLoop& loop, const config::Scenario& s,
-                   const EndpointRunOptions& o) {
-  const std::string& program = parts.program;
+// The faults that fail the run, in plain words, one a line.
+void add_run_faults(const EndpointParts& parts, const EndpointLoop& loop, const config::Scenario& s,
+                    const EndpointRunOptions& o, RunFaults& faults) {
   const char* remote = parts.role == Role::kLeader ? "follower" : "leader";
-  const bool no_peer = loop.fault() == kFaultNoPeer;
-  const bool expired = loop.fault() == kFaultCredentialsExpired;
-  const bool duplicate = parts.protocol.duplicate_episodes() > 0;
-  // The device's state lost at the end (a run stopped by a signal may lose it first).
-  const bool device_lost = loop.fault() == kFaultDeviceLost && !loop.interrupted();
-  if (loop.diverged())
-    std::cerr << program << ": the plant diverged at t = " << loop.run_time() << " s\n";
+  if (loop.diverged()) faults.add() << "the plant diverged at t = " << loop.run_time() << " s";
   if (const auto n = parts.protocol.count(RejectReason::kWireVersion); n > 0)
-    std::cerr << program << ": refused " << n << " samples of another wire version (this "
-              << "program " << transport::kWireVersion
-              << "; docs/transport.md): build all programs from one tree\n";
-  if (no_peer)
-    std::cerr << program << ": never heard from the " << remote << " (nothing on " << parts.in_topic
-              << " passed the checks); held since t = "
-              << parts.remote_profile->upper_bound() + s.runtime.watchdog_timeout << " s\n";
-  if (expired)
-    std::cerr << program << ": the " << remote
-              << " was lost when the DDS Security credentials expired (" << o.credentials_file
-              << ", t = " << loop.expired_at() << " s; last heard at t = " << loop.last_heard()
-              << " s): the plugins ended the matches; renew them (teleop pki renew) and start "
-                 "again\n";
-  if (duplicate)
-    std::cerr << program << ": a second " << remote << " is publishing for pair " << o.pair << " ("
-              << parts.protocol.duplicate_episodes()
-              << " episode(s); held in safe-hold while both were alive)\n";
-  if (device_lost)
-    std::cerr << program << ": the device's state on " << parts.state_topic
-              << " was not valid at the end (last valid at t = " << parts.device_guard.last_fresh()
-              << " s; held since t = " << parts.device_guard.held_since() << " s; rejected "
-              << parts.device_check.rejected_total() << ", see \"device\" in " << parts.json_path
-              << ")\n";
-  return !loop.diverged() && !no_peer && !expired && !duplicate && !device_lost;
+    faults.add() << "refused " << n << " samples of another wire version (this "
+                 << "program " << transport::kWireVersion
+                 << "; docs/transport.md): build all programs from one tree";
+  if (loop.fault() == kFaultNoPeer)
+    faults.add() << "never heard from the " << remote << " (nothing on " << parts.in_topic
+                 << " passed the checks); held since t = "
+                 << parts.remote_profile->upper_bound() + s.runtime.watchdog_timeout << " s";
+  if (loop.fault() == kFaultCredentialsExpired)
+    faults.add() << "the " << remote << " was lost when the DDS Security credentials expired ("
+                 << o.credentials_file << ", t = " << loop.expired_at()
+                 << " s; last heard at t = " << loop.last_heard()
+                 << " s): the plugins ended the matches; renew them (teleop pki renew) and start "
+                    "again";
+  if (parts.protocol.duplicate_episodes() > 0)
+    faults.add() << "a second " << remote << " is publishing for pair " << o.pair << " ("
+                 << parts.protocol.duplicate_episodes()
+                 << " episode(s); held in safe-hold while both were alive)";
+  // The device's state lost at the end (a run stopped by a signal may lose it first).
+  if (loop.fault() == kFaultDeviceLost && !loop.interrupted())
+    faults.add() << "the device's state on " << parts.state_topic
+                 << " was not valid at the end (last valid at t = "
+                 << parts.device_guard.last_fresh()
+                 << " s; held since t = " << parts.device_guard.held_since() << " s; rejected "
+                 << parts.device_check.rejected_total() << ", see \"device\" in " << parts.json_path
+                 << ")";
 }
 
 void print_done(const EndpointParts& parts, const EndpointLoop& loop) {
@@ -205,21 +174,20 @@ void print_done(const EndpointParts& parts, const EndpointLoop& loop) {
 
 }  // namespace
 
-int write_endpoint_summary(const EndpointParts& parts, const EndpointLoop& loop,
-                           const config::Scenario& s, const EndpointRunOptions& o,
-                           const EndpointEnd& end) {
-  std::ofstream out(parts.json_path);
-  out << summary_json(parts, loop, s, o, end).dump(2) << "\n";
-  out.close();
-  const std::string& program = parts.program;
-  if (!end.log_ok) std::cerr << program << ": " << parts.log->error() << "\n";
-  if (!out) std::cerr << program << ": cannot write " << parts.json_path << "\n";
+void write_endpoint_summary(const EndpointParts& parts, const EndpointLoop& loop,
+                            const config::Scenario& s, const EndpointRunOptions& o,
+                            const EndpointEnd& end) {
+  RunFaults faults;
+  if (!end.log_ok) faults.add() << parts.log->error();
+  if (!write_json_file(parts.json_path, summary_json(parts, loop, s, o, end)))
+    faults.add() << "cannot write " << parts.json_path;
+  // A warning: the run did not fail for it.
   if (parts.log->rows_dropped() > 0)
-    std::cerr << program << ": " << parts.log->rows_dropped()
+    std::cerr << parts.program << ": " << parts.log->rows_dropped()
               << " log rows dropped (writer too slow)\n";
-  const bool no_fault = report_faults(parts, loop, s, o);
+  add_run_faults(parts, loop, s, o, faults);
   if (!o.quiet) print_done(parts, loop);
-  return end.log_ok && out && no_fault ? kExitOk : kExitFailure;
+  faults.throw_if_any();
 }
 
 }  // namespace teleop::runtime

@@ -1,7 +1,7 @@
 #pragma once
 
-// The endpoint's summary at the end of a run (docs/runtime.md, "Files"): DIR/<role>.json, and
-// on stderr what went wrong and, unless quiet, how the run went.
+// The endpoint's summary at the end of a run (docs/runtime.md, "Files"): DIR/<role>.json, unless
+// quiet a closing line on stderr, and the run's faults thrown (run_summary.hpp).
 
 #include <cstdint>
 
@@ -18,13 +18,14 @@ struct EndpointEnd {
   bool log_ok;                     // the CSV log closed without an error
 };
 
-/// Writes <role>.json from the parts and the loop after the run, says on stderr what went
-/// wrong (log I/O, rows dropped, divergence, a fault) and, unless o.quiet, a closing line.
-/// Returns the exit code: 0 done or stopped by a signal, 1 failed (the summary or the log
-/// not written, the plant diverged, a fault: no peer, a duplicate peer, credentials expired,
-/// the external device's state lost at the end of a run not stopped by a signal).
-int write_endpoint_summary(const EndpointParts& parts, const EndpointLoop& loop,
-                           const config::Scenario& s, const EndpointRunOptions& o,
-                           const EndpointEnd& end);
+/// Writes <role>.json from the parts and the loop after the run and, unless o.quiet, a closing
+/// line on stderr (a warning too, when log rows were dropped). A run that failed throws then
+/// RunError (exit 1) naming every fault, one a line: the summary or the log not written, the
+/// plant diverged, samples of another wire version, a fault (no peer, a duplicate peer,
+/// credentials expired, the external device's state lost at the end of a run not stopped by a
+/// signal). Returns when the run was done or stopped by a signal.
+void write_endpoint_summary(const EndpointParts& parts, const EndpointLoop& loop,
+                            const config::Scenario& s, const EndpointRunOptions& o,
+                            const EndpointEnd& end);
 
 }  // namespace teleop::runtime

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "endpoint_options.hpp"
+#include "loop_start.hpp"
 #include "program_options.hpp"
 #include "run_main.hpp"
 #include "teleop/runtime/endpoint_runner.hpp"
@@ -31,23 +32,6 @@ const char* description(Role role) {
                "follower controller at 1/h Hz over DDS";
 }
 
-// The loop's options from the command line's (the bus's security and expiry set apart).
-EndpointRunOptions run_options(const ProgramOptions& po, Role role) {
-  EndpointRunOptions o;
-  o.role = role;
-  o.pair = po.pairs.front();
-  o.start_at_ns = po.start_at_ns;
-  o.duration = po.duration;
-  o.out_dir = po.out;
-  o.match_timeout = po.match_timeout;
-  o.quiet = po.quiet;
-  o.rt_priority = po.rt_priority;
-  o.rx_priority = receive_priority(po.rt_priority, po.rx_priority);
-  o.spin_us = po.spin_us;
-  o.transport = po.transport;
-  return o;
-}
-
 // After the command line: the start-up, the participant with this endpoint's identity, the run.
 int run_program(ProgramOptions& po, Role role, const std::string& device) {
   const bool is_leader = role == Role::kLeader;
@@ -66,7 +50,9 @@ int run_program(ProgramOptions& po, Role role, const std::string& device) {
       make_program_bus(program, po.transport, pki, po.domain, s.runtime.history_depth, identity,
                        is_leader ? security::leader_access(pair) : security::follower_access(pair),
                        run_end_s(po.start_at_ns, po.duration), &expiry);
-  EndpointRunOptions o = run_options(po, role);
+  EndpointRunOptions o;
+  o.role = role;
+  copy_loop_options(po, o);
   if (!pki.empty()) o.security_identity = identity;
   // Cyclone DDS 0.10 ends the matches when credentials expire; Fast DDS 2.9 checks them only
   // in the handshake and keeps the matches (both measured, docs/security.md, "Lifetime and
@@ -75,7 +61,8 @@ int run_program(ProgramOptions& po, Role role, const std::string& device) {
     o.credentials_not_after_s = expiry.not_after_s;
     o.credentials_file = expiry.file;
   }
-  return run_endpoint(s, o, bus, stop);
+  run_endpoint(s, o, bus, stop);
+  return kExitOk;
 }
 
 }  // namespace

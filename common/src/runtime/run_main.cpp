@@ -2,11 +2,23 @@
 
 #include <exception>
 #include <iostream>
+#include <sstream>
 
 #include "teleop/util/error.hpp"
 #include "teleop/util/exit_codes.hpp"
 
 namespace teleop::runtime {
+namespace {
+
+// Each line of what (an error naming several faults has one a line) as "<name>: <line>".
+void print_error(const std::string& name, const std::string& what) {
+  std::istringstream lines(what);
+  std::string line;
+  while (std::getline(lines, line)) std::cerr << name << ": " << line << "\n";
+  if (what.empty()) std::cerr << name << ": \n";
+}
+
+}  // namespace
 
 std::string command_name(const CLI::App& app) {
   std::string name = app.get_name();
@@ -32,10 +44,10 @@ int run_main(const std::string& program, int argc, char** argv, const std::strin
     }
     return action();
   } catch (const Error& e) {
-    std::cerr << command_name(app) << ": " << e.what() << "\n";
+    print_error(command_name(app), e.what());
     return e.exit_code();
   } catch (const std::exception& e) {
-    std::cerr << command_name(app) << ": " << e.what() << "\n";
+    print_error(command_name(app), e.what());
     return kExitFailure;
   }
 }

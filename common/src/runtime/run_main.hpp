@@ -22,8 +22,9 @@ using Setup = std::function<Action(CLI::App& app)>;
 /// The whole main of a program. Builds the CLI::App named `program`, lets `setup` register the
 /// options, parses argv and runs the action, returning its exit code. --help prints the help
 /// on stdout and returns 0; a command line CLI11 refuses prints CLI11's message on stderr and
-/// returns 2. An exception out of setup or the action is printed as the one line
-/// "<name>: <what()>" on stderr, with <name> = command_name(app), and returns its exit code:
+/// returns 2. An exception out of setup or the action is printed as the line
+/// "<name>: <what()>" on stderr, with <name> = command_name(app) (a what() of several lines,
+/// the faults of one run, as one such line each), and returns its exit code:
 /// teleop::Error's exit_code(), kExitFailure for any other std::exception.
 int run_main(const std::string& program, int argc, char** argv, const std::string& description,
              const Setup& setup);

@@ -12,15 +12,21 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <memory>
 #include <string>
 #include <thread>
 
 #include "alloc_counter.hpp"
+#include "run_outcome.hpp"
 #include "teleop/config/scenario.hpp"
 #include "teleop/runtime/clock.hpp"
 #include "teleop/runtime/device_loop.hpp"
+#include "teleop/runtime/device_runner.hpp"
+#include "teleop/runtime/device_summary.hpp"
+#include "teleop/runtime/realtime.hpp"
+#include "teleop/transport/dds_error.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -54,7 +60,7 @@ class FakeServerLink final : public transport::DeviceServerLink {
     out = queue[head++ % queue.size()];
     return true;
   }
-  bool wait_matched(std::chrono::milliseconds) override { return true; }
+  bool wait_matched(std::chrono::milliseconds) override { return matched; }
   std::uint64_t overflowed() const noexcept override { return 0; }
   std::uint64_t malformed() const noexcept override { return 0; }
 
@@ -66,6 +72,7 @@ class FakeServerLink final : public transport::DeviceServerLink {
   transport::DeviceWrench wrench;
   transport::DeviceOperatingState op;
   long states = 0, wrenches = 0, op_states = 0;
+  bool matched = true;  // whether an endpoint is there
 };
 
 config::Scenario paper(const std::vector<std::string>& sets = {}) {
@@ -258,6 +265,105 @@ TEST_F(DeviceLoopTest, TickAllocatesNothing) {
   EXPECT_EQ(teleop::testing::t_allocations - before, 0);
   EXPECT_EQ(loop->hold_entries(), 1u);
   EXPECT_GT(parts->check.rejected(DeviceReject::kSecondSender), 0u);
+}
+
+// No valid command in the whole run: the summary is written, then RunError (exit 1) naming the
+// command topic, for run_main to print; the summary prints none of it.
+TEST_F(DeviceLoopTest, NoValidCommandInTheRunThrowsAfterTheSummary) {
+  build(control::Role::kFollower);
+  for (int k = 0; k < 5; ++k) ASSERT_TRUE(tick());
+  loop->finish();
+  ASSERT_TRUE(parts->log->close());
+  ::testing::internal::CaptureStderr();
+  const teleop::testing::RunOutcome r = teleop::testing::run_outcome(
+      [&] { runtime::write_device_summary(*parts, *loop, s, o, runtime::RealtimeStatus{}, true); });
+  EXPECT_EQ(::testing::internal::GetCapturedStderr(), "");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.error, "no valid command on " + parts->command_topic +
+                         " in the whole run (0 rejected); the device held throughout");
+  EXPECT_TRUE(std::filesystem::is_regular_file(parts->json_path));
+}
+
+// A summary that cannot be written (its path is a directory) is a fault too: every fault of the
+// run on a line of its own, in one RunError.
+TEST_F(DeviceLoopTest, ASummaryThatCannotBeWrittenIsOneOfTheFaultLines) {
+  build(control::Role::kFollower);
+  ASSERT_TRUE(tick());
+  loop->finish();
+  ASSERT_TRUE(parts->log->close());
+  std::filesystem::create_directory(parts->json_path);
+  const teleop::testing::RunOutcome r = teleop::testing::run_outcome(
+      [&] { runtime::write_device_summary(*parts, *loop, s, o, runtime::RealtimeStatus{}, true); });
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.error, "cannot write " + parts->json_path + "\nno valid command on " +
+                         parts->command_topic +
+                         " in the whole run (0 rejected); the device held throughout");
+}
+
+// No endpoint within --match-timeout: DdsError (exit 3) naming both topics; no tick, no summary.
+// Stopped while waiting: the run returns, without a summary.
+TEST(DeviceRun, NoEndpointThrowsTheNoPeerErrorAndAStopReturns) {
+  const config::Scenario s = paper();
+  teleop::testing::TempDir dir;
+  runtime::DeviceRunOptions o;
+  o.duration = 1.0;
+  o.out_dir = dir.path().string();
+  o.quiet = true;
+  o.match_timeout = 0.2;
+  o.rt_priority = o.rx_priority = 0;
+  auto unmatched = [] {
+    auto link = std::make_unique<FakeServerLink>();
+    link->matched = false;
+    return link;
+  };
+  const std::atomic<bool> go{false}, stopped{true};
+  bool dds_error = false;
+  ::testing::internal::CaptureStderr();
+  const teleop::testing::RunOutcome r = teleop::testing::run_outcome([&] {
+    try {
+      runtime::run_device(s, o, unmatched(), go);
+    } catch (const transport::DdsError&) {
+      dds_error = true;
+      throw;
+    }
+  });
+  EXPECT_EQ(::testing::internal::GetCapturedStderr(), "");
+  EXPECT_TRUE(dds_error);
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_EQ(r.error.rfind("no DDS peer within 0.2 s: /teleop/pair0/follower/measured_js has no "
+                          "reader or /teleop/pair0/follower/servo_jf no writer (is "
+                          "teleop-follower running with --device external",
+                          0),
+            0u)
+      << r.error;
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "follower-device.json"));
+  const teleop::testing::RunOutcome stop =
+      teleop::testing::run_outcome([&] { runtime::run_device(s, o, unmatched(), stopped); });
+  EXPECT_EQ(stop.exit_code, 0) << stop.error;
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "follower-device.json"));
+}
+
+// Matched after the whole run was over (--start-at 2 s ago, 1 s long): RunError (exit 1), no tick.
+TEST(DeviceRun, MatchedAfterTheRunWasOverThrowsARunError) {
+  const config::Scenario s = paper();
+  teleop::testing::TempDir dir;
+  runtime::DeviceRunOptions o;
+  o.start_at_ns = runtime::realtime_ns() - 2'000'000'000;
+  o.duration = 1.0;
+  o.out_dir = dir.path().string();
+  o.quiet = true;
+  o.rt_priority = o.rx_priority = 0;
+  const std::atomic<bool> go{false};
+  ::testing::internal::CaptureStderr();
+  const teleop::testing::RunOutcome r = teleop::testing::run_outcome(
+      [&] { runtime::run_device(s, o, std::make_unique<FakeServerLink>(), go); });
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.error,
+            "the run (1 s from --start-at) was over before the endpoint matched; no tick ran");
+  // The late start itself is a progress line of the runner's.
+  EXPECT_NE(err.find("teleop-device: matched 2"), std::string::npos) << err;
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "follower-device.json"));
 }
 
 }  // namespace

@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "memory_bus.hpp"
+#include "run_outcome.hpp"
 #include "teleop/config/scenario.hpp"
 #include "teleop/runtime/device_runner.hpp"
 #include "teleop/runtime/endpoint_device.hpp"
@@ -159,20 +160,26 @@ struct BoundaryRun {
     d.rt_priority = d.rx_priority = 0;
     device = std::thread([this, d, bus] {
       rc_device =
-          runtime::run_device(s, d,
-                              transport::make_device_server_link(
-                                  bus, runtime::device_boundary(s, control::Role::kFollower, 0)),
-                              stop_device);
+          teleop::testing::run_outcome([&] {
+            runtime::run_device(s, d,
+                                transport::make_device_server_link(
+                                    bus, runtime::device_boundary(s, control::Role::kFollower, 0)),
+                                stop_device);
+          }).exit_code;
     });
     follower = std::thread([this, o, bus] {
       runtime::EndpointRunOptions fo = o;
       fo.role = control::Role::kFollower;
-      rc_follower = runtime::run_endpoint(s, fo, bus, stop_follower);
+      rc_follower = teleop::testing::run_outcome([&] {
+                      runtime::run_endpoint(s, fo, bus, stop_follower);
+                    }).exit_code;
     });
     leader = std::thread([this, o, bus] {
       runtime::EndpointRunOptions lo = o;
       lo.role = control::Role::kLeader;
-      rc_leader = runtime::run_endpoint(s, lo, bus, stop_leader);
+      rc_leader = teleop::testing::run_outcome([&] {
+                    runtime::run_endpoint(s, lo, bus, stop_leader);
+                  }).exit_code;
     });
     if (stop_follower_at >= 0) {
       std::this_thread::sleep_for(std::chrono::nanoseconds(

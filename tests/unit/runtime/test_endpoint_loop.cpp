@@ -20,9 +20,11 @@
 
 #include "fake_device.hpp"
 #include "memory_bus.hpp"
+#include "run_outcome.hpp"
 #include "teleop/config/scenario.hpp"
 #include "teleop/runtime/endpoint_loop.hpp"
 #include "teleop/runtime/endpoint_runner.hpp"
+#include "teleop/transport/dds_error.hpp"
 #include "test_support.hpp"
 #include "ticked_endpoint.hpp"
 
@@ -433,19 +435,53 @@ TEST_F(ExternalDeviceTest, JointStatesAtTheConfiguredRate) {
   EXPECT_TRUE(refused.tick());
 }
 
-// A device that never appears: the endpoint waits for it as for the channel, then exits with
-// the no-peer code (3) and a message naming its topic.
-TEST_F(ExternalDeviceTest, ADeviceThatNeverAppearsExitsWithTheNoPeerCode) {
+// A device that never appears: the endpoint waits for it as for the channel, then throws the
+// no-peer error (DdsError, exit 3) naming its topic; run_main prints it, the runner does not.
+TEST_F(ExternalDeviceTest, ADeviceThatNeverAppearsThrowsTheNoPeerError) {
   leader = make(control::Role::kLeader, 30.0);  // the channel's side: the follower matches it
   runtime::EndpointRunOptions o =
       teleop::testing::ticked_options(control::Role::kFollower, dir.path().string(), 0, 1.0);
   o.match_timeout = 0.3;
   ::testing::internal::CaptureStderr();
   const std::atomic<bool> stop{false};
-  const int rc = runtime::run_endpoint(s, o, bus, stop);
+  bool dds_error = false;
+  const teleop::testing::RunOutcome r = teleop::testing::run_outcome([&] {
+    try {
+      runtime::run_endpoint(s, o, bus, stop);
+    } catch (const transport::DdsError&) {
+      dds_error = true;
+      throw;
+    }
+  });
   const std::string err = ::testing::internal::GetCapturedStderr();
-  EXPECT_EQ(rc, 3);
-  EXPECT_NE(err.find("rt/teleop/pair0/follower/measured_js"), std::string::npos) << err;
+  EXPECT_TRUE(dds_error);
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_EQ(r.error.rfind("no device within 0.3 s: rt/teleop/pair0/follower/measured_js", 0), 0u)
+      << r.error;
+  EXPECT_EQ(err.find("measured_js"), std::string::npos) << err;
+}
+
+// No channel within --match-timeout: DdsError (exit 3) naming the topic it publishes on and
+// the one it reads, thrown for run_main to print; the runner prints none of it.
+TEST(EndpointRun, NoChannelThrowsTheNoPeerErrorNamingTheTopics) {
+  const config::Scenario s = paper();
+  teleop::testing::TempDir dir;
+  auto bus = std::make_shared<MemoryBus>();
+  runtime::EndpointRunOptions o =
+      teleop::testing::ticked_options(control::Role::kLeader, dir.path().string(), 0, 1.0);
+  o.match_timeout = 0.2;
+  const std::atomic<bool> stop{false};
+  ::testing::internal::CaptureStderr();
+  const teleop::testing::RunOutcome r =
+      teleop::testing::run_outcome([&] { runtime::run_endpoint(s, o, bus, stop); });
+  EXPECT_EQ(::testing::internal::GetCapturedStderr(), "");
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_EQ(r.error.rfind(std::string("no DDS peer within 0.2 s: ") + transport::kLeaderStateTopic +
+                              " has no reader or ",
+                          0),
+            0u)
+      << r.error;
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "leader.json"));
 }
 
 // --device takes internal or external; anything else is a usage error naming the option.
@@ -481,12 +517,17 @@ TEST(EndpointRun, ADeviceLostMidRunIsTheRunsFaultInTheSummary) {
     o.match_timeout = 5.0;
     return o;
   };
-  int rc_leader = -1, rc_follower = -1;
-  std::thread leader(
-      [&] { rc_leader = runtime::run_endpoint(s, options(control::Role::kLeader), bus, stop); });
+  int rc_leader = -1;
+  teleop::testing::RunOutcome follower_run;
+  std::thread leader([&] {
+    rc_leader = teleop::testing::run_outcome([&] {
+                  runtime::run_endpoint(s, options(control::Role::kLeader), bus, stop);
+                }).exit_code;
+  });
   ::testing::internal::CaptureStderr();
   std::thread follower([&] {
-    rc_follower = runtime::run_endpoint(s, options(control::Role::kFollower), bus, stop);
+    follower_run = teleop::testing::run_outcome(
+        [&] { runtime::run_endpoint(s, options(control::Role::kFollower), bus, stop); });
   });
   // The device's ticks of the first half, each at its own time t0 + k·h.
   const long last_k = std::lround(0.5 * duration / h);
@@ -498,8 +539,13 @@ TEST(EndpointRun, ADeviceLostMidRunIsTheRunsFaultInTheSummary) {
   follower.join();
   const std::string err = ::testing::internal::GetCapturedStderr();
   EXPECT_EQ(rc_leader, 0);
-  EXPECT_EQ(rc_follower, 1) << err;
-  EXPECT_NE(err.find("rt/teleop/pair0/follower/measured_js"), std::string::npos) << err;
+  EXPECT_EQ(follower_run.exit_code, 1) << follower_run.error;
+  // The fault is thrown (one line of the error, for run_main to print), not printed.
+  EXPECT_NE(follower_run.error.find("the device's state on rt/teleop/pair0/follower/measured_js "
+                                    "was not valid at the end"),
+            std::string::npos)
+      << follower_run.error;
+  EXPECT_EQ(err.find("measured_js"), std::string::npos) << err;
   const nlohmann::json j = nlohmann::json::parse(std::ifstream(dir.path() / "follower.json"));
   const nlohmann::json& d = j["device"];
   EXPECT_EQ(j["fault"], "device_lost") << j.dump(1);

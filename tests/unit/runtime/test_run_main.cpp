@@ -108,6 +108,16 @@ TEST(RunMain, RunLogErrorIsARunError) {
   EXPECT_EQ(o.err, "teleop-fake: out/leader.csv: line 3\n");
 }
 
+// A run that failed for several faults (the summaries' RunFaults) names each on a line of its
+// own, every line with the program's name.
+TEST(RunMain, AnErrorOfSeveralLinesIsOneLineEach) {
+  const Outcome o =
+      run({}, thrower(teleop::RunError("the plant diverged at t = 1 s\ncannot write out/x.json")));
+  EXPECT_EQ(o.code, 1);
+  EXPECT_EQ(o.err,
+            "teleop-fake: the plant diverged at t = 1 s\nteleop-fake: cannot write out/x.json\n");
+}
+
 TEST(RunMain, MessageNamesTheSubcommandsParsed) {
   const auto act = thrower(teleop::InputError("bad"));
   EXPECT_EQ(run({"sub"}, act).err, "teleop-fake sub: bad\n");

@@ -22,6 +22,7 @@
 #include "alloc_counter.hpp"
 #include "fake_device.hpp"
 #include "memory_bus.hpp"
+#include "run_outcome.hpp"
 #include "teleop/config/scenario.hpp"
 #include "teleop/io/run_logs.hpp"
 #include "teleop/runtime/endpoint_loop.hpp"
@@ -58,12 +59,14 @@ struct PairRun {
     leader = std::thread([this, &s, o, bus] {
       runtime::EndpointRunOptions lo = o;
       lo.role = control::Role::kLeader;
-      rc_leader = runtime::run_endpoint(s, lo, bus, stop);
+      rc_leader =
+          teleop::testing::run_outcome([&] { runtime::run_endpoint(s, lo, bus, stop); }).exit_code;
     });
     follower = std::thread([this, &s, o, bus] {
       runtime::EndpointRunOptions fo = o;
       fo.role = control::Role::kFollower;
-      rc_follower = runtime::run_endpoint(s, fo, bus, stop);
+      rc_follower =
+          teleop::testing::run_outcome([&] { runtime::run_endpoint(s, fo, bus, stop); }).exit_code;
     });
   }
   void join() {

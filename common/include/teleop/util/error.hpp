@@ -3,8 +3,10 @@
 // The one error type of the project (docs/usage.md, "Exit codes"; docs/architecture.md,
 // "Errors"). Every error a library function throws at configuration or set-up time derives
 // from teleop::Error, which carries the process exit code it maps to; only the programs'
-// mains (run_main, common/src/runtime/run_main.hpp) print it, as one line "<program>: <what()>",
-// and exit with exit_code(). Nothing in a control tick throws (docs/runtime.md).
+// mains (run_main, common/src/runtime/run_main.hpp) print it, as one line "<program>: <what()>"
+// (one such line per line of what(): a run that failed for several faults names each on a
+// line of its own), and exit with exit_code(). Nothing in a control tick throws; a run's
+// faults are thrown after its loop (docs/runtime.md, "Faults and outputs").
 //
 //   teleop::Error                 exit_code() as constructed
 //   ├── teleop::InputError        2  bad input: a command line, a configuration, a parameter a
