@@ -130,10 +130,6 @@ void add_run_faults(const EndpointParts& parts, const EndpointLoop& loop, const 
                     const EndpointRunOptions& o, RunFaults& faults) {
   const char* remote = parts.role == Role::kLeader ? "follower" : "leader";
   if (loop.diverged()) faults.add() << "the plant diverged at t = " << loop.run_time() << " s";
-  if (const auto n = parts.protocol.count(RejectReason::kWireVersion); n > 0)
-    faults.add() << "refused " << n << " samples of another wire version (this "
-                 << "program " << transport::kWireVersion
-                 << "; docs/transport.md): build all programs from one tree";
   if (loop.fault() == kFaultNoPeer)
     faults.add() << "never heard from the " << remote << " (nothing on " << parts.in_topic
                  << " passed the checks); held since t = "
@@ -181,10 +177,14 @@ void write_endpoint_summary(const EndpointParts& parts, const EndpointLoop& loop
   if (!end.log_ok) faults.add() << parts.log->error();
   if (!write_json_file(parts.json_path, summary_json(parts, loop, s, o, end)))
     faults.add() << "cannot write " << parts.json_path;
-  // A warning: the run did not fail for it.
+  // Warnings: the run did not fail for them.
   if (parts.log->rows_dropped() > 0)
     std::cerr << parts.program << ": " << parts.log->rows_dropped()
               << " log rows dropped (writer too slow)\n";
+  if (const auto n = parts.protocol.count(RejectReason::kWireVersion); n > 0)
+    std::cerr << parts.program << ": refused " << n << " samples of another wire version (this "
+              << "program " << transport::kWireVersion
+              << "; docs/transport.md): build all programs from one tree\n";
   add_run_faults(parts, loop, s, o, faults);
   if (!o.quiet) print_done(parts, loop);
   faults.throw_if_any();

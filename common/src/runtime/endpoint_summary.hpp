@@ -19,9 +19,9 @@ struct EndpointEnd {
 };
 
 /// Writes <role>.json from the parts and the loop after the run and, unless o.quiet, a closing
-/// line on stderr (a warning too, when log rows were dropped). A run that failed throws then
-/// RunError (exit 1) naming every fault, one a line: the summary or the log not written, the
-/// plant diverged, samples of another wire version, a fault (no peer, a duplicate peer,
+/// line on stderr (and warnings: log rows dropped, samples of another wire version refused). A
+/// run that failed throws then RunError (exit 1) naming every fault, one a line: the summary or
+/// the log not written, the plant diverged, a fault (no peer, a duplicate peer,
 /// credentials expired, the external device's state lost at the end of a run not stopped by a
 /// signal). Returns when the run was done or stopped by a signal.
 void write_endpoint_summary(const EndpointParts& parts, const EndpointLoop& loop,
