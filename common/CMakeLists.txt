@@ -55,6 +55,11 @@ function(teleop_layer name)
       target_link_libraries(teleop_${name}_private INTERFACE teleop_${name})
       add_library(teleop::${name}_private ALIAS teleop_${name}_private)
     endif()
+    # util's private headers (src/util/*.hpp: reading an input file, numbers in messages,
+    # numeric CSV, the hot clones) serve every layer above it, never an installed header.
+    if(TARGET teleop_util_private AND NOT name STREQUAL "util")
+      target_link_libraries(teleop_${name} PRIVATE $<BUILD_INTERFACE:teleop_util_private>)
+    endif()
     set_target_properties(teleop_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON
       EXPORT_NAME ${name} VERSION ${PROJECT_VERSION}
       SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
@@ -72,7 +77,7 @@ teleop_layer(util AREAS util)
 # Spatial arms from URDF (model/kdl_chain.hpp): Orocos KDL, kdl_parser and urdfdom, Debian's
 # liborocos-kdl-dev, libkdl-parser-dev and liburdfdom-dev, linked by name (their CMake
 # packages pull in ROS's catkin configuration); tinyxml2 (libtinyxml2-dev) for the checks of
-# the document before urdfdom reads it (model/urdf_check.hpp).
+# the document before urdfdom reads it (src/model/urdf_check.hpp).
 set(TELEOP_KDL_LIBS)
 foreach(lib kdl_parser orocos-kdl urdfdom_model tinyxml2)
   find_library(TELEOP_LIB_${lib} ${lib})

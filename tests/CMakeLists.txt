@@ -48,9 +48,9 @@ teleop_test(unit/control/test_delay_boundary LIBS teleop::control)
 teleop_test(unit/sim/test_baselines LIBS teleop::config)
 teleop_test(unit/model/test_models LIBS teleop::config)
 # Spatial arms from URDF through KDL (docs/models.md §8).
-teleop_test(system/test_kdl LIBS teleop::config PROGRAMS teleop teleop-cut-trajectory)
+teleop_test(system/test_kdl LIBS teleop::config teleop::util_private PROGRAMS teleop teleop-cut-trajectory)
 # The URDF document checked before urdfdom and kdl_parser read it (docs/models.md §8).
-teleop_test(system/test_urdf_check LIBS teleop::model PROGRAMS teleop)
+teleop_test(system/test_urdf_check LIBS teleop::model_private teleop::util_private PROGRAMS teleop)
 teleop_test(unit/sim/test_cut_metrics LIBS teleop::sim)
 teleop_test(unit/sim/test_integrator LIBS teleop::config)
 teleop_test(unit/sim/test_alloc LIBS teleop::config)
@@ -61,7 +61,7 @@ teleop_test(system/test_profiles LIBS teleop::config PROGRAMS teleop)
 teleop_test(system/test_config LIBS teleop::config PROGRAMS teleop teleop-leader)
 teleop_test(unit/io/test_golden LIBS teleop::io)
 # Values in configuration errors shown in full (issue 22).
-teleop_test(unit/config/test_error_values LIBS teleop::config)
+teleop_test(unit/config/test_error_values LIBS teleop::config teleop::util_private)
 # The registry of controller and delay types, and plugins: four small plugins built from
 # registry_test_plugin.cpp (a good one, another ABI version, no entry points, one whose
 # registration throws), as teleop_add_plugin() builds them for an installed package.
@@ -109,7 +109,7 @@ teleop_test(system/test_sweep LIBS nlohmann_json::nlohmann_json PROGRAMS teleop)
 teleop_test(system/test_deploy LIBS nlohmann_json::nlohmann_json PROGRAMS ${TELEOP_ALL_PROGRAMS})
 teleop_test(unit/runtime/test_threads LIBS teleop::runtime)
 # The programs' loaders throw their exit code and print nothing (docs/architecture.md, "Errors").
-teleop_test(unit/runtime/test_program LIBS teleop::runtime)
+teleop_test(unit/runtime/test_program LIBS teleop::runtime_private)
 teleop_test(unit/runtime/test_channel_core LIBS teleop::runtime_private)
 teleop_test(unit/runtime/test_peer_protocol LIBS teleop::runtime_private)
 teleop_test(unit/runtime/test_runtime_alloc LIBS teleop::runtime_private)

@@ -10,9 +10,10 @@ add_executable(teleop teleop_main.cpp command_support.cpp sim_command.cpp run_co
   pki_command.cpp sweep_command.cpp sweep_spec.cpp sweep_verdict.cpp sweep_table.cpp sweep_run.cpp
   sweep_merge.cpp sweep_report.cpp record_command.cpp view_command.cpp recording_input.cpp)
 # teleop::runtime brings teleop::core, the DDS transport (the status reader of `teleop run`),
-# CLI11 and Threads; teleop::runtime_private its run_main (src/runtime/run_main.hpp).
+# CLI11 and Threads; teleop::runtime_private its run_main (src/runtime/run_main.hpp) and
+# program_bus.hpp; teleop::util_private file_input.hpp (sweep_spec.cpp).
 target_link_libraries(teleop PRIVATE teleop_run_plan teleop::runtime_private teleop::core
-  CLI11::CLI11 Threads::Threads teleop_warnings)
+  teleop::util_private CLI11::CLI11 Threads::Threads teleop_warnings)
 # `teleop run` falls back to this tree's config/dds/loopback.xml when it is not found beside
 # the build tree.
 # Installed, it finds the one under share/teleop/config/dds/ first.

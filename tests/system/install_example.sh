@@ -41,10 +41,18 @@ done
 step "the installed surface: public headers only, nothing that needs CLI11"
 # The runtime's internals stay beside their sources (docs/architecture.md, "Installing").
 for f in runtime/csv_log_writer.hpp runtime/latency_histogram.hpp runtime/channel_core.hpp \
-         runtime/peer_protocol.hpp; do
+         runtime/peer_protocol.hpp runtime/program_bus.hpp util/file_input.hpp \
+         util/number_text.hpp util/numeric_csv.hpp util/hot_clones.hpp model/urdf_check.hpp; do
   [ -e "$PREFIX/include/teleop/$f" ] && fail "a private header is installed: include/teleop/$f"
 done
 grep -rl '#include <CLI/' "$PREFIX/include" && fail "an installed header includes CLI11"
+# The installed package needs only what its public headers include: each of their teleop/
+# includes is installed too (a public header that includes a private one fails here).
+while IFS= read -r h; do
+  for inc in $(grep -oE '#include [<"]teleop/[^">]+' "$h" | sed -E 's/#include [<"]//'); do
+    [ -e "$PREFIX/include/$inc" ] || fail "${h#"$PREFIX"/} includes $inc, which is not installed"
+  done
+done < <(find "$PREFIX/include/teleop" -name '*.hpp')
 grep -lE 'find_dependency\(CLI11|CLI11::' "$PREFIX"/lib/cmake/teleop/*.cmake &&
   fail "the installed package needs CLI11"
 

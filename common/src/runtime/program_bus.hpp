@@ -10,7 +10,6 @@
 #include <vector>
 
 #include "teleop/security/pki.hpp"
-#include "teleop/transport/dds_state_link.hpp"
 #include "teleop/transport/transport_factory.hpp"
 
 namespace teleop::runtime {
