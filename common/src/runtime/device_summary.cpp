@@ -5,9 +5,7 @@
 
 #include "run_summary.hpp"
 #include "teleop/io/summary.hpp"
-#include "teleop/runtime/program_bus.hpp"
-#include "teleop/runtime/realtime.hpp"
-#include "teleop/transport/transport_factory.hpp"
+#include "teleop/transport/device_link.hpp"
 
 namespace teleop::runtime {
 namespace {

@@ -7,9 +7,7 @@
 
 #include "run_summary.hpp"
 #include "teleop/io/summary.hpp"
-#include "teleop/runtime/program.hpp"
-#include "teleop/runtime/program_bus.hpp"
-#include "teleop/transport/transport_factory.hpp"
+#include "teleop/transport/transport.hpp"
 
 namespace teleop::runtime {
 namespace {
