@@ -69,7 +69,10 @@ add_dependencies(teleop_transport teleop_ros2_idl_c_generate)
 # fastdds_ros2/<pkg>/msg/ (the generated headers include "std_msgs/msg/Header.h"); a run
 # also writes the included packages' files into its folder, which are not compiled there.
 # -cs: IDL is case-insensitive by default for fastddsgen, and WrenchStamped has a member
-# `wrench` of type `Wrench`.
+# `wrench` of type `Wrench`. -t: fastddsgen preprocesses each input and each included file into
+# <tmp>/<File>.idl.cc, /tmp by default: two runs at once (two packages include std_msgs/Header,
+# or two builds on one machine) overwrite each other's and the build fails with a missing or
+# broken generated file. Each run gets its own folder.
 if(TELEOP_WITH_FASTDDS)
   set(fastdds_ros2_dir ${CMAKE_CURRENT_BINARY_DIR}/fastdds_ros2)
   set(TELEOP_FASTDDS_ROS2_DIR ${fastdds_ros2_dir})
@@ -94,7 +97,9 @@ if(TELEOP_WITH_FASTDDS)
     endforeach()
     add_custom_command(OUTPUT ${outputs}
       COMMAND ${CMAKE_COMMAND} -E make_directory ${fastdds_ros2_dir}/${pkg}/msg
-      COMMAND ${FASTDDSGEN} -typeros2 -cs -replace -I ${ros2_idl_dir} -d ${fastdds_ros2_dir}/${pkg}/msg
+        ${fastdds_ros2_dir}/${pkg}/tmp
+      COMMAND ${FASTDDSGEN} -typeros2 -cs -replace -I ${ros2_idl_dir} -t ${fastdds_ros2_dir}/${pkg}/tmp
+        -d ${fastdds_ros2_dir}/${pkg}/msg
         ${inputs}
       DEPENDS ${ros2_idl_files}
       WORKING_DIRECTORY ${ros2_idl_dir}

@@ -32,13 +32,15 @@ include(${CMAKE_CURRENT_LIST_DIR}/ros2_msgs.cmake)
 # -typeobject (Cyclone rejects the type information a Fast DDS reader then announces): the
 # type names are idlc's, teleop_idl::StateSample etc. Its own folder and its own object
 # library: the generated teleop.h must not meet idlc's teleop.h.
+# -t: its own temporary folder (ros2_msgs.cmake says why).
 if(TELEOP_WITH_FASTDDS)
   set(fastdds_gen_dir ${CMAKE_CURRENT_BINARY_DIR}/fastdds_idl)
   set(fastdds_gen ${fastdds_gen_dir}/teleop.cxx ${fastdds_gen_dir}/teleop.h
     ${fastdds_gen_dir}/teleopPubSubTypes.cxx ${fastdds_gen_dir}/teleopPubSubTypes.h)
   add_custom_command(OUTPUT ${fastdds_gen}
-    COMMAND ${CMAKE_COMMAND} -E make_directory ${fastdds_gen_dir}
-    COMMAND ${FASTDDSGEN} -replace -d ${fastdds_gen_dir} ${PROJECT_SOURCE_DIR}/idl/teleop.idl
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${fastdds_gen_dir}/tmp
+    COMMAND ${FASTDDSGEN} -replace -t ${fastdds_gen_dir}/tmp -d ${fastdds_gen_dir}
+      ${PROJECT_SOURCE_DIR}/idl/teleop.idl
     DEPENDS ${PROJECT_SOURCE_DIR}/idl/teleop.idl
     COMMENT "fastddsgen idl/teleop.idl"
     VERBATIM)
