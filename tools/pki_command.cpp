@@ -1,7 +1,7 @@
 // `teleop pki`: the PKI of a secure deployment (docs/security.md, "Making and deploying the
 // PKI"; issue 13).
 //   teleop pki init DIR [--pairs N] [--days D | --valid-seconds S]
-//                       [--data-protection encrypt|sign] [--force]
+//                       [--data-protection encrypt|sign] [--device-namespace NS] [--force]
 //   teleop pki check DIR [--warn-days D]
 //   teleop pki renew DIR IDENTITY [--days D]   rotation of one identity
 //   teleop pki export DIR IDENTITY OUT     the files one machine needs, and no other key
@@ -9,6 +9,7 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "teleop/config/scenario.hpp"
 #include "teleop/security/pki.hpp"
 #include "teleop/util/error.hpp"
 
@@ -19,6 +20,7 @@ namespace fs = std::filesystem;
 
 struct PkiArgs {
   std::string dir, identity, out, data = "encrypt";
+  std::string device_namespace = security::kDefaultDeviceNamespace;
   int pairs = 1;
   double days = 365;
   std::int64_t valid_seconds = 0;  // > 0: instead of days (tests of expiry during a run)
@@ -37,12 +39,13 @@ int pki_init(const PkiArgs& a) {
   o.valid_seconds = a.valid_seconds;
   o.ca_days = std::max(o.ca_days, a.days);
   o.data = a.data == "sign" ? security::DataProtection::kSign : security::DataProtection::kEncrypt;
+  o.device_namespace = a.device_namespace;
   try {
     const std::vector<std::string> ids = security::init_pki(a.dir, o);
     std::cout << "teleop pki init: " << a.dir << ": identity CA, permissions CA, governance ("
               << a.data << "), " << ids.size() << " identities:";
     for (const std::string& id : ids) std::cout << " " << id;
-    std::cout << "\n  valid ";
+    std::cout << "\n  device boundary topics under " << a.device_namespace << "; valid ";
     if (a.valid_seconds > 0)
       std::cout << a.valid_seconds << " s";
     else
@@ -119,6 +122,17 @@ Action add_pki_command(CLI::App& app) {
                    "payload protection of every topic: encrypt (the policy, default) or sign "
                    "(readable on the wire; for measuring the cost of encryption)")
       ->check(CLI::IsMember({"encrypt", "sign"}));
+  init->add_option("--device-namespace", a->device_namespace,
+                   "the device boundary's ROS 2 namespace (the scenario's device.namespace) "
+                   "the endpoints' and devices' permissions name (default /teleop)")
+      ->check(CLI::Validator(
+          [](const std::string& ns) {
+            return config::valid_ros_namespace(ns)
+                       ? std::string()
+                       : "expected a ROS 2 namespace: \"/\" or /name[/name…], each name of "
+                         "[A-Za-z0-9_], not starting with a digit, no \"__\"";
+          },
+          "NAMESPACE"));
   init->add_flag("--force", a->force, "replace an existing PKI in DIR");
   CLI::App* check =
       app.add_subcommand("check",

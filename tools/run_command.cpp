@@ -76,7 +76,7 @@ class ThrowAwayPki {
     if (!dir_.empty()) fs::remove_all(dir_, ec);
     if (lock_fd_ >= 0) ::close(lock_fd_);
   }
-  bool make(int pairs, security::DataProtection data) {
+  bool make(int pairs, security::DataProtection data, const std::string& device_namespace) {
     remove_abandoned(fs::temp_directory_path());
     std::string tmpl = (fs::temp_directory_path() / (std::string(kPrefix) + "XXXXXX")).string();
     if (mkdtemp(tmpl.data()) == nullptr) {
@@ -90,6 +90,7 @@ class ThrowAwayPki {
     po.days = 1;
     po.ca_days = 1;
     po.data = data;
+    po.device_namespace = device_namespace;
     try {
       (void)security::init_pki(dir_, po);
     } catch (const security::SecurityError& e) {
@@ -335,8 +336,10 @@ int resolve_security(const RunOptions& o, const config::Scenario& s,
     return kExitUsage;
   }
   if (o.secure) {
-    if (!throwaway.make(o.pairs, o.data_protection == "sign" ? security::DataProtection::kSign
-                                                             : security::DataProtection::kEncrypt))
+    if (!throwaway.make(o.pairs,
+                        o.data_protection == "sign" ? security::DataProtection::kSign
+                                                    : security::DataProtection::kEncrypt,
+                        s.device.ros_namespace))
       return 1;
     security_dir = throwaway.dir();
   }

@@ -105,6 +105,18 @@ INSTANTIATE_TEST_SUITE_P(
                                    "EndpointsFastDdsDevicesCyclone"}),
     [](const ::testing::TestParamInfo<BoundaryCase>& i) { return std::string(i.param.name); });
 
+// Both devices of a secure run on their own identities (device-<side>-0), commanded nearly every
+// tick, never held.
+void expect_devices_on_their_identities(const json& rt) {
+  for (const char* side : {"leader", "follower"}) {
+    SCOPED_TRACE(side);
+    const json& d = rt["devices"][side];
+    EXPECT_EQ(d["security"]["identity"], std::string("device-") + side + "-0") << d.dump();
+    EXPECT_GT(d["commands"]["accepted"].get<double>(), 0.95 * d["ticks"].get<double>());
+    EXPECT_EQ(d["hold"]["entries"], 0) << d["hold"].dump();
+  }
+}
+
 class DeviceRun : public RuntimeTest {
  protected:
   // teleop-device for `side`, on the run's common arguments.
@@ -120,14 +132,27 @@ TEST_F(DeviceRun, SecureFiveProcessRunUsesTheDeviceIdentities) {
       "run " + kPaper + " --duration 3 --set controller.B=1 --device both --secure --domain " +
       std::to_string(domain) + " --out " + out + "/run");
   ASSERT_EQ(run.code, 0) << run.output;
-  const json rt = read_json(out + "/run/summary.json")["runtime"];
-  for (const char* side : {"leader", "follower"}) {
-    SCOPED_TRACE(side);
-    const json& d = rt["devices"][side];
-    EXPECT_EQ(d["security"]["identity"], std::string("device-") + side + "-0") << d.dump();
-    EXPECT_GT(d["commands"]["accepted"].get<double>(), 0.95 * d["ticks"].get<double>());
-    EXPECT_EQ(d["hold"]["entries"], 0) << d["hold"].dump();
-  }
+  expect_devices_on_their_identities(read_json(out + "/run/summary.json")["runtime"]);
+}
+
+// A PKI issued for another device namespace (teleop pki init --device-namespace): a secure
+// five-process run in that namespace works on it, every device on its own identity; the same
+// PKI refuses a run in the default namespace (the endpoints' grants name /lab/cell_1's topics).
+TEST_F(DeviceRun, SecureFiveProcessRunInAnotherNamespaceUsesItsOwnPermissions) {
+  const std::string pki = out + "/pki";
+  const auto init =
+      teleop::testing::run_teleop("pki init " + pki + " --device-namespace /lab/cell_1");
+  ASSERT_EQ(init.code, 0) << init.output;
+  const std::string common = "run " + kPaper + " --duration 3 --set controller.B=1 --device both " +
+                             "--security " + pki + " --domain " + std::to_string(domain);
+  const auto run = teleop::testing::run_teleop(
+      common + " --set 'device.namespace=\"/lab/cell_1\"' " + "--out " + out + "/run");
+  ASSERT_EQ(run.code, 0) << run.output;
+  EXPECT_EQ(read_json(out + "/run/scenario.json")["device"]["namespace"], "/lab/cell_1");
+  expect_devices_on_their_identities(read_json(out + "/run/summary.json")["runtime"]);
+  const auto wrong = teleop::testing::run_teleop(common + " --out " + out + "/wrong");
+  EXPECT_NE(wrong.code, 0) << wrong.output;
+  EXPECT_NE(wrong.output.find("rt/teleop/pair0/"), std::string::npos) << wrong.output;
 }
 
 // The follower endpoint killed (SIGKILL) 2 s into the run: its device stops getting commands

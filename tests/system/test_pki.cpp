@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <sstream>
+#include <tuple>
 
 #include "security_support.hpp"
 #include "teleop/config/scenario.hpp"
@@ -163,6 +164,44 @@ TEST(Pki, EachDeviceIsGrantedOnlyItsSidesBoundaryTopics) {
   EXPECT_NO_THROW(
       sec::check_identity(sec::identity_files(dir, "follower-0"), "follower-0", ep, exact));
   EXPECT_EQ(sec::access_of("device-leader-1", 2), sec::device_access("leader", 1));
+}
+
+// `pki init --device-namespace`: the endpoints' and devices' grants name the boundary's topics
+// under that namespace and no other; pki check and pki renew keep to it (DIR/device_namespace);
+// a namespace that is not one is refused with exit 2 naming the option.
+TEST(PkiCli, DeviceNamespaceNamesTheBoundaryTopicsOfEveryGrant) {
+  TempDir tmp;
+  const std::string dir = (tmp.path() / "pki").string();
+  const auto init =
+      teleop::testing::run_teleop("pki init " + dir + " --device-namespace /lab/cell_1");
+  ASSERT_EQ(init.code, 0) << init.output;
+  EXPECT_NE(init.output.find("under /lab/cell_1"), std::string::npos) << init.output;
+  EXPECT_EQ(sec::pki_device_namespace(dir), "/lab/cell_1");
+  const sec::CheckOptions exact{7, true};
+  for (const auto& [id, mine, other] :
+       {std::tuple{"device-follower-0", sec::device_access("follower", 0, "/lab/cell_1"),
+                   sec::device_access("follower", 0)},
+        std::tuple{"leader-0", sec::leader_access(0, "/lab/cell_1"), sec::leader_access(0)}}) {
+    SCOPED_TRACE(id);
+    EXPECT_NO_THROW(sec::check_identity(sec::identity_files(dir, id), id, mine, exact));
+    EXPECT_THROW(sec::check_identity(sec::identity_files(dir, id), id, other, exact),
+                 sec::SecurityError);
+  }
+  const std::string xml =
+      teleop::testing::slurp(fs::path(dir) / "device-follower-0.permissions.xml");
+  EXPECT_NE(xml.find("<topic>rt/lab/cell_1/pair0/follower/measured_js</topic>"), std::string::npos);
+  EXPECT_EQ(xml.find("rt/teleop/"), std::string::npos) << xml;
+  const auto chk = teleop::testing::run_teleop("pki check " + dir);
+  EXPECT_EQ(chk.code, 0) << chk.output;
+  ASSERT_EQ(teleop::testing::run_teleop("pki renew " + dir + " device-leader-0").code, 0);
+  EXPECT_NO_THROW(sec::check_identity(sec::identity_files(dir, "device-leader-0"),
+                                      "device-leader-0",
+                                      sec::device_access("leader", 0, "/lab/cell_1"), exact));
+  const auto bad = teleop::testing::run_teleop("pki init " + (tmp.path() / "x").string() +
+                                               " --device-namespace lab/9");
+  EXPECT_EQ(bad.code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--device-namespace"), std::string::npos) << bad.output;
+  EXPECT_NE(bad.output.find("ROS 2 namespace"), std::string::npos) << bad.output;
 }
 
 TEST(Pki, CheckRejectsAGovernanceBelowThePolicy) {

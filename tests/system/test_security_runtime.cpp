@@ -33,6 +33,7 @@
 #include "security_support.hpp"
 #include "teleop/security/pki.hpp"
 #include "teleop/transport/dds_state_link.hpp"
+#include "teleop/transport/device_link.hpp"
 #include "teleop/transport/transport_factory.hpp"
 
 namespace {
@@ -256,6 +257,145 @@ TEST_P(LocalAccess, LeaderPermissionsCannotWriteFollowerTopicsNorReadAnotherPair
 }
 
 INSTANTIATE_TEST_SUITE_P(Vendors, LocalAccess, kVendors, vendor_name);
+
+// --- 3a. a device identity is its namespace's only (docs/security.md, "Permissions") --------
+
+// measured_js of the follower in namespace ns, with the credentials `writer` (device-follower-0
+// of some grant) writing and the genuine follower-0 reading: each in a child process.
+struct BoundaryHeard {
+  bool refused = false;  // the writer's participant refused to create the writer (DdsError)
+  int writer_matched = -1, reader_matched = -1, reader_got = -1;
+};
+
+void child_to(const std::filesystem::path& err) {
+  const int fd = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (fd >= 0) dup2(fd, 2);
+}
+
+BoundaryHeard follower_hears_device(const std::string& transport, const std::string& ns,
+                                    const tr::DdsSecurityFiles& reader_files,
+                                    const tr::DdsSecurityFiles& writer_files,
+                                    const std::filesystem::path& tmp) {
+  const int domain = own_domain();
+  const std::string topic =
+      tr::ros_to_dds_topic(tr::device_topic(ns, 0, "follower", tr::kMeasuredJs));
+  const std::vector<std::string> names{"joint1", "joint2"};
+  std::fflush(stdout);
+  const pid_t reader = fork();
+  if (reader == 0) {
+    child_to(tmp / "reader.err");
+    int matched = 0, got_n = -1;
+    try {
+      tr::BusOptions bo(domain, 8);
+      bo.security = reader_files;
+      auto bus = tr::make_bus(transport, bo);
+      std::atomic<int> got{0};
+      auto r = tr::device_bus(*bus).joints_reader(topic, names, tr::DeviceQos::kSensorData,
+                                                  [&](const tr::DeviceJoints&) { ++got; });
+      for (int i = 0; i < 500; ++i) {
+        matched = std::max(matched, r->matched());
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
+      got_n = got.load();
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "reader: %s\n", e.what());
+    }
+    std::ofstream(tmp / "reader.txt") << matched << " " << got_n << "\n";
+    _exit(0);
+  }
+  const pid_t writer = fork();
+  if (writer == 0) {
+    child_to(tmp / "writer.err");
+    int matched = -1, refused = 0;
+    try {
+      tr::BusOptions bo(domain, 8);
+      bo.security = writer_files;
+      auto bus = tr::make_bus(transport, bo);
+      std::unique_ptr<tr::JointsWriter> w;
+      try {
+        w = tr::device_bus(*bus).joints_writer(topic, names, tr::DeviceQos::kSensorData);
+      } catch (const tr::DdsError& e) {
+        // Cyclone: "Not Allowed By Security"; Fast DDS's boundary bus: "cannot create the
+        // writer" (its security plugin logs the rule). The controls tell it is the grant.
+        refused = 1;
+        std::fprintf(stderr, "writer: %s\n", e.what());
+      }
+      tr::DeviceJoints s;
+      s.n_position = s.n_velocity = s.n_effort = 2;
+      matched = 0;
+      for (int i = 0; w && i < 400; ++i) {
+        s.stamp_ns = i;
+        w->publish(s);
+        matched = std::max(matched, w->matched());
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "writer: %s\n", e.what());
+    }
+    std::ofstream(tmp / "writer.txt") << refused << " " << matched << "\n";
+    _exit(0);
+  }
+  int st = 0;
+  EXPECT_EQ(waitpid(writer, &st, 0), writer);
+  EXPECT_EQ(waitpid(reader, &st, 0), reader);
+  BoundaryHeard h;
+  int refused = 0;
+  std::istringstream(slurp(tmp / "writer.txt")) >> refused >> h.writer_matched;
+  std::istringstream(slurp(tmp / "reader.txt")) >> h.reader_matched >> h.reader_got;
+  h.refused = refused != 0;
+  std::printf("%s on %s: writer refused %d, matched %d; follower matched %d, received %d\n",
+              transport.c_str(), topic.c_str(), refused, h.writer_matched, h.reader_matched,
+              h.reader_got);
+  return h;
+}
+
+class DeviceNamespaceAccess : public ::testing::TestWithParam<const char*> {};
+
+// One PKI issued for namespace /site_b (the endpoints' and devices' grants name its topics),
+// and in it (same CAs) a second device-follower-0 granted /site_a's topics only. On /site_b's
+// measured_js the genuine follower-0 hears the /site_b device (the control); the /site_a
+// device's participant refuses it the writer, and the follower matches nothing and receives
+// nothing from it.
+TEST_P(DeviceNamespaceAccess, DeviceIdentityOfNamespaceAIsRefusedOnNamespaceBsTopics) {
+  const std::string transport = GetParam();
+  SKIP_WITHOUT_FASTDDS(transport);
+  TempDir tmp;
+  const std::string dir = (tmp.path() / "pki").string(), a = (tmp.path() / "a").string();
+  sec::PkiOptions o;
+  o.device_namespace = "/site_b";
+  sec::init_pki(dir, o);
+  EXPECT_EQ(sec::pki_device_namespace(dir), "/site_b");
+  // /site_a's device: the same CAs (dir/ca), its files in a directory of their own.
+  std::filesystem::create_directories(a);
+  std::filesystem::permissions(a, std::filesystem::perms::owner_all);
+  for (const char* f : {"identity_ca.pem", "permissions_ca.pem", "governance.p7s"})
+    std::filesystem::copy_file(std::filesystem::path(dir) / f, std::filesystem::path(a) / f);
+  std::filesystem::create_directory_symlink(std::filesystem::path(dir) / "ca",
+                                            std::filesystem::path(a) / "ca");
+  const auto now = static_cast<std::int64_t>(std::time(nullptr));
+  sec::issue_identity(a, "device-follower-0", sec::device_access("follower", 0, "/site_a"),
+                      now - 60, now + 3600);
+  const tr::DdsSecurityFiles follower = files_of(dir, "follower-0");
+  const BoundaryHeard real = follower_hears_device(transport, "/site_b", follower,
+                                                   files_of(dir, "device-follower-0"), tmp.path());
+  EXPECT_FALSE(real.refused);
+  EXPECT_GT(real.writer_matched, 0);
+  EXPECT_GT(real.reader_got, 0);
+  const BoundaryHeard other = follower_hears_device(transport, "/site_b", follower,
+                                                    files_of(a, "device-follower-0"), tmp.path());
+  EXPECT_TRUE(other.refused);
+  EXPECT_EQ(other.reader_matched, 0);
+  EXPECT_EQ(other.reader_got, 0);
+  // Its own namespace it may write (the identity is valid, the refusal is the grant's).
+  tr::BusOptions bo(own_domain(), 8);
+  bo.security = files_of(a, "device-follower-0");
+  auto bus = tr::make_bus(transport, bo);
+  EXPECT_NO_THROW(tr::device_bus(*bus).joints_writer(
+      tr::ros_to_dds_topic(tr::device_topic("/site_a", 0, "follower", tr::kMeasuredJs)),
+      {"joint1", "joint2"}, tr::DeviceQos::kSensorData));
+}
+
+INSTANTIATE_TEST_SUITE_P(Vendors, DeviceNamespaceAccess, kVendors, vendor_name);
 
 // A writer of the delayed leader state (which the follower obeys) with some credentials, and the
 // genuine follower-0 reading it: each in a child process of its own (Cyclone's security plugins

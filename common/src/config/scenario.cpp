@@ -20,10 +20,6 @@ using nlohmann::json;
 
 long Scenario::ticks() const { return std::lround(duration / control_period); }
 
-namespace {
-
-/// A ROS 2 namespace (design article "Topic and Service names"): "/" or "/name[/name…]",
-/// each name of [A-Za-z0-9_], not starting with a digit, no "__".
 bool valid_ros_namespace(const std::string& ns) {
   if (ns == "/") return true;
   if (ns.size() < 2 || ns.size() > 200 || ns.front() != '/' || ns.back() == '/') return false;
@@ -38,6 +34,8 @@ bool valid_ros_namespace(const std::string& ns) {
   }
   return true;
 }
+
+namespace {
 
 /// A URDF path resolved against the scenario's folder.
 std::string resolve(const std::string& file, const std::string& base_dir) {

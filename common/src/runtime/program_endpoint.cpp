@@ -64,7 +64,8 @@ int run_program(ProgramOptions& po, Role role, const std::string& device) {
   security::Expiry expiry;
   const std::shared_ptr<transport::Bus> bus =
       make_program_bus(program, po.transport, pki, po.domain, s.runtime.history_depth, identity,
-                       is_leader ? security::leader_access(pair) : security::follower_access(pair),
+                       is_leader ? security::leader_access(pair, s.device.ros_namespace)
+                                 : security::follower_access(pair, s.device.ros_namespace),
                        run_end_s(po.start_at_ns, po.duration), &expiry);
   EndpointRunOptions o = run_options(po, role);
   if (!pki.empty()) o.security_identity = identity;

@@ -48,9 +48,8 @@ TopicAccess boundary(Access a, const std::string& ns, std::uint32_t pair, const 
 // The endpoint's end of its side's boundary (with `--device external`): it reads the measured
 // state (the follower also the wrench) and the operating state, writes the commands and
 // joint_states.
-void add_endpoint_boundary(std::vector<TopicAccess>& v, std::uint32_t pair,
-                           const std::string& side) {
-  const std::string& ns = kDefaultDeviceNamespace;
+void add_endpoint_boundary(std::vector<TopicAccess>& v, std::uint32_t pair, const std::string& side,
+                           const std::string& ns) {
   v.push_back(boundary(Access::kSubscribe, ns, pair, side, transport::kMeasuredJs));
   if (side == "follower")
     v.push_back(boundary(Access::kSubscribe, ns, pair, side, transport::kMeasuredCf));
@@ -63,20 +62,20 @@ void add_endpoint_boundary(std::vector<TopicAccess>& v, std::uint32_t pair,
 // The leader writes its state and reads the follower's delayed state, in its pair's partition;
 // it reports on teleop/status (docs/system.md, "Processes"); and its end of the leader's
 // device boundary.
-std::vector<TopicAccess> leader_access(std::uint32_t pair) {
+std::vector<TopicAccess> leader_access(std::uint32_t pair, const std::string& ros_namespace) {
   const std::string p = transport::pair_partition(pair);
   std::vector<TopicAccess> v{{Access::kPublish, transport::kLeaderStateTopic, p},
                              {Access::kSubscribe, transport::kFollowerDelayedTopic, p}};
-  add_endpoint_boundary(v, pair, "leader");
+  add_endpoint_boundary(v, pair, "leader", ros_namespace);
   v.push_back({Access::kPublish, transport::kStatusTopic, kDefaultPartition});
   return v;
 }
 
-std::vector<TopicAccess> follower_access(std::uint32_t pair) {
+std::vector<TopicAccess> follower_access(std::uint32_t pair, const std::string& ros_namespace) {
   const std::string p = transport::pair_partition(pair);
   std::vector<TopicAccess> v{{Access::kPublish, transport::kFollowerStateTopic, p},
                              {Access::kSubscribe, transport::kLeaderDelayedTopic, p}};
-  add_endpoint_boundary(v, pair, "follower");
+  add_endpoint_boundary(v, pair, "follower", ros_namespace);
   v.push_back({Access::kPublish, transport::kStatusTopic, kDefaultPartition});
   return v;
 }
@@ -129,7 +128,8 @@ std::vector<TopicAccess> recorder_access(const std::vector<std::uint32_t>& pairs
   return v;
 }
 
-std::vector<TopicAccess> access_of(const std::string& identity, int pairs) {
+std::vector<TopicAccess> access_of(const std::string& identity, int pairs,
+                                   const std::string& device_namespace) {
   std::vector<std::uint32_t> all;
   for (int p = 0; p < pairs; ++p) all.push_back(static_cast<std::uint32_t>(p));
   if (identity == kChannelIdentity) return channel_access(all);
@@ -141,10 +141,9 @@ std::vector<TopicAccess> access_of(const std::string& identity, int pairs) {
     const std::string n = identity.substr(r.size());
     if (!n.empty() && n.size() <= 7 && n.find_first_not_of("0123456789") == std::string::npos) {
       const auto pair = static_cast<std::uint32_t>(std::stoul(n));
-      if (r == "leader-") return leader_access(pair);
-      if (r == "follower-") return follower_access(pair);
-      return device_access(r == "device-leader-" ? "leader" : "follower", pair,
-                           kDefaultDeviceNamespace);
+      if (r == "leader-") return leader_access(pair, device_namespace);
+      if (r == "follower-") return follower_access(pair, device_namespace);
+      return device_access(r == "device-leader-" ? "leader" : "follower", pair, device_namespace);
     }
   }
   throw SecurityError(identity,

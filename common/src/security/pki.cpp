@@ -403,6 +403,23 @@ void issue_identity(const std::string& dir, const std::string& identity,
   write_whole(f.permissions, smime_sign(xml, ca.permissions_cert, ca.permissions_key), kPublicMode);
 }
 
+namespace {
+std::string device_namespace_file(const std::string& dir) {
+  return (fs::path(dir) / "device_namespace").string();
+}
+}  // namespace
+
+std::string pki_device_namespace(const std::string& dir) {
+  const std::string file = device_namespace_file(dir);
+  std::error_code ec;
+  if (!fs::exists(file, ec)) return kDefaultDeviceNamespace;
+  std::string ns = read_whole(file);
+  while (!ns.empty() && (ns.back() == '\n' || ns.back() == '\r')) ns.pop_back();
+  if (ns.empty() || ns.front() != '/')
+    throw SecurityError(file, "not a ROS 2 namespace (\"/\" or /name[/name…]): \"" + ns + "\"");
+  return ns;
+}
+
 std::vector<std::string> init_pki(const std::string& dir, const PkiOptions& o) {
   if (o.pairs < 1) throw SecurityError(dir, "--pairs must be at least 1");
   if (!(o.days > 0) || !(o.ca_days >= o.days))
@@ -435,6 +452,7 @@ std::vector<std::string> init_pki(const std::string& dir, const PkiOptions& o) {
   write_whole((fs::path(dir) / "governance.xml").string(), gov, kPublicMode);
   write_whole((fs::path(dir) / "governance.p7s").string(),
               smime_sign(gov, ca.permissions_cert, ca.permissions_key), kPublicMode);
+  write_whole(device_namespace_file(dir), o.device_namespace + "\n", kPublicMode);
   std::vector<std::string> ids;
   for (int p = 0; p < o.pairs; ++p) {
     ids.push_back(leader_identity(static_cast<std::uint32_t>(p)));
@@ -446,7 +464,8 @@ std::vector<std::string> init_pki(const std::string& dir, const PkiOptions& o) {
   ids.push_back(kMonitorIdentity);
   ids.push_back(kRecorderIdentity);
   for (const std::string& id : ids)
-    issue_identity(dir, id, access_of(id, o.pairs), nb, now + valid, o.domain_min, o.domain_max);
+    issue_identity(dir, id, access_of(id, o.pairs, o.device_namespace), nb, now + valid,
+                   o.domain_min, o.domain_max);
   return ids;
 }
 
@@ -547,8 +566,8 @@ void renew_identity(const std::string& dir, const std::string& identity, double 
   (void)identities_in(dir, pairs, ec);
   if (ec) throw SecurityError(dir, "cannot be listed: " + ec.message());
   const std::int64_t now = now_s >= 0 ? now_s : clock_s();
-  issue_identity(dir, identity, access_of(identity, std::max(pairs, 1)), now - 60,
-                 now + static_cast<std::int64_t>(days * 86400.0));
+  issue_identity(dir, identity, access_of(identity, std::max(pairs, 1), pki_device_namespace(dir)),
+                 now - 60, now + static_cast<std::int64_t>(days * 86400.0));
 }
 
 std::vector<std::string> check_pki(const std::string& dir, std::vector<std::string>& checked,
@@ -592,13 +611,15 @@ std::vector<std::string> check_pki(const std::string& dir, std::vector<std::stri
   } catch (const SecurityError& e) {
     problems.push_back(e.what());
   }
+  std::string ns = kDefaultDeviceNamespace;
+  record([&] { ns = pki_device_namespace(dir); });
   for (const std::string& id : ids) {
     checked.push_back(id);
     try {
       CheckOptions co;
       co.exact = true;
       co.now_s = now;
-      const Expiry e = check_identity(identity_files(dir, id), id, access_of(id, pairs), co);
+      const Expiry e = check_identity(identity_files(dir, id), id, access_of(id, pairs, ns), co);
       char horizon[48];
       std::snprintf(horizon, sizeof horizon, "the next %.4g h", warn_within_s / 3600.0);
       const std::string w =

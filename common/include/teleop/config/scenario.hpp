@@ -191,4 +191,8 @@ std::unique_ptr<sim::Endpoint> make_endpoint(const Scenario& s, control::Role ro
 /// The batch simulator of the scenario with controller `type` on both sides.
 sim::Simulation make_simulation(const Scenario& s, const std::string& type);
 
+/// A ROS 2 namespace (design article "Topic and Service names"): "/" or "/name[/name…]",
+/// each name of [A-Za-z0-9_], not starting with a digit, no "__" (device.namespace).
+bool valid_ros_namespace(const std::string& ns);
+
 }  // namespace teleop::config

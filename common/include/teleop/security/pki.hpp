@@ -57,17 +57,20 @@ struct TopicAccess {
   std::string describe() const;
 };
 
-/// Exactly the topics and partitions each program uses (transport/transport.hpp's names;
-/// docs/security.md, "Permissions of each program").
-std::vector<TopicAccess> leader_access(std::uint32_t pair);
-std::vector<TopicAccess> follower_access(std::uint32_t pair);
-std::vector<TopicAccess> channel_access(const std::vector<std::uint32_t>& pairs);
-/// The ROS 2 namespace of the device boundary the issued permissions name (device.namespace's
-/// default; docs/devices.md, "Topics").
+/// The ROS 2 namespace of the device boundary (device.namespace's default; docs/devices.md,
+/// "Topics"): the permissions name the boundary's topics under the namespace they are issued
+/// for (PkiOptions::device_namespace).
 inline const std::string kDefaultDeviceNamespace = "/teleop";
+/// Exactly the topics and partitions each program uses (transport/transport.hpp's names;
+/// docs/security.md, "Permissions of each program"). The endpoints' include the other end of
+/// their side's device boundary under ros_namespace.
+std::vector<TopicAccess> leader_access(std::uint32_t pair,
+                                       const std::string& ros_namespace = kDefaultDeviceNamespace);
+std::vector<TopicAccess> follower_access(
+    std::uint32_t pair, const std::string& ros_namespace = kDefaultDeviceNamespace);
+std::vector<TopicAccess> channel_access(const std::vector<std::uint32_t>& pairs);
 /// One side's device: publish rt/<ns>/pair<N>/<side>/measured_js, (follower) measured_cf and
-/// operating_state, subscribe servo_jf; nothing else. The endpoints' leader_access and
-/// follower_access include the other end of their side's boundary (default namespace).
+/// operating_state, subscribe servo_jf; nothing else.
 std::vector<TopicAccess> device_access(const std::string& side, std::uint32_t pair,
                                        const std::string& ros_namespace = kDefaultDeviceNamespace);
 std::vector<TopicAccess> monitor_access();
@@ -98,6 +101,10 @@ struct PkiOptions {
   std::int64_t now_s = -1;  // "now" (Unix s), -1 = the clock; certificates start 1 min before
   DataProtection data = DataProtection::kEncrypt;
   int domain_min = 0, domain_max = 230;  // domain ids the documents apply to
+  /// The device boundary's ROS 2 namespace the endpoints' and devices' permissions name (a
+  /// valid one: config's valid_ros_namespace; `teleop pki init --device-namespace`). Kept in
+  /// DIR/device_namespace for pki check and renew.
+  std::string device_namespace = kDefaultDeviceNamespace;
 };
 
 /// Writes a complete PKI into dir (created if needed; existing files are replaced): the two
@@ -165,8 +172,14 @@ std::string expiry_warning(const Expiry& e, double until_s, const std::string& w
                            std::int64_t now_s = -1);
 
 /// What `needed` is for identity `name` in a deployment of `pairs` pairs (the channel serves
-/// all of them); throws SecurityError for a name that is not an identity of teleop.
-std::vector<TopicAccess> access_of(const std::string& identity, int pairs);
+/// all of them) whose device boundary is under device_namespace; throws SecurityError for a
+/// name that is not an identity of teleop.
+std::vector<TopicAccess> access_of(const std::string& identity, int pairs,
+                                   const std::string& device_namespace = kDefaultDeviceNamespace);
+
+/// The device namespace the PKI in dir was issued for: DIR/device_namespace as init_pki wrote
+/// it, kDefaultDeviceNamespace for a PKI without that file (made before it existed).
+std::string pki_device_namespace(const std::string& dir);
 
 /// `teleop pki check DIR`: every identity in dir (any of its files) checked exactly, the CA
 /// keys and the directories as check_identity checks an identity's, and the governance
