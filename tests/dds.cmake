@@ -164,12 +164,9 @@ set_target_properties(test_device_link PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMA
 gtest_discover_tests(test_device_link DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 120 RESOURCE_LOCK teleop_dds_domains LABELS "unit;dds")
 
-# The device boundary checked by clients nobody here wrote (issue 24; docs/devices.md, "Checked
-# by"): device_probe publishes known values through the project's DeviceBus; with Fast DDS,
-# ros2_fastdds_reader is a plain Fast DDS program on the fastddsgen -typeros2 types only.
-add_executable(device_probe ${TELEOP_TESTS_DIR}/support/device_probe.cpp)
-target_link_libraries(device_probe PRIVATE teleop::transport CLI11::CLI11 teleop_warnings)
-set_target_properties(device_probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+# The device boundary of a real run checked by clients nobody here wrote (issue 24;
+# docs/devices.md, "Checked by"): ros2_fastdds_reader is a plain Fast DDS program on the
+# fastddsgen -typeros2 types only.
 if(TELEOP_WITH_FASTDDS)
   # The object library brings the generated code and its include folder.
   add_executable(ros2_fastdds_reader ${TELEOP_TESTS_DIR}/support/ros2_fastdds_reader.cpp)
@@ -178,13 +175,26 @@ if(TELEOP_WITH_FASTDDS)
   add_dependencies(ros2_fastdds_reader teleop_fastdds_ros2_generate)
   set_target_properties(ros2_fastdds_reader PROPERTIES
     RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-endif()
-# tshark, ros2_fastdds_reader and @foxglove/rosmsg2-serialization on one captured run of
-# device_probe (tests/system/device_wire_clients.sh); skipped (77) without dumpcap, tshark or
-# node. The npm packages come from the mcap_npm_ci fixture (tests/recording.cmake).
-if(TELEOP_WITH_FASTDDS)
-  add_test(NAME device_wire_clients COMMAND ${TELEOP_TESTS_DIR}/system/device_wire_clients.sh
-    ${CMAKE_BINARY_DIR}/tests ${CMAKE_BINARY_DIR}/js/node_modules)
-  set_tests_properties(device_wire_clients PROPERTIES FIXTURES_REQUIRED teleop_npm
-    SKIP_RETURN_CODE 77 TIMEOUT 120 RESOURCE_LOCK teleop_dds_domains LABELS "unit;dds")
+  # device_wire_run (the fixture device_wire): `teleop run --device both` captured on lo with
+  # ros2_fastdds_reader joined, into build/device_wire; then one ctest per client on it:
+  # tshark (discovery), the Fast DDS reader's samples and @foxglove/rosmsg2-serialization's
+  # decoding of the captured payloads, each against the devices' CSV logs
+  # (tests/system/device_wire_clients.sh). Skipped (77) without dumpcap, tshark or node.
+  set(TELEOP_DEVICE_WIRE_DIR ${CMAKE_BINARY_DIR}/device_wire)
+  set(TELEOP_DEVICE_WIRE_SH ${TELEOP_TESTS_DIR}/system/device_wire_clients.sh)
+  add_test(NAME device_wire_run COMMAND ${TELEOP_DEVICE_WIRE_SH} run
+    ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${CMAKE_BINARY_DIR}/tests ${TELEOP_DEVICE_WIRE_DIR})
+  set_tests_properties(device_wire_run PROPERTIES FIXTURES_SETUP device_wire
+    SKIP_RETURN_CODE 77 TIMEOUT 120 RUN_SERIAL TRUE RESOURCE_LOCK teleop_dds_domains
+    LABELS "realtime;dds")
+  add_test(NAME device_wire_tshark COMMAND ${TELEOP_DEVICE_WIRE_SH} tshark
+    ${TELEOP_DEVICE_WIRE_DIR})
+  add_test(NAME device_wire_fastdds_reader COMMAND ${TELEOP_DEVICE_WIRE_SH} fastdds
+    ${TELEOP_DEVICE_WIRE_DIR})
+  add_test(NAME device_wire_rosmsg2 COMMAND ${TELEOP_DEVICE_WIRE_SH} rosmsg2
+    ${TELEOP_DEVICE_WIRE_DIR} ${CMAKE_BINARY_DIR}/js/node_modules)
+  set_tests_properties(device_wire_tshark device_wire_fastdds_reader PROPERTIES
+    FIXTURES_REQUIRED device_wire SKIP_RETURN_CODE 77 TIMEOUT 60 LABELS "realtime;dds")
+  set_tests_properties(device_wire_rosmsg2 PROPERTIES FIXTURES_REQUIRED "device_wire;teleop_npm"
+    SKIP_RETURN_CODE 77 TIMEOUT 60 LABELS "realtime;dds")
 endif()
