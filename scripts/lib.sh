@@ -41,7 +41,7 @@ TELEOP_TEST_PACKAGES=(clang libclang-rt-14-dev iproute2 docker.io debootstrap ma
 # fetches the pinned packages). NodeSource's nodejs brings its own npm, which Debian's npm
 # package would conflict with: npm only where it is missing.
 TELEOP_TEST_PACKAGES+=(nodejs)
-# tshark (and its dumpcap) for the device boundary's wire check (ctest device_wire_clients,
+# tshark (and its dumpcap) for the device boundary's wire checks (ctest device_wire_*,
 # docs/devices.md "Checked by"): a loopback capture decoded by Wireshark's RTPS dissector.
 TELEOP_TEST_PACKAGES+=(tshark)
 command -v npm >/dev/null 2>&1 || TELEOP_TEST_PACKAGES+=(npm)

@@ -71,7 +71,7 @@ function submessages(file) {
   return out;
 }
 
-function decodePayloads(msgDir, file) {
+function decodePayloads(msgDir, file, expected) {
   const js = reader(msgDir, "sensor_msgs/JointState", kHeader);
   const readers = {
     measured_js: js,
@@ -83,9 +83,10 @@ function decodePayloads(msgDir, file) {
   };
   const samples = [];
   for (const [topic, kind, hex] of submessages(file)) {
-    if (!topic.startsWith("rt/")) continue;
+    // This run's boundary only: another test on the same domain (rare: domains are picked
+    // from the pid) would otherwise make a mismatch.
+    if (!expected.includes(topic)) continue;
     const leaf = topic.slice(topic.lastIndexOf("/") + 1);
-    if (!readers[leaf]) fail(`${topic}: a topic of no boundary type`);
     // The 4-byte encapsulation header tshark shows apart: kind (big endian), options 0.
     const cdr = Buffer.concat([Buffer.from([0, Number(kind) & 0xff, 0, 0]), Buffer.from(hex, "hex")]);
     samples.push(record(topic, leaf, readers[leaf].readMessage(cdr)));
@@ -114,7 +115,7 @@ function main() {
     samples = fs.readFileSync(rest[0], "utf8").split("\n").filter(Boolean).map(parseLine);
   } else if (mode === "payloads") {
     client = "@foxglove/rosmsg2-serialization";
-    samples = decodePayloads(rest[0], rest[1]);
+    samples = decodePayloads(rest[0], rest[1], expectedTopics(runDir));
   } else {
     fail("usage: check_device_wire.js samples RUN_DIR FILE | payloads RUN_DIR MSG_DIR FILE");
   }
@@ -131,7 +132,7 @@ function main() {
       `(rel. ${kRelTol})`);
   console.log(`  not compared: ${stats.first} states of the first tick (no effort before it), ` +
     `${stats.last} commands on the last tick's state, ${stats.end} final DISABLED; ` +
-    `${stats.superseded} commands superseded by the next before the device took them`);
+    `${stats.superseded} commands superseded by a later one before the device took them`);
   const want = expectedTopics(runDir);
   const got = Object.keys(topics).sort();
   if (JSON.stringify(want) !== JSON.stringify(got)) fail(`topics ${got}, expected ${want}`);

@@ -12,8 +12,9 @@
 //   servo_jf:        echoes the stamp of the state it was computed from (row k); its effort is
 //                    the command the device took at a later tick: cmd_i of one of rows k+1..k+3
 //                    (none for the last row's: the device has ended), or, when it came late and
-//                    was taken in one tick with the next one, which the device kept (the
-//                    newest), that next command is in rows k+2..k+4 (counted: superseded);
+//                    was taken in one tick with a later one, which the device kept (the
+//                    newest), the command of a state k' in k+1..k+3 is in rows k'+1..k'+3
+//                    (counted: superseded);
 //   operating_state: stamped in the tick after its row was logged: the row's state (0 DISABLED,
 //                    1 ENABLED, 2 PAUSED, 3 FAULT); DISABLED also once the last row is done
 //                    (the run's end);
@@ -140,11 +141,13 @@ function mismatch(dev, s, stats) {
   }
   const applied = (effort, from) => anyRow(dev, from, from + 2, (x) => sameVector(effort, x, dev.cmd));
   if (applied(s.effort, r + 1)) return "";
-  // Taken in one tick with the next state's command, which the device kept (the newest).
-  const next = dev.commands.get(r + 1);
-  if (next && applied(next, r + 2)) {
-    stats.superseded += 1;
-    return "";
+  // Taken in one tick with a later state's command, which the device kept (the newest).
+  for (let later = r + 1; later <= r + 3; ++later) {
+    const c = dev.commands.get(later);
+    if (c && applied(c, later + 1)) {
+      stats.superseded += 1;
+      return "";
+    }
   }
   return `${at}: command ${s.effort} in none of the device's cmd columns of the next 3 ticks`;
 }
