@@ -4,7 +4,7 @@
 // (-T json --no-duplicate-keys). Each boundary topic of pair 0 must be announced by at least
 // one writer and one reader, every announcement of an rt/ topic with ROS 2's type name of its
 // leaf and with no partition (docs/devices.md, "QoS").
-//   node check_device_discovery.js SEDP.json RUN_DIR
+//   node check_device_discovery.js SEDP_JSON RUN_DIR
 "use strict";
 const fs = require("fs");
 const path = require("path");
