@@ -7,7 +7,8 @@
 // count only the endpoint's own allocations. One pair only: partitions and keys are ignored.
 // Its DeviceBus (device()) carries the device boundary's topics (docs/devices.md) the same
 // way: a sample written on a topic is delivered at once, on the writer's thread, to that
-// topic's readers, with the writer's identity and whether its joint names were the reader's.
+// topic's readers, with the writer's identity, its joint names (or frame_id) and whether its
+// joint names were the reader's.
 
 #include <atomic>
 #include <list>
@@ -67,9 +68,16 @@ class MemoryDeviceBus final : public transport::DeviceBus {
   class JointsWriter final : public transport::JointsWriter, Writer {
    public:
     JointsWriter(MemoryDeviceTopic& t, std::uint64_t id, std::vector<std::string> names)
-        : Writer(t, id), names_(std::move(names)) {}
+        : Writer(t, id), names_(std::move(names)) {
+      if (!transport::set_joint_names(
+              wire_, names_.size(), [this](std::size_t i) { return std::string_view(names_[i]); }))
+        throw transport::DdsError("memory bus: more than kMaxJoints joint names");
+    }
     bool publish(const transport::DeviceJoints& s) noexcept override {
       transport::DeviceJoints rx = s;
+      rx.n_name = wire_.n_name;  // the names on the wire: the writer's
+      rx.name = wire_.name;
+      rx.frame_id = transport::DeviceName{};  // the boundary's JointState frame_id is empty
       rx.t_receive_ns = runtime::realtime_ns();
       rx.writer = id_;
       each(t_.joints, [&](MemoryDeviceTopic::JointsReader& r) {
@@ -82,18 +90,26 @@ class MemoryDeviceBus final : public transport::DeviceBus {
 
    private:
     std::vector<std::string> names_;
+    transport::DeviceJoints wire_;  // n_name and name as sent
   };
   class WrenchWriter final : public transport::WrenchWriter, Writer {
    public:
-    using Writer::Writer;
+    WrenchWriter(MemoryDeviceTopic& t, std::uint64_t id, const std::string& frame_id)
+        : Writer(t, id) {
+      (void)transport::set_device_name(frame_id_, frame_id);  // checked by wrench_writer()
+    }
     bool publish(const transport::DeviceWrench& s) noexcept override {
       transport::DeviceWrench rx = s;
+      rx.frame_id = frame_id_;
       rx.t_receive_ns = runtime::realtime_ns();
       rx.writer = id_;
       each(t_.wrenches, [&](const transport::WrenchHandler& h) { h(rx); });
       return true;
     }
     int matched() const override { return readers(); }
+
+   private:
+    transport::DeviceName frame_id_{};
   };
   class StateWriter final : public transport::OperatingStateWriter, Writer {
    public:
@@ -117,17 +133,20 @@ class MemoryDeviceBus final : public transport::DeviceBus {
                                                          transport::DeviceQos) override {
     if (topic == refused_writer_topic)  // as a middleware whose permissions lack the topic
       throw transport::DdsError("cannot create a writer on " + topic + ": not permitted");
+    transport::check_device_names(names, topic);
     return std::make_unique<JointsWriter>(get(topic), ++writer_ids_, names);
   }
   std::unique_ptr<transport::Subscription> joints_reader(const std::string& topic,
                                                          const std::vector<std::string>& names,
                                                          transport::DeviceQos,
                                                          transport::JointsHandler h) override {
+    transport::check_device_names(names, topic);
     return add(topic, [&](MemoryDeviceTopic& t) { t.joints.push_back({names, std::move(h)}); });
   }
   std::unique_ptr<transport::WrenchWriter> wrench_writer(const std::string& topic,
-                                                         const std::string&) override {
-    return std::make_unique<WrenchWriter>(get(topic), ++writer_ids_);
+                                                         const std::string& frame_id) override {
+    transport::check_device_name(frame_id, topic, true);
+    return std::make_unique<WrenchWriter>(get(topic), ++writer_ids_, frame_id);
   }
   std::unique_ptr<transport::Subscription> wrench_reader(const std::string& topic,
                                                          transport::WrenchHandler h) override {

@@ -168,6 +168,30 @@ TEST(UrdfCheck, ClosedLoopExitsTwoThroughTeleopCheck) {
   }
 }
 
+// A joint name the device boundary cannot carry (over 63 bytes, docs/devices.md "Types"):
+// exit 2 from `teleop check` at the file's key, naming the joint; 63 bytes are read.
+TEST(UrdfCheck, JointNameOverTheBoundaryBoundRefused) {
+  const std::string experiment = std::string(TELEOP_SOURCE_DIR) + "/config/experiment_panda.json";
+  for (const std::size_t len : {std::size_t{63}, std::size_t{64}}) {
+    const std::string name(len, 'j');
+    const std::string file =
+        edited_panda_file("name" + std::to_string(len) + ".urdf", "<joint name=\"panda_joint4\"",
+                          "<joint name=\"" + name + "\"");
+    const auto r = teleop::testing::run_command(
+        "timeout 120 " + shell_quote(std::string(TELEOP_BIN_DIR) + "/teleop") + " check " +
+        shell_quote(experiment) + " --set " + shell_quote("follower.robot.file=\"" + file + "\""));
+    if (len == 63) {  // read (`teleop check` then reports the conditions: exit 0 or 1)
+      EXPECT_NE(r.code, 2) << r.output;
+      EXPECT_EQ(r.output.find("follower.robot.file"), std::string::npos) << r.output;
+      continue;
+    }
+    EXPECT_EQ(r.code, 2) << r.output;
+    EXPECT_NE(r.output.find("follower.robot.file"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("joint \"" + name + "\""), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("at most 63 bytes"), std::string::npos) << r.output;
+  }
+}
+
 // ---- the chain's inertials --------------------------------------------------------------
 
 const std::string kLink3Mass = "<mass value=\"3.228604\"/>";

@@ -94,6 +94,15 @@ RobotSpec parse_urdf_robot(const JsonObject& o, double gravity, const std::strin
     throw ConfigError(o.path("tool_link"),
                       "expected at most " + std::to_string(limits::kMaxJoints) +
                           " moving joints (the wire's bound), got " + std::to_string(r.kdl->dof()));
+  for (const std::string& name : r.kdl->joint_names())
+    if (name.size() > limits::kMaxNameBytes)
+      throw ConfigError(o.path("file"), "joint \"" + name + "\": expected a name of at most " +
+                                            std::to_string(limits::kMaxNameBytes) +
+                                            " bytes (the device boundary's bound)");
+  if (r.urdf.base_link.size() > limits::kMaxNameBytes)
+    throw ConfigError(o.path("base_link"), "expected at most " +
+                                               std::to_string(limits::kMaxNameBytes) +
+                                               " bytes (the device boundary's frame_id bound)");
   r.limits = parse_actuator_limits(o, r.kdl->effort_limits(), r.kdl->effort_limits(), leader);
   o.done();
   return r;

@@ -5,7 +5,13 @@
 #include <string>
 #include <vector>
 
+#include "teleop/config/limits.hpp"
+
 namespace teleop::runtime {
+
+// The scenario holds a URDF arm's joint names and base_link to the bound the boundary carries.
+static_assert(transport::kMaxNameBytes == config::limits::kMaxNameBytes);
+
 namespace {
 
 // The names a sample of this side carries: the URDF's moving joints, else joint1..jointN.

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <map>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "crtk_msgs/msg/OperatingState_.h"
@@ -79,6 +80,9 @@ void borrow(dds_sequence_double& seq, const double* data, int n) noexcept {
   seq._length = len;
   seq._release = false;
 }
+
+// A received string (Cyclone never hands over a null one; "" if it did).
+std::string_view str(const char* s) noexcept { return s != nullptr ? s : ""; }
 
 bool copy_seq(const dds_sequence_double& seq, double* dst, int& n) noexcept {
   if (seq._length > static_cast<std::uint32_t>(kMaxJoints)) return false;
@@ -207,15 +211,18 @@ class DdsJointsReader final : public DeviceReader<DdsJointsReader, JointStateMsg
     create(participant, topic, qos, name);  // last: the listener may fire at once
   }
   ~DdsJointsReader() override { delete_reader(); }
-  // False (dropped, counted) for an array over kMaxJoints.
+  // False (dropped, counted) for an array over kMaxJoints or a name over kMaxNameBytes.
   bool deliver(const JointStateMsg& m, dds_instance_handle_t writer, std::int64_t now) noexcept {
-    if (m.name._length > static_cast<std::uint32_t>(kMaxJoints)) return false;
+    if (!set_joint_names(s_, m.name._length,
+                         [&m](std::size_t i) { return str(m.name._buffer[i]); }) ||
+        !set_device_name(s_.frame_id, str(m.header.frame_id)))
+      return false;
     if (!copy_seq(m.position, s_.position.data(), s_.n_position) ||
         !copy_seq(m.velocity, s_.velocity.data(), s_.n_velocity) ||
         !copy_seq(m.effort, s_.effort.data(), s_.n_effort))
       return false;
     s_.stamp_ns = stamp_ns(m.header.stamp);
-    s_.names_match = names_match(m.name);
+    s_.names_match = names_match();
     s_.t_receive_ns = now;
     s_.writer = writer;
     handler_(s_);
@@ -223,11 +230,12 @@ class DdsJointsReader final : public DeviceReader<DdsJointsReader, JointStateMsg
   }
 
  private:
-  bool names_match(const dds_sequence_string& got) const noexcept {
-    if (got._length == 0) return true;
-    if (got._length != names_.size()) return false;
-    for (std::uint32_t i = 0; i < got._length; ++i)
-      if (got._buffer[i] == nullptr || names_[i] != got._buffer[i]) return false;
+  // On the names just copied into s_.
+  bool names_match() const noexcept {
+    if (s_.n_name == 0) return true;
+    if (static_cast<std::size_t>(s_.n_name) != names_.size()) return false;
+    for (std::size_t i = 0; i < names_.size(); ++i)
+      if (names_[i] != device_name(s_.name[i])) return false;
     return true;
   }
   std::vector<std::string> names_;
@@ -243,8 +251,10 @@ class DdsWrenchReader final : public DeviceReader<DdsWrenchReader, WrenchMsg> {
     create(participant, topic, qos, name);
   }
   ~DdsWrenchReader() override { delete_reader(); }
+  // False (dropped, counted) for a frame_id over kMaxNameBytes.
   bool deliver(const WrenchMsg& m, dds_instance_handle_t writer, std::int64_t now) noexcept {
     DeviceWrench w;
+    if (!set_device_name(w.frame_id, str(m.header.frame_id))) return false;
     w.stamp_ns = stamp_ns(m.header.stamp);
     w.force = {m.wrench.force.x, m.wrench.force.y, m.wrench.force.z};
     w.torque = {m.wrench.torque.x, m.wrench.torque.y, m.wrench.torque.z};
@@ -289,6 +299,7 @@ class DdsDeviceBus final : public DeviceBus {
   std::unique_ptr<JointsWriter> joints_writer(const std::string& name,
                                               const std::vector<std::string>& names,
                                               DeviceQos qos) override {
+    check_device_names(names, name);
     const Qos q = device_qos(qos);
     return std::make_unique<DdsJointsWriter>(
         participant_, topic(name, &sensor_msgs_msg_dds__JointState__desc), q.get(), name, names);
@@ -297,6 +308,7 @@ class DdsDeviceBus final : public DeviceBus {
                                               const std::vector<std::string>& names, DeviceQos qos,
                                               JointsHandler h) override {
     if (!h) throw DdsError("DDS: joints_reader on " + name + " needs a handler");
+    check_device_names(names, name);
     const Qos q = device_qos(qos);
     return std::make_unique<DdsJointsReader>(participant_,
                                              topic(name, &sensor_msgs_msg_dds__JointState__desc),
@@ -304,6 +316,7 @@ class DdsDeviceBus final : public DeviceBus {
   }
   std::unique_ptr<WrenchWriter> wrench_writer(const std::string& name,
                                               const std::string& frame_id) override {
+    check_device_name(frame_id, name, true);
     const Qos q = device_qos(DeviceQos::kSensorData);
     return std::make_unique<DdsWrenchWriter>(
         participant_, topic(name, &geometry_msgs_msg_dds__WrenchStamped__desc), q.get(), name,

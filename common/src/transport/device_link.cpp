@@ -46,6 +46,28 @@ bool device_state_from_name(const char* name, DeviceState& out) noexcept {
   return false;
 }
 
+bool set_device_name(DeviceName& out, std::string_view s) noexcept {
+  if (s.size() > kMaxNameBytes) return false;
+  std::memcpy(out.data(), s.data(), s.size());
+  out[s.size()] = '\0';
+  return true;
+}
+
+std::string_view device_name(const DeviceName& n) noexcept {
+  return std::string_view(n.data(), ::strnlen(n.data(), kMaxNameBytes));
+}
+
+void check_device_name(const std::string& s, const std::string& dds_topic, bool frame) {
+  if (s.size() > kMaxNameBytes)
+    throw DdsError(std::string(frame ? "frame_id '" : "joint name '") + s + "' on " + dds_topic +
+                   " is longer than " + std::to_string(kMaxNameBytes) +
+                   " bytes (docs/devices.md, \"Types\")");
+}
+
+void check_device_names(const std::vector<std::string>& names, const std::string& dds_topic) {
+  for (const std::string& n : names) check_device_name(n, dds_topic);
+}
+
 DeviceBus& device_bus(Bus& bus) {
   DeviceBus* d = bus.device();
   if (d == nullptr)

@@ -2,8 +2,10 @@
 // transport/device_link.hpp over Cyclone DDS and Fast DDS on loopback, each vendor to itself and
 // to the other, both ways. Every type round trip with its values (measured state, wrench,
 // command, operating state to a late joiner), the receiver's fields (t_receive_ns, writer,
-// names_match), a sample over kMaxJoints from a raw Cyclone writer dropped and counted by either
-// vendor's reader, and other joint names delivered with names_match false.
+// names_match, the joint names and frame_id as sent), a sample over kMaxJoints or with a name
+// over kMaxNameBytes from a raw Cyclone writer dropped and counted by either vendor's reader,
+// names of kMaxNameBytes delivered whole, and other joint names delivered with names_match
+// false.
 
 #include <dds/dds.h>
 #include <gtest/gtest.h>
@@ -21,6 +23,7 @@
 #include "alloc_counter.hpp"
 #include "dds_loopback_env.hpp"
 #include "sensor_msgs/msg/JointState_.h"  // idlc's C of the wire IDL (the build's)
+#include "teleop/transport/dds_error.hpp"
 #include "teleop/transport/device_link.hpp"
 #include "teleop/transport/transport_factory.hpp"
 
@@ -71,6 +74,11 @@ bool until_taken(const std::function<void()>& send, const std::function<bool(T&)
   return false;
 }
 
+void expect_names(const DeviceJoints& got, const std::vector<std::string>& want) {
+  ASSERT_EQ(got.n_name, static_cast<int>(want.size()));
+  for (std::size_t j = 0; j < want.size(); ++j) EXPECT_EQ(device_name(got.name[j]), want[j]);
+}
+
 struct Vendors {
   const char* device;    // the server link's transport
   const char* endpoint;  // the client link's transport
@@ -111,6 +119,8 @@ TEST_P(DeviceWire, StateWrenchAndCommandRoundTripWithTheirValues) {
     EXPECT_EQ(got.effort[j], sent.effort[j]);
   }
   EXPECT_TRUE(got.names_match);
+  expect_names(got, kNames);
+  EXPECT_EQ(device_name(got.frame_id), "");
   EXPECT_NE(got.writer, 0u);
   EXPECT_GT(got.t_receive_ns, 0);
 
@@ -125,6 +135,7 @@ TEST_P(DeviceWire, StateWrenchAndCommandRoundTripWithTheirValues) {
   EXPECT_EQ(wgot.stamp_ns, w.stamp_ns);
   EXPECT_EQ(wgot.force, w.force);
   EXPECT_EQ(wgot.torque, w.torque);
+  EXPECT_EQ(device_name(wgot.frame_id), "panda_link0");  // the base frame, not the sample's
   EXPECT_NE(wgot.writer, 0u);
 
   DeviceJoints cmd;
@@ -141,6 +152,7 @@ TEST_P(DeviceWire, StateWrenchAndCommandRoundTripWithTheirValues) {
   ASSERT_EQ(cgot.n_effort, 3);
   for (std::size_t j = 0; j < 3; ++j) EXPECT_EQ(cgot.effort[j], cmd.effort[j]);
   EXPECT_TRUE(cgot.names_match);
+  expect_names(cgot, kNames);
   EXPECT_EQ(client->malformed(), 0u);
   EXPECT_EQ(server->malformed(), 0u);
 }
@@ -186,13 +198,44 @@ TEST_P(DeviceWire, OtherJointNamesAreDeliveredAsNotMatching) {
   EXPECT_EQ(got.n_position, 3);
 }
 
-// A JointState with kMaxJoints + 1 positions, written by a raw Cyclone participant (the
-// project's writers cannot send one): never delivered, counted by the endpoint's reader.
-TEST_P(DeviceWire, ArraysOverMaxJointsAreDroppedAndCounted) {
-  auto client = make_device_client_link(endpoint_bus_, follower_side());
+// Names of kMaxNameBytes (and a base frame as long) arrive whole and match; one byte more is
+// refused when the link is made.
+TEST_P(DeviceWire, NamesOfMaxNameBytesArriveWholeLongerAreRefused) {
+  DeviceEndpoint w = follower_side();
+  w.joint_names = {std::string(kMaxNameBytes, 'a'), std::string(kMaxNameBytes, 'b'), "c"};
+  w.base_frame = std::string(kMaxNameBytes, 'f');
+  auto server = make_device_server_link(device_bus_, w);
+  auto client = make_device_client_link(endpoint_bus_, w);
+  DeviceJoints got;
+  ASSERT_TRUE(until_taken<DeviceJoints>([&] { server->publish_state(measured(1)); },
+                                        [&](DeviceJoints& o) { return client->take_state(o); },
+                                        got));
+  EXPECT_TRUE(got.names_match);
+  expect_names(got, w.joint_names);
+  DeviceWrench wgot;
+  ASSERT_TRUE(until_taken<DeviceWrench>([&] { server->publish_wrench(DeviceWrench{}); },
+                                        [&](DeviceWrench& o) { return client->take_wrench(o); },
+                                        wgot));
+  EXPECT_EQ(device_name(wgot.frame_id), w.base_frame);
+  EXPECT_EQ(client->malformed(), 0u);
+
+  DeviceEndpoint long_name = follower_side();
+  long_name.joint_names[1] = std::string(kMaxNameBytes + 1, 'x');
+  EXPECT_THROW(make_device_server_link(device_bus_, long_name), DdsError);
+  EXPECT_THROW(make_device_client_link(endpoint_bus_, long_name), DdsError);
+  DeviceEndpoint long_frame = follower_side();
+  long_frame.base_frame = std::string(kMaxNameBytes + 1, 'f');
+  EXPECT_THROW(make_device_server_link(device_bus_, long_frame), DdsError);
+}
+
+// Writes m on the follower's measured_js from a raw Cyclone participant (the project's writers
+// cannot send such a sample) until the client counted 5 malformed samples or 10 s passed; true
+// if one was delivered.
+bool write_raw_until_counted(int domain, DeviceClientLink& client,
+                             const sensor_msgs_msg_dds__JointState_& m) {
   const dds_entity_t pp =
-      dds_create_participant(static_cast<dds_domainid_t>(domain_), nullptr, nullptr);
-  ASSERT_GT(pp, 0);
+      dds_create_participant(static_cast<dds_domainid_t>(domain), nullptr, nullptr);
+  EXPECT_GT(pp, 0);
   const std::string name = ros_to_dds_topic(device_topic("/teleop", 3, "follower", kMeasuredJs));
   const dds_entity_t tp =
       dds_create_topic(pp, &sensor_msgs_msg_dds__JointState__desc, name.c_str(), nullptr, nullptr);
@@ -200,23 +243,48 @@ TEST_P(DeviceWire, ArraysOverMaxJointsAreDroppedAndCounted) {
   dds_qset_reliability(q, DDS_RELIABILITY_BEST_EFFORT, 0);
   const dds_entity_t wr = dds_create_writer(pp, tp, q, nullptr);
   dds_delete_qos(q);
-  ASSERT_GT(wr, 0);
+  EXPECT_GT(wr, 0);
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  DeviceJoints got;
+  bool delivered = false;
+  while (client.malformed() < 5 && std::chrono::steady_clock::now() < deadline) {
+    EXPECT_EQ(dds_write(wr, &m), DDS_RETCODE_OK);
+    std::this_thread::sleep_for(2ms);
+    delivered = delivered || client.take_state(got);
+  }
+  dds_delete(pp);
+  return delivered;
+}
+
+// A name or a frame_id of kMaxNameBytes + 1: never delivered, counted by the endpoint's reader.
+TEST_P(DeviceWire, NamesOverMaxNameBytesAreDroppedAndCounted) {
+  std::string long_name(kMaxNameBytes + 1, 'n');
+  for (const bool frame : {false, true}) {
+    auto client = make_device_client_link(endpoint_bus_, follower_side());
+    std::vector<char*> names = {const_cast<char*>("shoulder"), long_name.data(),
+                                const_cast<char*>("wrist")};
+    sensor_msgs_msg_dds__JointState_ m{};
+    m.header.frame_id = frame ? long_name.data() : const_cast<char*>("");
+    if (!frame) {
+      m.name._buffer = names.data();
+      m.name._length = m.name._maximum = static_cast<std::uint32_t>(names.size());
+    }
+    EXPECT_FALSE(write_raw_until_counted(domain_, *client, m)) << "frame " << frame;
+    EXPECT_GE(client->malformed(), 5u) << "frame " << frame;
+  }
+}
+
+// A JointState with kMaxJoints + 1 positions, written by a raw Cyclone participant (the
+// project's writers cannot send one): never delivered, counted by the endpoint's reader.
+TEST_P(DeviceWire, ArraysOverMaxJointsAreDroppedAndCounted) {
+  auto client = make_device_client_link(endpoint_bus_, follower_side());
   std::vector<double> big(kMaxJoints + 1, 0.5);
   sensor_msgs_msg_dds__JointState_ m{};
   m.header.frame_id = const_cast<char*>("");
   m.position._buffer = big.data();
   m.position._length = m.position._maximum = static_cast<std::uint32_t>(big.size());
-  const auto deadline = std::chrono::steady_clock::now() + 10s;
-  DeviceJoints got;
-  bool delivered = false;
-  while (client->malformed() < 5 && std::chrono::steady_clock::now() < deadline) {
-    ASSERT_EQ(dds_write(wr, &m), DDS_RETCODE_OK);
-    std::this_thread::sleep_for(2ms);
-    delivered = delivered || client->take_state(got);
-  }
-  dds_delete(pp);
+  EXPECT_FALSE(write_raw_until_counted(domain_, *client, m));
   EXPECT_GE(client->malformed(), 5u);
-  EXPECT_FALSE(delivered);
 }
 
 INSTANTIATE_TEST_SUITE_P(Vendors, DeviceWire,

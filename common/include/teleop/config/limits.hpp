@@ -19,6 +19,9 @@ inline constexpr long kMaxTicks = 10'000'000;
 inline constexpr long kMaxSubsteps = 1000;
 /// Joints per arm: the wire's sequence bound (idl/teleop.idl, sequence<double, 32>).
 inline constexpr int kMaxJoints = 32;
+/// Bytes of a URDF arm's joint names and base_link: the device boundary carries them in fixed
+/// arrays (transport::kMaxNameBytes, docs/devices.md "Types").
+inline constexpr unsigned kMaxNameBytes = 63;
 /// The largest one-way delay any profile may produce (s). Delay lines and the channel's
 /// queues hold max_delay / control_period samples. The Moon is 1.3 s away.
 inline constexpr double kMaxDelay = 10.0;

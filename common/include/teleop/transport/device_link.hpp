@@ -13,6 +13,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "teleop/transport/transport.hpp"
@@ -35,11 +36,28 @@ std::string device_topic(const std::string& ns, std::uint32_t pair, const std::s
 /// DDS"): "rt" + name ("/teleop/pair0/leader/measured_js" → "rt/teleop/pair0/leader/measured_js").
 std::string ros_to_dds_topic(const std::string& ros_name);
 
+/// The longest joint name or frame_id the boundary carries, in bytes (docs/devices.md,
+/// "Types"): a writer or reader made with a longer one throws DdsError, a received sample
+/// with a longer one is dropped and counted (Subscription::malformed()), as one with more
+/// than kMaxJoints entries in an array.
+inline constexpr std::size_t kMaxNameBytes = 63;
+/// A name as received: its bytes and a NUL (at most kMaxNameBytes before the NUL).
+using DeviceName = std::array<char, kMaxNameBytes + 1>;
+/// Copies s into out, NUL-terminated; false (out unchanged) when s is longer than
+/// kMaxNameBytes.
+bool set_device_name(DeviceName& out, std::string_view s) noexcept;
+/// The bytes of n before its NUL.
+std::string_view device_name(const DeviceName& n) noexcept;
+/// Set-up: throws DdsError naming the topic for a name longer than kMaxNameBytes (a joint
+/// name, or the frame_id when frame is true).
+void check_device_name(const std::string& s, const std::string& dds_topic, bool frame = false);
+void check_device_names(const std::vector<std::string>& names, const std::string& dds_topic);
+
 /// sensor_msgs/msg/JointState with fixed arrays, so that filling and reading it never
 /// allocates. Measured state: position, velocity and effort (the torque applied) of n joints;
 /// an effort command: effort only (n_position = n_velocity = 0). The names travel on the
-/// wire (the model's joint names, set when the writer is made) and are checked by the
-/// transport on reception (names_match).
+/// wire (the model's joint names, set when the writer is made: a writer ignores n_name and
+/// name) and are checked by the transport on reception (names_match).
 struct DeviceJoints {
   std::int64_t stamp_ns = 0;  // header.stamp as CLOCK_REALTIME ns. A command echoes the
                               // stamp of the measured state it was computed from.
@@ -47,11 +65,28 @@ struct DeviceJoints {
   std::array<double, kMaxJoints> position{};         // rad
   std::array<double, kMaxJoints> velocity{};         // rad/s
   std::array<double, kMaxJoints> effort{};           // N·m
+  // Filled by the transport on reception, as on the wire: the names the sample carried and
+  // its header.frame_id (teleop's writers send it empty).
+  int n_name = 0;
+  std::array<DeviceName, kMaxJoints> name{};
+  DeviceName frame_id{};
   // Not on the wire, filled by the transport on reception:
   std::int64_t t_receive_ns = 0;  // the receiver's CLOCK_REALTIME at delivery
   std::uint64_t writer = 0;       // the sender's identity (the DDS publication handle), != 0
   bool names_match = true;  // the names were the reader's joint names in order, or none at all
 };
+
+/// Reception: s.name and s.n_name from the n names of a sample, name_at(i) giving the i-th
+/// as a std::string_view; false (a malformed sample) for more than kMaxJoints names or one
+/// longer than kMaxNameBytes. Allocation-free.
+template <class NameAt>
+bool set_joint_names(DeviceJoints& s, std::size_t n, NameAt name_at) noexcept {
+  if (n > static_cast<std::size_t>(kMaxJoints)) return false;
+  for (std::size_t i = 0; i < n; ++i)
+    if (!set_device_name(s.name[i], name_at(i))) return false;
+  s.n_name = static_cast<int>(n);
+  return true;
+}
 
 /// geometry_msgs/msg/WrenchStamped (base frame of the follower's model; frame_id set when
 /// the writer is made): the measured contact wrench at the tool.
@@ -59,6 +94,7 @@ struct DeviceWrench {
   std::int64_t stamp_ns = 0;       // header.stamp, CLOCK_REALTIME ns
   std::array<double, 3> force{};   // N
   std::array<double, 3> torque{};  // N·m
+  DeviceName frame_id{};           // filled on reception (a writer sends the one it was made with)
   std::int64_t t_receive_ns = 0;   // not on the wire
   std::uint64_t writer = 0;        // not on the wire
 };
@@ -119,8 +155,11 @@ class DeviceBus {
                                                       const std::vector<std::string>& names,
                                                       DeviceQos qos) = 0;
   /// names: the joint names a sample must carry (in this order) or leave empty; a sample
-  /// with other names is delivered with names_match = false. A sample with more than
-  /// kMaxJoints entries in an array is dropped and counted (Subscription::malformed()).
+  /// with other names is delivered with names_match = false, and every sample with the names
+  /// and frame_id it carried. A sample with more than kMaxJoints entries in an array, or a
+  /// name or frame_id over kMaxNameBytes, is dropped and counted (Subscription::malformed()).
+  /// The writers' and readers' names (and the wrench's frame_id) are held to kMaxNameBytes
+  /// when they are made (DdsError).
   virtual std::unique_ptr<Subscription> joints_reader(const std::string& dds_topic,
                                                       const std::vector<std::string>& names,
                                                       DeviceQos qos, JointsHandler on_sample) = 0;

@@ -196,7 +196,10 @@ class FastJointsReader final : public FastReader<FastJointsReader> {
     return r->take_next_sample(&msg_, &info);
   }
   void deliver(const dds::SampleInfo& info) noexcept {
-    if (msg_.name().size() > static_cast<std::size_t>(kMaxJoints) ||
+    const auto& names = msg_.name();
+    if (!set_joint_names(s_, names.size(),
+                         [&names](std::size_t i) { return std::string_view(names[i]); }) ||
+        !set_device_name(s_.frame_id, msg_.header().frame_id()) ||
         !copy_seq(msg_.position(), s_.position, s_.n_position) ||
         !copy_seq(msg_.velocity(), s_.velocity, s_.n_velocity) ||
         !copy_seq(msg_.effort(), s_.effort, s_.n_effort)) {
@@ -204,7 +207,7 @@ class FastJointsReader final : public FastReader<FastJointsReader> {
       return;
     }
     s_.stamp_ns = stamp_ns(msg_.header().stamp());
-    s_.names_match = msg_.name().empty() || msg_.name() == names_;
+    s_.names_match = names.empty() || names == names_;
     s_.t_receive_ns = realtime_now_ns();
     s_.writer = writer_id(info);
     handler_(s_);
@@ -232,6 +235,10 @@ class FastWrenchReader final : public FastReader<FastWrenchReader> {
     const auto& f = msg_.wrench().force();
     const auto& t = msg_.wrench().torque();
     DeviceWrench w;
+    if (!set_device_name(w.frame_id, msg_.header().frame_id())) {  // over kMaxNameBytes
+      malformed_.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
     w.stamp_ns = stamp_ns(msg_.header().stamp());
     w.force = {f.x(), f.y(), f.z()};
     w.torque = {t.x(), t.y(), t.z()};
@@ -291,6 +298,7 @@ class FastDeviceBus final : public DeviceBus {
   std::unique_ptr<JointsWriter> joints_writer(const std::string& name,
                                               const std::vector<std::string>& names,
                                               DeviceQos qos) override {
+    check_device_names(names, name);
     return std::make_unique<FastJointsWriter>(publisher(), topic(name, kJointStateType), qos, name,
                                               names);
   }
@@ -298,11 +306,13 @@ class FastDeviceBus final : public DeviceBus {
                                               const std::vector<std::string>& names, DeviceQos qos,
                                               JointsHandler h) override {
     if (!h) throw DdsError("Fast DDS: joints_reader on " + name + " needs a handler");
+    check_device_names(names, name);
     return std::make_unique<FastJointsReader>(subscriber(), topic(name, kJointStateType), qos, name,
                                               names, std::move(h));
   }
   std::unique_ptr<WrenchWriter> wrench_writer(const std::string& name,
                                               const std::string& frame_id) override {
+    check_device_name(frame_id, name, true);
     return std::make_unique<FastWrenchWriter>(publisher(), topic(name, kWrenchType), name,
                                               frame_id);
   }
