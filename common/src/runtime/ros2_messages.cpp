@@ -68,9 +68,9 @@ std::size_t encode_cdr(const transport::ChannelStatsReport& s, std::uint8_t* buf
 
 namespace {
 
-// std_msgs/Header: builtin_interfaces/Time (sec rounded down, nanosec in [0, 1e9)) and an
-// empty frame_id.
-void header(mcap::CdrWriter& w, std::int64_t stamp_ns) noexcept {
+// std_msgs/Header: builtin_interfaces/Time (sec rounded down, nanosec in [0, 1e9)) and the
+// frame_id.
+void header(mcap::CdrWriter& w, std::int64_t stamp_ns, std::string_view frame_id) noexcept {
   std::int64_t sec = stamp_ns / 1'000'000'000, rem = stamp_ns % 1'000'000'000;
   if (rem < 0) {
     rem += 1'000'000'000;
@@ -78,7 +78,7 @@ void header(mcap::CdrWriter& w, std::int64_t stamp_ns) noexcept {
   }
   w.i32(static_cast<std::int32_t>(sec));
   w.u32(static_cast<std::uint32_t>(rem));
-  w.string("");
+  w.string(frame_id);
 }
 
 std::size_t joints(int n) noexcept {
@@ -90,8 +90,10 @@ std::size_t joints(int n) noexcept {
 std::size_t encode_cdr(const transport::DeviceJoints& s, std::uint8_t* buf,
                        std::size_t cap) noexcept {
   mcap::CdrWriter w(buf, cap);
-  header(w, s.stamp_ns);
-  w.u32(0);  // string[] name
+  header(w, s.stamp_ns, transport::device_name(s.frame_id));
+  const std::size_t n_name = joints(s.n_name);
+  w.u32(static_cast<std::uint32_t>(n_name));
+  for (std::size_t i = 0; i < n_name; ++i) w.string(transport::device_name(s.name[i]));
   w.f64_sequence(s.position.data(), joints(s.n_position));
   w.f64_sequence(s.velocity.data(), joints(s.n_velocity));
   w.f64_sequence(s.effort.data(), joints(s.n_effort));
@@ -101,7 +103,7 @@ std::size_t encode_cdr(const transport::DeviceJoints& s, std::uint8_t* buf,
 std::size_t encode_cdr(const transport::DeviceWrench& s, std::uint8_t* buf,
                        std::size_t cap) noexcept {
   mcap::CdrWriter w(buf, cap);
-  header(w, s.stamp_ns);
+  header(w, s.stamp_ns, transport::device_name(s.frame_id));
   for (const double v : s.force) w.f64(v);
   for (const double v : s.torque) w.f64(v);
   return w.size();
@@ -110,7 +112,7 @@ std::size_t encode_cdr(const transport::DeviceWrench& s, std::uint8_t* buf,
 std::size_t encode_cdr(const transport::DeviceOperatingState& s, std::uint8_t* buf,
                        std::size_t cap) noexcept {
   mcap::CdrWriter w(buf, cap);
-  header(w, s.stamp_ns);
+  header(w, s.stamp_ns, "");
   w.string(transport::device_state_name(s.state));
   w.u8(s.is_homed ? 1 : 0);
   w.u8(s.is_busy ? 1 : 0);

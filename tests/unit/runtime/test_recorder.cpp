@@ -300,10 +300,15 @@ TEST(Ros2Types, BoundarySchemasConcatenateTheirDependencies) {
 }
 
 // JointState, WrenchStamped and OperatingState in CDR field by field: header.stamp (sec
-// rounded down, also before 1970), an empty frame_id, no names, the arrays as delivered.
+// rounded down, also before 1970), the received frame_id and joint names, the arrays as
+// delivered; the largest JointState fits kMaxCdrBytes.
 TEST(Recorder, BoundaryMessagesHaveTheRos2Layout) {
   std::uint8_t buf[runtime::kMaxCdrBytes];
   transport::DeviceJoints js;
+  ASSERT_TRUE(transport::set_joint_names(js, 2, [](std::size_t i) {
+    return std::string_view(i == 0 ? "shoulder_pan_joint" : "elbow");
+  }));
+  ASSERT_TRUE(transport::set_device_name(js.frame_id, "arm_base"));
   js.stamp_ns = -1;  // 1969: sec -1, nanosec 999999999
   js.n_position = js.n_velocity = 2;
   js.n_effort = transport::kMaxJoints;
@@ -317,8 +322,13 @@ TEST(Recorder, BoundaryMessagesHaveTheRos2Layout) {
   EXPECT_EQ(r.u32("nanosec"), 999'999'999u);
   std::string frame = "x";
   r.string(frame, 64, "frame_id");
-  EXPECT_EQ(frame, "");
-  EXPECT_EQ(r.u32("name"), 0u);
+  EXPECT_EQ(frame, "arm_base");
+  ASSERT_EQ(r.u32("name"), 2u);
+  std::string joint;
+  r.string(joint, 64, "name[0]");
+  EXPECT_EQ(joint, "shoulder_pan_joint");
+  r.string(joint, 64, "name[1]");
+  EXPECT_EQ(joint, "elbow");
   double v[transport::kMaxJoints];
   ASSERT_EQ(r.f64_sequence(v, transport::kMaxJoints, "position"), 2u);
   EXPECT_EQ(v[1], -1.5);
@@ -332,11 +342,13 @@ TEST(Recorder, BoundaryMessagesHaveTheRos2Layout) {
   w.stamp_ns = 1'700'000'000'123'456'789;
   w.force = {{1.0, 2.0, 3.0}};
   w.torque = {{4.0, 5.0, 6.0}};
+  ASSERT_TRUE(transport::set_device_name(w.frame_id, "panda_link0"));
   n = runtime::encode_cdr(w, buf, sizeof buf);
   mcap::CdrReader rw(buf, n);
   EXPECT_EQ(rw.u32("sec"), 1'700'000'000u);
   EXPECT_EQ(rw.u32("nanosec"), 123'456'789u);
   rw.string(frame, 64, "frame_id");
+  EXPECT_EQ(frame, "panda_link0");
   for (double want : {1.0, 2.0, 3.0, 4.0, 5.0, 6.0}) EXPECT_EQ(rw.f64("wrench"), want);
   EXPECT_TRUE(rw.done()) << rw.error();
 
@@ -355,6 +367,16 @@ TEST(Recorder, BoundaryMessagesHaveTheRos2Layout) {
   EXPECT_EQ(ro.u8("is_homed"), 1u);
   EXPECT_EQ(ro.u8("is_busy"), 0u);
   EXPECT_TRUE(ro.done()) << ro.error();
+
+  // The largest: 32 names and a frame_id of kMaxNameBytes, 32 entries in each array.
+  transport::DeviceJoints big;
+  const std::string longest(transport::kMaxNameBytes, 'j');
+  ASSERT_TRUE(transport::set_joint_names(big, transport::kMaxJoints,
+                                         [&](std::size_t) { return std::string_view(longest); }));
+  ASSERT_TRUE(transport::set_device_name(big.frame_id, longest));
+  big.n_position = big.n_velocity = big.n_effort = transport::kMaxJoints;
+  EXPECT_EQ(runtime::encode_cdr(big, buf, sizeof buf), 3052u);
+  EXPECT_LE(3052u, sizeof buf);
 }
 
 // Each pair's nine boundary topics, ROS 2 name and DDS topic, in the documented order.

@@ -29,9 +29,10 @@ extern const Ros2Type kJointStateType;
 extern const Ros2Type kWrenchStampedType;
 extern const Ros2Type kOperatingStateType;
 
-/// Room for the largest encoded message (a StateSample with 32 joints and 6 forces is 1180
-/// bytes).
-inline constexpr std::size_t kMaxCdrBytes = 1184;
+/// Room for the largest encoded message: a JointState with 32 joint names and a frame_id of
+/// kMaxNameBytes (63) each and 32 entries in each array is 3052 bytes (a StateSample with 32
+/// joints and 6 forces 1180).
+inline constexpr std::size_t kMaxCdrBytes = 3056;
 
 /// CDR (encapsulation header included) into buf; returns the size, 0 if it did not fit.
 /// Allocation-free: they run on the transport's receive threads.
@@ -40,8 +41,9 @@ std::size_t encode_cdr(const transport::StatusReport& s, std::uint8_t* buf,
                        std::size_t cap) noexcept;
 std::size_t encode_cdr(const transport::ChannelStatsReport& s, std::uint8_t* buf,
                        std::size_t cap) noexcept;
-/// The boundary's messages as the DeviceBus delivered them: header.stamp from stamp_ns,
-/// frame_id and the joint names empty (the bus hands over the values, not the strings).
+/// The boundary's messages as the DeviceBus delivered them: header.stamp from stamp_ns, the
+/// received frame_id and joint names (DeviceJoints::name, DeviceWrench::frame_id), the
+/// values; OperatingState's frame_id empty.
 std::size_t encode_cdr(const transport::DeviceJoints& s, std::uint8_t* buf,
                        std::size_t cap) noexcept;
 std::size_t encode_cdr(const transport::DeviceWrench& s, std::uint8_t* buf,
