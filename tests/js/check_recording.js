@@ -338,13 +338,28 @@ function checkRun(byTopic, runDir, report) {
 const stampNs = (h) => BigInt(h.stamp.sec) * 1000000000n + BigInt(h.stamp.nanosec);
 const relNear = (a, b) => Math.abs(a - b) <= CSV_DIGITS * 2 * Math.max(Math.abs(a), Math.abs(b)) + 1e-300;
 
-// A JointState: header.stamp is publish_time, the names empty (the recorder writes the values
-// the DeviceBus delivers), arrays of `n` (or 0) finite values.
-function checkJointMessages(topic, recs, n, arrays) {
+// What the writers put on the wire for a side's model (runtime/endpoint_device.cpp, docs/devices.md
+// "Types"): the joint names (a planar arm's joint1..jointN; a URDF arm's moving joints, here only
+// required to be n non-empty names) and the wrench's frame_id (the URDF's base_link, else "base").
+function modelBoundary(runDir, side, n) {
+  const scenario = JSON.parse(fs.readFileSync(path.join(runDir, "scenario.json"), "utf8"));
+  const robot = scenario[side].robot;
+  if (robot.model === "urdf") return { names: null, frame: robot.base_link };
+  return { names: [...Array(n).keys()].map((j) => `joint${j + 1}`), frame: "base" };
+}
+
+// A JointState: header.stamp is publish_time, the names the model's (`names`, or n non-empty
+// ones when null) as the wire carried them, frame_id empty (teleop's writers send it so),
+// arrays of `n` (or 0) finite values.
+function checkJointMessages(topic, recs, n, arrays, names) {
   check(recs.length > 0, `${topic}: messages`);
   for (const { log, pub, msg } of recs) {
     check(stampNs(msg.header) === pub, `${topic}: publish_time ${pub} is header.stamp`);
-    check(log > 0n && msg.name.length === 0, `${topic}: a receive time, no names`);
+    check(log > 0n, `${topic}: a receive time`);
+    check(names ? msg.name.length === names.length && msg.name.every((s, j) => s === names[j])
+                : msg.name.length === n && msg.name.every((s) => s.length > 0),
+          `${topic}: joint names [${msg.name}], expected [${names ?? `${n} names`}]`);
+    check(msg.header.frame_id === "", `${topic}: frame_id "${msg.header.frame_id}", expected ""`);
     for (const a of ["position", "velocity", "effort"]) {
       const want = arrays.includes(a) ? n : 0;
       check(msg[a].length === want && Array.from(msg[a]).every(Number.isFinite),
@@ -385,10 +400,11 @@ function checkDeviceSide(byTopic, runDir, side, ns) {
   const dev = JSON.parse(fs.readFileSync(path.join(runDir, `${side}-device.json`), "utf8"));
   const ep = JSON.parse(fs.readFileSync(path.join(runDir, `${side}.json`), "utf8")).device;
   const n = Object.keys(rows[0]).filter((c) => c.startsWith(`q${s}_`)).length;
+  const model = modelBoundary(runDir, side, n);
   const js = byTopic.get(`${p}measured_js`) ?? [], cmd = byTopic.get(`${p}servo_jf`) ?? [];
   const op = byTopic.get(`${p}operating_state`) ?? [];
-  checkJointMessages(`${p}measured_js`, js, n, ["position", "velocity", "effort"]);
-  checkJointMessages(`${p}servo_jf`, cmd, n, ["effort"]);
+  checkJointMessages(`${p}measured_js`, js, n, ["position", "velocity", "effort"], model.names);
+  checkJointMessages(`${p}servo_jf`, cmd, n, ["effort"], model.names);
   checkCounts(`${p}measured_js`, js.length, dev.ticks, `published by teleop-device (${side}-device.json ticks)`);
   checkCounts(`${p}servo_jf`, cmd.length, ep.commands_sent, `sent by the ${side} (${side}.json device.commands_sent)`);
   checkCounts(`${p}operating_state`, op.length, dev.operating_state.samples, `${side}-device.json operating_state.samples`);
@@ -414,6 +430,7 @@ function checkDeviceSide(byTopic, runDir, side, ns) {
   let compared = 0;
   for (const { pub, msg } of cf) {
     check(stampNs(msg.header) === pub, `${p}measured_cf: publish_time is header.stamp`);
+    check(msg.header.frame_id === model.frame, `${p}measured_cf: frame_id "${msg.header.frame_id}", expected "${model.frame}"`);
     const i = byStamp.get(pub);
     if (i === undefined || i < 0) continue;
     const f = Math.hypot(msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z);
@@ -434,7 +451,7 @@ function checkJointStates(byTopic, runDir, ns) {
     const recs = byTopic.get(topic) ?? [];
     const rows = readCsv(path.join(runDir, `${side}.csv`));
     const n = Object.keys(rows[0]).filter((c) => c.startsWith(`q${s}_`)).length;
-    checkJointMessages(topic, recs, n, ["position", "velocity", "effort"]);
+    checkJointMessages(topic, recs, n, ["position", "velocity", "effort"], modelBoundary(runDir, side, n).names);
     checkCounts(topic, recs.length, json.published, `published by the ${side} (${side}.json)`);
     const cols = (g) => [...Array(n).keys()].map((j) => `${g}_${j + 1}`);
     const found = matchRows(recs, rows, [...cols(`q${s}`), ...cols(`dq${s}`)], (m) => [...m.position, ...m.velocity], 4000);
@@ -507,8 +524,18 @@ function checkViewedDevice(file, runDir) {
     const cols = [...Array(n).keys()].flatMap((j) => [`q${s}_${j + 1}`, `dq${s}_${j + 1}`]);
     const found = matchRows(recs, rows, cols, (m) => m.position.flatMap((q, j) => [q, m.velocity[j]]), 4000);
     checkMatched(`view ${topic}`, found, `${side}-device.csv q${s}, dq${s}`);
+    const model = modelBoundary(runDir, side, n);
+    for (const { msg } of recs) {
+      check(model.names ? JSON.stringify(msg.name) === JSON.stringify(model.names) : msg.name.length === n,
+            `view ${topic}: joint names [${msg.name}], expected [${model.names ?? `${n} names`}]`);
+      check(msg.frame_id === "", `view ${topic}: frame_id "${msg.frame_id}", expected ""`);
+    }
+    if (side !== "follower") continue;
+    const cf = samples[`/teleop/pair0/${side}/measured_cf`] ?? [];
+    check(cf.length > 0 && cf.every((w) => w.frame_id === model.frame),
+          `view measured_cf: frame_ids [${[...new Set(cf.map((w) => w.frame_id))]}] of ${cf.length}, expected "${model.frame}"`);
   }
-  console.log("check_recording: the view client's measured_js agree with teleop-device's CSV logs");
+  console.log("check_recording: the view client's measured_js agree with teleop-device's CSV logs, names and frames with the model");
 }
 
 async function main() {

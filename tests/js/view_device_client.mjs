@@ -2,8 +2,9 @@
 // @foxglove/ws-protocol's FoxgloveClient finds the boundary's channels advertised with their
 // ROS 2 schemas, subscribes to them, decodes every message with
 // @foxglove/rosmsg2-serialization against the advertised (concatenated) schema, and measures
-// measured_js at the server's decimated rate. The decoded measured_js samples go into
-// RESULT_FILE for check_recording.js --view-device to hold to <side>-device.csv.
+// measured_js at the server's decimated rate. The decoded measured_js samples (values, joint
+// names, frame_id) and measured_cf's frame_ids go into RESULT_FILE for check_recording.js
+// --view-device to hold to <side>-device.csv and the model.
 //   node view_device_client.mjs URL RATE_HZ RESULT_FILE
 // Exits 1 naming the failed checks.
 import { createRequire } from "module";
@@ -62,7 +63,9 @@ async function main() {
     const now = Date.now();
     if (first > 0 && now >= first + 500 && now < first + 500 + WINDOW_MS) counts[topic] = (counts[topic] ?? 0) + 1;
     if (topic.endsWith("/measured_js"))
-      (samples[topic] ??= []).push({ position: Array.from(m.position), velocity: Array.from(m.velocity) });
+      (samples[topic] ??= []).push({ position: Array.from(m.position), velocity: Array.from(m.velocity),
+                                     name: Array.from(m.name), frame_id: m.header.frame_id });
+    if (topic.endsWith("/measured_cf")) (samples[topic] ??= []).push({ frame_id: m.header.frame_id });
   });
   const t0 = Date.now();
   while (first === 0 && Date.now() - t0 < 30000) await sleep(50);
