@@ -403,6 +403,8 @@ TEST_F(ExternalDeviceTest, JointStatesAtTheConfiguredRate) {
     const long k = static_cast<long>(4 * i);
     const transport::DeviceJoints& l = at_leader->samples[i];
     EXPECT_TRUE(l.names_match);
+    ASSERT_EQ(l.n_name, s.dof());  // the planar arm's names as the writer sent them
+    EXPECT_EQ(transport::device_name(l.name[1]), "joint2");
     EXPECT_EQ(l.n_position, s.dof());
     EXPECT_EQ(l.position[0], leader_q[static_cast<std::size_t>(k)][0]) << "tick " << k;
     EXPECT_EQ(at_follower->samples[i].position[1], device->state(k).position[1]) << "tick " << k;
