@@ -356,14 +356,14 @@ TEST(FastDdsAllocations, PublishAndReceiveAllocateNothingInSteadyState) {
 // Pair readers (a key filter each) come and go while two writers of another participant publish
 // without pause, as at the start and the end of every run: the endpoints leave while the
 // channel still releases the tail, the channel stops its readers while the endpoints may still
-// publish (docs/transport.md, "Teardown"). Fast DDS 2.9's writer-side filtering, used when the
-// writer's participant knows the filter class (every program's has a pair reader), adds and
-// removes a remote reader's filter on the discovery thread without the lock under which write()
-// walks the filters: with it, this test died in its first round (SIGSEGV in
-// ContentFilterInfo::cdr_serialize under DataWriter::write, the channel's crash in CI).
-// Intraprocess delivery is off, so that Fast DDS treats the two participants of this process as
-// it treats two processes (it never filters on the writer's side for local readers). Every
-// reader must receive its pair's samples and drop (and count) those of another pair that the
+// publish (docs/transport.md, "The pitfalls and how the project handles them", Teardown). Fast
+// DDS 2.9's writer-side filtering, used when the writer's participant knows the filter class (every
+// program's has a pair reader), adds and removes a remote reader's filter on the discovery thread
+// without the lock under which write() walks the filters: with it, this test died in its first
+// round (SIGSEGV in ContentFilterInfo::cdr_serialize under DataWriter::write, the channel's crash
+// in CI). Intraprocess delivery is off, so that Fast DDS treats the two participants of this
+// process as it treats two processes (it never filters on the writer's side for local readers).
+// Every reader must receive its pair's samples and drop (and count) those of another pair that the
 // second writer sends into its partition: the key filter runs on the reader's side.
 class IntraprocessOff {
  public:

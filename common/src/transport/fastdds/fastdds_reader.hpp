@@ -85,11 +85,12 @@ class FastReader : public Subscription, public dds::DataReaderListener {
   dds::DataReader* reader_ = nullptr;
 };
 
-// The writer QoS with no writer-side content filtering (docs/transport.md, "Teardown"): Fast
-// DDS 2.9 adds and removes a matched remote reader's filter (our pair readers' key filter, a
-// ROS 2 node's DDSSQL one) on its discovery thread without the lock under which write() walks
-// and evaluates the filters, so a reader that came or went during a write crashed the writer
-// (teleop-channel's SIGSEGV at the end of a run). The readers apply their filters on arrival.
+// The writer QoS with no writer-side content filtering (docs/transport.md, "The pitfalls and how
+// the project handles them", Teardown): Fast DDS 2.9 adds and removes a matched remote reader's
+// filter (our pair readers' key filter, a ROS 2 node's DDSSQL one) on its discovery thread without
+// the lock under which write() walks and evaluates the filters, so a reader that came or went
+// during a write crashed the writer (teleop-channel's SIGSEGV at the end of a run). The readers
+// apply their filters on arrival.
 inline dds::DataWriterQos without_writer_side_filters(dds::DataWriterQos q) {
   q.writer_resource_limits().reader_filters_allocation =
       eprosima::fastrtps::ResourceLimitedContainerConfig::fixed_size_configuration(0);
