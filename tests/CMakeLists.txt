@@ -118,13 +118,13 @@ teleop_test(unit/runtime/test_endpoint_loop LIBS teleop::runtime_private)
 teleop_test(unit/runtime/test_device_check LIBS teleop::runtime_private)
 teleop_test(unit/runtime/test_device_loop LIBS teleop::runtime_private)
 teleop_test(unit/runtime/test_device_runner LIBS teleop::runtime_private)
-teleop_test(unit/runtime/test_recorder LIBS teleop::runtime)
+teleop_test(unit/runtime/test_recorder LIBS teleop::runtime_private)
 # teleop view's Foxglove protocol pieces (docs/view.md).
-teleop_test(unit/runtime/test_foxglove LIBS teleop::runtime)
+teleop_test(unit/runtime/test_foxglove LIBS teleop::runtime_private)
 # The MCAP writer and reader (issue 25; docs/recording.md).
 teleop_test(unit/io/test_mcap LIBS teleop::io)
 # A recording as run logs for teleop merge/report FILE.mcap (docs/recording.md).
-teleop_test(unit/io/test_mcap_run_logs LIBS teleop::runtime)
+teleop_test(unit/io/test_mcap_run_logs LIBS teleop::runtime_private)
 teleop_test(system/test_mcap_input LIBS nlohmann_json::nlohmann_json teleop::runtime
   PROGRAMS ${TELEOP_ALL_PROGRAMS} SERIAL)
 # `teleop run`'s plan: the command lines of a run, without starting it (tools/run_plan.hpp).

@@ -42,7 +42,9 @@ step "the installed surface: public headers only, nothing that needs CLI11"
 # The runtime's internals stay beside their sources (docs/architecture.md, "Installing").
 for f in runtime/csv_log_writer.hpp runtime/latency_histogram.hpp runtime/channel_core.hpp \
          runtime/peer_protocol.hpp runtime/program_bus.hpp util/file_input.hpp \
-         util/number_text.hpp util/numeric_csv.hpp util/hot_clones.hpp model/urdf_check.hpp; do
+         util/number_text.hpp util/numeric_csv.hpp util/hot_clones.hpp model/urdf_check.hpp \
+         runtime/recorder.hpp runtime/foxglove_feed.hpp runtime/foxglove_protocol.hpp \
+         runtime/foxglove_server.hpp runtime/ros2_messages.hpp; do
   [ -e "$PREFIX/include/teleop/$f" ] && fail "a private header is installed: include/teleop/$f"
 done
 grep -rl '#include <CLI/' "$PREFIX/include" && fail "an installed header includes CLI11"
