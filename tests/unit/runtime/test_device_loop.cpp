@@ -247,9 +247,10 @@ TEST_F(DeviceLoopTest, OperatingStateOnChangeAndAtTenHertz) {
 }
 
 // The tick allocates nothing, with commands flowing, rejected, and in the hold (the
-// endpoints' TickAllocatesNothing counts the same).
+// endpoints' TickAllocatesNothing counts the same). The timeout is far above a tick: a loaded
+// machine that stalls the test for a few ms between two ticks must not enter the hold early.
 TEST_F(DeviceLoopTest, TickAllocatesNothing) {
-  build(control::Role::kFollower, {"device.command_timeout=0.002"});
+  build(control::Role::kFollower, {"device.command_timeout=0.05"});
   for (int k = 0; k < 5; ++k) ASSERT_TRUE(tick());  // the first ticks warm everything up
   // The tick's own thread only: the CSV writer thread sizes its buffer once it writes.
   const long before = teleop::testing::t_allocations;
@@ -259,7 +260,7 @@ TEST_F(DeviceLoopTest, TickAllocatesNothing) {
     if (k % 10 == 0) link->push(command(0.1, 0.1, 55));
     ASSERT_TRUE(tick());
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(4));
+  std::this_thread::sleep_for(std::chrono::milliseconds(60));
   for (int k = 0; k < 20; ++k) ASSERT_TRUE(tick());
   teleop::testing::g_counting = false;
   EXPECT_EQ(teleop::testing::t_allocations - before, 0);
