@@ -48,6 +48,16 @@ void print_cut_table(const std::vector<std::pair<std::string, sim::CutMetrics>>&
               s.cut ? s.cut->force_threshold : 0.0, rows.front().second.length);
 }
 
+CLI::Validator ros_namespace_validator(const std::string& name) {
+  return CLI::Validator(
+      [](const std::string& ns) {
+        return config::valid_ros_namespace(ns)
+                   ? std::string()
+                   : std::string("expected ") + config::kRosNamespaceForm + ", got '" + ns + "'";
+      },
+      name);
+}
+
 void add_join_options(CLI::App& app, JoinOptions& o, const std::string& verb) {
   app.add_option("--domain", o.domain, "DDS domain id of the deployment")
       ->check(CLI::Range(0, 232));
@@ -63,14 +73,7 @@ void add_join_options(CLI::App& app, JoinOptions& o, const std::string& verb) {
   app.add_option("--ros-namespace", o.ros_namespace,
                  "the ROS 2 namespace of the device boundary's topics (device.namespace; "
                  "default /teleop)")
-      ->check(CLI::Validator(
-          [](const std::string& ns) {
-            return config::is_ros_namespace(ns)
-                       ? std::string()
-                       : "expected a ROS 2 namespace (\"/\" or \"/name[/name...]\"), got '" + ns +
-                             "'";
-          },
-          "NS"));
+      ->check(ros_namespace_validator("NS"));
 }
 
 }  // namespace teleop::tools

@@ -44,6 +44,8 @@ struct JoinOptions {
 void add_join_options(CLI::App& app, JoinOptions& o, const std::string& verb);
 /// --plugin PATH, repeatable: libraries that add controller and delay types.
 void add_plugin_option(CLI::App& app, std::vector<std::string>& plugins);
+/// --ros-namespace / --device-namespace: config::valid_ros_namespace, the form in the message.
+CLI::Validator ros_namespace_validator(const std::string& name);
 /// The plugin loader of the three programs (runtime/program.hpp): throws config::ConfigError
 /// at "--plugin" (exit 2) when one fails, which run_main prints.
 using runtime::load_plugins;

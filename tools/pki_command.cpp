@@ -125,14 +125,7 @@ Action add_pki_command(CLI::App& app) {
   init->add_option("--device-namespace", a->device_namespace,
                    "the device boundary's ROS 2 namespace (the scenario's device.namespace) "
                    "the endpoints' and devices' permissions name (default /teleop)")
-      ->check(CLI::Validator(
-          [](const std::string& ns) {
-            return config::valid_ros_namespace(ns)
-                       ? std::string()
-                       : "expected a ROS 2 namespace: \"/\" or /name[/name…], each name of "
-                         "[A-Za-z0-9_], not starting with a digit, no \"__\"";
-          },
-          "NAMESPACE"));
+      ->check(ros_namespace_validator("NAMESPACE"));
   init->add_flag("--force", a->force, "replace an existing PKI in DIR");
   CLI::App* check =
       app.add_subcommand("check",
@@ -155,7 +148,8 @@ Action add_pki_command(CLI::App& app) {
   CLI::App* exp = app.add_subcommand(
       "export", "copy the files one machine needs (no other identity's key, no CA key)");
   exp->add_option("DIR", a->dir, "PKI directory")->required();
-  exp->add_option("IDENTITY", a->identity, "leader-N, follower-N, channel, monitor or recorder")->required();
+  exp->add_option("IDENTITY", a->identity, "leader-N, follower-N, channel, monitor or recorder")
+      ->required();
   exp->add_option("OUT", a->out, "output directory")->required();
   return [a, init, check, renew, exp]() {
     if (init->parsed()) return pki_init(*a);

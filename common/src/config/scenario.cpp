@@ -20,6 +20,10 @@ using nlohmann::json;
 
 long Scenario::ticks() const { return std::lround(duration / control_period); }
 
+const char* const kRosNamespaceForm =
+    "a ROS 2 namespace: \"/\" or /name[/name…], each name of [A-Za-z0-9_], not starting with a "
+    "digit, no \"__\"";
+
 bool valid_ros_namespace(const std::string& ns) {
   if (ns == "/") return true;
   if (ns.size() < 2 || ns.size() > 200 || ns.front() != '/' || ns.back() == '/') return false;
@@ -415,9 +419,7 @@ DeviceSpec parse_device(const JsonObject& o) {
   if (o.has("namespace")) {
     d.ros_namespace = o.string("namespace");
     if (!valid_ros_namespace(d.ros_namespace))
-      throw ConfigError(o.path("namespace"),
-                        "expected a ROS 2 namespace: \"/\" or /name[/name…], each name of "
-                        "letters, digits and _ not starting with a digit");
+      throw ConfigError(o.path("namespace"), std::string("expected ") + kRosNamespaceForm);
   }
   d.joint_states_rate = o.number_or("joint_states_rate", d.joint_states_rate, in(0.0, 1000.0));
   o.done();
@@ -667,7 +669,5 @@ sim::Simulation make_simulation(const Scenario& s, const std::string& type) {
   setup.command_delay_ticks = s.device.command_delay_ticks;
   return sim::Simulation(std::move(setup));
 }
-
-bool is_ros_namespace(const std::string& ns) { return valid_ros_namespace(ns); }
 
 }  // namespace teleop::config

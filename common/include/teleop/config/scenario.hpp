@@ -169,8 +169,6 @@ struct Scenario {
 /// Reads and validates a scenario file, applying `--set` overrides in order.
 /// Throws ConfigError naming the field and the expected form.
 Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides = {});
-/// A ROS 2 namespace as device.namespace accepts it: "/" or "/name[/name…]".
-bool is_ros_namespace(const std::string& ns);
 /// Validates an in-memory document (base_dir resolves relative file names).
 Scenario parse_scenario(const nlohmann::json& j, const std::string& base_dir = ".");
 
@@ -196,5 +194,7 @@ sim::Simulation make_simulation(const Scenario& s, const std::string& type);
 /// A ROS 2 namespace (design article "Topic and Service names"): "/" or "/name[/name…]",
 /// each name of [A-Za-z0-9_], not starting with a digit, no "__" (device.namespace).
 bool valid_ros_namespace(const std::string& ns);
+/// The form valid_ros_namespace accepts, for the messages that refuse another.
+extern const char* const kRosNamespaceForm;
 
 }  // namespace teleop::config
